@@ -1,0 +1,25 @@
+"""The project's own error types. The CLI turns each into one line and exit code 2."""
+
+
+class DeductiveFoldError(Exception):
+    """Base class of expected, user-facing failures (bad input, unreachable goal ...)."""
+
+
+class DataError(DeductiveFoldError, ValueError):
+    """A data file or value is malformed. The message names the file and line."""
+
+    def __init__(self, message, path=None, line=None):
+        self.path = str(path) if path is not None else None
+        self.line = line
+        where = ""
+        if self.path is not None:
+            where = self.path + (f":{line}" if line is not None else "") + ": "
+        super().__init__(where + message)
+
+
+class SchemaError(DataError):
+    """An artifact (JSON model, plan ...) has the wrong schema or version."""
+
+
+class ModelError(DeductiveFoldError):
+    """A model cannot be fitted or used as asked (e.g. not fitted, unknown fluent)."""

@@ -1,0 +1,100 @@
+"""The recording format shared by the virtual camera (writer) and perception (reader).
+
+A recording is one demonstration video: a directory of frames in time order.
+
+    RECORDING_DIR/
+        intrinsics.json               pinhole camera (schema deductive-fold/camera-intrinsics)
+        frame_000000_color.png        8-bit BGR/RGB colour (optional)
+        frame_000000_depth.png        16-bit depth in millimetres (0 = no reading)
+        frame_000001_depth.png ...
+        frame_000002.pcd | .ply       or a point cloud per frame instead of RGB-D
+
+Frame index = the integer in the file name; frames are read in index order.
+"""
+
+from dataclasses import asdict, dataclass
+from pathlib import Path
+import re
+
+import numpy as np
+
+from .artifacts import atomic_write_bytes, read_json, write_json
+from .errors import DataError, SchemaError
+
+INTRINSICS_SCHEMA = "deductive-fold/camera-intrinsics"
+_FRAME = re.compile(r"^frame_(\d+)(?:_(color|depth))?\.(png|pcd|ply)$")
+
+
+@dataclass(frozen=True)
+class Intrinsics:
+    width: int
+    height: int
+    fx: float
+    fy: float
+    cx: float
+    cy: float
+    depth_scale: float = 1000.0   # depth PNG units per metre (1000: millimetres)
+
+    def validate(self, source=None):
+        ok = (self.width > 0 and self.height > 0 and self.fx > 0 and self.fy > 0
+              and 0 <= self.cx <= self.width and 0 <= self.cy <= self.height
+              and self.depth_scale > 0
+              and all(np.isfinite([self.fx, self.fy, self.cx, self.cy, self.depth_scale])))
+        if not ok:
+            raise DataError(f"implausible camera intrinsics {asdict(self)} (need positive "
+                            "size and focal lengths, principal point inside the image)", source)
+        return self
+
+    @classmethod
+    def kinect_v2_depth(cls):
+        """Nominal Kinect v2 depth camera: 512 x 424, about 70 x 60 degrees."""
+        return cls(512, 424, 365.0, 365.0, 256.0, 212.0)
+
+    def save(self, path):
+        return write_json(path, asdict(self), INTRINSICS_SCHEMA, 1)
+
+    @classmethod
+    def load(cls, path):
+        doc = read_json(path, INTRINSICS_SCHEMA, (1,))
+        try:
+            intr = cls(int(doc["width"]), int(doc["height"]), float(doc["fx"]), float(doc["fy"]),
+                       float(doc["cx"]), float(doc["cy"]), float(doc.get("depth_scale", 1000.0)))
+        except (KeyError, TypeError, ValueError) as exc:
+            raise SchemaError(f"malformed intrinsics ({type(exc).__name__}: {exc})", path) from None
+        return intr.validate(path)
+
+
+def frame_paths(directory):
+    """Map frame index -> dict of kind ('color', 'depth', 'cloud') -> path, in index order."""
+    directory = Path(directory)
+    if not directory.is_dir():
+        raise DataError("not a recording directory", directory)
+    frames = {}
+    for p in directory.iterdir():
+        m = _FRAME.match(p.name)
+        if not m:
+            continue
+        kind = m.group(2) or "cloud"
+        frames.setdefault(int(m.group(1)), {})[kind] = p
+    if not frames:
+        raise DataError("no frame_NNNNNN_{color,depth}.png or frame_NNNNNN.{pcd,ply} files",
+                        directory)
+    return dict(sorted(frames.items()))
+
+
+def write_rgbd_frame(directory, index, depth_m, color=None, depth_scale=1000.0):
+    """Write one RGB-D frame: depth in metres -> 16-bit PNG; colour as 8-bit PNG."""
+    import cv2
+
+    directory = Path(directory)
+    depth = np.nan_to_num(np.asarray(depth_m, float), nan=0.0, posinf=0.0, neginf=0.0)
+    d16 = np.clip(np.round(depth * depth_scale), 0, 65535).astype(np.uint16)
+    ok, buf = cv2.imencode(".png", d16)
+    if not ok:
+        raise DataError("could not encode depth PNG", directory)
+    atomic_write_bytes(directory / f"frame_{index:06d}_depth.png", buf.tobytes())
+    if color is not None:
+        ok, buf = cv2.imencode(".png", np.asarray(color, np.uint8))
+        if not ok:
+            raise DataError("could not encode colour PNG", directory)
+        atomic_write_bytes(directory / f"frame_{index:06d}_color.png", buf.tobytes())
