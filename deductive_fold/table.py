@@ -44,6 +44,7 @@ class FluentTable:
     source: str = None
     line_numbers: np.ndarray = None   # source line of each row, for error messages
     _index: dict = field(default=None, repr=False, compare=False)
+    _groups: dict = field(default=None, repr=False, compare=False)
 
     def __post_init__(self):
         self.values = np.asarray(self.values, dtype=float)
@@ -71,6 +72,9 @@ class FluentTable:
         self._index = {(int(v), int(f)): i for i, (v, f) in enumerate(zip(self.videos, self.frames))}
         if len(self._index) != n:
             raise DataError("a (video, frame) pair appears twice", self.source)
+        order = np.lexsort((self.frames, self.videos))
+        cuts = np.flatnonzero(np.diff(self.videos[order])) + 1
+        self._groups = {int(self.videos[g[0]]): g for g in np.split(order, cuts) if len(g)}
 
     # -- shape and lookup -------------------------------------------------------------
     @property
@@ -86,10 +90,10 @@ class FluentTable:
         return [int(self.videos[i]) for i in sorted(first)]
 
     def rows_of(self, video):
-        rows = np.flatnonzero(self.videos == video)
-        if len(rows) == 0:
-            raise DataError(f"no video {video} in the table", self.source)
-        return rows[np.argsort(self.frames[rows], kind="stable")]
+        try:
+            return self._groups[int(video)]
+        except KeyError:
+            raise DataError(f"no video {video} in the table", self.source) from None
 
     def index(self, video, frame):
         try:

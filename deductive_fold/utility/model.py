@@ -48,7 +48,7 @@ class UtilityModel(BaseEstimator):
 
     def __init__(self, kind="piecewise", ranking="dense", n_knots=6, knots="uniform", C=1.0,
                  pursuit=False, pursuit_tol=0.01, max_fluents=None, fluents=None,
-                 solver="liblinear", tol=1e-6, seed=0):
+                 solver="liblinear", tol=1e-5, seed=0):
         self.kind = kind
         self.ranking = ranking
         self.n_knots = n_knots

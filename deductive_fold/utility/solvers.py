@@ -34,6 +34,14 @@ def solve_ranking_svm(D, C=1.0, solver="liblinear", tol=1e-6, max_iter=100_000, 
         raise ModelError("no ranking pairs to learn from (need videos with >= 2 key frames)")
     if p == 0:
         return np.zeros(0), {"solver": solver, "objective": C * n, "converged": True}
+    if n == 1 and solver == "liblinear":
+        # One pair: d = a * D_1 with a = min(C, 1 / ||D_1||^2) solves eq. 2 exactly
+        # (liblinear needs two classes, which one pair cannot give).
+        row = np.asarray(D.toarray() if sp.issparse(D) else D, float).ravel()
+        nn = float(row @ row)
+        d = row * (min(C, 1.0 / nn) if nn > 0 else 0.0)
+        return d, {"solver": "closed form (one pair)", "objective": objective(d, row[None], C),
+                   "converged": True}
     if solver == "cvxpy":
         return _solve_cvxpy(D, C)
     if solver == "liblinear":

@@ -1,0 +1,32 @@
+"""Options shared by verbs that read the fluent table and split its videos."""
+
+from ..datasets import load_table, paper_split, parse_video_list, PAPER_TRAIN_VIDEOS
+
+
+def add_data_args(p, split=True):
+    p.add_argument("--data", metavar="TABLE.dat",
+                   help="fluent table in SVMrank format (default: the bundled real data)")
+    if split:
+        p.add_argument("--n-train", type=int, default=PAPER_TRAIN_VIDEOS, metavar="N",
+                       help="train on the first N videos, test on the rest (default: the "
+                            "paper's 30/15)")
+        p.add_argument("--train-videos", metavar="LIST",
+                       help="explicit training videos, e.g. 1-20,25 (overrides --n-train)")
+        p.add_argument("--test-videos", metavar="LIST",
+                       help="explicit test videos (default: all others)")
+
+
+def load_data(args):
+    return load_table(getattr(args, "data", None))
+
+
+def split_from_args(args, table):
+    if getattr(args, "train_videos", None):
+        train = parse_video_list(args.train_videos, table)
+        test = (parse_video_list(args.test_videos, table) if args.test_videos
+                else [v for v in table.video_ids() if v not in train])
+        return train, test
+    train, test = paper_split(table, args.n_train)
+    if getattr(args, "test_videos", None):
+        test = parse_video_list(args.test_videos, table)
+    return train, test

@@ -1,0 +1,19 @@
+"""``deductive-fold demo``: the main job on the bundled data."""
+
+from .common import add_json_flag, emit
+
+
+def register(sub):
+    p = sub.add_parser("demo", help="run every stage on the bundled data (the main job)")
+    p.add_argument("--out", default="outputs", help="output directory (default: outputs)")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--no-progress", action="store_true", help="hide the progress bar")
+    add_json_flag(p)
+    p.set_defaults(func=cmd_demo)
+
+
+def cmd_demo(args):
+    from ..demo import run_demo
+
+    lines, data = run_demo(args.out, args.seed, progress=not (args.no_progress or args.json))
+    emit(args, "\n".join(lines), data)

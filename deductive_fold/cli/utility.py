@@ -1,0 +1,267 @@
+"""WHY verbs: learn, utility, evaluate, evaluate-preferences, plot."""
+
+import argparse
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import DataError
+from ..table import parse_state_ref
+from ..utility import UtilityModel, load_utility
+from ..utility import evaluate as ev
+from ..utility import preferences as prefs
+from .common import add_json_flag, emit, format_table
+from .data_args import add_data_args, load_data, split_from_args
+
+
+def register(sub):
+    p = sub.add_parser("learn", help="learn the utility (WHY) from ranked demonstrations")
+    add_data_args(p)
+    p.add_argument("--kind", choices=["piecewise", "linear"], default="piecewise",
+                   help="piecewise-linear lambdas (paper) or the linear rankSVM baseline")
+    p.add_argument("--ranking", choices=["dense", "sparse"], default="dense",
+                   help="dense: all ordered pairs per video; sparse: first < last")
+    p.add_argument("--knots", type=int, default=6, help="knots per lambda (default 6)")
+    p.add_argument("--knot-placement", choices=["uniform", "quantile"], default="uniform")
+    p.add_argument("-C", type=float, default=1.0, help="slack weight (default 1)")
+    p.add_argument("--pursuit", action=argparse.BooleanOptionalAction, default=True,
+                   help="choose fluents by ranking pursuit (--no-pursuit: use all fluents)")
+    p.add_argument("--pursuit-tol", type=float, default=0.01,
+                   help="stop when the next fluent removes fewer than this share of the "
+                        "training pairs' violations (default 0.01)")
+    p.add_argument("--max-fluents", type=int, default=None)
+    p.add_argument("--fluents", nargs="+", metavar="NAME", help="restrict to these fluents")
+    p.add_argument("--solver", choices=["liblinear", "cvxpy"], default="liblinear")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("-o", "--out", default="outputs/utility.json", help="model file to write")
+    add_json_flag(p)
+    p.set_defaults(func=cmd_learn)
+
+    p = sub.add_parser("utility", help="utility of a state (V:F, V:F>V:F, or --fluents)")
+    p.add_argument("model", metavar="MODEL")
+    p.add_argument("state", nargs="?", metavar="V:F",
+                   help="a state of the data set, or V:F>V:F for a transition's gain")
+    p.add_argument("--fluents", nargs="+", metavar="X",
+                   help="a fluent vector: values in the model's fluent order, or NAME=VALUE")
+    add_data_args(p, split=False)
+    add_json_flag(p)
+    p.set_defaults(func=cmd_utility)
+
+    p = sub.add_parser("evaluate", help="held-out violations, pairwise accuracy, Kendall tau")
+    p.add_argument("model", metavar="MODEL")
+    add_data_args(p, split=False)
+    p.add_argument("--test-videos", metavar="LIST",
+                   help="videos to evaluate on (default: those the model was not trained on)")
+    p.add_argument("--kfold", type=int, metavar="K",
+                   help="also k-fold cross-validation over the data's videos with the "
+                        "model's hyper-parameters")
+    p.add_argument("--seed", type=int, default=0, help="seed of the k-fold split")
+    add_json_flag(p)
+    p.set_defaults(func=cmd_evaluate)
+
+    p = sub.add_parser("evaluate-preferences", help="compare the model with human judgements")
+    p.add_argument("model", metavar="MODEL")
+    p.add_argument("decisions", metavar="DECISIONS.csv",
+                   help="CSV: decision,option_a,option_b,votes_a,votes_b")
+    add_data_args(p, split=False)
+    p.add_argument("--curve", type=int, metavar="N",
+                   help="refit on the first n training videos, n = 1..N, sparse and dense")
+    p.add_argument("--plot", metavar="PNG", default="outputs/agreement_curve.png",
+                   help="where --curve writes its figure")
+    add_json_flag(p)
+    p.set_defaults(func=cmd_preferences)
+
+    p = sub.add_parser("plot", help="utility curves, pursuit chart, MDS landscape (PNG)")
+    p.add_argument("model", metavar="MODEL")
+    add_data_args(p, split=False)
+    p.add_argument("--out-dir", default="outputs/figures")
+    p.add_argument("--seed", type=int, default=0, help="seed of the MDS embedding")
+    add_json_flag(p)
+    p.set_defaults(func=cmd_plot)
+
+
+# -- learn ------------------------------------------------------------------------------
+def learn_from_args(args, table, train):
+    return UtilityModel(kind=args.kind, ranking=args.ranking, n_knots=args.knots,
+                        knots=args.knot_placement, C=args.C, pursuit=args.pursuit,
+                        pursuit_tol=args.pursuit_tol, max_fluents=args.max_fluents,
+                        fluents=args.fluents, solver=args.solver, seed=args.seed
+                        ).fit(table, train)
+
+
+def pursuit_lines(model):
+    if not model.pursuit_trace_:
+        return [f"fluents: all {len(model.selected_)} (no pursuit)"]
+    n = model.pursuit_trace_[0]["n_pairs"]
+    out = [f"ranking pursuit over {n} training pairs (violations after each step):"]
+    for t in model.pursuit_trace_:
+        out.append(f"  {t['step']}. {t['fluent']:<12} {t['violations']:>4} violated "
+                   f"({100 * t['violations'] / n:.1f}%)")
+    return out
+
+
+def eval_lines(result, title):
+    return [f"{title}: {result['n_videos']} videos, first<last violations "
+            f"{result['first_last_violations']}, dense pairwise accuracy "
+            f"{100 * result['dense_pairwise_accuracy']:.1f}% of {result['n_dense_pairs']} pairs, "
+            f"Kendall tau {result['kendall_tau_mean']:.3f}"]
+
+
+def cmd_learn(args):
+    table = load_data(args)
+    train, test = split_from_args(args, table)
+    model = learn_from_args(args, table, train)
+    path = model.save(args.out)
+    res = ev.evaluate(model, table, test) if test else None
+    lines = [f"learned a {model.kind} utility ({model.ranking} ranking) on {len(train)} videos "
+             f"-> {path}"] + pursuit_lines(model)
+    if res:
+        lines += eval_lines(res, "held-out")
+    emit(args, "\n".join(lines), {"model": str(path), "selected_fluents": model.selected_,
+                                  "pursuit_trace": model.pursuit_trace_,
+                                  "train_videos": train, "test": res})
+
+
+# -- utility ----------------------------------------------------------------------------
+def parse_fluent_vector(tokens, names):
+    if all("=" in t for t in tokens):
+        given = {}
+        for t in tokens:
+            k, _, v = t.partition("=")
+            if k not in names:
+                raise DataError(f"--fluents: unknown fluent {k!r} (model has {', '.join(names)})")
+            given[k] = v
+        missing = [n for n in names if n not in given]
+        if missing:
+            raise DataError(f"--fluents: missing values for {', '.join(missing)}")
+        tokens = [given[n] for n in names]
+    if len(tokens) != len(names):
+        raise DataError(f"--fluents: {len(tokens)} values given, the model has {len(names)} "
+                        f"fluents ({', '.join(names)})")
+    try:
+        x = np.array([float(t) for t in tokens])
+    except ValueError as exc:
+        raise DataError(f"--fluents: {exc}") from None
+    bad = [f"{n}={t}" for n, t, v in zip(names, tokens, x) if not np.isfinite(v)]
+    if bad:
+        raise DataError(f"--fluents: non-finite value {', '.join(bad)}")
+    return x
+
+
+def cmd_utility(args):
+    model = load_utility(args.model)
+    names = model.fluent_names_
+    if (args.state is None) == (args.fluents is None):
+        raise DataError("give exactly one of a state V:F (or V:F>V:F) and --fluents")
+    if args.fluents is not None:
+        x, label, before = parse_fluent_vector(args.fluents, names), "given fluents", None
+    else:
+        table = load_data(args).select_fluents(names)
+        parts = args.state.split(">")
+        try:
+            refs = [parse_state_ref(p) for p in parts]
+        except ValueError as exc:
+            raise DataError(str(exc)) from None
+        if len(refs) > 2:
+            raise DataError(f"{args.state!r} is neither V:F nor V:F>V:F")
+        before = table.state(refs[0]) if len(refs) == 2 else None
+        x, label = table.state(refs[-1]), args.state
+    contrib = model.contributions(x)
+    rows, data = [], {"state": label, "fluents": dict(zip(names, x.tolist()))}
+    if before is None:
+        u = float(contrib.sum())
+        order = np.argsort(-np.abs(contrib))
+        rows = [(names[j], x[j], contrib[j]) for j in order if names[j] in model.selected_]
+        text = [f"U({label}) = {u:.4f}", format_table(["fluent", "value", "lambda"], rows,
+                                                       "{:.4f}")]
+        data.update(utility=u, contributions=dict(zip(names, contrib.tolist())))
+    else:
+        gain, delta = model.gain(before, x)
+        order = np.argsort(-np.abs(delta))
+        rows = [(names[j], before[j], x[j], delta[j]) for j in order if names[j] in model.selected_]
+        text = [f"utility gain of {label} = {gain:+.4f}  (U {model.utility(before):.4f} -> "
+                f"{model.utility(x):.4f})",
+                format_table(["fluent", "before", "after", "gain"], rows, "{:.4f}")]
+        data.update(gain=gain, utility_before=model.utility(before), utility_after=model.utility(x),
+                    contributions=dict(zip(names, delta.tolist())))
+    emit(args, "\n".join(text), data)
+
+
+# -- evaluate ---------------------------------------------------------------------------
+def cmd_evaluate(args):
+    from ..datasets import parse_video_list
+
+    model = load_utility(args.model)
+    table = load_data(args)
+    if args.test_videos:
+        test = parse_video_list(args.test_videos, table)
+    else:
+        test = [v for v in table.video_ids() if v not in set(model.train_videos_)]
+    if not test:
+        raise DataError("no held-out videos: the model was trained on every video of the "
+                        "table (give --test-videos)")
+    res = ev.evaluate(model, table, test)
+    lines = eval_lines(res, "held-out")
+    if res["violating_videos"]:
+        lines.append(f"videos whose final state does not beat the first: {res['violating_videos']}")
+    data = {"held_out": res}
+    if args.kfold:
+        cv = ev.cross_validate(model, table, None, args.kfold, args.seed)
+        rows = [(f["fold"], f["n_videos"], f["first_last_violations"],
+                 100 * f["dense_pairwise_accuracy"], f["kendall_tau_mean"],
+                 ",".join(f["selected_fluents"][:4])) for f in cv["folds"]]
+        lines += [f"{args.kfold}-fold cross-validation over all {len(table.video_ids())} videos "
+                  f"(seed {args.seed}):",
+                  format_table(["fold", "videos", "first<last viol.", "pair acc. %", "tau",
+                                "fluents"], rows, "{:.3f}"),
+                  f"mean pairwise accuracy {100 * cv['dense_pairwise_accuracy_mean']:.1f}% "
+                  f"(sd {100 * cv['dense_pairwise_accuracy_std']:.1f}), first<last violations "
+                  f"{cv['first_last_violations_total']}"]
+        data["cross_validation"] = cv
+    emit(args, "\n".join(lines), data)
+
+
+# -- evaluate-preferences ---------------------------------------------------------------
+def cmd_preferences(args):
+    model = load_utility(args.model)
+    table = load_data(args)
+    decisions = prefs.read_decisions(args.decisions, table)
+    res = prefs.compare(model, table, decisions)
+    rows = [(r["decision"], r["option_a"], r["option_b"], r["model_choice"], r["human_majority"],
+             "yes" if r["agree"] else "no", r["model_strength"], r["human_strength"])
+            for r in res["decisions"]]
+    lines = [format_table(["decision", "option a", "option b", "model", "humans", "agree",
+                           "model str.", "human str."], rows, "{:+.3f}"),
+             f"{res['n_agree']} of {res['n_decisions']} decisions agree with the human majority"
+             + (f" ({res['n_human_ties']} human ties)" if res["n_human_ties"] else "")]
+    if args.curve:
+        from ..utility.plots import plot_agreement_curve
+        curve = prefs.agreement_curve(model, table, decisions, args.curve)
+        png = plot_agreement_curve(curve, args.plot)
+        crow = [(r["n_videos"], *[r[k] for k in curve["rankings"]]) for r in curve["curve"]]
+        lines += [f"agreement (of {res['n_decisions']}) when trained on the first n videos:",
+                  format_table(["n"] + curve["rankings"], crow), f"curve -> {png}"]
+        res["curve"] = curve
+        res["curve_png"] = str(png)
+    emit(args, "\n".join(lines), res)
+
+
+# -- plot -------------------------------------------------------------------------------
+def make_figures(model, table, out_dir, seed=0):
+    from sklearn.base import clone
+
+    from ..utility.plots import plot_lambdas, plot_landscape, plot_pursuit
+
+    out_dir = Path(out_dir)
+    trace = model.pursuit_trace_
+    if not trace:  # a model fitted without pursuit: run it on the same videos for the chart
+        trace = clone(model).set_params(pursuit=True).fit(table, model.train_videos_).pursuit_trace_
+    return {"lambdas": str(plot_lambdas(model, table, out_dir / "utility_lambdas.png")),
+            "pursuit": str(plot_pursuit(trace, out_dir / "ranking_pursuit.png")),
+            "landscape": str(plot_landscape(model, table, out_dir / "utility_landscape.png", seed))}
+
+
+def cmd_plot(args):
+    model = load_utility(args.model)
+    figs = make_figures(model, load_data(args), args.out_dir, args.seed)
+    emit(args, "\n".join(f"{k:<10} -> {v}" for k, v in figs.items()), figs)

@@ -1,0 +1,81 @@
+"""The main job (``make demo`` / ``deductive-fold demo``): run every stage on the bundled
+data, write the artifacts and figures under one output directory, print a summary.
+
+Each stage is a function ``stage(ctx) -> (lines, data)``; ``ctx`` carries what earlier
+stages made (the table, the split, models) and the output directory.
+"""
+
+from pathlib import Path
+
+from sklearn.base import clone
+from tqdm import tqdm
+
+from .artifacts import write_json
+from .datasets import load_segments, load_table, paper_split
+from .utility import UtilityModel
+from .utility import evaluate as ev
+
+SUMMARY_SCHEMA = "deductive-fold/demo-summary"
+
+
+def stage_utility(ctx):
+    """WHY: dense utility with ranking pursuit on the paper's 30/15 split, baselines, CV."""
+    table, train, test, out = ctx["table"], ctx["train"], ctx["test"], ctx["out"]
+    model = UtilityModel(ranking="dense", pursuit=True, seed=ctx["seed"]).fit(table, train)
+    model.save(out / "utility.json")
+    ctx["utility"] = model
+    rows = {}
+    variants = {
+        "piecewise, dense, pursuit": model,
+        "piecewise, sparse, pursuit": clone(model).set_params(ranking="sparse"),
+        "piecewise, dense, all fluents": clone(model).set_params(pursuit=False),
+        "linear rankSVM, dense": clone(model).set_params(kind="linear", pursuit=False),
+        "linear rankSVM, sparse": clone(model).set_params(kind="linear", ranking="sparse",
+                                                          pursuit=False),
+    }
+    for name, m in variants.items():
+        if m is not model:
+            m.fit(table, train)
+        r = ev.evaluate(m, table, test)
+        rows[name] = {"first_last_violations": r["first_last_violations"],
+                      "dense_pairwise_accuracy": r["dense_pairwise_accuracy"],
+                      "kendall_tau": r["kendall_tau_mean"], "fluents": list(m.selected_)}
+    cv = ev.cross_validate(model, table, None, k=5, seed=ctx["seed"])
+    from .cli.utility import make_figures
+    figs = make_figures(model, table, out / "figures", seed=ctx["seed"])
+    trace = ", ".join(f"{t['fluent']} ({t['violations']})" for t in model.pursuit_trace_)
+    lines = [f"WHY  utility learned on videos {train[0]}-{train[-1]}, tested on "
+             f"{test[0]}-{test[-1]}  -> {out / 'utility.json'}",
+             f"     ranking pursuit (violated training pairs of {model.n_pairs_}): {trace}"]
+    for name, r in rows.items():
+        lines.append(f"     {name:<30} test: {r['first_last_violations']} first<last violations, "
+                     f"{100 * r['dense_pairwise_accuracy']:.1f}% pairs, tau "
+                     f"{r['kendall_tau']:.3f}")
+    lines.append(f"     5-fold CV over 45 videos: {100 * cv['dense_pairwise_accuracy_mean']:.1f}% "
+                 f"pairs (sd {100 * cv['dense_pairwise_accuracy_std']:.1f}), "
+                 f"{cv['first_last_violations_total']} first<last violations")
+    lines.append(f"     figures -> {out / 'figures'}")
+    cv.pop("folds")
+    return lines, {"model": str(out / "utility.json"), "variants": rows, "cross_validation": cv,
+                   "pursuit_trace": model.pursuit_trace_, "figures": figs}
+
+
+STAGES = [("utility", stage_utility)]
+
+
+def run_demo(out_dir="outputs", seed=0, progress=True):
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    table = load_table()
+    train, test = paper_split(table)
+    ctx = {"table": table, "segments": load_segments(), "train": train, "test": test,
+           "out": out, "seed": seed}
+    lines, data = [f"deductive-fold demo on the bundled data: {len(table.video_ids())} videos, "
+                   f"{len(table)} key frames, {table.n_fluents} fluents"], {}
+    for name, stage in tqdm(STAGES, desc="demo", disable=not progress, leave=False):
+        stage_lines, stage_data = stage(ctx)
+        lines += stage_lines
+        data[name] = stage_data
+    summary = write_json(out / "summary.json", {"seed": seed, "stages": data}, SUMMARY_SCHEMA, 1)
+    lines.append(f"summary -> {summary}")
+    return lines, data

@@ -1,0 +1,24 @@
+import pytest
+
+from deductive_fold.cli.main import main
+from deductive_fold.datasets import load_table, paper_split
+
+
+@pytest.fixture(scope="session")
+def table():
+    return load_table()
+
+
+@pytest.fixture(scope="session")
+def split(table):
+    return paper_split(table)
+
+
+@pytest.fixture
+def run_cli(capsys):
+    """Run the CLI in-process; return (exit code, stdout, stderr)."""
+    def run(*argv):
+        rc = main([str(a) for a in argv])
+        out, err = capsys.readouterr()
+        return rc, out, err
+    return run

@@ -1,0 +1,106 @@
+import json
+
+import numpy as np
+import pytest
+
+from deductive_fold.utility import load_utility
+
+
+@pytest.fixture(scope="module")
+def model_file(tmp_path_factory):
+    from deductive_fold.cli.main import main
+    path = tmp_path_factory.mktemp("cli") / "u.json"
+    assert main(["learn", "-o", str(path), "--json"]) == 0
+    return path
+
+
+def test_learn_json_reports_pursuit_and_heldout(tmp_path, run_cli):
+    out = tmp_path / "m.json"
+    rc, stdout, _ = run_cli("learn", "--ranking", "sparse", "--knots", 4, "-C", 2, "--no-pursuit",
+                            "-o", out, "--json")
+    assert rc == 0
+    res = json.loads(stdout)
+    m = load_utility(out)
+    assert m.ranking == "sparse" and m.n_knots == 4 and m.C == 2.0 and not m.pursuit
+    assert res["test"]["n_videos"] == 15
+    assert res["selected_fluents"] == m.selected_
+
+
+def test_utility_of_state_matches_model(model_file, run_cli, table):
+    rc, out, _ = run_cli("utility", model_file, "31:0", "--json")
+    res = json.loads(out)
+    m = load_utility(model_file)
+    assert rc == 0 and res["utility"] == pytest.approx(m.utility(table.state("31:0")))
+    assert sum(res["contributions"].values()) == pytest.approx(res["utility"])
+    rc, out, _ = run_cli("utility", model_file, "31:0>31:27", "--json")
+    res = json.loads(out)
+    assert res["gain"] == pytest.approx(m.utility(table.state("31:27"))
+                                        - m.utility(table.state("31:0")))
+
+
+def test_utility_of_fluent_vector(model_file, run_cli, table):
+    x = table.state("40:0")
+    rc, out, _ = run_cli("utility", model_file, "--fluents", *(str(float(v)) for v in x), "--json")
+    assert rc == 0
+    assert json.loads(out)["utility"] == pytest.approx(load_utility(model_file).utility(x))
+    named = [f"{n}={float(v)!r}" for n, v in zip(table.fluent_names, x)]
+    rc2, out2, _ = run_cli("utility", model_file, "--fluents", *named, "--json")
+    assert json.loads(out2)["utility"] == json.loads(out)["utility"]
+
+
+@pytest.mark.parametrize("args, words", [
+    (["--fluents", "1", "2"], "2 values given"),
+    (["--fluents", *(["nan"] * 12)], "non-finite"),
+    (["--fluents", *(["0.1"] * 11), "abc"], "could not convert"),
+    (["99:0"], "no state 99:0"),
+    (["not-a-state"], "not a state reference"),
+    ([], "exactly one"),
+])
+def test_utility_bad_input(model_file, run_cli, args, words):
+    rc, _, err = run_cli("utility", model_file, *args)
+    assert rc == 2 and err.count("\n") == 1 and words in err
+
+
+def test_evaluate_and_kfold(model_file, run_cli):
+    rc, out, _ = run_cli("evaluate", model_file, "--kfold", 3, "--json")
+    res = json.loads(out)
+    assert rc == 0
+    assert res["held_out"]["first_last_violations"] == 0
+    assert res["held_out"]["dense_pairwise_accuracy"] >= 0.97
+    assert len(res["cross_validation"]["folds"]) == 3
+
+
+def test_missing_model_file(run_cli, tmp_path):
+    rc, _, err = run_cli("evaluate", tmp_path / "none.json")
+    assert rc == 2 and "none.json" in err and "not found" in err
+
+
+def test_plot_writes_three_pngs(model_file, run_cli, tmp_path):
+    rc, out, _ = run_cli("plot", model_file, "--out-dir", tmp_path, "--json")
+    figs = json.loads(out)
+    assert rc == 0
+    for key in ("lambdas", "pursuit", "landscape"):
+        data = open(figs[key], "rb").read()
+        assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 5000
+
+
+def test_every_verb_has_help_and_json(run_cli):
+    from deductive_fold.cli.main import build_parser
+    parser = build_parser()
+    sub = next(a for a in parser._actions if a.__class__.__name__ == "_SubParsersAction")
+    for name, p in sub.choices.items():
+        flags = {o for a in p._actions for o in a.option_strings}
+        assert "--json" in flags, name
+        assert "--help" in flags, name
+
+
+def test_demo_writes_model_figures_summary(tmp_path, run_cli):
+    rc, out, _ = run_cli("demo", "--out", tmp_path, "--no-progress")
+    assert rc == 0
+    assert (tmp_path / "utility.json").exists() and (tmp_path / "summary.json").exists()
+    assert len(list((tmp_path / "figures").glob("*.png"))) == 3
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert summary["schema"] == "deductive-fold/demo-summary"
+    assert np.isclose(summary["stages"]["utility"]["variants"]["piecewise, dense, pursuit"]
+                      ["dense_pairwise_accuracy"], 1.0, atol=0.03)
+    assert "ranking pursuit" in out
