@@ -93,13 +93,20 @@ def test_bundled_files_ship_with_license():
     assert "Shukla" in bundled_path("LICENSE").read_text()
 
 
-def test_cli_reports_malformed_table_in_one_line(tmp_path, run_cli):
+@pytest.mark.parametrize("second, words", [
+    ("5 1:0.3 2:0.1", "missing qid"),
+    ("5 qid:1 1:0.3 2:x", "not a number"),
+    ("5 qid:1 1:0.3", "expected 2"),
+    ("5 qid:1 1:nan 2:0.1", "must be finite"),
+    ("5 qid:1 1:0.3 2:-inf", "must be finite"),
+])
+def test_cli_reports_malformed_table_in_one_line(tmp_path, run_cli, second, words):
     p = tmp_path / "bad.dat"
-    p.write_text("0 qid:1 1:0.1 2:0.2\n5 qid:1 1:0.3 2:x\n")
+    p.write_text("0 qid:1 1:0.1 2:0.2\n" + second + "\n")
     out = tmp_path / "m.json"
     rc, _, err = run_cli("learn", "--data", p, "-o", out)
     assert rc == 2
-    assert err.count("\n") == 1 and "bad.dat:2:" in err and "not a number" in err
+    assert err.count("\n") == 1 and "bad.dat:2:" in err and words in err
     assert not out.exists()
 
 
