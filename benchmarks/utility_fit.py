@@ -49,7 +49,7 @@ def main():
         ("bundled dense pursuit", dict(ranking="dense", pursuit=True), 1.0),
         ("bundled sparse pursuit", dict(ranking="sparse", pursuit=True), 1.0),
     ]:
-        t, m = best_time(lambda: UtilityModel(**kw).fit(data, train), args.repeat)
+        t, m = best_time(lambda kw=kw: UtilityModel(**kw).fit(data, train), args.repeat)
         ok = "" if target is None else ("yes" if t <= target else "NO")
         rows.append((label, m.n_pairs_, len(m.fluent_names_), f"{t:.4f}",
                      "" if target is None else f"{target:g}", ok, f"{m.objective_:.4f}"))
@@ -63,7 +63,7 @@ def main():
             videos = int(np.ceil(n_pairs / 15))  # 6 frames a video -> 15 dense pairs
             tab = synthetic_table(videos, 6, n_fluents, seed=1)
             rep = 1 if n_pairs >= 100_000 else min(args.repeat, 3)
-            t, m = best_time(lambda: UtilityModel(ranking="dense").fit(tab), rep)
+            t, m = best_time(lambda tab=tab: UtilityModel(ranking="dense").fit(tab), rep)
             target = 10.0 if n_pairs >= 100_000 else None
             ok = "" if target is None else ("yes" if t <= target else "NO")
             rows.append((m.n_pairs_, n_fluents, m.n_pairs_ and len(m.knots_[0]) - 1,

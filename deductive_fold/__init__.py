@@ -7,5 +7,5 @@ Deductive Planning in Robotics", CoRL 2017.
 
 __version__ = "0.1.0"
 
-from .errors import DeductiveFoldError, DataError, SchemaError  # noqa: F401
+from .errors import DataError, DeductiveFoldError, SchemaError  # noqa: F401
 from .table import FluentTable  # noqa: F401

@@ -3,13 +3,14 @@
 Labels are ground truth for judging learned operators; no learner needs them.
 """
 
+import re
 from dataclasses import dataclass
 from pathlib import Path
-import re
 
 from .errors import DataError
 
-_SEG = re.compile(r"^\s*([A-Za-z_][\w\-]*)\s*,\s*(-?\d+)\s*:\s*(-?\d+)\s*-\s*(-?\d+)\s*:\s*(-?\d+)\s*$")
+_SEG = re.compile(r"^\s*([A-Za-z_][\w\-]*)\s*,"
+                  r"\s*(-?\d+)\s*:\s*(-?\d+)\s*-\s*(-?\d+)\s*:\s*(-?\d+)\s*$")
 
 
 @dataclass(frozen=True)

@@ -10,10 +10,10 @@ go in header comments that this module writes and reads::
 A table without that header and with 12 columns gets the paper's 12 fluent names.
 """
 
-from dataclasses import dataclass, field
-from pathlib import Path
 import math
 import re
+from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 
@@ -49,7 +49,8 @@ class FluentTable:
     def __post_init__(self):
         self.values = np.asarray(self.values, dtype=float)
         if self.values.ndim != 2:
-            raise DataError(f"fluent values must be 2-D, got shape {self.values.shape}", self.source)
+            raise DataError(f"fluent values must be 2-D, got shape {self.values.shape}",
+                            self.source)
         n, m = self.values.shape
         self.videos = np.asarray(self.videos, dtype=int).reshape(n)
         self.frames = np.asarray(self.frames, dtype=int).reshape(n)
@@ -69,7 +70,8 @@ class FluentTable:
             raise DataError(f"fluent {c + 1} ({self.fluent_names[c]}) of video "
                             f"{self.videos[r]} frame {self.frames[r]} is {self.values[r, c]}",
                             self.source, int(self.line_numbers[r]) if self.source else None)
-        self._index = {(int(v), int(f)): i for i, (v, f) in enumerate(zip(self.videos, self.frames))}
+        self._index = {(int(v), int(f)): i
+                       for i, (v, f) in enumerate(zip(self.videos, self.frames))}
         if len(self._index) != n:
             raise DataError("a (video, frame) pair appears twice", self.source)
         order = np.lexsort((self.frames, self.videos))

@@ -1,6 +1,6 @@
 """Options shared by verbs that read the fluent table and split its videos."""
 
-from ..datasets import load_table, paper_split, parse_video_list, PAPER_TRAIN_VIDEOS
+from ..datasets import PAPER_TRAIN_VIDEOS, load_table, paper_split, parse_video_list
 
 
 def add_data_args(p, split=True):

@@ -105,7 +105,8 @@ class UtilityModel(BaseEstimator):
         else:
             self.selected_, self.pursuit_trace_ = list(names), []
         sel = [names.index(s) for s in self.selected_]
-        D = sp.hstack([blocks[j] for j in sel], format="csr") if sel else sp.csr_matrix((len(pairs), 0))
+        D = (sp.hstack([blocks[j] for j in sel], format="csr") if sel
+             else sp.csr_matrix((len(pairs), 0)))
         d, info = solve_ranking_svm(D, C=self.C, solver=self.solver, tol=self.tol, seed=self.seed)
         self.values_ = [np.zeros(len(t)) for t in self.knots_]
         offset = 0
