@@ -1,0 +1,139 @@
+"""Cloth-world verbs: simulate (render a fold sequence as a recording), garments."""
+
+from ..errors import DataError
+from .common import add_json_flag, emit, format_table
+
+
+def register(sub):
+    p = sub.add_parser(
+        "simulate", help="fold a simulated garment and render the RGB-D recording",
+        description="Lay a garment flat on a virtual table, fold it by a recipe of fold "
+                    "primitives and write what a Kinect-like camera sees, one frame per "
+                    "state, in the recording format that `deductive-fold extract` reads.")
+    p.add_argument("--garment", default="t-shirt", metavar="KIND|OUTLINE.json",
+                   help="a garment kind (see `deductive-fold garments`) or a JSON outline "
+                        "(default t-shirt)")
+    src = p.add_mutually_exclusive_group(required=True)
+    src.add_argument("--folds", nargs="+", metavar="FOLD",
+                     help="fold labels in order (comma or space separated), e.g. "
+                          "fold_left_sleeve fold_right_sleeve fold_half_h_from_bottom; or "
+                          "line:x0,y0,x1,y1[,left|right] to fold along any line (metres)")
+    src.add_argument("--random-recipe", action="store_true",
+                     help="a random recipe modelled on the real actions.txt, with human "
+                          "imprecision and placement")
+    p.add_argument("-o", "--out", required=True, metavar="RECORDING_DIR",
+                   help="recording directory to write (frames + intrinsics.json)")
+    p.add_argument("--seed", type=int, default=0,
+                   help="seed of garment variation, recipe, imprecision and sensor noise "
+                        "(default 0)")
+    p.add_argument("--jitter", action="store_true",
+                   help="with --folds: fold with human imprecision and a random placement")
+    p.add_argument("--noise", choices=["kinect", "none"], default="kinect",
+                   help="sensor noise and cloth wrinkles (default kinect); none: exact")
+    p.add_argument("--camera-distance", type=float, default=None, metavar="M",
+                   help="camera to table centre, metres (default 1.04, as the real data)")
+    p.add_argument("--camera-tilt", type=float, default=None, metavar="DEG",
+                   help="camera tilt from looking straight down (default 63, as the real data)")
+    p.add_argument("--pictures", metavar="DIR",
+                   help="also write PNGs of the garment before and after each fold")
+    p.add_argument("--overwrite", action="store_true",
+                   help="replace RECORDING_DIR if it exists and is not empty")
+    add_json_flag(p)
+    p.set_defaults(func=cmd_simulate)
+
+    p = sub.add_parser("garments", help="list the simulated garment kinds and fold primitives")
+    p.add_argument("kind", nargs="?", help="show one kind's sizes and landmarks")
+    add_json_flag(p)
+    p.set_defaults(func=cmd_garments)
+
+
+def _fold_list(items):
+    out = []
+    for item in items:
+        if item.strip().startswith("line:"):
+            out.append(item.strip())
+        else:
+            out.extend(s.strip() for s in item.split(",") if s.strip())
+    if not out:
+        raise DataError("--folds needs at least one fold label")
+    return out
+
+
+def _camera(args):
+    from ..world.camera import (KINECT_DISTANCE_M, KINECT_TILT_DEG, CameraPose, NoiseModel,
+                                VirtualCamera)
+
+    dist = KINECT_DISTANCE_M if args.camera_distance is None else args.camera_distance
+    tilt = KINECT_TILT_DEG if args.camera_tilt is None else args.camera_tilt
+    if not (0.3 <= dist <= 4.0 and 0.0 <= tilt <= 75.0):
+        raise DataError(f"camera distance {dist} m / tilt {tilt} deg out of range "
+                        "(0.3-4 m, 0-75 deg)")
+    noise = NoiseModel() if args.noise == "kinect" else NoiseModel.none()
+    return VirtualCamera(pose=CameraPose.kinect_over_table(dist, tilt), noise=noise)
+
+
+def cmd_simulate(args):
+    from ..world.camera import write_recording
+    from ..world.demos import demonstrate, random_demonstration
+    from ..world.garments import garment_from_spec
+
+    garment = garment_from_spec(args.garment, seed=args.seed)
+    if args.random_recipe:
+        demo = random_demonstration(garment, seed=args.seed)
+    else:
+        demo = demonstrate(garment, _fold_list(args.folds), seed=args.seed, jitter=args.jitter)
+    camera = _camera(args)
+    out = write_recording(args.out, demo.states, camera, seed=args.seed,
+                          metadata={"demonstration": demo.to_dict()}, overwrite=args.overwrite)
+    pictures = []
+    if args.pictures:
+        from ..world.plots import plot_demonstration
+        pictures = [str(p) for p in plot_demonstration(demo, args.pictures)]
+    rows = []
+    for i, st in enumerate(demo.states):
+        s = st.summary()
+        act = demo.actions[i - 1] if i else None
+        rows.append([i, act.label if act else "(laid flat)",
+                     ("2" if act.two_hands else "1") if act else "-",
+                     f"{s['extent_m'][0]:.3f} x {s['extent_m'][1]:.3f}", s["max_layers"],
+                     1000 * s["max_height_m"]])
+    text = (f"{demo.garment.kind}: {len(demo.actions)} folds -> {out} "
+            f"({len(demo.states)} frames)\n"
+            + format_table(["frame", "after", "hands", "extent (m)", "layers", "height (mm)"],
+                           rows, "{:.1f}"))
+    if pictures:
+        text += f"\npictures: {len(pictures)} PNG in {args.pictures}"
+    emit(args, text, {"recording": str(out), "frames": len(demo.states),
+                      "demonstration": demo.to_dict(), "pictures": pictures})
+    return 0
+
+
+def cmd_garments(args):
+    from ..world.garments import KINDS, garment_kind, make_garment
+    from ..world.primitives import ACTION_LABELS
+
+    kinds = [garment_kind(args.kind)] if args.kind else list(KINDS.values())
+    data = []
+    rows = []
+    for k in kinds:
+        g = make_garment(k.name)
+        w, h = g.extent
+        data.append({"kind": k.name, "description": k.description, "aliases": list(k.aliases),
+                     "nominal_extent_m": [round(w, 4), round(h, 4)],
+                     "area_m2": round(g.area, 4), "plies": k.plies,
+                     "ply_thickness_m": k.ply_thickness, "has_sleeves": k.has_sleeves,
+                     "sizes": k.defaults, "variation": k.variation,
+                     "landmarks": sorted(g.landmarks)})
+        rows.append([k.name, f"{w:.2f} x {h:.2f}", f"{g.area:.3f}",
+                     "yes" if k.has_sleeves else "no", k.description])
+    text = format_table(["kind", "extent (m)", "area (m2)", "sleeves", "description"], rows)
+    if args.kind:
+        k, d = kinds[0], data[0]
+        text += "\n\nsizes (nominal; relative spread of the seeded variation):\n" + "\n".join(
+            f"  {n:18s} {v:8.3f}  ±{k.variation.get(n, 0):.2f}{' deg' if n.endswith('_deg') else ''}"
+            for n, v in k.defaults.items())
+        text += "\nlandmarks: " + ", ".join(d["landmarks"])
+    text += "\n\nfold primitives: " + ", ".join(ACTION_LABELS) \
+        + ", line:x0,y0,x1,y1[,left|right]"
+    emit(args, text, {"garments": data, "folds": list(ACTION_LABELS)})
+    return 0
