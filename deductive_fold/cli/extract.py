@@ -1,0 +1,176 @@
+"""Perception verb: extract — fluents of clouds, RGB-D frames and recordings -> FluentTable."""
+
+import argparse
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import DataError
+from ..table import FluentTable
+from .common import add_json_flag, emit, format_table
+
+SHOWN = ["thickness", "width", "height", "x_symmetry", "y_symmetry", "hu1"]
+
+
+def _indices(text):
+    try:
+        return [int(t) for t in str(text).replace(" ", "").split(",") if t]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a comma-separated list of frame "
+                                         "numbers") from None
+
+
+def _positive_int(text):
+    try:
+        n = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
+    if n < 1:
+        raise argparse.ArgumentTypeError(f"{n} is not >= 1")
+    return n
+
+
+def register(sub):
+    p = sub.add_parser(
+        "extract", help="fluents of point clouds, RGB-D frames and recordings (perception)",
+        description="Segment the cloth (table plane by RANSAC, points above it, largest "
+                    "cluster), align it to its principal axes, and measure the fluents of "
+                    "the real data (thickness, width, height, symmetries, Hu moments) or "
+                    "the larger dictionary. Each RECORDING_DIR is one video; loose "
+                    "files given together form one more video.")
+    p.add_argument("inputs", nargs="+", metavar="CLOUD|FRAME|RECORDING_DIR",
+                   help=".pcd/.ply cloud, a frame's depth .png (colour and intrinsics.json "
+                        "beside it), or a recording directory")
+    p.add_argument("-o", "--output", required=True, metavar="TABLE.dat",
+                   help="FluentTable to write (SVMrank with fluent names), atomically")
+    p.add_argument("--debug-dir", metavar="DIR",
+                   help="write PNGs of the segmented cloth, aligned mask and axes per key "
+                        "frame")
+    p.add_argument("--fluents", choices=["paper", "all"], default="paper",
+                   help="paper: the 12 columns of the real data (default); all: plus the "
+                        "dictionary (area, solidity, layer count, ...)")
+    p.add_argument("--intrinsics", metavar="JSON",
+                   help="camera intrinsics for depth PNGs (default: intrinsics.json beside "
+                        "them)")
+    seg = p.add_mutually_exclusive_group()
+    seg.add_argument("--segmented", dest="segmented", action="store_const", const=True,
+                     default="auto", help="input is cloth only (no table): fit the plane "
+                     "to the cloth's lowest points")
+    seg.add_argument("--scene", dest="segmented", action="store_const", const=False,
+                     help="input shows the table: the cloth is what stands above it")
+    p.add_argument("--colour", action="store_true",
+                   help="also segment by colour (differs from the table's), where colour "
+                        "exists")
+    p.add_argument("--height-threshold", type=float, default=0.005, metavar="M",
+                   help="cloth is higher than this above the table (default 0.005 m)")
+    p.add_argument("--plane-threshold", type=float, default=0.005, metavar="M",
+                   help="RANSAC inlier distance (default 0.005 m)")
+    p.add_argument("--cluster", choices=["auto", "dbscan", "grid"], default="auto",
+                   help="auto: DBSCAN for clouds, pixel-grid components for frames")
+    p.add_argument("--cluster-eps", type=float, default=0.02, metavar="M",
+                   help="cluster neighbourhood radius (default 0.02 m)")
+    kf = p.add_mutually_exclusive_group()
+    kf.add_argument("--every", type=_positive_int, metavar="N",
+                    help="recordings: every N-th frame (instead of detected key frames)")
+    kf.add_argument("--indices", type=_indices, metavar="LIST",
+                    help="recordings: these frame numbers, e.g. 0,40,95")
+    kf.add_argument("--all-frames", action="store_true", help="recordings: every frame")
+    p.add_argument("--settle-frames", type=_positive_int, default=5, metavar="K",
+                   help="key frames: a state is settled after K still frames (default 5)")
+    p.add_argument("--change-threshold", type=float, default=3.0, metavar="T",
+                   help="key frames: a frame moves when its fluents change by more than T "
+                        "noise levels (default 3)")
+    pca = p.add_mutually_exclusive_group()
+    pca.add_argument("--mask-pca", metavar="MODEL.json",
+                     help="append learned fluents: scores on a fitted mask PCA")
+    pca.add_argument("--fit-mask-pca", metavar="MODEL.json",
+                     help="fit a mask PCA on the extracted key frames, save it, and append "
+                          "its scores")
+    p.add_argument("--mask-pca-components", type=_positive_int, default=8, metavar="K",
+                   help="components of --fit-mask-pca (default 8)")
+    p.add_argument("--first-video", type=int, default=1, metavar="N",
+                   help="video id (qid) of the first video (default 1)")
+    p.add_argument("--seed", type=int, default=0, help="seed of RANSAC and sampling")
+    p.add_argument("--no-progress", action="store_true", help="no progress bars")
+    add_json_flag(p)
+    p.set_defaults(func=cmd_extract)
+
+
+def cmd_extract(args):
+    from ..perception import ClothSegmenter, FluentExtractor, KeyframeDetector, extract_table
+    from ..perception.debug import write_debug
+    from ..perception.learned import MaskPCA
+
+    for name in ("height_threshold", "plane_threshold", "cluster_eps"):
+        if not getattr(args, name) > 0:
+            raise DataError(f"--{name.replace('_', '-')} must be positive")
+    segmenter = ClothSegmenter(segmented=args.segmented, plane_threshold=args.plane_threshold,
+                               height_threshold=args.height_threshold, cluster=args.cluster,
+                               cluster_eps=args.cluster_eps, colour=args.colour,
+                               seed=args.seed)
+    mask_pca = MaskPCA.load(args.mask_pca) if args.mask_pca else None
+    extractor = FluentExtractor(args.fluents, segmenter, mask_pca=mask_pca)
+    if args.every:
+        mode = "every"
+    elif args.indices is not None:
+        mode = "indices"
+    elif args.all_frames:
+        mode = "all"
+    else:
+        mode = "settled"
+    detector = KeyframeDetector(threshold=args.change_threshold, min_still=args.settle_frames)
+
+    debug_files = []
+    on_state = None
+    if args.debug_dir:
+        def on_state(video, frame, state):
+            debug_files.extend(str(p) for p in
+                               write_debug(state, args.debug_dir, f"v{video:03d}_f{frame:06d}"))
+
+    table, report, rows, masks = extract_table(
+        args.inputs, extractor, keyframes=mode, every=args.every, indices=args.indices,
+        detector=detector, intrinsics=args.intrinsics, first_video=args.first_video,
+        progress=not args.no_progress, on_state=on_state)
+    if args.fit_mask_pca:
+        model = MaskPCA(n_components=args.mask_pca_components, random_state=args.seed)
+        if len(masks) < model.n_components:
+            raise DataError(f"--fit-mask-pca with {model.n_components} components needs at "
+                            f"least as many key frames; got {len(masks)}")
+        model.fit(masks)
+        scores = model.transform(masks)
+        names = table.fluent_names + list(model.get_feature_names_out())
+        table = FluentTable(np.hstack([table.values, scores]), table.videos, table.frames,
+                            names)
+        model.save(args.fit_mask_pca)
+    table.write(args.output)
+
+    shown = [n for n in SHOWN if n in table.fluent_names]
+    cols = [table.fluent_index(n) for n in shown]
+    lines = [f"wrote {args.output}: {len(table)} key frame(s) of {len(report)} video(s) x "
+             f"{table.n_fluents} fluents"]
+    lines.append(format_table(["video", "frame", "source"] + shown,
+                              [[int(v), int(f), Path(r.source).name, *map(float, vals[cols])]
+                               for v, f, r, vals in zip(table.videos, table.frames, rows,
+                                                        table.values)], floatfmt="{:.4f}"))
+    for entry in report:
+        if entry["skipped"]:
+            lines.append(f"video {entry['video']}: {len(entry['skipped'])} of "
+                         f"{entry['frames']} frame(s) could not be measured (treated as "
+                         f"moving); first: {entry['skipped'][0]}")
+    if args.fit_mask_pca:
+        lines.append(f"wrote {args.fit_mask_pca}: mask PCA with {args.mask_pca_components} "
+                     "components")
+    if debug_files:
+        lines.append(f"wrote {len(debug_files)} debug PNGs to {args.debug_dir}")
+    data = {
+        "output": args.output,
+        "fluent_names": table.fluent_names,
+        "videos": report,
+        "rows": [{"video": int(v), "frame": int(f), "source": r.source,
+                  "fluents": dict(zip(table.fluent_names, map(float, vals)))}
+                 for v, f, r, vals in zip(table.videos, table.frames, rows, table.values)],
+        "mask_pca": args.fit_mask_pca or args.mask_pca,
+        "debug_files": debug_files,
+    }
+    emit(args, "\n".join(lines), data)
+    return 0

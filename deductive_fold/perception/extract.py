@@ -1,0 +1,305 @@
+"""The perception pipeline, and recordings -> FluentTable.
+
+``FluentExtractor.measure(observation)`` runs segment -> align -> mask -> fluents on one
+cloud or RGB-D frame. ``extract_table(inputs, ...)`` turns recordings into the
+FluentTable the utility and operator learners read:
+
+* each recording directory is one video (``qid``), its rows the key frames chosen by
+  ``keyframes`` ("settled": detected, "every": every N-th frame, "indices": given frame
+  numbers, "all"); a row's frame number is the frame's file-name index;
+* loose files (clouds or depth PNGs) given together form one more video, one row each,
+  in the order given (frame numbers from ``frame_N`` names when they increase,
+  otherwise positions 0, 1, 2, ...).
+"""
+
+import copy
+from dataclasses import dataclass, field
+from pathlib import Path
+import re
+import time
+
+import numpy as np
+
+from ..errors import DataError
+from ..fluents import PAPER_FLUENT_NAMES
+from ..recording import Intrinsics, frame_paths
+from ..table import FluentTable
+from .align import Alignment, align_to_plane
+from .dictionary import ALL_FLUENT_NAMES, ENTROPY_BIN, LAYER_THICKNESS, dictionary_fluents
+from .io import Observation, color_path_for, read_cloud, read_observation, read_rgbd_frame
+from .keyframes import KeyframeDetector, every_nth, given_indices
+from .mask import MASK_SIZE, ClothMask, cloth_mask
+from .paper_fluents import paper_fluents
+from .segment import ClothSegmenter, Segmentation
+
+FLUENT_SETS = {"paper": PAPER_FLUENT_NAMES, "all": ALL_FLUENT_NAMES}
+KEYFRAME_MODES = ("settled", "every", "indices", "all")
+_FRAME_NUMBER = re.compile(r"^frame_(\d+)")
+
+
+@dataclass
+class ClothState:
+    """Everything measured on one observation."""
+
+    source: str
+    fluents: dict
+    segmentation: Segmentation
+    alignment: Alignment
+    mask: ClothMask
+    timings: dict = field(default_factory=dict)   # milliseconds per step
+    observation: Observation = None
+
+    def vector(self, names):
+        return np.array([self.fluents[n] for n in names], float)
+
+
+class FluentExtractor:
+    """Fluents of the cloth in a cloud or RGB-D frame (scikit-learn style parameters).
+
+    ``fluent_set``: "paper" (the 12 columns of the real data) or "all" (those plus the
+    dictionary of ``dictionary.py``). ``segmenter``: a :class:`ClothSegmenter` (default
+    settings if None). ``stretch``: stretch the 100x100 mask to the cloth's box, as the
+    real data does (see ``mask.py``). ``mask_pca``: a fitted :class:`MaskPCA` whose
+    scores are appended as learned fluents.
+    """
+
+    def __init__(self, fluent_set="paper", segmenter=None, mask_size=MASK_SIZE, stretch=True,
+                 layer_thickness=LAYER_THICKNESS, entropy_bin=ENTROPY_BIN, mask_pca=None):
+        self.fluent_set = fluent_set
+        self.segmenter = segmenter
+        self.mask_size = mask_size
+        self.stretch = stretch
+        self.layer_thickness = layer_thickness
+        self.entropy_bin = entropy_bin
+        self.mask_pca = mask_pca
+
+    @property
+    def fluent_names(self):
+        if self.fluent_set not in FLUENT_SETS:
+            raise ValueError(f"fluent_set must be one of {sorted(FLUENT_SETS)}, not "
+                             f"{self.fluent_set!r}")
+        names = list(FLUENT_SETS[self.fluent_set])
+        if self.mask_pca is not None:
+            names += list(self.mask_pca.get_feature_names_out())
+        return names
+
+    def measure(self, obs: Observation) -> ClothState:
+        seg = self.segmenter if self.segmenter is not None else ClothSegmenter()
+        t0 = time.perf_counter()
+        s = seg.segment(obs)
+        t1 = time.perf_counter()
+        al = align_to_plane(s.points, s.plane, obs.source)
+        t2 = time.perf_counter()
+        cm = cloth_mask(al.x, al.y, self.mask_size, self.stretch, al.spacing)
+        t3 = time.perf_counter()
+        fl = paper_fluents(s.heights, al, cm)
+        if self.fluent_set == "all":
+            fl.update(dictionary_fluents(s.heights, al, cm, s.segmented,
+                                         self.layer_thickness, self.entropy_bin))
+        if self.mask_pca is not None:
+            scores = self.mask_pca.transform([cm.mask])[0]
+            fl.update(zip(self.mask_pca.get_feature_names_out(), map(float, scores)))
+        t4 = time.perf_counter()
+        bad = [k for k, v in fl.items() if not np.isfinite(v)]
+        if bad:
+            raise DataError(f"fluent(s) {', '.join(bad)} came out non-finite", obs.source)
+        timings = {"segment": t1 - t0, "align": t2 - t1, "mask": t3 - t2, "fluents": t4 - t3}
+        return ClothState(obs.source, fl, s, al, cm, {k: v * 1e3 for k, v in timings.items()},
+                          obs)
+
+    def measure_path(self, path, intrinsics=None) -> ClothState:
+        return self.measure(read_observation(path, intrinsics))
+
+
+# --- inputs -------------------------------------------------------------------------------
+
+@dataclass
+class FrameRef:
+    """One frame of a video: its number and how to read it."""
+
+    frame: int
+    path: Path                      # the cloud, or the depth PNG
+    color: Path = None
+    intrinsics: object = None       # Intrinsics or a path to them (RGB-D only)
+
+    def read(self):
+        if self.path.suffix.lower() in (".pcd", ".ply"):
+            return read_cloud(self.path)
+        return read_rgbd_frame(self.path, self.color, self.intrinsics)
+
+
+@dataclass
+class VideoInput:
+    video: int
+    source: str                     # the directory, or "files"
+    frames: list                    # FrameRef in time order
+    is_recording: bool
+
+
+def recording_frames(directory, intrinsics=None):
+    """FrameRefs of a recording directory (see ``deductive_fold.recording``)."""
+    directory = Path(directory)
+    frames = frame_paths(directory)
+    refs = []
+    intr = intrinsics
+    for idx, kinds in frames.items():
+        if "depth" in kinds and "cloud" in kinds:
+            raise DataError(f"frame {idx} has both a point cloud and a depth image",
+                            kinds["depth"])
+        if "cloud" in kinds:
+            refs.append(FrameRef(idx, kinds["cloud"]))
+            continue
+        if "depth" not in kinds:
+            raise DataError(f"frame {idx} has a colour image but no depth image",
+                            kinds["color"])
+        if intr is None:
+            ipath = directory / "intrinsics.json"
+            if not ipath.exists():
+                raise DataError("recording of RGB-D frames has no intrinsics.json", directory)
+            intr = Intrinsics.load(ipath)
+        refs.append(FrameRef(idx, kinds["depth"], kinds.get("color"), intr))
+    return refs
+
+
+def _file_ref(path, frame, intrinsics):
+    p = Path(path)
+    if p.suffix.lower() == ".png":
+        return FrameRef(frame, p, color_path_for(p), intrinsics)
+    return FrameRef(frame, p)
+
+
+def plan_inputs(paths, intrinsics=None, first_video=1):
+    """Group CLI inputs into videos: each directory one video, loose files one more."""
+    if not paths:
+        raise DataError("no input given (clouds, depth PNGs or recording directories)")
+    if isinstance(intrinsics, (str, Path)):
+        intrinsics = Intrinsics.load(intrinsics)
+    videos, loose, loose_at = [], [], None
+    for p in map(Path, paths):
+        if p.is_dir():
+            videos.append(VideoInput(0, str(p), recording_frames(p, intrinsics), True))
+        else:
+            if not p.exists():
+                raise DataError("file not found", p)
+            if loose_at is None:
+                loose_at = len(videos)
+                videos.append(None)
+            loose.append(p)
+    if loose:
+        numbers = [_FRAME_NUMBER.match(p.name) for p in loose]
+        if all(numbers) and all(int(b.group(1)) > int(a.group(1))
+                                for a, b in zip(numbers, numbers[1:])):
+            frames = [int(m.group(1)) for m in numbers]
+        else:
+            frames = list(range(len(loose)))
+        refs = [_file_ref(p, f, intrinsics) for p, f in zip(loose, frames)]
+        videos[loose_at] = VideoInput(0, "files", refs, False)
+    for i, v in enumerate(videos):
+        v.video = first_video + i
+    return videos
+
+
+# --- recordings -> table --------------------------------------------------------------------
+
+@dataclass
+class Row:
+    video: int
+    frame: int
+    source: str
+    state: ClothState = None
+    values: np.ndarray = None
+
+
+def _measure_all(extractor, refs, desc, progress, tolerate):
+    """Fluent vectors of all ``refs`` (NaN rows where a tolerated frame failed)."""
+    from tqdm.auto import tqdm
+
+    names = extractor.fluent_names
+    values = np.full((len(refs), len(names)), np.nan)
+    masks = [None] * len(refs)
+    errors = []
+    quiet = None if progress else True      # None: tqdm shows bars on a terminal only
+    for i, ref in enumerate(tqdm(refs, desc=desc, unit="frame", disable=quiet, leave=False)):
+        try:
+            st = extractor.measure(ref.read())
+        except DataError as exc:
+            if not tolerate:
+                raise
+            errors.append(exc)
+            continue
+        values[i] = st.vector(names)
+        masks[i] = np.packbits(st.mask.binary)
+    return values, masks, errors
+
+
+def extract_table(inputs, extractor=None, keyframes="settled", every=None, indices=None,
+                  detector=None, intrinsics=None, first_video=1, progress=True,
+                  on_state=None):
+    """Measure inputs (paths) and build a FluentTable.
+
+    Returns ``(table, report, rows, masks)``: ``report`` has one dict per video (source,
+    frames read, key frames, settled runs, frames skipped), ``rows`` one :class:`Row` per
+    table row (with its source file), ``masks`` the aligned 100x100 mask of each row (for
+    fitting learned fluents). ``on_state(video, frame, state)`` is called with each key
+    frame's ClothState (the CLI writes debug pictures with it).
+    """
+    extractor = extractor or FluentExtractor()
+    if keyframes not in KEYFRAME_MODES:
+        raise ValueError(f"keyframes must be one of {KEYFRAME_MODES}, not {keyframes!r}")
+    detector = detector or KeyframeDetector()
+    names = extractor.fluent_names
+    videos = plan_inputs(inputs, intrinsics, first_video)
+    rows, row_masks, report = [], [], []
+    size = extractor.mask_size
+    for vid in videos:
+        refs = vid.frames
+        mode = keyframes if vid.is_recording else "all"
+        entry = {"video": vid.video, "source": vid.source, "frames": len(refs), "mode": mode,
+                 "skipped": []}
+        if mode == "settled":
+            values, packed, errors = _measure_all(extractor, refs, f"video {vid.video}",
+                                                  progress, tolerate=True)
+            entry["skipped"] = [str(e) for e in errors]
+            if len(errors) == len(refs):
+                raise errors[0]
+            # detect on the paper's 12: the same, well-understood signal whatever the set
+            cols = [names.index(n) for n in PAPER_FLUENT_NAMES]
+            det = copy.deepcopy(detector)
+            det.fit(values[:, cols], source=vid.source)
+            chosen = det.keyframes_
+            entry["runs"] = [[refs[a].frame, refs[b - 1].frame] for a, b in det.runs_]
+            for pos in chosen:
+                rows.append(Row(vid.video, refs[pos].frame, str(refs[pos].path),
+                                values=values[pos]))
+                row_masks.append(np.unpackbits(packed[pos])[: size * size]
+                                 .reshape(size, size) * np.uint8(255))
+            if on_state is not None:
+                for pos in chosen:
+                    on_state(vid.video, refs[pos].frame, extractor.measure(refs[pos].read()))
+        else:
+            if mode == "every":
+                chosen = every_nth(len(refs), every if every is not None else 1)
+            elif mode == "indices":
+                chosen = given_indices([r.frame for r in refs], indices or [], vid.source)
+            else:
+                chosen = np.arange(len(refs))
+            from tqdm.auto import tqdm
+
+            quiet = None if progress and len(chosen) > 1 else True
+            for pos in tqdm(chosen, desc=f"video {vid.video}", unit="frame", disable=quiet,
+                            leave=False):
+                st = extractor.measure(refs[pos].read())
+                rows.append(Row(vid.video, refs[pos].frame, str(refs[pos].path), st,
+                                st.vector(names)))
+                row_masks.append(st.mask.mask)
+                if on_state is not None:
+                    on_state(vid.video, refs[pos].frame, st)
+        entry["keyframes"] = [int(refs[p].frame) for p in chosen]
+        report.append(entry)
+    table = FluentTable(np.array([r.values for r in rows]), [r.video for r in rows],
+                        [r.frame for r in rows], names)
+    return table, report, rows, row_masks
+
+
+__all__ = ["FluentExtractor", "ClothState", "extract_table", "plan_inputs",
+           "recording_frames", "FLUENT_SETS", "KEYFRAME_MODES"]

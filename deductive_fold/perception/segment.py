@@ -1,0 +1,462 @@
+"""Segmentation (paper section 5, steps 1-2): the table plane, then the cloth on it.
+
+Scene input (table and cloth)
+    1. The table is the dominant plane, found by RANSAC with open3d's ``segment_plane``
+       on a fixed-size subsample of the points (the cost of RANSAC grows with the points
+       scored, not with the answer), then refined by least squares on every point within
+       the threshold.
+    2. Cloth candidates are the points more than ``height_threshold`` above the table (and
+       less than ``max_height``, which drops arms and the rest of the room). With
+       ``colour=True`` a point also counts when its colour differs from the table's
+       (CIE Lab distance from the median table colour > ``colour_threshold``) and it is not
+       below the table: a single layer of cloth lies within the sensor noise of the table.
+    3. The cloth is the largest cluster of candidates.
+       * Unorganised clouds: DBSCAN (open3d ``cluster_dbscan``) with radius ``cluster_eps``.
+         It runs on the centres of occupied voxels of edge ``cluster_eps / 2`` and each
+         point takes its voxel's label: the same clusters up to half a voxel, at a
+         fraction of the cost (9034 points: 40 ms -> 4 ms).
+         ``cluster="grid"`` uses connected components of occupied voxels instead.
+       * RGB-D frames (organised): connected components of the candidate pixels on the
+         image grid (OpenCV, 8-connected), after cutting the grid where neighbouring
+         depths jump by more than ``cluster_eps``. This is DBSCAN's neighbourhood on the
+         pixel grid, and it is what makes a full 512x424 frame cost milliseconds.
+
+Already segmented input (cloth only, e.g. the bundled ``kinect_cloth.pcd``)
+    There is no table to find; its plane is rebuilt from the cloth's *lowest* points: the
+    cloud is gridded on its dominant plane in cells of ``support_cell``, the low
+    ``support_quantile`` height of each cell is taken (the cloth surface touching the
+    table), and a plane is fitted to those by RANSAC and least squares. Heights are
+    measured from it, so thickness is the height of the highest fold above the single
+    layer lying on the table. All points (bar stray clusters) are cloth.
+
+``segmented="auto"`` decides per input: the input is taken as a *scene* when the
+dominant plane extends beyond ``max_cloth_extent`` (no garment is that big) or when its
+inliers surround the raised cluster on all four sides (table visible around the cloth);
+otherwise as *already segmented*. It errs towards "segmented" for a small board with
+something on it; say ``segmented=False`` (CLI ``--scene``) or ``True`` (``--segmented``)
+when you know.
+"""
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..errors import DataError
+from .io import Observation, backproject, pixel_rays
+
+SEGMENTED_MODES = ("auto", True, False)
+
+
+@dataclass(frozen=True)
+class Plane:
+    """``height(p) = normal . p + offset``, positive on the camera's side."""
+
+    normal: np.ndarray
+    offset: float
+
+    def height(self, points):
+        return np.asarray(points) @ self.normal + self.offset
+
+    def basis(self):
+        """Two orthonormal in-plane directions (e1, e2) with e1 x e2 = normal."""
+        n = self.normal
+        helper = np.array([1.0, 0.0, 0.0]) if abs(n[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
+        e1 = np.cross(helper, n)
+        e1 /= np.linalg.norm(e1)
+        return e1, np.cross(n, e1)
+
+    def to_list(self):
+        return [float(x) for x in self.normal] + [float(self.offset)]
+
+
+@dataclass
+class Segmentation:
+    """The cloth found in one observation."""
+
+    points: np.ndarray               # (N, 3) cloth points, camera frame
+    heights: np.ndarray              # (N,) height above the table plane, metres
+    plane: Plane
+    segmented: bool                  # True: input was cloth only, plane from lowest points
+    source: str = None
+    pixels: np.ndarray = None        # frames: flat pixel index of each cloth point
+    candidates: int = 0              # points above the plane before clustering
+    plane_inliers: float = 0.0       # share of (sampled) points on the plane
+    info: dict = field(default_factory=dict)
+
+
+# Column-wise helpers: numpy reductions over axis 0 of (N, 3) arrays are ~10x slower than
+# per-column reductions or BLAS products, and these run on every frame.
+def _colmin(a):
+    return np.array([a[:, k].min() for k in range(a.shape[1])])
+
+
+def _colmax(a):
+    return np.array([a[:, k].max() for k in range(a.shape[1])])
+
+
+def _colmean(a):
+    return np.ones(len(a)) @ a / len(a)
+
+
+def _o3d():
+    from .io import _quiet_open3d
+    return _quiet_open3d()
+
+
+def _orient(normal, offset):
+    """Point the normal at the camera (the origin of the camera frame)."""
+    normal = np.asarray(normal, float)
+    norm = np.linalg.norm(normal)
+    normal, offset = normal / norm, float(offset) / norm
+    if offset < 0:
+        normal, offset = -normal, -offset
+    return Plane(normal, offset)
+
+
+def _lsq_plane(points, like):
+    """Least-squares plane through ``points``, oriented like the plane ``like``."""
+    c = _colmean(points)
+    d = points - c
+    _, vec = np.linalg.eigh(d.T @ d)
+    n = vec[:, 0]
+    if n @ like.normal < 0:
+        n = -n
+    return Plane(n, float(-n @ c))
+
+
+def ransac_plane(points, threshold, iterations=100, max_points=500, seed=0, source=None,
+                 min_inlier_fraction=0.1):
+    """Dominant plane of ``points`` by open3d RANSAC on a subsample, refined by least squares.
+
+    Returns (plane, inlier mask over ``points``). Raises DataError when no plane holds at
+    least ``min_inlier_fraction`` of the points.
+    """
+    o3d = _o3d()
+    points = np.asarray(points, float)
+    if len(points) < 3:
+        raise DataError(f"no plane found: only {len(points)} point(s)", source)
+    if len(points) > max_points:
+        idx = np.random.default_rng(seed).choice(len(points), max_points, replace=False)
+        sample = points[np.sort(idx)]
+    else:
+        sample = points
+    pc = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(sample))
+    o3d.utility.random.seed(int(seed))
+    try:
+        model, inliers = pc.segment_plane(float(threshold), 3, int(iterations))
+    except RuntimeError as exc:
+        raise DataError(f"no plane found ({' '.join(str(exc).split())[:120]})", source) from None
+    model = np.asarray(model, float)
+    if not np.all(np.isfinite(model)) or np.linalg.norm(model[:3]) == 0:
+        raise DataError("no plane found (RANSAC returned a degenerate model)", source)
+    plane = _orient(model[:3], model[3])
+    on = np.abs(plane.height(points)) < threshold
+    for _ in range(2):          # refine on all points near the plane, then re-select
+        if on.sum() < 3:
+            break
+        plane = _lsq_plane(points[on], plane)
+        on = np.abs(plane.height(points)) < threshold
+    share = on.mean()
+    if share < min_inlier_fraction or on.sum() < 3:
+        raise DataError(f"no plane found: the best plane holds {share:.1%} of the points "
+                        f"within {threshold * 1000:.0f} mm (need {min_inlier_fraction:.0%})",
+                        source)
+    return plane, on
+
+
+def support_plane(points, first, threshold, cell=0.03, quantile=0.1, seed=0, source=None):
+    """The plane the cloth lies on, from its lowest points (input without a table).
+
+    ``first`` orients the grid and the normal (e.g. the cloth's dominant plane).
+    """
+    e1, e2 = first.basis()
+    u, v = points @ e1, points @ e2
+    h = first.height(points)
+    cu = ((u - u.min()) / cell).astype(np.int64)
+    cv = ((v - v.min()) / cell).astype(np.int64)
+    key = cu * (int(cv.max()) + 1) + cv
+    # one float sort orders by cell, then by height within the cell
+    h_lo, h_span = h.min(), max(float(h.max() - h.min()), 1e-12) * 1.001
+    order = np.argsort(key + (h - h_lo) / h_span, kind="stable")
+    key_sorted = key[order]
+    starts = np.flatnonzero(np.r_[True, key_sorted[1:] != key_sorted[:-1]])
+    counts = np.diff(np.r_[starts, len(order)])
+    keep = counts >= 3
+    pick = order[starts[keep] + np.floor(quantile * (counts[keep] - 1)).astype(int)]
+    if len(pick) < 3:
+        raise DataError(f"no plane found under the cloth: only {len(pick)} grid cell(s) of "
+                        f"{cell * 100:.0f} cm hold 3 points", source)
+    plane, on = ransac_plane(points[pick], threshold, seed=seed, source=source,
+                             min_inlier_fraction=0.3)
+    if plane.normal @ first.normal < 0:
+        plane = Plane(-plane.normal, -plane.offset)
+    return plane, len(pick), float(on.mean())
+
+
+# --- clustering ---------------------------------------------------------------------------
+
+def _voxel_keys(points, voxel):
+    g = ((points - _colmin(points)) * (1.0 / voxel)).astype(np.int64)
+    dims = _colmax(g) + 1
+    return g, dims, (g[:, 0] * dims[1] + g[:, 1]) * dims[2] + g[:, 2]
+
+
+def largest_cluster(points, eps, min_points=3, method="dbscan", source=None):
+    """Boolean mask of the largest cluster of ``points`` (see module doc for the methods)."""
+    if len(points) == 0:
+        return np.zeros(0, bool)
+    voxel = eps / 2.0
+    g, dims, key = _voxel_keys(points, voxel)
+    uniq, inv, counts = np.unique(key, return_inverse=True, return_counts=True)
+    inv = inv.reshape(-1)
+    if method == "dbscan":
+        o3d = _o3d()
+        centres = np.column_stack([np.bincount(inv, points[:, k]) for k in range(3)]) \
+            / counts[:, None]
+        pc = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(centres))
+        labels = np.asarray(pc.cluster_dbscan(float(eps), int(min_points), print_progress=False))
+    elif method == "grid":
+        from scipy import ndimage
+
+        grid = np.zeros(tuple(dims), bool)
+        gi = g[np.unique(inv, return_index=True)[1]]
+        grid[gi[:, 0], gi[:, 1], gi[:, 2]] = True
+        lab, _ = ndimage.label(grid, structure=np.ones((3, 3, 3), bool))
+        labels = lab[gi[:, 0], gi[:, 1], gi[:, 2]] - 1
+    else:
+        raise ValueError(f"unknown cluster method {method!r} (dbscan or grid)")
+    point_labels = labels[inv]
+    good = point_labels >= 0
+    if not good.any():
+        raise DataError(f"no cloth cluster: no {min_points} neighbouring voxels within "
+                        f"{eps * 100:.1f} cm", source)
+    best = np.argmax(np.bincount(point_labels[good]))
+    return point_labels == best
+
+
+def largest_component_on_grid(candidate, depth, eps):
+    """Largest 8-connected component of candidate pixels, not crossing depth jumps > eps."""
+    import cv2
+
+    cand = candidate.copy()
+    d = np.nan_to_num(depth, nan=0.0)
+    jump_x = np.abs(np.diff(d, axis=1)) > eps
+    jump_y = np.abs(np.diff(d, axis=0)) > eps
+    edge = np.zeros_like(cand)
+    edge[:, 1:] |= jump_x
+    edge[:, :-1] |= jump_x
+    edge[1:, :] |= jump_y
+    edge[:-1, :] |= jump_y
+    core = (cand & ~edge).astype(np.uint8)
+    n, labels, stats, _ = cv2.connectedComponentsWithStats(core, connectivity=8)
+    if n <= 1:
+        return np.zeros_like(cand)
+    best = 1 + int(np.argmax(stats[1:, cv2.CC_STAT_AREA]))
+    comp = (labels == best).astype(np.uint8)
+    # give back the rim pixels the depth-jump cut removed, where they are candidates
+    comp = cv2.dilate(comp, np.ones((3, 3), np.uint8)).astype(bool) & cand
+    return comp
+
+
+# --- colour -------------------------------------------------------------------------------
+
+def lab_from_rgb01(rgb):
+    """(N, 3) RGB in [0, 1] -> CIE Lab (L in 0..100)."""
+    import cv2
+
+    c = np.ascontiguousarray(np.asarray(rgb, np.float32).reshape(-1, 1, 3))
+    return cv2.cvtColor(c, cv2.COLOR_RGB2Lab).reshape(-1, 3)
+
+
+def lab_from_bgr8(image):
+    import cv2
+
+    return cv2.cvtColor(image.astype(np.float32) * np.float32(1 / 255.0), cv2.COLOR_BGR2Lab)
+
+
+def colour_differs(lab, table_lab, threshold):
+    return np.linalg.norm(lab - table_lab, axis=-1) > threshold
+
+
+# --- the segmenter ------------------------------------------------------------------------
+
+class ClothSegmenter:
+    """Table plane + cloth of one observation (scikit-learn style hyper-parameters).
+
+    Parameters (metres unless said): ``segmented`` ("auto", True, False; see module doc),
+    ``plane_threshold`` (RANSAC inlier distance), ``height_threshold`` (cloth is above the
+    table by more than this), ``max_height``, ``cluster`` ("auto", "dbscan", "grid"),
+    ``cluster_eps``, ``min_cluster_points``, ``min_cloth_points``, ``colour`` (use colour
+    too), ``colour_threshold`` (CIE Lab distance), ``max_cloth_extent``, ``support_cell``,
+    ``support_quantile``, ``ransac_iterations``, ``ransac_points``, ``seed``.
+    """
+
+    def __init__(self, segmented="auto", plane_threshold=0.005, height_threshold=0.005,
+                 max_height=0.3, cluster="auto", cluster_eps=0.02, min_cluster_points=3,
+                 min_cloth_points=30, colour=False, colour_threshold=25.0,
+                 max_cloth_extent=1.0, support_cell=0.03, support_quantile=0.1,
+                 ransac_iterations=100, ransac_points=500, seed=0):
+        self.segmented = segmented
+        self.plane_threshold = plane_threshold
+        self.height_threshold = height_threshold
+        self.max_height = max_height
+        self.cluster = cluster
+        self.cluster_eps = cluster_eps
+        self.min_cluster_points = min_cluster_points
+        self.min_cloth_points = min_cloth_points
+        self.colour = colour
+        self.colour_threshold = colour_threshold
+        self.max_cloth_extent = max_cloth_extent
+        self.support_cell = support_cell
+        self.support_quantile = support_quantile
+        self.ransac_iterations = ransac_iterations
+        self.ransac_points = ransac_points
+        self.seed = seed
+
+    # public ---------------------------------------------------------------------------
+    def segment(self, obs: Observation) -> Segmentation:
+        if self.segmented not in SEGMENTED_MODES:
+            raise ValueError(f"segmented must be 'auto', True or False, not {self.segmented!r}")
+        if obs.organised:
+            return self._segment_frame(obs)
+        return self._segment_cloud(obs)
+
+    # helpers --------------------------------------------------------------------------
+    def _plane(self, points, source, min_fraction=0.1):
+        return ransac_plane(points, self.plane_threshold, self.ransac_iterations,
+                            self.ransac_points, self.seed, source, min_fraction)
+
+    def _is_scene(self, plane, inlier_points, cluster_points):
+        """The auto rule: a big plane, or plane inliers on all four sides of the cluster."""
+        e1, e2 = plane.basis()
+        uv_in = inlier_points @ np.column_stack([e1, e2])
+        c = _colmean(uv_in)
+        d = uv_in - c
+        _, v = np.linalg.eigh(d.T @ d)
+        along = d @ v[:, 1]
+        if along.max() - along.min() > self.max_cloth_extent:
+            return True, "the plane is larger than any garment"
+        if cluster_points is None or len(cluster_points) < self.min_cloth_points:
+            return False, "nothing stands out above the plane"
+        uv_c = cluster_points @ np.column_stack([e1, e2])
+        cc = _colmean(uv_c)
+        dc = uv_c - cc
+        _, vc = np.linalg.eigh(dc.T @ dc)
+        a_c, a_in = dc @ vc, (uv_in - cc) @ vc
+        margin = 2 * self.cluster_eps
+        need = max(5, int(0.005 * len(uv_in)))
+        lo, hi = _colmin(a_c) - margin, _colmax(a_c) + margin
+        sides = [(a_in[:, k] < lo[k]).sum() >= need for k in range(2)] + \
+                [(a_in[:, k] > hi[k]).sum() >= need for k in range(2)]
+        if all(sides):
+            return True, "the plane surrounds the cloth"
+        return False, "the plane does not surround the raised points"
+
+    def _no_cloth(self, source, n):
+        return DataError(f"no cloth above the table plane: {n} point(s) more than "
+                         f"{self.height_threshold * 1000:.0f} mm above it (need "
+                         f"{self.min_cloth_points})", source)
+
+    # unorganised clouds ----------------------------------------------------------------
+    def _segment_cloud(self, obs):
+        src = obs.source
+        pts = obs.points
+        method = "dbscan" if self.cluster == "auto" else self.cluster
+        plane, on = self._plane(pts, src)
+        h = plane.height(pts)
+        cand = (h > self.height_threshold) & (h < self.max_height)
+        if self.colour and obs.colors is not None:
+            lab = lab_from_rgb01(obs.colors)
+            table_lab = np.median(lab[on], axis=0)
+            cand |= colour_differs(lab, table_lab, self.colour_threshold) \
+                & (h > -self.plane_threshold) & (h < self.max_height)
+        n_cand = int(cand.sum())
+        scene = self.segmented is False
+        cluster = None
+        reason = "--scene" if scene else "--segmented"
+        if self.segmented == "auto" or scene:
+            if n_cand >= self.min_cloth_points:
+                sub = largest_cluster(pts[cand], self.cluster_eps, self.min_cluster_points,
+                                      method, src)
+                cluster = np.flatnonzero(cand)[sub]
+            if self.segmented == "auto":
+                scene, reason = self._is_scene(plane, pts[on], None if cluster is None
+                                               else pts[cluster])
+        if scene:
+            if cluster is None or len(cluster) < self.min_cloth_points:
+                raise self._no_cloth(src, n_cand if cluster is None else len(cluster))
+            return Segmentation(pts[cluster], h[cluster], plane, False, src,
+                                candidates=n_cand, plane_inliers=float(on.mean()),
+                                info={"mode": "scene", "reason": reason, "cluster": method})
+        support, n_cells, share = support_plane(pts, plane, self.plane_threshold,
+                                                self.support_cell, self.support_quantile,
+                                                self.seed, src)
+        keep = largest_cluster(pts, self.cluster_eps, self.min_cluster_points, method, src)
+        if keep.sum() < self.min_cloth_points:
+            raise DataError(f"the largest cluster holds only {int(keep.sum())} point(s)", src)
+        cloth = pts[keep]
+        return Segmentation(cloth, support.height(cloth), support, True, src,
+                            candidates=len(pts), plane_inliers=share,
+                            info={"mode": "segmented", "reason": reason, "cluster": method,
+                                  "support_cells": n_cells})
+
+    # organised RGB-D frames -------------------------------------------------------------
+    def _segment_frame(self, obs):
+        src = obs.source
+        depth, intr = obs.depth, obs.intrinsics
+        valid = np.isfinite(depth)
+        flat_valid = np.flatnonzero(valid.reshape(-1))
+        step = max(1, len(flat_valid) // self.ransac_points)
+        sample_idx = flat_valid[::step]
+        sample = backproject(depth, intr, sample_idx)
+        plane, on = self._plane(sample, src)
+        rx, ry = pixel_rays(intr)
+        n = plane.normal.astype(np.float32)
+        hgt = depth * (n[0] * rx + n[1] * ry + n[2]) + np.float32(plane.offset)
+        with np.errstate(invalid="ignore"):
+            cand = (hgt > self.height_threshold) & (hgt < self.max_height)
+            if self.colour and obs.color_image is not None:
+                lab = lab_from_bgr8(obs.color_image)
+                table_lab = np.median(lab.reshape(-1, 3)[sample_idx[on]], axis=0)
+                cand |= colour_differs(lab, table_lab, self.colour_threshold) \
+                    & (hgt > -self.plane_threshold) & (hgt < self.max_height)
+        n_cand = int(cand.sum())
+        method = "grid" if self.cluster == "auto" else self.cluster
+        scene = self.segmented is False
+        reason = "--scene" if scene else "--segmented"
+        comp = None
+        if self.segmented == "auto" or scene:
+            if n_cand >= self.min_cloth_points:
+                comp = self._frame_cluster(cand, depth, intr, method, src)
+            if self.segmented == "auto":
+                cpts = None if comp is None else backproject(depth, intr, comp)
+                scene, reason = self._is_scene(plane, sample[on], cpts)
+        if scene:
+            if comp is None or len(comp) < self.min_cloth_points:
+                raise self._no_cloth(src, n_cand if comp is None else len(comp))
+            pts = backproject(depth, intr, comp)
+            return Segmentation(pts, hgt.reshape(-1)[comp].astype(float), plane, False, src,
+                                pixels=comp, candidates=n_cand,
+                                plane_inliers=float(on.mean()),
+                                info={"mode": "scene", "reason": reason, "cluster": method})
+        support, n_cells, share = support_plane(sample, plane, self.plane_threshold,
+                                                self.support_cell, self.support_quantile,
+                                                self.seed, src)
+        comp = self._frame_cluster(valid, depth, intr, method, src)
+        if len(comp) < self.min_cloth_points:
+            raise DataError(f"the largest cluster holds only {len(comp)} pixel(s)", src)
+        pts = backproject(depth, intr, comp)
+        return Segmentation(pts, support.height(pts), support, True, src, pixels=comp,
+                            candidates=int(valid.sum()), plane_inliers=share,
+                            info={"mode": "segmented", "reason": reason, "cluster": method,
+                                  "support_cells": n_cells})
+
+    def _frame_cluster(self, cand, depth, intr, method, src):
+        """Flat pixel indices of the largest cluster of candidate pixels."""
+        if method == "grid":
+            comp = largest_component_on_grid(cand, depth, self.cluster_eps)
+            return np.flatnonzero(comp.reshape(-1))
+        idx = np.flatnonzero(cand.reshape(-1))
+        keep = largest_cluster(backproject(depth, intr, idx), self.cluster_eps,
+                               self.min_cluster_points, method, src)
+        return idx[keep]
