@@ -30,6 +30,20 @@ def _positive_int(text):
     return n
 
 
+def _keyframe_mode(args):
+    implied = "every" if args.every else "indices" if args.indices is not None else None
+    if args.every and args.indices is not None:
+        raise DataError("give --every or --indices, not both")
+    mode = args.keyframes or implied or "settled"
+    if implied and mode != implied:
+        raise DataError(f"--{implied} does not go with --keyframes {mode}")
+    if mode == "every" and not args.every:
+        raise DataError("--keyframes every needs --every N")
+    if mode == "indices" and args.indices is None:
+        raise DataError("--keyframes indices needs --indices LIST")
+    return mode
+
+
 def register(sub):
     p = sub.add_parser(
         "extract", help="fluents of point clouds, RGB-D frames and recordings (perception)",
@@ -69,12 +83,15 @@ def register(sub):
                    help="auto: DBSCAN for clouds, pixel-grid components for frames")
     p.add_argument("--cluster-eps", type=float, default=0.02, metavar="M",
                    help="cluster neighbourhood radius (default 0.02 m)")
-    kf = p.add_mutually_exclusive_group()
-    kf.add_argument("--every", type=_positive_int, metavar="N",
-                    help="recordings: every N-th frame (instead of detected key frames)")
-    kf.add_argument("--indices", type=_indices, metavar="LIST",
-                    help="recordings: these frame numbers, e.g. 0,40,95")
-    kf.add_argument("--all-frames", action="store_true", help="recordings: every frame")
+    p.add_argument("--keyframes", choices=["settled", "all", "every", "indices"],
+                   default=None,
+                   help="which frames of a recording become rows: settled (detected key "
+                        "frames, the default), all, every (--every N), indices (--indices)")
+    p.add_argument("--every", type=_positive_int, metavar="N",
+                   help="every N-th frame of each recording (implies --keyframes every)")
+    p.add_argument("--indices", type=_indices, metavar="LIST",
+                   help="these frame numbers of each recording, e.g. 0,40,95 (implies "
+                        "--keyframes indices)")
     p.add_argument("--settle-frames", type=_positive_int, default=5, metavar="K",
                    help="key frames: a state is settled after K still frames (default 5)")
     p.add_argument("--change-threshold", type=float, default=3.0, metavar="T",
@@ -110,14 +127,7 @@ def cmd_extract(args):
                                seed=args.seed)
     mask_pca = MaskPCA.load(args.mask_pca) if args.mask_pca else None
     extractor = FluentExtractor(args.fluents, segmenter, mask_pca=mask_pca)
-    if args.every:
-        mode = "every"
-    elif args.indices is not None:
-        mode = "indices"
-    elif args.all_frames:
-        mode = "all"
-    else:
-        mode = "settled"
+    mode = _keyframe_mode(args)
     detector = KeyframeDetector(threshold=args.change_threshold, min_still=args.settle_frames)
 
     debug_files = []

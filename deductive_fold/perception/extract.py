@@ -26,7 +26,8 @@ from ..recording import Intrinsics, frame_paths
 from ..table import FluentTable
 from .align import Alignment, align_to_plane
 from .dictionary import ALL_FLUENT_NAMES, ENTROPY_BIN, LAYER_THICKNESS, dictionary_fluents
-from .io import Observation, color_path_for, read_cloud, read_observation, read_rgbd_frame
+from .io import (CLOUD_SUFFIXES, Observation, color_path_for, read_cloud, read_observation,
+                 read_rgbd_frame)
 from .keyframes import KeyframeDetector, every_nth, given_indices
 from .mask import MASK_SIZE, ClothMask, cloth_mask
 from .paper_fluents import paper_fluents
@@ -123,7 +124,7 @@ class FrameRef:
     intrinsics: object = None       # Intrinsics or a path to them (RGB-D only)
 
     def read(self):
-        if self.path.suffix.lower() in (".pcd", ".ply"):
+        if self.path.suffix.lower() in CLOUD_SUFFIXES:
             return read_cloud(self.path)
         return read_rgbd_frame(self.path, self.color, self.intrinsics)
 
@@ -164,8 +165,14 @@ def recording_frames(directory, intrinsics=None):
 def _file_ref(path, frame, intrinsics):
     p = Path(path)
     if p.suffix.lower() == ".png":
+        if p.name.endswith("_color.png"):
+            raise DataError("give the depth image of a frame (..._depth.png), not its "
+                            "colour image", p)
         return FrameRef(frame, p, color_path_for(p), intrinsics)
-    return FrameRef(frame, p)
+    if p.suffix.lower() in CLOUD_SUFFIXES:
+        return FrameRef(frame, p)
+    raise DataError("unknown input type (expected a .pcd/.ply cloud, a depth .png or a "
+                    "recording directory)", p)
 
 
 def plan_inputs(paths, intrinsics=None, first_video=1):

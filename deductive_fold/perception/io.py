@@ -210,7 +210,7 @@ def read_observation(path, intrinsics=None) -> Observation:
         return read_cloud(p)
     if suffix == ".png":
         if p.name.endswith("_color.png"):
-            raise DataError("give the depth image of a frame (…_depth.png), not its colour "
+            raise DataError("give the depth image of a frame (..._depth.png), not its colour "
                             "image", p)
         return read_rgbd_frame(p, color_path_for(p), intrinsics)
     _check_readable(p)

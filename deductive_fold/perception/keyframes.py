@@ -74,8 +74,9 @@ class KeyframeDetector:
         runs = list(zip(starts[long_enough].tolist(), stops[long_enough].tolist()))
         if not runs:
             raise DataError(f"no settled state: no run of {self.min_still} still frames among "
-                            f"{len(X)} (use every-N or given indices, or fewer settle "
-                            "frames)", source)
+                            f"{len(X)} (take every frame, every N-th or given indices "
+                            "instead, or fewer settle frames: --keyframes, --settle-frames)",
+                            source)
         kept = [runs[0]]
         last_state = np.median(X[runs[0][0]:runs[0][1]], axis=0)
         for a, b in runs[1:]:

@@ -164,10 +164,18 @@ def ransac_plane(points, threshold, iterations=100, max_points=500, seed=0, sour
     return plane, on
 
 
-def support_plane(points, first, threshold, cell=0.03, quantile=0.1, seed=0, source=None):
+def support_plane(points, first, threshold, cell=0.03, quantile=0.1, seed=0, source=None,
+                  hypotheses=256, min_inlier_fraction=0.3):
     """The plane the cloth lies on, from its lowest points (input without a table).
 
-    ``first`` orients the grid and the normal (e.g. the cloth's dominant plane).
+    ``first`` orients the grid and the normal (e.g. the cloth's dominant plane). The low
+    ``quantile`` height of each ``cell`` is the cloth surface nearest the table there. A
+    RANSAC over those (numpy, all hypotheses at once) scores a plane by the cells within
+    ``threshold`` of it minus twice the cells more than ``threshold / 2`` *below* it: the
+    cloth rests on the table, so a plane tilted through a fold, with cloth under it, loses
+    to the one the flat parts lie on. Least squares on the inliers refines it.
+
+    Returns (plane, number of cells, share of cells on the plane).
     """
     e1, e2 = first.basis()
     u, v = points @ e1, points @ e2
@@ -186,11 +194,34 @@ def support_plane(points, first, threshold, cell=0.03, quantile=0.1, seed=0, sou
     if len(pick) < 3:
         raise DataError(f"no plane found under the cloth: only {len(pick)} grid cell(s) of "
                         f"{cell * 100:.0f} cm hold 3 points", source)
-    plane, on = ransac_plane(points[pick], threshold, seed=seed, source=source,
-                             min_inlier_fraction=0.3)
-    if plane.normal @ first.normal < 0:
-        plane = Plane(-plane.normal, -plane.offset)
-    return plane, len(pick), float(on.mean())
+    low = points[pick]
+    rng = np.random.default_rng(seed)
+    tri = rng.integers(0, len(low), (hypotheses, 3))
+    a, b, c = low[tri[:, 0]], low[tri[:, 1]], low[tri[:, 2]]
+    normal = np.cross(b - a, c - a)
+    norm = np.linalg.norm(normal, axis=1)
+    ok = norm > 1e-12
+    if not ok.any():
+        raise DataError("no plane found under the cloth: its lowest points are collinear",
+                        source)
+    normal = normal[ok] / norm[ok, None]
+    normal *= np.where(normal @ first.normal < 0, -1.0, 1.0)[:, None]
+    offset = -np.einsum("ij,ij->i", normal, a[ok])
+    r = low @ normal.T + offset                       # (cells, hypotheses)
+    score = (np.abs(r) < threshold).sum(axis=0) - 2 * (r < -threshold / 2).sum(axis=0)
+    best = int(np.argmax(score))
+    plane = Plane(normal[best], float(offset[best]))
+    for _ in range(2):
+        on = np.abs(plane.height(low)) < threshold
+        if on.sum() < 3:
+            break
+        plane = _lsq_plane(low[on], plane)
+    on = np.abs(plane.height(low)) < threshold
+    share = float(on.mean())
+    if share < min_inlier_fraction:
+        raise DataError(f"no plane found under the cloth: {share:.0%} of its lowest points "
+                        f"lie on one plane (need {min_inlier_fraction:.0%})", source)
+    return plane, len(pick), share
 
 
 # --- clustering ---------------------------------------------------------------------------
