@@ -1,0 +1,373 @@
+"""OperatorLearner: operators from clustered fluent changes (paper section 4, Figure 4).
+
+    learner = OperatorLearner().fit(table, train_videos)          # no labels used
+    model = learner.model_                                         # an OperatorModel
+    learner = OperatorLearner().fit(table, train_videos, segments) # labels only name them
+
+Features. Each transition (F_start, dF, F_end) between consecutive key frames becomes
+``[w_d * z(dF), start_weight * w_s * z(F_start)]``: z standardises each fluent over the
+training transitions (scikit-learn's StandardScaler). The weights ``w`` (``fluent_weights=
+"decorrelate"``) divide each fluent by the square root of its summed squared correlation
+with all fluents, so p perfectly correlated fluents (the seven Hu moments of one mask move
+together) count as much as one fluent instead of outvoting the others.
+``start_weight`` (0.5) lets where the fold starts count half as much as what it changes.
+
+Clustering. k-means (or Ward's agglomerative clustering) from scikit-learn. The number of
+operators, unless given (``n_operators``), is the k in [k_min, k_max] with the best
+``criterion`` (mean silhouette by default; Calinski-Harabasz or Davies-Bouldin on request),
+all scikit-learn metrics. Labels are never looked at while clustering: passing segments only
+names the operators afterwards (by majority mirror-merged label) and records the members'
+labels for judging.
+
+Per operator: W (``relevance.py``), the medoid as example pg_u, the precondition box and its
+epsilon, the effect's mean and spread (``model.py``).
+
+Epsilon. ``epsilon="auto"`` calibrates the widening of the precondition boxes without labels.
+It is the smallest epsilon on a grid (0 to 0.5 of each fluent's range, step 0.025) under
+which at least ``coverage`` (95%) of the training transitions pass two checks: (a) held out
+(5-fold cross-validation over the training videos, boxes from the other folds' members),
+the observed start state lies in the box of its operator; (b) replayed as a plan (each
+training video's operators' mean effects chained from its initial state), the *predicted*
+state satisfies each precondition. (b) is what a planner does with the model: a region that
+only held the states seen would reject the states a plan predicts.
+
+Degenerate data. A cluster with one member, a fluent with zero variance, or a data set whose
+transitions are all equal do not fail: fewer than three distinct transitions give a single
+operator; a constant fluent gets unit scale and is never relevant; a one-member operator
+keeps every non-constant fluent relevant, a box that is its start state widened by epsilon,
+zero spread, and tau_u = 1 (cost in units of the fluents' spread). Each such case is written
+in ``notes_`` (and the model's notes), so the CLI can say so.
+"""
+
+import warnings
+
+import numpy as np
+from sklearn.base import BaseEstimator
+from sklearn.cluster import AgglomerativeClustering, KMeans
+from sklearn.exceptions import ConvergenceWarning
+from sklearn.metrics import calinski_harabasz_score, davies_bouldin_score, silhouette_score
+from sklearn.preprocessing import StandardScaler
+
+from ..errors import ModelError
+from .labels import majority, mirror_merged
+from .model import Operator, OperatorModel
+from .relevance import agreeing, relevance_mask, spread_scale
+from .transitions import transitions
+
+CRITERIA = {
+    # name: (score function, larger is better)
+    "silhouette": (silhouette_score, True),
+    "calinski_harabasz": (calinski_harabasz_score, True),
+    "davies_bouldin": (davies_bouldin_score, False),
+}
+METHODS = ("kmeans", "ward")
+FLUENT_WEIGHTS = ("decorrelate", "equal")
+EPSILON_GRID = np.round(np.arange(0.0, 0.5001, 0.025), 3)
+
+
+def decorrelation_weights(z):
+    """1 / sqrt(sum_k corr(j, k)^2) per column; a constant column gets weight 1."""
+    z = np.asarray(z, float)
+    if z.shape[0] < 2:
+        return np.ones(z.shape[1])
+    sd = z.std(axis=0)
+    ok = sd > 0
+    corr = np.eye(z.shape[1])
+    if ok.sum() > 1:
+        corr[np.ix_(ok, ok)] = np.corrcoef(z[:, ok].T)
+    return 1.0 / np.sqrt((corr ** 2).sum(axis=0))
+
+
+class OperatorLearner(BaseEstimator):
+    """Learn operators from the fluent changes of demonstrations (see the module docstring).
+
+    Parameters
+    ----------
+    n_operators : fixed number of operators, or None to choose it by ``criterion``.
+    k_min, k_max : the range of k the criterion searches.
+    criterion : "silhouette" (default), "calinski_harabasz" or "davies_bouldin".
+    method : "kmeans" (default) or "ward".
+    start_weight : weight of F_start next to dF in the features (0: dF only).
+    fluent_weights : "decorrelate" (default) or "equal".
+    agree_tol, change_tol : the relevance rule of W (``relevance.py``).
+    epsilon : widening of the precondition boxes as a share of each fluent's range, or
+        "auto" (cross-validated to ``coverage``).
+    coverage : target share of held-out transitions inside their box, for epsilon="auto".
+    n_init, seed : k-means restarts and seed.
+    """
+
+    def __init__(self, n_operators=None, k_min=2, k_max=12, criterion="silhouette",
+                 method="kmeans", start_weight=0.5, fluent_weights="decorrelate",
+                 agree_tol=0.5, change_tol=1.0, epsilon="auto", coverage=0.95, n_init=20,
+                 seed=0):
+        self.n_operators = n_operators
+        self.k_min = k_min
+        self.k_max = k_max
+        self.criterion = criterion
+        self.method = method
+        self.start_weight = start_weight
+        self.fluent_weights = fluent_weights
+        self.agree_tol = agree_tol
+        self.change_tol = change_tol
+        self.epsilon = epsilon
+        self.coverage = coverage
+        self.n_init = n_init
+        self.seed = seed
+
+    # -- checks ---------------------------------------------------------------------------
+    def _check_params(self):
+        if self.criterion not in CRITERIA:
+            raise ModelError(f"criterion must be one of {tuple(CRITERIA)}, got {self.criterion!r}")
+        if self.method not in METHODS:
+            raise ModelError(f"method must be one of {METHODS}, got {self.method!r}")
+        if self.fluent_weights not in FLUENT_WEIGHTS:
+            raise ModelError(f"fluent_weights must be one of {FLUENT_WEIGHTS}, got "
+                             f"{self.fluent_weights!r}")
+        if self.n_operators is not None and not (
+                isinstance(self.n_operators, (int, np.integer)) and self.n_operators >= 1):
+            raise ModelError(f"n_operators must be a positive integer or None, got "
+                             f"{self.n_operators!r}")
+        if not (isinstance(self.k_min, (int, np.integer)) and isinstance(self.k_max, (int, np.integer))
+                and 2 <= self.k_min <= self.k_max):
+            raise ModelError(f"need integers 2 <= k_min <= k_max, got {self.k_min}, {self.k_max}")
+        if not (np.isfinite(self.start_weight) and self.start_weight >= 0):
+            raise ModelError(f"start_weight must be >= 0, got {self.start_weight!r}")
+        for name in ("agree_tol", "change_tol"):
+            v = getattr(self, name)
+            if not (np.isfinite(v) and v >= 0):
+                raise ModelError(f"{name} must be a number >= 0, got {v!r}")
+        if self.epsilon != "auto" and not (isinstance(self.epsilon, (int, float, np.floating))
+                                           and np.isfinite(self.epsilon) and self.epsilon >= 0):
+            raise ModelError(f"epsilon must be 'auto' or a number >= 0, got {self.epsilon!r}")
+        if not 0 < self.coverage <= 1:
+            raise ModelError(f"coverage must be in (0, 1], got {self.coverage!r}")
+
+    # -- fitting --------------------------------------------------------------------------
+    def fit(self, table, videos=None, segments=None):
+        """Cluster the transitions of ``videos`` (default: all) of ``table``. ``segments``,
+        if given, only name the operators and record their members' labels."""
+        self._check_params()
+        videos = table.video_ids() if videos is None else [int(v) for v in videos]
+        trans = transitions(table, videos, segments)
+        if len(trans) == 0:
+            raise ModelError("no transitions to learn from: every video has a single key frame")
+        self.notes_ = []
+        self.transitions_ = trans
+        start, delta = trans.start, trans.delta
+        self.start_scaler_ = StandardScaler().fit(start)
+        self.delta_scaler_ = StandardScaler().fit(delta)
+        zs, zd = self.start_scaler_.transform(start), self.delta_scaler_.transform(delta)
+        if self.fluent_weights == "decorrelate":
+            wd, ws = decorrelation_weights(zd), decorrelation_weights(zs)
+        else:
+            wd = ws = np.ones(start.shape[1])
+        Z = np.hstack([wd * zd, self.start_weight * ws * zs])
+        self.features_ = Z
+        constant = (spread_scale(start) == 0) & (spread_scale(delta) == 0)
+        for j in np.flatnonzero(constant):
+            self.notes_.append(f"fluent {trans.fluent_names[j]!r} is constant over the training "
+                               "transitions: unit scale, never relevant")
+        self.labels_, self.selection_ = self._cluster(Z)
+        self.model_ = self._build_model(table, trans, Z, wd, ws, segments is not None)
+        return self
+
+    def _cluster_k(self, Z, k):
+        if self.method == "ward":
+            return AgglomerativeClustering(n_clusters=k, linkage="ward").fit_predict(Z)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", ConvergenceWarning)  # duplicate points
+            return KMeans(n_clusters=k, n_init=self.n_init, random_state=self.seed).fit_predict(Z)
+
+    def _cluster(self, Z):
+        n_distinct = len(np.unique(np.round(Z, 12), axis=0))
+        if self.n_operators is not None:
+            k = int(self.n_operators)
+            if k > n_distinct:
+                raise ModelError(f"cannot make {k} operators from {n_distinct} distinct "
+                                 f"transition(s); ask for at most {n_distinct}")
+            labels = np.zeros(len(Z), int) if k == 1 else self._cluster_k(Z, k)
+            return labels, {"mode": "fixed", "criterion": None, "k": k, "scores": {}}
+        hi = min(int(self.k_max), n_distinct - 1, len(Z) - 1)
+        if hi < int(self.k_min):
+            self.notes_.append(f"{len(Z)} transition(s), {n_distinct} distinct: too few to "
+                               f"choose k in [{self.k_min}, {self.k_max}] by {self.criterion}; "
+                               "one operator")
+            return np.zeros(len(Z), int), {"mode": "fallback", "criterion": self.criterion,
+                                           "k": 1, "scores": {}}
+        score, larger = CRITERIA[self.criterion]
+        scores, best, best_labels = {}, None, None
+        for k in range(int(self.k_min), hi + 1):
+            labels = self._cluster_k(Z, k)
+            if len(np.unique(labels)) < 2:
+                continue
+            s = float(score(Z, labels))
+            scores[k] = s
+            if best is None or (s > scores[best] if larger else s < scores[best]):
+                best, best_labels = k, labels
+        if best is None:
+            self.notes_.append("clustering found a single group at every k; one operator")
+            return np.zeros(len(Z), int), {"mode": "fallback", "criterion": self.criterion,
+                                           "k": 1, "scores": {}}
+        return best_labels, {"mode": "auto", "criterion": self.criterion, "k": best,
+                             "larger_is_better": larger,
+                             "scores": {str(k): v for k, v in scores.items()}}
+
+    # -- operators ------------------------------------------------------------------------
+    def _order_clusters(self, trans, labels):
+        """Clusters in the order they tend to happen in a demonstration (mean relative
+        position of their members), so operator 0 is an early fold."""
+        pos = np.zeros(len(trans))
+        for v in np.unique(trans.videos):
+            idx = np.flatnonzero(trans.videos == v)
+            pos[idx] = np.arange(len(idx)) / max(len(idx) - 1, 1)
+        ids = np.unique(labels)
+        return sorted(ids, key=lambda c: (pos[labels == c].mean(), -np.sum(labels == c), c))
+
+    def _build_model(self, table, trans, Z, wd, ws, labelled):
+        start, delta = trans.start, trans.delta
+        names = list(trans.fluent_names)
+        start_std, delta_std = spread_scale(start), spread_scale(delta)
+        start_range = start.max(axis=0) - start.min(axis=0)
+        safe_std = np.where(start_std > 0, start_std, 1.0)
+        refs = trans.refs
+        order = self._order_clusters(trans, self.labels_)
+        relabel = {c: i for i, c in enumerate(order)}
+        self.labels_ = np.array([relabel[c] for c in self.labels_])
+        ops, centres = [], []
+        for i in range(len(order)):
+            idx = np.flatnonzero(self.labels_ == i)
+            S, D, z = start[idx], delta[idx], Z[idx]
+            W, agree, change = relevance_mask(S, D, start_std, delta_std, self.agree_tol,
+                                              self.change_tol)
+            dist = np.sqrt(((z[:, None, :] - z[None, :, :]) ** 2).sum(-1)).sum(1)
+            medoid = idx[int(np.argmin(dist))]
+            example = start[medoid]
+            costs = np.sqrt((np.where(W, (S - example) / safe_std, 0.0) ** 2).sum(1))
+            tau = float(np.sqrt(np.mean(costs ** 2)))
+            notes = []
+            if len(idx) == 1:
+                notes.append("one member: every non-constant fluent relevant, zero spread, "
+                             "region = its start state widened by epsilon")
+            if not tau > 0:
+                notes.append("members' start states coincide on the relevant fluents: "
+                             "tau_u = 1 (cost in units of the fluents' spread)")
+                tau = 1.0
+            ops.append(Operator(
+                name=f"op{i}", members=[refs[j] for j in idx], relevant=W, agree=agree,
+                change=change, example=example.copy(), example_ref=refs[medoid],
+                start_min=S.min(0), start_max=S.max(0), effect_mean=D.mean(0),
+                effect_std=D.std(0), cost_scale=tau,
+                member_labels=[trans.labels[j] for j in idx] if labelled else None,
+                notes=notes))
+            centres.append(z.mean(0))
+            self.notes_ += [f"operator {i}: {n}" for n in notes]
+        self._name_operators(ops, names, delta_std)
+        self.notes_ = [self._rename_note(n, ops) for n in self.notes_]
+        epsilon, eps_info = self._epsilon(trans, ops, start_range)
+        train_videos = [int(v) for v in dict.fromkeys(trans.videos.tolist())]
+        sub = table.subset(train_videos)
+        finals, states = sub.values[sub.final_rows()], sub.values
+        state_std = spread_scale(states)
+        final_std = spread_scale(finals)
+        goal = agreeing(finals, state_std, self.agree_tol)
+        features = {"start_weight": float(self.start_weight),
+                    "delta_mean": self.delta_scaler_.mean_, "delta_scale": self.delta_scaler_.scale_,
+                    "delta_weights": wd, "start_mean": self.start_scaler_.mean_,
+                    "start_scale": self.start_scaler_.scale_, "start_weights": ws,
+                    "centres": np.array(centres)}
+        demos = {"final_mean": finals.mean(0), "final_std": final_std, "state_std": state_std,
+                 "goal_fluents": [n for n, g in zip(names, goal) if g]}
+        training = {"source": table.source, "videos": train_videos, "n_transitions": len(trans),
+                    "labelled": bool(labelled), "epsilon": eps_info}
+        return OperatorModel(names, list(table.units), ops, epsilon, start_std, start_range,
+                             delta_std, features, self.selection_, demos, training,
+                             self.get_params(), self.notes_)
+
+    @staticmethod
+    def _rename_note(note, ops):
+        head, sep, rest = note.partition(": ")
+        if head.startswith("operator ") and head[9:].isdigit():
+            return f"operator {ops[int(head[9:])].name}: {rest}"
+        return note
+
+    def _name_operators(self, ops, names, delta_std):
+        """Majority mirror-merged label when labels were given, else the dominant changes
+        (e.g. ``height_down_y_symmetry_up``); repeated names get _2, _3 ..."""
+        raw = []
+        for i, op in enumerate(ops):
+            name = None
+            if op.member_labels is not None:
+                name = majority([mirror_merged(x) for x in op.member_labels])
+            if name is None:
+                z = np.where(delta_std > 0, op.effect_mean / np.where(delta_std > 0, delta_std, 1), 0)
+                top = [j for j in np.argsort(-np.abs(z)) if op.change[j]][:2]
+                name = "_".join(f"{names[j]}_{'up' if z[j] > 0 else 'down'}"
+                                for j in top) if top else f"op{i}"
+            raw.append(name)
+        seen = {}
+        for op, name in zip(ops, raw):
+            seen[name] = seen.get(name, 0) + 1
+            op.name = name if seen[name] == 1 else f"{name}_{seen[name]}"
+
+    def _epsilon(self, trans, ops, start_range):
+        if self.epsilon != "auto":
+            return float(self.epsilon), {"mode": "fixed", "value": float(self.epsilon)}
+        scale = np.where(start_range > 0, start_range, 1.0)
+
+        def need(x, op, lo, hi):
+            """Smallest epsilon that puts state(s) x inside op's box [lo, hi] on W."""
+            w = op.relevant
+            d = np.maximum(lo[w] - x[..., w], x[..., w] - hi[w]) / scale[w]
+            return np.max(np.maximum(d, 0.0), axis=-1, initial=0.0)
+
+        # (a) observed start states of held-out videos, boxes from the other folds
+        videos = np.unique(trans.videos)
+        n_folds = min(5, len(videos))
+        held = []
+        if n_folds >= 2:
+            perm = np.random.default_rng(self.seed).permutation(videos)
+            fold_of = {int(v): i % n_folds for i, v in enumerate(perm)}
+            fold = np.array([fold_of[int(v)] for v in trans.videos])
+            for f in range(n_folds):
+                for i, op in enumerate(ops):
+                    mine = self.labels_ == i
+                    fit, out = mine & (fold != f), mine & (fold == f)
+                    if out.any() and fit.any():
+                        S = trans.start[fit]
+                        held.extend(need(trans.start[out], op, S.min(0), S.max(0)).tolist())
+        # (b) each training video replayed as a plan: its operators' mean effects chained
+        #     from its initial state; the predicted state must satisfy each precondition
+        replay = []
+        for v in videos:
+            idx = np.flatnonzero(trans.videos == v)
+            x = trans.start[idx[0]].copy()
+            for j in idx:
+                op = ops[self.labels_[j]]
+                replay.append(float(need(x, op, op.start_min, op.start_max)))
+                x = x + op.effect_mean
+        held, replay = np.array(held), np.array(replay)
+        info = {"mode": "auto", "coverage_target": float(self.coverage), "folds": n_folds,
+                "grid": EPSILON_GRID.tolist(), "n_held_out": int(len(held)),
+                "n_replayed": int(len(replay))}
+        if not len(held):
+            self.notes_.append("epsilon: no operator has members in two folds of videos; "
+                               "calibrated on replayed demonstrations only")
+        curve = lambda r: np.array([np.mean(r <= e + 1e-12) if len(r) else 1.0
+                                    for e in EPSILON_GRID])
+        c_held, c_replay = curve(held), curve(replay)
+        ok = np.flatnonzero((c_held >= self.coverage) & (c_replay >= self.coverage))
+        if len(ok):
+            k = int(ok[0])
+        else:
+            k = len(EPSILON_GRID) - 1
+            self.notes_.append(f"epsilon: even {EPSILON_GRID[k]} covers only "
+                               f"{min(c_held[k], c_replay[k]):.0%} of the transitions "
+                               f"(target {self.coverage:.0%})")
+        return float(EPSILON_GRID[k]), {**info, "value": float(EPSILON_GRID[k]),
+                                        "coverage_held_out": c_held.tolist(),
+                                        "coverage_replayed": c_replay.tolist()}
+
+
+def learn_operators(table, videos=None, segments=None, **params):
+    """Fit an OperatorLearner with ``params`` and return its OperatorModel."""
+    return OperatorLearner(**params).fit(table, videos, segments).model_
