@@ -1,10 +1,9 @@
 import numpy as np
 import pytest
-import shapely
 
 from deductive_fold.errors import DataError
 from deductive_fold.world.demos import random_demonstration
-from deductive_fold.world.folding import Cloth, Fold, FoldError
+from deductive_fold.world.folding import Cloth, Fold, FoldError, stack_height
 from deductive_fold.world.garments import garment_kinds, make_garment
 from deductive_fold.world.primitives import ACTION_LABELS, EdgeFold, SleeveFold, primitive
 
@@ -22,11 +21,12 @@ def tshirt(seed=None, **kw):
 def test_cloth_area_is_conserved_by_every_fold(kind):
     for seed in range(3):
         demo = random_demonstration(kind, seed=seed)
-        area0 = demo.garment.area
+        area0 = demo.garment.cloth_area
+        assert demo.states[0].outline.area == pytest.approx(demo.garment.area, rel=1e-6)
         for state in demo.states:
             assert state.area == pytest.approx(area0, rel=1e-6)
             # the footprint never grows, and layers cover it as often as the stack says
-            assert state.outline.area <= area0 * (1 + 1e-6)
+            assert state.outline.area <= demo.garment.area * (1 + 1e-6)
             assert sum(p.area * c for p, c, _ in state.regions()) == pytest.approx(area0,
                                                                                  rel=1e-5)
 
@@ -56,10 +56,27 @@ def test_a_whole_demonstration_unfolds_back_to_the_flat_garment():
         cloth = cloth.unfold()
         assert cloth.outline.hausdorff_distance(expected.outline) < 1e-6
         assert cloth.outline.symmetric_difference(expected.outline).area < 1e-6 * cloth.area
-        assert cloth.n_layers == expected.n_layers
-    assert cloth.n_layers == 1 and not cloth.history
+        for a, b in zip(cloth.layers, expected.layers):
+            assert a.shape.geom_type == b.shape.geom_type
+            assert a.shape.hausdorff_distance(b.shape) < 1e-6
+    assert cloth.n_layers == 2 and not cloth.history      # back and front of the shirt
     with pytest.raises(FoldError, match="nothing to unfold"):
         cloth.unfold()
+
+
+@pytest.mark.parametrize("kind", garment_kinds())
+def test_every_kind_unfolds_back_through_its_whole_recipe(kind):
+    for seed in range(3):
+        demo = random_demonstration(kind, seed=seed)
+        cloth = demo.states[-1]
+        for action, expected in zip(reversed(demo.actions), reversed(demo.states[:-1])):
+            for _ in action.folds:          # fold_sleeves is two folds
+                cloth = cloth.unfold()
+            assert cloth.n_layers == expected.n_layers
+            # exact up to cut dust below 1 mm^2 (dropped where a line grazes a corner)
+            assert cloth.outline.hausdorff_distance(expected.outline) < 2e-3
+            for a, b in zip(cloth.layers, expected.layers):
+                assert a.shape.symmetric_difference(b.shape).area < 1e-4 * b.area
 
 
 def test_layer_counts_and_heights_of_half_and_third_folds():
@@ -68,11 +85,16 @@ def test_layer_counts_and_heights_of_half_and_third_folds():
     half = c.fold(Fold.vertical(0.0, "right"))
     assert half.n_layers == 2 and half.max_layers == 2
     assert {n for _, n, _ in half.regions()} == {2}
-    assert half.max_height == pytest.approx(2 * t)
+    assert half.max_height == pytest.approx(stack_height([t, t], c.garment.compressed,
+                                                         c.garment.compression_depth))
     assert half.outline.area == pytest.approx(c.area / 2, rel=1e-3)
     quarter = half.fold(Fold.horizontal(0.0, "above"))
     assert quarter.n_layers == 4 and {n for _, n, _ in quarter.regions()} == {4}
-    assert quarter.height_at((-0.15, -0.1)) == pytest.approx(4 * t)
+    g = c.garment
+    four = stack_height([t] * 4, g.compressed, g.compression_depth)
+    assert quarter.height_at((-0.15, -0.1)) == pytest.approx(four)
+    assert quarter.loose_height_at((-0.15, -0.1)) == pytest.approx(4 * t)
+    assert 2 * t < four < 4 * t          # the lower plies are pressed by the upper ones
     assert quarter.height_at((0.15, -0.1)) == 0.0
     # a third fold: the folded third is two layers, the middle third one
     third = c.fold(Fold.vertical(0.1, "right"))

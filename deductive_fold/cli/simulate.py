@@ -60,8 +60,13 @@ def _fold_list(items):
 
 
 def _camera(args):
-    from ..world.camera import (KINECT_DISTANCE_M, KINECT_TILT_DEG, CameraPose, NoiseModel,
-                                VirtualCamera)
+    from ..world.camera import (
+        KINECT_DISTANCE_M,
+        KINECT_TILT_DEG,
+        CameraPose,
+        NoiseModel,
+        VirtualCamera,
+    )
 
     dist = KINECT_DISTANCE_M if args.camera_distance is None else args.camera_distance
     tilt = KINECT_TILT_DEG if args.camera_tilt is None else args.camera_tilt
@@ -130,8 +135,8 @@ def cmd_garments(args):
     if args.kind:
         k, d = kinds[0], data[0]
         text += "\n\nsizes (nominal; relative spread of the seeded variation):\n" + "\n".join(
-            f"  {n:18s} {v:8.3f}  ±{k.variation.get(n, 0):.2f}{' deg' if n.endswith('_deg') else ''}"
-            for n, v in k.defaults.items())
+            f"  {n:18s} {v:8.3f}  ±{k.variation.get(n, 0):.2f}"
+            + (" deg" if n.endswith("_deg") else "") for n, v in k.defaults.items())
         text += "\nlandmarks: " + ", ".join(d["landmarks"])
     text += "\n\nfold primitives: " + ", ".join(ACTION_LABELS) \
         + ", line:x0,y0,x1,y1[,left|right]"

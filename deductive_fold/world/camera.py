@@ -8,12 +8,12 @@ OpenCV at millimetre resolution, plus a smooth random wrinkle field). Depth is t
 camera-frame z in metres, as a Kinect reports it.
 """
 
-from dataclasses import asdict, dataclass, field
 import math
 import os
-from pathlib import Path
 import shutil
 import tempfile
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
 
 import numpy as np
 
@@ -81,7 +81,8 @@ class NoiseModel:
     """What makes a frame look recorded rather than drawn. Every part can be switched off
     (set to 0) and all of it is drawn from the seed given to ``render``."""
 
-    depth_sigma_m: float = 0.0015      # axial noise at 1 m; grows with depth squared (Kinect)
+    depth_sigma_m: float = 0.0015      # axial noise at 1 m (Kinect v2: about 1.5 mm) ...
+    depth_sigma_power: float = 1.0     # ... growing as depth ** power
     dropout: float = 0.003             # share of pixels with no reading
     max_range_m: float = 4.5           # nothing is measured beyond
     wrinkle_amplitude_m: float = 0.004  # cloth loft: smooth bumps above the flat stack
@@ -92,14 +93,18 @@ class NoiseModel:
     @classmethod
     def none(cls):
         """A perfect sensor and perfectly flat cloth (for tests of geometry)."""
-        return cls(0.0, 0.0, 4.5, 0.0, 0.04, 0.0, 0.0)
+        return cls(depth_sigma_m=0.0, dropout=0.0, wrinkle_amplitude_m=0.0, color_sigma=0.0,
+                   light_gradient=0.0)
 
 
 @dataclass(frozen=True)
 class TableScene:
-    """The table top (z = 0, centred at the origin) and the floor below it."""
+    """The table top (z = 0) and the floor below it. The default table reaches under the
+    camera stand at its near end, so the table fills the lower part of the view, as in a
+    Kinect recording made from the end of a table."""
 
-    size: tuple = (1.6, 1.0)               # metres, x by y
+    size: tuple = (2.0, 1.8)               # metres, x by y
+    centre: tuple = (0.0, -0.1)            # of the table top, metres
     table_height: float = 0.75             # table top above the floor
     table_color: tuple = (176, 146, 112)   # RGB: light wood
     floor_color: tuple = (90, 90, 96)
@@ -108,7 +113,8 @@ class TableScene:
 @dataclass(frozen=True)
 class RGBDFrame:
     depth: np.ndarray      # (H, W) metres, 0 = no reading
-    color: np.ndarray      # (H, W, 3) uint8, BGR (OpenCV order, as written to PNG)
+    color: np.ndarray      # (H, W, 3) uint8 BGR (OpenCV order, as written to PNG); float
+                           # RGB in an exact scene before ``sense``
     cloth_mask: np.ndarray  # (H, W) bool: pixels that see cloth (ground truth)
 
 
@@ -139,7 +145,8 @@ class HeightField:
 
         x0, y0, x1, y1 = cloth.outline.bounds
         x0, y0, x1, y1 = x0 - margin, y0 - margin, x1 + margin, y1 + margin
-        nx, ny = int(math.ceil((x1 - x0) / resolution)) + 1, int(math.ceil((y1 - y0) / resolution)) + 1
+        nx = int(math.ceil((x1 - x0) / resolution)) + 1
+        ny = int(math.ceil((y1 - y0) / resolution)) + 1
         height = np.zeros((ny, nx), np.float32)
         top = np.full((ny, nx), -1, np.int32)
         shift = 4
@@ -150,18 +157,26 @@ class HeightField:
             return np.round(np.column_stack([(c[:, 0] - x0) * scale,
                                              (c[:, 1] - y0) * scale])).astype(np.int32)
 
-        mask = np.zeros((ny, nx), np.uint8)
         import shapely
+
+        masks = []
         for i, layer in enumerate(cloth.layers):
-            mask[:] = 0
+            mask = np.zeros((ny, nx), np.uint8)
             for poly in shapely.get_parts(layer.shape):
                 cv2.fillPoly(mask, [ring(poly.exterior.coords)], 1, cv2.LINE_8, shift)
                 holes = [ring(r.coords) for r in poly.interiors]
                 if holes:
                     cv2.fillPoly(mask, holes, 0, cv2.LINE_8, shift)
             m = mask.astype(bool)
-            height[m] += layer.thickness
             top[m] = i
+            masks.append(m)
+        # Top down: each layer is pressed by the loose cloth above it (folding.stack_height).
+        g = cloth.garment
+        load = np.zeros((ny, nx), np.float32)
+        for layer, m in zip(reversed(cloth.layers), reversed(masks)):
+            keep = g.compressed + (1.0 - g.compressed) * np.exp(-load[m] / g.compression_depth)
+            height[m] += (layer.thickness * keep).astype(np.float32)
+            load[m] += layer.thickness
         return cls((x0, y0), resolution, height, top)
 
     def lookup(self, x, y):
@@ -202,9 +217,16 @@ class VirtualCamera:
         return d_cam @ self.pose.R.T
 
     def render(self, cloth, seed=0) -> RGBDFrame:
-        """Depth and colour of the table with ``cloth`` on it; noise drawn from ``seed``."""
+        """Depth and colour of the table with ``cloth`` on it; wrinkles and sensor noise
+        drawn from ``seed``."""
         rng = np.random.default_rng(seed)
-        k, nm, sc = self.intrinsics, self.noise, self.scene
+        return self.sense(self.render_scene(cloth, rng), rng)
+
+    def render_scene(self, cloth, seed=0) -> RGBDFrame:
+        """The exact depth and colour of the scene (wrinkles drawn from ``seed``, no sensor
+        noise yet). Frames of a cloth at rest share it; ``sense`` adds each frame's noise."""
+        rng = np.random.default_rng(seed)
+        nm, sc = self.noise, self.scene
         d = self.rays()
         C = self.pose.C
         dz = d[..., 2]
@@ -215,14 +237,14 @@ class VirtualCamera:
         safe_dz = np.where(down, dz, -1.0)
         t_table = np.where(down, -C[2] / safe_dz, 0.0)
         hit = C[None, None, :2] + t_table[..., None] * d[..., :2]
-        on_table = down & (np.abs(hit[..., 0]) <= sc.size[0] / 2) \
-            & (np.abs(hit[..., 1]) <= sc.size[1] / 2)
+        on_table = down & (np.abs(hit[..., 0] - sc.centre[0]) <= sc.size[0] / 2) \
+            & (np.abs(hit[..., 1] - sc.centre[1]) <= sc.size[1] / 2)
         t_floor = np.where(down, (-sc.table_height - C[2]) / safe_dz, 0.0)
         on_floor = down & ~on_table
         depth[on_table] = t_table[on_table]
         depth[on_floor] = t_floor[on_floor]
-        light = 1.0 - nm.light_gradient * np.clip((hit[..., 1] + sc.size[1] / 2) / sc.size[1],
-                                                  0, 1)
+        light = 1.0 - nm.light_gradient * np.clip(
+            (hit[..., 1] - sc.centre[1] + sc.size[1] / 2) / sc.size[1], 0, 1)
         color[on_table] = np.asarray(sc.table_color, float)
         color[on_floor] = np.asarray(sc.floor_color, float)
         if nm.color_sigma > 0:      # wood grain: a smooth texture on the table
@@ -294,11 +316,20 @@ class VirtualCamera:
             shade = np.clip(0.35 + 0.65 * lamb / 0.866, 0.2, 1.1)
             color.reshape(-1, 3)[flat] = base[None, :] * (face * shade)[:, None]
         color *= light[..., None]
-        # Sensor noise.
+        return RGBDFrame(depth, color, cloth_mask)
+
+    def sense(self, scene: RGBDFrame, seed=0) -> RGBDFrame:
+        """What the sensor reports of an exact ``scene``: depth noise, lost pixels, range
+        limit, colour noise, 8-bit colour (BGR)."""
+        rng = np.random.default_rng(seed)
+        nm = self.noise
+        depth = np.array(scene.depth, dtype=float)
+        color = np.array(scene.color, dtype=float)
         if nm.depth_sigma_m > 0:
             valid = depth > 0
-            depth[valid] += rng.normal(0.0, 1.0, int(valid.sum())) * nm.depth_sigma_m \
-                * depth[valid] ** 2
+            z = depth[valid]
+            depth[valid] = z + rng.standard_normal(len(z)) * nm.depth_sigma_m \
+                * z ** nm.depth_sigma_power
         depth[(depth > nm.max_range_m) | (depth < 0)] = 0.0
         if nm.dropout > 0:
             depth[rng.random(depth.shape) < nm.dropout] = 0.0
@@ -306,7 +337,7 @@ class VirtualCamera:
             color += rng.normal(0.0, nm.color_sigma, color.shape)
         rgb = np.clip(np.round(color), 0, 255).astype(np.uint8)
         return RGBDFrame(depth.astype(np.float32), np.ascontiguousarray(rgb[..., ::-1]),
-                         cloth_mask)
+                         scene.cloth_mask)
 
     def to_dict(self):
         return {"intrinsics": asdict(self.intrinsics), "pose": self.pose.to_dict(),
@@ -315,9 +346,13 @@ class VirtualCamera:
 
 
 def write_recording(directory, cloths, camera=None, seed=0, metadata=None, overwrite=False,
-                    progress=None):
-    """Render each cloth state as one frame (index = position in ``cloths``) and write a
-    recording directory: frames, ``intrinsics.json`` and ``simulation.json`` (``metadata``).
+                    frames_per_state=1, progress=None):
+    """Render the cloth states and write a recording directory: frames, ``intrinsics.json``
+    and ``simulation.json`` (``metadata``, the camera, and per frame its state).
+
+    Each state is seen for ``frames_per_state`` consecutive frames (the cloth at rest, new
+    sensor noise each frame), so that the key-frame detector of ``deductive-fold extract``
+    finds settled states; with 1, frame i is state i (extract with ``--keyframes all``).
 
     Everything is written into a temporary directory beside ``directory`` and renamed into
     place at the end, so an interrupted run leaves no half recording. An existing non-empty
@@ -335,17 +370,28 @@ def write_recording(directory, cloths, camera=None, seed=0, metadata=None, overw
                                 dir=directory.parent))
     try:
         camera.intrinsics.save(tmp / "intrinsics.json")
+        if int(frames_per_state) < 1:
+            raise DataError(f"frames per state must be at least 1, got {frames_per_state}")
+        n = int(frames_per_state)
         seeds = np.random.SeedSequence(seed).spawn(len(cloths))
-        frames = []
+        states, index = [], 0
         for i, cloth in enumerate(cloths):
-            frame = camera.render(cloth, seed=np.random.default_rng(seeds[i]))
-            write_rgbd_frame(tmp, i, frame.depth, frame.color, camera.intrinsics.depth_scale)
-            frames.append({"index": i, "cloth_pixels": int(frame.cloth_mask.sum()),
-                           **cloth.summary()})
+            scene_seed, *frame_seeds = seeds[i].spawn(n + 1)
+            scene = camera.render_scene(cloth, np.random.default_rng(scene_seed))
+            first = index
+            for fs in frame_seeds:
+                frame = camera.sense(scene, np.random.default_rng(fs))
+                write_rgbd_frame(tmp, index, frame.depth, frame.color,
+                                 camera.intrinsics.depth_scale)
+                index += 1
+            states.append({"state": i, "frames": [first, index - 1],
+                           "keyframe": first + (n - 1) // 2,
+                           "cloth_pixels": int(scene.cloth_mask.sum()), **cloth.summary()})
             if progress is not None:
                 progress(i)
         write_json(tmp / "simulation.json", {"camera": camera.to_dict(), "seed": seed,
-                                             "frames": frames, **(metadata or {})},
+                                             "frames_per_state": n, "states": states,
+                                             **(metadata or {})},
                    "deductive-fold/simulated-recording", 1)
         if directory.exists():
             old = directory.with_name(f".{directory.name}.old")

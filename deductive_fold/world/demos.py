@@ -11,12 +11,11 @@ seed.
 
 from collections import Counter, defaultdict
 from dataclasses import dataclass, field
-import math
 
 import numpy as np
 
 from .folding import Cloth, FoldError
-from .garments import Garment, garment_from_spec, make_garment
+from .garments import Garment, garment_from_spec
 from .primitives import EdgeFold, SleeveFold, primitive
 
 SLEEVE_LABELS = ("fold_left_sleeve", "fold_right_sleeve", "fold_sleeves")

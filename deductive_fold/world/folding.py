@@ -4,14 +4,15 @@ A cloth is a stack of layers, bottom to top; each layer is a shapely polygon in 
 frame (metres, z up) with its own thickness. A fold is a line on the table and the side
 that moves: every layer's part on that side is reflected across the line and laid on top
 of the stack in reverse order (the flap turns over, so its top ply ends up lowest and face
-down). The height of the cloth above a point of the table is the sum of the thicknesses
-of the layers over it, so thickness and height are physical, not guessed.
+down). Each layer keeps its own loose thickness; the height of the cloth above a point of
+the table is the height of the stack of layers over it, each ply pressed by the plies
+above it (``stack_height``), so thickness and height are physical, not guessed.
 
 Shapely does the clipping and reflection; nothing here clips polygons by hand.
 """
 
-from dataclasses import dataclass, field, replace
 import math
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 import shapely
@@ -23,6 +24,22 @@ from ..errors import DataError
 _HALF_PLANE = 50.0     # metres: "infinitely" far for any table
 _MIN_AREA = 1e-6       # m^2 (1 mm x 1 mm): a smaller piece is numerical dust
 _GRID = 1e-7           # m: coordinate precision of the layer polygons (0.1 micron)
+
+
+def stack_height(thicknesses, compressed=0.45, depth=0.015):
+    """Height of a stack of layers, ``thicknesses`` (loose, metres) from the bottom up.
+
+    A ply under a load of ``L`` metres of loose cloth keeps the share
+    ``compressed + (1 - compressed) * exp(-L / depth)`` of its thickness: the top ply
+    keeps its loft, deep plies flatten to ``compressed`` of it. Arrays broadcast: each
+    entry of ``thicknesses`` may be an array (one value per point or pixel).
+    """
+    load = 0.0
+    total = 0.0
+    for t in reversed(list(thicknesses)):
+        total = total + t * (compressed + (1.0 - compressed) * np.exp(-load / depth))
+        load = load + t
+    return total
 
 
 class FoldError(DataError):
@@ -182,11 +199,13 @@ class Cloth:
         a = math.radians(float(angle_deg))
         c, s = math.cos(a), math.sin(a)
         m = [c, -s, s, c, float(position[0]), float(position[1])]
-        shape = shapely.set_precision(affinity.affine_transform(garment.outline, m), _GRID)
+        layers = tuple(
+            Layer(_polygonal(shapely.set_precision(affinity.affine_transform(panel, m), _GRID)),
+                  thickness, True, i)
+            for i, (panel, thickness) in enumerate(garment.panels()))
         lm = {k: (c * x - s * y + position[0], s * x + c * y + position[1])
               for k, (x, y) in garment.landmarks.items()}
-        layer = Layer(shape, garment.layer_thickness, True, 0)
-        return cls(garment, (layer,), lm, a, ())
+        return cls(garment, layers, lm, a, ())
 
     # -- measures -------------------------------------------------------------------
     @property
@@ -212,7 +231,17 @@ class Cloth:
         return count if np.ndim(xy) > 1 else int(count[0])
 
     def height_at(self, xy):
-        """Height of the cloth's top above the table at each point (metres)."""
+        """Height of the cloth's top above the table at each point (metres): the stack
+        of layers over it, pressed by its own weight (``stack_height``)."""
+        q = np.atleast_2d(np.asarray(xy, float))
+        g = self.garment
+        h = stack_height([layer.thickness * shapely.contains_xy(layer.shape, q[:, 0], q[:, 1])
+                          for layer in self.layers], g.compressed, g.compression_depth)
+        h = np.zeros(len(q)) + h
+        return h if np.ndim(xy) > 1 else float(h[0])
+
+    def loose_height_at(self, xy):
+        """The sum of the loose thicknesses of the layers over each point (no pressing)."""
         q = np.atleast_2d(np.asarray(xy, float))
         h = np.zeros(len(q))
         for layer in self.layers:
@@ -311,7 +340,15 @@ class Cloth:
         layers = []
         for i in range(rec.old_count):
             parts = pieces[i]
-            shape = shapely.set_precision(shapely.unary_union([p.shape for p in parts]), _GRID)
+            shapes = [parts[0].shape]
+            # Both sides of the cut were rounded to the grid on their own: snap the lifted
+            # piece onto its other half so that they join along the fold line again.
+            shapes += [shapely.snap(p.shape, parts[0].shape, 10 * _GRID) for p in parts[1:]]
+            shape = shapely.set_precision(shapely.unary_union(shapes), _GRID)
+            # A hairline hole left along the seam is not cloth missing: fill it.
+            shape = shapely.union_all([
+                Polygon(p.exterior, [r for r in p.interiors if Polygon(r).area > _MIN_AREA])
+                for p in shapely.get_parts(shape) if isinstance(p, Polygon)])
             layers.append(replace(parts[0], shape=_polygonal(shape)))
         lm = dict(self.landmarks)
         for k in rec.moved_landmarks:

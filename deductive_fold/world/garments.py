@@ -10,9 +10,9 @@ A user garment is a JSON outline (``load_outline``); it is checked to be a simpl
 of plausible size before anything folds it.
 """
 
-from dataclasses import dataclass, field
 import json
 import math
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -41,19 +41,44 @@ class Garment:
     landmarks: dict = field(default_factory=dict)   # name -> (x, y) in metres
     sizes: dict = field(default_factory=dict)       # the parameters it was built from
     plies: int = 2                 # fabric plies of the flat garment (a shirt is a tube: 2)
-    ply_thickness: float = 0.0015  # metres per ply, compressed as it lies on a table
+    ply_thickness: float = 0.0025  # metres per ply as it lies on a table, with its loft
     color: tuple = (235, 235, 235)  # RGB of the outer face
     seed: int = None
     has_sleeves: bool = False
+    # Parts of the outline covered by the bottom ply only (a shirt's front neckline shows
+    # the back panel through it); garment frame polygons.
+    openings: tuple = ()
+    # A ply pressed under many others keeps ``compressed`` of its loose thickness; the
+    # pressing builds up over ``compression_depth`` metres of loose cloth above it.
+    compressed: float = 0.45
+    compression_depth: float = 0.015
 
     @property
     def layer_thickness(self):
         """Thickness of the garment lying flat and unfolded (all its plies)."""
         return self.plies * self.ply_thickness
 
+    def panels(self):
+        """The plies as flat sheets, bottom to top: (polygon, thickness). A two-ply
+        garment (front and back of a shirt, legs of pants) is two sheets, the top one
+        without its openings; any further plies stay with the top sheet."""
+        if self.plies == 1:
+            return [(self.outline, self.ply_thickness)]
+        top = self.outline
+        for hole in self.openings:
+            top = top.difference(hole)
+        return [(self.outline, self.ply_thickness),
+                (top, (self.plies - 1) * self.ply_thickness)]
+
     @property
     def area(self):
+        """Area of the outline (the footprint spread flat)."""
         return float(self.outline.area)
+
+    @property
+    def cloth_area(self):
+        """Area of fabric, all sheets: what folding conserves."""
+        return float(sum(p.area for p, _ in self.panels()))
 
     @property
     def extent(self):
@@ -73,6 +98,9 @@ class Garment:
             "color": list(self.color),
             "seed": self.seed,
             "has_sleeves": self.has_sleeves,
+            "openings": [[[round(x, 9), round(y, 9)] for x, y in list(o.exterior.coords)[:-1]]
+                         for o in self.openings],
+            "compressed": self.compressed, "compression_depth": self.compression_depth,
         }
 
     def save(self, path):
@@ -103,35 +131,50 @@ def _arc(cx, cy, rx, ry, a0, a1, n):
 
 
 def _shirt(s):
-    """T-shirt and long-sleeve shirt: straight body, set-in sleeves, scooped neck."""
+    """T-shirt and long-sleeve shirt: straight body, set-in sleeves, scooped neck. A laid
+    out shirt is never quite symmetric: ``sleeve_skew_deg`` turns the right sleeve down
+    and the left one up by half of it, ``hem_tilt_deg`` tilts the hem."""
     half_w, top, bottom = s["body_width"] / 2, s["length"] / 2, -s["length"] / 2
-    shoulder = (half_w - s["shoulder_inset"], top - s["shoulder_drop"])
-    a = math.radians(s["sleeve_angle_deg"])
-    along = np.array([math.cos(a), -math.sin(a)])          # down the sleeve's top edge
-    across = np.array([-math.sin(a), -math.cos(a)])        # across the cuff, downwards
-    tip_top = np.array(shoulder) + s["sleeve_length"] * along
-    tip_bottom = tip_top + s["sleeve_opening"] * across
-    armpit = (half_w, shoulder[1] - s["armhole_depth"])
-    if tip_bottom[0] <= half_w + 1e-3 or tip_bottom[1] >= tip_top[1]:
-        raise DataError("shirt sizes give a sleeve that folds back into the body "
-                        f"(sizes {_fmt(s)})")
     neck_half = s["neck_width"] / 2
-    # Front neckline: a half ellipse from the right neck point down and back up.
-    neck = _arc(0.0, top, neck_half, s["neck_depth"], 0.0, -math.pi, 9)
-    right = [(half_w, bottom), armpit, tuple(tip_bottom), tuple(tip_top), shoulder]
-    left = [(-x, y) for x, y in reversed(right)]
-    vertices = right + neck + left
-    lm = {
-        "hem_right": (half_w, bottom), "hem_left": (-half_w, bottom),
-        "armpit_right": armpit, "armpit_left": (-armpit[0], armpit[1]),
-        "sleeve_right_top": tuple(tip_top), "sleeve_right_bottom": tuple(tip_bottom),
-        "sleeve_left_top": (-tip_top[0], tip_top[1]),
-        "sleeve_left_bottom": (-tip_bottom[0], tip_bottom[1]),
-        "shoulder_right": shoulder, "shoulder_left": (-shoulder[0], shoulder[1]),
-        "neck_right": (neck_half, top), "neck_left": (-neck_half, top),
-        "neck_front": (0.0, top - s["neck_depth"]),
-    }
-    return vertices, lm
+    tilt = math.tan(math.radians(s.get("hem_tilt_deg", 0.0))) * half_w
+    lm = {}
+
+    def side(sign, angle_deg):
+        """Hem corner to shoulder of one side (x mirrored by ``sign``), bottom-up."""
+        shoulder = np.array([half_w - s["shoulder_inset"], top - s["shoulder_drop"]])
+        a = math.radians(angle_deg)
+        along = np.array([math.cos(a), -math.sin(a)])      # down the sleeve's top edge
+        across = np.array([-math.sin(a), -math.cos(a)])    # across the cuff, downwards
+        tip_top = shoulder + s["sleeve_length"] * along
+        # A steep, short sleeve cannot have a wide cuff: keep the cuff outside the body.
+        room = (tip_top[0] - half_w - 0.015) / max(math.sin(a), 1e-6)
+        tip_bottom = tip_top + min(s["sleeve_opening"], room) * across
+        armpit = np.array([half_w, shoulder[1] - s["armhole_depth"]])
+        if tip_bottom[0] <= half_w + 1e-3 or tip_bottom[1] >= tip_top[1]:
+            raise DataError("shirt sizes give a sleeve that folds back into the body "
+                            f"(sizes {_fmt(s)})")
+        hem = np.array([half_w * s["hem_ratio"], bottom + sign * tilt])
+        name = "right" if sign > 0 else "left"
+        pts = {f"hem_{name}": hem, f"armpit_{name}": armpit,
+               f"sleeve_{name}_bottom": tip_bottom, f"sleeve_{name}_top": tip_top,
+               f"shoulder_{name}": shoulder}
+        for k, v in pts.items():
+            lm[k] = (sign * float(v[0]), float(v[1]))
+        return [lm[k] for k in pts]
+
+    skew = s.get("sleeve_skew_deg", 0.0) / 2
+    right = side(1.0, s["sleeve_angle_deg"] + skew)
+    left = side(-1.0, s["sleeve_angle_deg"] - skew)
+    # The silhouette has the shallow back neckline; the front neckline (a deeper half
+    # ellipse) only lets the back panel show through.
+    back_depth = min(s["back_neck_depth"], 0.9 * s["neck_depth"])
+    back = _arc(0.0, top, neck_half, back_depth, 0.0, -math.pi, 9)
+    front = _arc(0.0, top, neck_half, s["neck_depth"], 0.0, -math.pi, 13)
+    vertices = right + back + list(reversed(left))
+    lm.update({"neck_right": (neck_half, top), "neck_left": (-neck_half, top),
+               "neck_front": (0.0, top - s["neck_depth"]),
+               "neck_back": (0.0, top - back_depth)})
+    return vertices, lm, [front[1:-1] + list(reversed(back[1:-1]))]
 
 
 def _shorts_or_pants(s):
@@ -195,25 +238,33 @@ _SHIRT_PALETTE = ((238, 238, 236), (235, 235, 235), (150, 152, 158), (40, 52, 92
 KINDS = {k.name: k for k in [
     GarmentKind(
         "t-shirt", "short-sleeve t-shirt (the training kind of the real data)",
-        # Calibrated to fluents.dat: spread flat about 0.75 m across the sleeves and
-        # 0.68 m long; a body of about 0.47 m once the sleeves are folded in.
-        defaults=dict(body_width=0.50, length=0.68, shoulder_inset=0.03, shoulder_drop=0.04,
-                      sleeve_length=0.18, sleeve_opening=0.16, sleeve_angle_deg=25.0,
-                      armhole_depth=0.20, neck_width=0.19, neck_depth=0.08),
+        # Calibrated to fluents.dat through the extractor: about 0.72 m long and 0.70 m
+        # across the sleeves spread flat; a body of about 0.45 m once the sleeves are in.
+        defaults=dict(body_width=0.44, length=0.735, shoulder_inset=0.035, shoulder_drop=0.055,
+                      sleeve_length=0.16, sleeve_opening=0.20, sleeve_angle_deg=12.0,
+                      armhole_depth=0.235, neck_width=0.18, neck_depth=0.09,
+                      back_neck_depth=0.02, hem_ratio=1.0, sleeve_skew_deg=0.0,
+                      hem_tilt_deg=0.0),
         variation=dict(body_width=0.04, length=0.04, shoulder_inset=0.2, shoulder_drop=0.15,
                        sleeve_length=0.06, sleeve_opening=0.05, sleeve_angle_deg=4.0,
-                       armhole_depth=0.05, neck_width=0.06, neck_depth=0.10),
-        build=_shirt, plies=2, ply_thickness=0.0015, has_sleeves=True,
+                       armhole_depth=0.05, neck_width=0.06, neck_depth=0.10,
+                       back_neck_depth=0.2, hem_ratio=0.03, sleeve_skew_deg=5.0,
+                       hem_tilt_deg=1.5),
+        build=_shirt, plies=2, ply_thickness=0.0025, has_sleeves=True,
         palette=_SHIRT_PALETTE, aliases=("tshirt", "t_shirt", "tee")),
     GarmentKind(
         "long-sleeve-shirt", "long-sleeve shirt or sweatshirt",
         defaults=dict(body_width=0.52, length=0.72, shoulder_inset=0.03, shoulder_drop=0.04,
                       sleeve_length=0.62, sleeve_opening=0.11, sleeve_angle_deg=55.0,
-                      armhole_depth=0.23, neck_width=0.19, neck_depth=0.08),
+                      armhole_depth=0.23, neck_width=0.19, neck_depth=0.08,
+                      back_neck_depth=0.02, hem_ratio=1.0, sleeve_skew_deg=0.0,
+                      hem_tilt_deg=0.0),
         variation=dict(body_width=0.04, length=0.04, shoulder_inset=0.2, shoulder_drop=0.15,
                        sleeve_length=0.06, sleeve_opening=0.08, sleeve_angle_deg=4.0,
-                       armhole_depth=0.05, neck_width=0.06, neck_depth=0.10),
-        build=_shirt, plies=2, ply_thickness=0.002, has_sleeves=True,
+                       armhole_depth=0.05, neck_width=0.06, neck_depth=0.10,
+                       back_neck_depth=0.2, hem_ratio=0.03, sleeve_skew_deg=6.0,
+                       hem_tilt_deg=1.5),
+        build=_shirt, plies=2, ply_thickness=0.003, has_sleeves=True,
         palette=_SHIRT_PALETTE, aliases=("long_sleeve_shirt", "longsleeve", "sweatshirt")),
     GarmentKind(
         "shorts", "shorts with short legs",
@@ -221,7 +272,7 @@ KINDS = {k.name: k for k in [
                       inseam=0.10, leg_opening=0.23, hem_gap=0.04),
         variation=dict(waist_width=0.05, hip_width=0.04, hip_depth=0.08, length=0.06,
                        inseam=0.12, leg_opening=0.06, hem_gap=0.3),
-        build=_shorts_or_pants, plies=2, ply_thickness=0.0018,
+        build=_shorts_or_pants, plies=2, ply_thickness=0.0028,
         palette=((60, 70, 110), (120, 110, 90), (30, 30, 32), (200, 190, 160))),
     GarmentKind(
         "pants", "long trousers",
@@ -229,20 +280,20 @@ KINDS = {k.name: k for k in [
                       inseam=0.74, leg_opening=0.20, hem_gap=0.10),
         variation=dict(waist_width=0.05, hip_width=0.04, hip_depth=0.08, length=0.03,
                        inseam=0.03, leg_opening=0.06, hem_gap=0.2),
-        build=_shorts_or_pants, plies=2, ply_thickness=0.002,
+        build=_shorts_or_pants, plies=2, ply_thickness=0.0032,
         palette=((50, 60, 95), (90, 80, 70), (30, 30, 32), (180, 170, 140)),
         aliases=("trousers", "jeans")),
     GarmentKind(
         "towel", "rectangular bath or hand towel",
         defaults=dict(width=0.70, height=0.45, corner_radius=0.015),
         variation=dict(width=0.06, height=0.06, corner_radius=0.2),
-        build=_towel, plies=1, ply_thickness=0.004,
+        build=_towel, plies=1, ply_thickness=0.006,
         palette=((245, 245, 240), (120, 170, 210), (220, 200, 150), (200, 90, 90))),
     GarmentKind(
         "skirt", "A-line skirt",
         defaults=dict(waist_width=0.36, hem_width=0.62, length=0.52, hem_sag=0.03),
         variation=dict(waist_width=0.05, hem_width=0.05, length=0.05, hem_sag=0.3),
-        build=_skirt, plies=2, ply_thickness=0.0012,
+        build=_skirt, plies=2, ply_thickness=0.002,
         palette=((30, 30, 32), (150, 40, 60), (70, 90, 140), (210, 200, 180))),
 ]}
 
@@ -295,12 +346,31 @@ def make_garment(kind, seed=None, vary=None, **sizes) -> Garment:
         if not math.isfinite(v) or (v <= 0 and not name.endswith("_deg")):
             raise DataError(f"{k.name} size {name}={v} must be a positive length in metres")
         s[name] = v
-    vertices, landmarks = k.build(s)
+    built = k.build(s)
+    vertices, landmarks = built[:2]
     color = k.palette[0] if rng is None else k.palette[int(rng.integers(len(k.palette)))]
-    outline, landmarks = _checked_polygon(vertices, landmarks, source=None, what=k.name)
+    outline, landmarks, shift = _checked_polygon(vertices, landmarks, source=None, what=k.name)
+    openings = _openings(built[2] if len(built) > 2 else [], shift, outline, None, k.name)
     return Garment(kind=k.name, outline=outline, landmarks=landmarks, sizes=s, plies=k.plies,
                    ply_thickness=k.ply_thickness, color=tuple(int(c) for c in color),
-                   seed=seed, has_sleeves=k.has_sleeves)
+                   seed=seed, has_sleeves=k.has_sleeves, openings=openings)
+
+
+def _openings(rings, shift, outline, source, what):
+    """Opening polygons, moved like the outline and clipped to it."""
+    out = []
+    for i, ring in enumerate(rings):
+        try:
+            poly = Polygon(np.asarray(ring, float))
+        except (TypeError, ValueError):
+            raise DataError(f"{what}: opening {i} must be a list of [x, y] vertices",
+                            source) from None
+        if len(poly.exterior.coords) < 4 or not poly.is_valid:
+            raise DataError(f"{what}: opening {i} is not a simple polygon", source)
+        poly = shapely.affinity.translate(poly, -shift[0], -shift[1]).intersection(outline)
+        if poly.area > 1e-6:
+            out.extend(p for p in shapely.get_parts(poly) if isinstance(p, Polygon))
+    return tuple(out)
 
 
 # -- validation and user outlines --------------------------------------------------------
@@ -351,7 +421,7 @@ def _checked_polygon(vertices, landmarks, source, what):
             raise DataError(f"{what}: landmark {name!r} at ({x:.3f}, {y:.3f}) is "
                             f"{poly.distance(q):.3f} m outside the outline", source)
         lm[str(name)] = (x - cx, y - cy)
-    return poly, lm
+    return poly, lm, (cx, cy)
 
 
 def load_outline(path) -> Garment:
@@ -390,21 +460,32 @@ def load_outline(path) -> Garment:
     if not isinstance(landmarks, dict):
         raise DataError("'landmarks' must be an object of name: [x, y]", path)
     name = str(doc.get("kind") or doc.get("name") or path.stem)
-    outline, landmarks = _checked_polygon(verts, landmarks, path, f"garment {name!r}")
+    outline, landmarks, shift = _checked_polygon(verts, landmarks, path, f"garment {name!r}")
+    rings = doc.get("openings") or []
+    if not isinstance(rings, list):
+        raise DataError("'openings' must be a list of polygons (lists of [x, y])", path)
+    openings = _openings(rings, shift, outline, path, f"garment {name!r}")
     try:
         plies = int(doc.get("plies", 1))
         ply = float(doc.get("ply_thickness", 0.002))
         color = tuple(int(c) for c in doc.get("color", (200, 200, 200)))
+        compressed = float(doc.get("compressed", Garment.compressed))
+        depth = float(doc.get("compression_depth", Garment.compression_depth))
     except (TypeError, ValueError):
-        raise DataError("'plies' must be an integer, 'ply_thickness' a number in metres and "
-                        "'color' three integers 0-255", path) from None
+        raise DataError("'plies' must be an integer, 'ply_thickness', 'compressed' and "
+                        "'compression_depth' numbers and 'color' three integers 0-255",
+                        path) from None
     if not (1 <= plies <= 8 and 0.0002 <= ply <= 0.02 and len(color) == 3
             and all(0 <= c <= 255 for c in color)):
         raise DataError(f"implausible plies={plies}, ply_thickness={ply} m or color={color} "
                         "(need 1-8 plies of 0.2-20 mm, RGB 0-255)", path)
+    if not (0.05 <= compressed <= 1.0 and 0.0005 <= depth <= 0.2):
+        raise DataError(f"implausible compressed={compressed} or compression_depth={depth} m "
+                        "(need 0.05-1 and 0.5-200 mm)", path)
     return Garment(kind=name, outline=outline, landmarks=landmarks,
                    sizes={}, plies=plies, ply_thickness=ply, color=color, seed=None,
-                   has_sleeves=_has_sleeve_landmarks(landmarks))
+                   has_sleeves=_has_sleeve_landmarks(landmarks), openings=openings,
+                   compressed=compressed, compression_depth=depth)
 
 
 def _has_sleeve_landmarks(landmarks):

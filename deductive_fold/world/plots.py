@@ -9,10 +9,10 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
-from matplotlib.patches import PathPatch  # noqa: E402
-from matplotlib.path import Path as MplPath  # noqa: E402
 import numpy as np  # noqa: E402
 import shapely  # noqa: E402
+from matplotlib.patches import PathPatch  # noqa: E402
+from matplotlib.path import Path as MplPath  # noqa: E402
 
 from ..artifacts import atomic_write_bytes  # noqa: E402
 
@@ -59,7 +59,7 @@ def draw_cloth(ax, cloth, action=None, title=None, max_layers=None, limits=None)
             ax.plot(*g.point, "o", color="darkorange", ms=5)
             ax.text(g.point[0], g.point[1], f" {g.hand[0].upper()}", fontsize=7,
                     color="darkorange", va="bottom")
-    for name, (px, py) in cloth.landmarks.items():
+    for px, py in cloth.landmarks.values():
         ax.plot(px, py, ".", color="0.35", ms=2.5)
     pad = 0.05
     ax.set_xlim(x0 - pad, x1 + pad)

@@ -10,9 +10,9 @@ Directions are in the garment's frame as the camera sees it: "left" is the viewe
 bottom or top part moves), "v" folds a vertical one.
 """
 
-from dataclasses import dataclass, field
 import math
 import re
+from dataclasses import dataclass, field
 
 import numpy as np
 import shapely
