@@ -114,3 +114,34 @@ def solve(folding_problem, timeout=10.0, engine="enhsp"):
             actions.append(str(ai))
         states = folding_problem.simulate(plan)
     return SolveResult(status, plan, actions, seconds, engine, message, states)
+
+
+def video_task(model, table, video, tolerance=2.0, fluents="agreeing", digits=4):
+    """The FoldingProblem "from video's initial state, reach a box around its final state"."""
+    from .problem import build_problem, goal_box, state_of_video
+
+    rows = table.rows_of(video)
+    start = state_of_video(table, (video, int(table.frames[rows[0]])), model)
+    final = state_of_video(table, (video, int(table.frames[rows[-1]])), model)
+    return build_problem(model, start, goal_box(model, final, tolerance, fluents),
+                         name=f"fold_video_{int(video)}", digits=digits)
+
+
+def solve_videos(model, table, videos, tolerance=2.0, fluents="agreeing", timeout=30.0,
+                 engine="enhsp", progress=False):
+    """Solve each video's task (``video_task``) with ENHSP; one row per video with status,
+    plan, plan length, demonstrated length and seconds."""
+    from tqdm import tqdm
+
+    check_enhsp(engine)
+    rows = []
+    for v in tqdm(list(videos), desc="ENHSP", disable=not progress, leave=False):
+        fp = video_task(model, table, v, tolerance, fluents)
+        res = solve(fp, timeout=timeout, engine=engine)
+        reached = bool(res.solved and fp.goal.contains(
+            [float(res.states[-1][n]) for n in model.fluent_names], model.fluent_names))
+        rows.append({"video": int(v), "status": res.status, "plan": res.plan,
+                     "plan_length": len(res.plan) if res.solved else None,
+                     "demonstrated_length": len(table.rows_of(v)) - 1,
+                     "goal_reached": reached, "seconds": res.seconds, "message": res.message})
+    return rows

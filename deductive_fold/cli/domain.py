@@ -1,0 +1,178 @@
+"""``deductive-fold domain``: write the numeric PDDL domain and a problem; solve it with ENHSP.
+
+    deductive-fold domain --out domains/cloth_folding            # the bundled task
+    deductive-fold domain --operators ops.json --from 40:0 --goal 40:31 --out out/ --solve
+    deductive-fold domain --from 40:0 --goal width=0.15:0.3 height=0.1:0.25 --out out/
+"""
+
+import math
+
+from ..errors import DataError
+from ..table import parse_state_ref
+from .common import add_json_flag, emit, format_table
+from .data_args import add_data_args, load_data, split_from_args
+from .operators import add_label_args, labels_from_args
+
+
+def register(sub):
+    p = sub.add_parser(
+        "domain", help="write domain.pddl/problem.pddl from operators (and solve with ENHSP)",
+        description="Build the unified-planning problem of folding from an operator model, "
+                    "write it as PDDL with UP's PDDLWriter (read back and checked), and "
+                    "optionally solve it with ENHSP. Without --operators the operators are "
+                    "learned with default settings on the training videos; without --from "
+                    "the problem starts at the first test video's initial state, and without "
+                    "--goal it ends in a box around that video's final state.")
+    p.add_argument("--operators", metavar="FILE", help="an operator model (operators learn)")
+    add_data_args(p)
+    add_label_args(p)
+    p.add_argument("--from", dest="start", metavar="V:F", help="initial state, a state of the data")
+    p.add_argument("--fluents", nargs="+", metavar="X",
+                   help="initial state as a fluent vector (values in order, or NAME=VALUE)")
+    p.add_argument("--goal", nargs="+", metavar="GOAL",
+                   help="a target state V:F, or NAME=LO:HI bounds and NAME=VALUE targets")
+    p.add_argument("--goal-fluents", nargs="+", metavar="NAME", default=["agreeing"],
+                   help="fluents a V:F goal constrains: 'agreeing' (those the demonstrations' "
+                        "final states agree on; default), 'all', or names")
+    p.add_argument("--tolerance", type=float, default=2.0,
+                   help="half-width of the goal box in std of the demonstrations' final states "
+                        "(default 2)")
+    p.add_argument("--digits", type=int, default=4, choices=[1, 2, 3, 4],
+                   help="decimal places of the problem's exact numbers (default 4)")
+    p.add_argument("--name", default="cloth_folding", help="problem name (default cloth_folding)")
+    p.add_argument("--out", required=True, metavar="DIR", help="directory for the PDDL pair")
+    p.add_argument("--save-operators", metavar="FILE",
+                   help="also save the operator model used (when it was learned here)")
+    p.add_argument("--solve", action="store_true", help="solve the problem with ENHSP")
+    p.add_argument("--timeout", type=float, default=30.0, help="ENHSP time limit, s (default 30)")
+    p.add_argument("--engine", choices=["enhsp", "enhsp-opt"], default="enhsp")
+    add_json_flag(p)
+    p.set_defaults(func=cmd_domain)
+
+
+def _ref(text, what):
+    try:
+        return parse_state_ref(text)
+    except ValueError as exc:
+        raise DataError(f"{what}: {exc}") from None
+
+
+def _number(text, what):
+    try:
+        v = float(text)
+    except ValueError:
+        raise DataError(f"{what}: {text!r} is not a number") from None
+    if not math.isfinite(v):
+        raise DataError(f"{what}: {text!r} is not finite")
+    return v
+
+
+def model_from_args(args, table):
+    from ..operators import OperatorLearner, load_operators
+
+    if args.operators:
+        return load_operators(args.operators), False
+    # the defaults (bundled data, paper split, bundled labels) give domains/cloth_folding
+    train, _ = split_from_args(args, table)
+    return OperatorLearner().fit(table, train, labels_from_args(args)).model_, True
+
+
+def goal_from_args(args, model, sub, start_ref):
+    from ..domain.problem import GoalBox, goal_box
+
+    fluents = args.goal_fluents
+    fluents = fluents[0] if len(fluents) == 1 and fluents[0] in ("agreeing", "all") else fluents
+    if not args.goal:
+        if start_ref is None:
+            raise DataError("--goal is needed when the initial state is a fluent vector")
+        rows = sub.rows_of(start_ref[0])
+        return goal_box(model, sub.values[rows[-1]], args.tolerance, fluents), \
+            f"{start_ref[0]}:{int(sub.frames[rows[-1]])}"
+    if len(args.goal) == 1 and "=" not in args.goal[0]:
+        ref = _ref(args.goal[0], "--goal")
+        return goal_box(model, sub.state(ref), args.tolerance, fluents), args.goal[0]
+    bounds, targets = {}, {}
+    for tok in args.goal:
+        name, eq, val = tok.partition("=")
+        if not eq:
+            raise DataError(f"--goal: {tok!r} is not NAME=LO:HI or NAME=VALUE (or one V:F)")
+        if name not in model.fluent_names:
+            raise DataError(f"--goal: unknown fluent {name!r} (known: "
+                            f"{', '.join(model.fluent_names)})")
+        if ":" in val.lstrip("-"):
+            i = val.index(":", 1)
+            lo, hi = _number(val[:i], f"--goal {name}"), _number(val[i + 1:], f"--goal {name}")
+            if lo > hi:
+                raise DataError(f"--goal {name}: lower bound {lo} exceeds upper bound {hi}")
+            bounds[name] = (lo, hi)
+        else:
+            targets[name] = _number(val, f"--goal {name}")
+    if targets:
+        x = model.demonstrations["final_mean"].copy()
+        for n, v in targets.items():
+            x[model.fluent_names.index(n)] = v
+        bounds.update(goal_box(model, x, args.tolerance, list(targets)).bounds)
+    return GoalBox(bounds, note="given bounds"), "given bounds"
+
+
+def cmd_domain(args):
+    from ..domain import build_problem, solve, write_pddl
+    from ..domain.problem import state_of_video
+
+    if args.start and args.fluents:
+        raise DataError("give at most one of --from V:F and --fluents")
+    if not (math.isfinite(args.tolerance) and args.tolerance >= 0):
+        raise DataError(f"--tolerance must be a number >= 0, got {args.tolerance}")
+    table = load_data(args)
+    model, learned = model_from_args(args, table)
+    missing = [n for n in model.fluent_names if n not in table.fluent_names]
+    if missing:
+        raise DataError(f"table lacks the operator model's fluents {missing}", table.source)
+    sub = table.select_fluents(model.fluent_names)
+    start_ref = None
+    if args.fluents:
+        from .utility import parse_fluent_vector
+        x0, start_label = parse_fluent_vector(args.fluents, model.fluent_names), "given fluents"
+    else:
+        if args.start:
+            start_ref = _ref(args.start, "--from")
+        else:
+            seen = set(model.training["videos"])
+            held = [v for v in table.video_ids() if v not in seen] or table.video_ids()
+            start_ref = (held[0], int(sub.frames[sub.rows_of(held[0])[0]]))
+        x0 = state_of_video(sub, start_ref, model)
+        start_label = f"{start_ref[0]}:{start_ref[1]}"
+    goal, goal_label = goal_from_args(args, model, sub, start_ref)
+    fp = build_problem(model, x0, goal, name=args.name, digits=args.digits)
+    domain_path, problem_path = write_pddl(fp.problem, args.out)
+    saved = str(model.save(args.save_operators)) if args.save_operators else None
+    bounds = ", ".join(f"{n} in [{float(lo):g}, {float(hi):g}]"
+                       for n, (lo, hi) in fp.goal.bounds.items())
+    lines = [f"{len(fp.action_of)} actions ({', '.join(a.name for a in fp.action_of.values())}), "
+             f"{len(fp.fluent_of)} fluents, from {start_label} to a box around {goal_label}: "
+             f"{bounds}",
+             f"PDDL (written by UP, read back and checked) -> {domain_path}, {problem_path}"]
+    if saved:
+        lines.append(f"operators -> {saved}")
+    data = {"domain": str(domain_path), "problem": str(problem_path), "operators": saved,
+            "operators_learned": learned, "actions": {op: a.name for op, a in fp.action_of.items()},
+            "initial": {"state": start_label,
+                        "fluents": {n: float(v) for n, v in fp.initial.items()}},
+            "goal": {"around": goal_label, **fp.goal.to_dict()}, "digits": fp.digits,
+            "epsilon": fp.epsilon}
+    if args.solve:
+        res = solve(fp, timeout=args.timeout, engine=args.engine)
+        data["solve"] = res.to_dict()
+        if not res.solved:
+            if args.json:   # the result still goes to stdout; the error to stderr
+                emit(args, "", data)
+            why = {"unsolvable": "the goal box is unreachable with these operators",
+                   "timeout": res.message}.get(res.status, res.message)
+            raise DataError(f"ENHSP found no plan ({res.status}, {res.seconds:.2f} s): {why}")
+        rows = []
+        names = list(fp.goal.bounds)
+        for i, (step, state) in enumerate(zip(["(initial)"] + res.plan, res.states)):
+            rows.append((i, step, *[float(state[n]) for n in names]))
+        lines += [f"ENHSP ({res.engine}) plan of {len(res.plan)} steps in {res.seconds:.2f} s:",
+                  format_table(["step", "operator", *names], rows, "{:.4f}")]
+    emit(args, "\n".join(lines), data)

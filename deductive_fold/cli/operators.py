@@ -1,0 +1,260 @@
+"""HOW verbs: ``deductive-fold operators learn|show|evaluate|plot``."""
+
+import argparse
+
+import numpy as np
+
+from ..datasets import load_segments
+from ..errors import DataError
+from ..operators import OperatorLearner, load_operators
+from ..operators import evaluate as ev
+from ..operators.labels import mirror_merged
+from ..operators.learner import CRITERIA, FLUENT_WEIGHTS, METHODS
+from ..table import parse_state_ref
+from .common import add_json_flag, emit, format_table
+from .data_args import add_data_args, load_data, split_from_args
+
+
+def _epsilon(text):
+    if text == "auto":
+        return "auto"
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is neither 'auto' nor a number") from None
+    if not (np.isfinite(v) and v >= 0):
+        raise argparse.ArgumentTypeError("epsilon must be >= 0")
+    return v
+
+
+def add_label_args(p):
+    p.add_argument("--actions", metavar="ACTIONS.txt",
+                   help="labelled segments, only to name and judge the operators (default: the "
+                        "bundled actions.txt with the bundled data, none with --data)")
+    p.add_argument("--no-labels", action="store_true",
+                   help="use no labels at all: operators are named by their fluent changes")
+
+
+def labels_from_args(args):
+    if getattr(args, "no_labels", False):
+        return None
+    if getattr(args, "actions", None):
+        return load_segments(args.actions)
+    if getattr(args, "data", None):
+        return None
+    return load_segments()
+
+
+def register(sub):
+    p = sub.add_parser("operators", help="operators (HOW) learned from fluent changes: "
+                                         "learn, show, evaluate, plot")
+    verbs = p.add_subparsers(dest="verb", metavar="VERB")
+    verbs.required = True
+
+    q = verbs.add_parser("learn", help="cluster the training transitions into operators")
+    add_data_args(q)
+    add_label_args(q)
+    q.add_argument("-k", "--n-operators", type=int, metavar="K",
+                   help="fixed number of operators (default: chosen by --criterion)")
+    q.add_argument("--k-min", type=int, default=2)
+    q.add_argument("--k-max", type=int, default=12)
+    q.add_argument("--criterion", choices=list(CRITERIA), default="silhouette",
+                   help="how k is chosen (default: mean silhouette)")
+    q.add_argument("--method", choices=list(METHODS), default="kmeans")
+    q.add_argument("--start-weight", type=float, default=0.5,
+                   help="weight of F_start next to dF in the features (0: dF only; default 0.5)")
+    q.add_argument("--fluent-weights", choices=list(FLUENT_WEIGHTS), default="decorrelate")
+    q.add_argument("--agree-tol", type=float, default=0.5,
+                   help="W: start values agree if their std <= this x the fluent's std")
+    q.add_argument("--change-tol", type=float, default=1.0,
+                   help="W: a change defines the operator if |mean dF| >= this x std of dF")
+    q.add_argument("--epsilon", type=_epsilon, default="auto",
+                   help="widening of the precondition boxes, share of each fluent's range, or "
+                        "'auto' (calibrated to --coverage; default)")
+    q.add_argument("--coverage", type=float, default=0.95)
+    q.add_argument("--seed", type=int, default=0)
+    q.add_argument("-o", "--out", default="outputs/operators.json", help="model file to write")
+    add_json_flag(q)
+    q.set_defaults(func=cmd_learn)
+
+    q = verbs.add_parser("show", help="the operators of a model; with a state, what applies")
+    q.add_argument("model", metavar="MODEL")
+    q.add_argument("--state", metavar="V:F", help="a state of the data set")
+    q.add_argument("--fluents", nargs="+", metavar="X",
+                   help="a fluent vector: values in the model's fluent order, or NAME=VALUE")
+    add_data_args(q, split=False)
+    add_json_flag(q)
+    q.set_defaults(func=cmd_show)
+
+    q = verbs.add_parser("evaluate", help="ARI/NMI against the labels, precondition recall and "
+                                          "effect error on held-out videos")
+    q.add_argument("model", metavar="MODEL")
+    add_data_args(q, split=False)
+    add_label_args(q)
+    q.add_argument("--test-videos", metavar="LIST",
+                   help="videos to evaluate on (default: those the model was not trained on)")
+    add_json_flag(q)
+    q.set_defaults(func=cmd_evaluate)
+
+    q = verbs.add_parser("plot", help="Figure 4: F_start and dF of each operator's members (PNG)")
+    q.add_argument("model", metavar="MODEL")
+    add_data_args(q, split=False)
+    q.add_argument("-o", "--out", default="outputs/figures/operators.png")
+    add_json_flag(q)
+    q.set_defaults(func=cmd_plot)
+
+
+# -- text --------------------------------------------------------------------------------
+def operator_rows(model):
+    rows = []
+    for op in model:
+        labels = ""
+        if op.member_labels is not None:
+            merged = [mirror_merged(x) for x in op.member_labels if x is not None]
+            if merged:
+                top = max(set(merged), key=lambda x: (merged.count(x), x))
+                labels = f"{100 * merged.count(top) / len(merged):.0f}% {top}"
+        rows.append((op.name, op.n_members, ",".join(op.relevant_fluents) or "-",
+                     op.describe_effect(3), labels))
+    return rows
+
+
+def model_lines(model):
+    sel = model.selection
+    if sel["mode"] == "auto":
+        scores = ", ".join(f"{k}: {v:.3f}" for k, v in sel["scores"].items())
+        head = (f"{len(model)} operators, k chosen by {sel['criterion']} "
+                f"({'largest' if sel.get('larger_is_better', True) else 'smallest'} of {scores})")
+    elif sel["mode"] == "fixed":
+        head = f"{len(model)} operators (k fixed)"
+    else:
+        head = f"{len(model)} operator(s) (fallback: too few distinct transitions)"
+    lines = [head, f"precondition regions widened by epsilon = {model.epsilon:g} of each "
+                   f"fluent's range ({model.training['epsilon']['mode']})",
+             format_table(["operator", "members", "relevant fluents W", "mean effect",
+                           "labels (judging only)"], operator_rows(model))]
+    lines += [f"note: {n}" for n in model.notes]
+    return lines
+
+
+def evaluation_lines(res):
+    out = []
+    for part in ("agreement_train", "agreement_test"):
+        a = res.get(part)
+        if a:
+            which = "training clusters" if part.endswith("train") else "test assignments"
+            out.append(f"{which:<17} vs {a['n_labels']} labels: ARI {a['ari']:.3f}  NMI "
+                       f"{a['nmi']:.3f} | vs {a['n_merged_labels']} mirror-merged labels: ARI "
+                       f"{a['ari_merged']:.3f}  NMI {a['nmi_merged']:.3f}  ({a['n']} "
+                       "transitions)")
+    if out:
+        out.append("(fluents do not change under mirroring: left/right and top/bottom variants "
+                   "of a fold cannot be told apart, so the merged labels are the fair test)")
+    out.append(f"precondition recall on {res['n_test_transitions']} test transitions of "
+               f"{res['n_test_videos']} videos: {100 * res['precondition_recall']:.1f}% "
+               f"(epsilon {res['epsilon']:g})")
+    names = list(res["effect_error"])
+    out.append("effect error, mean |predicted dF - observed dF| per fluent; relative: divided "
+               "by the error of predicting the training transitions' mean dF:")
+    out.append(format_table(["", *names],
+                            [["error", *[res["effect_error"][n] for n in names]],
+                             ["relative", *[res["effect_error_relative"][n] for n in names]]],
+                            "{:.4f}"))
+    return out
+
+
+# -- verbs -------------------------------------------------------------------------------
+def learner_from_args(args):
+    return OperatorLearner(n_operators=args.n_operators, k_min=args.k_min, k_max=args.k_max,
+                           criterion=args.criterion, method=args.method,
+                           start_weight=args.start_weight, fluent_weights=args.fluent_weights,
+                           agree_tol=args.agree_tol, change_tol=args.change_tol,
+                           epsilon=args.epsilon, coverage=args.coverage, seed=args.seed)
+
+
+def cmd_learn(args):
+    table = load_data(args)
+    train, test = split_from_args(args, table)
+    segments = labels_from_args(args)
+    model = learner_from_args(args).fit(table, train, segments).model_
+    path = model.save(args.out)
+    res = ev.evaluate(model, table, test, segments) if test else None
+    lines = [f"learned operators from {model.training['n_transitions']} transitions of "
+             f"{len(train)} videos -> {path}"] + model_lines(model)
+    if res:
+        lines += evaluation_lines(res)
+    emit(args, "\n".join(lines), {"model": str(path), "selection": model.selection,
+                                  "epsilon": model.epsilon, "operators": model.names,
+                                  "notes": model.notes, "train_videos": train, "test": res})
+
+
+def _state_from_args(args, model):
+    if args.state is not None and args.fluents is not None:
+        raise DataError("give at most one of --state V:F and --fluents")
+    if args.fluents is not None:
+        from .utility import parse_fluent_vector
+        return parse_fluent_vector(args.fluents, model.fluent_names), "given fluents"
+    if args.state is not None:
+        try:
+            ref = parse_state_ref(args.state)
+        except ValueError as exc:
+            raise DataError(str(exc)) from None
+        table = load_data(args)
+        missing = [n for n in model.fluent_names if n not in table.fluent_names]
+        if missing:
+            raise DataError(f"table lacks the model's fluents {missing}", table.source)
+        return table.select_fluents(model.fluent_names).state(ref), args.state
+    return None, None
+
+
+def cmd_show(args):
+    model = load_operators(args.model)
+    x, label = _state_from_args(args, model)
+    lines = model_lines(model)
+    data = {"model": args.model, "fluent_names": model.fluent_names, "epsilon": model.epsilon,
+            "selection": model.selection, "notes": model.notes,
+            "operators": [{"name": op.name, "members": op.n_members,
+                           "relevant_fluents": op.relevant_fluents,
+                           "example": op.example_ref,
+                           "effect_mean": dict(zip(model.fluent_names, op.effect_mean.tolist())),
+                           "effect_std": dict(zip(model.fluent_names, op.effect_std.tolist())),
+                           "notes": op.notes} for op in model]}
+    if x is not None:
+        rows, per = [], []
+        for op in model:
+            c, p, ok = (float(op.precondition_cost(x)), float(op.precondition_probability(x)),
+                        bool(op.in_region(x)))
+            rows.append((op.name, c, p, "yes" if ok else "no"))
+            per.append({"operator": op.name, "precondition_cost": c,
+                        "precondition_probability": p, "in_region": ok,
+                        "next_state": dict(zip(model.fluent_names, op.apply(x).tolist()))})
+        lines += [f"at {label}:", format_table(["operator", "precondition cost",
+                                                "P(X = pg | u)", "applicable"], rows)]
+        data["state"] = {"label": label, "fluents": dict(zip(model.fluent_names, x.tolist())),
+                         "operators": per}
+    emit(args, "\n".join(lines), data)
+
+
+def cmd_evaluate(args):
+    from ..datasets import parse_video_list
+
+    model = load_operators(args.model)
+    table = load_data(args)
+    if args.test_videos:
+        test = parse_video_list(args.test_videos, table)
+    else:
+        seen = set(model.training["videos"])
+        test = [v for v in table.video_ids() if v not in seen]
+    if not test:
+        raise DataError("no held-out videos: the model was trained on every video of the "
+                        "table (give --test-videos)")
+    res = ev.evaluate(model, table, test, labels_from_args(args))
+    emit(args, "\n".join(evaluation_lines(res)), res)
+
+
+def cmd_plot(args):
+    from ..operators.plots import plot_operators
+
+    model = load_operators(args.model)
+    png = plot_operators(model, load_data(args), args.out)
+    emit(args, f"Figure 4 (operators' F_start and dF) -> {png}", {"figure": str(png)})

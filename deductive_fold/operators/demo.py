@@ -1,0 +1,48 @@
+"""The demo's HOW stage: operators on the paper's split, Figure 4, the PDDL of the bundled
+task, and ENHSP on every test video's task. Register ``demo_stage`` in ``demo.STAGES``."""
+
+from ..domain.solve import PlannerUnavailable, solve_videos
+from .evaluate import evaluate
+from .learner import OperatorLearner
+from .plots import plot_operators
+
+
+def demo_stage(ctx):
+    """HOW: learn operators (no labels; labels name and judge them), evaluate on the test
+    videos, draw Figure 4, write the domain, solve each test video's task with ENHSP."""
+    from ..cli.operators import evaluation_lines, model_lines
+    from ..domain import write_pddl
+    from ..domain.bundled import bundled_task
+
+    table, train, test, out = ctx["table"], ctx["train"], ctx["test"], ctx["out"]
+    learner = OperatorLearner(seed=ctx["seed"]).fit(table, train, ctx["segments"])
+    model = learner.model_
+    path = model.save(out / "operators.json")
+    ctx["operators"] = model
+    res = evaluate(model, table, test, ctx["segments"])
+    fig = plot_operators(model, table, out / "figures" / "operators.png")
+    fp = bundled_task(model, table)
+    domain, problem = write_pddl(fp.problem, out / "domain")
+    lines = [f"HOW  operators learned on videos {train[0]}-{train[-1]} -> {path}"]
+    lines += ["     " + y for x in model_lines(model) + evaluation_lines(res)
+              for y in x.split("\n")]
+    lines += [f"     Figure 4 -> {fig}", f"     PDDL (UP, read back and checked) -> {domain}, "
+                                             f"{problem}"]
+    data = {"model": str(path), "figure": str(fig), "domain": str(domain),
+            "problem": str(problem), "n_operators": len(model), "selection": model.selection,
+            "epsilon": model.epsilon, "evaluation": res}
+    try:
+        rows = solve_videos(model, table, test, timeout=30.0)
+    except PlannerUnavailable as exc:
+        lines.append(f"     ENHSP skipped: {exc}")
+        data["enhsp"] = {"skipped": str(exc)}
+        return lines, data
+    solved = [r for r in rows if r["status"] == "solved"]
+    lines.append(f"     ENHSP solved {len(solved)} of {len(rows)} test tasks (from the initial "
+                 f"state to +-2 std of the final states around the video's final state), "
+                 f"{sum(r['seconds'] for r in rows):.1f} s in all")
+    for r in rows:
+        lines.append(f"       video {r['video']}: {r['status']:<10} {r['seconds']:.2f} s  "
+                     f"{' > '.join(r['plan'])}")
+    data["enhsp"] = {"solved": len(solved), "tasks": rows}
+    return lines, data

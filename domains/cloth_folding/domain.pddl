@@ -1,0 +1,38 @@
+(define (domain cloth_folding-domain)
+ (:requirements :strips :typing :numeric-fluents)
+ (:types garment)
+ (:functions 
+             (thickness ?g - garment)
+             (width ?g - garment)
+             (height ?g - garment)
+             (x_symmetry ?g - garment)
+             (y_symmetry ?g - garment)
+             (hu1 ?g - garment)
+             (hu2 ?g - garment)
+             (hu3 ?g - garment)
+             (hu4 ?g - garment)
+             (hu5 ?g - garment)
+             (hu6 ?g - garment)
+             (hu7 ?g - garment)
+ )
+ (:action fold_sleeve
+  :parameters ( ?g - garment)
+  :precondition (and (<= 0.5505 (width ?g)) (<= (width ?g) 0.9171) (<= 0.2149 (height ?g)) (<= (height ?g) 0.8944) (<= 0.316 (x_symmetry ?g)) (<= (x_symmetry ?g) 0.5211) (<= 0.2782 (y_symmetry ?g)) (<= (y_symmetry ?g) 0.425) (<= 6.5101 (hu2 ?g)) (<= (hu2 ?g) 9.9523) (<= 8.8492 (hu3 ?g)) (<= (hu3 ?g) 12.7904) (<= -29.4324 (hu5 ?g)) (<= (hu5 ?g) -20.348) (<= -20.0907 (hu6 ?g)) (<= (hu6 ?g) -14.0765) (<= -28.2847 (hu7 ?g)) (<= (hu7 ?g) -20.5174))
+  :effect (and (increase (thickness ?g) 0.0019) (decrease (width ?g) 0.0104) (decrease (height ?g) 0.0664) (decrease (x_symmetry ?g) 0.0533) (increase (y_symmetry ?g) 0.032) (increase (hu1 ?g) 0.0177) (increase (hu2 ?g) 0.0216) (increase (hu3 ?g) 0.467) (decrease (hu4 ?g) 0.5527) (increase (hu5 ?g) 0.3738) (increase (hu6 ?g) 0.706) (increase (hu7 ?g) 0.7209)))
+ (:action fold_sleeve_2
+  :parameters ( ?g - garment)
+  :precondition (and (<= 0.0006 (thickness ?g)) (<= (thickness ?g) 0.042) (<= 0.5552 (width ?g)) (<= (width ?g) 0.9) (<= 0.3961 (height ?g)) (<= (height ?g) 0.8651) (<= 0.357 (x_symmetry ?g)) (<= (x_symmetry ?g) 0.5103) (<= 0.3344 (y_symmetry ?g)) (<= (y_symmetry ?g) 0.4634) (<= 3.1132 (hu1 ?g)) (<= (hu1 ?g) 3.1993) (<= 6.7745 (hu2 ?g)) (<= (hu2 ?g) 9.2578) (<= 8.9143 (hu3 ?g)) (<= (hu3 ?g) 11.9944) (<= 10.5074 (hu4 ?g)) (<= (hu4 ?g) 14.5214) (<= -27.5379 (hu5 ?g)) (<= (hu5 ?g) -21.0428) (<= -18.6947 (hu6 ?g)) (<= (hu6 ?g) -14.182) (<= -28.0283 (hu7 ?g)) (<= (hu7 ?g) -21.1192))
+  :effect (and (increase (thickness ?g) 0.002) (decrease (width ?g) 0.0575) (decrease (height ?g) 0.1659) (increase (x_symmetry ?g) 0.0535) (increase (y_symmetry ?g) 0.0663) (increase (hu1 ?g) 0.0199) (increase (hu2 ?g) 1.3284) (increase (hu3 ?g) 2.096) (increase (hu4 ?g) 1.8133) (decrease (hu5 ?g) 3.6729) (decrease (hu6 ?g) 2.6647) (decrease (hu7 ?g) 3.7796)))
+ (:action fold_half_v
+  :parameters ( ?g - garment)
+  :precondition (and (<= 0.0681 (height ?g)) (<= (height ?g) 0.6449) (<= 0.4069 (x_symmetry ?g)) (<= (x_symmetry ?g) 0.5202) (<= 0.3887 (y_symmetry ?g)) (<= (y_symmetry ?g) 0.5192) (<= 3.1357 (hu1 ?g)) (<= (hu1 ?g) 3.2229))
+  :effect (and (increase (thickness ?g) 0.0075) (decrease (width ?g) 0.0234) (decrease (height ?g) 0.1651) (decrease (x_symmetry ?g) 0.0102) (decrease (y_symmetry ?g) 0.0146) (decrease (hu1 ?g) 0.0012) (decrease (hu2 ?g) 0.6038) (decrease (hu3 ?g) 0.6033) (decrease (hu4 ?g) 0.7881) (increase (hu5 ?g) 1.5181) (increase (hu6 ?g) 1.1843) (increase (hu7 ?g) 1.3838)))
+ (:action fold_half_h
+  :parameters ( ?g - garment)
+  :precondition (and (<= 0.198 (width ?g)) (<= (width ?g) 0.8198) (<= 0.3703 (y_symmetry ?g)) (<= (y_symmetry ?g) 0.5155) (<= 3.1365 (hu1 ?g)) (<= (hu1 ?g) 3.2232))
+  :effect (and (increase (thickness ?g) 0.0085) (decrease (width ?g) 0.2197) (decrease (height ?g) 0.0223) (decrease (x_symmetry ?g) 0.007) (decrease (y_symmetry ?g) 0.0127) (increase (hu1 ?g) 0.0011) (increase (hu2 ?g) 0.2198) (decrease (hu3 ?g) 0.0594) (increase (hu4 ?g) 0.0811) (decrease (hu5 ?g) 0.0561) (decrease (hu6 ?g) 0.3009) (decrease (hu7 ?g) 0.1231)))
+ (:action fold_half_h_2
+  :parameters ( ?g - garment)
+  :precondition (and (<= 0.0174 (thickness ?g)) (<= (thickness ?g) 0.0489) (<= 0.2012 (width ?g)) (<= (width ?g) 0.5197) (<= 0.0128 (height ?g)) (<= (height ?g) 0.3697) (<= 0.4178 (x_symmetry ?g)) (<= (x_symmetry ?g) 0.5128) (<= 0.3912 (y_symmetry ?g)) (<= (y_symmetry ?g) 0.5004) (<= 3.1531 (hu1 ?g)) (<= (hu1 ?g) 3.2156) (<= 7.6283 (hu2 ?g)) (<= (hu2 ?g) 9.9526) (<= 10.2348 (hu3 ?g)) (<= (hu3 ?g) 12.9518) (<= 11.853 (hu4 ?g)) (<= (hu4 ?g) 15.5099) (<= -29.3233 (hu5 ?g)) (<= (hu5 ?g) -23.4844) (<= -20.259 (hu6 ?g)) (<= (hu6 ?g) -16.1453) (<= -30.5944 (hu7 ?g)) (<= (hu7 ?g) -23.7261))
+  :effect (and (increase (thickness ?g) 0.1099) (decrease (width ?g) 0.0549) (decrease (height ?g) 0.0052) (decrease (x_symmetry ?g) 0.1044) (decrease (y_symmetry ?g) 0.1065) (decrease (hu1 ?g) 0.1108) (decrease (hu2 ?g) 0.4009) (decrease (hu3 ?g) 1.4435) (decrease (hu4 ?g) 2.0036) (increase (hu5 ?g) 3.7232) (increase (hu6 ?g) 1.9256) (increase (hu7 ?g) 4.0065)))
+)

@@ -1,0 +1,27 @@
+(define (problem cloth_folding-problem)
+ (:domain cloth_folding-domain)
+ (:objects
+   shirt - garment
+ )
+ (:init
+              (= (thickness shirt) 0.0188)
+              (= (width shirt) 0.6758)
+              (= (height shirt) 0.6376)
+              (= (x_symmetry shirt) 0.4653)
+              (= (y_symmetry shirt) 0.3547)
+              (= (hu1 shirt) 3.145)
+              (= (hu2 shirt) 7.9592)
+              (= (hu3 shirt) 10.0133)
+              (= (hu4 shirt) 12.6619)
+              (= (hu5 shirt) -24.1517)
+              (= (hu6 shirt) -16.7879)
+              (= (hu7 shirt) -24.1482)
+ )
+ (:goal (and 
+           (<= 0.2508 (width shirt))
+           (<= (width shirt) 0.5497)
+           (<= 0.0449 (height shirt))
+           (<= (height shirt) 0.1979)
+        )
+ )
+)
