@@ -94,9 +94,9 @@ def register(sub):
                         "--keyframes indices)")
     p.add_argument("--settle-frames", type=_positive_int, default=5, metavar="K",
                    help="key frames: a state is settled after K still frames (default 5)")
-    p.add_argument("--change-threshold", type=float, default=3.0, metavar="T",
+    p.add_argument("--change-threshold", type=float, default=5.0, metavar="T",
                    help="key frames: a frame moves when its fluents change by more than T "
-                        "noise levels (default 3)")
+                        "noise levels (RMS; default 5)")
     pca = p.add_mutually_exclusive_group()
     pca.add_argument("--mask-pca", metavar="MODEL.json",
                      help="append learned fluents: scores on a fitted mask PCA")

@@ -28,7 +28,7 @@ from .align import Alignment, align_to_plane
 from .dictionary import ALL_FLUENT_NAMES, ENTROPY_BIN, LAYER_THICKNESS, dictionary_fluents
 from .io import (CLOUD_SUFFIXES, Observation, color_path_for, read_cloud, read_observation,
                  read_rgbd_frame)
-from .keyframes import KeyframeDetector, every_nth, given_indices
+from .keyframes import DETECTION_FLUENTS, KeyframeDetector, every_nth, given_indices
 from .mask import MASK_SIZE, ClothMask, cloth_mask
 from .paper_fluents import paper_fluents
 from .segment import ClothSegmenter, Segmentation
@@ -92,6 +92,11 @@ class FluentExtractor:
         al = align_to_plane(s.points, s.plane, obs.source)
         t2 = time.perf_counter()
         cm = cloth_mask(al.x, al.y, self.mask_size, self.stretch, al.spacing)
+        if not cm.point_kept.all():      # stray points off the silhouette: drop, measure again
+            s = s.subset(cm.point_kept)
+            s.info["stray_points"] = int((~cm.point_kept).sum())
+            al = align_to_plane(s.points, s.plane, obs.source)
+            cm = cloth_mask(al.x, al.y, self.mask_size, self.stretch, al.spacing)
         t3 = time.perf_counter()
         fl = paper_fluents(s.heights, al, cm)
         if self.fluent_set == "all":
@@ -269,8 +274,8 @@ def extract_table(inputs, extractor=None, keyframes="settled", every=None, indic
             entry["skipped"] = [str(e) for e in errors]
             if len(errors) == len(refs):
                 raise errors[0]
-            # detect on the paper's 12: the same, well-understood signal whatever the set
-            cols = [names.index(n) for n in PAPER_FLUENT_NAMES]
+            # detect on the same, well-behaved fluents whatever the set extracted
+            cols = [names.index(n) for n in DETECTION_FLUENTS]
             det = copy.deepcopy(detector)
             det.fit(values[:, cols], source=vid.source)
             chosen = det.keyframes_

@@ -3,19 +3,27 @@
 A person folding moves the cloth, then lets go; the states worth ranking are the still
 ones in between. :class:`KeyframeDetector` finds them from the fluents of every frame:
 
-1. Per fluent, the frame-to-frame change is divided by the recording's own noise level,
-   estimated robustly as 1.4826 x the median absolute change (most frames of a
-   demonstration are still, so the median change is sensor noise). A floor of
-   ``relative_floor`` x the fluent's 5-95 % range keeps a noise-free recording from
-   dividing by zero.
+1. Per fluent, the frame-to-frame change is divided by the noise level, estimated
+   robustly as 1.4826 x the median absolute change (most frames of a demonstration are
+   still, so the median change is sensor noise): over the whole recording, and over a
+   window of ``4 min_still + 1`` frames, whose local level is used when it is higher, up
+   to ``local_noise`` times the recording's (a small, far or nearly square cloth
+   measures noisier than a spread one). A floor of ``relative_floor`` x the fluent's
+   5-95 % range keeps a noise-free recording from dividing by zero.
 2. The motion score of a frame is the root mean square of those normalised changes,
    maxed over ``smooth`` frames either side; a frame is still when the score is at most
-   ``threshold`` (noise gives about 1). A frame the extractor failed on (NaN row, e.g.
-   arms hiding the cloth) counts as moving.
+   ``threshold``. Sensor noise gives 1 to 2 (more for a nearly square cloth, whose axes
+   wobble), a fold tens. A frame the extractor failed on (NaN row, e.g. arms hiding the
+   cloth) counts as moving.
 3. A settled state is a run of at least ``min_still`` still frames. Its key frame is the
    run's middle frame: furthest from the hands that arrive and leave.
 4. Consecutive runs whose median fluents differ by no more than ``threshold`` (same
    units) are one state (a hand passed without folding); the first run is kept.
+
+The recordings pipeline detects on ``DETECTION_FLUENTS``: the paper's size, thickness,
+symmetry and first two Hu moments. The higher Hu moments of a nearly symmetric mask are
+near zero and their logarithms jump by whole units when one pixel changes: noise, not
+motion.
 
 ``every_nth`` and ``given_indices`` are the simple alternatives.
 """
@@ -24,24 +32,29 @@ import numpy as np
 
 from ..errors import DataError
 
+DETECTION_FLUENTS = ["thickness", "width", "height", "x_symmetry", "y_symmetry", "hu1", "hu2"]
+
 
 class KeyframeDetector:
     """Settled-after-change key frames (scikit-learn style; see the module doc).
 
     ``fit(X)`` takes the (n_frames, n_fluents) fluents of a recording in time order and
-    sets ``scale_`` (noise level per fluent), ``motion_`` (score per frame), ``still_``,
+    sets ``scale_`` (noise level per fluent), ``local_scale_`` (per frame change and
+    fluent), ``motion_`` (score per frame), ``still_``,
     ``runs_`` ((start, stop) positions of settled runs, stop exclusive) and
     ``keyframes_`` (positions of the key frames).
     """
 
-    def __init__(self, threshold=3.0, min_still=5, smooth=1, relative_floor=1e-3):
+    def __init__(self, threshold=5.0, min_still=5, smooth=1, local_noise=4.0,
+                 relative_floor=1e-3):
         self.threshold = threshold
         self.min_still = min_still
         self.smooth = smooth
+        self.local_noise = local_noise
         self.relative_floor = relative_floor
 
     def fit(self, X, y=None, source=None):
-        from scipy.ndimage import maximum_filter1d
+        from scipy.ndimage import maximum_filter1d, median_filter
 
         X = np.asarray(X, float)
         if X.ndim != 2 or len(X) == 0:
@@ -60,7 +73,13 @@ class KeyframeDetector:
         self.scale_ = np.maximum(noise, self.relative_floor * spread + 1e-12)
         score = np.zeros(len(X))
         if len(X) > 1:
-            z = np.where(pair_ok[:, None], d / self.scale_, 0.0)
+            # the local noise level (rolling median change), within [1, local_noise] x the
+            # recording's: a small, far or nearly square cloth measures noisier
+            filled = np.where(pair_ok[:, None], d, self.scale_ / 1.4826)
+            window = 4 * int(self.min_still) + 1
+            local = 1.4826 * median_filter(filled, size=(window, 1), mode="nearest")
+            self.local_scale_ = np.clip(local, self.scale_, self.local_noise * self.scale_)
+            z = np.where(pair_ok[:, None], d / self.local_scale_, 0.0)
             score[1:] = np.sqrt((z ** 2).mean(axis=1))
             score[1:][~pair_ok] = np.inf
         score[~valid] = np.inf

@@ -9,7 +9,9 @@ How the mask is made
     ``CLOSING_SPACINGS`` = 2.5 point spacings across (in metres, so in pixels it is anisotropic),
     then holes are filled (the camera sees the cloth from above: a hole is missing data,
     not a hole in the cloth) and specks of stray points (pieces under 2 % of the largest
-    piece) are dropped. Pixels are 0 or 255, as an 8-bit OpenCV mask.
+    piece) are dropped. Pixels are 0 or 255, as an 8-bit OpenCV mask. The extractor then
+    drops the stray points themselves and measures again, so that one stray point cannot
+    stretch the box (width, height) or lift the thickness.
 
 Why stretched
     It reproduces the real data. Hu moment 1 of a filled rectangle is
@@ -41,6 +43,7 @@ class ClothMask:
     origin: tuple             # (x of column 0's left edge, y of row 0's top edge), metres
     spacing: float            # estimated point spacing, metres
     stretched: bool
+    point_kept: np.ndarray = None   # (N,) False for points that fell in a dropped speck
 
     @property
     def binary(self):
@@ -100,5 +103,6 @@ def cloth_mask(x, y, size=MASK_SIZE, stretch=True, spacing=None) -> ClothMask:
         area = stats[1:, cv2.CC_STAT_AREA]
         keep = np.r_[False, area >= SPECK_SHARE * area.max()]
         filled = np.where(keep[labels], np.uint8(255), np.uint8(0))
-    return ClothMask(filled, (float(pix[0]), float(pix[1])), (float(lo[0]), float(lo[1] + ext[1])),
-                     float(spacing), bool(stretch))
+    return ClothMask(filled, (float(pix[0]), float(pix[1])),
+                     (float(lo[0]), float(lo[1] + ext[1])), float(spacing), bool(stretch),
+                     filled[row, col] > 0)

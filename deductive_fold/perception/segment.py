@@ -16,10 +16,13 @@ Scene input (table and cloth)
          point takes its voxel's label: the same clusters up to half a voxel, at a
          fraction of the cost (9034 points: 40 ms -> 4 ms).
          ``cluster="grid"`` uses connected components of occupied voxels instead.
-       * RGB-D frames (organised): connected components of the candidate pixels on the
-         image grid (OpenCV, 8-connected), after cutting the grid where neighbouring
-         depths jump by more than ``cluster_eps``. This is DBSCAN's neighbourhood on the
-         pixel grid, and it is what makes a full 512x424 frame cost milliseconds.
+       * RGB-D frames (organised): candidates are chosen on the height image after a 5x5
+         median filter (sensor noise of a few millimetres would otherwise break a single
+         layer of cloth, a few millimetres high, into specks and add specks of table);
+         their connected components on the image grid (OpenCV, 8-connected), cut where
+         neighbouring depths jump by more than ``cluster_eps``, are DBSCAN's
+         neighbourhood on the pixel grid, and what makes a full 512x424 frame cost
+         milliseconds. Heights of the cloth points stay the raw ones.
 
 Already segmented input (cloth only, e.g. the bundled ``kinect_cloth.pcd``)
     There is no table to find; its plane is rebuilt from the cloth's *lowest* points: the
@@ -45,6 +48,8 @@ from ..errors import DataError
 from .io import Observation, backproject, pixel_rays
 
 SEGMENTED_MODES = ("auto", True, False)
+REFINE_POINTS = 20000     # points for the least-squares refit of a RANSAC plane
+DECIDE_POINTS = 20000     # plane inliers looked at by the auto scene/segmented rule
 
 
 @dataclass(frozen=True)
@@ -83,6 +88,12 @@ class Segmentation:
     plane_inliers: float = 0.0       # share of (sampled) points on the plane
     info: dict = field(default_factory=dict)
 
+    def subset(self, keep):
+        """The same segmentation with only the points under ``keep``."""
+        return Segmentation(self.points[keep], self.heights[keep], self.plane, self.segmented,
+                            self.source, None if self.pixels is None else self.pixels[keep],
+                            self.candidates, self.plane_inliers, dict(self.info))
+
 
 # Column-wise helpers: numpy reductions over axis 0 of (N, 3) arrays are ~10x slower than
 # per-column reductions or BLAS products, and these run on every frame.
@@ -96,6 +107,12 @@ def _colmax(a):
 
 def _colmean(a):
     return np.ones(len(a)) @ a / len(a)
+
+
+def _some(points, mask, most=DECIDE_POINTS):
+    """At most ``most`` of the points under ``mask``, evenly spread."""
+    idx = np.flatnonzero(mask)
+    return points[idx[:: len(idx) // most + 1]]
 
 
 def _o3d():
@@ -135,9 +152,9 @@ def ransac_plane(points, threshold, iterations=100, max_points=500, seed=0, sour
     points = np.asarray(points, float)
     if len(points) < 3:
         raise DataError(f"no plane found: only {len(points)} point(s)", source)
-    if len(points) > max_points:
-        idx = np.random.default_rng(seed).choice(len(points), max_points, replace=False)
-        sample = points[np.sort(idx)]
+    rng = np.random.default_rng(seed)
+    if len(points) > max_points:      # with replacement: a repeat costs RANSAC nothing
+        sample = points[np.sort(rng.integers(0, len(points), max_points))]
     else:
         sample = points
     pc = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(sample))
@@ -150,12 +167,16 @@ def ransac_plane(points, threshold, iterations=100, max_points=500, seed=0, sour
     if not np.all(np.isfinite(model)) or np.linalg.norm(model[:3]) == 0:
         raise DataError("no plane found (RANSAC returned a degenerate model)", source)
     plane = _orient(model[:3], model[3])
-    on = np.abs(plane.height(points)) < threshold
-    for _ in range(2):          # refine on all points near the plane, then re-select
-        if on.sum() < 3:
+    # refine by least squares on the points near the plane (at most REFINE_POINTS of them,
+    # evenly spread: more would not move the plane), then re-select
+    fit = points if len(points) <= REFINE_POINTS else \
+        points[np.sort(rng.integers(0, len(points), REFINE_POINTS))]
+    for _ in range(2):
+        near = fit[np.abs(plane.height(fit)) < threshold]
+        if len(near) < 3:
             break
-        plane = _lsq_plane(points[on], plane)
-        on = np.abs(plane.height(points)) < threshold
+        plane = _lsq_plane(near, plane)
+    on = np.abs(plane.height(points)) < threshold
     share = on.mean()
     if share < min_inlier_fraction or on.sum() < 3:
         raise DataError(f"no plane found: the best plane holds {share:.1%} of the points "
@@ -266,47 +287,58 @@ def largest_cluster(points, eps, min_points=3, method="dbscan", source=None):
 
 
 def largest_component_on_grid(candidate, depth, eps):
-    """Largest 8-connected component of candidate pixels, not crossing depth jumps > eps."""
+    """Largest 8-connected component of candidate pixels, not crossing depth jumps > eps.
+
+    Pixels cut only for a depth jump are given back where they touch the component.
+    """
     import cv2
 
-    cand = candidate.copy()
+    cand = candidate.view(np.uint8) if candidate.dtype == bool else candidate.astype(np.uint8)
     d = np.nan_to_num(depth, nan=0.0)
     jump_x = np.abs(np.diff(d, axis=1)) > eps
     jump_y = np.abs(np.diff(d, axis=0)) > eps
-    edge = np.zeros_like(cand)
+    edge = np.zeros(cand.shape, bool)
     edge[:, 1:] |= jump_x
     edge[:, :-1] |= jump_x
     edge[1:, :] |= jump_y
     edge[:-1, :] |= jump_y
-    core = (cand & ~edge).astype(np.uint8)
+    core = np.where(edge, np.uint8(0), cand)
     n, labels, stats, _ = cv2.connectedComponentsWithStats(core, connectivity=8)
     if n <= 1:
-        return np.zeros_like(cand)
+        return np.zeros(cand.shape, bool)
     best = 1 + int(np.argmax(stats[1:, cv2.CC_STAT_AREA]))
     comp = (labels == best).astype(np.uint8)
-    # give back the rim pixels the depth-jump cut removed, where they are candidates
-    comp = cv2.dilate(comp, np.ones((3, 3), np.uint8)).astype(bool) & cand
-    return comp
+    rim = cv2.dilate(comp, np.ones((3, 3), np.uint8)).astype(bool) & edge & (cand > 0)
+    return comp.astype(bool) | rim
 
 
 # --- colour -------------------------------------------------------------------------------
+# 8-bit CIE Lab as OpenCV makes it (L scaled to 0..255, a and b offset by 128) and the
+# distance computed with OpenCV's vector ops: a whole 512x424 frame in about 2 ms.
 
-def lab_from_rgb01(rgb):
-    """(N, 3) RGB in [0, 1] -> CIE Lab (L in 0..100)."""
+_LAB8_WEIGHTS = np.array([[(100.0 / 255.0) ** 2, 1.0, 1.0]], np.float32)
+
+
+def lab8_from_bgr8(image):
     import cv2
 
-    c = np.ascontiguousarray(np.asarray(rgb, np.float32).reshape(-1, 1, 3))
-    return cv2.cvtColor(c, cv2.COLOR_RGB2Lab).reshape(-1, 3)
+    return cv2.cvtColor(np.ascontiguousarray(image, np.uint8), cv2.COLOR_BGR2Lab)
 
 
-def lab_from_bgr8(image):
+def lab8_from_rgb01(rgb):
+    """(N, 3) RGB in [0, 1] -> (N, 1, 3) 8-bit Lab."""
+    bgr = np.clip(np.round(np.asarray(rgb, float)[:, ::-1] * 255), 0, 255).astype(np.uint8)
+    return lab8_from_bgr8(bgr.reshape(-1, 1, 3))
+
+
+def colour_differs(lab8, table_lab8, threshold):
+    """Pixels whose CIE Lab distance from ``table_lab8`` exceeds ``threshold`` (Delta E)."""
     import cv2
 
-    return cv2.cvtColor(image.astype(np.float32) * np.float32(1 / 255.0), cv2.COLOR_BGR2Lab)
-
-
-def colour_differs(lab, table_lab, threshold):
-    return np.linalg.norm(lab - table_lab, axis=-1) > threshold
+    ref = tuple(int(round(float(c))) for c in table_lab8) + (0,)
+    d = cv2.absdiff(lab8, ref).astype(np.float32)
+    d2 = cv2.transform(cv2.multiply(d, d), _LAB8_WEIGHTS)
+    return d2.reshape(lab8.shape[:-1]) > np.float32(threshold) ** 2
 
 
 # --- the segmenter ------------------------------------------------------------------------
@@ -397,9 +429,9 @@ class ClothSegmenter:
         h = plane.height(pts)
         cand = (h > self.height_threshold) & (h < self.max_height)
         if self.colour and obs.colors is not None:
-            lab = lab_from_rgb01(obs.colors)
-            table_lab = np.median(lab[on], axis=0)
-            cand |= colour_differs(lab, table_lab, self.colour_threshold) \
+            lab = lab8_from_rgb01(obs.colors)
+            table_lab = np.median(lab.reshape(-1, 3)[on], axis=0)
+            cand |= colour_differs(lab, table_lab, self.colour_threshold).reshape(-1) \
                 & (h > -self.plane_threshold) & (h < self.max_height)
         n_cand = int(cand.sum())
         scene = self.segmented is False
@@ -411,7 +443,7 @@ class ClothSegmenter:
                                       method, src)
                 cluster = np.flatnonzero(cand)[sub]
             if self.segmented == "auto":
-                scene, reason = self._is_scene(plane, pts[on], None if cluster is None
+                scene, reason = self._is_scene(plane, _some(pts, on), None if cluster is None
                                                else pts[cluster])
         if scene:
             if cluster is None or len(cluster) < self.min_cloth_points:
@@ -433,6 +465,8 @@ class ClothSegmenter:
 
     # organised RGB-D frames -------------------------------------------------------------
     def _segment_frame(self, obs):
+        import cv2
+
         src = obs.source
         depth, intr = obs.depth, obs.intrinsics
         valid = np.isfinite(depth)
@@ -444,10 +478,11 @@ class ClothSegmenter:
         rx, ry = pixel_rays(intr)
         n = plane.normal.astype(np.float32)
         hgt = depth * (n[0] * rx + n[1] * ry + n[2]) + np.float32(plane.offset)
+        smooth = cv2.medianBlur(np.nan_to_num(hgt, nan=0.0), 5)
         with np.errstate(invalid="ignore"):
-            cand = (hgt > self.height_threshold) & (hgt < self.max_height)
+            cand = (smooth > self.height_threshold) & (hgt < self.max_height) & valid
             if self.colour and obs.color_image is not None:
-                lab = lab_from_bgr8(obs.color_image)
+                lab = lab8_from_bgr8(obs.color_image)
                 table_lab = np.median(lab.reshape(-1, 3)[sample_idx[on]], axis=0)
                 cand |= colour_differs(lab, table_lab, self.colour_threshold) \
                     & (hgt > -self.plane_threshold) & (hgt < self.max_height)
