@@ -116,13 +116,17 @@ def goal_from_args(args, model, sub, start_ref):
 
 
 def cmd_domain(args):
-    from ..domain import build_problem, solve, write_pddl
+    from ..domain import build_problem, check_enhsp, solve, write_pddl
     from ..domain.problem import state_of_video
 
     if args.start and args.fluents:
         raise DataError("give at most one of --from V:F and --fluents")
     if not (math.isfinite(args.tolerance) and args.tolerance >= 0):
         raise DataError(f"--tolerance must be a number >= 0, got {args.tolerance}")
+    if args.solve:           # say what to install before anything is learned or written
+        check_enhsp(args.engine)
+        if not (math.isfinite(args.timeout) and args.timeout > 0):
+            raise DataError(f"--timeout must be a number of seconds > 0, got {args.timeout}")
     table = load_data(args)
     model, learned = model_from_args(args, table)
     missing = [n for n in model.fluent_names if n not in table.fluent_names]

@@ -47,6 +47,7 @@ from sklearn.cluster import AgglomerativeClustering, KMeans
 from sklearn.exceptions import ConvergenceWarning
 from sklearn.metrics import calinski_harabasz_score, davies_bouldin_score, silhouette_score
 from sklearn.preprocessing import StandardScaler
+from threadpoolctl import threadpool_limits
 
 from ..errors import ModelError
 from .labels import majority, mirror_merged
@@ -167,7 +168,8 @@ class OperatorLearner(BaseEstimator):
         for j in np.flatnonzero(constant):
             self.notes_.append(f"fluent {trans.fluent_names[j]!r} is constant over the training "
                                "transitions: unit scale, never relevant")
-        self.labels_, self.selection_ = self._cluster(Z)
+        with threadpool_limits(1):   # a few hundred points: threads only add overhead
+            self.labels_, self.selection_ = self._cluster(Z)
         self.model_ = self._build_model(table, trans, Z, wd, ws, segments is not None)
         return self
 

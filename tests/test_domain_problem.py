@@ -1,0 +1,150 @@
+from fractions import Fraction
+
+import numpy as np
+import pytest
+
+from deductive_fold.datasets import load_segments
+from deductive_fold.domain import build_problem, goal_box, read_pddl, write_pddl
+from deductive_fold.domain import pddl as pddl_mod
+from deductive_fold.domain.pddl import PDDLRoundTripError, compare, pddl_text
+from deductive_fold.domain.problem import GoalBox, exact, pddl_name
+from deductive_fold.errors import DataError
+from deductive_fold.operators import OperatorLearner
+
+
+@pytest.fixture(scope="module")
+def model(table, split):
+    return OperatorLearner().fit(table, split[0], load_segments()).model_
+
+
+@pytest.fixture(scope="module")
+def task(model, table):
+    return build_problem(model, table.state("31:0"), goal_box(model, table.state("31:27")))
+
+
+def test_exact_numbers():
+    assert exact(0.0151435) == Fraction(151, 10000)
+    assert exact(0.01515, rounding="down") == Fraction(151, 10000)
+    assert exact(0.01511, rounding="up") == Fraction(152, 10000)
+    assert exact(-24.61085) == Fraction(-246108, 10000)       # half to even
+    assert exact(Fraction(1, 3), 2) == Fraction(33, 100)
+    with pytest.raises(DataError, match="non-finite"):
+        exact(float("nan"))
+
+
+def test_pddl_names():
+    assert pddl_name("x-Symmetry") == "x_symmetry"
+    assert pddl_name("1st fold") == "f_1st_fold"
+    assert pddl_name("and") == "and_"
+    assert pddl_name("width", taken={"width"}) == "width_2"
+
+
+def test_problem_structure(model, task, table):
+    p = task.problem
+    assert [str(t) for t in p.user_types] == ["garment"]
+    assert [o.name for o in p.all_objects] == ["shirt"]
+    assert [f.name for f in p.fluents] == model.fluent_names
+    assert all(f.type.is_real_type() and [str(s.type) for s in f.signature] == ["garment"]
+               for f in p.fluents)
+    assert [a.name for a in p.actions] == model.names
+    x = table.state("31:0")
+    for op in model:
+        a = task.action_of[op.name]
+        assert task.operator_name(a.name) == op.name
+        assert len(a.preconditions) == 2 * int(op.relevant.sum())
+        lo, hi = op.region()
+        j = int(np.flatnonzero(op.relevant)[0])
+        texts = [str(c) for c in a.preconditions]
+        n = model.fluent_names[j]
+        assert f"({exact(lo[j], 4, 'down')} <= {n}(g))" in texts
+        assert f"({n}(g) <= {exact(hi[j], 4, 'up')})" in texts
+        for e in a.effects:
+            name = e.fluent.fluent().name
+            d = exact(op.effect_mean[model.fluent_names.index(name)])
+            assert (e.is_increase() and e.value.constant_value() == d) or \
+                   (e.is_decrease() and -e.value.constant_value() == d)
+    for n, v in zip(model.fluent_names, x):
+        assert task.initial[n] == exact(v)
+        assert p.initial_value(task.fluent_of[n](task.garment)).constant_value() == exact(v)
+
+
+def test_every_number_is_an_exact_four_place_decimal(task):
+    values = [v.constant_value() for v in task.problem.initial_values.values()]
+    for a in task.problem.actions:
+        values += [e.value.constant_value() for e in a.effects]
+        for c in a.preconditions:
+            values += [x.constant_value() for x in c.args if x.is_constant()]
+    assert values and all(isinstance(v, Fraction) and 10000 % v.denominator == 0 for v in values)
+
+
+def test_goal_box_defaults_to_agreeing_fluents(model, table):
+    target = table.state("31:27")
+    box = goal_box(model, target)
+    assert box.fluents == model.demonstrations["goal_fluents"] == ["width", "height"]
+    j = model.fluent_names.index("width")
+    half = 2 * model.demonstrations["final_std"][j]
+    assert box.bounds["width"] == pytest.approx((target[j] - half, target[j] + half))
+    assert box.contains(target, model.fluent_names)
+    assert len(goal_box(model, target, 1.0, "all").bounds) == 12
+    assert goal_box(model, target, 0.5, ["thickness"]).fluents == ["thickness"]
+    with pytest.raises(DataError, match="unknown fluent"):
+        goal_box(model, target, 1.0, ["wingspan"])
+    with pytest.raises(DataError, match="bounds"):
+        GoalBox({"width": (0.5, 0.1)})
+
+
+def test_exact_simulation_follows_the_model(model, task, table):
+    plan = [model.names[1], model.names[2]]
+    states = task.simulate(plan)
+    x = table.state("31:0")
+    for op in plan:
+        x = model.operator(op).apply(x)
+    assert len(states) == 3
+    assert np.allclose([float(states[-1][n]) for n in model.fluent_names], x, atol=1e-3)
+
+
+def test_pddl_round_trip(task, tmp_path):
+    domain, problem = write_pddl(task.problem, tmp_path / "pddl")
+    text = domain.read_text() + problem.read_text()
+    assert "(:action fold_sleeve" in text and "(increase" in text and "(decrease" in text
+    assert "e-" not in text.replace("garment", "")       # no scientific notation
+    back = read_pddl(domain, problem)
+    assert compare(task.problem, back) is None
+    # written again, the same text (UP's reader names the problem after the file's header)
+    (d1, p1), (d2, p2) = pddl_text(task.problem), pddl_text(back)
+    assert d1.splitlines()[1:] == d2.splitlines()[1:]
+    assert p1.splitlines()[2:] == p2.splitlines()[2:]
+    assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]   # temp dir gone
+
+
+def test_compare_sees_a_difference(task, model, table):
+    other = build_problem(model, table.state("31:0"),
+                          goal_box(model, table.state("31:27"), tolerance=1.0))
+    assert "goals differ" in compare(task.problem, other.problem)
+    other = build_problem(model, table.state("32:0"), goal_box(model, table.state("31:27")))
+    assert "initial values differ" in compare(task.problem, other.problem)
+
+
+def test_write_keeps_other_files_and_fails_atomically(task, tmp_path, monkeypatch):
+    out = tmp_path / "dom"
+    out.mkdir()
+    (out / "README.md").write_text("kept")
+    write_pddl(task.problem, out)
+    before = {p.name: p.read_bytes() for p in out.iterdir()}
+    assert set(before) == {"README.md", "domain.pddl", "problem.pddl"}
+    monkeypatch.setattr(pddl_mod, "compare", lambda a, b: "fluents differ: (injected)")
+    with pytest.raises(PDDLRoundTripError, match="does not read back"):
+        write_pddl(task.problem, out)
+    with pytest.raises(PDDLRoundTripError):
+        write_pddl(task.problem, tmp_path / "fresh")
+    assert {p.name: p.read_bytes() for p in out.iterdir()} == before
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["dom"]      # no fresh, no temp
+
+
+def test_write_into_a_file_path_is_a_data_error(task, tmp_path):
+    f = tmp_path / "file"
+    f.write_text("x")
+    with pytest.raises(DataError, match="not a directory"):
+        write_pddl(task.problem, f)
+    with pytest.raises(DataError, match="not found"):
+        read_pddl(tmp_path / "d.pddl", tmp_path / "p.pddl")

@@ -1,0 +1,140 @@
+import json
+
+import numpy as np
+import pytest
+
+from deductive_fold.datasets import load_segments
+from deductive_fold.errors import DataError, ModelError, SchemaError
+from deductive_fold.operators import OperatorLearner, load_operators
+from deductive_fold.operators import evaluate as ev
+from deductive_fold.operators.labels import majority, mirror_merged
+
+
+@pytest.fixture(scope="module")
+def learner(table, split):
+    return OperatorLearner().fit(table, split[0], load_segments())
+
+
+@pytest.fixture(scope="module")
+def model(learner):
+    return learner.model_
+
+
+def test_save_load_round_trip(model, tmp_path, table):
+    path = model.save(tmp_path / "ops.json")
+    doc = json.loads(path.read_text())
+    assert doc["schema"] == "deductive-fold/operator-model" and doc["version"] == 1
+    back = load_operators(path)
+    assert back.to_dict() == model.to_dict()
+    x = table.state("40:0")
+    for a, b in zip(model, back):
+        assert a.precondition_cost(x) == b.precondition_cost(x)
+        assert a.in_region(x) == b.in_region(x)
+        assert np.array_equal(a.apply(x), b.apply(x))
+
+
+def test_schema_errors_say_what_is_wrong(model, tmp_path):
+    bad = tmp_path / "bad.json"
+    bad.write_text(json.dumps({"schema": "deductive-fold/utility-model", "version": 1}))
+    with pytest.raises(SchemaError, match="expected schema 'deductive-fold/operator-model'"):
+        load_operators(bad)
+    doc = json.loads(model.save(tmp_path / "ok.json").read_text())
+    doc["operators"][0]["effect"]["mean"] = [0.0, 1.0]
+    bad.write_text(json.dumps(doc))
+    with pytest.raises(SchemaError, match="malformed operator model"):
+        load_operators(bad)
+    doc = json.loads((tmp_path / "ok.json").read_text())
+    doc["operators"][0]["relevant_fluents"] = ["wingspan"]
+    bad.write_text(json.dumps(doc))
+    with pytest.raises(SchemaError, match="unknown fluents"):
+        load_operators(bad)
+    with pytest.raises(SchemaError, match="file not found"):
+        load_operators(tmp_path / "missing.json")
+
+
+def test_precondition_cost_probability_and_region(model, table):
+    op = model[0]
+    pg_u = op.example
+    assert op.precondition_cost(pg_u) == 0 and op.precondition_probability(pg_u) == 1
+    far = pg_u.copy()
+    j = int(np.flatnonzero(op.relevant)[0])
+    far[j] += 3 * model.start_scale[j]
+    assert op.precondition_cost(far) == pytest.approx(3.0)
+    assert op.precondition_probability(far) == pytest.approx(np.exp(-4.5 / op.cost_scale ** 2))
+    irrelevant = [k for k in range(model.n_fluents) if not op.relevant[k]]
+    if irrelevant:                       # changing a fluent outside W costs nothing
+        y = pg_u.copy()
+        y[irrelevant[0]] += 100
+        assert op.precondition_cost(y) == 0 and op.in_region(y)
+    lo, hi = op.region()
+    inside = np.where(op.relevant, hi, pg_u)
+    assert op.in_region(inside)
+    just_out = inside.copy()
+    just_out[j] = hi[j] + 1e-9
+    assert not op.in_region(just_out)
+    assert op.in_region(just_out, epsilon=model.epsilon + 0.01)
+    # the region is the members' box widened by epsilon x range
+    pad = model.epsilon * model.region_scale[j]
+    assert lo[j] == pytest.approx(op.start_min[j] - pad)
+    # vectorised over states
+    X = np.stack([pg_u, far])
+    assert op.precondition_cost(X).shape == (2,) and op.in_region(X).shape == (2,)
+
+
+def test_effect_and_apply(model, table):
+    op = model.operator(model.names[1])
+    x = table.state("31:0")
+    assert np.allclose(op.apply(x) - x, op.effect)
+    assert op.spread.shape == op.effect.shape and np.all(op.spread >= 0)
+    assert np.array_equal(model.apply(x, op.name), op.apply(x))
+    with pytest.raises(ModelError, match="no operator 'nope'"):
+        model.operator("nope")
+    with pytest.raises(DataError, match="12"):
+        model.as_state([1.0, 2.0])
+    assert np.array_equal(model.as_state(dict(zip(model.fluent_names, x))), x)
+
+
+def test_assignment_without_labels_matches_membership(model, learner):
+    tr = learner.transitions_
+    assigned = model.assign_transitions(tr)
+    assert np.mean(assigned == learner.labels_) > 0.95   # k-means: nearest centre
+
+
+def test_applicable_operators(model, table):
+    flat = table.state("31:0")
+    names = [op.name for op in model.applicable(flat)]
+    assert names and all(model.operator(n).in_region(flat) for n in names)
+    assert len(model.precondition_costs(flat)) == len(model)
+
+
+def test_mirror_merged_labels():
+    assert mirror_merged("fold_left_sleeve") == mirror_merged("fold_right_sleeve") == "fold_sleeve"
+    assert mirror_merged("fold_half_h_from_top") == "fold_half_h"
+    assert mirror_merged("fold_third_v_from_right") == "fold_third_v"
+    assert mirror_merged("fold_sleeves") == "fold_sleeves"
+    assert mirror_merged(None) is None
+    assert majority(["b", "a", "b", None, "a"]) == "a" and majority([None]) is None
+    merged = {mirror_merged(s.label) for s in load_segments()}
+    assert len(merged) == 6
+
+
+def test_done_means_on_the_paper_split(model, table, split):
+    """Operators learned on the 30 training videos, judged on the 15 test videos."""
+    res = ev.evaluate(model, table, split[1], load_segments())
+    assert res["n_test_videos"] == 15 and res["n_test_transitions"] == 73
+    assert res["precondition_recall"] >= 0.90
+    assert res["agreement_train"]["ari_merged"] >= 0.4
+    assert res["agreement_test"]["ari_merged"] >= 0.4
+    for part in ("agreement_train", "agreement_test"):
+        a = res[part]
+        assert a["n_merged_labels"] < a["n_labels"]
+        assert a["ari_merged"] > a["ari"]    # mirror variants are indistinguishable
+    assert set(res["effect_error"]) == set(model.fluent_names)
+    # better than predicting the same mean change for every transition, in every fluent
+    assert all(0 < v < 1 for v in res["effect_error_relative"].values())
+    assert sum(r["n_test"] for r in res["per_operator"]) == 73
+
+
+def test_evaluate_needs_test_videos(model, table):
+    with pytest.raises(DataError, match="no test videos"):
+        ev.evaluate(model, table, [])
