@@ -9,7 +9,10 @@ A recording is one demonstration video: a directory of frames in time order.
         frame_000001_depth.png ...
         frame_000002.pcd | .ply       or a point cloud per frame instead of RGB-D
 
-Frame index = the integer in the file name; frames are read in index order.
+Frame index = the integer in the file name; frames are read in index order. A frame
+is either RGB-D (depth, with optional colour) or a point cloud, not both; RGB-D frames
+need ``intrinsics.json``. ``deductive-fold extract RECORDING_DIR`` reads the directory as
+one video (see ``deductive_fold.perception``).
 """
 
 from dataclasses import asdict, dataclass
@@ -98,3 +101,37 @@ def write_rgbd_frame(directory, index, depth_m, color=None, depth_scale=1000.0):
         if not ok:
             raise DataError("could not encode colour PNG", directory)
         atomic_write_bytes(directory / f"frame_{index:06d}_color.png", buf.tobytes())
+
+
+def write_cloud_frame(directory, index, points, colors=None, binary=True):
+    """Write one frame as a point cloud ``frame_NNNNNN.pcd`` (camera frame, metres).
+
+    ``colors``: (N, 3) RGB in [0, 1], or None. Written through a temporary file and
+    renamed, like the other writers.
+    """
+    import os
+    import tempfile
+
+    import open3d as o3d
+
+    directory = Path(directory)
+    directory.mkdir(parents=True, exist_ok=True)
+    pts = np.asarray(points, float)
+    if pts.ndim != 2 or pts.shape[1] != 3 or len(pts) == 0:
+        raise DataError(f"a cloud frame needs (N, 3) points, N > 0; got shape {pts.shape}",
+                        directory)
+    pc = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(pts))
+    if colors is not None:
+        pc.colors = o3d.utility.Vector3dVector(np.clip(np.asarray(colors, float), 0, 1))
+    target = directory / f"frame_{index:06d}.pcd"
+    fd, tmp = tempfile.mkstemp(prefix=".tmp_", suffix=".pcd", dir=directory)
+    os.close(fd)
+    try:
+        if not o3d.io.write_point_cloud(tmp, pc, write_ascii=not binary):
+            raise DataError("could not write the point cloud", target)
+        os.replace(tmp, target)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+    return target

@@ -3,14 +3,13 @@
 import json
 
 import numpy as np
-import open3d as o3d
 import pytest
 
 from deductive_fold.fluents import PAPER_FLUENT_NAMES, fluent_spec
 from deductive_fold.perception import ALL_FLUENT_NAMES
 from deductive_fold.perception.io import backproject
 from deductive_fold.perception.synthetic import SyntheticScene, rectangle
-from deductive_fold.recording import Intrinsics, write_rgbd_frame
+from deductive_fold.recording import Intrinsics, write_cloud_frame, write_rgbd_frame
 from deductive_fold.table import FluentTable
 
 INTR = Intrinsics.kinect_v2_depth()
@@ -158,9 +157,8 @@ def test_recording_of_clouds_and_loose_files(run_cli, tmp_path):
     for i, (shape, top) in enumerate(STATES[:2]):
         depth, _, _ = render(shape, top, seed=i)
         idx = np.flatnonzero(np.isfinite(depth).ravel())
-        pc = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(
-            backproject(depth.astype(np.float32), INTR, idx)))
-        o3d.io.write_point_cloud(str(d / f"frame_{10 * i:06d}.pcd"), pc)
+        write_cloud_frame(d, 10 * i, backproject(depth.astype(np.float32), INTR, idx))
+    assert sorted(p.name for p in d.iterdir()) == ["frame_000000.pcd", "frame_000010.pcd"]
     out = tmp_path / "t.dat"
     extract(run_cli, d, "-o", out, "--keyframes", "all")
     t = FluentTable.read(out)

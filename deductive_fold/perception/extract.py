@@ -12,13 +12,13 @@ FluentTable the utility and operator learners read:
   otherwise positions 0, 1, 2, ...).
 """
 
-import copy
 from dataclasses import dataclass, field
 from pathlib import Path
 import re
 import time
 
 import numpy as np
+from sklearn.base import BaseEstimator, clone
 
 from ..errors import DataError
 from ..fluents import PAPER_FLUENT_NAMES
@@ -54,7 +54,7 @@ class ClothState:
         return np.array([self.fluents[n] for n in names], float)
 
 
-class FluentExtractor:
+class FluentExtractor(BaseEstimator):
     """Fluents of the cloth in a cloud or RGB-D frame (scikit-learn style parameters).
 
     ``fluent_set``: "paper" (the 12 columns of the real data) or "all" (those plus the
@@ -85,6 +85,7 @@ class FluentExtractor:
         return names
 
     def measure(self, obs: Observation) -> ClothState:
+        self.fluent_names          # checks fluent_set
         seg = self.segmenter if self.segmenter is not None else ClothSegmenter()
         t0 = time.perf_counter()
         s = seg.segment(obs)
@@ -276,7 +277,7 @@ def extract_table(inputs, extractor=None, keyframes="settled", every=None, indic
                 raise errors[0]
             # detect on the same, well-behaved fluents whatever the set extracted
             cols = [names.index(n) for n in DETECTION_FLUENTS]
-            det = copy.deepcopy(detector)
+            det = clone(detector)
             det.fit(values[:, cols], source=vid.source)
             chosen = det.keyframes_
             entry["runs"] = [[refs[a].frame, refs[b - 1].frame] for a, b in det.runs_]

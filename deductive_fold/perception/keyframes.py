@@ -29,13 +29,14 @@ motion.
 """
 
 import numpy as np
+from sklearn.base import BaseEstimator
 
 from ..errors import DataError
 
 DETECTION_FLUENTS = ["thickness", "width", "height", "x_symmetry", "y_symmetry", "hu1", "hu2"]
 
 
-class KeyframeDetector:
+class KeyframeDetector(BaseEstimator):
     """Settled-after-change key frames (scikit-learn style; see the module doc).
 
     ``fit(X)`` takes the (n_frames, n_fluents) fluents of a recording in time order and

@@ -43,6 +43,7 @@ when you know.
 from dataclasses import dataclass, field
 
 import numpy as np
+from sklearn.base import BaseEstimator
 
 from ..errors import DataError
 from .io import Observation, backproject, pixel_rays
@@ -289,27 +290,40 @@ def largest_cluster(points, eps, min_points=3, method="dbscan", source=None):
 def largest_component_on_grid(candidate, depth, eps):
     """Largest 8-connected component of candidate pixels, not crossing depth jumps > eps.
 
-    Pixels cut only for a depth jump are given back where they touch the component.
+    A pixel is on a jump when the depths of its 3x3 neighbourhood span more than ``eps``
+    (a morphological gradient). Pixels cut only for a jump are given back where they
+    touch the component.
     """
     import cv2
 
     cand = candidate.view(np.uint8) if candidate.dtype == bool else candidate.astype(np.uint8)
-    d = np.nan_to_num(depth, nan=0.0)
-    jump_x = np.abs(np.diff(d, axis=1)) > eps
-    jump_y = np.abs(np.diff(d, axis=0)) > eps
-    edge = np.zeros(cand.shape, bool)
-    edge[:, 1:] |= jump_x
-    edge[:, :-1] |= jump_x
-    edge[1:, :] |= jump_y
-    edge[:-1, :] |= jump_y
+    kernel = np.ones((3, 3), np.uint8)
+    d = np.nan_to_num(depth, nan=0.0).astype(np.float32, copy=False)
+    edge = cv2.morphologyEx(d, cv2.MORPH_GRADIENT, kernel) > eps
     core = np.where(edge, np.uint8(0), cand)
-    n, labels, stats, _ = cv2.connectedComponentsWithStats(core, connectivity=8)
+    # labels without OpenCV's stats, then a bincount: several times faster
+    n, labels = cv2.connectedComponents(core, connectivity=8)
     if n <= 1:
         return np.zeros(cand.shape, bool)
-    best = 1 + int(np.argmax(stats[1:, cv2.CC_STAT_AREA]))
-    comp = (labels == best).astype(np.uint8)
-    rim = cv2.dilate(comp, np.ones((3, 3), np.uint8)).astype(bool) & edge & (cand > 0)
-    return comp.astype(bool) | rim
+    best = 1 + int(np.argmax(np.bincount(labels.reshape(-1), minlength=n)[1:]))
+    comp = (labels == best).view(np.uint8)
+    rim = cv2.dilate(comp, kernel).view(bool) & edge & (cand > 0)
+    return comp.view(bool) | rim
+
+
+def median_above(height, threshold, ksize=5):
+    """``median_ksize(height) > threshold``, NaN counted as the table (0).
+
+    The median is taken on 8 bits: heights are mapped monotonically so that the
+    threshold falls on 128 (steps of threshold / 64, clipped to [-1, 3] x threshold), and
+    a median commutes with a monotone map, so only values far from the threshold are
+    rounded. OpenCV's 8-bit median is about three times faster than its float one.
+    """
+    import cv2
+
+    q = np.nan_to_num(height, nan=0.0) * np.float32(64.0 / threshold) + np.float32(64.0)
+    q8 = np.clip(q, 0, 255).astype(np.uint8)
+    return cv2.medianBlur(q8, ksize) > 128
 
 
 # --- colour -------------------------------------------------------------------------------
@@ -343,7 +357,7 @@ def colour_differs(lab8, table_lab8, threshold):
 
 # --- the segmenter ------------------------------------------------------------------------
 
-class ClothSegmenter:
+class ClothSegmenter(BaseEstimator):
     """Table plane + cloth of one observation (scikit-learn style hyper-parameters).
 
     Parameters (metres unless said): ``segmented`` ("auto", True, False; see module doc),
@@ -465,8 +479,6 @@ class ClothSegmenter:
 
     # organised RGB-D frames -------------------------------------------------------------
     def _segment_frame(self, obs):
-        import cv2
-
         src = obs.source
         depth, intr = obs.depth, obs.intrinsics
         valid = np.isfinite(depth)
@@ -478,9 +490,8 @@ class ClothSegmenter:
         rx, ry = pixel_rays(intr)
         n = plane.normal.astype(np.float32)
         hgt = depth * (n[0] * rx + n[1] * ry + n[2]) + np.float32(plane.offset)
-        smooth = cv2.medianBlur(np.nan_to_num(hgt, nan=0.0), 5)
         with np.errstate(invalid="ignore"):
-            cand = (smooth > self.height_threshold) & (hgt < self.max_height) & valid
+            cand = median_above(hgt, self.height_threshold) & (hgt < self.max_height) & valid
             if self.colour and obs.color_image is not None:
                 lab = lab8_from_bgr8(obs.color_image)
                 table_lab = np.median(lab.reshape(-1, 3)[sample_idx[on]], axis=0)
@@ -490,17 +501,17 @@ class ClothSegmenter:
         method = "grid" if self.cluster == "auto" else self.cluster
         scene = self.segmented is False
         reason = "--scene" if scene else "--segmented"
-        comp = None
+        comp = cpts = None
         if self.segmented == "auto" or scene:
             if n_cand >= self.min_cloth_points:
                 comp = self._frame_cluster(cand, depth, intr, method, src)
+                cpts = backproject(depth, intr, comp)
             if self.segmented == "auto":
-                cpts = None if comp is None else backproject(depth, intr, comp)
                 scene, reason = self._is_scene(plane, sample[on], cpts)
         if scene:
             if comp is None or len(comp) < self.min_cloth_points:
                 raise self._no_cloth(src, n_cand if comp is None else len(comp))
-            pts = backproject(depth, intr, comp)
+            pts = cpts
             return Segmentation(pts, hgt.reshape(-1)[comp].astype(float), plane, False, src,
                                 pixels=comp, candidates=n_cand,
                                 plane_inliers=float(on.mean()),
