@@ -177,6 +177,20 @@ def test_segmented_cloth_only_cloud_measures_from_its_lowest_points():
     assert st.fluents["width"] == pytest.approx(0.50, abs=0.015)
 
 
+def test_segmented_depth_frame_is_detected():
+    """A depth frame with readings on the cloth only (segmented upstream)."""
+    sc = SyntheticScene(SHAPES["t-shape"], cloth_height=CLOTH_TOP, noise=NOISE, seed=5)
+    depth, color, cloth = sc.render(INTR)
+    depth[~cloth] = np.nan
+    st = FluentExtractor().measure(Observation("cloth-only frame", depth=depth,
+                                               color_image=color, intrinsics=INTR))
+    assert st.segmentation.segmented
+    width, height, _ = polygon_frame(sc.shape)
+    assert st.fluents["width"] == pytest.approx(width, abs=0.015)
+    assert st.fluents["height"] == pytest.approx(height, abs=0.015)
+    assert 0 <= st.fluents["thickness"] <= 6 * NOISE      # flat: only noise above the table
+
+
 def test_colour_segmentation_finds_a_single_layer_flat_on_the_table():
     """3 mm of cloth is below the 5 mm height threshold; its colour still shows it."""
     sc = SyntheticScene(SHAPES["rectangle"], cloth_height=0.003, noise=NOISE, seed=2)

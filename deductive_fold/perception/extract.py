@@ -216,10 +216,11 @@ def plan_inputs(paths, intrinsics=None, first_video=1):
 
 @dataclass
 class Row:
+    """One table row: video, frame, the file it was measured on, its fluents."""
+
     video: int
     frame: int
     source: str
-    state: ClothState = None
     values: np.ndarray = None
 
 
@@ -302,13 +303,17 @@ def extract_table(inputs, extractor=None, keyframes="settled", every=None, indic
             for pos in tqdm(chosen, desc=f"video {vid.video}", unit="frame", disable=quiet,
                             leave=False):
                 st = extractor.measure(refs[pos].read())
-                rows.append(Row(vid.video, refs[pos].frame, str(refs[pos].path), st,
-                                st.vector(names)))
+                # keep the numbers, not the state: a frame's state holds its depth image
+                rows.append(Row(vid.video, refs[pos].frame, str(refs[pos].path),
+                                values=st.vector(names)))
                 row_masks.append(st.mask.mask)
                 if on_state is not None:
                     on_state(vid.video, refs[pos].frame, st)
         entry["keyframes"] = [int(refs[p].frame) for p in chosen]
         report.append(entry)
+    if not rows:
+        raise DataError("no key frames chosen (empty --indices?)",
+                        videos[0].source if videos else None)
     table = FluentTable(np.array([r.values for r in rows]), [r.video for r in rows],
                         [r.frame for r in rows], names)
     return table, report, rows, row_masks

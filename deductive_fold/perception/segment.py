@@ -516,9 +516,10 @@ class ClothSegmenter(BaseEstimator):
                                 pixels=comp, candidates=n_cand,
                                 plane_inliers=float(on.mean()),
                                 info={"mode": "scene", "reason": reason, "cluster": method})
-        support, n_cells, share = support_plane(sample, plane, self.plane_threshold,
-                                                self.support_cell, self.support_quantile,
-                                                self.seed, src)
+        # cloth only: every valid pixel is cloth, and the lowest of them find the table
+        support, n_cells, share = support_plane(backproject(depth, intr, flat_valid), plane,
+                                                self.plane_threshold, self.support_cell,
+                                                self.support_quantile, self.seed, src)
         comp = self._frame_cluster(valid, depth, intr, method, src)
         if len(comp) < self.min_cloth_points:
             raise DataError(f"the largest cluster holds only {len(comp)} pixel(s)", src)
