@@ -5,7 +5,7 @@ import time
 import pytest
 
 from deductive_fold.datasets import load_segments
-from deductive_fold.domain import PlannerUnavailable, build_problem, check_enhsp, goal_box, solve
+from deductive_fold.domain import PlannerUnavailable, build_problem, check_enhsp, solve
 from deductive_fold.domain.problem import GoalBox
 from deductive_fold.domain.solve import video_task
 from deductive_fold.operators import OperatorLearner

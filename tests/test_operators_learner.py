@@ -161,7 +161,8 @@ def test_no_transitions_is_a_clear_error():
 
 
 @pytest.mark.parametrize("params, words", [
-    ({"criterion": "bic"}, "criterion"), ({"k_min": 1}, "k_min"), ({"n_operators": 0}, "n_operators"),
+    ({"criterion": "bic"}, "criterion"), ({"k_min": 1}, "k_min"),
+    ({"n_operators": 0}, "n_operators"),
     ({"epsilon": -1}, "epsilon"), ({"start_weight": -0.1}, "start_weight"),
 ])
 def test_bad_hyperparameters(table, params, words):

@@ -128,7 +128,8 @@ class OperatorLearner(BaseEstimator):
                 isinstance(self.n_operators, (int, np.integer)) and self.n_operators >= 1):
             raise ModelError(f"n_operators must be a positive integer or None, got "
                              f"{self.n_operators!r}")
-        if not (isinstance(self.k_min, (int, np.integer)) and isinstance(self.k_max, (int, np.integer))
+        ints = (int, np.integer)
+        if not (isinstance(self.k_min, ints) and isinstance(self.k_max, ints)
                 and 2 <= self.k_min <= self.k_max):
             raise ModelError(f"need integers 2 <= k_min <= k_max, got {self.k_min}, {self.k_max}")
         if not (np.isfinite(self.start_weight) and self.start_weight >= 0):
@@ -273,7 +274,8 @@ class OperatorLearner(BaseEstimator):
         final_std = spread_scale(finals)
         goal = agreeing(finals, state_std, self.agree_tol)
         features = {"start_weight": float(self.start_weight),
-                    "delta_mean": self.delta_scaler_.mean_, "delta_scale": self.delta_scaler_.scale_,
+                    "delta_mean": self.delta_scaler_.mean_,
+                    "delta_scale": self.delta_scaler_.scale_,
                     "delta_weights": wd, "start_mean": self.start_scaler_.mean_,
                     "start_scale": self.start_scaler_.scale_, "start_weights": ws,
                     "centres": np.array(centres)}
@@ -301,7 +303,7 @@ class OperatorLearner(BaseEstimator):
             if op.member_labels is not None:
                 name = majority([mirror_merged(x) for x in op.member_labels])
             if name is None:
-                z = np.where(delta_std > 0, op.effect_mean / np.where(delta_std > 0, delta_std, 1), 0)
+                z = op.effect_mean / np.where(delta_std > 0, delta_std, np.inf)
                 top = [j for j in np.argsort(-np.abs(z)) if op.change[j]][:2]
                 name = "_".join(f"{names[j]}_{'up' if z[j] > 0 else 'down'}"
                                 for j in top) if top else f"op{i}"
