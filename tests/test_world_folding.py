@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 
 from deductive_fold.errors import DataError
-from deductive_fold.world.demos import random_demonstration
+from deductive_fold.world.demos import demonstrate, random_demonstration
 from deductive_fold.world.folding import Cloth, Fold, FoldError, stack_height
 from deductive_fold.world.garments import garment_kinds, make_garment
 from deductive_fold.world.primitives import ACTION_LABELS, EdgeFold, SleeveFold, primitive
@@ -50,7 +50,9 @@ def test_fold_then_unfold_restores_the_outline():
 
 
 def test_a_whole_demonstration_unfolds_back_to_the_flat_garment():
-    demo = random_demonstration("t-shirt", seed=11)
+    demo = demonstrate("t-shirt", ["fold_left_sleeve", "fold_right_sleeve",
+                                   "fold_half_v_from_right", "fold_third_h_from_bottom",
+                                   "fold_half_h_from_top"], seed=11)
     cloth = demo.states[-1]
     for expected in reversed(demo.states[:-1]):
         cloth = cloth.unfold()
@@ -69,14 +71,16 @@ def test_every_kind_unfolds_back_through_its_whole_recipe(kind):
     for seed in range(3):
         demo = random_demonstration(kind, seed=seed)
         cloth = demo.states[-1]
-        for action, expected in zip(reversed(demo.actions), reversed(demo.states[:-1])):
+        for action, (dx, dy), expected in zip(reversed(demo.actions), reversed(demo.slides),
+                                              reversed(demo.states[:-1])):
+            cloth = cloth.slide(-dx, -dy)   # the person pulled it back after the fold
             for _ in action.folds:          # fold_sleeves is two folds
                 cloth = cloth.unfold()
             assert cloth.n_layers == expected.n_layers
             # exact up to cut dust below 1 mm^2 (dropped where a line grazes a corner)
             assert cloth.outline.hausdorff_distance(expected.outline) < 2e-3
             for a, b in zip(cloth.layers, expected.layers):
-                assert a.shape.symmetric_difference(b.shape).area < 1e-4 * b.area
+                assert a.shape.symmetric_difference(b.shape).area < 1e-4 * b.area + 1e-8
 
 
 def test_layer_counts_and_heights_of_half_and_third_folds():
@@ -111,6 +115,18 @@ def test_the_flap_turns_over_and_lands_on_top_in_reverse_order():
     assert [layer.face_up for layer in c.layers] == [True, False, True, False]
     rec = c.history[-1]
     assert rec.stay_from == (0, 1) and rec.moved_from == (1, 0)
+
+
+def test_sliding_moves_everything_and_keeps_the_history_usable():
+    c = tshirt().fold(Fold.vertical(-0.15, "left"))
+    moved = c.slide(0.1, -0.05)
+    assert moved.area == pytest.approx(c.area)
+    assert moved.outline.centroid.x == pytest.approx(c.outline.centroid.x + 0.1)
+    assert moved.landmarks["hem_left"] == pytest.approx(
+        (c.landmarks["hem_left"][0] + 0.1, c.landmarks["hem_left"][1] - 0.05))
+    flat = moved.unfold()
+    assert flat.outline.hausdorff_distance(
+        tshirt().slide(0.1, -0.05).outline) < 1e-6
 
 
 def test_landmarks_follow_the_cloth():

@@ -13,6 +13,7 @@ import os
 import shutil
 import tempfile
 from dataclasses import asdict, dataclass, field
+from functools import lru_cache
 from pathlib import Path
 
 import numpy as np
@@ -130,25 +131,57 @@ def _smooth_field(shape, cells, rng):
     return white / sd if sd > 0 else white
 
 
+def _fold_to_angle(fold, angle_deg):
+    """Affine map of the moving side seen from above while its flap is turned up by
+    ``angle_deg`` about the fold line (0: flat, 180: folded over)."""
+    c = math.cos(math.radians(angle_deg))
+    n = np.asarray(fold.normal)
+    m = np.eye(2) - (1.0 - c) * np.outer(n, n)
+    t = (1.0 - c) * (np.asarray(fold.point) @ n) * n
+    return [m[0, 0], m[0, 1], m[1, 0], m[1, 1], t[0], t[1]]
+
+
 @dataclass
 class HeightField:
-    """The cloth rasterised on a table grid: stack height, top layer and its face."""
+    """The cloth rasterised on a table grid: height of its top, and which face shows."""
 
     origin: tuple          # (x, y) of cell (0, 0)'s centre
     resolution: float      # metres per cell
     height: np.ndarray     # (ny, nx) metres above the table
     top: np.ndarray        # (ny, nx) index of the top layer, -1 where there is no cloth
+    face_up: np.ndarray = None   # (ny, nx) bool: the garment's outer face is what one sees
 
     @classmethod
-    def of(cls, cloth, resolution=0.0015, margin=0.02):
+    def of(cls, cloth, resolution=0.0015, margin=0.02, lift=None):
+        """``lift=(fold, angle_deg)``: the cloth in the middle of ``fold``, its flap turned
+        up by the angle about the line (a frame of the fold in motion)."""
         import cv2
+        import shapely
+        from shapely import affinity
 
-        x0, y0, x1, y1 = cloth.outline.bounds
+        layers = list(enumerate(cloth.layers))
+        flap, flap_shapes = [], []
+        if lift is not None:
+            fold, angle = lift
+            stay_side, move_side = fold.half_plane(False), fold.half_plane(True)
+            m = _fold_to_angle(fold, angle)
+            cut = []
+            for i, layer in layers:
+                a = layer.shape.intersection(stay_side)
+                b = layer.shape.intersection(move_side)
+                if not a.is_empty:
+                    cut.append((i, a))
+                if not b.is_empty and b.area > 1e-8:
+                    flap.append((i, layer))
+                    flap_shapes.append(affinity.affine_transform(b, m))
+            shapes = cut
+        else:
+            shapes = [(i, layer.shape) for i, layer in layers]
+        bounds = shapely.unary_union([g for _, g in shapes] + flap_shapes).bounds
+        x0, y0, x1, y1 = bounds
         x0, y0, x1, y1 = x0 - margin, y0 - margin, x1 + margin, y1 + margin
         nx = int(math.ceil((x1 - x0) / resolution)) + 1
         ny = int(math.ceil((y1 - y0) / resolution)) + 1
-        height = np.zeros((ny, nx), np.float32)
-        top = np.full((ny, nx), -1, np.int32)
         shift = 4
         scale = (1 << shift) / resolution
 
@@ -157,27 +190,59 @@ class HeightField:
             return np.round(np.column_stack([(c[:, 0] - x0) * scale,
                                              (c[:, 1] - y0) * scale])).astype(np.int32)
 
-        import shapely
-
-        masks = []
-        for i, layer in enumerate(cloth.layers):
+        def raster(geom):
             mask = np.zeros((ny, nx), np.uint8)
-            for poly in shapely.get_parts(layer.shape):
+            for poly in shapely.get_parts(geom):
+                if not isinstance(poly, shapely.Polygon):
+                    continue
                 cv2.fillPoly(mask, [ring(poly.exterior.coords)], 1, cv2.LINE_8, shift)
                 holes = [ring(r.coords) for r in poly.interiors]
                 if holes:
                     cv2.fillPoly(mask, holes, 0, cv2.LINE_8, shift)
-            m = mask.astype(bool)
-            top[m] = i
-            masks.append(m)
-        # Top down: each layer is pressed by the loose cloth above it (folding.stack_height).
+            return mask.astype(bool)
+
         g = cloth.garment
-        load = np.zeros((ny, nx), np.float32)
-        for layer, m in zip(reversed(cloth.layers), reversed(masks)):
-            keep = g.compressed + (1.0 - g.compressed) * np.exp(-load[m] / g.compression_depth)
-            height[m] += (layer.thickness * keep).astype(np.float32)
-            load[m] += layer.thickness
-        return cls((x0, y0), resolution, height, top)
+
+        def stack(items):
+            """Pressed stack height, top layer and its face over the grid."""
+            height = np.zeros((ny, nx), np.float32)
+            top = np.full((ny, nx), -1, np.int32)
+            face = np.ones((ny, nx), bool)
+            masks = [raster(geom) for _, geom in items]
+            for (i, _), msk in zip(items, masks):
+                top[msk] = i
+                face[msk] = cloth.layers[i].face_up
+            load = np.zeros((ny, nx), np.float32)
+            for (i, _), msk in zip(reversed(items), reversed(masks)):
+                t = cloth.layers[i].thickness
+                keep = g.compressed + (1.0 - g.compressed) * np.exp(-load[msk]
+                                                                    / g.compression_depth)
+                height[msk] += (t * keep).astype(np.float32)
+                load[msk] += t
+            return height, top, face
+
+        # Folding stack_height, rasterised: each layer pressed by the cloth above it.
+        height, top, face = stack(shapes)
+        if flap:
+            fold, angle = lift
+            fh, ftop, fface = stack(list(zip([i for i, _ in flap], flap_shapes)))
+            on = ftop >= 0
+            yy, xx = np.mgrid[0:ny, 0:nx]
+            q = np.stack([x0 + xx * resolution, y0 + yy * resolution], -1)
+            s_dist = (q - np.asarray(fold.point)) @ np.asarray(fold.normal)
+            plate = np.clip(s_dist * math.tan(math.radians(angle)), 0.0, None)
+            lifted = (plate + fh).astype(np.float32)
+            show = on & (lifted >= height)
+            height = np.where(show, lifted, height)
+            top = np.where(show, ftop, top)
+            # Past upright one sees the flap's underside: its lowest layer, turned over.
+            if angle > 90:
+                bottom_face = np.ones((ny, nx), bool)
+                for i, geom in reversed(list(zip([i for i, _ in flap], flap_shapes))):
+                    bottom_face[raster(geom)] = not cloth.layers[i].face_up
+                fface = bottom_face
+            face = np.where(show, fface, face)
+        return cls((x0, y0), resolution, height, top, face)
 
     def lookup(self, x, y):
         """Nearest-cell (height, top) at table points; (0, -1) off the grid."""
@@ -196,6 +261,41 @@ class HeightField:
         ny, nx = self.height.shape
         return (self.origin[0], self.origin[1], self.origin[0] + (nx - 1) * self.resolution,
                 self.origin[1] + (ny - 1) * self.resolution)
+
+
+@lru_cache(maxsize=4)
+def _background(camera):
+    """What the camera sees without cloth (rays, table, floor, light): it never changes
+    between frames of a recording, so it is computed once per camera. The wood grain is
+    part of the table, seeded by nothing but the camera."""
+    nm, sc = camera.noise, camera.scene
+    d = camera.rays()
+    C = camera.pose.C
+    dz = d[..., 2]
+    depth = np.zeros(dz.shape)
+    color = np.zeros(dz.shape + (3,))
+    down = dz < -1e-9
+    safe_dz = np.where(down, dz, -1.0)
+    t_table = np.where(down, -C[2] / safe_dz, 0.0)
+    hit = C[None, None, :2] + t_table[..., None] * d[..., :2]
+    on_table = down & (np.abs(hit[..., 0] - sc.centre[0]) <= sc.size[0] / 2) \
+        & (np.abs(hit[..., 1] - sc.centre[1]) <= sc.size[1] / 2)
+    t_floor = np.where(down, (-sc.table_height - C[2]) / safe_dz, 0.0)
+    on_floor = down & ~on_table
+    depth[on_table] = t_table[on_table]
+    depth[on_floor] = t_floor[on_floor]
+    light = 1.0 - nm.light_gradient * np.clip(
+        (hit[..., 1] - sc.centre[1] + sc.size[1] / 2) / sc.size[1], 0, 1)
+    color[on_table] = np.asarray(sc.table_color, float)
+    color[on_floor] = np.asarray(sc.floor_color, float)
+    if nm.color_sigma > 0:      # wood grain: a smooth texture on the table
+        grain = _smooth_field(dz.shape, 2.0, np.random.default_rng(0))
+        color[on_table] *= (1.0 + 0.04 * grain[on_table])[:, None]
+    out = {"rays": d, "down": down, "safe_dz": safe_dz, "hit": hit, "depth": depth,
+           "color": color, "light": light}
+    for v in out.values():
+        v.setflags(write=False)
+    return out
 
 
 @dataclass(frozen=True)
@@ -222,36 +322,20 @@ class VirtualCamera:
         rng = np.random.default_rng(seed)
         return self.sense(self.render_scene(cloth, rng), rng)
 
-    def render_scene(self, cloth, seed=0) -> RGBDFrame:
+    def render_scene(self, cloth, seed=0, lift=None) -> RGBDFrame:
         """The exact depth and colour of the scene (wrinkles drawn from ``seed``, no sensor
-        noise yet). Frames of a cloth at rest share it; ``sense`` adds each frame's noise."""
+        noise yet). Frames of a cloth at rest share it; ``sense`` adds each frame's noise.
+        ``lift=(fold, angle_deg)`` shows the cloth in the middle of that fold."""
         rng = np.random.default_rng(seed)
-        nm, sc = self.noise, self.scene
-        d = self.rays()
-        C = self.pose.C
+        nm = self.noise
+        bg = _background(self)
+        d, C, down, safe_dz, hit = bg["rays"], self.pose.C, bg["down"], bg["safe_dz"], bg["hit"]
         dz = d[..., 2]
-        depth = np.zeros(dz.shape)
-        color = np.zeros(dz.shape + (3,))
-        down = dz < -1e-9
-        # Table top and floor.
-        safe_dz = np.where(down, dz, -1.0)
-        t_table = np.where(down, -C[2] / safe_dz, 0.0)
-        hit = C[None, None, :2] + t_table[..., None] * d[..., :2]
-        on_table = down & (np.abs(hit[..., 0] - sc.centre[0]) <= sc.size[0] / 2) \
-            & (np.abs(hit[..., 1] - sc.centre[1]) <= sc.size[1] / 2)
-        t_floor = np.where(down, (-sc.table_height - C[2]) / safe_dz, 0.0)
-        on_floor = down & ~on_table
-        depth[on_table] = t_table[on_table]
-        depth[on_floor] = t_floor[on_floor]
-        light = 1.0 - nm.light_gradient * np.clip(
-            (hit[..., 1] - sc.centre[1] + sc.size[1] / 2) / sc.size[1], 0, 1)
-        color[on_table] = np.asarray(sc.table_color, float)
-        color[on_floor] = np.asarray(sc.floor_color, float)
-        if nm.color_sigma > 0:      # wood grain: a smooth texture on the table
-            grain = _smooth_field(dz.shape, 2.0, rng)
-            color[on_table] *= (1.0 + 0.04 * grain[on_table])[:, None]
+        depth = bg["depth"].copy()
+        color = bg["color"].copy()
+        light = bg["light"]
         # The cloth: ray-march its height field from above its highest point down to the table.
-        hf = HeightField.of(cloth, self.resolution)
+        hf = HeightField.of(cloth, self.resolution, lift=lift)
         if nm.wrinkle_amplitude_m > 0:
             wr = _smooth_field(hf.height.shape, nm.wrinkle_scale_m / hf.resolution, rng)
             hf.height = np.where(hf.top >= 0, hf.height + nm.wrinkle_amplitude_m
@@ -268,33 +352,36 @@ class VirtualCamera:
                 & (lo[..., 1] <= by1)
             idx = np.flatnonzero(cand)
             dc = d.reshape(-1, 3)[idx]
-            step = min(0.001, hmax / 4)
+            # March down in steps of at most 1 mm (coarser for a tall lifted flap), then
+            # bisect between the last sample above the cloth and the first below it.
+            step = max(min(0.001, hmax / 4), hmax / 60)
             levels = np.arange(hmax + step, 0.0, -step)
             found = np.full(len(idx), -1, np.int64)
-            t_hit = np.zeros(len(idx))
-            top_hit = np.full(len(idx), -1, np.int32)
-            prev_gap = np.full(len(idx), np.nan)
+            t_above = np.zeros(len(idx))
+            t_below = np.zeros(len(idx))
             prev_t = np.zeros(len(idx))
             for z in levels:
                 live = found < 0
                 if not live.any():
                     break
-                t = (z - C[2]) / dc[live, 2]
-                x, y = C[0] + t * dc[live, 0], C[1] + t * dc[live, 1]
-                h, top = hf.lookup(x, y)
-                gap = z - h                       # ray above the cloth while positive
                 li = np.flatnonzero(live)
-                now = gap <= 0
-                if now.any():
-                    j = li[now]
-                    g0, g1 = prev_gap[j], gap[now]
-                    # Linear refinement between the last sample above and this one.
-                    w = np.where(np.isfinite(g0) & (g0 > g1), g0 / (g0 - g1), 1.0)
-                    t_hit[j] = prev_t[j] + w * (t[now] - prev_t[j])
-                    top_hit[j] = top[now]
-                    found[j] = 1
-                prev_gap[li] = gap
+                t = (z - C[2]) / dc[li, 2]
+                h, _ = hf.lookup(C[0] + t * dc[li, 0], C[1] + t * dc[li, 1])
+                now = z <= h                      # the ray is inside the cloth
+                j = li[now]
+                t_above[j] = prev_t[j]
+                t_below[j] = t[now]
+                found[j] = 1
                 prev_t[li] = t
+            hits = np.flatnonzero(found > 0)
+            for _ in range(6):
+                tm = 0.5 * (t_above[hits] + t_below[hits])
+                zm = C[2] + tm * dc[hits, 2]
+                h, _ = hf.lookup(C[0] + tm * dc[hits, 0], C[1] + tm * dc[hits, 1])
+                inside = zm <= h
+                t_below[hits[inside]] = tm[inside]
+                t_above[hits[~inside]] = tm[~inside]
+            t_hit = t_below
             ok = found > 0
             flat = idx[ok]
             depth.reshape(-1)[flat] = t_hit[ok]
@@ -302,7 +389,13 @@ class VirtualCamera:
             # Colour: the garment's outer face, its inside a little darker; shading from the
             # height field's slope (fold edges and wrinkles show).
             base = np.asarray(cloth.garment.color, float)
-            face = np.array([1.0 if cloth.layers[i].face_up else 0.82 for i in top_hit[ok]])
+            px0 = C[0] + t_hit[ok] * dc[ok, 0]
+            py0 = C[1] + t_hit[ok] * dc[ok, 1]
+            fi = np.clip(np.round((py0 - hf.origin[1]) / hf.resolution).astype(int), 0,
+                         hf.height.shape[0] - 1)
+            fj = np.clip(np.round((px0 - hf.origin[0]) / hf.resolution).astype(int), 0,
+                         hf.height.shape[1] - 1)
+            face = np.where(hf.face_up[fi, fj], 1.0, 0.82)
             gy, gx = np.gradient(hf.height.astype(float), hf.resolution)
             px = C[0] + t_hit[ok] * dc[ok, 0]
             py = C[1] + t_hit[ok] * dc[ok, 1]
@@ -345,20 +438,55 @@ class VirtualCamera:
                 "resolution": self.resolution}
 
 
-def write_recording(directory, cloths, camera=None, seed=0, metadata=None, overwrite=False,
-                    frames_per_state=1, progress=None):
-    """Render the cloth states and write a recording directory: frames, ``intrinsics.json``
-    and ``simulation.json`` (``metadata``, the camera, and per frame its state).
+@dataclass(frozen=True)
+class FrameSpec:
+    """One frame to render: a resting state (``state`` = its index) or the cloth in the
+    middle of a fold (``lift`` = (fold, angle_deg), ``state`` None)."""
 
-    Each state is seen for ``frames_per_state`` consecutive frames (the cloth at rest, new
-    sensor noise each frame), so that the key-frame detector of ``deductive-fold extract``
-    finds settled states; with 1, frame i is state i (extract with ``--keyframes all``).
+    cloth: object
+    state: int = None
+    lift: tuple = None
+
+
+def state_frames(cloths, still_frames=1, folds=None, motion_frames=0):
+    """Frame specs of a sequence of states: each state held for ``still_frames`` frames,
+    and between states ``motion_frames`` frames of each fold in ``folds[i]`` (the folds
+    that turn state i into state i + 1) with its flap turned up part way."""
+    if int(still_frames) < 1 or int(motion_frames) < 0:
+        raise DataError(f"need at least 1 still frame per state and no negative number of "
+                        f"motion frames (got {still_frames}, {motion_frames})")
+    angles = np.linspace(0.0, 180.0, int(motion_frames) + 2)[1:-1]
+    angles = np.where(np.abs(angles - 90.0) < 5.0, angles + 10.0, angles)   # never upright
+    specs = []
+    for i, cloth in enumerate(cloths):
+        if i and motion_frames and folds is not None:
+            c = cloths[i - 1]
+            for f in folds[i - 1]:
+                specs += [FrameSpec(c, None, (f, float(a))) for a in angles]
+                c = c.fold(f)
+        specs += [FrameSpec(cloth, i)] * int(still_frames)
+    return specs
+
+
+def write_recording(directory, frames, camera=None, seed=0, metadata=None, overwrite=False,
+                    progress=None):
+    """Render ``frames`` (FrameSpecs, or plain cloth states: one frame each) and write a
+    recording directory: ``frame_NNNNNN_{depth,color}.png``, ``intrinsics.json`` and
+    ``simulation.json`` (the camera, ``metadata``, and which frames show which state).
+
+    Consecutive frames of one state share the scene (the cloth at rest, same wrinkles)
+    and differ in sensor noise. With several still frames per state and motion frames in
+    between, the key-frame detector of ``deductive-fold extract`` finds the states; with
+    one frame per state, frame i is state i (extract with ``--keyframes all``).
 
     Everything is written into a temporary directory beside ``directory`` and renamed into
     place at the end, so an interrupted run leaves no half recording. An existing non-empty
     ``directory`` is replaced only with ``overwrite``.
     """
     camera = camera or VirtualCamera()
+    frames = [f if isinstance(f, FrameSpec) else FrameSpec(f, i) for i, f in enumerate(frames)]
+    if not frames:
+        raise DataError("a recording needs at least one frame")
     directory = Path(directory)
     if directory.exists() and not directory.is_dir():
         raise DataError("output exists and is not a directory", directory)
@@ -370,28 +498,34 @@ def write_recording(directory, cloths, camera=None, seed=0, metadata=None, overw
                                 dir=directory.parent))
     try:
         camera.intrinsics.save(tmp / "intrinsics.json")
-        if int(frames_per_state) < 1:
-            raise DataError(f"frames per state must be at least 1, got {frames_per_state}")
-        n = int(frames_per_state)
-        seeds = np.random.SeedSequence(seed).spawn(len(cloths))
-        states, index = [], 0
-        for i, cloth in enumerate(cloths):
-            scene_seed, *frame_seeds = seeds[i].spawn(n + 1)
-            scene = camera.render_scene(cloth, np.random.default_rng(scene_seed))
-            first = index
-            for fs in frame_seeds:
-                frame = camera.sense(scene, np.random.default_rng(fs))
-                write_rgbd_frame(tmp, index, frame.depth, frame.color,
-                                 camera.intrinsics.depth_scale)
-                index += 1
-            states.append({"state": i, "frames": [first, index - 1],
-                           "keyframe": first + (n - 1) // 2,
-                           "cloth_pixels": int(scene.cloth_mask.sum()), **cloth.summary()})
+        seeds = np.random.SeedSequence(seed).spawn(2 * len(frames))
+        states, motion, scene, last = {}, [], None, None
+        for index, spec in enumerate(frames):
+            key = ("state", spec.state) if spec.state is not None else ("motion", index)
+            if key != last:      # a new scene: the cloth moved (or a new fold angle)
+                scene = camera.render_scene(spec.cloth, np.random.default_rng(seeds[2 * index]),
+                                            spec.lift)
+                last = key
+            frame = camera.sense(scene, np.random.default_rng(seeds[2 * index + 1]))
+            write_rgbd_frame(tmp, index, frame.depth, frame.color,
+                             camera.intrinsics.depth_scale)
+            if spec.state is None:
+                motion.append(index)
+            elif spec.state in states:
+                states[spec.state]["frames"][1] = index
+            else:
+                states[spec.state] = {"state": spec.state, "frames": [index, index],
+                                      "cloth_pixels": int(scene.cloth_mask.sum()),
+                                      **spec.cloth.summary()}
             if progress is not None:
-                progress(i)
+                progress(index)
+        for st in states.values():
+            a, b = st["frames"]
+            st["keyframe"] = (a + b) // 2
         write_json(tmp / "simulation.json", {"camera": camera.to_dict(), "seed": seed,
-                                             "frames_per_state": n, "states": states,
-                                             **(metadata or {})},
+                                             "n_frames": len(frames),
+                                             "states": list(states.values()),
+                                             "motion_frames": motion, **(metadata or {})},
                    "deductive-fold/simulated-recording", 1)
         if directory.exists():
             old = directory.with_name(f".{directory.name}.old")

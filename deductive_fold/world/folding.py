@@ -355,6 +355,17 @@ class Cloth:
             lm[k] = tuple(rec.fold.reflect(lm[k]))
         return replace(self, layers=tuple(layers), landmarks=lm, history=self.history[:-1])
 
+    def slide(self, dx, dy):
+        """The cloth pushed across the table by (dx, dy) metres, unchanged otherwise (its
+        fold history moves with it, so ``unfold`` still works)."""
+        dx, dy = float(dx), float(dy)
+        layers = tuple(replace(layer, shape=_polygonal(shapely.set_precision(
+            affinity.translate(layer.shape, dx, dy), _GRID))) for layer in self.layers)
+        lm = {k: (x + dx, y + dy) for k, (x, y) in self.landmarks.items()}
+        history = tuple(replace(r, fold=Fold((r.fold.point[0] + dx, r.fold.point[1] + dy),
+                                             r.fold.normal)) for r in self.history)
+        return replace(self, layers=layers, landmarks=lm, history=history)
+
     def summary(self):
         """Plain numbers for reports and JSON."""
         x0, y0, x1, y1 = self.outline.bounds

@@ -240,7 +240,7 @@ KINDS = {k.name: k for k in [
         "t-shirt", "short-sleeve t-shirt (the training kind of the real data)",
         # Calibrated to fluents.dat through the extractor: about 0.72 m long and 0.70 m
         # across the sleeves spread flat; a body of about 0.45 m once the sleeves are in.
-        defaults=dict(body_width=0.44, length=0.735, shoulder_inset=0.035, shoulder_drop=0.055,
+        defaults=dict(body_width=0.44, length=0.71, shoulder_inset=0.035, shoulder_drop=0.055,
                       sleeve_length=0.16, sleeve_opening=0.20, sleeve_angle_deg=12.0,
                       armhole_depth=0.235, neck_width=0.18, neck_depth=0.09,
                       back_neck_depth=0.02, hem_ratio=1.0, sleeve_skew_deg=0.0,
