@@ -69,7 +69,8 @@ def register(sub):
     seg = p.add_mutually_exclusive_group()
     seg.add_argument("--segmented", dest="segmented", action="store_const", const=True,
                      default="auto", help="input is cloth only (no table): fit the plane "
-                     "to the cloth's lowest points")
+                     "to the cloth's lowest points. Default: decide per input (a scene when "
+                     "the plane is larger than any garment or surrounds the cloth)")
     seg.add_argument("--scene", dest="segmented", action="store_const", const=False,
                      help="input shows the table: the cloth is what stands above it")
     p.add_argument("--colour", action="store_true",
@@ -80,7 +81,8 @@ def register(sub):
     p.add_argument("--plane-threshold", type=float, default=0.005, metavar="M",
                    help="RANSAC inlier distance (default 0.005 m)")
     p.add_argument("--cluster", choices=["auto", "dbscan", "grid"], default="auto",
-                   help="auto: DBSCAN for clouds, pixel-grid components for frames")
+                   help="auto: DBSCAN (open3d) for clouds, pixel-grid components for "
+                        "frames; grid: connected voxels for clouds (faster)")
     p.add_argument("--cluster-eps", type=float, default=0.02, metavar="M",
                    help="cluster neighbourhood radius (default 0.02 m)")
     p.add_argument("--keyframes", choices=["settled", "all", "every", "indices"],

@@ -403,18 +403,19 @@ class ClothSegmenter(BaseEstimator):
         return ransac_plane(points, self.plane_threshold, self.ransac_iterations,
                             self.ransac_points, self.seed, source, min_fraction)
 
-    def _is_scene(self, plane, inlier_points, cluster_points):
-        """The auto rule: a big plane, or plane inliers on all four sides of the cluster."""
+    def _plane_is_large(self, plane, inlier_points):
+        """The first auto rule: the plane spans more than any garment (a table)."""
         e1, e2 = plane.basis()
         uv_in = inlier_points @ np.column_stack([e1, e2])
-        c = _colmean(uv_in)
-        d = uv_in - c
+        d = uv_in - _colmean(uv_in)
         _, v = np.linalg.eigh(d.T @ d)
         along = d @ v[:, 1]
-        if along.max() - along.min() > self.max_cloth_extent:
-            return True, "the plane is larger than any garment"
-        if cluster_points is None or len(cluster_points) < self.min_cloth_points:
-            return False, "nothing stands out above the plane"
+        return along.max() - along.min() > self.max_cloth_extent
+
+    def _surrounds(self, plane, inlier_points, cluster_points):
+        """The second auto rule: plane inliers on all four sides of the raised cluster."""
+        e1, e2 = plane.basis()
+        uv_in = inlier_points @ np.column_stack([e1, e2])
         uv_c = cluster_points @ np.column_stack([e1, e2])
         cc = _colmean(uv_c)
         dc = uv_c - cc
@@ -423,9 +424,24 @@ class ClothSegmenter(BaseEstimator):
         margin = 2 * self.cluster_eps
         need = max(5, int(0.005 * len(uv_in)))
         lo, hi = _colmin(a_c) - margin, _colmax(a_c) + margin
-        sides = [(a_in[:, k] < lo[k]).sum() >= need for k in range(2)] + \
-                [(a_in[:, k] > hi[k]).sum() >= need for k in range(2)]
-        if all(sides):
+        return all([(a_in[:, k] < lo[k]).sum() >= need for k in range(2)]
+                   + [(a_in[:, k] > hi[k]).sum() >= need for k in range(2)])
+
+    def _decide(self, plane, inlier_points, cluster_of, n_cand):
+        """(scene?, reason) by the auto rule, or as told. ``cluster_of(method)`` gives the
+        raised cluster (indices, points). The surround rule only needs the cluster's
+        outline, so it uses the fast voxel or pixel grid; the cloth of a scene is then
+        clustered with the configured method."""
+        if self.segmented is False:
+            return True, "--scene"
+        if self.segmented is True:
+            return False, "--segmented"
+        if self._plane_is_large(plane, inlier_points):
+            return True, "the plane is larger than any garment"
+        if n_cand < self.min_cloth_points:
+            return False, "nothing stands out above the plane"
+        idx, probe = cluster_of("grid")
+        if len(idx) >= self.min_cloth_points and self._surrounds(plane, inlier_points, probe):
             return True, "the plane surrounds the cloth"
         return False, "the plane does not surround the raised points"
 
@@ -448,20 +464,24 @@ class ClothSegmenter(BaseEstimator):
             cand |= colour_differs(lab, table_lab, self.colour_threshold).reshape(-1) \
                 & (h > -self.plane_threshold) & (h < self.max_height)
         n_cand = int(cand.sum())
-        scene = self.segmented is False
-        cluster = None
-        reason = "--scene" if scene else "--segmented"
-        if self.segmented == "auto" or scene:
-            if n_cand >= self.min_cloth_points:
-                sub = largest_cluster(pts[cand], self.cluster_eps, self.min_cluster_points,
-                                      method, src)
-                cluster = np.flatnonzero(cand)[sub]
-            if self.segmented == "auto":
-                scene, reason = self._is_scene(plane, _some(pts, on), None if cluster is None
-                                               else pts[cluster])
+        cand_idx = np.flatnonzero(cand)
+
+        found = {}
+
+        def cluster_of(how):
+            if how not in found:
+                sub = largest_cluster(pts[cand_idx], self.cluster_eps,
+                                      self.min_cluster_points, how, src)
+                found[how] = (cand_idx[sub], pts[cand_idx[sub]])
+            return found[how]
+
+        scene, reason = self._decide(plane, _some(pts, on), cluster_of, n_cand)
         if scene:
-            if cluster is None or len(cluster) < self.min_cloth_points:
-                raise self._no_cloth(src, n_cand if cluster is None else len(cluster))
+            if n_cand < self.min_cloth_points:
+                raise self._no_cloth(src, n_cand)
+            cluster, _ = cluster_of(method)
+            if len(cluster) < self.min_cloth_points:
+                raise self._no_cloth(src, len(cluster))
             return Segmentation(pts[cluster], h[cluster], plane, False, src,
                                 candidates=n_cand, plane_inliers=float(on.mean()),
                                 info={"mode": "scene", "reason": reason, "cluster": method})
@@ -499,19 +519,22 @@ class ClothSegmenter(BaseEstimator):
                     & (hgt > -self.plane_threshold) & (hgt < self.max_height)
         n_cand = int(cand.sum())
         method = "grid" if self.cluster == "auto" else self.cluster
-        scene = self.segmented is False
-        reason = "--scene" if scene else "--segmented"
-        comp = cpts = None
-        if self.segmented == "auto" or scene:
-            if n_cand >= self.min_cloth_points:
-                comp = self._frame_cluster(cand, depth, intr, method, src)
-                cpts = backproject(depth, intr, comp)
-            if self.segmented == "auto":
-                scene, reason = self._is_scene(plane, sample[on], cpts)
+
+        found = {}
+
+        def cluster_of(how):
+            if how not in found:
+                comp = self._frame_cluster(cand, depth, intr, how, src)
+                found[how] = (comp, backproject(depth, intr, comp))
+            return found[how]
+
+        scene, reason = self._decide(plane, sample[on], cluster_of, n_cand)
         if scene:
-            if comp is None or len(comp) < self.min_cloth_points:
-                raise self._no_cloth(src, n_cand if comp is None else len(comp))
-            pts = cpts
+            if n_cand < self.min_cloth_points:
+                raise self._no_cloth(src, n_cand)
+            comp, pts = cluster_of(method)
+            if len(comp) < self.min_cloth_points:
+                raise self._no_cloth(src, len(comp))
             return Segmentation(pts, hgt.reshape(-1)[comp].astype(float), plane, False, src,
                                 pixels=comp, candidates=n_cand,
                                 plane_inliers=float(on.mean()),
