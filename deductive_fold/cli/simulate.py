@@ -34,6 +34,13 @@ def register(sub):
                    help="camera to table centre, metres (default 1.04, as the real data)")
     p.add_argument("--camera-tilt", type=float, default=None, metavar="DEG",
                    help="camera tilt from looking straight down (default 63, as the real data)")
+    p.add_argument("--still-frames", type=int, default=8, metavar="N",
+                   help="frames of each state at rest (default 8, so that `extract` finds "
+                        "the settled states; 1: frame i is state i, extract with "
+                        "--keyframes all)")
+    p.add_argument("--motion-frames", type=int, default=2, metavar="N",
+                   help="frames of each fold in motion, its flap turned up part way "
+                        "(default 2; 0 for none)")
     p.add_argument("--pictures", metavar="DIR",
                    help="also write PNGs of the garment before and after each fold")
     p.add_argument("--overwrite", action="store_true",
@@ -88,8 +95,14 @@ def cmd_simulate(args):
     else:
         demo = demonstrate(garment, _fold_list(args.folds), seed=args.seed, jitter=args.jitter)
     camera = _camera(args)
-    out = write_recording(args.out, demo.states, camera, seed=args.seed,
-                          metadata={"demonstration": demo.to_dict()}, overwrite=args.overwrite)
+    frames = demo.frames(args.still_frames, args.motion_frames)
+    from tqdm.auto import tqdm
+
+    with tqdm(total=len(frames), desc="render", unit="frame", leave=False,
+              disable=args.json or len(frames) < 10) as bar:
+        out = write_recording(args.out, frames, camera, seed=args.seed,
+                              metadata={"demonstration": demo.to_dict()},
+                              overwrite=args.overwrite, progress=lambda i: bar.update(1))
     pictures = []
     if args.pictures:
         from ..world.plots import plot_demonstration
@@ -102,15 +115,27 @@ def cmd_simulate(args):
                      ("2" if act.two_hands else "1") if act else "-",
                      f"{s['extent_m'][0]:.3f} x {s['extent_m'][1]:.3f}", s["max_layers"],
                      1000 * s["max_height_m"]])
+    keyframes = [(a + b) // 2 for a, b in _state_frames(frames)]
     text = (f"{demo.garment.kind}: {len(demo.actions)} folds -> {out} "
-            f"({len(demo.states)} frames)\n"
-            + format_table(["frame", "after", "hands", "extent (m)", "layers", "height (mm)"],
+            f"({len(frames)} frames; states at frames {', '.join(map(str, keyframes))})\n"
+            + format_table(["state", "after", "hands", "extent (m)", "layers", "height (mm)"],
                            rows, "{:.1f}"))
     if pictures:
         text += f"\npictures: {len(pictures)} PNG in {args.pictures}"
-    emit(args, text, {"recording": str(out), "frames": len(demo.states),
-                      "demonstration": demo.to_dict(), "pictures": pictures})
+    emit(args, text, {"recording": str(out), "frames": len(frames),
+                      "keyframes": keyframes, "demonstration": demo.to_dict(),
+                      "pictures": pictures})
     return 0
+
+
+def _state_frames(frames):
+    """(first, last) frame of each state, in order."""
+    spans = {}
+    for i, f in enumerate(frames):
+        if f.state is not None:
+            a, _ = spans.get(f.state, (i, i))
+            spans[f.state] = (a, i)
+    return [spans[k] for k in sorted(spans)]
 
 
 def cmd_garments(args):
