@@ -27,5 +27,8 @@ test: setup
 bench: setup
 	for b in benchmarks/*.py; do $(BIN)/python $$b || exit 1; done
 
+domains: setup
+	$(BIN)/deductive-fold domain --out domains/cloth_folding
+
 clean:
 	rm -rf $(OUT) .pytest_cache

@@ -60,7 +60,12 @@ def stage_utility(ctx):
                    "pursuit_trace": model.pursuit_trace_, "figures": figs}
 
 
-STAGES = [("utility", stage_utility)]
+def _stages():
+    from .operators.demo import demo_stage as stage_operators
+    return [("utility", stage_utility), ("operators", stage_operators)]
+
+
+STAGES = _stages()
 
 
 def run_demo(out_dir="outputs", seed=0, progress=True):
