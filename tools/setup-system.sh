@@ -8,7 +8,9 @@ missing=()
 for d in "${debs[@]}"; do
   dpkg-query -W -f='${Status}' "$d" 2>/dev/null | grep -q "install ok installed" || missing+=("$d")
 done
-if ! command -v java >/dev/null 2>&1; then missing+=(openjdk-17-jre-headless); fi
+# ENHSP needs Java 17 or newer.
+java_major=$(java -version 2>&1 | sed -n 's/.*version "\([0-9]*\).*/\1/p' | head -n 1)
+if [ -z "$java_major" ] || [ "$java_major" -lt 17 ]; then missing+=(openjdk-17-jre-headless); fi
 if [ ${#missing[@]} -eq 0 ]; then exit 0; fi
 echo "setup: installing Debian packages: ${missing[*]}"
 SUDO=""
