@@ -191,9 +191,18 @@ def test_segmented_depth_frame_is_detected():
     assert 0 <= st.fluents["thickness"] <= 6 * NOISE      # flat: only noise above the table
 
 
+def test_a_single_thin_layer_is_found_whole_in_a_noisy_frame():
+    """4 mm of cloth under 1.5 mm depth noise: the median-filtered heights keep it whole."""
+    sc = SyntheticScene(SHAPES["rectangle"], cloth_height=0.004, noise=0.0015, seed=6)
+    depth, color, _ = sc.render(INTR)
+    st = FluentExtractor("all").measure(Observation("thin", depth=depth, intrinsics=INTR))
+    assert st.fluents["area"] == pytest.approx(0.50 * 0.30, rel=0.05)
+    assert st.fluents["width"] == pytest.approx(0.50, abs=0.015)
+
+
 def test_colour_segmentation_finds_a_single_layer_flat_on_the_table():
-    """3 mm of cloth is below the 5 mm height threshold; its colour still shows it."""
-    sc = SyntheticScene(SHAPES["rectangle"], cloth_height=0.003, noise=NOISE, seed=2)
+    """2 mm of cloth is below the 3 mm height threshold of frames; its colour shows it."""
+    sc = SyntheticScene(SHAPES["rectangle"], cloth_height=0.002, noise=NOISE, seed=2)
     depth, color, _ = sc.render(INTR)
     obs = Observation("flat", depth=depth, color_image=color, intrinsics=INTR)
     with pytest.raises(DataError, match="no cloth above the table plane"):

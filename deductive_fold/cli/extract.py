@@ -76,8 +76,9 @@ def register(sub):
     p.add_argument("--colour", action="store_true",
                    help="also segment by colour (differs from the table's), where colour "
                         "exists")
-    p.add_argument("--height-threshold", type=float, default=0.005, metavar="M",
-                   help="cloth is higher than this above the table (default 0.005 m)")
+    p.add_argument("--height-threshold", type=float, default=None, metavar="M",
+                   help="cloth is higher than this above the table (default 0.003 m on a "
+                        "frame's median-filtered heights, 0.005 m on a cloud's)")
     p.add_argument("--plane-threshold", type=float, default=0.005, metavar="M",
                    help="RANSAC inlier distance (default 0.005 m)")
     p.add_argument("--cluster", choices=["auto", "dbscan", "grid"], default="auto",
@@ -121,7 +122,8 @@ def cmd_extract(args):
     from ..perception.learned import MaskPCA
 
     for name in ("height_threshold", "plane_threshold", "cluster_eps"):
-        if not getattr(args, name) > 0:
+        value = getattr(args, name)
+        if value is not None and not value > 0:
             raise DataError(f"--{name.replace('_', '-')} must be positive")
     segmenter = ClothSegmenter(segmented=args.segmented, plane_threshold=args.plane_threshold,
                                height_threshold=args.height_threshold, cluster=args.cluster,

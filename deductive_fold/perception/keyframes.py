@@ -10,8 +10,10 @@ ones in between. :class:`KeyframeDetector` finds them from the fluents of every 
    to ``local_noise`` times the recording's (a small, far or nearly square cloth
    measures noisier than a spread one). A floor of ``relative_floor`` x the fluent's
    5-95 % range keeps a noise-free recording from dividing by zero.
-2. The motion score of a frame is the root mean square of those normalised changes,
-   maxed over ``smooth`` frames either side; a frame is still when the score is at most
+2. The motion score of a frame is the root mean square of the normalised changes of
+   the fluents after a running median over ``median_window`` frames (which keeps the
+   step a fold makes and drops a measurement flickering between two readings), maxed
+   over ``smooth`` frames either side; a frame is still when the score is at most
    ``threshold``. Sensor noise gives 1 to 2 (more for a nearly square cloth, whose axes
    wobble), a fold tens. A frame the extractor failed on (NaN row, e.g. arms hiding the
    cloth) counts as moving.
@@ -46,11 +48,12 @@ class KeyframeDetector(BaseEstimator):
     ``keyframes_`` (positions of the key frames).
     """
 
-    def __init__(self, threshold=5.0, min_still=5, smooth=1, local_noise=4.0,
+    def __init__(self, threshold=5.0, min_still=5, smooth=1, median_window=5, local_noise=4.0,
                  relative_floor=1e-3):
         self.threshold = threshold
         self.min_still = min_still
         self.smooth = smooth
+        self.median_window = median_window
         self.local_noise = local_noise
         self.relative_floor = relative_floor
 
@@ -80,7 +83,16 @@ class KeyframeDetector(BaseEstimator):
             window = 4 * int(self.min_still) + 1
             local = 1.4826 * median_filter(filled, size=(window, 1), mode="nearest")
             self.local_scale_ = np.clip(local, self.scale_, self.local_noise * self.scale_)
-            z = np.where(pair_ok[:, None], d / self.local_scale_, 0.0)
+            ds = d
+            if self.median_window > 1:
+                # a running median keeps the step of a fold and drops one-frame flips of a
+                # measurement between two readings (e.g. a cloth end at the threshold)
+                pos = np.where(valid, np.arange(len(X)), 0)
+                pos = np.maximum.accumulate(pos)
+                pos[: np.argmax(valid)] = np.argmax(valid)
+                Xs = median_filter(X[pos], size=(int(self.median_window), 1), mode="nearest")
+                ds = np.abs(np.diff(Xs, axis=0))
+            z = np.where(pair_ok[:, None], ds / self.local_scale_, 0.0)
             score[1:] = np.sqrt((z ** 2).mean(axis=1))
             score[1:][~pair_ok] = np.inf
         score[~valid] = np.inf

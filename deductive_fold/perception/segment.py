@@ -20,7 +20,7 @@ Scene input (table and cloth)
          median filter (sensor noise of a few millimetres would otherwise break a single
          layer of cloth, a few millimetres high, into specks and add specks of table);
          their connected components on the image grid (OpenCV, 8-connected), cut where
-         neighbouring depths jump by more than ``cluster_eps``, are DBSCAN's
+         the heights of neighbours jump by more than ``cluster_eps``, are DBSCAN's
          neighbourhood on the pixel grid, and what makes a full 512x424 frame cost
          milliseconds. Heights of the cloth points stay the raw ones.
 
@@ -49,6 +49,11 @@ from ..errors import DataError
 from .io import Observation, backproject, pixel_rays
 
 SEGMENTED_MODES = ("auto", True, False)
+# A 5x5 median cuts depth noise about five times, so a frame can be cut lower than a cloud:
+# 3 mm keeps a single layer of cloth (the virtual camera's is 5 mm, wrinkles on top) whole
+# where 5 mm loses a tenth of it, and the filtered table stays far below 3 mm.
+FRAME_HEIGHT_THRESHOLD = 0.003
+CLOUD_HEIGHT_THRESHOLD = 0.005
 REFINE_POINTS = 20000     # points for the least-squares refit of a RANSAC plane
 DECIDE_POINTS = 20000     # plane inliers looked at by the auto scene/segmented rule
 
@@ -287,19 +292,26 @@ def largest_cluster(points, eps, min_points=3, method="dbscan", source=None):
     return point_labels == best
 
 
-def largest_component_on_grid(candidate, depth, eps):
-    """Largest 8-connected component of candidate pixels, not crossing depth jumps > eps.
+def largest_component_on_grid(candidate, height, eps):
+    """Largest 8-connected component of candidate pixels, not crossing jumps > eps.
 
-    A pixel is on a jump when the depths of its 3x3 neighbourhood span more than ``eps``
-    (a morphological gradient). Pixels cut only for a jump are given back where they
-    touch the component.
+    A jump is a difference of *height above the table* between 4-neighbours: it separates
+    a hand or arm from the cloth under it, and unlike a difference of depth it does not
+    grow on a grazing view of the table (at the far side of a tilted Kinect view,
+    neighbouring pixels of the flat table can be 2 cm apart in depth). Pixels cut only
+    for a jump are given back where they touch the component.
     """
     import cv2
 
     cand = candidate.view(np.uint8) if candidate.dtype == bool else candidate.astype(np.uint8)
-    kernel = np.ones((3, 3), np.uint8)
-    d = np.nan_to_num(depth, nan=0.0).astype(np.float32, copy=False)
-    edge = cv2.morphologyEx(d, cv2.MORPH_GRADIENT, kernel) > eps
+    h = np.nan_to_num(height, nan=0.0)
+    jump_x = np.abs(h[:, 1:] - h[:, :-1]) > eps
+    jump_y = np.abs(h[1:, :] - h[:-1, :]) > eps
+    edge = np.zeros(cand.shape, bool)
+    edge[:, 1:] |= jump_x
+    edge[:, :-1] |= jump_x
+    edge[1:, :] |= jump_y
+    edge[:-1, :] |= jump_y
     core = np.where(edge, np.uint8(0), cand)
     # labels without OpenCV's stats, then a bincount: several times faster
     n, labels = cv2.connectedComponents(core, connectivity=8)
@@ -307,23 +319,24 @@ def largest_component_on_grid(candidate, depth, eps):
         return np.zeros(cand.shape, bool)
     best = 1 + int(np.argmax(np.bincount(labels.reshape(-1), minlength=n)[1:]))
     comp = (labels == best).view(np.uint8)
-    rim = cv2.dilate(comp, kernel).view(bool) & edge & (cand > 0)
+    rim = cv2.dilate(comp, np.ones((3, 3), np.uint8)).view(bool) & edge & (cand > 0)
     return comp.view(bool) | rim
 
 
 def median_above(height, threshold, ksize=5):
-    """``median_ksize(height) > threshold``, NaN counted as the table (0).
+    """``median_ksize(height) >= threshold`` per pixel, NaN counted as the table (0).
 
-    The median is taken on 8 bits: heights are mapped monotonically so that the
-    threshold falls on 128 (steps of threshold / 64, clipped to [-1, 3] x threshold), and
-    a median commutes with a monotone map, so only values far from the threshold are
-    rounded. OpenCV's 8-bit median is about three times faster than its float one.
+    Computed on 8 bits, exactly: heights go through the monotone map
+    q = floor(clip(64 h / threshold + 64, 0, 255)), which puts the threshold on 128, and
+    a median commutes with a monotone map, so median(q) >= 128 exactly when the median
+    height reaches the threshold. OpenCV's 8-bit median is about three times faster
+    than its float one.
     """
     import cv2
 
     q = np.nan_to_num(height, nan=0.0) * np.float32(64.0 / threshold) + np.float32(64.0)
-    q8 = np.clip(q, 0, 255).astype(np.uint8)
-    return cv2.medianBlur(q8, ksize) > 128
+    q8 = np.clip(q, 0, 255).astype(np.uint8)          # truncation = floor for q >= 0
+    return cv2.medianBlur(q8, ksize) >= 128
 
 
 # --- colour -------------------------------------------------------------------------------
@@ -362,13 +375,15 @@ class ClothSegmenter(BaseEstimator):
 
     Parameters (metres unless said): ``segmented`` ("auto", True, False; see module doc),
     ``plane_threshold`` (RANSAC inlier distance), ``height_threshold`` (cloth is above the
-    table by more than this), ``max_height``, ``cluster`` ("auto", "dbscan", "grid"),
+    table by more than this; None: ``FRAME_HEIGHT_THRESHOLD`` on the median-filtered
+    heights of a frame, ``CLOUD_HEIGHT_THRESHOLD`` on the raw heights of a cloud),
+    ``max_height``, ``cluster`` ("auto", "dbscan", "grid"),
     ``cluster_eps``, ``min_cluster_points``, ``min_cloth_points``, ``colour`` (use colour
     too), ``colour_threshold`` (CIE Lab distance), ``max_cloth_extent``, ``support_cell``,
     ``support_quantile``, ``ransac_iterations``, ``ransac_points``, ``seed``.
     """
 
-    def __init__(self, segmented="auto", plane_threshold=0.005, height_threshold=0.005,
+    def __init__(self, segmented="auto", plane_threshold=0.005, height_threshold=None,
                  max_height=0.3, cluster="auto", cluster_eps=0.02, min_cluster_points=3,
                  min_cloth_points=30, colour=False, colour_threshold=25.0,
                  max_cloth_extent=1.0, support_cell=0.03, support_quantile=0.1,
@@ -445,9 +460,14 @@ class ClothSegmenter(BaseEstimator):
             return True, "the plane surrounds the cloth"
         return False, "the plane does not surround the raised points"
 
-    def _no_cloth(self, source, n):
+    def _threshold(self, organised):
+        if self.height_threshold is not None:
+            return float(self.height_threshold)
+        return FRAME_HEIGHT_THRESHOLD if organised else CLOUD_HEIGHT_THRESHOLD
+
+    def _no_cloth(self, source, n, organised):
         return DataError(f"no cloth above the table plane: {n} point(s) more than "
-                         f"{self.height_threshold * 1000:.0f} mm above it (need "
+                         f"{self._threshold(organised) * 1000:.0f} mm above it (need "
                          f"{self.min_cloth_points})", source)
 
     # unorganised clouds ----------------------------------------------------------------
@@ -457,7 +477,7 @@ class ClothSegmenter(BaseEstimator):
         method = "dbscan" if self.cluster == "auto" else self.cluster
         plane, on = self._plane(pts, src)
         h = plane.height(pts)
-        cand = (h > self.height_threshold) & (h < self.max_height)
+        cand = (h > self._threshold(False)) & (h < self.max_height)
         if self.colour and obs.colors is not None:
             lab = lab8_from_rgb01(obs.colors)
             table_lab = np.median(lab.reshape(-1, 3)[on], axis=0)
@@ -478,10 +498,10 @@ class ClothSegmenter(BaseEstimator):
         scene, reason = self._decide(plane, _some(pts, on), cluster_of, n_cand)
         if scene:
             if n_cand < self.min_cloth_points:
-                raise self._no_cloth(src, n_cand)
+                raise self._no_cloth(src, n_cand, False)
             cluster, _ = cluster_of(method)
             if len(cluster) < self.min_cloth_points:
-                raise self._no_cloth(src, len(cluster))
+                raise self._no_cloth(src, len(cluster), False)
             return Segmentation(pts[cluster], h[cluster], plane, False, src,
                                 candidates=n_cand, plane_inliers=float(on.mean()),
                                 info={"mode": "scene", "reason": reason, "cluster": method})
@@ -511,7 +531,7 @@ class ClothSegmenter(BaseEstimator):
         n = plane.normal.astype(np.float32)
         hgt = depth * (n[0] * rx + n[1] * ry + n[2]) + np.float32(plane.offset)
         with np.errstate(invalid="ignore"):
-            cand = median_above(hgt, self.height_threshold) & (hgt < self.max_height) & valid
+            cand = median_above(hgt, self._threshold(True)) & (hgt < self.max_height) & valid
             if self.colour and obs.color_image is not None:
                 lab = lab8_from_bgr8(obs.color_image)
                 table_lab = np.median(lab.reshape(-1, 3)[sample_idx[on]], axis=0)
@@ -524,17 +544,17 @@ class ClothSegmenter(BaseEstimator):
 
         def cluster_of(how):
             if how not in found:
-                comp = self._frame_cluster(cand, depth, intr, how, src)
+                comp = self._frame_cluster(cand, depth, intr, how, src, hgt)
                 found[how] = (comp, backproject(depth, intr, comp))
             return found[how]
 
         scene, reason = self._decide(plane, sample[on], cluster_of, n_cand)
         if scene:
             if n_cand < self.min_cloth_points:
-                raise self._no_cloth(src, n_cand)
+                raise self._no_cloth(src, n_cand, True)
             comp, pts = cluster_of(method)
             if len(comp) < self.min_cloth_points:
-                raise self._no_cloth(src, len(comp))
+                raise self._no_cloth(src, len(comp), True)
             return Segmentation(pts, hgt.reshape(-1)[comp].astype(float), plane, False, src,
                                 pixels=comp, candidates=n_cand,
                                 plane_inliers=float(on.mean()),
@@ -543,7 +563,10 @@ class ClothSegmenter(BaseEstimator):
         support, n_cells, share = support_plane(backproject(depth, intr, flat_valid), plane,
                                                 self.plane_threshold, self.support_cell,
                                                 self.support_quantile, self.seed, src)
-        comp = self._frame_cluster(valid, depth, intr, method, src)
+        rx, ry = pixel_rays(intr)
+        n = support.normal.astype(np.float32)
+        hgt = depth * (n[0] * rx + n[1] * ry + n[2]) + np.float32(support.offset)
+        comp = self._frame_cluster(valid, depth, intr, method, src, hgt)
         if len(comp) < self.min_cloth_points:
             raise DataError(f"the largest cluster holds only {len(comp)} pixel(s)", src)
         pts = backproject(depth, intr, comp)
@@ -552,10 +575,10 @@ class ClothSegmenter(BaseEstimator):
                             info={"mode": "segmented", "reason": reason, "cluster": method,
                                   "support_cells": n_cells})
 
-    def _frame_cluster(self, cand, depth, intr, method, src):
+    def _frame_cluster(self, cand, depth, intr, method, src, height):
         """Flat pixel indices of the largest cluster of candidate pixels."""
         if method == "grid":
-            comp = largest_component_on_grid(cand, depth, self.cluster_eps)
+            comp = largest_component_on_grid(cand, height, self.cluster_eps)
             return np.flatnonzero(comp.reshape(-1))
         idx = np.flatnonzero(cand.reshape(-1))
         keep = largest_cluster(backproject(depth, intr, idx), self.cluster_eps,
