@@ -53,6 +53,18 @@ def test_keyframe_detector_treats_failed_frames_as_motion_and_merges_same_states
     assert a + 7 not in det.keyframes_
 
 
+def test_keyframe_detector_ignores_a_flickering_reading():
+    """One fluent jumping between two readings on single frames (a cloth end at the
+    threshold) is not motion."""
+    X, ranges = step_series(levels=(0.0, 1.0), still=20)
+    X[3:18:4, 0] += 0.3                     # 30 noise levels, one frame at a time
+    det = KeyframeDetector().fit(X)
+    assert len(det.keyframes_) == 2
+    assert ranges[0][0] <= det.keyframes_[0] <= ranges[0][1]
+    # without it the flickering state never settles
+    assert len(KeyframeDetector(median_window=1, min_still=8).fit(X).keyframes_) == 1
+
+
 def test_keyframe_detector_errors():
     with pytest.raises(DataError, match="no settled state"):
         KeyframeDetector(min_still=50).fit(step_series()[0], source="rec")
