@@ -5,8 +5,9 @@ Scene input (table and cloth)
        on a fixed-size subsample of the points (the cost of RANSAC grows with the points
        scored, not with the answer), then refined by least squares on every point within
        the threshold.
-    2. Cloth candidates are the points more than ``height_threshold`` above the table (and
-       less than ``max_height``, which drops arms and the rest of the room). With
+    2. Cloth candidates are the points more than ``height_threshold`` above the table
+       (default 5 mm for a cloud, 3 mm on a frame's median-filtered heights; and less
+       than ``max_height``, which drops arms and the rest of the room). With
        ``colour=True`` a point also counts when its colour differs from the table's
        (CIE Lab distance from the median table colour > ``colour_threshold``) and it is not
        below the table: a single layer of cloth lies within the sensor noise of the table.
@@ -14,7 +15,7 @@ Scene input (table and cloth)
        * Unorganised clouds: DBSCAN (open3d ``cluster_dbscan``) with radius ``cluster_eps``.
          It runs on the centres of occupied voxels of edge ``cluster_eps / 2`` and each
          point takes its voxel's label: the same clusters up to half a voxel, at a
-         fraction of the cost (9034 points: 40 ms -> 4 ms).
+         fraction of the cost (all 9034 points of the Kinect cloud: 66 ms -> 3.3 ms).
          ``cluster="grid"`` uses connected components of occupied voxels instead.
        * RGB-D frames (organised): candidates are chosen on the height image after a 5x5
          median filter (sensor noise of a few millimetres would otherwise break a single
@@ -28,14 +29,15 @@ Already segmented input (cloth only, e.g. the bundled ``kinect_cloth.pcd``)
     There is no table to find; its plane is rebuilt from the cloth's *lowest* points: the
     cloud is gridded on its dominant plane in cells of ``support_cell``, the low
     ``support_quantile`` height of each cell is taken (the cloth surface touching the
-    table), and a plane is fitted to those by RANSAC and least squares. Heights are
+    table), and a plane is fitted to those by a RANSAC that penalises cloth below the
+    plane (see ``support_plane``) and least squares. Heights are
     measured from it, so thickness is the height of the highest fold above the single
     layer lying on the table. All points (bar stray clusters) are cloth.
 
 ``segmented="auto"`` decides per input: the input is taken as a *scene* when the
-dominant plane extends beyond ``max_cloth_extent`` (no garment is that big) or when its
-inliers surround the raised cluster on all four sides (table visible around the cloth);
-otherwise as *already segmented*. It errs towards "segmented" for a small board with
+dominant plane extends beyond ``max_cloth_extent`` (1 m: no garment is that big) or when
+its inliers surround the raised cluster on all four sides (table visible around the
+cloth, by at least 2 ``cluster_eps``); otherwise as *already segmented*. It errs towards "segmented" for a small board with
 something on it; say ``segmented=False`` (CLI ``--scene``) or ``True`` (``--segmented``)
 when you know.
 """
