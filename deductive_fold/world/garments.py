@@ -238,17 +238,17 @@ _SHIRT_PALETTE = ((238, 238, 236), (235, 235, 235), (150, 152, 158), (40, 52, 92
 KINDS = {k.name: k for k in [
     GarmentKind(
         "t-shirt", "short-sleeve t-shirt (the training kind of the real data)",
-        # Calibrated to fluents.dat through the extractor: about 0.72 m long and 0.70 m
+        # Calibrated to fluents.dat through the extractor: about 0.71 m long and 0.69 m
         # across the sleeves spread flat; a body of about 0.45 m once the sleeves are in.
         defaults=dict(body_width=0.44, length=0.71, shoulder_inset=0.035, shoulder_drop=0.055,
-                      sleeve_length=0.16, sleeve_opening=0.20, sleeve_angle_deg=12.0,
+                      sleeve_length=0.16, sleeve_opening=0.21, sleeve_angle_deg=6.0,
                       armhole_depth=0.235, neck_width=0.18, neck_depth=0.09,
-                      back_neck_depth=0.02, hem_ratio=1.0, sleeve_skew_deg=0.0,
+                      back_neck_depth=0.02, hem_ratio=0.92, sleeve_skew_deg=0.0,
                       hem_tilt_deg=0.0),
         variation=dict(body_width=0.04, length=0.04, shoulder_inset=0.2, shoulder_drop=0.15,
                        sleeve_length=0.06, sleeve_opening=0.05, sleeve_angle_deg=4.0,
                        armhole_depth=0.05, neck_width=0.06, neck_depth=0.10,
-                       back_neck_depth=0.2, hem_ratio=0.03, sleeve_skew_deg=5.0,
+                       back_neck_depth=0.2, hem_ratio=0.03, sleeve_skew_deg=8.0,
                        hem_tilt_deg=1.5),
         build=_shirt, plies=2, ply_thickness=0.0025, has_sleeves=True,
         palette=_SHIRT_PALETTE, aliases=("tshirt", "t_shirt", "tee")),
