@@ -107,7 +107,8 @@ def test_demo_writes_model_figures_summary(tmp_path, run_cli):
     rc, out, _ = run_cli("demo", "--out", tmp_path, "--no-progress")
     assert rc == 0
     assert (tmp_path / "utility.json").exists() and (tmp_path / "summary.json").exists()
-    assert len(list((tmp_path / "figures").glob("*.png"))) == 3
+    figs = {p.name for p in (tmp_path / "figures").glob("*.png")}
+    assert {"utility_lambdas.png", "ranking_pursuit.png", "utility_landscape.png"} <= figs
     summary = json.loads((tmp_path / "summary.json").read_text())
     assert summary["schema"] == "deductive-fold/demo-summary"
     assert np.isclose(summary["stages"]["utility"]["variants"]["piecewise, dense, pursuit"]
