@@ -174,7 +174,7 @@ def test_grasp_and_place_points_are_mirror_images_across_the_fold_line():
         action = primitive(label).plan(c)
         for f in action.folds[:1]:
             for g in action.grasps:
-                assert f.signed_distance(g.point) > 0.015         # on the side that moves
+                assert f.signed_distance(g.point) > 0.005          # on the side that moves
                 assert np.asarray(g.place) == pytest.approx(f.reflect(g.point), abs=1e-9)
                 assert f.signed_distance(g.place) == pytest.approx(-f.signed_distance(g.point))
                 assert c.layers_at(g.point) >= 1 and g.height > 0

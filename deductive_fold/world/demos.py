@@ -130,7 +130,7 @@ def jittered_primitive(label, rng):
     """The primitive for ``label`` with a human's imprecision drawn from ``rng``."""
     p = primitive(label)
     if isinstance(p, SleeveFold):
-        return SleeveFold(p.side, inset=float(rng.uniform(0.0, 0.05)),
+        return SleeveFold(p.side, inset=float(rng.uniform(-0.01, 0.03)),
                           angle_deg=float(rng.normal(0.0, 3.0)))
     if isinstance(p, EdgeFold):
         return EdgeFold(p.axis, p.from_side,

@@ -498,6 +498,7 @@ def _has_sleeve_landmarks(landmarks):
 def garment_from_spec(spec, seed=None) -> Garment:
     """``spec`` is a kind name or a path to a JSON outline (anything ending in .json)."""
     text = str(spec)
-    if text.lower().endswith(".json") or Path(text).is_file():
+    known = text.strip().lower() in _ALIASES or text.strip().lower().replace("_", "-") in _ALIASES
+    if not known and (text.lower().endswith(".json") or Path(text).is_file()):
         return load_outline(text)
     return make_garment(text, seed=seed)

@@ -108,7 +108,7 @@ def plan_grasps(cloth, fold, hands=None, hand_span=HAND_SPAN_M):
 @dataclass(frozen=True)
 class SleeveFold:
     """Fold the left, right or both sleeves (with the side of the body) in along a line
-    parallel to the body's side, ``inset`` metres inside the armpit."""
+    parallel to the body's side, ``inset`` metres inside the armpit (negative: outside)."""
 
     side: str = "left"           # "left", "right" or "both"
     inset: float = 0.03
@@ -126,10 +126,8 @@ class SleeveFold:
             raise FoldError(f"a {cloth.garment.kind} has no {side} sleeve to fold (no "
                             f"armpit_{side}, hem_{side} and sleeve_{side}* landmarks)")
         ua, _ = cloth.to_frame(armpit)
-        uh, _ = cloth.to_frame(hem)
         sign = -1.0 if side == "left" else 1.0
-        body_edge = sign * min(sign * ua, sign * uh)     # the body's side, inner of the two
-        u_line = body_edge - sign * self.inset
+        u_line = ua - sign * self.inset                  # the body's side at the chest
         if not all(sign * (cloth.to_frame(t)[0] - u_line) > 0 for t in tips):
             raise FoldError(f"the {side} sleeve of the {cloth.garment.kind} is already "
                             "folded (its tip is inside the fold line)")
