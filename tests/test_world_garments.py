@@ -138,3 +138,19 @@ def test_garments_verb_lists_kinds(run_cli):
     assert "fold_third_v_from_left" in doc["folds"]
     rc, out, _ = run_cli("garments", "pants")
     assert rc == 0 and "inseam" in out and "crotch" in out
+
+
+def test_a_user_outline_folds_through_the_cli(tmp_path, run_cli):
+    p = tmp_path / "apron.json"
+    p.write_text(json.dumps({"kind": "apron", "plies": 1, "ply_thickness": 0.003,
+                             "vertices": [[0, 0], [0.5, 0], [0.55, 0.6], [-0.05, 0.6]]}))
+    rc, stdout, stderr = run_cli("simulate", "--garment", p, "--folds",
+                                 "fold_half_v_from_left", "line:-0.3,0.1,0.3,0.1,left",
+                                 "-o", tmp_path / "rec", "--still-frames", 1,
+                                 "--motion-frames", 0, "--json")
+    assert rc == 0, stderr
+    doc = json.loads(stdout)
+    states = doc["demonstration"]["states"]
+    assert doc["demonstration"]["garment"]["kind"] == "apron"
+    assert [s["max_layers"] for s in states] == [1, 2, 4]
+    assert states[-1]["cloth_area_m2"] == pytest.approx(states[0]["cloth_area_m2"], rel=1e-5)
