@@ -15,9 +15,9 @@ need ``intrinsics.json``. ``deductive-fold extract RECORDING_DIR`` reads the dir
 one video (see ``deductive_fold.perception``).
 """
 
+import re
 from dataclasses import asdict, dataclass
 from pathlib import Path
-import re
 
 import numpy as np
 

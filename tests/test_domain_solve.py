@@ -40,8 +40,9 @@ def test_enhsp_folds_a_test_video(model, table, video):
         a = fp.action_of[op]
         for c in a.preconditions:
             lhs, rhs = c.args
-            value = lambda e: (e.constant_value() if e.is_constant()
-                               else state[fp.fluent_name(e.fluent().name)])
+            def value(e, state=state):
+                return (e.constant_value() if e.is_constant()
+                        else state[fp.fluent_name(e.fluent().name)])
             assert value(lhs) <= value(rhs)
     # and unified-planning's own validator agrees
     from unified_planning.shortcuts import get_environment

@@ -10,13 +10,15 @@ from sklearn.base import clone
 from deductive_fold.errors import DataError, ModelError, SchemaError
 from deductive_fold.fluents import PAPER_FLUENT_NAMES, registered_fluents
 from deductive_fold.perception import ALL_FLUENT_NAMES, DICTIONARY_FLUENT_NAMES, KeyframeDetector
-from deductive_fold.perception.dictionary import (best_mirror_symmetry, inner_box_pixels,
-                                                  largest_inner_rectangle)
+from deductive_fold.perception.dictionary import (
+    best_mirror_symmetry,
+    inner_box_pixels,
+    largest_inner_rectangle,
+)
 from deductive_fold.perception.keyframes import every_nth, given_indices
 from deductive_fold.perception.learned import MaskPCA
 from deductive_fold.perception.mask import ClothMask, cloth_mask
 from deductive_fold.perception.paper_fluents import mirror_symmetries
-
 
 # --- key frames ---------------------------------------------------------------------------
 

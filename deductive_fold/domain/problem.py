@@ -22,11 +22,11 @@ box), effects and initial values to the nearest. Four places keep every non-zero
 at or above 1e-4 in size, which the PDDL writer prints as a plain decimal.
 """
 
+import math
+import re
 from dataclasses import dataclass, field
 from decimal import ROUND_CEILING, ROUND_FLOOR, ROUND_HALF_EVEN, Decimal
 from fractions import Fraction
-import math
-import re
 
 import numpy as np
 
@@ -175,8 +175,17 @@ def build_problem(model, initial, goal, name="cloth_folding", garment="shirt", d
                   epsilon=None):
     """The UP Problem of reaching ``goal`` (a GoalBox) from ``initial`` (a fluent vector or
     {fluent: value}) with the operators of ``model``; see the module docstring."""
-    from unified_planning.shortcuts import (GE, LE, And, Fluent, InstantaneousAction,
-                                            Object, Problem, RealType, UserType)
+    from unified_planning.shortcuts import (
+        GE,
+        LE,
+        And,
+        Fluent,
+        InstantaneousAction,
+        Object,
+        Problem,
+        RealType,
+        UserType,
+    )
 
     x = model.as_state(initial)
     if not isinstance(goal, GoalBox):

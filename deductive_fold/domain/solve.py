@@ -5,12 +5,12 @@ on PATH. ``check_enhsp`` says in one line what is missing; ``solve`` always pass
 time limit (UP kills the planner's process when it is up).
 """
 
-from dataclasses import dataclass, field
 import functools
 import re
 import shutil
 import subprocess
 import time
+from dataclasses import dataclass, field
 
 from ..errors import DeductiveFoldError
 

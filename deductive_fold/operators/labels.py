@@ -8,8 +8,8 @@ apart from fluents, and ``mirror_merged`` folds them into one label:
 ``fold_half_h_from_bottom``/``fold_half_h_from_top`` -> ``fold_half_h``, and so on.
 """
 
-from collections import Counter
 import re
+from collections import Counter
 
 _SIDE = re.compile(r"_(?:left|right|top|bottom)(?=_|$)")
 _FROM = re.compile(r"_from(?=_|$)")

@@ -356,8 +356,9 @@ class OperatorLearner(BaseEstimator):
         if not len(held):
             self.notes_.append("epsilon: no operator has members in two folds of videos; "
                                "calibrated on replayed demonstrations only")
-        curve = lambda r: np.array([np.mean(r <= e + 1e-12) if len(r) else 1.0
-                                    for e in EPSILON_GRID])
+        def curve(r):
+            return np.array([np.mean(r <= e + 1e-12) if len(r) else 1.0 for e in EPSILON_GRID])
+
         c_held, c_replay = curve(held), curve(replay)
         ok = np.flatnonzero((c_held >= self.coverage) & (c_replay >= self.coverage))
         if len(ok):

@@ -105,7 +105,6 @@ def inner_box_pixels(mask, max_side=50):
     Searched on a copy shrunk to at most ``max_side`` pixels a side where a coarse pixel
     counts only if fully covered, so the rectangle found is always inside the cloth.
     """
-    import cv2
 
     h, w = mask.shape
     fy, fx = max(1, int(np.ceil(h / max_side))), max(1, int(np.ceil(w / max_side)))

@@ -12,10 +12,10 @@ FluentTable the utility and operator learners read:
   otherwise positions 0, 1, 2, ...).
 """
 
-from dataclasses import dataclass, field
-from pathlib import Path
 import re
 import time
+from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 from sklearn.base import BaseEstimator, clone
@@ -26,8 +26,14 @@ from ..recording import Intrinsics, frame_paths
 from ..table import FluentTable
 from .align import Alignment, align_to_plane
 from .dictionary import ALL_FLUENT_NAMES, ENTROPY_BIN, LAYER_THICKNESS, dictionary_fluents
-from .io import (CLOUD_SUFFIXES, Observation, color_path_for, read_cloud, read_observation,
-                 read_rgbd_frame)
+from .io import (
+    CLOUD_SUFFIXES,
+    Observation,
+    color_path_for,
+    read_cloud,
+    read_observation,
+    read_rgbd_frame,
+)
 from .keyframes import DETECTION_FLUENTS, KeyframeDetector, every_nth, given_indices
 from .mask import MASK_SIZE, ClothMask, cloth_mask
 from .paper_fluents import paper_fluents
@@ -85,7 +91,7 @@ class FluentExtractor(BaseEstimator):
         return names
 
     def measure(self, obs: Observation) -> ClothState:
-        self.fluent_names          # checks fluent_set
+        _ = self.fluent_names      # checks fluent_set
         seg = self.segmenter if self.segmenter is not None else ClothSegmenter()
         t0 = time.perf_counter()
         s = seg.segment(obs)

@@ -37,9 +37,9 @@ Already segmented input (cloth only, e.g. the bundled ``kinect_cloth.pcd``)
 ``segmented="auto"`` decides per input: the input is taken as a *scene* when the
 dominant plane extends beyond ``max_cloth_extent`` (1 m: no garment is that big) or when
 its inliers surround the raised cluster on all four sides (table visible around the
-cloth, by at least 2 ``cluster_eps``); otherwise as *already segmented*. It errs towards "segmented" for a small board with
-something on it; say ``segmented=False`` (CLI ``--scene``) or ``True`` (``--segmented``)
-when you know.
+cloth, by at least 2 ``cluster_eps``); otherwise as *already segmented*. It errs towards
+"segmented" for a small board with something on it; say ``segmented=False`` (CLI
+``--scene``) or ``True`` (``--segmented``) when you know.
 """
 
 from dataclasses import dataclass, field
