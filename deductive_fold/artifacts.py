@@ -47,6 +47,19 @@ def _check_finite(obj, where="$"):
             _check_finite(v, f"{where}[{i}]")
 
 
+def read_text(path, what="file", error=None, encoding="utf-8"):
+    """The text of ``path``, or a DataError (or ``error``) naming the file and the cause."""
+    from .errors import DataError
+
+    error = error or DataError
+    try:
+        return Path(path).read_text(encoding=encoding)
+    except FileNotFoundError:
+        raise error(f"{what} not found", path) from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise error(f"cannot read {what}: {exc}", path) from None
+
+
 def write_json(path, payload: dict, schema: str, version: int):
     """Write ``payload`` with ``{"schema": schema, "version": version}`` first."""
     doc = {"schema": schema, "version": version}
@@ -58,12 +71,7 @@ def write_json(path, payload: dict, schema: str, version: int):
 def read_json(path, schema: str, versions=(1,)):
     """Read an artifact and check its schema name and version."""
     path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise SchemaError("file not found", path) from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise SchemaError(f"cannot read: {exc}", path) from None
+    text = read_text(path, "file", SchemaError)
     try:
         doc = json.loads(text)
     except json.JSONDecodeError as exc:

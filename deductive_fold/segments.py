@@ -7,6 +7,7 @@ import re
 from dataclasses import dataclass
 from pathlib import Path
 
+from .artifacts import read_text
 from .errors import DataError
 
 _SEG = re.compile(r"^\s*([A-Za-z_][\w\-]*)\s*,"
@@ -28,10 +29,7 @@ class ActionSegment:
 
 def read_segments(path):
     path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as exc:
-        raise DataError(f"cannot read: {exc}", path) from None
+    text = read_text(path, "action segments file")
     segments = []
     for lineno, raw in enumerate(text.splitlines(), start=1):
         if not raw.strip() or raw.lstrip().startswith("#"):

@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .artifacts import atomic_write_text
+from .artifacts import atomic_write_text, read_text
 from .errors import DataError
 from .fluents import PAPER_FLUENT_NAMES, fluent_spec
 
@@ -147,14 +147,8 @@ class FluentTable:
     # -- SVMrank I/O ------------------------------------------------------------------
     @classmethod
     def read(cls, path, fluent_names=None):
-        path = Path(path)
-        try:
-            text = path.read_text(encoding="utf-8")
-        except FileNotFoundError:
-            raise DataError("file not found", path) from None
-        except (OSError, UnicodeDecodeError) as exc:
-            raise DataError(f"cannot read: {exc}", path) from None
-        return cls.parse(text, source=str(path), fluent_names=fluent_names)
+        text = read_text(path, "fluent table file")
+        return cls.parse(text, source=str(Path(path)), fluent_names=fluent_names)
 
     @classmethod
     def parse(cls, text, source="<string>", fluent_names=None):

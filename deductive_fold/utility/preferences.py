@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 from sklearn.base import clone
 
+from ..artifacts import read_text
 from ..errors import DataError
 from ..table import parse_state_ref
 
@@ -73,10 +74,7 @@ def _votes(text, what, path, line):
 
 def read_decisions(path, table):
     path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8-sig")
-    except (OSError, UnicodeDecodeError) as exc:
-        raise DataError(f"cannot read: {exc}", path) from None
+    text = read_text(path, "decisions file", encoding="utf-8-sig")
     reader = csv.reader(text.splitlines())
     try:
         header = [h.strip() for h in next(reader)]

@@ -21,7 +21,7 @@ from shapely.geometry import Polygon
 from shapely.geometry.polygon import orient
 from shapely.validation import explain_validity
 
-from ..artifacts import write_json
+from ..artifacts import read_text, write_json
 from ..errors import DataError
 
 OUTLINE_SCHEMA = "deductive-fold/garment-outline"
@@ -433,12 +433,7 @@ def load_outline(path) -> Garment:
     Vertices are in metres, in order around the outline; only ``vertices`` is required.
     """
     path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise DataError("garment outline file not found", path) from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise DataError(f"cannot read garment outline: {exc}", path) from None
+    text = read_text(path, "garment outline file")
     try:
         doc = json.loads(text)
     except json.JSONDecodeError as exc:
