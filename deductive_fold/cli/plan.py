@@ -1,0 +1,232 @@
+"""``deductive-fold plan``: the plan of highest utility from a state, as plan.json.
+
+    deductive-fold plan --from 31:0 -o plan.json
+    deductive-fold plan --from 36:0 --forbid sleeve -o no_sleeves.json
+    deductive-fold plan --from 36:0 --allow half --exhaustive --max-depth 6 -o half.json
+    deductive-fold plan --fluents width=0.6 height=0.6 ... --goal width=0.1:0.3 -o p.json
+"""
+
+import math
+
+from ..errors import DataError
+from ..table import parse_state_ref
+from .common import add_json_flag, emit, format_table
+from .data_args import add_data_args, load_data, split_from_args
+from .operators import add_label_args, labels_from_args
+
+
+def register(sub):
+    p = sub.add_parser(
+        "plan", help="plan the folds of highest utility from a state (plan.json)",
+        description="Search for the operator sequence that maximises the learned utility "
+                    "from an initial state (beam search with dynamic programming over the "
+                    "operators' fluent space; --exhaustive enumerates every sequence). The "
+                    "goal is the top-ranked of the reachable states and the demonstrations' "
+                    "final states; with --goal, the best state inside that box. The plan is "
+                    "checked with unified-planning's plan validator and written as "
+                    "plan.json. Without --utility/--operators the models are learned from "
+                    "the bundled data (paper split, defaults).")
+    p.add_argument("--from", dest="start", metavar="V:F",
+                   help="initial state, a state of the data (default: the first held-out "
+                        "video's initial state)")
+    p.add_argument("--fluents", nargs="+", metavar="X",
+                   help="initial state as a fluent vector (values in order, or NAME=VALUE)")
+    p.add_argument("--goal", nargs="+", metavar="GOAL",
+                   help="an explicit goal: a state V:F (a box around it), or NAME=LO:HI "
+                        "bounds and NAME=VALUE targets; default: the highest utility")
+    p.add_argument("--goal-fluents", nargs="+", metavar="NAME", default=["agreeing"],
+                   help="fluents a V:F goal constrains (agreeing, all, or names)")
+    p.add_argument("--tolerance", type=float, default=2.0,
+                   help="half-width of a V:F goal box in std of the demonstrations' final "
+                        "states (default 2)")
+    p.add_argument("--allow", nargs="+", metavar="OP",
+                   help="use only these operators: names, patterns (fold_half_*) or groups "
+                        "(sleeve, half, third)")
+    p.add_argument("--forbid", nargs="+", metavar="OP",
+                   help="never use these operators (names, patterns or groups), e.g. "
+                        "--forbid sleeve for 'no sleeve folds'")
+    p.add_argument("--utility", metavar="FILE", help="a utility model (deductive-fold learn)")
+    p.add_argument("--operators", metavar="FILE",
+                   help="an operator model (deductive-fold operators learn)")
+    add_data_args(p)
+    add_label_args(p)
+    p.add_argument("--beam-width", type=int, default=16, help="beam width (default 16)")
+    p.add_argument("--max-depth", type=int, default=10,
+                   help="longest plan searched, in steps (default 10)")
+    p.add_argument("--exhaustive", action="store_true",
+                   help="enumerate every applicable sequence instead of the beam (small "
+                        "depths only)")
+    p.add_argument("--step-cost", type=float, default=0.0,
+                   help="utility charged per step (default 0)")
+    p.add_argument("--applicability", choices=["region", "cost"], default="region",
+                   help="an operator applies inside its precondition region (default), or "
+                        "where its precondition cost is at most --max-cost")
+    p.add_argument("--max-cost", type=float, default=3.0,
+                   help="precondition-cost threshold of --applicability cost (default 3)")
+    p.add_argument("--epsilon", type=float, default=None,
+                   help="widening of the precondition regions (default: the operator "
+                        "model's calibrated epsilon)")
+    p.add_argument("--bounds", choices=["physical", "none"], default="physical",
+                   help="state bounds: physical (sizes stay >= 0; default) or none")
+    p.add_argument("--timeout", type=float, default=None, help="search time limit, s")
+    p.add_argument("--seed", type=int, default=0, help="seed of the learned models")
+    p.add_argument("--pddl-plan", metavar="FILE", help="also write the plan as PDDL text")
+    p.add_argument("--no-validate", action="store_true",
+                   help="skip the check with unified-planning's validator")
+    p.add_argument("-o", "--out", default="outputs/plan.json", help="plan file to write")
+    add_json_flag(p)
+    p.set_defaults(func=cmd_plan)
+
+
+def _finite(value, name, positive=False, optional=False):
+    if value is None and optional:
+        return
+    if not (math.isfinite(value) and (value > 0 if positive else value >= 0)):
+        raise DataError(f"--{name} must be a number {'>' if positive else '>='} 0, got {value}")
+
+
+def models_from_args(args, table):
+    """(utility, operators, sources): from files, or learned (bundled models cached)."""
+    from ..operators import load_operators
+    from ..planner.bundled import bundled_models, learn_models
+    from ..utility import load_utility
+
+    sources = {}
+    utility = load_utility(args.utility) if args.utility else None
+    operators = load_operators(args.operators) if args.operators else None
+    if args.utility:
+        sources["utility"] = args.utility
+    if args.operators:
+        sources["operators"] = args.operators
+    if utility is None or operators is None:
+        default = not (args.data or args.train_videos or args.actions or args.no_labels
+                       or args.n_train != 30)
+        if default:
+            u, o = bundled_models(args.seed)
+            how = "learned on the bundled data's paper split"
+        else:
+            train, _ = split_from_args(args, table)
+            u, o = learn_models(table, train, labels_from_args(args), args.seed)
+            how = f"learned on videos {','.join(map(str, train))} of {table.source}"
+        if utility is None:
+            utility, sources["utility"] = u, how
+        if operators is None:
+            operators, sources["operators"] = o, how
+    return utility, operators, sources
+
+
+def start_from_args(args, table, operators):
+    from ..domain.problem import state_of_video
+
+    if args.start and args.fluents:
+        raise DataError("give at most one of --from V:F and --fluents")
+    if args.fluents:
+        from .utility import parse_fluent_vector
+        return parse_fluent_vector(args.fluents, operators.fluent_names), "given fluents", None
+    if args.start:
+        try:
+            ref = parse_state_ref(args.start)
+        except ValueError as exc:
+            raise DataError(f"--from: {exc}") from None
+    else:
+        seen = set(operators.training.get("videos", []))
+        held = [v for v in table.video_ids() if v not in seen] or table.video_ids()
+        sub = table.select_fluents(operators.fluent_names)
+        ref = (held[0], int(sub.frames[sub.rows_of(held[0])[0]]))
+    x = state_of_video(table, ref, operators)
+    return x, f"{ref[0]}:{ref[1]}", ref
+
+
+def plan_lines(plan, out=None):
+    t, g, s = plan.totals, plan.goal, plan.settings
+    mode = ("exhaustive search" if s["mode"] == "exhaustive"
+            else f"beam search, width {s['beam_width']}")
+    lines = [f"plan from {plan.initial['label']} (utility {t['utility_initial']:.3f}) with "
+             f"{', '.join(plan.operators_allowed)} ({mode}, at most {s['max_depth']} steps, "
+             f"{s['applicability']} preconditions): {t['length']} step(s)"]
+    if plan.steps:
+        rows = [(st["index"], st["operator"], st["precondition"]["cost"],
+                 st["precondition"]["probability"], st["utility_before"], st["utility_after"],
+                 f"{st['gain']:+.3f}") for st in plan.steps]
+        lines.append(format_table(["step", "operator", "pre. cost", "pre. prob.",
+                                   "U before", "U after", "gain"], rows))
+    bd = g.get("best_demonstrated")
+    demo = (f"best demonstrated final state {bd['ref']}: {bd['utility']:.3f}"
+            if bd else "no demonstrated final states compared")
+    if g["kind"] == "box":
+        goal = ("the goal box is reached" if g["reached"]
+                else "the goal box CANNOT be reached; this is the best reachable plan")
+    else:
+        goal = ("goal reached: the highest utility reachable" if g["reached"] else
+                "the best demonstrated final state cannot be reached; this is the best "
+                "reachable plan")
+    lines.append(f"final utility {t['utility_final']:.3f} (gain {t['gain']:+.3f}); {goal} "
+                 f"({demo})")
+    v = plan.validation
+    if v.get("status") != "SKIPPED":
+        lines.append(f"checked with unified-planning ({v['validator']} on problem "
+                     f"{v['problem']}, goal {v['goal_kind']}): {v['status']}; simulated "
+                     f"states {'match' if v['states_match'] else 'DIFFER'}")
+    if out:
+        lines.append(f"-> {out}")
+    return lines
+
+
+def cmd_plan(args):
+    from ..planner.errors import GoalUnreachable
+    from ..planner.plan import PlannerSettings, make_plan
+
+    for name in ("tolerance", "step_cost", "max_cost"):
+        _finite(getattr(args, name), name.replace("_", "-"))
+    _finite(args.epsilon, "epsilon", optional=True)
+    _finite(args.timeout, "timeout", positive=True, optional=True)
+    if args.beam_width < 1:
+        raise DataError(f"--beam-width must be >= 1, got {args.beam_width}")
+    if args.max_depth < 0:
+        raise DataError(f"--max-depth must be >= 0, got {args.max_depth}")
+    table = load_data(args)
+    utility, operators, sources = models_from_args(args, table)
+    missing = [n for n in operators.fluent_names if n not in table.fluent_names]
+    if missing:
+        raise DataError(f"table lacks the operator model's fluents {missing}", table.source)
+    x0, label, ref = start_from_args(args, table, operators)
+    goal, goal_label = None, None
+    if args.goal:
+        from .domain import goal_from_args
+        sub = table.select_fluents(operators.fluent_names)
+        box, goal_label = goal_from_args(args, operators, sub, ref)
+        goal = box.bounds
+    demo_videos = [v for v in utility.train_videos_ if v in set(table.video_ids())]
+    if not demo_videos:
+        demo_videos, _ = split_from_args(args, table)
+    settings = PlannerSettings(
+        mode="exhaustive" if args.exhaustive else "beam", beam_width=args.beam_width,
+        max_depth=args.max_depth, step_cost=args.step_cost, applicability=args.applicability,
+        max_cost=args.max_cost, epsilon=args.epsilon, bounds=args.bounds,
+        allow=args.allow, forbid=args.forbid, timeout=args.timeout)
+    plan = make_plan(utility, operators, x0, label, demonstrations=(table, demo_videos),
+                     goal=goal, goal_label=goal_label, settings=settings,
+                     validate_plan=not args.no_validate, sources=sources)
+    path = plan.save(args.out)
+    written = [str(path)]
+    if args.pddl_plan:
+        from ..artifacts import atomic_write_text
+        written.append(str(atomic_write_text(args.pddl_plan, plan.pddl)))
+    if plan.validation.get("valid") is False or plan.validation.get("states_match") is False:
+        raise DataError(f"the plan did not validate against the problem "
+                        f"({plan.validation.get('status')}: "
+                        f"{'; '.join(plan.validation.get('mismatches') or [])}); kept in {path}")
+    data = {"plan": str(path), "written": written, "operators": plan.operators,
+            "totals": plan.totals, "goal": {k: plan.goal[k] for k in
+                                            ("kind", "reached", "box", "label")},
+            "validation": plan.validation, "search": plan.search, "sources": sources}
+    if plan.goal["kind"] == "box" and not plan.goal["reached"]:
+        if args.json:
+            emit(args, "", data)
+        else:
+            print("\n".join(plan_lines(plan, ", ".join(written))))
+        raise GoalUnreachable(
+            f"the goal box cannot be reached with {', '.join(plan.operators_allowed)} in at "
+            f"most {settings.max_depth} steps; the best reachable plan ({len(plan)} steps, "
+            f"utility {plan.totals['utility_final']:.3f}) was written to {path}", plan)
+    emit(args, "\n".join(plan_lines(plan, ", ".join(written))), data)

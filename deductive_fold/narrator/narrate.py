@@ -1,0 +1,391 @@
+"""why / how / why-not: sentences about a Plan, in the phrasebook's words.
+
+    why(plan)                      # the plan's utility, its goal, every step's reasons
+    why(plan, step=2)              # one step, with each fluent's contribution
+    how(plan)                      # each step's precondition and effect
+    why_not(plan, 2, "fold_half_v")  # the contrast with another operator at step 2
+
+Every number is printed from the plan and its embedded models (utility before/after and
+per-fluent contributions from ``plan.json``; precondition costs, regions and effects from
+the operator model and the planning space the plan was made in; an alternative's outcome
+by applying it and searching on from there) at the phrasebook's precision. Each sentence
+keeps the numbers it printed, with what each one is (``ref``), so a test can recompute them.
+"""
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..errors import DataError
+from .phrasebook import phrasebook
+
+
+@dataclass
+class Sentence:
+    text: str
+    numbers: list = field(default_factory=list)
+    step: int = None
+
+    def to_dict(self):
+        return {"text": self.text, "step": self.step, "numbers": self.numbers}
+
+
+@dataclass
+class Narration:
+    kind: str
+    sentences: list
+    data: dict = field(default_factory=dict)
+
+    @property
+    def text(self):
+        return "\n".join(s.text for s in self.sentences)
+
+    def to_dict(self):
+        return {"kind": self.kind, "text": self.text,
+                "sentences": [s.to_dict() for s in self.sentences], **self.data}
+
+
+class _Writer:
+    """Formats numbers (recording each) and fills templates."""
+
+    def __init__(self, pb):
+        self.pb = pb
+        self.numbers = []
+
+    def num(self, value, kind, ref, signed=False):
+        p = self.pb.precision[kind]
+        v = float(value)
+        text = f"{v:+.{p}f}" if signed else f"{v:.{p}f}"
+        if float(text) == 0:             # no "-0.00"
+            text = f"{0:.{p}f}"
+        self.numbers.append({"kind": kind, "ref": ref, "value": v, "text": text})
+        return text
+
+    def sentence(self, key, step=None, **fields):
+        s = Sentence(self.pb.sentence(key, **fields), self.numbers, step)
+        self.numbers = []
+        return s
+
+
+def _steps_word(pb, n):
+    return pb.word("step" if n == 1 else "steps")
+
+
+def _operators_phrase(pb, plan):
+    allowed = plan.operators_allowed
+    if set(allowed) == set(plan.operator_model().names):
+        return pb.word("all_operators")
+    return pb.join(allowed)
+
+
+def _check_step(plan, step):
+    n = len(plan.steps)
+    if not isinstance(step, (int, np.integer)) or isinstance(step, bool):
+        raise DataError(f"--step must be a step number, got {step!r}")
+    if not 1 <= step <= n:
+        raise DataError(f"step {step} is out of range: the plan has {n} step(s)"
+                        + ("" if n else " (it is empty)"))
+
+
+# -- why ----------------------------------------------------------------------------------
+def _goal_sentence(w, plan):
+    pb, g = w.pb, plan.goal
+    ops, depth = _operators_phrase(pb, plan), plan.settings["max_depth"]
+    bd = g.get("best_demonstrated")
+    if g.get("kind") == "box":
+        parts = [pb.sentence("box_bound", name=pb.fluent_name(n),
+                             lo=w.num(lo, "bound", f"goal.box.{n}.lo"),
+                             hi=w.num(hi, "bound", f"goal.box.{n}.hi"), unit=pb.unit(n))
+                 for n, (lo, hi) in g["box"].items()]
+        key = "goal_box_reached" if g["reached"] else "goal_box_unreached"
+        return w.sentence(key, box=pb.join(parts), operators=ops, depth=depth)
+    if g["reached"]:
+        if bd is None:
+            return w.sentence("goal_reached_nodemo", operators=ops, depth=depth)
+        return w.sentence("goal_reached", operators=ops, depth=depth, ref=bd["ref"],
+                          ud=w.num(bd["utility"], "utility", "goal.best_demonstrated.utility"))
+    return w.sentence("goal_unreached", operators=ops, depth=depth, ref=bd["ref"],
+                      ud=w.num(bd["utility"], "utility", "goal.best_demonstrated.utility"))
+
+
+def _reason(w, plan, i, names):
+    pb, s = w.pb, plan.steps[i - 1]
+    out = []
+    for n in names:
+        d = s["fluents_after"][n] - s["fluents_before"][n]
+        out.append(pb.sentence("reason", change=pb.change(n, "up" if d > 0 else "down"),
+                               contribution=w.num(s["contributions"][n], "contribution",
+                                                  f"steps[{i}].contributions.{n}",
+                                                  signed=True)))
+    return out
+
+
+def _step_why(w, plan, i, detail=False):
+    pb, s = w.pb, plan.steps[i - 1]
+    p = pb.precision["contribution"]
+    half = 0.5 * 10 ** -p
+    contrib = s["contributions"]
+    pos = sorted((n for n, c in contrib.items() if c >= half), key=lambda n: -contrib[n])
+    neg = sorted((n for n, c in contrib.items() if c <= -half), key=lambda n: contrib[n])
+    doing = pb.doing(s["operator"])
+    gain = s["gain"]
+    gp = pb.precision["gain"]
+    out = []
+    if gain >= 0.5 * 10 ** -gp and pos:
+        fields = dict(i=i, doing=doing, gain=w.num(gain, "gain", f"steps[{i}].gain"),
+                      u0=w.num(s["utility_before"], "utility", f"steps[{i}].utility_before"),
+                      u1=w.num(s["utility_after"], "utility", f"steps[{i}].utility_after"),
+                      reasons=pb.join(_reason(w, plan, i, pos[:2])))
+        if neg:
+            fields["against"] = pb.join(_reason(w, plan, i, neg[:2]))
+            out.append(w.sentence("step_up_mixed", step=i, **fields))
+        else:
+            out.append(w.sentence("step_up", step=i, **fields))
+    else:
+        if gain <= -0.5 * 10 ** -gp and neg:
+            out.append(w.sentence(
+                "step_down", step=i, doing=doing,
+                loss=w.num(-gain, "gain", f"steps[{i}].loss"),
+                u0=w.num(s["utility_before"], "utility", f"steps[{i}].utility_before"),
+                u1=w.num(s["utility_after"], "utility", f"steps[{i}].utility_after"),
+                reasons=pb.join(_reason(w, plan, i, neg[:2]))))
+        else:
+            out.append(w.sentence("step_flat", step=i, doing=doing,
+                                  u1=w.num(s["utility_after"], "utility",
+                                           f"steps[{i}].utility_after")))
+        out.append(_payoff(w, plan, i))
+    # fluents the utility depends on that changed but earned nothing (a flat lambda)
+    util = plan.utility_model()
+    dp = pb.precision["delta"]
+    flat = [n for n in util.selected_
+            if abs(s["fluents_after"][n] - s["fluents_before"][n]) >= 0.5 * 10 ** -dp
+            and abs(contrib.get(n, 0.0)) < half]
+    if flat:
+        out.append(w.sentence("saturated_one" if len(flat) == 1 else "saturated_many", step=i,
+                              fluents=pb.join(pb.fluent_name(n) for n in flat)))
+    if detail:
+        shown = [n for n in plan.fluent_names
+                 if n in util.selected_ or abs(contrib.get(n, 0.0)) >= half]
+        for n in shown:
+            out.append(w.sentence(
+                "per_fluent", step=i, name=pb.fluent_name(n), unit=pb.unit(n),
+                before=w.num(s["fluents_before"][n], "fluent", f"steps[{i}].fluents_before.{n}"),
+                after=w.num(s["fluents_after"][n], "fluent", f"steps[{i}].fluents_after.{n}"),
+                contribution=w.num(contrib.get(n, 0.0), "contribution",
+                                   f"steps[{i}].contributions.{n}", signed=True)))
+    return out
+
+
+def _payoff(w, plan, i):
+    """Why a step that does not raise utility is in the plan: what it makes possible."""
+    space = plan.space()
+    u_final = w.num(plan.totals["utility_final"], "utility", "totals.utility_final")
+    before = space.to_int(plan.state(i))
+    after = space.to_int(plan.state(i + 1))
+    for j in range(i + 1, len(plan.steps) + 1):
+        k = space.index(plan.steps[j - 1]["operator"])
+        if (space.applicable(after[None])[0, k] and not space.applicable(before[None])[0, k]):
+            return w.sentence("enables", step=i, next=w.pb.noun(plan.steps[j - 1]["operator"]),
+                              j=j, u_final=u_final)
+    return w.sentence("pays_later", step=i, u_final=u_final)
+
+
+def why(plan, step=None, pb=None):
+    """Why the plan (or one step) is what it is: utilities and their top contributors."""
+    pb = pb or phrasebook()
+    w = _Writer(pb)
+    if step is not None:
+        _check_step(plan, step)
+        return Narration("why", _step_why(w, plan, step, detail=True),
+                         {"step": step, "operator": plan.steps[step - 1]["operator"]})
+    t, n = plan.totals, len(plan.steps)
+    if n:
+        first = w.sentence("summary", u0=w.num(t["utility_initial"], "utility",
+                                               "totals.utility_initial"),
+                           u1=w.num(t["utility_final"], "utility", "totals.utility_final"),
+                           gain=w.num(t["gain"], "gain", "totals.gain", signed=True),
+                           n=n, steps=_steps_word(pb, n))
+    else:
+        first = w.sentence("summary_empty", operators=_operators_phrase(pb, plan),
+                           depth=plan.settings["max_depth"],
+                           u0=w.num(t["utility_initial"], "utility", "totals.utility_initial"))
+    out = [first, _goal_sentence(w, plan)]
+    for i in range(1, n + 1):
+        out += _step_why(w, plan, i)
+    return Narration("why", out, {"operators": plan.operators})
+
+
+# -- how ----------------------------------------------------------------------------------
+def how(plan, pb=None, n_changes=3):
+    """Each step's precondition (its relevant fluents, how close the state is to the
+    operator's example) and its effect."""
+    pb = pb or phrasebook()
+    w = _Writer(pb)
+    ops = plan.operator_model()
+    t, n = plan.totals, len(plan.steps)
+    label = plan.initial.get("label") or "the initial state"
+    if not n:
+        return Narration("how", [w.sentence("how_empty", label=label,
+                                            u0=w.num(t["utility_initial"], "utility",
+                                                     "totals.utility_initial"))])
+    out = [w.sentence("how_intro", n=n, steps=_steps_word(pb, n), label=label,
+                      u0=w.num(t["utility_initial"], "utility", "totals.utility_initial"),
+                      u1=w.num(t["utility_final"], "utility", "totals.utility_final"))]
+    cost_mode = plan.settings["applicability"] == "cost"
+    for i, s in enumerate(plan.steps, 1):
+        op = ops.operator(s["operator"])
+        pre = s["precondition"]
+        out.append(w.sentence("how_step", step=i, i=i, doing=pb.doing(op.name),
+                              operator=op.name))
+        rel = list(pre["relevant_fluents"])
+        cost = w.num(pre["cost"], "cost", f"steps[{i}].precondition.cost")
+        prob = w.num(pre["probability"], "probability", f"steps[{i}].precondition.probability")
+        names = pb.join(pb.fluent_name(f) for f in rel)
+        if cost_mode:
+            out.append(w.sentence("how_pre_cost", step=i, cost=cost, example=pre["example"],
+                                  fluents=names, p=prob,
+                                  max_cost=w.num(plan.settings["max_cost"], "cost",
+                                                 "settings.max_cost")))
+        elif len(rel) == len(plan.fluent_names):
+            out.append(w.sentence("how_pre_region_all", step=i, cost=cost, p=prob,
+                                  example=pre["example"], fluents=pb.word("every_fluent")))
+        else:
+            out.append(w.sentence("how_pre_region", step=i, cost=cost, p=prob,
+                                  example=pre["example"], fluents=names))
+        delta = {f: s["fluents_after"][f] - s["fluents_before"][f] for f in plan.fluent_names}
+        scale = {f: (ops.delta_scale[j] if ops.delta_scale[j] > 0 else 1.0)
+                 for j, f in enumerate(plan.fluent_names)}
+        dp = pb.precision["delta"]
+        top = [f for f in sorted(delta, key=lambda f: -abs(delta[f]) / scale[f])
+               if abs(delta[f]) >= 0.5 * 10 ** -dp][:n_changes]
+        changes = pb.join(pb.sentence("change", name=pb.fluent_name(f),
+                                      verb=pb.word("rises" if delta[f] > 0 else "falls"),
+                                      amount=w.num(abs(delta[f]), "delta",
+                                                   f"steps[{i}].delta.{f}"),
+                                      unit=pb.unit(f)) for f in top)
+        gp = pb.precision["gain"]
+        if abs(s["gain"]) >= 0.5 * 10 ** -gp:
+            out.append(w.sentence("how_effect", step=i, changes=changes,
+                                  verb=pb.word("rises" if s["gain"] > 0 else "falls"),
+                                  gain=w.num(abs(s["gain"]), "gain", f"steps[{i}].abs_gain"),
+                                  u1=w.num(s["utility_after"], "utility",
+                                           f"steps[{i}].utility_after")))
+        else:
+            out.append(w.sentence("how_effect_flat", step=i, changes=changes,
+                                  u1=w.num(s["utility_after"], "utility",
+                                           f"steps[{i}].utility_after")))
+    return Narration("how", out, {"operators": plan.operators})
+
+
+# -- why not ------------------------------------------------------------------------------
+def _violation_text(w, plan, op, v, i):
+    pb = w.pb
+    if v["kind"] == "cost":
+        return pb.sentence("violation_cost",
+                           cost=w.num(v["cost"], "cost", "alternative.cost"),
+                           max_cost=w.num(v["max_cost"], "cost", "settings.max_cost"))
+    if v["kind"] == "condition":
+        return pb.sentence("violation_condition")
+    n = v["fluent"]
+    unit = pb.unit(n)
+    value = w.num(v["value"], "fluent", f"steps[{i}].fluents_before.{n}")
+    if v["kind"] == "state bound":
+        return pb.sentence("violation_bound", name=pb.fluent_name(n), unit=unit,
+                           after=w.num(v["after"], "fluent", f"alternative.fluents_after.{n}"),
+                           bound=w.num(v["bound"], "bound", f"settings.state_bounds.{n}"))
+    eps = plan.settings["epsilon"]
+    lo, hi = op.region(eps)
+    j = plan.fluent_names.index(n)
+    lo_t = w.num(lo[j], "bound", f"region.{op.name}.{n}.lo")
+    hi_t = w.num(hi[j], "bound", f"region.{op.name}.{n}.hi")
+    return pb.sentence("violation_region", name=pb.fluent_name(n), value=value, unit=unit,
+                       side=pb.word(v["side"]), lo=lo_t, hi=hi_t)
+
+
+def why_not(plan, step, instead, pb=None, max_reasons=3):
+    """Why step ``step`` uses its operator and not ``instead``: either ``instead`` was not
+    available or not applicable there, and why, or what it would have given."""
+    from ..planner.search import TIE, search
+
+    pb = pb or phrasebook()
+    _check_step(plan, step)
+    ops = plan.operator_model()
+    if instead not in ops.names:
+        raise DataError(f"--instead: unknown operator {instead!r} (the plan's model has "
+                        f"{', '.join(ops.names)})")
+    chosen = plan.steps[step - 1]["operator"]
+    if instead == chosen:
+        raise DataError(f"--instead: step {step} already uses {instead}; name another "
+                        f"operator ({', '.join(n for n in ops.names if n != chosen)})")
+    w = _Writer(pb)
+    head = dict(i=step, noun=_cap(pb.noun(instead)), alt=instead, chosen=chosen)
+    data = {"step": step, "chosen": chosen, "instead": instead}
+    if instead not in plan.operators_allowed:
+        s = w.sentence("whynot_forbidden", step=step, i=step, noun=head["noun"], alt=instead,
+                       operators=pb.join(plan.operators_allowed))
+        return Narration("why-not", [s], {**data, "outcome": "not available"})
+    space = plan.space()
+    x = space.to_int(plan.state(step))
+    k = space.index(instead)
+    if not space.applicable(x[None])[0, k]:
+        viol = space.violations(x, instead)
+        scale = {n: (ops.region_scale[j] if ops.region_scale[j] > 0 else 1.0)
+                 for j, n in enumerate(plan.fluent_names)}
+
+        def excess(v):
+            if v["kind"] != "region":
+                return np.inf
+            b = v["lo"] if v["side"] == "below" else v["hi"]
+            return abs(v["value"] - b) / scale[v["fluent"]]
+
+        viol.sort(key=lambda v: -excess(v))
+        reasons = pb.word("clause_separator").join(
+            _violation_text(w, plan, ops.operator(instead), v, step) for v in viol[:max_reasons])
+        if len(viol) > max_reasons:
+            reasons = pb.sentence("whynot_more", reasons=reasons, k=len(viol) - max_reasons)
+        s = w.sentence("whynot_inapplicable", step=step, reasons=reasons, **head)
+        return Narration("why-not", [s], {**data, "outcome": "not applicable",
+                                          "violations": viol})
+    view = plan.utility_view()
+    y = x + space.effects[k]
+    u_alt = float(view(space.to_float(y[None]))[0])
+    s0 = plan.steps[step - 1]
+    u_before, u_chosen = s0["utility_before"], s0["utility_after"]
+    gain = u_alt - u_before
+    gp = pb.precision["gain"]
+    verb = pb.word("raise" if gain >= 0.5 * 10 ** -gp else
+                   "lower" if gain <= -0.5 * 10 ** -gp else "leave")
+    out = [w.sentence("whynot_applicable", step=step, verb=verb,
+                      gain=w.num(abs(gain), "gain", "alternative.abs_gain"),
+                      u_alt=w.num(u_alt, "utility", "alternative.utility_after"),
+                      u_chosen=w.num(u_chosen, "utility", f"steps[{step}].utility_after"),
+                      **head)]
+    st = plan.planner_settings()
+    remaining = st.max_depth - step
+    res = search(space.with_initial(y), view, st.mode, st.beam_width, remaining,
+                 st.step_cost)
+    best = res.best
+    u_best = float(res.utility[best])
+    score_alt = res.score(best) - st.step_cost * step
+    score_plan = plan.totals["score"]
+    out.append(w.sentence("whynot_replan", step=step, r=remaining,
+                          steps=_steps_word(pb, remaining),
+                          u_best=w.num(u_best, "utility", "alternative.replan_utility"),
+                          u_plan=w.num(plan.totals["utility_final"], "utility",
+                                       "totals.utility_final")))
+    if score_alt < score_plan - TIE:
+        out.append(w.sentence("whynot_worse", step=step, chosen=chosen))
+        verdict = "worse"
+    elif score_alt <= score_plan + TIE:
+        out.append(w.sentence("whynot_equal", step=step))
+        verdict = "equal"
+    else:
+        out.append(w.sentence("whynot_better", step=step))
+        verdict = "better"
+    return Narration("why-not", out, {**data, "outcome": "applicable", "verdict": verdict,
+                                      "utility_after": u_alt, "replan_utility": u_best,
+                                      "replan": res.plan(best), "remaining_steps": remaining})
+
+
+def _cap(text):
+    return text[:1].upper() + text[1:]

@@ -1,0 +1,164 @@
+"""The paper's original planner, kept as a baseline: greedy best-first search toward a goal
+vector.
+
+    examples = member_examples(operator_model, table)
+    result = greedy_plan(space, examples, goal_vector)
+
+- The heuristic is the Euclidean distance to the goal vector in standardised fluent space
+  (each fluent divided by its standard deviation over the training key frames), over the
+  goal's fluents (all, by default).
+- The open state nearest the goal is expanded, up to ``max_expansions`` (1000) times.
+- Every operator applies everywhere (``applicability="any"``, the paper's planner: its
+  nearest example stands in for a precondition), or only where it applies in the planning
+  space (``applicability="space"``: its region and the state bounds, as for the beam
+  search). Its effect at a state is the change of its *nearest example*: of the
+  demonstrated transitions the operator was learned from, the one whose start state is
+  nearest (precondition-cost distance over the relevant fluents W) contributes its dF.
+- The result is the path to the nearest state found; with ``goal_box`` the search stops
+  as soon as it reaches the box.
+
+It does not look at the utility: it goes where the goal vector is.
+"""
+
+from dataclasses import dataclass, field
+import heapq
+import time
+
+import numpy as np
+
+from ..errors import DataError, ModelError
+
+
+@dataclass
+class Examples:
+    """The member transitions of each operator: start states, changes, relevance, scale."""
+    operator_names: list
+    starts: list                  # per operator (n_u, m) float
+    deltas: list                  # per operator (n_u, m) float
+    relevant: np.ndarray          # (k, m) bool
+    scale: np.ndarray             # (m,) the precondition cost's s
+
+    def restrict(self, names):
+        idx = [self.operator_names.index(n) for n in names]
+        return Examples([self.operator_names[i] for i in idx], [self.starts[i] for i in idx],
+                        [self.deltas[i] for i in idx], self.relevant[idx], self.scale)
+
+    def nearest_effect(self, j, x):
+        """dF of operator j's member whose start is nearest to state x."""
+        d = np.where(self.relevant[j], (self.starts[j] - x) / self.scale, 0.0)
+        return self.deltas[j][int(np.argmin((d * d).sum(axis=1)))]
+
+
+def member_examples(model, table):
+    """The Examples of an OperatorModel from the table it was learned on."""
+    missing = [n for n in model.fluent_names if n not in table.fluent_names]
+    if missing:
+        raise DataError(f"table lacks the operator model's fluents {missing}", table.source)
+    sub = table.select_fluents(model.fluent_names)
+    starts, deltas = [], []
+    for op in model:
+        s, dl = [], []
+        for ref in op.members:
+            a, _, b = str(ref).partition("-")
+            x0, x1 = sub.state(a), sub.state(b)
+            s.append(x0)
+            dl.append(x1 - x0)
+        starts.append(np.array(s))
+        deltas.append(np.array(dl))
+    relevant = np.array([op.relevant for op in model])
+    return Examples(list(model.names), starts, deltas, relevant,
+                    model.operators[0].start_scale.copy())
+
+
+@dataclass
+class GreedyResult:
+    plan: list                    # operator names
+    states: np.ndarray            # (n+1, m) float: the baseline's own predicted states
+    distance: float               # distance of the final state to the goal vector
+    reached_box: bool
+    expansions: int
+    generated: int
+    seconds: float
+    stats: dict = field(default_factory=dict)
+
+
+APPLICABILITY = ("any", "space")
+
+
+def greedy_plan(space, examples, goal, weights=None, max_expansions=1000, goal_box=None,
+                distance_scale=None, applicability="any", timeout=None):
+    """Greedy best-first from ``space.initial`` toward the float vector ``goal`` (see the
+    module docstring). ``weights`` (m,) selects/weights fluents in the distance (default:
+    all 1); ``distance_scale`` (m,) standardises them (default: the examples' s);
+    ``goal_box`` {fluent: (lo, hi)} stops the search once reached."""
+    if examples.operator_names != space.operator_names:
+        examples = examples.restrict(space.operator_names)
+    if applicability not in APPLICABILITY:
+        raise ModelError(f"applicability must be one of {APPLICABILITY}, got {applicability!r}")
+    if not (isinstance(max_expansions, (int, np.integer)) and max_expansions >= 1):
+        raise ModelError(f"max_expansions must be a positive integer, got {max_expansions!r}")
+    t0 = time.perf_counter()
+    deadline = None if timeout is None else t0 + float(timeout)
+    m = space.n_fluents
+    g = np.asarray(goal, float)
+    w = np.ones(m) if weights is None else np.asarray(weights, float)
+    s = examples.scale if distance_scale is None else np.asarray(distance_scale, float)
+    s = np.where(s > 0, s, 1.0)
+    box_lo = box_hi = None
+    if goal_box:
+        box_lo, box_hi = np.full(m, -np.inf), np.full(m, np.inf)
+        for n, (lo, hi) in goal_box.items():
+            i = space.fluent_names.index(n)
+            box_lo[i], box_hi[i] = lo, hi
+
+    def dist(x):
+        z = (x - g) / s
+        return float(np.sqrt(np.sum(w * z * z)))
+
+    lo = space.lo / space.scale
+    hi = space.hi / space.scale
+    x0 = space.to_float(space.initial)
+    nodes = [(x0, -1, -1)]                    # state, parent, operator
+    heap = [(dist(x0), 0)]
+    seen = {np.round(x0, 9).tobytes()}
+    best, best_d = 0, dist(x0)
+    expansions = generated = 0
+    reached = box_lo is not None and bool(np.all((x0 >= box_lo) & (x0 <= box_hi)))
+    while heap and expansions < max_expansions and not reached:
+        if deadline is not None and time.perf_counter() > deadline:
+            break
+        _, i = heapq.heappop(heap)
+        x = nodes[i][0]
+        expansions += 1
+        if applicability == "any":
+            ok = np.ones(space.n_operators, bool)
+        else:
+            ok = np.all((x >= lo - 1e-12) & (x <= hi + 1e-12), axis=1)
+            if space.applicability == "cost" or space.conditions:
+                ok &= space.applicable(np.round(x * space.scale).astype(np.int64)[None])[0]
+        for j in np.flatnonzero(ok):
+            y = x + examples.nearest_effect(j, x)
+            key = np.round(y, 9).tobytes()
+            if key in seen:
+                continue
+            seen.add(key)
+            generated += 1
+            nodes.append((y, i, int(j)))
+            dy = dist(y)
+            heapq.heappush(heap, (dy, len(nodes) - 1))
+            if dy < best_d:
+                best, best_d = len(nodes) - 1, dy
+            if box_lo is not None and np.all((y >= box_lo) & (y <= box_hi)):
+                best, best_d, reached = len(nodes) - 1, dy, True
+                break
+    path, states, i = [], [], best
+    while i >= 0:
+        x, parent, j = nodes[i]
+        states.append(x)
+        if j >= 0:
+            path.append(space.operator_names[j])
+        i = parent
+    return GreedyResult(path[::-1], np.array(states[::-1]), best_d, reached, expansions,
+                        generated, time.perf_counter() - t0,
+                        {"open": len(heap), "nodes": len(nodes),
+                         "applicability": applicability})

@@ -1,0 +1,240 @@
+"""The planners as unified-planning engines, registered with UP's factory by name.
+
+    from unified_planning.shortcuts import OneshotPlanner
+    from deductive_fold.planner.engine import register_engines
+    register_engines()
+    with OneshotPlanner(name="deductive-fold-beam", params={"utility": utility}) as planner:
+        result = planner.solve(folding_problem.problem)     # the domain's numeric Problem
+    with OneshotPlanner(name="enhsp") as planner:            # same Problem, goal-directed
+        result = planner.solve(folding_problem.problem)
+
+``deductive-fold-beam`` (``BeamPlannerEngine``): the beam search with dynamic programming
+of ``search.py`` on the Problem's fluent space (``FluentSpace.from_problem``), maximising
+the utility (a ``UtilityModel`` or the path of one, engine param ``utility``) among the
+plans whose final state satisfies the Problem's goals; with no goals, among all plans.
+Params: ``mode`` ("beam" or "exhaustive"), ``beam_width``, ``max_depth``, ``step_cost``,
+``fluent_names`` ({UP fluent name: utility fluent name}; default: the utility's fluent whose
+PDDL name it is). The result's metrics give the plan's utility.
+
+``deductive-fold-greedy`` (``GreedyPlannerEngine``): the paper's original planner
+(``baseline.py``), greedy best-first toward the Problem's goal box (its centre, or the
+engine param ``target`` {fluent: value}), operators applied from their nearest example.
+Params: ``operators`` (an OperatorModel or path: the examples), ``table`` (the FluentTable
+they were learned from, or its path; default: the bundled data), ``max_expansions``
+(1000), ``applicability`` ("space", default: only where the Problem's preconditions hold;
+"any"). Its plan is replayed in the Problem and returned only if it is valid and reaches the
+goal there.
+
+Both accept problems of one garment with real fluents, actions whose preconditions are
+numeric comparisons and whose effects add constants (``ProblemKind`` below); anything else
+is UNSUPPORTED_PROBLEM with the reason in the log.
+"""
+
+import time
+from pathlib import Path
+
+import numpy as np
+from unified_planning.engines import Engine, PlanGenerationResult, PlanGenerationResultStatus
+from unified_planning.engines.mixins import OneshotPlannerMixin
+from unified_planning.engines.results import LogLevel, LogMessage
+from unified_planning.model import ProblemKind
+from unified_planning.plans import ActionInstance, SequentialPlan
+
+from ..errors import DeductiveFoldError
+from .errors import UnsupportedProblem
+
+BEAM_NAME = "deductive-fold-beam"
+GREEDY_NAME = "deductive-fold-greedy"
+S = PlanGenerationResultStatus
+
+
+def _kind():
+    kind = ProblemKind(version=3)
+    kind.set_problem_class("ACTION_BASED")
+    kind.set_typing("FLAT_TYPING")
+    kind.set_fluents_type("REAL_FLUENTS")
+    kind.set_fluents_type("INT_FLUENTS")
+    kind.set_problem_type("SIMPLE_NUMERIC_PLANNING")
+    kind.set_problem_type("GENERAL_NUMERIC_PLANNING")
+    kind.set_effects_kind("INCREASE_EFFECTS")
+    kind.set_effects_kind("DECREASE_EFFECTS")
+    kind.set_conditions_kind("EQUALITIES")
+    return kind
+
+
+def _load(value, loader):
+    return loader(value) if isinstance(value, (str, Path)) else value
+
+
+class _FluentSpaceEngine(Engine, OneshotPlannerMixin):
+    def __init__(self, **options):
+        Engine.__init__(self)
+        OneshotPlannerMixin.__init__(self)
+        self.error_on_failed_checks = False
+
+    @staticmethod
+    def supported_kind():
+        return _kind()
+
+    @staticmethod
+    def supports(problem_kind):
+        return problem_kind <= _kind()
+
+    def _fail(self, status, message):
+        return PlanGenerationResult(status, None, self.name,
+                                    log_messages=[LogMessage(LogLevel.ERROR if status in (
+                                        S.UNSUPPORTED_PROBLEM, S.INTERNAL_ERROR)
+                                        else LogLevel.INFO, message)])
+
+    def _plan(self, problem, space, names):
+        obj = next(iter(problem.all_objects))
+        return SequentialPlan([ActionInstance(problem.action(n), (obj,)) for n in names])
+
+    def _solve(self, problem, heuristic=None, timeout=None, output_stream=None):
+        from .space import FluentSpace
+
+        try:
+            space = FluentSpace.from_problem(problem)
+            return self._search(problem, space, timeout)
+        except UnsupportedProblem as exc:
+            return self._fail(S.UNSUPPORTED_PROBLEM, str(exc))
+        except DeductiveFoldError as exc:
+            return self._fail(S.INTERNAL_ERROR, str(exc))
+
+
+class BeamPlannerEngine(_FluentSpaceEngine):
+    """Utility-maximising beam search (see the module docstring)."""
+
+    def __init__(self, utility=None, mode="beam", beam_width=16, max_depth=10, step_cost=0.0,
+                 fluent_names=None, **options):
+        super().__init__(**options)
+        from ..utility import load_utility
+
+        if utility is None:
+            raise DeductiveFoldError(f"{BEAM_NAME} needs the engine param 'utility' (a "
+                                     "UtilityModel or the path of one)")
+        self.utility = _load(utility, load_utility)
+        self.mode, self.beam_width, self.max_depth = mode, int(beam_width), int(max_depth)
+        self.step_cost = float(step_cost)
+        self.fluent_names = fluent_names
+
+    @property
+    def name(self):
+        return BEAM_NAME
+
+    def _search(self, problem, space, timeout):
+        from ..domain.problem import pddl_name
+        from .search import UtilityView, search
+
+        mapping = self.fluent_names or {pddl_name(n): n for n in self.utility.fluent_names_}
+        view = UtilityView(self.utility, space.fluent_names, mapping)
+        t0 = time.perf_counter()
+        res = search(space, view, self.mode, self.beam_width, self.max_depth, self.step_cost,
+                     timeout)
+        node = res.best_in_goal
+        metrics = {"initial_utility": repr(float(res.utility[0])), "nodes": str(res.n_nodes),
+                   "seconds": repr(time.perf_counter() - t0), "mode": self.mode,
+                   "best_reachable_utility": repr(float(res.utility[res.best])),
+                   "best_reachable_plan": " ".join(res.plan(res.best))}
+        if node is None:
+            status = S.TIMEOUT if res.timed_out else S.UNSOLVABLE_INCOMPLETELY
+            msg = (f"no plan of at most {self.max_depth} steps reaches the goal; the best "
+                   f"reachable plan ({metrics['best_reachable_plan'] or 'empty'}) has utility "
+                   f"{float(res.utility[res.best]):.4f}")
+            return PlanGenerationResult(status, None, self.name, metrics,
+                                        [LogMessage(LogLevel.INFO, msg)])
+        metrics.update(utility=repr(float(res.utility[node])),
+                       plan_length=str(int(res.depth[node])))
+        return PlanGenerationResult(S.SOLVED_SATISFICING,
+                                    self._plan(problem, space, res.plan(node)), self.name,
+                                    metrics)
+
+
+class GreedyPlannerEngine(_FluentSpaceEngine):
+    """The paper's greedy best-first planner (see the module docstring)."""
+
+    def __init__(self, operators=None, table=None, target=None, max_expansions=1000,
+                 applicability="space", **options):
+        super().__init__(**options)
+        from ..datasets import load_table
+        from ..operators import load_operators
+        from ..table import FluentTable
+
+        if operators is None:
+            raise DeductiveFoldError(f"{GREEDY_NAME} needs the engine param 'operators' (an "
+                                     "OperatorModel or the path of one) for its examples")
+        self.operators = _load(operators, load_operators)
+        self.table = (load_table() if table is None
+                      else _load(table, lambda p: FluentTable.read(p)))
+        self.target = dict(target or {})
+        self.max_expansions = int(max_expansions)
+        self.applicability = applicability
+
+    @property
+    def name(self):
+        return GREEDY_NAME
+
+    def _search(self, problem, space, timeout):
+        from ..domain.problem import pddl_name
+        from .baseline import member_examples, greedy_plan
+
+        ops = self.operators
+        by_action = {pddl_name(n): n for n in ops.names}
+        by_fluent = {pddl_name(n): n for n in ops.fluent_names}
+        unknown = [a for a in space.operator_names if a not in by_action]
+        if unknown:
+            raise UnsupportedProblem(f"actions {unknown} are not operators of the model")
+        names = [by_fluent.get(f, f) for f in space.fluent_names]
+        if sorted(names) != sorted(ops.fluent_names):
+            raise UnsupportedProblem("the problem's fluents are not the operator model's")
+        perm = [ops.fluent_names.index(n) for n in names]
+        ex = member_examples(ops, self.table).restrict([by_action[a]
+                                                        for a in space.operator_names])
+        ex.operator_names = list(space.operator_names)
+        ex.starts = [s[:, perm] for s in ex.starts]
+        ex.deltas = [d[:, perm] for d in ex.deltas]
+        ex.relevant, ex.scale = ex.relevant[:, perm], ex.scale[perm]
+        goal, weights, box = np.zeros(len(names)), np.zeros(len(names)), {}
+        if space.goal_lo is not None:
+            for j, n in enumerate(space.fluent_names):
+                lo, hi = space.goal_lo[j], space.goal_hi[j]
+                if lo > -(2 ** 59) or hi < 2 ** 59:
+                    lo_f = lo / space.scale if lo > -(2 ** 59) else hi / space.scale
+                    hi_f = hi / space.scale if hi < 2 ** 59 else lo_f
+                    goal[j], weights[j] = (lo_f + hi_f) / 2, 1.0
+                    box[n] = (lo / space.scale if lo > -(2 ** 59) else -np.inf,
+                              hi / space.scale if hi < 2 ** 59 else np.inf)
+        for n, v in self.target.items():
+            j = names.index(n)
+            goal[j], weights[j] = float(v), 1.0
+        if not weights.any():
+            raise UnsupportedProblem(f"{GREEDY_NAME} needs a goal (the problem's goals or the "
+                                     "engine param 'target')")
+        std = ops.demonstrations["state_std"][perm]
+        res = greedy_plan(space, ex, goal, weights, self.max_expansions, box or None, std,
+                          self.applicability, timeout)
+        states, ok = space.replay(res.plan)
+        metrics = {"expansions": str(res.expansions), "seconds": repr(res.seconds),
+                   "distance": repr(res.distance), "plan": " ".join(res.plan),
+                   "valid_in_problem": str(all(ok))}
+        if all(ok) and space.in_goal(states[-1:])[0]:
+            return PlanGenerationResult(S.SOLVED_SATISFICING,
+                                        self._plan(problem, space, res.plan), self.name,
+                                        metrics)
+        why = ("its plan is not applicable in the problem (its nearest-example effects "
+               "differ from the operators' mean effects)" if not all(ok)
+               else "it did not reach the goal")
+        return PlanGenerationResult(S.UNSOLVABLE_INCOMPLETELY, None, self.name, metrics,
+                                    [LogMessage(LogLevel.INFO, f"after {res.expansions} "
+                                                f"expansions {why}")])
+
+
+def register_engines(environment=None):
+    """Add both engines to UP's factory (once); returns their names."""
+    from unified_planning.shortcuts import get_environment
+
+    env = environment or get_environment()
+    for name, cls in ((BEAM_NAME, "BeamPlannerEngine"), (GREEDY_NAME, "GreedyPlannerEngine")):
+        if name not in env.factory.engines:
+            env.factory.add_engine(name, __name__, cls)
+    return [BEAM_NAME, GREEDY_NAME]

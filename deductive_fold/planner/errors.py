@@ -1,0 +1,23 @@
+"""The planner's expected failures; the CLI prints each as one line and exits 2."""
+
+from ..errors import DeductiveFoldError
+
+
+class NoOperatorsError(DeductiveFoldError):
+    """The allowed/forbidden options leave no operator to plan with."""
+
+
+class NotApplicableError(DeductiveFoldError):
+    """None of the available operators applies to the initial state."""
+
+
+class GoalUnreachable(DeductiveFoldError):
+    """An explicit goal cannot be reached; ``plan`` holds the best reachable plan."""
+
+    def __init__(self, message, plan=None):
+        super().__init__(message)
+        self.plan = plan
+
+
+class UnsupportedProblem(DeductiveFoldError):
+    """A unified-planning Problem is not of the form the fluent-space planners handle."""

@@ -1,0 +1,132 @@
+"""Goal identification (paper section 4.1): the learned utility ranks candidate goal states.
+
+Candidates are
+
+- the states *reachable* from the initial state under the available operators (every node
+  of the search, each with the plan that reaches it), and
+- the *demonstrated* final states of the training videos (what people ended with).
+
+Each is scored by its utility, less ``step_cost`` per step (a reachable state's plan
+length; a demonstrated state's own demonstrated length). The goal is the top-ranked
+candidate. Equal scores rank a reachable state first, then the shorter plan, so when the
+best reachable state is as good as the best demonstrated one, the goal is reached. When a
+demonstrated state outranks every reachable one, the goal cannot be reached with these
+operators in this many steps: the planner says so and returns the best reachable plan.
+
+An explicit goal box (``box``) keeps only the candidates inside it: the goal is reached
+when a reachable state lies in the box, and the plan is the best such.
+"""
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .search import TIE
+
+
+@dataclass
+class GoalCandidate:
+    source: str                 # "reachable" or "demonstrated"
+    utility: float
+    fluents: np.ndarray         # float fluent vector
+    score: float                # utility - step_cost * steps
+    steps: int                  # plan length (reachable) or demonstrated length
+    ref: str = None             # "V:F" of a demonstrated final state
+    plan: list = None           # operator names of a reachable state's plan
+    node: int = None            # search node of a reachable state
+
+    def key(self):
+        return (-self.score if self.score == self.score else np.inf,
+                0 if self.source == "reachable" else 1, self.steps,
+                tuple(self.plan or ()), self.ref or "")
+
+    def to_dict(self, fluent_names):
+        return {"source": self.source, "utility": float(self.utility),
+                "score": float(self.score), "steps": int(self.steps), "ref": self.ref,
+                "plan": None if self.plan is None else list(self.plan),
+                "fluents": dict(zip(fluent_names, map(float, self.fluents)))}
+
+
+def demonstrated_candidates(table, videos, utility_view, fluent_names, step_cost=0.0):
+    """One candidate per video: its final key frame, scored by the utility."""
+    sub = table.select_fluents(fluent_names)
+    out = []
+    for v in videos:
+        rows = sub.rows_of(v)
+        x = sub.values[rows[-1]]
+        u = float(utility_view(x[None])[0])
+        steps = len(rows) - 1
+        out.append(GoalCandidate("demonstrated", u, x.copy(), u - step_cost * steps, steps,
+                                 ref=f"{int(v)}:{int(sub.frames[rows[-1]])}"))
+    return out
+
+
+def reachable_candidates(result, space, mask=None):
+    """One candidate per distinct reachable state (its best plan), from a SearchResult."""
+    idx = np.arange(result.n_nodes) if mask is None else np.flatnonzero(mask)
+    best = {}
+    score = result.score()
+    for i in idx:
+        key = result.states[i].tobytes()
+        j = best.get(key)
+        if j is None or (score[i] > score[j] + TIE) or (
+                abs(score[i] - score[j]) <= TIE
+                and (result.depth[i], result.path(i)) < (result.depth[j], result.path(j))):
+            best[key] = i
+    xs = space.to_float(result.states)
+    return [GoalCandidate("reachable", float(result.utility[i]), xs[i], float(score[i]),
+                          int(result.depth[i]), plan=result.plan(i), node=int(i))
+            for i in best.values()]
+
+
+def rank(candidates):
+    return sorted(candidates, key=GoalCandidate.key)
+
+
+@dataclass
+class GoalIdentification:
+    ranked: list                  # candidates best first (in the box, if there is one)
+    target: GoalCandidate         # the top-ranked candidate (None if the box holds none)
+    plan_node: int                # the node whose plan the planner returns
+    best_reachable: GoalCandidate
+    best_demonstrated: GoalCandidate
+    reached: bool
+    box: dict = None              # explicit goal box {fluent: (lo, hi)}, or None
+    n_reachable: int = 0
+    n_demonstrated: int = 0
+
+    def to_dict(self, fluent_names, top=10):
+        d = lambda c: None if c is None else c.to_dict(fluent_names)  # noqa: E731
+        return {"kind": "box" if self.box is not None else "max-utility",
+                "box": None if self.box is None
+                else {n: [float(lo), float(hi)] for n, (lo, hi) in self.box.items()},
+                "reached": bool(self.reached), "target": d(self.target),
+                "best_reachable": d(self.best_reachable),
+                "best_demonstrated": d(self.best_demonstrated),
+                "candidates": {"reachable": self.n_reachable,
+                               "demonstrated": self.n_demonstrated},
+                "ranked": [{k: v for k, v in c.to_dict(fluent_names).items() if k != "fluents"}
+                           for c in self.ranked[:top]]}
+
+
+def identify_goal(result, space, demonstrated=(), box=None):
+    """Rank the reachable states of ``result`` and the ``demonstrated`` candidates; see the
+    module docstring. ``box`` (floats) must be the goal box of ``space`` if given."""
+    reach_all = rank(reachable_candidates(result, space))
+    best_reachable = reach_all[0]
+    demos = list(demonstrated)
+    if box is not None:
+        names = space.fluent_names
+        inside = lambda x: all(lo <= x[names.index(n)] <= hi  # noqa: E731
+                               for n, (lo, hi) in box.items())
+        reach = rank(reachable_candidates(result, space, result.in_goal))
+        demos = [c for c in demos if inside(c.fluents)]
+    else:
+        reach = reach_all
+    demos = rank(demos)
+    ranked = rank(reach + demos)
+    target = ranked[0] if ranked else None
+    reached = target is not None and target.source == "reachable"
+    plan_node = target.node if reached else best_reachable.node
+    return GoalIdentification(ranked, target, plan_node, best_reachable,
+                              demos[0] if demos else None, reached, box, len(reach), len(demos))

@@ -1,0 +1,497 @@
+"""Plans: make one (goal identification + search), check it with unified-planning, save it.
+
+    plan = make_plan(utility, operators, table.state("31:0"), initial_label="31:0",
+                     demonstrations=(table, utility.train_videos_), forbid=["sleeve"])
+    plan.save("plan.json"); plan = load_plan("plan.json")
+
+``plan.json`` (schema ``deductive-fold/plan``) records the initial state, the goal (the
+utility-ranked target, whether it was reached, the best reachable and best demonstrated
+states, the top of the ranking), per step the operator, its precondition cost and
+probability, the predicted fluents and utility before and after, and the per-fluent
+contributions to the utility gain, the totals, the planner settings, the search's
+statistics, the PDDL text of the plan (UP's PDDLWriter), and the result of checking it
+with UP's SequentialPlanValidator and SequentialSimulator against the Problem. The
+utility and operator models the plan was made with are embedded, so the narrator explains
+it with exactly the numbers it was made with.
+
+The Problem checked against is the domain's (``domain.build_problem``: one action per
+allowed operator, regions as preconditions) with the planner's state bounds added to each
+action's preconditions; with ``applicability="cost"`` the region preconditions are replaced
+by the precondition-cost condition ``sum_W ((f - pg_u) / s)^2 <= max_cost^2``. Its goal is
+the explicit goal box if one was given, else the box (``domain.goal_box``, +-2 std of the
+demonstrations' final states) around the plan's final state.
+"""
+
+from dataclasses import asdict, dataclass, field
+from fractions import Fraction
+import math
+from pathlib import Path
+
+import numpy as np
+
+from ..artifacts import read_json, write_json
+from ..errors import DataError, ModelError, SchemaError
+from .errors import NotApplicableError
+from .goals import demonstrated_candidates, identify_goal
+from .search import MODES, UtilityView, search
+from .select import select_operators
+from .space import APPLICABILITY, NO_HI, NO_LO, FluentSpace
+
+SCHEMA = "deductive-fold/plan"
+VERSION = 1
+GOAL_TOLERANCE = 2.0
+
+
+@dataclass
+class PlannerSettings:
+    """How a plan is searched for (see ``search.py`` and ``space.py``)."""
+    mode: str = "beam"                # beam or exhaustive
+    beam_width: int = 16
+    max_depth: int = 10
+    step_cost: float = 0.0
+    applicability: str = "region"     # region or cost
+    max_cost: float = 3.0             # threshold of applicability="cost"
+    epsilon: float = None             # region widening; None: the operator model's
+    bounds: object = "physical"       # state bounds: physical, none, or {fluent: (lo, hi)}
+    digits: int = 4
+    allow: list = None
+    forbid: list = None
+    timeout: float = None
+
+    def check(self):
+        if self.mode not in MODES:
+            raise ModelError(f"mode must be one of {MODES}, got {self.mode!r}")
+        if self.applicability not in APPLICABILITY:
+            raise ModelError(f"applicability must be one of {APPLICABILITY}, got "
+                             f"{self.applicability!r}")
+        for name in ("beam_width", "max_depth"):
+            v = getattr(self, name)
+            if not (isinstance(v, (int, np.integer)) and v >= (1 if name == "beam_width" else 0)):
+                raise ModelError(f"{name} must be an integer >= "
+                                 f"{1 if name == 'beam_width' else 0}, got {v!r}")
+        for name in ("step_cost", "max_cost"):
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float, np.floating)) and math.isfinite(v) and v >= 0):
+                raise ModelError(f"{name} must be a number >= 0, got {v!r}")
+        if self.epsilon is not None and not (math.isfinite(self.epsilon) and self.epsilon >= 0):
+            raise ModelError(f"epsilon must be a number >= 0, got {self.epsilon!r}")
+        if self.timeout is not None and not (math.isfinite(self.timeout) and self.timeout > 0):
+            raise ModelError(f"timeout must be a number of seconds > 0, got {self.timeout!r}")
+        return self
+
+    def to_dict(self):
+        d = asdict(self)
+        if isinstance(self.bounds, dict):
+            d["bounds"] = bounds_to_json(self.bounds)
+        return d
+
+    @classmethod
+    def from_dict(cls, d):
+        d = dict(d)
+        if isinstance(d.get("bounds"), dict):
+            d["bounds"] = bounds_from_json(d["bounds"])
+        known = set(cls.__dataclass_fields__)
+        return cls(**{k: v for k, v in d.items() if k in known})
+
+
+def bounds_to_json(bounds):
+    """{fluent: (lo, hi)} with infinite sides as null (JSON has no infinity)."""
+    return {n: [None if math.isinf(a) else float(a), None if math.isinf(b) else float(b)]
+            for n, (a, b) in bounds.items()}
+
+
+def bounds_from_json(doc):
+    return {n: (-math.inf if a is None else float(a), math.inf if b is None else float(b))
+            for n, (a, b) in doc.items()}
+
+
+# -- the plan ---------------------------------------------------------------------------
+@dataclass
+class Plan:
+    fluent_names: list
+    initial: dict                 # label, fluents, utility
+    goal: dict
+    steps: list                   # dicts, see make_plan
+    totals: dict
+    settings: dict
+    operators_allowed: list
+    search: dict
+    validation: dict
+    pddl: str
+    models: dict                  # {"utility": dict, "operators": dict}
+    sources: dict = field(default_factory=dict)
+    demonstrations: dict = field(default_factory=dict)
+    _cache: dict = field(default_factory=dict, repr=False, compare=False)
+
+    # -- views ----------------------------------------------------------------------------
+    @property
+    def operators(self):
+        return [s["operator"] for s in self.steps]
+
+    def __len__(self):
+        return len(self.steps)
+
+    def utility_model(self):
+        if "utility" not in self._cache:
+            from ..utility import UtilityModel
+            self._cache["utility"] = UtilityModel.from_dict(self.models["utility"],
+                                                            source=self.sources.get("plan"))
+        return self._cache["utility"]
+
+    def operator_model(self):
+        if "operators" not in self._cache:
+            from ..operators import OperatorModel
+            self._cache["operators"] = OperatorModel.from_dict(
+                self.models["operators"], source=self.sources.get("plan"))
+        return self._cache["operators"]
+
+    def planner_settings(self):
+        return PlannerSettings.from_dict(self.settings)
+
+    def space(self):
+        """The planning space the plan was made in (the allowed operators only)."""
+        if "space" not in self._cache:
+            s = self.planner_settings()
+            ops = self.operator_model()
+            x0 = [self.initial["fluents"][n] for n in self.fluent_names]
+            sp = FluentSpace.from_operators(ops, x0, s.applicability, s.epsilon, s.max_cost,
+                                            s.bounds, s.digits)
+            self._cache["space"] = sp.restrict(self.operators_allowed)
+        return self._cache["space"]
+
+    def utility_view(self):
+        return UtilityView(self.utility_model(), self.fluent_names)
+
+    def state(self, i):
+        """Float fluent vector before step i (1-based); i = len + 1: the final state."""
+        if i == len(self.steps) + 1:
+            d = self.steps[-1]["fluents_after"] if self.steps else self.initial["fluents"]
+        else:
+            d = self.steps[i - 1]["fluents_before"]
+        return np.array([d[n] for n in self.fluent_names])
+
+    # -- persistence ----------------------------------------------------------------------
+    def to_dict(self):
+        return {"fluent_names": self.fluent_names, "initial": self.initial, "goal": self.goal,
+                "steps": self.steps, "totals": self.totals, "settings": self.settings,
+                "operators_allowed": self.operators_allowed, "search": self.search,
+                "validation": self.validation, "pddl": self.pddl,
+                "demonstrations": self.demonstrations, "sources": self.sources,
+                "models": self.models}
+
+    def save(self, path):
+        return write_json(path, self.to_dict(), SCHEMA, VERSION)
+
+    @classmethod
+    def from_dict(cls, doc, source="<dict>"):
+        return _parse_plan(doc, source)
+
+
+def load_plan(path):
+    """Read and check a plan.json (SchemaError naming the file and the bad field)."""
+    doc = read_json(path, SCHEMA, (VERSION,))
+    return Plan.from_dict(doc, source=str(Path(path)))
+
+
+# -- reading ----------------------------------------------------------------------------
+def _fail(source, where, what):
+    raise SchemaError(f"{where}: {what}", source)
+
+
+def _number(v, source, where):
+    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+        _fail(source, where, f"expected a finite number, got {v!r}")
+    return float(v)
+
+
+def _state(d, names, source, where):
+    if not isinstance(d, dict):
+        _fail(source, where, f"expected {{fluent: value}}, got {type(d).__name__}")
+    missing = [n for n in names if n not in d]
+    if missing:
+        _fail(source, where, f"missing fluents {missing}")
+    for n in names:
+        _number(d[n], source, f"{where}.{n}")
+    return d
+
+
+def _parse_plan(doc, source):
+    need = ("fluent_names", "initial", "goal", "steps", "totals", "settings",
+            "operators_allowed", "search", "validation", "pddl", "models")
+    if not isinstance(doc, dict):
+        _fail(source, "plan", "not a JSON object")
+    for k in need:
+        if k not in doc:
+            _fail(source, k, "missing")
+    names = doc["fluent_names"]
+    if not (isinstance(names, list) and names and all(isinstance(n, str) for n in names)):
+        _fail(source, "fluent_names", "expected a non-empty list of names")
+    ini = doc["initial"]
+    if not isinstance(ini, dict):
+        _fail(source, "initial", "expected an object")
+    _state(ini.get("fluents"), names, source, "initial.fluents")
+    _number(ini.get("utility"), source, "initial.utility")
+    models = doc["models"]
+    if not (isinstance(models, dict) and isinstance(models.get("utility"), dict)
+            and isinstance(models.get("operators"), dict)):
+        _fail(source, "models", "expected the embedded utility and operator models")
+    try:
+        settings = PlannerSettings.from_dict(doc["settings"]).check()
+    except (TypeError, ValueError, ModelError) as exc:
+        _fail(source, "settings", f"malformed ({exc})")
+    plan = Plan(names, ini, doc["goal"], doc["steps"], doc["totals"], doc["settings"],
+                doc["operators_allowed"], doc["search"], doc["validation"], doc["pddl"],
+                models, dict(doc.get("sources") or {}), dict(doc.get("demonstrations") or {}))
+    plan.sources["plan"] = source
+    ops = plan.operator_model()        # SchemaError if the embedded models are malformed
+    util = plan.utility_model()
+    if list(ops.fluent_names) != list(names):
+        _fail(source, "models.operators", "its fluents differ from the plan's fluent_names")
+    missing = [n for n in util.fluent_names_ if n not in names]
+    if missing:
+        _fail(source, "models.utility", f"needs fluents {missing} the plan does not have")
+    allowed = doc["operators_allowed"]
+    if not (isinstance(allowed, list) and allowed and all(a in ops.names for a in allowed)):
+        _fail(source, "operators_allowed", f"expected operator names of the plan's model "
+                                           f"({', '.join(ops.names)}), got {allowed!r}")
+    steps = doc["steps"]
+    if not isinstance(steps, list):
+        _fail(source, "steps", "expected a list")
+    prev = ini["fluents"]
+    for i, s in enumerate(steps):
+        w = f"steps[{i}]"
+        if not isinstance(s, dict):
+            _fail(source, w, "expected an object")
+        if s.get("index") != i + 1:
+            _fail(source, f"{w}.index", f"expected {i + 1}, got {s.get('index')!r}")
+        if s.get("operator") not in allowed:
+            _fail(source, f"{w}.operator", f"{s.get('operator')!r} is not an allowed operator "
+                                           f"of the plan ({', '.join(allowed)})")
+        before = _state(s.get("fluents_before"), names, source, f"{w}.fluents_before")
+        _state(s.get("fluents_after"), names, source, f"{w}.fluents_after")
+        if any(before[n] != prev[n] for n in names):
+            _fail(source, f"{w}.fluents_before", "does not continue from the previous state")
+        prev = s["fluents_after"]
+        for k in ("utility_before", "utility_after", "gain"):
+            _number(s.get(k), source, f"{w}.{k}")
+        pre = s.get("precondition")
+        if not isinstance(pre, dict):
+            _fail(source, f"{w}.precondition", "expected an object")
+        for k in ("cost", "probability"):
+            _number(pre.get(k), source, f"{w}.precondition.{k}")
+        contrib = s.get("contributions")
+        if not isinstance(contrib, dict):
+            _fail(source, f"{w}.contributions", "expected {fluent: value}")
+        for n, v in contrib.items():
+            _number(v, source, f"{w}.contributions.{n}")
+    tot = doc["totals"]
+    if not isinstance(tot, dict):
+        _fail(source, "totals", "expected an object")
+    for k in ("utility_initial", "utility_final", "gain"):
+        _number(tot.get(k), source, f"totals.{k}")
+    if tot.get("length") != len(steps):
+        _fail(source, "totals.length", f"says {tot.get('length')!r}, the plan has "
+                                       f"{len(steps)} steps")
+    if not isinstance(doc["goal"], dict) or "reached" not in doc["goal"]:
+        _fail(source, "goal", "expected an object with 'reached'")
+    del settings
+    return plan
+
+
+# -- making ----------------------------------------------------------------------------
+def _initial_check(space, operators):
+    """NotApplicableError, saying why, when no operator applies to the initial state."""
+    ok = space.applicable(space.initial[None])[0]
+    if ok.any():
+        return
+    x = space.to_float(space.initial)
+    costs = {n: float(operators.operator(n).precondition_cost(x)) for n in space.operator_names}
+    near = min(costs, key=costs.get)
+    why = space.violations(space.initial, near)
+    parts = []
+    for v in why[:3]:
+        if v["kind"] == "region":
+            bound = v["lo"] if v["side"] == "below" else v["hi"]
+            parts.append(f"{v['fluent']} {v['value']:.4g} is {v['side']} {bound:.4g}")
+        elif v["kind"] == "cost":
+            parts.append(f"precondition cost {v['cost']:.2f} > {v['max_cost']:.2f}")
+        elif v["kind"] == "state bound":
+            parts.append(f"{v['fluent']} would leave its bound ({v['after']:.4g})")
+    raise NotApplicableError(
+        f"none of the available operators ({', '.join(space.operator_names)}) applies to "
+        f"the initial state; the closest, {near} (precondition cost {costs[near]:.2f}), "
+        f"fails because {'; '.join(parts) or 'its precondition does not hold'}")
+
+
+def _step_records(space, view, operators, names):
+    states, ok = space.replay(names)
+    if not all(ok):
+        raise ModelError(f"internal: the plan {names} does not replay in its space")
+    X = space.to_float(states)
+    U = view(X)
+    C = view.contributions(X)
+    unames = view.utility.fluent_names_
+    fl = space.fluent_names
+    steps = []
+    for i, name in enumerate(names):
+        op = operators.operator(name)
+        xb, xa = X[i], X[i + 1]
+        rel = op.relevant_fluents
+        steps.append({
+            "index": i + 1, "operator": name, "action": f"{name}(garment)",
+            "precondition": {
+                "cost": float(op.precondition_cost(xb)),
+                "probability": float(op.precondition_probability(xb)),
+                "relevant_fluents": rel, "example": op.example_ref,
+                "example_fluents": {n: float(op.example[fl.index(n)]) for n in rel}},
+            "fluents_before": dict(zip(fl, map(float, xb))),
+            "fluents_after": dict(zip(fl, map(float, xa))),
+            "utility_before": float(U[i]), "utility_after": float(U[i + 1]),
+            "gain": float(U[i + 1] - U[i]),
+            "contributions": dict(zip(unames, map(float, C[i + 1] - C[i])))})
+    return steps, X, U
+
+
+def planning_problem(operators, space, goal_bounds, name="cloth_folding"):
+    """The unified-planning FoldingProblem a plan in ``space`` is checked against (see the
+    module docstring): the domain's Problem, the allowed actions only, the state bounds
+    as preconditions, the cost condition in cost mode."""
+    from unified_planning.shortcuts import GE, LE, Minus, Plus, Times
+
+    from ..domain.problem import GoalBox, build_problem
+
+    x0 = space.to_float(space.initial)
+    s = space.settings
+    fp = build_problem(operators, x0, GoalBox(dict(goal_bounds)), name=name,
+                       digits=s["digits"], epsilon=s["epsilon"])
+    problem = fp.problem
+    keep = [fp.action_of[n] for n in space.operator_names]
+    problem.clear_actions()
+    problem.add_actions(keep)
+    fp.action_of = {n: fp.action_of[n] for n in space.operator_names}
+    for i, n in enumerate(space.operator_names):
+        a = fp.action_of[n]
+        g = a.parameter("g")
+        if space.applicability == "cost":
+            op = operators.operator(n)
+            a.clear_preconditions()
+            terms = []
+            for j, fname in enumerate(space.fluent_names):
+                if op.relevant[j]:
+                    d = Minus(fp.fluent_of[fname](g), Fraction(float(op.example[j])))
+                    inv = 1 / Fraction(float(op.start_scale[j])) ** 2
+                    terms.append(Times(d, d, inv))
+            if terms:
+                bound = Fraction(float(space.max_cost)) ** 2
+                a.add_precondition(LE(Plus(*terms) if len(terms) > 1 else terms[0], bound))
+        for j, fname in enumerate(space.fluent_names):
+            f = fp.fluent_of[fname](g)
+            if space.limit_lo[i, j] > NO_LO:
+                a.add_precondition(GE(f, Fraction(int(space.limit_lo[i, j]), space.scale)))
+            if space.limit_hi[i, j] < NO_HI:
+                a.add_precondition(LE(f, Fraction(int(space.limit_hi[i, j]), space.scale)))
+    return fp
+
+
+def validate(fp, operator_names, expected):
+    """Check a plan with UP: SequentialPlanValidator (applicability and goal) and the
+    SequentialSimulator's states against ``expected`` (int states / scale, exact)."""
+    from unified_planning.engines import SequentialPlanValidator
+    from unified_planning.io import PDDLWriter
+    from unified_planning.plans import ActionInstance, SequentialPlan
+    from unified_planning.shortcuts import SequentialSimulator
+
+    plan = SequentialPlan([ActionInstance(fp.action_of[n], (fp.garment,))
+                           for n in operator_names])
+    res = SequentialPlanValidator().validate(fp.problem, plan)
+    errors = []
+    with SequentialSimulator(problem=fp.problem, name="sequential_simulator") as sim:
+        state = sim.get_initial_state()
+        for k, ai in enumerate([None] + list(plan.actions)):
+            if ai is not None:
+                if not sim.is_applicable(state, ai):
+                    errors.append(f"step {k}: {ai} is not applicable")
+                    break
+                state = sim.apply(state, ai)
+            for n, f in fp.fluent_of.items():
+                v = Fraction(state.get_value(f(fp.garment)).constant_value())
+                if v != expected[k][n]:
+                    errors.append(f"step {k}: {n} is {v}, the planner predicted "
+                                  f"{expected[k][n]}")
+    text = PDDLWriter(fp.problem).get_plan(plan)
+    return {"validator": "SequentialPlanValidator", "status": res.status.name,
+            "valid": bool(res.status.name == "VALID"),
+            "reason": None if res.reason is None else res.reason.name,
+            "simulator": "UPSequentialSimulator", "states_match": not errors,
+            "mismatches": errors[:5], "problem": fp.problem.name,
+            "goal": {n: [float(lo), float(hi)] for n, (lo, hi) in fp.goal.bounds.items()}}, text
+
+
+def make_plan(utility, operators, initial, initial_label="given fluents", demonstrations=None,
+              goal=None, goal_label=None, settings=None, validate_plan=True, sources=None,
+              **options):
+    """Plan from ``initial`` (a fluent vector or dict) with the utility and operators.
+
+    ``demonstrations``: (table, videos) whose final states are goal candidates (default:
+    none). ``goal``: an explicit goal box {fluent: (lo, hi)} or a ``GoalBox``; the plan
+    then maximises utility inside it. ``settings``: a PlannerSettings, or its fields as
+    keyword ``options``. Returns a Plan; when the goal cannot be reached the Plan says so
+    (``plan.goal["reached"]`` is False) and holds the best reachable plan."""
+    from ..domain.problem import GoalBox, goal_box
+
+    s = (settings or PlannerSettings(**options)).check()
+    if settings is not None and options:
+        raise ModelError("give either settings or keyword options, not both")
+    allowed = select_operators(operators.names, s.allow, s.forbid)
+    x = operators.as_state(initial)
+    view = UtilityView(utility, list(operators.fluent_names))
+    space = FluentSpace.from_operators(operators, x, s.applicability, s.epsilon, s.max_cost,
+                                       s.bounds, s.digits).restrict(allowed)
+    box = None
+    if goal is not None:
+        box = dict(goal.bounds if isinstance(goal, GoalBox) else goal)
+        if not box:
+            raise DataError("the goal box constrains no fluent")
+        space = space.with_goal(box)
+    _initial_check(space, operators)
+    result = search(space, view, s.mode, s.beam_width, s.max_depth, s.step_cost, s.timeout)
+    demos = []
+    if demonstrations is not None:
+        table, videos = demonstrations
+        demos = demonstrated_candidates(table, videos, view, space.fluent_names, s.step_cost)
+    gi = identify_goal(result, space, demos, box)
+    node = gi.plan_node
+    names = result.plan(node)
+    steps, X, U = _step_records(space, view, operators, names)
+    fl = space.fluent_names
+    final = X[-1]
+    pbox = box if box is not None and gi.reached else goal_box(operators, final,
+                                                               GOAL_TOLERANCE).bounds
+    validation, pddl = {"status": "SKIPPED", "valid": None}, ""
+    if validate_plan:
+        fp = planning_problem(operators, space, pbox)
+        exact_states = [{n: Fraction(int(v), space.scale) for n, v in zip(fl, st)}
+                        for st in space.replay(names)[0]]
+        validation, pddl = validate(fp, names, exact_states)
+        validation["goal_kind"] = ("given box" if box is not None and gi.reached
+                                   else "box around the final state")
+    goal_doc = gi.to_dict(fl)
+    goal_doc["label"] = goal_label
+    goal_doc["max_depth"] = s.max_depth
+    u0, u1 = float(U[0]), float(U[-1])
+    totals = {"length": len(names), "utility_initial": u0, "utility_final": u1,
+              "gain": u1 - u0, "step_cost": float(s.step_cost),
+              "score": u1 - s.step_cost * len(names),
+              "precondition_cost": float(sum(st["precondition"]["cost"] for st in steps))}
+    settings_doc = s.to_dict()
+    settings_doc["epsilon"] = space.settings["epsilon"]
+    settings_doc["state_bounds"] = bounds_to_json(space.settings["state_bounds"])
+    demo_doc = {}
+    if demonstrations is not None:
+        demo_doc = {"source": demonstrations[0].source,
+                    "videos": [int(v) for v in demonstrations[1]]}
+    return Plan(fl, {"label": initial_label, "fluents": dict(zip(fl, map(float, X[0]))),
+                     "given": dict(zip(fl, map(float, x))), "utility": u0},
+                goal_doc, steps, totals, settings_doc, list(allowed), result.summary(),
+                validation, pddl, {"utility": utility.to_dict(), "operators": operators.to_dict()},
+                dict(sources or {}), demo_doc)

@@ -1,0 +1,271 @@
+"""Search over operator sequences in fluent space for the plan of highest utility.
+
+    view = UtilityView(utility, space.fluent_names)
+    result = search(space, view, mode="beam", beam_width=16, max_depth=10)
+    result.plan(result.best)          # operator names of the best plan
+
+The objective of a plan is its final state's utility minus ``step_cost`` per step; the
+best plan is the one of highest objective among all plans of at most ``max_depth`` steps
+(the empty plan included). Ties go to the shorter plan, then to the first in the order of
+the operators (lexicographic), so every mode picks the same plan among equals.
+
+``mode="beam"`` (paper section 4.2): breadth-first by depth; the children of the beam are
+merged by dynamic programming (a state reached by two sequences is one node, kept with the
+first sequence; a state already reached at a smaller depth is not added again, since the
+same state has the same future and the shorter path is no worse), then ranked by objective
+and cut to ``beam_width``. A beam wider than the number of distinct states at every depth
+is exact. ``mode="exhaustive"``: every applicable sequence, no merging and no cut, so it
+checks the beam's dynamic programming as well as its cut. Its size is k^depth; beyond
+``max_nodes`` it refuses and says to use the beam.
+"""
+
+from dataclasses import dataclass, field
+import time
+
+import numpy as np
+
+from ..errors import ModelError
+
+MODES = ("beam", "exhaustive")
+TIE = 1e-9     # objectives closer than this are equal (utilities are O(1))
+
+
+class UtilityView:
+    """A UtilityModel seen from a space's fluent order (and names, via ``mapping``)."""
+
+    def __init__(self, utility, fluent_names, mapping=None):
+        mapping = dict(mapping or {})
+        names = [mapping.get(n, n) for n in fluent_names]
+        missing = [n for n in utility.fluent_names_ if n not in names]
+        if missing:
+            raise ModelError(f"the utility needs fluents {missing}, which the planning space "
+                             f"lacks (it has {', '.join(names)})")
+        self.utility = utility
+        self.perm = [names.index(n) for n in utility.fluent_names_]
+        # Fast path of U for the search: only fluents whose lambda is not identically zero
+        # (ranking pursuit leaves the others at 0), the model's own basis functions. Adding
+        # the zero terms would not change the sum, so U is the model's U (a test checks).
+        from ..utility import basis
+
+        self._basis = basis
+        self._terms = [(self.perm[j], utility.lo_[j], utility.hi_[j], t, v)
+                       for j, (t, v) in enumerate(zip(utility.knots_, utility.values_))
+                       if np.any(v != 0)]
+        self._extrapolate = bool(utility.extrapolate_)
+
+    def __call__(self, X):
+        """U of each state (N, m) in the space's fluent order; the states must be finite."""
+        X = np.atleast_2d(np.asarray(X, float))
+        out = np.zeros(len(X))
+        for col, lo, hi, t, v in self._terms:
+            z = (X[:, col] - lo) / (hi - lo)
+            out = out + self._basis.evaluate_lambda(z, t, v, self._extrapolate)
+        return out
+
+    def model_utility(self, X):
+        """U of each state through the UtilityModel itself (checks its input)."""
+        X = np.atleast_2d(np.asarray(X, float))
+        return np.atleast_1d(self.utility.utility(X[:, self.perm]))
+
+    def contributions(self, X):
+        X = np.atleast_2d(np.asarray(X, float))
+        return np.atleast_2d(self.utility.contributions(X[:, self.perm]))
+
+
+@dataclass
+class SearchResult:
+    operator_names: list
+    states: np.ndarray            # (N, m) int states of every node (root first)
+    utility: np.ndarray           # (N,) utility of each node's state
+    depth: np.ndarray             # (N,)
+    parent: np.ndarray            # (N,) index of the parent node, -1 for the root
+    op: np.ndarray                # (N,) operator index that made the node, -1 for the root
+    in_goal: np.ndarray           # (N,) bool: the node's state is in the space's goal box
+    mode: str
+    beam_width: int
+    max_depth: int
+    step_cost: float
+    expanded: int = 0
+    generated: int = 0
+    merged: int = 0               # children merged into an equal state (dynamic programming)
+    pruned: int = 0               # children cut by the beam
+    seconds: float = 0.0
+    timed_out: bool = False
+    best: int = 0                 # node of the best plan overall
+    best_in_goal: int = None      # node of the best plan ending in the goal box (or None)
+    stats: dict = field(default_factory=dict)
+
+    @property
+    def n_nodes(self):
+        return len(self.utility)
+
+    @property
+    def depth_reached(self):
+        return int(self.depth.max()) if len(self.depth) else 0
+
+    def score(self, i=None):
+        s = self.utility - self.step_cost * self.depth
+        return s if i is None else float(s[i])
+
+    def path(self, i):
+        """Operator indices from the root to node i."""
+        out = []
+        while self.parent[i] >= 0:
+            out.append(int(self.op[i]))
+            i = int(self.parent[i])
+        return out[::-1]
+
+    def plan(self, i):
+        return [self.operator_names[j] for j in self.path(i)]
+
+    def pick(self, mask=None):
+        """The best node among ``mask`` (all nodes by default), or None: highest objective,
+        then fewest steps, then first in operator order."""
+        idx = np.arange(self.n_nodes) if mask is None else np.flatnonzero(mask)
+        if not len(idx):
+            return None
+        s = self.score()[idx]
+        tied = idx[s >= s.max() - TIE]
+        return int(min(tied, key=lambda i: (int(self.depth[i]), self.path(i))))
+
+    def summary(self):
+        return {"mode": self.mode, "beam_width": self.beam_width, "max_depth": self.max_depth,
+                "step_cost": self.step_cost, "nodes": self.n_nodes, "expanded": self.expanded,
+                "generated": self.generated, "merged": self.merged, "pruned": self.pruned,
+                "depth_reached": self.depth_reached, "seconds": self.seconds,
+                "timed_out": self.timed_out}
+
+
+def _check(mode, beam_width, max_depth, step_cost):
+    if mode not in MODES:
+        raise ModelError(f"search mode must be one of {MODES}, got {mode!r}")
+    if not (isinstance(max_depth, (int, np.integer)) and max_depth >= 0):
+        raise ModelError(f"max_depth must be an integer >= 0, got {max_depth!r}")
+    if mode == "beam" and not (isinstance(beam_width, (int, np.integer)) and beam_width >= 1):
+        raise ModelError(f"beam_width must be an integer >= 1, got {beam_width!r}")
+    if not (np.isfinite(step_cost) and step_cost >= 0):
+        raise ModelError(f"step_cost must be a number >= 0, got {step_cost!r}")
+
+
+def search(space, utility, mode="beam", beam_width=16, max_depth=10, step_cost=0.0,
+           timeout=None, max_nodes=2_000_000):
+    """Search ``space`` from its initial state (see the module docstring). ``utility`` maps
+    float states (N, m) in the space's fluent order to utilities (a ``UtilityView``)."""
+    _check(mode, beam_width, max_depth, step_cost)
+    t0 = time.perf_counter()
+    deadline = None if timeout is None else t0 + float(timeout)
+    run = _exhaustive if mode == "exhaustive" else _beam
+    res = run(space, utility, int(beam_width or 0), int(max_depth), float(step_cost),
+              deadline, int(max_nodes))
+    res.in_goal = space.in_goal(res.states)
+    res.best = res.pick()
+    res.best_in_goal = res.pick(res.in_goal) if space.goal_lo is not None else res.best
+    res.seconds = time.perf_counter() - t0
+    return res
+
+
+def _beam(space, utility, beam_width, max_depth, step_cost, deadline, max_nodes):
+    E = space.effects
+    x0 = space.initial
+    states, utils, depth, parent, op = [x0[None]], [utility(space.to_float(x0[None]))], \
+        [np.zeros(1, int)], [np.full(1, -1)], [np.full(1, -1)]
+    visited = {x0.tobytes()}
+    beam_ids, beam_X, beam_seq = np.array([0]), x0[None], [()]
+    offset = 1
+    res = SearchResult(space.operator_names, None, None, None, None, None, None, "beam",
+                       beam_width, max_depth, step_cost)
+    for d in range(1, max_depth + 1):
+        if not len(beam_ids):
+            break
+        if deadline is not None and time.perf_counter() > deadline:
+            res.timed_out = True
+            break
+        A = space.applicable(beam_X)
+        res.expanded += len(beam_ids)
+        b_idx, j_idx = np.nonzero(A)             # parent-major, operator-minor
+        res.generated += len(b_idx)
+        if not len(b_idx):
+            break
+        Y = beam_X[b_idx] + E[j_idx]
+        keep = {}                                # state -> (sequence, row)
+        for r, (key, b, j) in enumerate(zip(map(bytes, Y), b_idx.tolist(), j_idx.tolist())):
+            if key in visited:
+                res.merged += 1
+                continue
+            seq = beam_seq[b] + (j,)
+            old = keep.get(key)
+            if old is None:
+                keep[key] = (seq, r)
+            else:
+                res.merged += 1
+                if seq < old[0]:
+                    keep[key] = (seq, r)
+        if not keep:
+            break
+        visited.update(keep)
+        seq_list = [s for s, _ in keep.values()]
+        rows = np.array([r for _, r in keep.values()])
+        U = utility(space.to_float(Y[rows]))
+        score = (U - step_cost * d).tolist()
+        order = sorted(range(len(rows)), key=lambda i: (-score[i], seq_list[i]))
+        rows, U = rows[order], U[order]
+        seq_list = [seq_list[i] for i in order]
+        n = len(rows)
+        if offset + n > max_nodes:
+            raise ModelError(f"the search would hold more than {max_nodes} nodes; lower "
+                             "beam_width or max_depth")
+        Yk = Y[rows]
+        ids = np.arange(offset, offset + n)
+        states.append(Yk)
+        utils.append(U)
+        depth.append(np.full(n, d))
+        parent.append(beam_ids[b_idx[rows]])
+        op.append(j_idx[rows])
+        offset += n
+        res.pruned += max(0, n - beam_width)
+        beam_ids, beam_X, beam_seq = ids[:beam_width], Yk[:beam_width], seq_list[:beam_width]
+    res.states = np.vstack(states)
+    res.utility = np.concatenate(utils)
+    res.depth = np.concatenate(depth)
+    res.parent = np.concatenate(parent).astype(int)
+    res.op = np.concatenate(op).astype(int)
+    return res
+
+
+def _exhaustive(space, utility, beam_width, max_depth, step_cost, deadline, max_nodes):
+    E = space.effects
+    x0 = space.initial
+    states, utils, depth, parent, op = [x0[None]], [utility(space.to_float(x0[None]))], \
+        [np.zeros(1, int)], [np.full(1, -1)], [np.full(1, -1)]
+    res = SearchResult(space.operator_names, None, None, None, None, None, None, "exhaustive",
+                       0, max_depth, step_cost)
+    level, level_ids, offset = x0[None], np.array([0]), 1
+    for d in range(1, max_depth + 1):
+        if deadline is not None and time.perf_counter() > deadline:
+            res.timed_out = True
+            break
+        A = space.applicable(level)
+        res.expanded += len(level)
+        b_idx, j_idx = np.nonzero(A)            # parent-major: lexicographic order kept
+        if not len(b_idx):
+            break
+        if offset + len(b_idx) > max_nodes:
+            raise ModelError(f"exhaustive search to depth {max_depth} would enumerate more "
+                             f"than {max_nodes} sequences; use the beam search or a smaller "
+                             "depth")
+        res.generated += len(b_idx)
+        Y = level[b_idx] + E[j_idx]
+        U = utility(space.to_float(Y))
+        ids = np.arange(offset, offset + len(Y))
+        states.append(Y)
+        utils.append(U)
+        depth.append(np.full(len(Y), d))
+        parent.append(level_ids[b_idx])
+        op.append(j_idx)
+        level, level_ids, offset = Y, ids, offset + len(Y)
+    res.states = np.vstack(states)
+    res.utility = np.concatenate(utils)
+    res.depth = np.concatenate(depth)
+    res.parent = np.concatenate(parent).astype(int)
+    res.op = np.concatenate(op).astype(int)
+    return res

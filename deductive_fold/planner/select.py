@@ -1,0 +1,71 @@
+"""Which operators a plan may use: ``--allow`` / ``--forbid`` by name, pattern or group.
+
+A token is an operator name (``fold_half_v``), a shell-style pattern (``fold_half_*``), or
+a group of the phrasebook (``sleeve``, ``half``, ``third``: operators whose name matches the
+group's patterns). ``allow`` keeps only the operators some token matches; ``forbid`` then
+drops those some token matches. An unknown token, or a pattern that matches nothing, is an
+error (a typo should not silently allow everything); a group that matches nothing is not,
+so "--forbid third" works on a model without third folds. No operator left is an error.
+"""
+
+import fnmatch
+
+from ..errors import DataError
+from .errors import NoOperatorsError
+
+
+def _groups():
+    from ..narrator.phrasebook import phrasebook
+
+    return phrasebook().groups
+
+
+def match(token, names, option="--allow"):
+    """The operator names ``token`` stands for."""
+    token = str(token).strip()
+    if not token:
+        raise DataError(f"{option}: empty operator name")
+    if token in names:
+        return [token]
+    groups = _groups()
+    if token in groups:
+        return [n for n in names if any(fnmatch.fnmatchcase(n, p)
+                                        for p in groups[token]["patterns"])]
+    if any(c in token for c in "*?["):
+        hits = [n for n in names if fnmatch.fnmatchcase(n, token)]
+        if not hits:
+            raise DataError(f"{option}: pattern {token!r} matches no operator (known: "
+                            f"{', '.join(names)})")
+        return hits
+    raise DataError(f"{option}: unknown operator {token!r} (known: {', '.join(names)}; "
+                    f"groups: {', '.join(groups)})")
+
+
+def _tokens(values):
+    out = []
+    for v in values or ():
+        out += [t for t in str(v).split(",") if t.strip()] if isinstance(v, str) else [v]
+    return out
+
+
+def select_operators(names, allow=None, forbid=None):
+    """The allowed operator names (in model order); see the module docstring."""
+    names = list(names)
+    allow, forbid = _tokens(allow), _tokens(forbid)
+    kept = list(names)
+    if allow:
+        hit = set()
+        for t in allow:
+            hit.update(match(t, names, "--allow"))
+        kept = [n for n in names if n in hit]
+    if forbid:
+        drop = set()
+        for t in forbid:
+            drop.update(match(t, names, "--forbid"))
+        kept = [n for n in kept if n not in drop]
+    if not kept:
+        said = " ".join(([f"--allow {' '.join(map(str, allow))}"] if allow else [])
+                        + ([f"--forbid {' '.join(map(str, forbid))}"] if forbid else []))
+        raise NoOperatorsError(f"no operators left to plan with ({said}); the model has "
+                               f"{', '.join(names)}")
+    return kept
