@@ -144,13 +144,13 @@ def _step_why(w, plan, i, detail=False):
     else:
         if gain <= -0.5 * 10 ** -gp and neg:
             out.append(w.sentence(
-                "step_down", step=i, doing=doing,
+                "step_down", step=i, i=i, doing=doing,
                 loss=w.num(-gain, "gain", f"steps[{i}].loss"),
                 u0=w.num(s["utility_before"], "utility", f"steps[{i}].utility_before"),
                 u1=w.num(s["utility_after"], "utility", f"steps[{i}].utility_after"),
                 reasons=pb.join(_reason(w, plan, i, neg[:2]))))
         else:
-            out.append(w.sentence("step_flat", step=i, doing=doing,
+            out.append(w.sentence("step_flat", step=i, i=i, doing=doing,
                                   u1=w.num(s["utility_after"], "utility",
                                            f"steps[{i}].utility_after")))
         out.append(_payoff(w, plan, i))
@@ -288,11 +288,11 @@ def _violation_text(w, plan, op, v, i):
         return pb.sentence("violation_condition")
     n = v["fluent"]
     unit = pb.unit(n)
-    value = w.num(v["value"], "fluent", f"steps[{i}].fluents_before.{n}")
     if v["kind"] == "state bound":
         return pb.sentence("violation_bound", name=pb.fluent_name(n), unit=unit,
                            after=w.num(v["after"], "fluent", f"alternative.fluents_after.{n}"),
                            bound=w.num(v["bound"], "bound", f"settings.state_bounds.{n}"))
+    value = w.num(v["value"], "fluent", f"steps[{i}].fluents_before.{n}")
     eps = plan.settings["epsilon"]
     lo, hi = op.region(eps)
     j = plan.fluent_names.index(n)

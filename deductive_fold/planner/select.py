@@ -41,17 +41,22 @@ def match(token, names, option="--allow"):
                     f"groups: {', '.join(groups)})")
 
 
-def _tokens(values):
+def _tokens(values, option):
+    if isinstance(values, str):
+        values = [values]
     out = []
     for v in values or ():
-        out += [t for t in str(v).split(",") if t.strip()] if isinstance(v, str) else [v]
+        for t in str(v).split(","):
+            if not t.strip():
+                raise DataError(f"{option}: empty operator name in {str(v)!r}")
+            out.append(t.strip())
     return out
 
 
 def select_operators(names, allow=None, forbid=None):
     """The allowed operator names (in model order); see the module docstring."""
     names = list(names)
-    allow, forbid = _tokens(allow), _tokens(forbid)
+    allow, forbid = _tokens(allow, "--allow"), _tokens(forbid, "--forbid")
     kept = list(names)
     if allow:
         hit = set()

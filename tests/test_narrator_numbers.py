@@ -1,0 +1,182 @@
+"""Every number in a narration equals the model's number at the printed precision.
+
+Each sentence records the numbers it printed and what each one is (``ref``). The test
+(1) parses every decimal number out of the sentence text and checks it is exactly the set
+of recorded ones, and (2) recomputes each recorded quantity here, from the models and the
+table, not from the narrator: utilities with the UtilityModel, precondition costs and
+regions with the OperatorModel, effects with the domain Problem's numbers, an alternative's
+future by exhaustive search."""
+
+import copy
+from collections import Counter
+import re
+
+import numpy as np
+import pytest
+
+from deductive_fold.narrator import how, why, why_not
+from deductive_fold.planner import make_plan
+from deductive_fold.planner.bundled import bundled_models
+from deductive_fold.planner.search import UtilityView, search
+
+NUMBER = re.compile(r"[-+]?\d+\.\d+")
+
+
+@pytest.fixture(scope="module")
+def models():
+    return bundled_models()
+
+
+@pytest.fixture(scope="module")
+def plans(models, table, split):
+    from deductive_fold.utility import UtilityModel
+
+    utility, ops = models
+    train = split[0]
+    # a utility that rewards a longer cloth: a fold that shortens it lowers the utility,
+    # and the goal box (narrow) forces one, so the narration of a lowering step is checked
+    doc = copy.deepcopy(utility.to_dict())
+    for lam in doc["lambdas"]:
+        if lam["fluent"] == "height":
+            lam["values"] = [-v for v in lam["values"]]
+    longer = UtilityModel.from_dict(doc)
+    mk = lambda u, ref, **kw: make_plan(u, ops, table.state(ref), ref,  # noqa: E731
+                                        demonstrations=(table, train), **kw)
+    return {"default": mk(utility, "31:0"), "no sleeves": mk(utility, "36:0", forbid=["sleeve"]),
+            "unreached": mk(utility, "34:0"),
+            "cost": mk(utility, "31:0", applicability="cost", max_cost=3.0),
+            "lowering": mk(longer, "31:0", goal={"width": (0.0, 0.3)})}
+
+
+def _expected(ref, plan, table, ctx):
+    """The quantity ``ref`` names, computed from the models (not from the narrator)."""
+    utility, ops = plan.utility_model(), plan.operator_model()
+    U = lambda x: float(utility.utility(np.asarray(x, float)))  # noqa: E731
+    space = plan.space()
+    names = plan.fluent_names
+
+    def state(i, when):
+        """Fluents before/after step i, replayed in the Problem's exact numbers."""
+        states, ok = space.replay(plan.operators)
+        assert all(ok)
+        return space.to_float(states[i - 1 if when == "before" else i])
+
+    m = re.fullmatch(r"steps\[(\d+)\]\.(.+)", ref)
+    if m:
+        i, what = int(m.group(1)), m.group(2)
+        b, a = state(i, "before"), state(i, "after")
+        op = ops.operator(plan.steps[i - 1]["operator"])
+        simple = {"utility_before": U(b), "utility_after": U(a), "gain": U(a) - U(b),
+                  "loss": U(b) - U(a), "abs_gain": abs(U(a) - U(b)),
+                  "precondition.cost": float(op.precondition_cost(b)),
+                  "precondition.probability": float(op.precondition_probability(b))}
+        if what in simple:
+            return simple[what]
+        kind, _, n = what.partition(".")
+        j = names.index(n)
+        if kind == "contributions":
+            k = utility.fluent_names_.index(n)
+            return float(utility.contributions(a)[k] - utility.contributions(b)[k])
+        if kind == "delta":     # the operator's effect in the Problem (build_problem)
+            return abs(space.effects[space.index(op.name), j] / space.scale)
+        if kind == "fluents_before":
+            return b[j]
+        if kind == "fluents_after":
+            return a[j]
+    if ref == "totals.utility_initial":
+        return U(state(1, "before")) if plan.steps else U(plan.state(1))
+    if ref == "totals.utility_final":
+        return U(state(len(plan), "after")) if plan.steps else U(plan.state(1))
+    if ref == "totals.gain":
+        return U(state(len(plan), "after")) - U(state(1, "before"))
+    if ref == "goal.best_demonstrated.utility":
+        return U(table.state(plan.goal["best_demonstrated"]["ref"]))
+    if ref == "settings.max_cost":
+        return plan.settings["max_cost"]
+    m = re.fullmatch(r"goal\.box\.(\w+)\.(lo|hi)", ref)
+    if m:
+        return plan.goal["box"][m.group(1)][0 if m.group(2) == "lo" else 1]
+    m = re.fullmatch(r"region\.(\w+)\.(\w+)\.(lo|hi)", ref)
+    if m:
+        lo, hi = ops.operator(m.group(1)).region(ops.epsilon)
+        j = names.index(m.group(2))
+        return (lo if m.group(3) == "lo" else hi)[j]
+    m = re.fullmatch(r"settings\.state_bounds\.(\w+)", ref)
+    if m:
+        return 0.0                        # the physical bound of a length
+    if ref.startswith("alternative."):
+        i, alt = ctx
+        b = state(i, "before")
+        k = space.index(alt)
+        a = b + space.effects[k] / space.scale
+        what = ref[len("alternative."):]
+        if what == "utility_after":
+            return U(a)
+        if what == "abs_gain":
+            return abs(U(a) - U(b))
+        if what == "cost":
+            return float(ops.operator(alt).precondition_cost(b))
+        if what.startswith("fluents_after."):
+            return a[names.index(what.split(".")[1])]
+        if what == "replan_utility":       # exhaustive search: independent of the beam
+            view = UtilityView(utility, names)
+            res = search(space.with_initial(space.to_int(a)), view, "exhaustive",
+                         max_depth=plan.settings["max_depth"] - i)
+            return float(res.utility[res.best])
+    raise AssertionError(f"the test does not know the quantity {ref!r}")
+
+
+def _check(narration, plan, table, ctx=None):
+    pb_precision = {"utility": 2, "gain": 2, "contribution": 2, "fluent": 3, "delta": 3,
+                    "bound": 3, "cost": 2, "probability": 2}
+    checked = 0
+    for s in narration.sentences:
+        printed = NUMBER.findall(s.text)
+        assert Counter(printed) == Counter(n["text"] for n in s.numbers), s.text
+        for n in s.numbers:
+            want = _expected(n["ref"], plan, table, ctx)
+            half = 0.5 * 10 ** -pb_precision[n["kind"]]
+            assert abs(float(n["text"]) - want) <= half + 1e-9, (n, want, s.text)
+            checked += 1
+    return checked
+
+
+def test_why_numbers_are_the_models(plans, table):
+    total = 0
+    for name, plan in plans.items():
+        total += _check(why(plan), plan, table)
+        for i in range(1, len(plan) + 1):
+            total += _check(why(plan, step=i), plan, table)
+    assert total > 100
+    text = why(plans["lowering"]).text
+    assert "lowers utility" in text and "It is worth it" in text
+
+
+def test_how_numbers_are_the_models(plans, table):
+    for name, plan in plans.items():
+        n = how(plan)
+        assert _check(n, plan, table) >= 5 * len(plan), name
+    assert "within the threshold 3.00" in how(plans["cost"]).text
+
+
+def test_why_not_numbers_are_the_models(plans, table):
+    outcomes = Counter()
+    for name, plan in plans.items():
+        for i in range(1, len(plan) + 1):
+            for alt in plan.operator_model().names:
+                if alt == plan.steps[i - 1]["operator"]:
+                    continue
+                n = why_not(plan, i, alt)
+                outcomes[n.data["outcome"]] += 1
+                _check(n, plan, table, (i, alt))
+    assert set(outcomes) == {"applicable", "not applicable", "not available"}
+
+
+def test_narration_says_the_issue_example(plans):
+    text = why(plans["default"]).text
+    assert re.search(r"Folding in half bottom to top raises utility by \d\.\d\d \(from "
+                     r"-?\d\.\d\d to -?\d\.\d\d\), mostly because the cloth becomes narrower "
+                     r"\(\+\d\.\d\d\)", text)
+    assert "at or above every demonstrated final state" in text
+    unreached = why(plans["unreached"]).text
+    assert "cannot be reached" in unreached and "best reachable plan" in unreached

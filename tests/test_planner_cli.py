@@ -1,0 +1,111 @@
+"""``deductive-fold plan``: plans, the operator options, and one-line errors (exit 2) that
+write nothing."""
+
+import json
+
+import pytest
+
+from deductive_fold.planner.bundled import bundled_models
+
+
+@pytest.fixture(scope="module")
+def model_files(tmp_path_factory):
+    d = tmp_path_factory.mktemp("models")
+    utility, ops = bundled_models()
+    return utility.save(d / "utility.json"), ops.save(d / "operators.json")
+
+
+def test_plan_default_and_from_files(run_cli, tmp_path, model_files):
+    out = tmp_path / "plan.json"
+    rc, stdout, stderr = run_cli("plan", "--from", "31:0", "-o", out, "--pddl-plan",
+                                 tmp_path / "plan.pddl", "--json")
+    assert rc == 0, stderr
+    res = json.loads(stdout)
+    doc = json.loads(out.read_text())
+    assert doc["schema"] == "deductive-fold/plan" and doc["version"] == 1
+    assert res["operators"] == [s["operator"] for s in doc["steps"]] and res["operators"]
+    assert res["validation"]["status"] == "VALID" and res["goal"]["reached"]
+    assert (tmp_path / "plan.pddl").read_text() == doc["pddl"]
+    assert doc["pddl"].splitlines()[0] == f"({res['operators'][0]} shirt)"
+    u, o = model_files
+    rc, stdout2, _ = run_cli("plan", "--from", "31:0", "--utility", u, "--operators", o,
+                             "-o", tmp_path / "files.json", "--json")
+    assert rc == 0 and json.loads(stdout2)["operators"] == res["operators"]
+    assert json.loads(stdout2)["sources"] == {"utility": str(u), "operators": str(o)}
+
+
+def test_plan_text_and_no_sleeve_folds(run_cli, tmp_path):
+    rc, stdout, _ = run_cli("plan", "--from", "36:0", "--forbid", "sleeve", "-o",
+                            tmp_path / "p.json")
+    assert rc == 0
+    assert "fold_half_h" in stdout and "fold_sleeve " not in stdout
+    assert "cannot be reached; this is the best reachable plan" in stdout
+    assert "VALID" in stdout
+    rc, stdout, _ = run_cli("why", tmp_path / "p.json")
+    assert rc == 0 and "Folding in half bottom to top raises utility" in stdout
+
+
+def test_plan_exhaustive_cost_and_goal(run_cli, tmp_path):
+    rc, stdout, _ = run_cli("plan", "--from", "36:0", "--allow", "half", "--exhaustive",
+                            "--max-depth", 5, "-o", tmp_path / "e.json", "--json")
+    assert rc == 0 and json.loads(stdout)["search"]["mode"] == "exhaustive"
+    rc, stdout, _ = run_cli("plan", "--from", "31:0", "--applicability", "cost",
+                            "--max-cost", 3, "-o", tmp_path / "c.json", "--json")
+    assert rc == 0 and json.loads(stdout)["validation"]["valid"]
+    rc, stdout, _ = run_cli("plan", "--from", "36:0", "--goal", "width=0.05:0.3",
+                            "height=0.05:0.25", "-o", tmp_path / "g.json", "--json")
+    res = json.loads(stdout)
+    assert rc == 0 and res["goal"]["kind"] == "box" and res["goal"]["reached"]
+
+
+def test_unreachable_goal_says_so_and_keeps_the_best_plan(run_cli, tmp_path):
+    out = tmp_path / "far.json"
+    rc, stdout, stderr = run_cli("plan", "--from", "36:0", "--goal", "width=2:3", "-o", out)
+    assert rc == 2
+    line = stderr.strip()
+    assert "\n" not in line and "cannot be reached" in line and "best reachable plan" in line
+    assert str(out) in line and out.exists()
+    assert json.loads(out.read_text())["goal"]["reached"] is False
+
+
+@pytest.mark.parametrize("argv, words", [
+    (["--allow", "third"], "no operators left"),
+    (["--forbid", "sleeve", "half"], "no operators left"),
+    (["--from", "31:0", "--forbid", "sleeve"], "none of the available operators"),
+    (["--allow", "fold_nope"], "unknown operator 'fold_nope'"),
+    (["--forbid", "fold_x*"], "matches no operator"),
+    (["--from", "99:0"], "no state 99:0"),
+    (["--from", "abc"], "is not a state reference"),
+    (["--fluents", *["0.1"] * 11, "nan"], "non-finite"),
+    (["--fluents", "0.1", "0.2"], "2 values given"),
+    (["--from", "31:0", "--fluents", *["0.1"] * 12], "at most one of"),
+    (["--utility", "{tmp}/missing.json"], "file not found"),
+    (["--utility", "{tmp}/bad.json"], "not valid JSON"),
+    (["--operators", "{tmp}/wrong.json"], "expected schema"),
+    (["--beam-width", "0"], "--beam-width"),
+    (["--max-depth", "-1"], "--max-depth"),
+    (["--step-cost", "nan"], "--step-cost"),
+    (["--goal", "width=0.3:0.1"], "exceeds"),
+    (["--goal", "wings=0.1:0.3"], "unknown fluent"),
+])
+def test_bad_input_is_one_line_and_writes_nothing(run_cli, tmp_path, argv, words):
+    (tmp_path / "bad.json").write_text("{ not json")
+    (tmp_path / "wrong.json").write_text(json.dumps({"schema": "deductive-fold/plan",
+                                                    "version": 1}))
+    out = tmp_path / "out" / "plan.json"
+    argv = [a.replace("{tmp}", str(tmp_path)) for a in argv]
+    rc, stdout, stderr = run_cli("plan", *argv, "-o", out)
+    assert rc == 2, stderr
+    lines = stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("deductive-fold plan: error:"), stderr
+    assert words in lines[0]
+    assert not out.exists() and not (tmp_path / "out").exists()
+
+
+def test_help_of_the_verbs(run_cli, capsys):
+    for verb in ("plan", "why", "how", "why-not"):
+        with pytest.raises(SystemExit) as exc:
+            run_cli(verb, "--help")
+        assert exc.value.code == 0
+        out = capsys.readouterr().out
+        assert "--json" in out

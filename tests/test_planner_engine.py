@@ -1,0 +1,111 @@
+"""The planners as unified-planning OneshotPlanner engines, by name, on the domain's
+Problem; ENHSP swapped in on the same Problem."""
+
+import pytest
+from unified_planning.engines import PlanGenerationResultStatus as S
+from unified_planning.engines import SequentialPlanValidator
+from unified_planning.shortcuts import OneshotPlanner, get_environment
+
+from deductive_fold.domain import build_problem, goal_box
+from deductive_fold.planner.bundled import bundled_models
+from deductive_fold.planner.engine import BEAM_NAME, GREEDY_NAME, register_engines
+from deductive_fold.planner.search import UtilityView, search
+from deductive_fold.planner.space import FluentSpace
+
+
+@pytest.fixture(scope="module")
+def task(table):
+    """The bundled task: video 31's initial state to the box around its final state."""
+    get_environment().credits_stream = None
+    register_engines()
+    utility, ops = bundled_models()
+    rows = table.rows_of(31)
+    fp = build_problem(ops, table.values[rows[0]], goal_box(ops, table.values[rows[-1]]))
+    return utility, ops, fp
+
+
+def _utility_of(utility, fp, plan):
+    states = fp.simulate([fp.operator_name(a.action.name) for a in plan.actions])
+    return float(utility.utility([float(states[-1][n]) for n in utility.fluent_names_]))
+
+
+def test_engines_are_registered_once():
+    assert register_engines() == [BEAM_NAME, GREEDY_NAME]
+    assert register_engines() == [BEAM_NAME, GREEDY_NAME]
+    engines = get_environment().factory.engines
+    assert BEAM_NAME in engines and GREEDY_NAME in engines
+
+
+def test_beam_engine_solves_the_domain_problem(task, tmp_path):
+    utility, ops, fp = task
+    path = utility.save(tmp_path / "utility.json")
+    with OneshotPlanner(name=BEAM_NAME, params={"utility": str(path)}) as planner:
+        res = planner.solve(fp.problem)
+    assert res.status == S.SOLVED_SATISFICING and res.engine_name == BEAM_NAME
+    assert SequentialPlanValidator().validate(fp.problem, res.plan).status.name == "VALID"
+    # the best utility among plans ending in the goal box, as the library search finds it
+    space = FluentSpace.from_problem(fp.problem)
+    lib = search(space, UtilityView(utility, space.fluent_names))
+    u = _utility_of(utility, fp, res.plan)
+    assert u == pytest.approx(float(lib.utility[lib.best_in_goal]), abs=1e-9)
+    assert float(res.metrics["utility"]) == pytest.approx(u, abs=1e-9)
+
+
+def test_beam_engine_says_when_the_goal_is_out_of_reach(task, table):
+    from deductive_fold.domain import GoalBox
+
+    utility, ops, _ = task
+    far = build_problem(ops, table.state("31:0"), GoalBox({"width": (2.0, 3.0)}))
+    with OneshotPlanner(name=BEAM_NAME, params={"utility": utility, "max_depth": 6}) as p:
+        res = p.solve(far.problem)
+    assert res.status == S.UNSOLVABLE_INCOMPLETELY and res.plan is None
+    assert res.metrics["best_reachable_plan"].split()[0].startswith("fold_")
+    assert float(res.metrics["best_reachable_utility"]) > float(res.metrics["initial_utility"])
+    assert "best reachable plan" in res.log_messages[0].message
+
+
+def test_greedy_engine_is_the_paper_baseline(task):
+    utility, ops, fp = task
+    with OneshotPlanner(name=GREEDY_NAME, params={"operators": ops}) as planner:
+        res = planner.solve(fp.problem)
+    assert res.engine_name == GREEDY_NAME
+    if res.status == S.SOLVED_SATISFICING:
+        assert SequentialPlanValidator().validate(fp.problem, res.plan).status.name == "VALID"
+    else:
+        assert res.status == S.UNSOLVABLE_INCOMPLETELY and res.plan is None
+    assert int(res.metrics["expansions"]) >= 1
+
+
+@pytest.mark.filterwarnings("ignore:We cannot establish")   # UP's kind check, then ours
+def test_unsupported_problems_are_refused(task):
+    from unified_planning.shortcuts import BoolType, Fluent, Object, Problem, UserType
+
+    utility, _, fp = task
+    two = fp.problem.clone()
+    two.add_object(Object("towel", UserType("garment")))
+    with OneshotPlanner(name=BEAM_NAME, params={"utility": utility}) as planner:
+        res = planner.solve(two)
+    assert res.status == S.UNSUPPORTED_PROBLEM and "objects" in res.log_messages[0].message
+    boolean = Problem("b")
+    boolean.add_fluent(Fluent("folded", BoolType()), default_initial_value=False)
+    with OneshotPlanner(name=BEAM_NAME, params={"utility": utility}) as planner:
+        res = planner.solve(boolean)
+    assert res.status == S.UNSUPPORTED_PROBLEM
+
+
+def test_enhsp_on_the_same_problem(task):
+    from deductive_fold.domain.solve import PlannerUnavailable, check_enhsp
+
+    try:
+        check_enhsp()
+    except PlannerUnavailable as exc:
+        pytest.skip(str(exc))
+    utility, _, fp = task
+    with OneshotPlanner(name="enhsp") as planner:
+        enhsp = planner.solve(fp.problem, timeout=30)
+    with OneshotPlanner(name=BEAM_NAME, params={"utility": utility}) as planner:
+        beam = planner.solve(fp.problem)
+    assert enhsp.status in (S.SOLVED_SATISFICING, S.SOLVED_OPTIMALLY)
+    for res in (enhsp, beam):
+        assert SequentialPlanValidator().validate(fp.problem, res.plan).status.name == "VALID"
+    assert _utility_of(utility, fp, beam.plan) >= _utility_of(utility, fp, enhsp.plan) - 1e-9

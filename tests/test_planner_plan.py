@@ -1,0 +1,206 @@
+"""Plans: the 15 test videos' table, goal identification, allowed/forbidden operators, the
+plan.json artifact, checked with unified-planning."""
+
+import json
+
+import numpy as np
+import pytest
+
+from deductive_fold.errors import DataError, SchemaError
+from deductive_fold.planner import (NoOperatorsError, NotApplicableError, PlannerSettings,
+                                    load_plan, make_plan, select_operators)
+from deductive_fold.planner.bundled import bundled_models
+from deductive_fold.planner.search import UtilityView
+
+EPS = 1e-3   # the initial state is rounded to the Problem's 4 decimal places
+
+
+@pytest.fixture(scope="module")
+def models():
+    return bundled_models()
+
+
+@pytest.fixture(scope="module")
+def plans(models, table, split):
+    """One plan per test video, without the UP check (checked in the tests below)."""
+    utility, ops = models
+    train, test = split
+    out = {}
+    for v in test:
+        rows = table.rows_of(v)
+        out[v] = make_plan(utility, ops, table.values[rows[0]], f"{v}:0",
+                           demonstrations=(table, train), validate_plan=False)
+    return out
+
+
+def test_every_test_video_plan_beats_its_demonstration(plans, models, table):
+    utility, _ = models
+    for v, plan in plans.items():
+        demo = float(utility.utility(table.values[table.rows_of(v)[-1]]))
+        assert plan.totals["utility_final"] >= demo - EPS, v
+        # the recorded utilities are the model's
+        assert plan.totals["utility_final"] == pytest.approx(
+            float(utility.utility(plan.state(len(plan) + 1))), abs=1e-12)
+        assert 0 < len(plan) <= 10
+
+
+def test_goal_ranking(plans):
+    reached = [v for v, p in plans.items() if p.goal["reached"]]
+    unreached = [v for v, p in plans.items() if not p.goal["reached"]]
+    assert reached and unreached
+    for v in reached:
+        g = plans[v].goal
+        assert g["target"]["source"] == "reachable"
+        assert g["target"]["utility"] >= g["best_demonstrated"]["utility"] - 1e-9
+    for v in unreached:     # a demonstration outranks every reachable state: said, with the
+        g = plans[v].goal   # best reachable plan and its utility
+        assert g["target"]["source"] == "demonstrated"
+        assert g["best_reachable"]["utility"] == plans[v].totals["utility_final"]
+        assert g["best_reachable"]["utility"] < g["best_demonstrated"]["utility"]
+    for p in plans.values():
+        scores = [c["score"] for c in p.goal["ranked"]]
+        assert scores == sorted(scores, reverse=True)
+
+
+def test_plan_is_validated_by_unified_planning(models, table, split, tmp_path):
+    from unified_planning.io import PDDLReader
+    from unified_planning.shortcuts import SequentialSimulator
+
+    from deductive_fold.planner.plan import planning_problem
+    from deductive_fold.planner.space import FluentSpace
+
+    utility, ops = models
+    plan = make_plan(utility, ops, table.state("36:0"), "36:0", demonstrations=(table, split[0]))
+    v = plan.validation
+    assert v["status"] == "VALID" and v["states_match"] and not v["mismatches"]
+    # the PDDL plan text reads back (UP's reader) to the same actions
+    space = FluentSpace.from_operators(ops, plan.state(1))
+    fp = planning_problem(ops, space, {n: tuple(b) for n, b in v["goal"].items()})
+    back = PDDLReader().parse_plan_string(fp.problem, plan.pddl)
+    assert [a.action.name for a in back.actions] == plan.operators
+    with SequentialSimulator(problem=fp.problem, name="sequential_simulator") as sim:
+        state = sim.get_initial_state()
+        for ai in back.actions:
+            state = sim.apply(state, ai)
+        width = float(state.get_value(fp.fluent_of["width"](fp.garment)).constant_value())
+    assert width == plan.steps[-1]["fluents_after"]["width"]
+    # save / load round trip
+    path = plan.save(tmp_path / "plan.json")
+    again = load_plan(path)
+    assert again.to_dict() | {"sources": {}} == plan.to_dict() | {"sources": {}}
+
+
+def test_no_sleeve_folds_and_only_half_folds(models, table, split):
+    utility, ops = models
+    for opts in (dict(forbid=["sleeve"]), dict(allow=["half"])):
+        plan = make_plan(utility, ops, table.state("36:0"), "36:0",
+                         demonstrations=(table, split[0]), **opts)
+        assert plan.steps and not any("sleeve" in s["operator"] for s in plan.steps)
+        assert plan.validation["valid"]
+        assert plan.goal["reached"] is False     # the best demonstrated state needs sleeves
+        assert plan.goal["best_reachable"]["utility"] == plan.totals["utility_final"]
+        assert plan.totals["utility_final"] > plan.totals["utility_initial"]
+
+
+def test_empty_and_impossible_operator_sets(models, table):
+    utility, ops = models
+    with pytest.raises(NoOperatorsError, match="no operators left"):
+        make_plan(utility, ops, table.state("31:0"), allow=["third"])
+    with pytest.raises(NoOperatorsError):
+        make_plan(utility, ops, table.state("31:0"), forbid=["sleeve", "half"])
+    with pytest.raises(NotApplicableError, match="none of the available operators"):
+        make_plan(utility, ops, table.state("31:0"), forbid=["sleeve"])
+
+
+def test_explicit_goal_box(models, table, split):
+    from deductive_fold.domain import goal_box
+
+    utility, ops = models
+    box = goal_box(ops, table.values[table.rows_of(36)[-1]]).bounds   # +-2 std, width, height
+    plan = make_plan(utility, ops, table.state("36:0"), goal=box,
+                     demonstrations=(table, split[0]))
+    x = plan.state(len(plan) + 1)
+    assert plan.goal["reached"] and plan.goal["kind"] == "box"
+    assert box["width"][0] <= x[1] <= box["width"][1]
+    assert box["height"][0] <= x[2] <= box["height"][1]
+    # the best in the box, not the best overall (which lies outside it)
+    free = make_plan(utility, ops, table.state("36:0"), validate_plan=False)
+    assert plan.totals["utility_final"] <= free.totals["utility_final"]
+    assert plan.validation["valid"] and plan.validation["goal_kind"] == "given box"
+    far = make_plan(utility, ops, table.state("36:0"), goal={"width": (2.0, 3.0)})
+    assert not far.goal["reached"] and far.goal["target"] is None
+    assert far.totals["utility_final"] == far.goal["best_reachable"]["utility"]
+
+
+def test_cost_applicability(models, table):
+    utility, ops = models
+    plan = make_plan(utility, ops, table.state("31:0"), applicability="cost", max_cost=3.0)
+    assert plan.steps and plan.validation["valid"] and plan.validation["states_match"]
+    assert all(s["precondition"]["cost"] <= 3.0 for s in plan.steps)
+
+
+def test_select_operators():
+    names = ["fold_sleeve", "fold_sleeve_2", "fold_half_v", "fold_half_h"]
+    assert select_operators(names, forbid=["sleeve"]) == ["fold_half_v", "fold_half_h"]
+    assert select_operators(names, allow=["half"]) == ["fold_half_v", "fold_half_h"]
+    assert select_operators(names, allow=["fold_sleeve*"]) == ["fold_sleeve", "fold_sleeve_2"]
+    assert select_operators(names, allow="fold_half_v,fold_sleeve") == ["fold_sleeve",
+                                                                        "fold_half_v"]
+    assert select_operators(names, forbid=["third"]) == names
+    for bad in (dict(allow=["nope"]), dict(forbid=["fold_x*"]), dict(allow=[" "])):
+        with pytest.raises(DataError):
+            select_operators(names, **bad)
+    with pytest.raises(NoOperatorsError):
+        select_operators(names, allow=["third"])
+
+
+def test_settings_are_checked():
+    from deductive_fold.errors import ModelError
+    for bad in (dict(mode="x"), dict(beam_width=0), dict(max_depth=-2), dict(step_cost=-1),
+                dict(applicability="maybe"), dict(epsilon=float("nan")), dict(timeout=0)):
+        with pytest.raises(ModelError):
+            PlannerSettings(**bad).check()
+
+
+@pytest.fixture(scope="module")
+def saved(plans, tmp_path_factory):
+    path = tmp_path_factory.mktemp("plan") / "plan.json"
+    plans[31].save(path)
+    return path
+
+
+@pytest.mark.parametrize("edit, words", [
+    (lambda d: d.pop("steps"), "steps: missing"),
+    (lambda d: d["steps"][1].update(operator="fold_nope"), "steps[1].operator"),
+    (lambda d: d["steps"][0]["fluents_after"].update(width="wide"), "steps[0].fluents_after"),
+    (lambda d: d["steps"][2].update(index=7), "steps[2].index"),
+    (lambda d: d["steps"][2]["fluents_before"].update(width=0.9), "does not continue"),
+    (lambda d: d["totals"].update(length=3), "totals.length"),
+    (lambda d: d["models"]["operators"].pop("operators"), "malformed operator model"),
+    (lambda d: d["settings"].update(mode="astar"), "settings"),
+    (lambda d: d.update(schema="deductive-fold/utility-model"), "expected schema"),
+])
+def test_malformed_plan_files(saved, tmp_path, edit, words):
+    doc = json.loads(saved.read_text())
+    edit(doc)
+    bad = tmp_path / "bad.json"
+    bad.write_text(json.dumps(doc))
+    with pytest.raises(SchemaError, match=words.replace("[", r"\[").replace("]", r"\]")):
+        load_plan(bad)
+
+
+def test_truncated_plan_file(saved, tmp_path):
+    bad = tmp_path / "cut.json"
+    bad.write_text(saved.read_text()[:500])
+    with pytest.raises(SchemaError, match="not valid JSON"):
+        load_plan(bad)
+
+
+def test_plan_contributions_sum_to_the_gain(plans, models):
+    utility, _ = models
+    view = UtilityView(utility, list(utility.fluent_names_))
+    for p in plans.values():
+        for s in p.steps:
+            assert sum(s["contributions"].values()) == pytest.approx(s["gain"], abs=1e-9)
+            xb = np.array([s["fluents_before"][n] for n in p.fluent_names])
+            assert s["utility_before"] == pytest.approx(float(view(xb[None])[0]), abs=1e-12)

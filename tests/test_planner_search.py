@@ -1,0 +1,125 @@
+"""The search: beam search with dynamic programming reaches the exhaustive optimum, the
+fluent space is exactly the domain's Problem, the utility fast path is the model's."""
+
+import numpy as np
+import pytest
+
+from deductive_fold.domain.problem import exact
+from deductive_fold.errors import ModelError
+from deductive_fold.planner.bundled import bundled_models
+from deductive_fold.planner.search import UtilityView, search
+from deductive_fold.planner.space import FluentSpace, physical_bounds, units
+
+
+@pytest.fixture(scope="module")
+def models():
+    return bundled_models()
+
+
+@pytest.fixture(scope="module")
+def spaces(models, table, split):
+    _, ops = models
+    return {v: FluentSpace.from_operators(ops, table.values[table.rows_of(v)[0]])
+            for v in split[1]}
+
+
+@pytest.fixture(scope="module")
+def view(models, spaces):
+    utility, _ = models
+    return UtilityView(utility, next(iter(spaces.values())).fluent_names)
+
+
+@pytest.mark.parametrize("depth", [1, 2, 3, 4, 5])
+def test_beam_equals_exhaustive_on_the_15_test_videos(spaces, view, depth):
+    for v, space in spaces.items():
+        ex = search(space, view, "exhaustive", max_depth=depth)
+        beam = search(space, view, "beam", beam_width=16, max_depth=depth)
+        assert beam.utility[beam.best] == pytest.approx(ex.utility[ex.best], abs=1e-9), v
+        # an unlimited beam is exact dynamic programming: the same plan, tie-breaks included
+        dp = search(space, view, "beam", beam_width=10 ** 6, max_depth=depth)
+        assert dp.plan(dp.best) == ex.plan(ex.best), v
+        assert dp.n_nodes <= ex.n_nodes
+
+
+def test_dynamic_programming_merges_orders_and_a_narrow_beam_can_miss(spaces, view):
+    merged = missed = 0
+    for space in spaces.values():
+        ex = search(space, view, "exhaustive", max_depth=5)
+        dp = search(space, view, "beam", beam_width=10 ** 6, max_depth=5)
+        one = search(space, view, "beam", beam_width=1, max_depth=5)
+        merged += dp.merged
+        # distinct states: DP keeps each once, exhaustive enumerates every order
+        assert dp.n_nodes == len({s.tobytes() for s in ex.states})
+        missed += one.utility[one.best] < ex.utility[ex.best] - 1e-9
+    assert merged > 0
+    assert missed > 0       # the beam's width matters: greedy (width 1) is not optimal
+
+
+def test_best_plan_replays_and_respects_the_physical_bounds(spaces, view, models):
+    _, ops = models
+    lengths = [n for n in ops.fluent_names if n in physical_bounds(ops.fluent_names)]
+    assert lengths == ["thickness", "width", "height"]
+    for space in spaces.values():
+        res = search(space, view, max_depth=10)
+        states, ok = space.replay(res.plan(res.best))
+        assert all(ok)
+        assert (states[-1] == res.states[res.best]).all()
+        for n in lengths:
+            assert (space.to_float(res.states)[:, space.fluent_names.index(n)] >= 0).all()
+    free = FluentSpace.from_operators(ops, next(iter(spaces.values())).to_float(
+        next(iter(spaces.values())).initial), bounds="none")
+    res = search(free, view, max_depth=10)
+    assert res.n_nodes >= search(next(iter(spaces.values())), view, max_depth=10).n_nodes
+
+
+def test_step_cost_prefers_shorter_plans(spaces, view):
+    space = spaces[31]
+    free = search(space, view, max_depth=10)
+    costly = search(space, view, max_depth=10, step_cost=2.0)
+    assert len(costly.plan(costly.best)) < len(free.plan(free.best))
+    assert costly.score(costly.best) >= free.utility[free.best] - 2.0 * free.depth[free.best]
+
+
+def test_exhaustive_refuses_what_it_cannot_enumerate(spaces, view):
+    with pytest.raises(ModelError, match="exhaustive"):
+        search(spaces[31], view, "exhaustive", max_depth=8, max_nodes=50)
+    for bad in (dict(mode="astar"), dict(beam_width=0), dict(max_depth=-1),
+                dict(step_cost=-1.0), dict(step_cost=float("nan"))):
+        with pytest.raises(ModelError):
+            search(spaces[31], view, **bad)
+
+
+def test_space_is_the_domain_problem(models, table):
+    """from_operators and from_problem(the Problem make_plan validates against) agree."""
+    from deductive_fold.domain import goal_box
+    from deductive_fold.planner.plan import planning_problem
+
+    _, ops = models
+    x0 = table.state("36:0")
+    for applicability in ("region", "cost"):
+        space = FluentSpace.from_operators(ops, x0, applicability=applicability)
+        fp = planning_problem(ops, space, goal_box(ops, x0).bounds)
+        back = FluentSpace.from_problem(fp.problem)
+        assert back.scale == space.scale and back.operator_names == space.operator_names
+        assert (back.effects == space.effects).all() and (back.initial == space.initial).all()
+        rng = np.random.default_rng(0)
+        X = space.initial + rng.integers(-3000, 3000, (300, space.n_fluents))
+        assert (back.applicable(X) == space.applicable(X)).all()
+        assert space.applicable(X).any() and not space.applicable(X).all()
+        if applicability == "region":
+            assert (back.lo == space.lo).all() and (back.hi == space.hi).all()
+
+
+def test_integer_units_round_exactly_as_the_domain(rng=np.random.default_rng(1)):
+    values = list(rng.normal(0, 3, 300)) + [0.00125, -0.00125, 0.00135, 2.5e-5, 0.99995, -7.5e-5]
+    for x in values:
+        for rounding in ("nearest", "down", "up"):
+            assert units(x, 4, rounding) == exact(x, 4, rounding) * 10 ** 4
+
+
+def test_utility_fast_path_is_the_model(models, table):
+    utility, _ = models
+    v = UtilityView(utility, list(table.fluent_names))
+    X = table.values + np.random.default_rng(0).normal(0, 0.3, table.values.shape)
+    assert np.array_equal(v(X), utility.utility(X))
+    assert np.array_equal(v(X), v.model_utility(X))
