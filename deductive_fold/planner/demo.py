@@ -1,0 +1,77 @@
+"""The demo's PLAN stage: a plan for every test video, checked with unified-planning,
+against what the person did; one plan narrated; and "no sleeve folds". Register
+``demo_stage`` in ``demo.STAGES`` after the operators stage (it uses ``ctx["utility"]``
+and ``ctx["operators"]``, and learns the operators if that stage did not run)."""
+
+from ..artifacts import atomic_write_text
+from ..cli.common import format_table
+from .errors import NotApplicableError
+from .plan import make_plan
+
+
+def demo_stage(ctx):
+    """PLAN: beam search for the highest utility from each test video's initial state;
+    plans saved as JSON (with PDDL and the UP check), why/how of the first one, and the
+    first test video that can still be folded without sleeve folds."""
+    from ..narrator import how, why
+
+    table, train, test, out = ctx["table"], ctx["train"], ctx["test"], ctx["out"]
+    utility = ctx["utility"]
+    operators = ctx.get("operators")
+    if operators is None:
+        from ..operators import OperatorLearner
+        operators = OperatorLearner(seed=ctx["seed"]).fit(table, train, ctx["segments"]).model_
+    plans_dir = out / "plans"
+    sources = {"utility": str(out / "utility.json"), "operators": str(out / "operators.json")}
+    rows, records, plans = [], [], {}
+    sub = table.select_fluents(operators.fluent_names)
+    for v in test:
+        r = sub.rows_of(v)
+        ref = f"{v}:{int(sub.frames[r[0]])}"
+        plan = make_plan(utility, operators, sub.values[r[0]], ref,
+                         demonstrations=(table, train), sources=sources)
+        path = plan.save(plans_dir / f"plan_{v}.json")
+        plans[v] = plan
+        demo_u = float(utility.utility(table.values[table.rows_of(v)[-1]]))
+        t = plan.totals
+        ok = plan.validation["valid"] and plan.validation["states_match"]
+        rows.append((v, demo_u, t["utility_final"], t["length"], len(r) - 1,
+                     "yes" if ok else "NO", " > ".join(plan.operators)))
+        records.append({"video": int(v), "plan": str(path), "demonstrated_utility": demo_u,
+                        "plan_utility": t["utility_final"], "plan_length": t["length"],
+                        "demonstrated_length": len(r) - 1, "valid": bool(ok),
+                        "goal_reached": bool(plan.goal["reached"]), "operators": plan.operators})
+    beats = sum(x["plan_utility"] >= x["demonstrated_utility"] - 1e-3 for x in records)
+    first = plans[test[0]]
+    why_text, how_text = why(first).text, how(first).text
+    atomic_write_text(plans_dir / f"plan_{test[0]}_why.txt", why_text + "\n")
+    atomic_write_text(plans_dir / f"plan_{test[0]}_how.txt", how_text + "\n")
+    lines = [f"PLAN beam search (width 16, at most 10 steps) from each test video's initial "
+             f"state -> {plans_dir}",
+             f"     plan's utility >= the demonstration's on {beats} of {len(records)}; every "
+             f"plan checked with UP's SequentialPlanValidator and simulator: "
+             f"{sum(x['valid'] for x in records)} valid"]
+    lines += ["     " + x for x in format_table(
+        ["video", "demo U", "plan U", "steps", "demo steps", "valid", "plan"], rows,
+        "{:.3f}").split("\n")]
+    lines.append(f"     why plan {test[0]} (all of it in {plans_dir / f'plan_{test[0]}_why.txt'}):")
+    lines += ["       " + x for x in why_text.split("\n")[:4]]
+    no_sleeve = None
+    for v in test:
+        r = sub.rows_of(v)
+        try:
+            plan = make_plan(utility, operators, sub.values[r[0]], f"{v}:{int(sub.frames[r[0]])}",
+                             demonstrations=(table, train), forbid=["sleeve"], sources=sources)
+        except NotApplicableError:
+            continue
+        path = plan.save(plans_dir / "plan_no_sleeves.json")
+        no_sleeve = {"video": int(v), "plan": str(path), "operators": plan.operators,
+                     "utility": plan.totals["utility_final"],
+                     "goal_reached": bool(plan.goal["reached"])}
+        lines.append(f"     no sleeve folds, from {v}:{int(sub.frames[r[0]])} -> {path}:")
+        lines += ["       " + x for x in why(plan).text.split("\n")[:3]]
+        break
+    if no_sleeve is None:
+        lines.append("     no sleeve folds: no test video's initial state admits another fold")
+    return lines, {"plans": records, "beats_demonstration": beats, "no_sleeve_folds": no_sleeve,
+                   "why": why_text, "how": how_text}
