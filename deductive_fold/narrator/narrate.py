@@ -135,9 +135,9 @@ def _step_why(w, plan, i, detail=False):
         fields = dict(i=i, doing=doing, gain=w.num(gain, "gain", f"steps[{i}].gain"),
                       u0=w.num(s["utility_before"], "utility", f"steps[{i}].utility_before"),
                       u1=w.num(s["utility_after"], "utility", f"steps[{i}].utility_after"),
-                      reasons=pb.join(_reason(w, plan, i, pos[:2])))
+                      reasons=pb.join_clauses(_reason(w, plan, i, pos[:2])))
         if neg:
-            fields["against"] = pb.join(_reason(w, plan, i, neg[:2]))
+            fields["against"] = pb.join_clauses(_reason(w, plan, i, neg[:2]))
             out.append(w.sentence("step_up_mixed", step=i, **fields))
         else:
             out.append(w.sentence("step_up", step=i, **fields))
@@ -148,7 +148,7 @@ def _step_why(w, plan, i, detail=False):
                 loss=w.num(-gain, "gain", f"steps[{i}].loss"),
                 u0=w.num(s["utility_before"], "utility", f"steps[{i}].utility_before"),
                 u1=w.num(s["utility_after"], "utility", f"steps[{i}].utility_after"),
-                reasons=pb.join(_reason(w, plan, i, neg[:2]))))
+                reasons=pb.join_clauses(_reason(w, plan, i, neg[:2]))))
         else:
             out.append(w.sentence("step_flat", step=i, i=i, doing=doing,
                                   u1=w.num(s["utility_after"], "utility",

@@ -110,6 +110,16 @@ class Phrasebook:
         except KeyError:
             raise SchemaError(f"the phrasebook has no word {key!r}", self.source) from None
 
+    def join_clauses(self, items):
+        """Like ``join``; when every clause starts with the same word and the phrasebook
+        says so, the word is said once: 'becomes shorter and narrower'."""
+        items = list(items)
+        first = {x.split(" ", 1)[0] for x in items}
+        if (len(items) > 1 and len(first) == 1 and all(" " in x for x in items)
+                and self.words.get("merge_shared_first_word") == "yes"):
+            items = [items[0]] + [x.split(" ", 1)[1] for x in items[1:]]
+        return self.join(items)
+
     def join(self, items):
         """'a', 'a and b', 'a, b and c' with the phrasebook's words."""
         items = list(items)
