@@ -40,12 +40,18 @@ def plans(models, table, split):
         if lam["fluent"] == "height":
             lam["values"] = [-v for v in lam["values"]]
     longer = UtilityModel.from_dict(doc)
+    # a utility that rewards a large cloth: every fold lowers it, the best plan is empty
+    for lam in doc["lambdas"]:
+        lam["values"] = [-v for v in utility.to_dict()["lambdas"][
+            utility.fluent_names_.index(lam["fluent"])]["values"]]
+    larger = UtilityModel.from_dict(doc)
     mk = lambda u, ref, **kw: make_plan(u, ops, table.state(ref), ref,  # noqa: E731
                                         demonstrations=(table, train), **kw)
     return {"default": mk(utility, "31:0"), "no sleeves": mk(utility, "36:0", forbid=["sleeve"]),
             "unreached": mk(utility, "34:0"),
             "cost": mk(utility, "31:0", applicability="cost", max_cost=3.0),
-            "lowering": mk(longer, "31:0", goal={"width": (0.0, 0.3)})}
+            "lowering": mk(longer, "31:0", goal={"width": (0.0, 0.3)}),
+            "empty": mk(larger, "31:0")}
 
 
 def _expected(ref, plan, table, ctx):
@@ -150,6 +156,8 @@ def test_why_numbers_are_the_models(plans, table):
     assert total > 100
     text = why(plans["lowering"]).text
     assert "lowers utility" in text and "It is worth it" in text
+    assert len(plans["empty"]) == 0 and why(plans["empty"]).text.startswith("The plan is empty")
+    assert how(plans["empty"]).text.startswith("The plan has no steps")
 
 
 def test_how_numbers_are_the_models(plans, table):
