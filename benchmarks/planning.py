@@ -102,7 +102,7 @@ def main():
         rr = table.rows_of(v)
         x0, demo_u = table.values[rr[0]], float(utility.utility(table.values[rr[-1]]))
 
-        def beam():
+        def beam(x0=x0):
             sp = FluentSpace.from_operators(ops, x0)
             r = search(sp, view, "beam", 16, 10)
             return sp, r.plan(r.best)
@@ -112,7 +112,7 @@ def main():
         res["beam"].append({"U": u_b, "len": len(plan_b), "s": t_b, "ok": ok_b})
         row = [v, demo_u, u_b, len(plan_b), 1e3 * t_b]
         for name, kw in variants.items():
-            def greedy(kw=kw):
+            def greedy(kw=kw, x0=x0):
                 sp = FluentSpace.from_operators(ops, x0)
                 return greedy_plan(sp, examples, target.fluents, None, 1000,
                                    kw["goal_box"], std, kw["applicability"])
@@ -170,8 +170,9 @@ def main():
         eq, t_ex, t_bm, n_ex, n_bm = 0, 0.0, 0.0, 0, 0
         for v in test:
             sp = FluentSpace.from_operators(ops, table.values[table.rows_of(v)[0]])
-            ex, te = timed(lambda: search(sp, view, "exhaustive", max_depth=depth), 1)
-            bm, tb = timed(lambda: search(sp, view, "beam", 16, depth), 1)
+            ex, te = timed(lambda sp=sp, depth=depth: search(sp, view, "exhaustive",
+                                                             max_depth=depth), 1)
+            bm, tb = timed(lambda sp=sp, depth=depth: search(sp, view, "beam", 16, depth), 1)
             eq += abs(ex.utility[ex.best] - bm.utility[bm.best]) <= 1e-9
             t_ex, t_bm, n_ex, n_bm = t_ex + te, t_bm + tb, n_ex + ex.n_nodes, n_bm + bm.n_nodes
         brows.append((depth, f"{eq}/15", n_ex, n_bm, 1e3 * t_ex, 1e3 * t_bm))

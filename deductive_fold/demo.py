@@ -126,8 +126,9 @@ def stage_world(ctx):
 
 def _stages():
     from .operators.demo import demo_stage as stage_operators
+    from .planner.demo import demo_stage as stage_plan
     return [("utility", stage_utility), ("perception", stage_perception),
-            ("world", stage_world), ("operators", stage_operators)]
+            ("world", stage_world), ("operators", stage_operators), ("plan", stage_plan)]
 
 
 STAGES = _stages()

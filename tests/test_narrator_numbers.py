@@ -8,8 +8,8 @@ regions with the OperatorModel, effects with the domain Problem's numbers, an al
 future by exhaustive search."""
 
 import copy
-from collections import Counter
 import re
+from collections import Counter
 
 import numpy as np
 import pytest
@@ -149,7 +149,7 @@ def _check(narration, plan, table, ctx=None):
 
 def test_why_numbers_are_the_models(plans, table):
     total = 0
-    for name, plan in plans.items():
+    for plan in plans.values():
         total += _check(why(plan), plan, table)
         for i in range(1, len(plan) + 1):
             total += _check(why(plan, step=i), plan, table)
@@ -169,7 +169,7 @@ def test_how_numbers_are_the_models(plans, table):
 
 def test_why_not_numbers_are_the_models(plans, table):
     outcomes = Counter()
-    for name, plan in plans.items():
+    for plan in plans.values():
         for i in range(1, len(plan) + 1):
             for alt in plan.operator_model().names:
                 if alt == plan.steps[i - 1]["operator"]:

@@ -110,7 +110,8 @@ def test_space_is_the_domain_problem(models, table):
             assert (back.lo == space.lo).all() and (back.hi == space.hi).all()
 
 
-def test_integer_units_round_exactly_as_the_domain(rng=np.random.default_rng(1)):
+def test_integer_units_round_exactly_as_the_domain():
+    rng = np.random.default_rng(1)
     values = list(rng.normal(0, 3, 300)) + [0.00125, -0.00125, 0.00135, 2.5e-5, 0.99995, -7.5e-5]
     for x in values:
         for rounding in ("nearest", "down", "up"):
