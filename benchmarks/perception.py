@@ -29,8 +29,13 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from deductive_fold.cli.common import format_table  # noqa: E402
 from deductive_fold.datasets import bundled_path  # noqa: E402
-from deductive_fold.perception import (ClothSegmenter, FluentExtractor, Observation,  # noqa: E402
-                                       read_cloud, read_rgbd_frame)
+from deductive_fold.perception import (  # noqa: E402
+    ClothSegmenter,
+    FluentExtractor,
+    Observation,
+    read_cloud,
+    read_rgbd_frame,
+)
 from deductive_fold.perception.io import _quiet_open3d  # noqa: E402
 from deductive_fold.perception.synthetic import SyntheticScene, t_shape  # noqa: E402
 from deductive_fold.recording import Intrinsics, write_rgbd_frame  # noqa: E402

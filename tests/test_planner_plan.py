@@ -7,8 +7,14 @@ import numpy as np
 import pytest
 
 from deductive_fold.errors import DataError, SchemaError
-from deductive_fold.planner import (NoOperatorsError, NotApplicableError, PlannerSettings,
-                                    load_plan, make_plan, select_operators)
+from deductive_fold.planner import (
+    NoOperatorsError,
+    NotApplicableError,
+    PlannerSettings,
+    load_plan,
+    make_plan,
+    select_operators,
+)
 from deductive_fold.planner.bundled import bundled_models
 from deductive_fold.planner.search import UtilityView
 

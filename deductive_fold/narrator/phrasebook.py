@@ -13,9 +13,9 @@ same three files (say, a translation).
 
 import functools
 import json
+import re
 from importlib import resources
 from pathlib import Path
-import re
 
 from ..errors import SchemaError
 from ..fluents import fluent_spec

@@ -20,9 +20,9 @@ vector.
 It does not look at the utility: it goes where the goal vector is.
 """
 
-from dataclasses import dataclass, field
 import heapq
 import time
+from dataclasses import dataclass, field
 
 import numpy as np
 

@@ -176,7 +176,7 @@ class GreedyPlannerEngine(_FluentSpaceEngine):
 
     def _search(self, problem, space, timeout):
         from ..domain.problem import pddl_name
-        from .baseline import member_examples, greedy_plan
+        from .baseline import greedy_plan, member_examples
 
         ops = self.operators
         by_action = {pddl_name(n): n for n in ops.names}

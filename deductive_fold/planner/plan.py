@@ -22,9 +22,9 @@ the explicit goal box if one was given, else the box (``domain.goal_box``, +-2 s
 demonstrations' final states) around the plan's final state.
 """
 
+import math
 from dataclasses import asdict, dataclass, field
 from fractions import Fraction
-import math
 from pathlib import Path
 
 import numpy as np

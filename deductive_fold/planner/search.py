@@ -19,8 +19,8 @@ checks the beam's dynamic programming as well as its cut. Its size is k^depth; b
 ``max_nodes`` it refuses and says to use the beam.
 """
 
-from dataclasses import dataclass, field
 import time
+from dataclasses import dataclass, field
 
 import numpy as np
 

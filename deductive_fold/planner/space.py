@@ -27,11 +27,11 @@ one object, real fluents, actions with one parameter whose preconditions are con
 of numeric comparisons and whose effects add constants; used by the UP engines).
 """
 
+import math
+import re
 from dataclasses import dataclass, field, replace
 from decimal import Decimal
 from fractions import Fraction
-import math
-import re
 
 import numpy as np
 
