@@ -20,6 +20,20 @@ def load_data(args):
     return load_table(getattr(args, "data", None))
 
 
+def held_out_videos(args, table, trained_on):
+    """``--test-videos`` if given, else every video of the table a model was not trained on."""
+    from ..errors import DataError
+
+    if getattr(args, "test_videos", None):
+        return parse_video_list(args.test_videos, table)
+    seen = {int(v) for v in trained_on}
+    test = [v for v in table.video_ids() if v not in seen]
+    if not test:
+        raise DataError("no held-out videos: the model was trained on every video of the "
+                        "table (give --test-videos)")
+    return test
+
+
 def split_from_args(args, table):
     if getattr(args, "train_videos", None):
         train = parse_video_list(args.train_videos, table)

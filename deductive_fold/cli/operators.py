@@ -12,7 +12,7 @@ from ..operators.labels import mirror_merged
 from ..operators.learner import CRITERIA, FLUENT_WEIGHTS, METHODS
 from ..table import parse_state_ref
 from .common import add_json_flag, emit, format_table
-from .data_args import add_data_args, load_data, split_from_args
+from .data_args import add_data_args, held_out_videos, load_data, split_from_args
 
 
 def _epsilon(text):
@@ -236,18 +236,9 @@ def cmd_show(args):
 
 
 def cmd_evaluate(args):
-    from ..datasets import parse_video_list
-
     model = load_operators(args.model)
     table = load_data(args)
-    if args.test_videos:
-        test = parse_video_list(args.test_videos, table)
-    else:
-        seen = set(model.training["videos"])
-        test = [v for v in table.video_ids() if v not in seen]
-    if not test:
-        raise DataError("no held-out videos: the model was trained on every video of the "
-                        "table (give --test-videos)")
+    test = held_out_videos(args, table, model.training["videos"])
     res = ev.evaluate(model, table, test, labels_from_args(args))
     emit(args, "\n".join(evaluation_lines(res)), res)
 

@@ -11,7 +11,7 @@ from ..utility import UtilityModel, load_utility
 from ..utility import evaluate as ev
 from ..utility import preferences as prefs
 from .common import add_json_flag, emit, format_table
-from .data_args import add_data_args, load_data, split_from_args
+from .data_args import add_data_args, held_out_videos, load_data, split_from_args
 
 
 def register(sub):
@@ -189,17 +189,9 @@ def cmd_utility(args):
 
 # -- evaluate ---------------------------------------------------------------------------
 def cmd_evaluate(args):
-    from ..datasets import parse_video_list
-
     model = load_utility(args.model)
     table = load_data(args)
-    if args.test_videos:
-        test = parse_video_list(args.test_videos, table)
-    else:
-        test = [v for v in table.video_ids() if v not in set(model.train_videos_)]
-    if not test:
-        raise DataError("no held-out videos: the model was trained on every video of the "
-                        "table (give --test-videos)")
+    test = held_out_videos(args, table, model.train_videos_)
     res = ev.evaluate(model, table, test)
     lines = eval_lines(res, "held-out")
     if res["violating_videos"]:

@@ -2,26 +2,18 @@
 layers shaded by how many lie over each point, the fold line, and grasp -> place arrows.
 PNG through matplotlib's Agg backend, written atomically."""
 
-import io
 from pathlib import Path
 
-import matplotlib
+import numpy as np
+import shapely
+from matplotlib.patches import PathPatch
+from matplotlib.path import Path as MplPath
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-import shapely  # noqa: E402
-from matplotlib.patches import PathPatch  # noqa: E402
-from matplotlib.path import Path as MplPath  # noqa: E402
-
-from ..artifacts import atomic_write_bytes  # noqa: E402
+from ..plotting import plt, save_png
 
 
-def _save(fig, path, dpi=110):
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=dpi, bbox_inches="tight")
-    plt.close(fig)
-    return atomic_write_bytes(path, buf.getvalue())
+def _save(fig, path):
+    return save_png(fig, path, dpi=110)
 
 
 def _patch(poly, **kw):
