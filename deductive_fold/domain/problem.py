@@ -39,18 +39,23 @@ PDDL_RESERVED = {
     "goal", "when", "metric", "minimize", "maximize", "total-time", "time", "at", "over",
     "start", "end", "all", "duration", "condition", "object", "garment",
 }
-_ROUNDING = {"down": ROUND_FLOOR, "up": ROUND_CEILING, "nearest": ROUND_HALF_EVEN}
+ROUNDING = {"down": ROUND_FLOOR, "up": ROUND_CEILING, "nearest": ROUND_HALF_EVEN}
 
 
-def exact(x, digits=4, rounding="nearest"):
-    """``x`` as a Fraction with ``digits`` decimal places (rounding down, up or nearest)."""
+def quantize(x, digits=4, rounding="nearest"):
+    """``x`` (a float, Fraction or Decimal) as a Decimal with ``digits`` decimal places,
+    rounded down, up or to the nearest (``ROUNDING``)."""
     if isinstance(x, Fraction):
         x = Decimal(x.numerator) / Decimal(x.denominator)
     q = Decimal(repr(float(x))) if not isinstance(x, Decimal) else x
     if not q.is_finite():
         raise DataError(f"cannot put the non-finite number {x} in a planning problem")
-    q = q.quantize(Decimal(1).scaleb(-int(digits)), rounding=_ROUNDING[rounding])
-    return Fraction(q)
+    return q.quantize(Decimal(1).scaleb(-int(digits)), rounding=ROUNDING[rounding])
+
+
+def exact(x, digits=4, rounding="nearest"):
+    """``x`` as a Fraction with ``digits`` decimal places (rounding down, up or nearest)."""
+    return Fraction(quantize(x, digits, rounding))
 
 
 def pddl_name(text, taken=()):

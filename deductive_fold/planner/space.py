@@ -30,12 +30,11 @@ of numeric comparisons and whose effects add constants; used by the UP engines).
 import math
 import re
 from dataclasses import dataclass, field, replace
-from decimal import Decimal
 from fractions import Fraction
 
 import numpy as np
 
-from ..domain.problem import _ROUNDING, exact
+from ..domain.problem import exact, quantize
 from ..errors import DataError, ModelError
 from ..fluents import fluent_spec
 from .errors import UnsupportedProblem
@@ -76,11 +75,7 @@ def resolve_bounds(bounds, fluent_names, units=None):
 
 def units(x, digits, rounding="nearest"):
     """``exact(x, digits, rounding) * 10**digits`` as an int, without the Fraction."""
-    q = Decimal(repr(float(x)))
-    if not q.is_finite():
-        raise DataError(f"cannot put the non-finite number {x} in a planning problem")
-    return int(q.quantize(Decimal(1).scaleb(-int(digits)), rounding=_ROUNDING[rounding])
-               .scaleb(int(digits)))
+    return int(quantize(x, digits, rounding).scaleb(int(digits)))
 
 
 def _int(fraction, scale, what):
