@@ -164,11 +164,28 @@ def search(space, utility, mode="beam", beam_width=16, max_depth=10, step_cost=0
     return res
 
 
+def _root(space, utility):
+    """The per-level node lists (states, utilities, depths, parents, operators) holding the
+    root: the initial state at depth 0."""
+    x0 = space.initial[None]
+    return [x0], [utility(space.to_float(x0))], [np.zeros(1, int)], [np.full(1, -1)], \
+        [np.full(1, -1)]
+
+
+def _assemble(res, states, utils, depth, parent, op):
+    """Fill ``res`` with the nodes of every level, root first."""
+    res.states = np.vstack(states)
+    res.utility = np.concatenate(utils)
+    res.depth = np.concatenate(depth)
+    res.parent = np.concatenate(parent).astype(int)
+    res.op = np.concatenate(op).astype(int)
+    return res
+
+
 def _beam(space, utility, beam_width, max_depth, step_cost, deadline, max_nodes):
     E = space.effects
     x0 = space.initial
-    states, utils, depth, parent, op = [x0[None]], [utility(space.to_float(x0[None]))], \
-        [np.zeros(1, int)], [np.full(1, -1)], [np.full(1, -1)]
+    states, utils, depth, parent, op = _root(space, utility)
     visited = {x0.tobytes()}
     beam_ids, beam_X, beam_seq = np.array([0]), x0[None], [()]
     offset = 1
@@ -224,19 +241,13 @@ def _beam(space, utility, beam_width, max_depth, step_cost, deadline, max_nodes)
         offset += n
         res.pruned += max(0, n - beam_width)
         beam_ids, beam_X, beam_seq = ids[:beam_width], Yk[:beam_width], seq_list[:beam_width]
-    res.states = np.vstack(states)
-    res.utility = np.concatenate(utils)
-    res.depth = np.concatenate(depth)
-    res.parent = np.concatenate(parent).astype(int)
-    res.op = np.concatenate(op).astype(int)
-    return res
+    return _assemble(res, states, utils, depth, parent, op)
 
 
 def _exhaustive(space, utility, beam_width, max_depth, step_cost, deadline, max_nodes):
     E = space.effects
     x0 = space.initial
-    states, utils, depth, parent, op = [x0[None]], [utility(space.to_float(x0[None]))], \
-        [np.zeros(1, int)], [np.full(1, -1)], [np.full(1, -1)]
+    states, utils, depth, parent, op = _root(space, utility)
     res = SearchResult(space.operator_names, None, None, None, None, None, None, "exhaustive",
                        0, max_depth, step_cost)
     level, level_ids, offset = x0[None], np.array([0]), 1
@@ -263,9 +274,4 @@ def _exhaustive(space, utility, beam_width, max_depth, step_cost, deadline, max_
         parent.append(level_ids[b_idx])
         op.append(j_idx)
         level, level_ids, offset = Y, ids, offset + len(Y)
-    res.states = np.vstack(states)
-    res.utility = np.concatenate(utils)
-    res.depth = np.concatenate(depth)
-    res.parent = np.concatenate(parent).astype(int)
-    res.op = np.concatenate(op).astype(int)
-    return res
+    return _assemble(res, states, utils, depth, parent, op)
