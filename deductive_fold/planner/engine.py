@@ -42,6 +42,7 @@ from unified_planning.plans import ActionInstance, SequentialPlan
 
 from ..errors import DeductiveFoldError
 from .errors import UnsupportedProblem
+from .space import NO_HI, NO_LO, FluentSpace
 
 BEAM_NAME = "deductive-fold-beam"
 GREEDY_NAME = "deductive-fold-greedy"
@@ -91,8 +92,6 @@ class _FluentSpaceEngine(Engine, OneshotPlannerMixin):
         return SequentialPlan([ActionInstance(problem.action(n), (obj,)) for n in names])
 
     def _solve(self, problem, heuristic=None, timeout=None, output_stream=None):
-        from .space import FluentSpace
-
         try:
             space = FluentSpace.from_problem(problem)
             return self._search(problem, space, timeout)
@@ -197,13 +196,14 @@ class GreedyPlannerEngine(_FluentSpaceEngine):
         goal, weights, box = np.zeros(len(names)), np.zeros(len(names)), {}
         if space.goal_lo is not None:
             for j, n in enumerate(space.fluent_names):
-                lo, hi = space.goal_lo[j], space.goal_hi[j]
-                if lo > -(2 ** 59) or hi < 2 ** 59:
-                    lo_f = lo / space.scale if lo > -(2 ** 59) else hi / space.scale
-                    hi_f = hi / space.scale if hi < 2 ** 59 else lo_f
-                    goal[j], weights[j] = (lo_f + hi_f) / 2, 1.0
-                    box[n] = (lo / space.scale if lo > -(2 ** 59) else -np.inf,
-                              hi / space.scale if hi < 2 ** 59 else np.inf)
+                has_lo, has_hi = space.goal_lo[j] > NO_LO, space.goal_hi[j] < NO_HI
+                if has_lo or has_hi:
+                    lo = space.goal_lo[j] / space.scale if has_lo else -np.inf
+                    hi = space.goal_hi[j] / space.scale if has_hi else np.inf
+                    # the box's centre; a one-sided bound is its own target
+                    goal[j] = (lo + hi) / 2 if has_lo and has_hi else (lo if has_lo else hi)
+                    weights[j] = 1.0
+                    box[n] = (lo, hi)
         for n, v in self.target.items():
             j = names.index(n)
             goal[j], weights[j] = float(v), 1.0
