@@ -236,7 +236,7 @@ def _parse_plan(doc, source):
             and isinstance(models.get("operators"), dict)):
         _fail(source, "models", "expected the embedded utility and operator models")
     try:
-        settings = PlannerSettings.from_dict(doc["settings"]).check()
+        PlannerSettings.from_dict(doc["settings"]).check()
     except (TypeError, ValueError, ModelError) as exc:
         _fail(source, "settings", f"malformed ({exc})")
     plan = Plan(names, ini, doc["goal"], doc["steps"], doc["totals"], doc["settings"],
@@ -294,7 +294,6 @@ def _parse_plan(doc, source):
                                        f"{len(steps)} steps")
     if not isinstance(doc["goal"], dict) or "reached" not in doc["goal"]:
         _fail(source, "goal", "expected an object with 'reached'")
-    del settings
     return plan
 
 
