@@ -8,7 +8,7 @@ from ..datasets import load_segments
 from ..errors import DataError
 from ..operators import OperatorLearner, load_operators
 from ..operators import evaluate as ev
-from ..operators.labels import mirror_merged
+from ..operators.labels import majority, mirror_merged
 from ..operators.learner import CRITERIA, FLUENT_WEIGHTS, METHODS
 from ..table import parse_state_ref
 from .common import add_json_flag, emit, format_table
@@ -112,7 +112,7 @@ def operator_rows(model):
         if op.member_labels is not None:
             merged = [mirror_merged(x) for x in op.member_labels if x is not None]
             if merged:
-                top = max(set(merged), key=lambda x: (merged.count(x), x))
+                top = majority(merged)     # the learner's rule: it names the operator
                 labels = f"{100 * merged.count(top) / len(merged):.0f}% {top}"
         rows.append((op.name, op.n_members, ",".join(op.relevant_fluents) or "-",
                      op.describe_effect(3), labels))
