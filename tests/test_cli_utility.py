@@ -26,6 +26,14 @@ def test_learn_json_reports_pursuit_and_heldout(tmp_path, run_cli):
     assert res["selected_fluents"] == m.selected_
 
 
+def test_learn_with_kfold(tmp_path, run_cli):
+    rc, stdout, _ = run_cli("learn", "--kfold", 3, "--seed", 2, "-o", tmp_path / "m.json",
+                            "--json")
+    cv = json.loads(stdout)["cross_validation"]
+    assert rc == 0 and cv["k"] == 3 and cv["seed"] == 2
+    assert sorted(v for f in cv["folds"] for v in f["videos"]) == list(range(1, 46))
+
+
 def test_utility_of_state_matches_model(model_file, run_cli, table):
     rc, out, _ = run_cli("utility", model_file, "31:0", "--json")
     res = json.loads(out)

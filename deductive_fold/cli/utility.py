@@ -32,7 +32,9 @@ def register(sub):
     p.add_argument("--max-fluents", type=int, default=None)
     p.add_argument("--fluents", nargs="+", metavar="NAME", help="restrict to these fluents")
     p.add_argument("--solver", choices=["liblinear", "cvxpy"], default="liblinear")
-    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--seed", type=int, default=0, help="seed of the solver and of --kfold")
+    p.add_argument("--kfold", type=int, metavar="K",
+                   help="also k-fold cross-validation over all videos with these settings")
     p.add_argument("-o", "--out", default="outputs/utility.json", help="model file to write")
     add_json_flag(p)
     p.set_defaults(func=cmd_learn)
@@ -117,9 +119,12 @@ def cmd_learn(args):
              f"-> {path}"] + pursuit_lines(model)
     if res:
         lines += eval_lines(res, "held-out")
-    emit(args, "\n".join(lines), {"model": str(path), "selected_fluents": model.selected_,
-                                  "pursuit_trace": model.pursuit_trace_,
-                                  "train_videos": train, "test": res})
+    data = {"model": str(path), "selected_fluents": model.selected_,
+            "pursuit_trace": model.pursuit_trace_, "train_videos": train, "test": res}
+    if args.kfold:
+        cv_lines, data["cross_validation"] = cross_validation(model, table, args.kfold, args.seed)
+        lines += cv_lines
+    emit(args, "\n".join(lines), data)
 
 
 # -- utility ----------------------------------------------------------------------------
@@ -198,19 +203,24 @@ def cmd_evaluate(args):
         lines.append(f"videos whose final state does not beat the first: {res['violating_videos']}")
     data = {"held_out": res}
     if args.kfold:
-        cv = ev.cross_validate(model, table, None, args.kfold, args.seed)
-        rows = [(f["fold"], f["n_videos"], f["first_last_violations"],
-                 100 * f["dense_pairwise_accuracy"], f["kendall_tau_mean"],
-                 ",".join(f["selected_fluents"][:4])) for f in cv["folds"]]
-        lines += [f"{args.kfold}-fold cross-validation over all {len(table.video_ids())} videos "
-                  f"(seed {args.seed}):",
-                  format_table(["fold", "videos", "first<last viol.", "pair acc. %", "tau",
-                                "fluents"], rows, "{:.3f}"),
-                  f"mean pairwise accuracy {100 * cv['dense_pairwise_accuracy_mean']:.1f}% "
-                  f"(sd {100 * cv['dense_pairwise_accuracy_std']:.1f}), first<last violations "
-                  f"{cv['first_last_violations_total']}"]
-        data["cross_validation"] = cv
+        cv_lines, data["cross_validation"] = cross_validation(model, table, args.kfold, args.seed)
+        lines += cv_lines
     emit(args, "\n".join(lines), data)
+
+
+def cross_validation(model, table, k, seed):
+    """k-fold cross-validation over all videos of ``table``: (printed lines, results)."""
+    cv = ev.cross_validate(model, table, None, k, seed)
+    rows = [(f["fold"], f["n_videos"], f["first_last_violations"],
+             100 * f["dense_pairwise_accuracy"], f["kendall_tau_mean"],
+             ",".join(f["selected_fluents"][:4])) for f in cv["folds"]]
+    lines = [f"{k}-fold cross-validation over all {len(table.video_ids())} videos (seed {seed}):",
+             format_table(["fold", "videos", "first<last viol.", "pair acc. %", "tau",
+                           "fluents"], rows, "{:.3f}"),
+             f"mean pairwise accuracy {100 * cv['dense_pairwise_accuracy_mean']:.1f}% "
+             f"(sd {100 * cv['dense_pairwise_accuracy_std']:.1f}), first<last violations "
+             f"{cv['first_last_violations_total']}"]
+    return lines, cv
 
 
 # -- evaluate-preferences ---------------------------------------------------------------
