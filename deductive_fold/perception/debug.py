@@ -1,4 +1,4 @@
-"""Debug pictures of one measured state (matplotlib, Agg backend, PNG).
+"""Debug pictures of one measured state (matplotlib, Agg backend, PNG written atomically).
 
 For each state three files, ``<stem>_cloth.png`` (what was segmented as cloth),
 ``<stem>_mask.png`` (the aligned 100x100 mask with its symmetries and Hu moment 1) and
@@ -9,24 +9,18 @@ from pathlib import Path
 
 import numpy as np
 
-from ..artifacts import atomic_write_bytes
-
 
 def _figure(figsize):
-    import matplotlib
+    # matplotlib is imported on the first picture: ``extract`` imports this module always
+    from ..plotting import plt
 
-    matplotlib.use("Agg", force=False)
-    from matplotlib.figure import Figure
-
-    return Figure(figsize=figsize, dpi=100)
+    return plt.figure(figsize=figsize)
 
 
 def _save(fig, path):
-    import io
+    from ..plotting import save_png
 
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png")
-    return atomic_write_bytes(path, buf.getvalue())
+    return save_png(fig, path, dpi=100)
 
 
 def _plane_coords(points, plane):
