@@ -123,6 +123,13 @@ def _some(points, mask, most=DECIDE_POINTS):
     return points[idx[:: len(idx) // most + 1]]
 
 
+def _frame_heights(depth, intrinsics, plane):
+    """Height above ``plane`` of every pixel of a depth image (float32, NaN: no reading)."""
+    rx, ry = pixel_rays(intrinsics)
+    n = plane.normal.astype(np.float32)
+    return depth * (n[0] * rx + n[1] * ry + n[2]) + np.float32(plane.offset)
+
+
 def _o3d():
     from .io import _quiet_open3d
     return _quiet_open3d()
@@ -175,8 +182,8 @@ def ransac_plane(points, threshold, iterations=100, max_points=500, seed=0, sour
     if not np.all(np.isfinite(model)) or np.linalg.norm(model[:3]) == 0:
         raise DataError("no plane found (RANSAC returned a degenerate model)", source)
     plane = _orient(model[:3], model[3])
-    # refine by least squares on the points near the plane (at most REFINE_POINTS of them,
-    # evenly spread: more would not move the plane), then re-select
+    # refine by least squares on the points near the plane (among at most REFINE_POINTS
+    # points drawn at random: more would not move the plane), then re-select
     fit = points if len(points) <= REFINE_POINTS else \
         points[np.sort(rng.integers(0, len(points), REFINE_POINTS))]
     for _ in range(2):
@@ -529,9 +536,7 @@ class ClothSegmenter(BaseEstimator):
         sample_idx = flat_valid[::step]
         sample = backproject(depth, intr, sample_idx)
         plane, on = self._plane(sample, src)
-        rx, ry = pixel_rays(intr)
-        n = plane.normal.astype(np.float32)
-        hgt = depth * (n[0] * rx + n[1] * ry + n[2]) + np.float32(plane.offset)
+        hgt = _frame_heights(depth, intr, plane)
         with np.errstate(invalid="ignore"):
             cand = median_above(hgt, self._threshold(True)) & (hgt < self.max_height) & valid
             if self.colour and obs.color_image is not None:
@@ -565,9 +570,7 @@ class ClothSegmenter(BaseEstimator):
         support, n_cells, share = support_plane(backproject(depth, intr, flat_valid), plane,
                                                 self.plane_threshold, self.support_cell,
                                                 self.support_quantile, self.seed, src)
-        rx, ry = pixel_rays(intr)
-        n = support.normal.astype(np.float32)
-        hgt = depth * (n[0] * rx + n[1] * ry + n[2]) + np.float32(support.offset)
+        hgt = _frame_heights(depth, intr, support)
         comp = self._frame_cluster(valid, depth, intr, method, src, hgt)
         if len(comp) < self.min_cloth_points:
             raise DataError(f"the largest cluster holds only {len(comp)} pixel(s)", src)

@@ -389,20 +389,14 @@ class VirtualCamera:
             # Colour: the garment's outer face, its inside a little darker; shading from the
             # height field's slope (fold edges and wrinkles show).
             base = np.asarray(cloth.garment.color, float)
-            px0 = C[0] + t_hit[ok] * dc[ok, 0]
-            py0 = C[1] + t_hit[ok] * dc[ok, 1]
-            fi = np.clip(np.round((py0 - hf.origin[1]) / hf.resolution).astype(int), 0,
-                         hf.height.shape[0] - 1)
-            fj = np.clip(np.round((px0 - hf.origin[0]) / hf.resolution).astype(int), 0,
-                         hf.height.shape[1] - 1)
-            face = np.where(hf.face_up[fi, fj], 1.0, 0.82)
-            gy, gx = np.gradient(hf.height.astype(float), hf.resolution)
             px = C[0] + t_hit[ok] * dc[ok, 0]
             py = C[1] + t_hit[ok] * dc[ok, 1]
             ii = np.clip(np.round((py - hf.origin[1]) / hf.resolution).astype(int), 0,
                          hf.height.shape[0] - 1)
             jj = np.clip(np.round((px - hf.origin[0]) / hf.resolution).astype(int), 0,
                          hf.height.shape[1] - 1)
+            face = np.where(hf.face_up[ii, jj], 1.0, 0.82)
+            gy, gx = np.gradient(hf.height.astype(float), hf.resolution)
             nrm = np.stack([-gx[ii, jj], -gy[ii, jj], np.ones(len(ii))], -1)
             nrm /= np.linalg.norm(nrm, axis=1, keepdims=True)
             lamb = nrm @ np.array([0.3, -0.4, 0.866])
