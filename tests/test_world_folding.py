@@ -146,6 +146,12 @@ def test_a_fold_line_that_misses_the_cloth_is_rejected(fold):
     assert isinstance(err.value, DataError) and "spans x" in str(err.value)
 
 
+@pytest.mark.parametrize("label", ["line:2,0,2,1,left", "line:2,0,2,1,right"])
+def test_a_line_fold_that_lifts_all_or_none_of_the_cloth_is_not_planned(label):
+    with pytest.raises(FoldError, match="misses the cloth"):
+        primitive(label).plan(towel())
+
+
 def test_degenerate_fold_lines_are_rejected():
     with pytest.raises(FoldError, match="two distinct points"):
         Fold.through((0, 0), (0, 0))

@@ -12,7 +12,7 @@ bottom or top part moves), "v" folds a vertical one.
 
 import math
 import re
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 import shapely
@@ -143,10 +143,8 @@ class SleeveFold:
         if len(folds) == 1:
             grasps = plan_grasps(cloth, folds[0])
         else:      # one hand per sleeve, each at its sleeve's far point
-            grasps = tuple(g for f, hand in zip(folds, ("left", "right"))
-                           for g in [plan_grasps(cloth, f, hands=1)[0]])
-            grasps = tuple(Grasp(h, g.point, g.height, g.place)
-                           for h, g in zip(("left", "right"), grasps))
+            grasps = tuple(replace(plan_grasps(cloth, f, hands=1)[0], hand=h)
+                           for f, h in zip(folds, ("left", "right")))
         return FoldAction(self.label, tuple(folds), grasps, len(grasps) == 2,
                           {"side": self.side, "inset": self.inset, "angle_deg": self.angle_deg})
 
@@ -212,9 +210,11 @@ class LineFold:
 
     def plan(self, cloth: Cloth) -> FoldAction:
         fold = Fold.through(self.a, self.b, self.side)
-        grasps = plan_grasps(cloth, fold) if not _flap(cloth, fold).is_empty else ()
-        if not grasps:
+        # a line past the cloth lifts none of it or all of it: neither is a fold
+        stays = cloth.outline.intersection(fold.half_plane(False))
+        if _flap(cloth, fold).area < 1e-6 or stays.area < 1e-6:
             cloth.fold(fold)      # raises the "misses the cloth" FoldError
+        grasps = plan_grasps(cloth, fold)
         return FoldAction(self.label, (fold,), grasps, len(grasps) == 2,
                           {"a": list(self.a), "b": list(self.b), "side": self.side})
 
