@@ -370,8 +370,10 @@ class Cloth:
         """Plain numbers for reports and JSON."""
         x0, y0, x1, y1 = self.outline.bounds
         u0, v0, u1, v1 = self.frame_bounds()
-        return {"layers": self.n_layers, "max_layers": self.max_layers,
-                "max_height_m": round(self.max_height, 5),
+        regions = self.regions()      # once: max_layers and max_height each polygonise
+        return {"layers": self.n_layers,
+                "max_layers": max((c for _, c, _ in regions), default=0),
+                "max_height_m": round(max((h for _, _, h in regions), default=0.0), 5),
                 "footprint_m2": round(float(self.outline.area), 5),
                 "cloth_area_m2": round(self.area, 5),
                 "extent_m": [round(float(u1 - u0), 4), round(float(v1 - v0), 4)],
