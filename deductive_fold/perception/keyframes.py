@@ -76,6 +76,7 @@ class KeyframeDetector(BaseEstimator):
         spread = np.subtract(*np.percentile(X[valid], [95, 5], axis=0))
         self.scale_ = np.maximum(noise, self.relative_floor * spread + 1e-12)
         score = np.zeros(len(X))
+        self.local_scale_ = np.empty((0, X.shape[1]))     # no change with a single frame
         if len(X) > 1:
             # the local noise level (rolling median change), within [1, local_noise] x the
             # recording's: a small, far or nearly square cloth measures noisier
