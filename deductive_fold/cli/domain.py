@@ -77,6 +77,26 @@ def model_from_args(args, table):
     return OperatorLearner().fit(table, train, labels_from_args(args)).model_, True
 
 
+def start_from_args(args, table, operators):
+    """(fluent vector, label, (video, frame) or None) of ``--from`` or ``--fluents``;
+    default: the initial state of the first video the operators were not trained on."""
+    from ..domain.problem import state_of_video
+
+    if args.start and args.fluents:
+        raise DataError("give at most one of --from V:F and --fluents")
+    if args.fluents:
+        from .utility import parse_fluent_vector
+        return parse_fluent_vector(args.fluents, operators.fluent_names), "given fluents", None
+    if args.start:
+        ref = _ref(args.start, "--from")
+    else:
+        seen = set(operators.training.get("videos", []))
+        held = [v for v in table.video_ids() if v not in seen] or table.video_ids()
+        ref = (held[0], int(table.frames[table.rows_of(held[0])[0]]))
+    x = state_of_video(table, ref, operators)
+    return x, f"{ref[0]}:{ref[1]}", ref
+
+
 def goal_from_args(args, model, sub, start_ref):
     from ..domain.problem import GoalBox, goal_box
 
@@ -117,7 +137,6 @@ def goal_from_args(args, model, sub, start_ref):
 
 def cmd_domain(args):
     from ..domain import build_problem, check_enhsp, solve, write_pddl
-    from ..domain.problem import state_of_video
 
     if args.start and args.fluents:
         raise DataError("give at most one of --from V:F and --fluents")
@@ -133,19 +152,7 @@ def cmd_domain(args):
     if missing:
         raise DataError(f"table lacks the operator model's fluents {missing}", table.source)
     sub = table.select_fluents(model.fluent_names)
-    start_ref = None
-    if args.fluents:
-        from .utility import parse_fluent_vector
-        x0, start_label = parse_fluent_vector(args.fluents, model.fluent_names), "given fluents"
-    else:
-        if args.start:
-            start_ref = _ref(args.start, "--from")
-        else:
-            seen = set(model.training["videos"])
-            held = [v for v in table.video_ids() if v not in seen] or table.video_ids()
-            start_ref = (held[0], int(sub.frames[sub.rows_of(held[0])[0]]))
-        x0 = state_of_video(sub, start_ref, model)
-        start_label = f"{start_ref[0]}:{start_ref[1]}"
+    x0, start_label, start_ref = start_from_args(args, table, model)
     goal, goal_label = goal_from_args(args, model, sub, start_ref)
     fp = build_problem(model, x0, goal, name=args.name, digits=args.digits)
     domain_path, problem_path = write_pddl(fp.problem, args.out)

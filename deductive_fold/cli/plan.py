@@ -8,10 +8,11 @@
 
 import math
 
+from ..datasets import PAPER_TRAIN_VIDEOS
 from ..errors import DataError
-from ..table import parse_state_ref
 from .common import add_json_flag, emit, format_table
 from .data_args import add_data_args, load_data, split_from_args
+from .domain import goal_from_args, start_from_args
 from .operators import add_label_args, labels_from_args
 
 
@@ -100,7 +101,7 @@ def models_from_args(args, table):
         sources["operators"] = args.operators
     if utility is None or operators is None:
         default = not (args.data or args.train_videos or args.actions or args.no_labels
-                       or args.n_train != 30)
+                       or args.n_train != PAPER_TRAIN_VIDEOS)
         if default:
             u, o = bundled_models(args.seed)
             how = "learned on the bundled data's paper split"
@@ -113,28 +114,6 @@ def models_from_args(args, table):
         if operators is None:
             operators, sources["operators"] = o, how
     return utility, operators, sources
-
-
-def start_from_args(args, table, operators):
-    from ..domain.problem import state_of_video
-
-    if args.start and args.fluents:
-        raise DataError("give at most one of --from V:F and --fluents")
-    if args.fluents:
-        from .utility import parse_fluent_vector
-        return parse_fluent_vector(args.fluents, operators.fluent_names), "given fluents", None
-    if args.start:
-        try:
-            ref = parse_state_ref(args.start)
-        except ValueError as exc:
-            raise DataError(f"--from: {exc}") from None
-    else:
-        seen = set(operators.training.get("videos", []))
-        held = [v for v in table.video_ids() if v not in seen] or table.video_ids()
-        sub = table.select_fluents(operators.fluent_names)
-        ref = (held[0], int(sub.frames[sub.rows_of(held[0])[0]]))
-    x = state_of_video(table, ref, operators)
-    return x, f"{ref[0]}:{ref[1]}", ref
 
 
 def plan_lines(plan, out=None):
@@ -192,7 +171,6 @@ def cmd_plan(args):
     x0, label, ref = start_from_args(args, table, operators)
     goal, goal_label = None, None
     if args.goal:
-        from .domain import goal_from_args
         sub = table.select_fluents(operators.fluent_names)
         box, goal_label = goal_from_args(args, operators, sub, ref)
         goal = box.bounds
