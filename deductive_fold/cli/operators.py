@@ -199,11 +199,8 @@ def _state_from_args(args, model):
             ref = parse_state_ref(args.state)
         except ValueError as exc:
             raise DataError(str(exc)) from None
-        table = load_data(args)
-        missing = [n for n in model.fluent_names if n not in table.fluent_names]
-        if missing:
-            raise DataError(f"table lacks the model's fluents {missing}", table.source)
-        return table.select_fluents(model.fluent_names).state(ref), args.state
+        from ..domain.problem import state_of_video
+        return state_of_video(load_data(args), ref, model), args.state
     return None, None
 
 
