@@ -52,6 +52,25 @@ def test_schema_errors_say_what_is_wrong(model, tmp_path):
         load_operators(tmp_path / "missing.json")
 
 
+def test_missing_or_short_feature_and_demonstration_fields(model, tmp_path):
+    """A SchemaError naming the file and field, not a KeyError from deep inside."""
+    bad = tmp_path / "bad.json"
+    for part, key, value, message in (
+            ("features", "centres", None, "features lacks centres"),
+            ("demonstrations", "final_std", None, "demonstrations lacks final_std"),
+            ("demonstrations", "state_std", [1.0], r"demonstrations.state_std has shape"),
+            ("demonstrations", "goal_fluents", ["wingspan"], "goal_fluents names unknown")):
+        doc = json.loads(model.save(tmp_path / "ok.json").read_text())
+        if value is None:
+            del doc[part][key]
+        else:
+            doc[part][key] = value
+        bad.write_text(json.dumps(doc))
+        with pytest.raises(SchemaError, match=message) as err:
+            load_operators(bad)
+        assert str(bad) in str(err.value)
+
+
 def test_precondition_cost_probability_and_region(model, table):
     op = model[0]
     pg_u = op.example

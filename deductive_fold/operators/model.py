@@ -26,6 +26,20 @@ from ..errors import DataError, ModelError, SchemaError
 
 SCHEMA = "deductive-fold/operator-model"
 VERSION = 1
+# per-fluent vectors of the model file's "features" and "demonstrations"
+FEATURE_VECTORS = ("delta_mean", "delta_scale", "delta_weights", "start_mean", "start_scale",
+                   "start_weights")
+DEMONSTRATION_VECTORS = ("final_mean", "final_std", "state_std")
+
+
+def _require(doc, part, keys):
+    """KeyError/TypeError (made a SchemaError by the reader) unless ``doc[part]`` is an
+    object holding ``keys``."""
+    if not isinstance(doc[part], dict):
+        raise TypeError(f"{part} is not an object")
+    missing = [k for k in keys if k not in doc[part]]
+    if missing:
+        raise KeyError(f"{part} lacks {', '.join(missing)}")
 
 
 @dataclass
@@ -278,10 +292,7 @@ class OperatorModel:
                        "delta_std": self.delta_scale.tolist()},
             "operators": [op.to_dict() for op in self.operators],
             "features": {"start_weight": f["start_weight"],
-                         **{k: f[k].tolist() for k in ("delta_mean", "delta_scale",
-                                                       "delta_weights", "start_mean",
-                                                       "start_scale", "start_weights",
-                                                       "centres")}},
+                         **{k: f[k].tolist() for k in FEATURE_VECTORS + ("centres",)}},
             "selection": self.selection,
             "demonstrations": {k: (v.tolist() if isinstance(v, np.ndarray) else v)
                                for k, v in self.demonstrations.items()},
@@ -296,6 +307,8 @@ class OperatorModel:
     @classmethod
     def from_dict(cls, doc, source="<dict>"):
         try:
+            _require(doc, "features", ("start_weight",) + FEATURE_VECTORS + ("centres",))
+            _require(doc, "demonstrations", DEMONSTRATION_VECTORS + ("goal_fluents",))
             names = [str(n) for n in doc["fluent_names"]]
             ops = [Operator.from_dict(d, names) for d in doc["operators"]]
             sc = doc["scales"]
@@ -309,16 +322,19 @@ class OperatorModel:
         m, k = len(names), len(ops)
         if not ops:
             raise SchemaError("operator model has no operators", source)
-        f = model.features
+        f, demo = model.features, model.demonstrations
         shapes = {"scales.start_std": model.start_scale.shape,
                   "scales.start_range": model.region_scale.shape,
                   "scales.delta_std": model.delta_scale.shape,
-                  **{f"features.{key}": f[key].shape for key in
-                     ("delta_mean", "delta_scale", "delta_weights", "start_mean", "start_scale",
-                      "start_weights")}}
+                  **{f"features.{key}": f[key].shape for key in FEATURE_VECTORS},
+                  **{f"demonstrations.{key}": demo[key].shape for key in DEMONSTRATION_VECTORS}}
         for key, shape in shapes.items():
             if shape != (m,):
                 raise SchemaError(f"{key} has shape {shape}, expected ({m},)", source)
+        unknown = [n for n in demo["goal_fluents"] if n not in names]
+        if unknown:
+            raise SchemaError(f"demonstrations.goal_fluents names unknown fluents {unknown}",
+                              source)
         if f["centres"].shape != (k, 2 * m):
             raise SchemaError(f"features.centres has shape {f['centres'].shape}, expected "
                               f"({k}, {2 * m})", source)
