@@ -184,6 +184,10 @@ def saved(plans, tmp_path_factory):
     (lambda d: d["totals"].update(length=3), "totals.length"),
     (lambda d: d["models"]["operators"].pop("operators"), "malformed operator model"),
     (lambda d: d["settings"].update(mode="astar"), "settings"),
+    (lambda d: d["settings"].pop("max_depth"), "settings: missing ['max_depth']"),
+    (lambda d: d["steps"][0]["precondition"].pop("relevant_fluents"),
+     "steps[0].precondition.relevant_fluents"),
+    (lambda d: d["steps"][0]["precondition"].update(example=3), "steps[0].precondition.example"),
     (lambda d: d.update(schema="deductive-fold/utility-model"), "expected schema"),
 ])
 def test_malformed_plan_files(saved, tmp_path, edit, words):

@@ -239,6 +239,9 @@ def _parse_plan(doc, source):
         PlannerSettings.from_dict(doc["settings"]).check()
     except (TypeError, ValueError, ModelError) as exc:
         _fail(source, "settings", f"malformed ({exc})")
+    missing = [k for k in PlannerSettings.__dataclass_fields__ if k not in doc["settings"]]
+    if missing:    # the narrator reads them as written (make_plan writes every one)
+        _fail(source, "settings", f"missing {missing}")
     plan = Plan(names, ini, doc["goal"], doc["steps"], doc["totals"], doc["settings"],
                 doc["operators_allowed"], doc["search"], doc["validation"], doc["pddl"],
                 models, dict(doc.get("sources") or {}), dict(doc.get("demonstrations") or {}))
@@ -279,6 +282,13 @@ def _parse_plan(doc, source):
             _fail(source, f"{w}.precondition", "expected an object")
         for k in ("cost", "probability"):
             _number(pre.get(k), source, f"{w}.precondition.{k}")
+        rel = pre.get("relevant_fluents")
+        if not (isinstance(rel, list) and all(n in names for n in rel)):
+            _fail(source, f"{w}.precondition.relevant_fluents",
+                  f"expected a list of the plan's fluents, got {rel!r}")
+        if not isinstance(pre.get("example"), str):
+            _fail(source, f"{w}.precondition.example",
+                  f"expected the example's transition V:F-V:F, got {pre.get('example')!r}")
         contrib = s.get("contributions")
         if not isinstance(contrib, dict):
             _fail(source, f"{w}.contributions", "expected {fluent: value}")
