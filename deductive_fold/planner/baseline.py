@@ -132,9 +132,11 @@ def greedy_plan(space, examples, goal, weights=None, max_expansions=1000, goal_b
         expansions += 1
         if applicability == "any":
             ok = np.ones(space.n_operators, bool)
+        elif space.applicability == "cost":     # the cost and the state bounds, no region
+            ok = space.applicable(np.round(x * space.scale).astype(np.int64)[None])[0]
         else:
             ok = np.all((x >= lo - 1e-12) & (x <= hi + 1e-12), axis=1)
-            if space.applicability == "cost" or space.conditions:
+            if space.conditions:
                 ok &= space.applicable(np.round(x * space.scale).astype(np.int64)[None])[0]
         for j in np.flatnonzero(ok):
             y = x + examples.nearest_effect(j, x)
