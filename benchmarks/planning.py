@@ -175,7 +175,7 @@ def main():
             bm, tb = timed(lambda sp=sp, depth=depth: search(sp, view, "beam", 16, depth), 1)
             eq += abs(ex.utility[ex.best] - bm.utility[bm.best]) <= 1e-9
             t_ex, t_bm, n_ex, n_bm = t_ex + te, t_bm + tb, n_ex + ex.n_nodes, n_bm + bm.n_nodes
-        brows.append((depth, f"{eq}/15", n_ex, n_bm, 1e3 * t_ex, 1e3 * t_bm))
+        brows.append((depth, f"{eq}/{len(test)}", n_ex, n_bm, 1e3 * t_ex, 1e3 * t_bm))
     print(format_table(["depth", "equal", "exhaustive nodes", "beam nodes", "exhaustive ms",
                         "beam ms"], brows, "{:.1f}"))
 
