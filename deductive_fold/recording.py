@@ -60,6 +60,9 @@ class Intrinsics:
     def load(cls, path):
         doc = read_json(path, INTRINSICS_SCHEMA, (1,))
         try:
+            size = [doc["width"], doc["height"]]
+            if any(isinstance(v, bool) or float(v) != int(float(v)) for v in size):
+                raise ValueError(f"image size {size} is not whole pixels")
             intr = cls(int(doc["width"]), int(doc["height"]), float(doc["fx"]), float(doc["fy"]),
                        float(doc["cx"]), float(doc["cy"]), float(doc.get("depth_scale", 1000.0)))
         except (KeyError, TypeError, ValueError) as exc:
@@ -78,7 +81,11 @@ def frame_paths(directory):
         if not m:
             continue
         kind = m.group(2) or "cloud"
-        frames.setdefault(int(m.group(1)), {})[kind] = p
+        slot = frames.setdefault(int(m.group(1)), {})
+        if kind in slot:  # e.g. frame_1_depth.png beside frame_000001_depth.png
+            raise DataError(f"two {kind} files for frame {int(m.group(1))}: "
+                            f"{slot[kind].name} and {p.name}", directory)
+        slot[kind] = p
     if not frames:
         raise DataError("no frame_NNNNNN_{color,depth}.png or frame_NNNNNN.{pcd,ply} files",
                         directory)

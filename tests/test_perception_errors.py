@@ -168,3 +168,15 @@ def test_bad_options(run_cli, tmp_path):
                 "must be positive", ["--height-threshold", "0"])
     check_error(run_cli, tmp_path, [bundled_path("kinect_cloth.pcd")], "--keyframes every",
                 "needs --every", ["--keyframes", "every"])
+
+
+def test_fractional_image_size_and_duplicate_frame_files(run_cli, tmp_path):
+    depth = np.full((INTR.height, INTR.width), 1.0)
+    d = frame_dir(tmp_path, depth, intrinsics=None, name="half_pixels")
+    (d / "intrinsics.json").write_text(json.dumps({
+        "schema": "deductive-fold/camera-intrinsics", "version": 1, "width": 512.5,
+        "height": 424, "fx": 365.0, "fy": 365.0, "cx": 256.0, "cy": 212.0}))
+    check_error(run_cli, tmp_path, [d], d / "intrinsics.json", "not whole pixels")
+    d = frame_dir(tmp_path, depth, name="twice")
+    (d / "frame_0_depth.png").write_bytes((d / "frame_000000_depth.png").read_bytes())
+    check_error(run_cli, tmp_path, [d], d, "two depth files for frame 0")
