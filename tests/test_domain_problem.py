@@ -133,8 +133,10 @@ def test_write_keeps_other_files_and_fails_atomically(task, tmp_path, monkeypatc
     before = {p.name: p.read_bytes() for p in out.iterdir()}
     assert set(before) == {"README.md", "domain.pddl", "problem.pddl"}
     monkeypatch.setattr(pddl_mod, "compare", lambda a, b: "fluents differ: (injected)")
-    with pytest.raises(PDDLRoundTripError, match="does not read back"):
+    with pytest.raises(PDDLRoundTripError, match="does not read back") as exc:
         write_pddl(task.problem, out)
+    # the message names the output, not the removed temporary copy
+    assert str(exc.value).startswith(f"{out}: nothing written; {out / 'problem.pddl'}:")
     with pytest.raises(PDDLRoundTripError):
         write_pddl(task.problem, tmp_path / "fresh")
     assert {p.name: p.read_bytes() for p in out.iterdir()} == before

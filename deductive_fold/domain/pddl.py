@@ -138,7 +138,11 @@ def write_pddl(problem, out_dir, check=True):
                 fh.flush()
                 os.fsync(fh.fileno())
         if check:
-            check_round_trip(problem, tmp / DOMAIN_FILE, tmp / PROBLEM_FILE)
+            try:
+                check_round_trip(problem, tmp / DOMAIN_FILE, tmp / PROBLEM_FILE)
+            except (DataError, PDDLRoundTripError) as exc:  # name the output, not the tmp copy
+                raise type(exc)(f"{out_dir}: nothing written; "
+                                + str(exc).replace(str(tmp), str(out_dir))) from None
         if not out_dir.exists():
             os.replace(tmp, out_dir)
             os.chmod(out_dir, 0o777 & ~_umask())
