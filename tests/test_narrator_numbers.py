@@ -188,3 +188,32 @@ def test_narration_says_the_issue_example(plans):
     assert "at or above every demonstrated final state" in text
     unreached = why(plans["unreached"]).text
     assert "cannot be reached" in unreached and "best reachable plan" in unreached
+
+
+def test_why_not_weighs_alternatives_inside_the_plans_goal_box(models, table, split):
+    # the box keeps the cloth wide, against the utility (which rewards narrowing): a
+    # continuation that leaves the box must not count as a better plan
+    utility, ops = models
+    plan = make_plan(utility, ops, table.state("31:0"), "31:0", goal={"width": (0.5, 1.0)},
+                     demonstrations=(table, split[0]))
+    assert plan.goal["reached"] and len(plan) > 0
+    space = plan.space()
+    j = space.fluent_names.index("width")
+    cases = 0
+    for i in range(1, len(plan) + 1):
+        for alt in plan.operators_allowed:
+            if alt == plan.steps[i - 1]["operator"]:
+                continue
+            n = why_not(plan, i, alt)
+            if n.data.get("verdict") is None:
+                continue
+            cases += 1
+            if n.data["replan"] is None:
+                assert "ends in the goal box" in n.text and n.data["verdict"] == "worse"
+                continue
+            y = space.to_int(plan.state(i)) + space.effects[space.index(alt)]
+            for op in n.data["replan"]:
+                y = y + space.effects[space.index(op)]
+            width = space.to_float(y[None])[0, j]
+            assert width >= 0.5 - 1e-9, (i, alt, n.data["replan"])
+    assert cases > 0   # some alternative was applicable and weighed

@@ -362,9 +362,17 @@ def why_not(plan, step, instead, pb=None, max_reasons=3):
                       **head)]
     st = plan.planner_settings()
     remaining = st.max_depth - step
-    res = search(space.with_initial(y), view, st.mode, st.beam_width, remaining,
-                 st.step_cost)
-    best = res.best
+    goal = plan.goal.get("box") if plan.goal.get("reached") else None
+    res = search(space.with_initial(y).with_goal(goal), view, st.mode, st.beam_width,
+                 remaining, st.step_cost)
+    # a plan made for a goal box is weighed against continuations that end in that box too
+    best = res.best if goal is None else res.best_in_goal
+    if best is None:
+        out.append(w.sentence("whynot_misses_goal", step=step, chosen=chosen, r=remaining,
+                              steps=_steps_word(pb, remaining)))
+        return Narration("why-not", out, {**data, "outcome": "applicable", "verdict": "worse",
+                                          "utility_after": u_alt, "replan_utility": None,
+                                          "replan": None, "remaining_steps": remaining})
     u_best = float(res.utility[best])
     score_alt = res.score(best) - st.step_cost * step
     score_plan = plan.totals["score"]
