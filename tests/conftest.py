@@ -14,6 +14,13 @@ def split(table):
     return paper_split(table)
 
 
+@pytest.fixture(scope="session")
+def models():
+    """The planner's default models (utility, operators) learned on the paper's split."""
+    from deductive_fold.planner.bundled import bundled_models
+    return bundled_models()
+
+
 @pytest.fixture
 def run_cli(capsys):
     """Run the CLI in-process; return (exit code, stdout, stderr)."""

@@ -16,15 +16,9 @@ import pytest
 
 from deductive_fold.narrator import how, why, why_not
 from deductive_fold.planner import make_plan
-from deductive_fold.planner.bundled import bundled_models
 from deductive_fold.planner.search import UtilityView, search
 
 NUMBER = re.compile(r"[-+]?\d+\.\d+")
-
-
-@pytest.fixture(scope="module")
-def models():
-    return bundled_models()
 
 
 @pytest.fixture(scope="module")

@@ -15,15 +15,9 @@ from deductive_fold.planner import (
     make_plan,
     select_operators,
 )
-from deductive_fold.planner.bundled import bundled_models
 from deductive_fold.planner.search import UtilityView
 
 EPS = 1e-3   # the initial state is rounded to the Problem's 4 decimal places
-
-
-@pytest.fixture(scope="module")
-def models():
-    return bundled_models()
 
 
 @pytest.fixture(scope="module")

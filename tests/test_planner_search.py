@@ -6,14 +6,8 @@ import pytest
 
 from deductive_fold.domain.problem import exact
 from deductive_fold.errors import ModelError
-from deductive_fold.planner.bundled import bundled_models
 from deductive_fold.planner.search import UtilityView, search
 from deductive_fold.planner.space import FluentSpace, physical_bounds, units
-
-
-@pytest.fixture(scope="module")
-def models():
-    return bundled_models()
 
 
 @pytest.fixture(scope="module")
