@@ -36,7 +36,7 @@ from deductive_fold.planner.baseline import greedy_plan, member_examples
 from deductive_fold.planner.bundled import bundled_models
 from deductive_fold.planner.goals import demonstrated_candidates, rank
 from deductive_fold.planner.plan import planning_problem
-from deductive_fold.planner.search import UtilityView, search
+from deductive_fold.planner.search import UtilityView, search_plans
 from deductive_fold.planner.space import FluentSpace
 
 
@@ -82,7 +82,7 @@ def main():
     std = ops.demonstrations["state_std"]
     enhsp_ok = not args.no_enhsp
     if enhsp_ok:
-        from deductive_fold.domain.solve import PlannerUnavailable, check_enhsp
+        from deductive_fold.domain.enhsp import PlannerUnavailable, check_enhsp
         try:
             check_enhsp()
         except PlannerUnavailable as exc:
@@ -104,7 +104,7 @@ def main():
 
         def beam(x0=x0):
             sp = FluentSpace.from_operators(ops, x0)
-            r = search(sp, view, "beam", 16, 10)
+            r = search_plans(sp, view, "beam", 16, 10)
             return sp, r.plan(r.best)
 
         (space, plan_b), t_b = timed(beam, args.repeat)
@@ -170,9 +170,9 @@ def main():
         eq, t_ex, t_bm, n_ex, n_bm = 0, 0.0, 0.0, 0, 0
         for v in test:
             sp = FluentSpace.from_operators(ops, table.values[table.rows_of(v)[0]])
-            ex, te = timed(lambda sp=sp, depth=depth: search(sp, view, "exhaustive",
+            ex, te = timed(lambda sp=sp, depth=depth: search_plans(sp, view, "exhaustive",
                                                              max_depth=depth), 1)
-            bm, tb = timed(lambda sp=sp, depth=depth: search(sp, view, "beam", 16, depth), 1)
+            bm, tb = timed(lambda sp=sp, depth=depth: search_plans(sp, view, "beam", 16, depth), 1)
             eq += abs(ex.utility[ex.best] - bm.utility[bm.best]) <= 1e-9
             t_ex, t_bm, n_ex, n_bm = t_ex + te, t_bm + tb, n_ex + ex.n_nodes, n_bm + bm.n_nodes
         brows.append((depth, f"{eq}/{len(test)}", n_ex, n_bm, 1e3 * t_ex, 1e3 * t_bm))

@@ -3,7 +3,7 @@ import json
 import pytest
 
 from deductive_fold.domain import read_pddl
-from deductive_fold.domain.solve import PlannerUnavailable, check_enhsp
+from deductive_fold.domain.enhsp import PlannerUnavailable, check_enhsp
 
 
 @pytest.fixture(scope="module")

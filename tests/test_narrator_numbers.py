@@ -16,7 +16,7 @@ import pytest
 
 from deductive_fold.narrator import how, why, why_not
 from deductive_fold.planner import make_plan
-from deductive_fold.planner.search import UtilityView, search
+from deductive_fold.planner.search import UtilityView, search_plans
 
 NUMBER = re.compile(r"[-+]?\d+\.\d+")
 
@@ -120,7 +120,7 @@ def _expected(ref, plan, table, ctx):
             return a[names.index(what.split(".")[1])]
         if what == "replan_utility":       # exhaustive search: independent of the beam
             view = UtilityView(utility, names)
-            res = search(space.with_initial(space.to_int(a)), view, "exhaustive",
+            res = search_plans(space.with_initial(space.to_int(a)), view, "exhaustive",
                          max_depth=plan.settings["max_depth"] - i)
             return float(res.utility[res.best])
     raise AssertionError(f"the test does not know the quantity {ref!r}")

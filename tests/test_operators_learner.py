@@ -4,7 +4,7 @@ from sklearn.base import clone
 
 from deductive_fold.datasets import load_segments
 from deductive_fold.errors import ModelError
-from deductive_fold.operators import OperatorLearner, transitions
+from deductive_fold.operators import OperatorLearner, Transitions
 from deductive_fold.operators.learner import decorrelation_weights
 from deductive_fold.operators.relevance import relevance_mask
 from deductive_fold.segments import ActionSegment
@@ -22,13 +22,13 @@ def fitted(table, split, segments):
 
 
 def test_transitions_are_consecutive_key_frames(table, segments):
-    tr = transitions(table, [1, 2], segments)
+    tr = Transitions.from_table(table, [1, 2], segments)
     n = len(table.rows_of(1)) + len(table.rows_of(2)) - 2
     assert len(tr) == n
     assert tr.refs[0] == "1:0-1:9" and tr.labels[0] == "fold_right_sleeve"
     assert np.allclose(tr.start[0] + tr.delta[0], tr.end[0])
     assert np.allclose(tr.end[0], tr.start[1])          # chained within a video
-    full = transitions(table, None, segments)
+    full = Transitions.from_table(table, None, segments)
     assert len(full) == len(table) - len(table.video_ids())
     assert sum(x is None for x in full.labels) == 4      # actions.txt leaves 4 unlabelled
 
@@ -80,7 +80,7 @@ def test_estimator_contract_and_determinism(table, split, fitted):
 def test_every_operator_is_sound(table, fitted):
     m = fitted.model_
     members = [r for op in m for r in op.members]
-    assert sorted(members) == sorted(transitions(table, m.training["videos"]).refs)
+    assert sorted(members) == sorted(Transitions.from_table(table, m.training["videos"]).refs)
     for op in m:
         assert op.example_ref in op.members
         a, _, b = op.example_ref.partition("-")

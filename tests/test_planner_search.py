@@ -6,7 +6,7 @@ import pytest
 
 from deductive_fold.domain.problem import exact
 from deductive_fold.errors import ModelError
-from deductive_fold.planner.search import UtilityView, search
+from deductive_fold.planner.search import UtilityView, search_plans
 from deductive_fold.planner.space import FluentSpace, physical_bounds, units
 
 
@@ -26,11 +26,11 @@ def view(models, spaces):
 @pytest.mark.parametrize("depth", [1, 2, 3, 4, 5])
 def test_beam_equals_exhaustive_on_the_15_test_videos(spaces, view, depth):
     for v, space in spaces.items():
-        ex = search(space, view, "exhaustive", max_depth=depth)
-        beam = search(space, view, "beam", beam_width=16, max_depth=depth)
+        ex = search_plans(space, view, "exhaustive", max_depth=depth)
+        beam = search_plans(space, view, "beam", beam_width=16, max_depth=depth)
         assert beam.utility[beam.best] == pytest.approx(ex.utility[ex.best], abs=1e-9), v
         # an unlimited beam is exact dynamic programming: the same plan, tie-breaks included
-        dp = search(space, view, "beam", beam_width=10 ** 6, max_depth=depth)
+        dp = search_plans(space, view, "beam", beam_width=10 ** 6, max_depth=depth)
         assert dp.plan(dp.best) == ex.plan(ex.best), v
         assert dp.n_nodes <= ex.n_nodes
 
@@ -38,9 +38,9 @@ def test_beam_equals_exhaustive_on_the_15_test_videos(spaces, view, depth):
 def test_dynamic_programming_merges_orders_and_a_narrow_beam_can_miss(spaces, view):
     merged = missed = 0
     for space in spaces.values():
-        ex = search(space, view, "exhaustive", max_depth=5)
-        dp = search(space, view, "beam", beam_width=10 ** 6, max_depth=5)
-        one = search(space, view, "beam", beam_width=1, max_depth=5)
+        ex = search_plans(space, view, "exhaustive", max_depth=5)
+        dp = search_plans(space, view, "beam", beam_width=10 ** 6, max_depth=5)
+        one = search_plans(space, view, "beam", beam_width=1, max_depth=5)
         merged += dp.merged
         # distinct states: DP keeps each once, exhaustive enumerates every order
         assert dp.n_nodes == len({s.tobytes() for s in ex.states})
@@ -54,7 +54,7 @@ def test_best_plan_replays_and_respects_the_physical_bounds(spaces, view, models
     lengths = [n for n in ops.fluent_names if n in physical_bounds(ops.fluent_names)]
     assert lengths == ["thickness", "width", "height"]
     for space in spaces.values():
-        res = search(space, view, max_depth=10)
+        res = search_plans(space, view, max_depth=10)
         states, ok = space.replay(res.plan(res.best))
         assert all(ok)
         assert (states[-1] == res.states[res.best]).all()
@@ -62,25 +62,25 @@ def test_best_plan_replays_and_respects_the_physical_bounds(spaces, view, models
             assert (space.to_float(res.states)[:, space.fluent_names.index(n)] >= 0).all()
     free = FluentSpace.from_operators(ops, next(iter(spaces.values())).to_float(
         next(iter(spaces.values())).initial), bounds="none")
-    res = search(free, view, max_depth=10)
-    assert res.n_nodes >= search(next(iter(spaces.values())), view, max_depth=10).n_nodes
+    res = search_plans(free, view, max_depth=10)
+    assert res.n_nodes >= search_plans(next(iter(spaces.values())), view, max_depth=10).n_nodes
 
 
 def test_step_cost_prefers_shorter_plans(spaces, view):
     space = spaces[31]
-    free = search(space, view, max_depth=10)
-    costly = search(space, view, max_depth=10, step_cost=2.0)
+    free = search_plans(space, view, max_depth=10)
+    costly = search_plans(space, view, max_depth=10, step_cost=2.0)
     assert len(costly.plan(costly.best)) < len(free.plan(free.best))
     assert costly.score(costly.best) >= free.utility[free.best] - 2.0 * free.depth[free.best]
 
 
 def test_exhaustive_refuses_what_it_cannot_enumerate(spaces, view):
     with pytest.raises(ModelError, match="exhaustive"):
-        search(spaces[31], view, "exhaustive", max_depth=8, max_nodes=50)
+        search_plans(spaces[31], view, "exhaustive", max_depth=8, max_nodes=50)
     for bad in (dict(mode="astar"), dict(beam_width=0), dict(max_depth=-1),
                 dict(step_cost=-1.0), dict(step_cost=float("nan"))):
         with pytest.raises(ModelError):
-            search(spaces[31], view, **bad)
+            search_plans(spaces[31], view, **bad)
 
 
 def test_space_is_the_domain_problem(models, table):

@@ -3,4 +3,4 @@ phrasebook (``deductive_fold/explain/*.json``), with every number taken from the
 its models."""
 
 from .narrate import Narration, Sentence, how, why, why_not  # noqa: F401
-from .phrasebook import Phrasebook, phrasebook  # noqa: F401
+from .phrasebook import Phrasebook, packaged_phrasebook  # noqa: F401

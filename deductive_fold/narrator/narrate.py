@@ -17,7 +17,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..errors import DataError
-from .phrasebook import phrasebook
+from .phrasebook import packaged_phrasebook
 
 
 @dataclass
@@ -192,7 +192,7 @@ def _payoff(w, plan, i):
 
 def why(plan, step=None, pb=None):
     """Why the plan (or one step) is what it is: utilities and their top contributors."""
-    pb = pb or phrasebook()
+    pb = pb or packaged_phrasebook()
     w = _Writer(pb)
     if step is not None:
         _check_step(plan, step)
@@ -219,7 +219,7 @@ def why(plan, step=None, pb=None):
 def how(plan, pb=None, n_changes=3):
     """Each step's precondition (its relevant fluents, how close the state is to the
     operator's example) and its effect."""
-    pb = pb or phrasebook()
+    pb = pb or packaged_phrasebook()
     w = _Writer(pb)
     ops = plan.operator_model()
     t, n = plan.totals, len(plan.steps)
@@ -305,9 +305,9 @@ def _violation_text(w, plan, op, v, i):
 def why_not(plan, step, instead, pb=None, max_reasons=3):
     """Why step ``step`` uses its operator and not ``instead``: either ``instead`` was not
     available or not applicable there, and why, or what it would have given."""
-    from ..planner.search import TIE, search
+    from ..planner.search import TIE, search_plans
 
-    pb = pb or phrasebook()
+    pb = pb or packaged_phrasebook()
     _check_step(plan, step)
     ops = plan.operator_model()
     if instead not in ops.names:
@@ -363,7 +363,7 @@ def why_not(plan, step, instead, pb=None, max_reasons=3):
     st = plan.planner_settings()
     remaining = st.max_depth - step
     goal = plan.goal.get("box") if plan.goal.get("reached") else None
-    res = search(space.with_initial(y).with_goal(goal), view, st.mode, st.beam_width,
+    res = search_plans(space.with_initial(y).with_goal(goal), view, st.mode, st.beam_width,
                  remaining, st.step_cost)
     # a plan made for a goal box is weighed against continuations that end in that box too
     best = res.best if goal is None else res.best_in_goal

@@ -7,8 +7,8 @@
   (``sleeve``, ``half``, ``third``) the planner's --allow/--forbid accept;
 - ``sentences.json``: sentence templates and the printed precision of each kind of number.
 
-``phrasebook()`` loads them once; ``Phrasebook(path)`` reads another directory with the
-same three files (say, a translation).
+``packaged_phrasebook()`` loads them once; ``Phrasebook(path)`` reads another directory with
+the same three files (say, a translation).
 """
 
 import functools
@@ -129,6 +129,6 @@ class Phrasebook:
 
 
 @functools.lru_cache(maxsize=1)
-def phrasebook():
+def packaged_phrasebook():
     """The packaged phrasebook (loaded once)."""
     return Phrasebook()

@@ -1,7 +1,7 @@
 """The demo's HOW stage: operators on the paper's split, Figure 4, the PDDL of the bundled
 task, and ENHSP on every test video's task. Register ``demo_stage`` in ``demo.STAGES``."""
 
-from ..domain.solve import PlannerUnavailable, solve_videos
+from ..domain.enhsp import PlannerUnavailable, solve_videos
 from .evaluate import evaluate
 from .learner import OperatorLearner
 from .plots import plot_operators

@@ -18,7 +18,7 @@ from sklearn.metrics import adjusted_rand_score, normalized_mutual_info_score
 
 from ..errors import DataError
 from .labels import mirror_merged
-from .transitions import transitions
+from .transitions import Transitions
 
 
 def agreement(assigned, labels):
@@ -47,14 +47,14 @@ def evaluate(model, table, test_videos, segments=None):
     if missing:
         raise DataError(f"table lacks the operator model's fluents {missing}", table.source)
     table = table.select_fluents(model.fluent_names)
-    test = transitions(table, test_videos, segments)
+    test = Transitions.from_table(table, test_videos, segments)
     if len(test) == 0:
         raise DataError("the test videos have no transitions (one key frame each)")
     assigned = model.assign_transitions(test)
     inside = np.array([model[k].in_region(s) for k, s in zip(assigned, test.start)])
     predicted = np.array([model[k].effect_mean for k in assigned])
     err = np.abs(predicted - test.delta)
-    train = transitions(table, model.training["videos"], segments)
+    train = Transitions.from_table(table, model.training["videos"], segments)
     baseline = np.abs(train.delta.mean(0) - test.delta)
     names = model.fluent_names
     counts = np.bincount(assigned, minlength=len(model))

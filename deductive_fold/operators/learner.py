@@ -53,7 +53,7 @@ from ..errors import ModelError
 from .labels import majority, mirror_merged
 from .model import Operator, OperatorModel
 from .relevance import agreeing, relevance_mask, spread_scale
-from .transitions import transitions
+from .transitions import Transitions
 
 CRITERIA = {
     # name: (score function, larger is better)
@@ -150,7 +150,7 @@ class OperatorLearner(BaseEstimator):
         if given, only name the operators and record their members' labels."""
         self._check_params()
         videos = table.video_ids() if videos is None else [int(v) for v in videos]
-        trans = transitions(table, videos, segments)
+        trans = Transitions.from_table(table, videos, segments)
         if len(trans) == 0:
             raise ModelError("no transitions to learn from: every video has a single key frame")
         self.notes_ = []

@@ -1,7 +1,8 @@
 """Transitions between consecutive key frames: (F_start, dF, F_end), paper section 4.
 
-Every demonstration of k key frames gives k - 1 transitions. Labels from ``actions.txt``
-may be attached for judging; nothing that learns reads them.
+``Transitions.from_table(table, videos, segments)``: every demonstration of k key frames
+gives k - 1 transitions. Labels from ``actions.txt`` may be attached for judging; nothing
+that learns reads them.
 """
 
 from dataclasses import dataclass
@@ -46,29 +47,29 @@ class Transitions:
     def of_video(self, video):
         return self.take(np.flatnonzero(self.videos == int(video)))
 
-
-def transitions(table, videos=None, segments=None):
-    """All transitions between consecutive key frames of ``videos`` (default: every video),
-    in video order. With ``segments`` each transition carries its segment's label (None
-    where ``actions.txt`` has no segment for it)."""
-    videos = table.video_ids() if videos is None else [int(v) for v in videos]
-    a, b = [], []
-    for v in videos:
-        rows = table.rows_of(v)
-        a.extend(rows[:-1])
-        b.extend(rows[1:])
-    a, b = np.array(a, dtype=int), np.array(b, dtype=int)
-    labels = None
-    if segments is not None:
-        wanted = set(videos)
-        by_rows = {}
-        picked = [s for s in segments if s.video in wanted]
-        for seg, rows in zip(picked, join_segments(picked, table)):
-            if rows in by_rows and by_rows[rows] != seg.label:
-                raise DataError(f"segment {seg.ref} is labelled both {by_rows[rows]!r} and "
-                                f"{seg.label!r}", line=seg.line)
-            by_rows[rows] = seg.label
-        labels = tuple(by_rows.get((int(i), int(j))) for i, j in zip(a, b))
-    return Transitions(table.values[a].copy(), table.values[b].copy(), table.videos[a].copy(),
-                       table.frames[a].copy(), table.frames[b].copy(), list(table.fluent_names),
-                       labels)
+    @classmethod
+    def from_table(cls, table, videos=None, segments=None):
+        """All transitions between consecutive key frames of ``videos`` (default: every video),
+        in video order. With ``segments`` each transition carries its segment's label (None
+        where ``actions.txt`` has no segment for it)."""
+        videos = table.video_ids() if videos is None else [int(v) for v in videos]
+        a, b = [], []
+        for v in videos:
+            rows = table.rows_of(v)
+            a.extend(rows[:-1])
+            b.extend(rows[1:])
+        a, b = np.array(a, dtype=int), np.array(b, dtype=int)
+        labels = None
+        if segments is not None:
+            wanted = set(videos)
+            by_rows = {}
+            picked = [s for s in segments if s.video in wanted]
+            for seg, rows in zip(picked, join_segments(picked, table)):
+                if rows in by_rows and by_rows[rows] != seg.label:
+                    raise DataError(f"segment {seg.ref} is labelled both {by_rows[rows]!r} and "
+                                    f"{seg.label!r}", line=seg.line)
+                by_rows[rows] = seg.label
+            labels = tuple(by_rows.get((int(i), int(j))) for i, j in zip(a, b))
+        return cls(table.values[a].copy(), table.values[b].copy(), table.videos[a].copy(),
+                   table.frames[a].copy(), table.frames[b].copy(), list(table.fluent_names),
+                   labels)

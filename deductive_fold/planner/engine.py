@@ -123,12 +123,12 @@ class BeamPlannerEngine(_FluentSpaceEngine):
 
     def _search(self, problem, space, timeout):
         from ..domain.problem import pddl_name
-        from .search import UtilityView, search
+        from .search import UtilityView, search_plans
 
         mapping = self.fluent_names or {pddl_name(n): n for n in self.utility.fluent_names_}
         view = UtilityView(self.utility, space.fluent_names, mapping)
         t0 = time.perf_counter()
-        res = search(space, view, self.mode, self.beam_width, self.max_depth, self.step_cost,
+        res = search_plans(space, view, self.mode, self.beam_width, self.max_depth, self.step_cost,
                      timeout)
         node = res.best_in_goal
         metrics = {"initial_utility": repr(float(res.utility[0])), "nodes": str(res.n_nodes),

@@ -33,7 +33,7 @@ from ..artifacts import read_json, write_json
 from ..errors import DataError, ModelError, SchemaError
 from .errors import NotApplicableError
 from .goals import demonstrated_candidates, identify_goal
-from .search import MODES, UtilityView, search
+from .search import MODES, UtilityView, search_plans
 from .select import select_operators
 from .space import APPLICABILITY, NO_HI, NO_LO, FluentSpace
 
@@ -463,7 +463,7 @@ def make_plan(utility, operators, initial, initial_label="given fluents", demons
             raise DataError("the goal box constrains no fluent")
         space = space.with_goal(box)
     _initial_check(space, operators)
-    result = search(space, view, s.mode, s.beam_width, s.max_depth, s.step_cost, s.timeout)
+    result = search_plans(space, view, s.mode, s.beam_width, s.max_depth, s.step_cost, s.timeout)
     demos = []
     if demonstrations is not None:
         table, videos = demonstrations

@@ -1,7 +1,7 @@
 """Search over operator sequences in fluent space for the plan of highest utility.
 
     view = UtilityView(utility, space.fluent_names)
-    result = search(space, view, mode="beam", beam_width=16, max_depth=10)
+    result = search_plans(space, view, mode="beam", beam_width=16, max_depth=10)
     result.plan(result.best)          # operator names of the best plan
 
 The objective of a plan is its final state's utility minus ``step_cost`` per step; the
@@ -147,7 +147,7 @@ def _check(mode, beam_width, max_depth, step_cost):
         raise ModelError(f"step_cost must be a number >= 0, got {step_cost!r}")
 
 
-def search(space, utility, mode="beam", beam_width=16, max_depth=10, step_cost=0.0,
+def search_plans(space, utility, mode="beam", beam_width=16, max_depth=10, step_cost=0.0,
            timeout=None, max_nodes=2_000_000):
     """Search ``space`` from its initial state (see the module docstring). ``utility`` maps
     float states (N, m) in the space's fluent order to utilities (a ``UtilityView``)."""

@@ -15,9 +15,9 @@ from .errors import NoOperatorsError
 
 
 def _groups():
-    from ..narrator.phrasebook import phrasebook
+    from ..narrator.phrasebook import packaged_phrasebook
 
-    return phrasebook().groups
+    return packaged_phrasebook().groups
 
 
 def match(token, names, option="--allow"):

@@ -6,8 +6,8 @@ import pytest
 
 from deductive_fold.datasets import load_segments
 from deductive_fold.domain import PlannerUnavailable, build_problem, check_enhsp, solve
+from deductive_fold.domain.enhsp import video_task
 from deductive_fold.domain.problem import GoalBox
-from deductive_fold.domain.solve import video_task
 from deductive_fold.operators import OperatorLearner
 
 java_missing = None
