@@ -10,6 +10,7 @@ import math
 
 from ..datasets import PAPER_TRAIN_VIDEOS
 from ..errors import DataError
+from ..operators.groups import GROUPS
 from .common import add_json_flag, emit, format_table
 from .data_args import add_data_args, load_data, split_from_args
 from .domain import goal_from_args, start_from_args
@@ -42,7 +43,7 @@ def register(sub):
                         "states (default 2)")
     p.add_argument("--allow", nargs="+", metavar="OP",
                    help="use only these operators: names, patterns (fold_half_*) or groups "
-                        "(sleeve, half, third)")
+                        f"({', '.join(GROUPS)})")
     p.add_argument("--forbid", nargs="+", metavar="OP",
                    help="never use these operators (names, patterns or groups), e.g. "
                         "--forbid sleeve for 'no sleeve folds'")

@@ -3,8 +3,8 @@
 
 - ``fluents.json``: per fluent a display name and what the cloth does when it rises or
   falls; a fallback filled from the fluent registry for fluents it does not list;
-- ``operators.json``: per operator what doing it is called, a noun for it, and the groups
-  (``sleeve``, ``half``, ``third``) the planner's --allow/--forbid accept;
+- ``operators.json``: per operator what doing it is called and a noun for it (words only:
+  the planner's --allow/--forbid groups belong to the operators, ``operators/groups.py``);
 - ``sentences.json``: sentence templates and the printed precision of each kind of number.
 
 ``packaged_phrasebook()`` loads them once; ``Phrasebook(path)`` reads another directory with
@@ -48,9 +48,6 @@ class Phrasebook:
             self._units = dict(fl["units"])
             self._verbs = dict(op["verbs"])
             self._verb_fallback = dict(op["fallback"])
-            self.groups = {k: {"patterns": list(v["patterns"]),
-                               "description": str(v["description"])}
-                           for k, v in op["groups"].items()}
             self.sentences = dict(se["sentences"])
             self.precision = {k: int(v) for k, v in se["precision"].items()}
             self.words = dict(se["words"])

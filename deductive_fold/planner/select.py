@@ -1,9 +1,9 @@
 """Which operators a plan may use: ``--allow`` / ``--forbid`` by name, pattern or group.
 
 A token is an operator name (``fold_half_v``), a shell-style pattern (``fold_half_*``), or
-a group of the phrasebook (``sleeve``, ``half``, ``third``: operators whose name matches the
-group's patterns). ``allow`` keeps only the operators some token matches; ``forbid`` then
-drops those some token matches. An unknown token, or a pattern that matches nothing, is an
+a group of operators (``sleeve``, ``half``, ``third``: ``operators/groups.py`` owns them).
+``allow`` keeps only the operators some token matches; ``forbid`` then drops those some
+token matches. An unknown token, or a pattern that matches nothing, is an
 error (a typo should not silently allow everything); a group that matches nothing is not,
 so "--forbid third" works on a model without third folds. No operator left is an error.
 """
@@ -11,13 +11,8 @@ so "--forbid third" works on a model without third folds. No operator left is an
 import fnmatch
 
 from ..errors import DataError
+from ..operators.groups import GROUPS, group_members
 from .errors import NoOperatorsError
-
-
-def _groups():
-    from ..narrator.phrasebook import packaged_phrasebook
-
-    return packaged_phrasebook().groups
 
 
 def match(token, names, option="--allow"):
@@ -27,10 +22,8 @@ def match(token, names, option="--allow"):
         raise DataError(f"{option}: empty operator name")
     if token in names:
         return [token]
-    groups = _groups()
-    if token in groups:
-        return [n for n in names if any(fnmatch.fnmatchcase(n, p)
-                                        for p in groups[token]["patterns"])]
+    if token in GROUPS:
+        return group_members(token, names)
     if any(c in token for c in "*?["):
         hits = [n for n in names if fnmatch.fnmatchcase(n, token)]
         if not hits:
@@ -38,7 +31,7 @@ def match(token, names, option="--allow"):
                             f"{', '.join(names)})")
         return hits
     raise DataError(f"{option}: unknown operator {token!r} (known: {', '.join(names)}; "
-                    f"groups: {', '.join(groups)})")
+                    f"groups: {', '.join(GROUPS)})")
 
 
 def _tokens(values, option):
