@@ -10,8 +10,8 @@ import statistics
 import tempfile
 import time
 
-from deductive_fold.cli.common import format_table
 from deductive_fold.recording import write_rgbd_frame
+from deductive_fold.text import format_table
 from deductive_fold.world.camera import HeightField, VirtualCamera
 from deductive_fold.world.demos import demonstrate, random_demonstrations
 from deductive_fold.world.folding import Cloth

@@ -17,12 +17,12 @@ import time
 
 import numpy as np
 
-from deductive_fold.cli.common import format_table
-from deductive_fold.cli.operators import evaluation_lines, model_lines
 from deductive_fold.datasets import load_segments, load_table, paper_split
 from deductive_fold.domain.enhsp import solve_videos
 from deductive_fold.operators import OperatorLearner
 from deductive_fold.operators.evaluate import evaluate
+from deductive_fold.operators.report import evaluation_lines, model_lines
+from deductive_fold.text import format_table
 
 
 def main():

@@ -27,7 +27,6 @@ import numpy as np  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from deductive_fold.cli.common import format_table  # noqa: E402
 from deductive_fold.datasets import bundled_path  # noqa: E402
 from deductive_fold.perception import (  # noqa: E402
     ClothSegmenter,
@@ -39,6 +38,7 @@ from deductive_fold.perception import (  # noqa: E402
 from deductive_fold.perception.io import _quiet_open3d  # noqa: E402
 from deductive_fold.perception.synthetic import SyntheticScene, t_shape  # noqa: E402
 from deductive_fold.recording import Intrinsics, write_rgbd_frame  # noqa: E402
+from deductive_fold.text import format_table  # noqa: E402
 
 
 def timed(fn, repeat):

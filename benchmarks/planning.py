@@ -29,7 +29,6 @@ import time
 
 import numpy as np
 
-from deductive_fold.cli.common import format_table
 from deductive_fold.datasets import load_table, paper_split
 from deductive_fold.domain import goal_box
 from deductive_fold.planner.baseline import greedy_plan, member_examples
@@ -38,6 +37,7 @@ from deductive_fold.planner.goals import demonstrated_candidates, rank
 from deductive_fold.planner.plan import planning_problem
 from deductive_fold.planner.search import UtilityView, search_plans
 from deductive_fold.planner.space import FluentSpace
+from deductive_fold.text import format_table
 
 
 def score(space, view, names):

@@ -12,10 +12,10 @@ import argparse
 
 import numpy as np
 
-from deductive_fold.cli.common import format_table
 from deductive_fold.datasets import bundled_path, load_table
 from deductive_fold.fluents import PAPER_FLUENT_NAMES
 from deductive_fold.perception import FluentExtractor, read_cloud
+from deductive_fold.text import format_table
 
 
 def main():

@@ -1,4 +1,4 @@
-"""Helpers shared by the CLI verbs: JSON output, state parsing, progress."""
+"""Helpers shared by the CLI verbs: the --json flag and JSON output."""
 
 import json
 import sys
@@ -25,15 +25,3 @@ def emit(args, text, data):
         sys.stdout.write("\n")
     else:
         print(text)
-
-
-def format_table(headers, rows, floatfmt="{:.3f}"):
-    """A plain-text table with right-aligned numeric columns."""
-    cells = [[floatfmt.format(c) if isinstance(c, (float, np.floating)) else str(c) for c in r]
-             for r in rows]
-    widths = [max(len(str(h)), *(len(r[i]) for r in cells)) if cells else len(str(h))
-              for i, h in enumerate(headers)]
-    line = "  ".join(str(h).rjust(w) for h, w in zip(headers, widths))
-    out = [line, "  ".join("-" * w for w in widths)]
-    out += ["  ".join(c.rjust(w) for c, w in zip(r, widths)) for r in cells]
-    return "\n".join(out)

@@ -9,7 +9,8 @@ import math
 
 from ..errors import DataError
 from ..table import parse_state_ref
-from .common import add_json_flag, emit, format_table
+from ..text import format_table
+from .common import add_json_flag, emit
 from .data_args import add_data_args, load_data, split_from_args
 from .operators import add_label_args, labels_from_args
 

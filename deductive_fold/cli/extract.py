@@ -7,7 +7,8 @@ import numpy as np
 
 from ..errors import DataError
 from ..table import FluentTable
-from .common import add_json_flag, emit, format_table
+from ..text import format_table
+from .common import add_json_flag, emit
 
 SHOWN = ["thickness", "width", "height", "x_symmetry", "y_symmetry", "hu1"]
 

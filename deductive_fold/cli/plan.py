@@ -11,7 +11,8 @@ import math
 from ..datasets import PAPER_TRAIN_VIDEOS
 from ..errors import DataError
 from ..operators.groups import GROUPS
-from .common import add_json_flag, emit, format_table
+from ..text import format_table
+from .common import add_json_flag, emit
 from .data_args import add_data_args, load_data, split_from_args
 from .domain import goal_from_args, start_from_args
 from .operators import add_label_args, labels_from_args

@@ -1,7 +1,8 @@
 """Cloth-world verbs: simulate (render a fold sequence as a recording), garments."""
 
 from ..errors import DataError
-from .common import add_json_flag, emit, format_table
+from ..text import format_table
+from .common import add_json_flag, emit
 
 
 def register(sub):

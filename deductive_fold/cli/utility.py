@@ -1,16 +1,16 @@
 """WHY verbs: learn, utility, evaluate, evaluate-preferences, plot."""
 
 import argparse
-from pathlib import Path
 
 import numpy as np
 
 from ..errors import DataError
 from ..table import parse_state_ref
+from ..text import format_table
 from ..utility import UtilityModel, load_utility
 from ..utility import evaluate as ev
 from ..utility import preferences as prefs
-from .common import add_json_flag, emit, format_table
+from .common import add_json_flag, emit
 from .data_args import add_data_args, held_out_videos, load_data, split_from_args
 
 
@@ -249,21 +249,9 @@ def cmd_preferences(args):
 
 
 # -- plot -------------------------------------------------------------------------------
-def make_figures(model, table, out_dir, seed=0):
-    from sklearn.base import clone
-
-    from ..utility.plots import plot_lambdas, plot_landscape, plot_pursuit
-
-    out_dir = Path(out_dir)
-    trace = model.pursuit_trace_
-    if not trace:  # a model fitted without pursuit: run it on the same videos for the chart
-        trace = clone(model).set_params(pursuit=True).fit(table, model.train_videos_).pursuit_trace_
-    return {"lambdas": str(plot_lambdas(model, table, out_dir / "utility_lambdas.png")),
-            "pursuit": str(plot_pursuit(trace, out_dir / "ranking_pursuit.png")),
-            "landscape": str(plot_landscape(model, table, out_dir / "utility_landscape.png", seed))}
-
-
 def cmd_plot(args):
+    from ..utility.plots import make_figures
+
     model = load_utility(args.model)
     figs = make_figures(model, load_data(args), args.out_dir, args.seed)
     emit(args, "\n".join(f"{k:<10} -> {v}" for k, v in figs.items()), figs)

@@ -1,5 +1,8 @@
 """Figures of the learned utility: lambda curves (paper Fig. 2a), ranking pursuit (2b),
-the utility landscape in 2-D by MDS (Fig. 1), and the human-agreement curve (Fig. 3)."""
+the utility landscape in 2-D by MDS (Fig. 1), and the human-agreement curve (Fig. 3).
+``make_figures`` writes the first three into one directory."""
+
+from pathlib import Path
 
 import numpy as np
 
@@ -109,3 +112,18 @@ def plot_agreement_curve(curve, path):
     ax.legend(fontsize=8)
     ax.set_title("Agreement with human preferences")
     return save_png(fig, path)
+
+
+def make_figures(model, table, out_dir, seed=0):
+    """Figures 2a, 2b and 1 of ``model`` on ``table`` as PNG in ``out_dir``:
+    {"lambdas", "pursuit", "landscape"} -> path. A model fitted without pursuit has no
+    trace to chart: pursuit is run on its training videos for the chart alone."""
+    from sklearn.base import clone
+
+    out_dir = Path(out_dir)
+    trace = model.pursuit_trace_
+    if not trace:
+        trace = clone(model).set_params(pursuit=True).fit(table, model.train_videos_).pursuit_trace_
+    return {"lambdas": str(plot_lambdas(model, table, out_dir / "utility_lambdas.png")),
+            "pursuit": str(plot_pursuit(trace, out_dir / "ranking_pursuit.png")),
+            "landscape": str(plot_landscape(model, table, out_dir / "utility_landscape.png", seed))}

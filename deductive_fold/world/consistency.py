@@ -72,7 +72,7 @@ def range_comparison(real, sim):
 
 def format_range_table(rows):
     """The comparison as a plain-text table."""
-    from ..cli.common import format_table
+    from ..text import format_table
 
     def rng(v):
         return f"{v[0]:8.3f} {v[1]:8.3f}"

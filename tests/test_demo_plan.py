@@ -3,8 +3,8 @@ without sleeve folds."""
 
 import json
 
+from deductive_fold.demo.plan import stage as demo_stage
 from deductive_fold.planner.bundled import bundled_models
-from deductive_fold.planner.demo import demo_stage
 
 
 def test_demo_stage(table, split, tmp_path):

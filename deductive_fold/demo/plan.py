@@ -1,20 +1,18 @@
 """The demo's PLAN stage: a plan for every test video, checked with unified-planning,
-against what the person did; one plan narrated; and "no sleeve folds". Register
-``demo_stage`` in ``demo.STAGES`` after the operators stage (it uses ``ctx["utility"]``
-and ``ctx["operators"]``, and learns the operators if that stage did not run)."""
+against what the person did; one plan narrated; and "no sleeve folds". It runs after the
+operators stage (it uses ``ctx["utility"]`` and ``ctx["operators"]``, and learns the
+operators if that stage did not run)."""
 
 from ..artifacts import atomic_write_text
-from ..cli.common import format_table
-from .errors import NotApplicableError
-from .plan import make_plan
+from ..narrator import how, why
+from ..planner import NotApplicableError, make_plan
+from ..text import format_table, indent
 
 
-def demo_stage(ctx):
+def stage(ctx):
     """PLAN: beam search for the highest utility from each test video's initial state;
     plans saved as JSON (with PDDL and the UP check), why/how of the first one, and the
     first test video that can still be folded without sleeve folds."""
-    from ..narrator import how, why
-
     table, train, test, out = ctx["table"], ctx["train"], ctx["test"], ctx["out"]
     utility = ctx["utility"]
     operators = ctx.get("operators")
@@ -51,9 +49,8 @@ def demo_stage(ctx):
              f"     plan's utility >= the demonstration's on {beats} of {len(records)}; every "
              f"plan checked with UP's SequentialPlanValidator and simulator: "
              f"{sum(x['valid'] for x in records)} valid"]
-    lines += ["     " + x for x in format_table(
-        ["video", "demo U", "plan U", "steps", "demo steps", "valid", "plan"], rows,
-        "{:.3f}").split("\n")]
+    lines += indent([format_table(
+        ["video", "demo U", "plan U", "steps", "demo steps", "valid", "plan"], rows, "{:.3f}")])
     lines.append(f"     why plan {test[0]} (all of it in {plans_dir / f'plan_{test[0]}_why.txt'}):")
     lines += ["       " + x for x in why_text.split("\n")[:4]]
     no_sleeve = None

@@ -1,19 +1,19 @@
 """The demo's HOW stage: operators on the paper's split, Figure 4, the PDDL of the bundled
-task, and ENHSP on every test video's task. Register ``demo_stage`` in ``demo.STAGES``."""
+task, and ENHSP on every test video's task."""
 
+from ..domain import write_pddl
+from ..domain.bundled import bundled_task
 from ..domain.enhsp import PlannerUnavailable, solve_videos
-from .evaluate import evaluate
-from .learner import OperatorLearner
-from .plots import plot_operators
+from ..operators import OperatorLearner
+from ..operators.evaluate import evaluate
+from ..operators.plots import plot_operators
+from ..operators.report import evaluation_lines, model_lines
+from ..text import indent
 
 
-def demo_stage(ctx):
+def stage(ctx):
     """HOW: learn operators (no labels; labels name and judge them), evaluate on the test
     videos, draw Figure 4, write the domain, solve each test video's task with ENHSP."""
-    from ..cli.operators import evaluation_lines, model_lines
-    from ..domain import write_pddl
-    from ..domain.bundled import bundled_task
-
     table, train, test, out = ctx["table"], ctx["train"], ctx["test"], ctx["out"]
     learner = OperatorLearner(seed=ctx["seed"]).fit(table, train, ctx["segments"])
     model = learner.model_
@@ -24,8 +24,7 @@ def demo_stage(ctx):
     fp = bundled_task(model, table)
     domain, problem = write_pddl(fp.problem, out / "domain")
     lines = [f"HOW  operators learned on videos {train[0]}-{train[-1]} -> {path}"]
-    lines += ["     " + y for x in model_lines(model) + evaluation_lines(res)
-              for y in x.split("\n")]
+    lines += indent(model_lines(model) + evaluation_lines(res))
     lines += [f"     Figure 4 -> {fig}", f"     PDDL (UP, read back and checked) -> {domain}, "
                                              f"{problem}"]
     data = {"model": str(path), "figure": str(fig), "domain": str(domain),
