@@ -35,7 +35,7 @@ from deductive_fold.planner.baseline import greedy_plan, member_examples
 from deductive_fold.planner.bundled import bundled_models
 from deductive_fold.planner.goals import demonstrated_candidates, rank
 from deductive_fold.planner.plan import planning_problem
-from deductive_fold.planner.search import UtilityView, search_plans
+from deductive_fold.planner.search import search_plans
 from deductive_fold.planner.space import FluentSpace
 from deductive_fold.text import format_table
 
@@ -74,7 +74,7 @@ def main():
     train, test = paper_split(table)
     utility, ops = bundled_models()
     names = list(ops.fluent_names)
-    view = UtilityView(utility, names)
+    view = utility.evaluator(names)
     examples = member_examples(ops, table)
     demos = rank(demonstrated_candidates(table, train, view, names))
     target = demos[0]

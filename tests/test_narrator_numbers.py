@@ -16,7 +16,7 @@ import pytest
 
 from deductive_fold.narrator import how, why, why_not
 from deductive_fold.planner import make_plan
-from deductive_fold.planner.search import UtilityView, search_plans
+from deductive_fold.planner.search import search_plans
 
 NUMBER = re.compile(r"[-+]?\d+\.\d+")
 
@@ -119,9 +119,8 @@ def _expected(ref, plan, table, ctx):
         if what.startswith("fluents_after."):
             return a[names.index(what.split(".")[1])]
         if what == "replan_utility":       # exhaustive search: independent of the beam
-            view = UtilityView(utility, names)
-            res = search_plans(space.with_initial(space.to_int(a)), view, "exhaustive",
-                         max_depth=plan.settings["max_depth"] - i)
+            res = search_plans(space.with_initial(space.to_int(a)), utility.evaluator(names),
+                               "exhaustive", max_depth=plan.settings["max_depth"] - i)
             return float(res.utility[res.best])
     raise AssertionError(f"the test does not know the quantity {ref!r}")
 

@@ -9,7 +9,7 @@ from unified_planning.shortcuts import OneshotPlanner, get_environment
 from deductive_fold.domain import build_problem, goal_box
 from deductive_fold.planner.bundled import bundled_models
 from deductive_fold.planner.engine import BEAM_NAME, GREEDY_NAME, register_engines
-from deductive_fold.planner.search import UtilityView, search_plans
+from deductive_fold.planner.search import search_plans
 from deductive_fold.planner.space import FluentSpace
 
 
@@ -45,7 +45,7 @@ def test_beam_engine_solves_the_domain_problem(task, tmp_path):
     assert SequentialPlanValidator().validate(fp.problem, res.plan).status.name == "VALID"
     # the best utility among plans ending in the goal box, as the library search finds it
     space = FluentSpace.from_problem(fp.problem)
-    lib = search_plans(space, UtilityView(utility, space.fluent_names))
+    lib = search_plans(space, utility.evaluator(space.fluent_names))
     u = _utility_of(utility, fp, res.plan)
     assert u == pytest.approx(float(lib.utility[lib.best_in_goal]), abs=1e-9)
     assert float(res.metrics["utility"]) == pytest.approx(u, abs=1e-9)

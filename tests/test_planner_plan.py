@@ -15,7 +15,6 @@ from deductive_fold.planner import (
     make_plan,
     select_operators,
 )
-from deductive_fold.planner.search import UtilityView
 
 EPS = 1e-3   # the initial state is rounded to the Problem's 4 decimal places
 
@@ -202,7 +201,7 @@ def test_truncated_plan_file(saved, tmp_path):
 
 def test_plan_contributions_sum_to_the_gain(plans, models):
     utility, _ = models
-    view = UtilityView(utility, list(utility.fluent_names_))
+    view = utility.evaluator()
     for p in plans.values():
         for s in p.steps:
             assert sum(s["contributions"].values()) == pytest.approx(s["gain"], abs=1e-9)

@@ -1,12 +1,12 @@
 """The search: beam search with dynamic programming reaches the exhaustive optimum, the
-fluent space is exactly the domain's Problem, the utility fast path is the model's."""
+fluent space is exactly the domain's Problem (the utility's fast path: test_utility_evaluator)."""
 
 import numpy as np
 import pytest
 
 from deductive_fold.domain.problem import exact
 from deductive_fold.errors import ModelError
-from deductive_fold.planner.search import UtilityView, search_plans
+from deductive_fold.planner.search import search_plans
 from deductive_fold.planner.space import FluentSpace, physical_bounds, units
 
 
@@ -20,7 +20,7 @@ def spaces(models, table, split):
 @pytest.fixture(scope="module")
 def view(models, spaces):
     utility, _ = models
-    return UtilityView(utility, next(iter(spaces.values())).fluent_names)
+    return utility.evaluator(next(iter(spaces.values())).fluent_names)
 
 
 @pytest.mark.parametrize("depth", [1, 2, 3, 4, 5])
@@ -111,10 +111,3 @@ def test_integer_units_round_exactly_as_the_domain():
         for rounding in ("nearest", "down", "up"):
             assert units(x, 4, rounding) == exact(x, 4, rounding) * 10 ** 4
 
-
-def test_utility_fast_path_is_the_model(models, table):
-    utility, _ = models
-    v = UtilityView(utility, list(table.fluent_names))
-    X = table.values + np.random.default_rng(0).normal(0, 0.3, table.values.shape)
-    assert np.array_equal(v(X), utility.utility(X))
-    assert np.array_equal(v(X), v.model_utility(X))

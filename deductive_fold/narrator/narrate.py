@@ -346,9 +346,9 @@ def why_not(plan, step, instead, pb=None, max_reasons=3):
         s = w.sentence("whynot_inapplicable", step=step, reasons=reasons, **head)
         return Narration("why-not", [s], {**data, "outcome": "not applicable",
                                           "violations": viol})
-    view = plan.utility_view()
+    utility_of = plan.utility_evaluator()
     y = x + space.effects[k]
-    u_alt = float(view(space.to_float(y[None]))[0])
+    u_alt = float(utility_of(space.to_float(y[None]))[0])
     s0 = plan.steps[step - 1]
     u_before, u_chosen = s0["utility_before"], s0["utility_after"]
     gain = u_alt - u_before
@@ -363,8 +363,8 @@ def why_not(plan, step, instead, pb=None, max_reasons=3):
     st = plan.planner_settings()
     remaining = st.max_depth - step
     goal = plan.goal.get("box") if plan.goal.get("reached") else None
-    res = search_plans(space.with_initial(y).with_goal(goal), view, st.mode, st.beam_width,
-                 remaining, st.step_cost)
+    res = search_plans(space.with_initial(y).with_goal(goal), utility_of, st.mode,
+                       st.beam_width, remaining, st.step_cost)
     # a plan made for a goal box is weighed against continuations that end in that box too
     best = res.best if goal is None else res.best_in_goal
     if best is None:

@@ -15,6 +15,6 @@ from .baseline import greedy_plan, member_examples  # noqa: F401
 from .errors import GoalUnreachable, NoOperatorsError, NotApplicableError  # noqa: F401
 from .goals import identify_goal  # noqa: F401
 from .plan import Plan, PlannerSettings, load_plan, make_plan  # noqa: F401
-from .search import SearchResult, UtilityView, search_plans  # noqa: F401
+from .search import SearchResult, search_plans  # noqa: F401
 from .select import select_operators  # noqa: F401
 from .space import FluentSpace  # noqa: F401

@@ -123,13 +123,13 @@ class BeamPlannerEngine(_FluentSpaceEngine):
 
     def _search(self, problem, space, timeout):
         from ..domain.problem import pddl_name
-        from .search import UtilityView, search_plans
+        from .search import search_plans
 
         mapping = self.fluent_names or {pddl_name(n): n for n in self.utility.fluent_names_}
-        view = UtilityView(self.utility, space.fluent_names, mapping)
+        utility_of = self.utility.evaluator([mapping.get(n, n) for n in space.fluent_names])
         t0 = time.perf_counter()
-        res = search_plans(space, view, self.mode, self.beam_width, self.max_depth, self.step_cost,
-                     timeout)
+        res = search_plans(space, utility_of, self.mode, self.beam_width, self.max_depth,
+                           self.step_cost, timeout)
         node = res.best_in_goal
         metrics = {"initial_utility": repr(float(res.utility[0])), "nodes": str(res.n_nodes),
                    "seconds": repr(time.perf_counter() - t0), "mode": self.mode,

@@ -47,14 +47,15 @@ class GoalCandidate:
                 "fluents": dict(zip(fluent_names, map(float, self.fluents)))}
 
 
-def demonstrated_candidates(table, videos, utility_view, fluent_names, step_cost=0.0):
-    """One candidate per video: its final key frame, scored by the utility."""
+def demonstrated_candidates(table, videos, utility_of, fluent_names, step_cost=0.0):
+    """One candidate per video: its final key frame, scored by ``utility_of`` (a utility
+    model's evaluator on states with columns ``fluent_names``)."""
     sub = table.select_fluents(fluent_names)
     out = []
     for v in videos:
         rows = sub.rows_of(v)
         x = sub.values[rows[-1]]
-        u = float(utility_view(x[None])[0])
+        u = float(utility_of(x[None])[0])
         steps = len(rows) - 1
         out.append(GoalCandidate("demonstrated", u, x.copy(), u - step_cost * steps, steps,
                                  ref=f"{int(v)}:{int(sub.frames[rows[-1]])}"))

@@ -33,7 +33,7 @@ from ..artifacts import read_json, write_json
 from ..errors import DataError, ModelError, SchemaError
 from .errors import NotApplicableError
 from .goals import demonstrated_candidates, identify_goal
-from .search import MODES, UtilityView, search_plans
+from .search import MODES, search_plans
 from .select import select_operators
 from .space import APPLICABILITY, NO_HI, NO_LO, FluentSpace
 
@@ -159,8 +159,9 @@ class Plan:
             self._cache["space"] = sp.restrict(self.operators_allowed)
         return self._cache["space"]
 
-    def utility_view(self):
-        return UtilityView(self.utility_model(), self.fluent_names)
+    def utility_evaluator(self):
+        """The utility model's fast U on states in the plan's fluent order."""
+        return self.utility_model().evaluator(self.fluent_names)
 
     def state(self, i):
         """Float fluent vector before step i (1-based); i = len + 1: the final state."""
@@ -332,14 +333,14 @@ def _initial_check(space, operators):
         f"fails because {'; '.join(parts) or 'its precondition does not hold'}")
 
 
-def _step_records(space, view, operators, names):
+def _step_records(space, utility_of, operators, names):
     states, ok = space.replay(names)
     if not all(ok):
         raise ModelError(f"internal: the plan {names} does not replay in its space")
     X = space.to_float(states)
-    U = view(X)
-    C = view.contributions(X)
-    unames = view.utility.fluent_names_
+    U = utility_of(X)
+    C = utility_of.contributions(X)
+    unames = utility_of.model_fluent_names
     fl = space.fluent_names
     steps = []
     for i, name in enumerate(names):
@@ -453,7 +454,7 @@ def make_plan(utility, operators, initial, initial_label="given fluents", demons
         raise ModelError("give either settings or keyword options, not both")
     allowed = select_operators(operators.names, s.allow, s.forbid)
     x = operators.as_state(initial)
-    view = UtilityView(utility, list(operators.fluent_names))
+    utility_of = utility.evaluator(list(operators.fluent_names))
     space = FluentSpace.from_operators(operators, x, s.applicability, s.epsilon, s.max_cost,
                                        s.bounds, s.digits).restrict(allowed)
     box = None
@@ -463,15 +464,17 @@ def make_plan(utility, operators, initial, initial_label="given fluents", demons
             raise DataError("the goal box constrains no fluent")
         space = space.with_goal(box)
     _initial_check(space, operators)
-    result = search_plans(space, view, s.mode, s.beam_width, s.max_depth, s.step_cost, s.timeout)
+    result = search_plans(space, utility_of, s.mode, s.beam_width, s.max_depth, s.step_cost,
+                          s.timeout)
     demos = []
     if demonstrations is not None:
         table, videos = demonstrations
-        demos = demonstrated_candidates(table, videos, view, space.fluent_names, s.step_cost)
+        demos = demonstrated_candidates(table, videos, utility_of, space.fluent_names,
+                                        s.step_cost)
     gi = identify_goal(result, space, demos, box)
     node = gi.plan_node
     names = result.plan(node)
-    steps, X, U = _step_records(space, view, operators, names)
+    steps, X, U = _step_records(space, utility_of, operators, names)
     fl = space.fluent_names
     final = X[-1]
     pbox = box if box is not None and gi.reached else goal_box(operators, final,

@@ -1,7 +1,7 @@
 """Search over operator sequences in fluent space for the plan of highest utility.
 
-    view = UtilityView(utility, space.fluent_names)
-    result = search_plans(space, view, mode="beam", beam_width=16, max_depth=10)
+    utility_of = utility_model.evaluator(space.fluent_names)    # U in the space's columns
+    result = search_plans(space, utility_of, mode="beam", beam_width=16, max_depth=10)
     result.plan(result.best)          # operator names of the best plan
 
 The objective of a plan is its final state's utility minus ``step_cost`` per step; the
@@ -28,48 +28,6 @@ from ..errors import ModelError
 
 MODES = ("beam", "exhaustive")
 TIE = 1e-9     # objectives closer than this are equal (utilities are O(1))
-
-
-class UtilityView:
-    """A UtilityModel seen from a space's fluent order (and names, via ``mapping``)."""
-
-    def __init__(self, utility, fluent_names, mapping=None):
-        mapping = dict(mapping or {})
-        names = [mapping.get(n, n) for n in fluent_names]
-        missing = [n for n in utility.fluent_names_ if n not in names]
-        if missing:
-            raise ModelError(f"the utility needs fluents {missing}, which the planning space "
-                             f"lacks (it has {', '.join(names)})")
-        self.utility = utility
-        self.perm = [names.index(n) for n in utility.fluent_names_]
-        # Fast path of U for the search: only fluents whose lambda is not identically zero
-        # (ranking pursuit leaves the others at 0), the model's own basis functions. Adding
-        # the zero terms would not change the sum, so U is the model's U (a test checks).
-        from ..utility import basis
-
-        self._basis = basis
-        self._terms = [(self.perm[j], utility.lo_[j], utility.hi_[j], t, v)
-                       for j, (t, v) in enumerate(zip(utility.knots_, utility.values_))
-                       if np.any(v != 0)]
-        self._extrapolate = bool(utility.extrapolate_)
-
-    def __call__(self, X):
-        """U of each state (N, m) in the space's fluent order; the states must be finite."""
-        X = np.atleast_2d(np.asarray(X, float))
-        out = np.zeros(len(X))
-        for col, lo, hi, t, v in self._terms:
-            z = (X[:, col] - lo) / (hi - lo)
-            out = out + self._basis.evaluate_lambda(z, t, v, self._extrapolate)
-        return out
-
-    def model_utility(self, X):
-        """U of each state through the UtilityModel itself (checks its input)."""
-        X = np.atleast_2d(np.asarray(X, float))
-        return np.atleast_1d(self.utility.utility(X[:, self.perm]))
-
-    def contributions(self, X):
-        X = np.atleast_2d(np.asarray(X, float))
-        return np.atleast_2d(self.utility.contributions(X[:, self.perm]))
 
 
 @dataclass
@@ -150,7 +108,8 @@ def _check(mode, beam_width, max_depth, step_cost):
 def search_plans(space, utility, mode="beam", beam_width=16, max_depth=10, step_cost=0.0,
            timeout=None, max_nodes=2_000_000):
     """Search ``space`` from its initial state (see the module docstring). ``utility`` maps
-    float states (N, m) in the space's fluent order to utilities (a ``UtilityView``)."""
+    float states (N, m) in the space's fluent order to utilities (the utility model's
+    ``evaluator(space.fluent_names)``)."""
     _check(mode, beam_width, max_depth, step_cost)
     t0 = time.perf_counter()
     deadline = None if timeout is None else t0 + float(timeout)

@@ -3,6 +3,7 @@
     model = UtilityModel(ranking="dense", n_knots=6, C=1.0, pursuit=True).fit(table, videos)
     model.utility(table.state("31:0"))           # U of one state
     model.contributions(x)                       # lambda_j(f_j) of each fluent
+    model.evaluator(names)(X)                    # U of many states, fast (a search's)
     model.save("utility.json"); load_utility("utility.json")
 
 ``kind="piecewise"`` is the paper's model (one piecewise-linear lambda per fluent).
@@ -156,6 +157,13 @@ class UtilityModel(BaseEstimator):
         C = np.column_stack([basis.evaluate_lambda(z[:, j], t, v, self.extrapolate_)
                              for j, (t, v) in enumerate(zip(self.knots_, self.values_))])
         return C[0] if one else C
+
+    def evaluator(self, fluent_names=None):
+        """The model's fast U for many states whose columns are ``fluent_names`` (default:
+        the model's), without input checks: a ``UtilityEvaluator`` (``evaluator.py``)."""
+        from .evaluator import UtilityEvaluator
+
+        return UtilityEvaluator(self, fluent_names)
 
     def utility(self, X):
         """U of each state (scalar for one state)."""
