@@ -1,16 +1,30 @@
 """The planners as unified-planning OneshotPlanner engines, by name, on the domain's
 Problem; ENHSP swapped in on the same Problem."""
 
+import io
+import re
+import warnings
+
+import numpy as np
 import pytest
 from unified_planning.engines import PlanGenerationResultStatus as S
 from unified_planning.engines import SequentialPlanValidator
+from unified_planning.exceptions import UPUsageError
 from unified_planning.shortcuts import OneshotPlanner, get_environment
 
 from deductive_fold.domain import build_problem, goal_box
+from deductive_fold.planner.baseline import greedy_plan, member_examples
 from deductive_fold.planner.bundled import bundled_models
-from deductive_fold.planner.engine import BEAM_NAME, GREEDY_NAME, register_engines
+from deductive_fold.planner.engine import (
+    BEAM_NAME,
+    GREEDY_NAME,
+    BeamPlannerEngine,
+    register_engines,
+)
+from deductive_fold.planner.errors import EngineParameterError
 from deductive_fold.planner.search import search_plans
 from deductive_fold.planner.space import FluentSpace
+from deductive_fold.utility import UtilityModel
 
 
 @pytest.fixture(scope="module")
@@ -64,16 +78,81 @@ def test_beam_engine_says_when_the_goal_is_out_of_reach(task, table):
     assert "best reachable plan" in res.log_messages[0].message
 
 
-def test_greedy_engine_is_the_paper_baseline(task):
+def test_greedy_engine_is_the_paper_baseline(task, table):
+    """On video 31 the baseline reaches the goal box: a non-empty plan, valid in the
+    Problem, and the one the library's greedy_plan finds on the same space."""
     utility, ops, fp = task
     with OneshotPlanner(name=GREEDY_NAME, params={"operators": ops}) as planner:
         res = planner.solve(fp.problem)
     assert res.engine_name == GREEDY_NAME
-    if res.status == S.SOLVED_SATISFICING:
-        assert SequentialPlanValidator().validate(fp.problem, res.plan).status.name == "VALID"
-    else:
-        assert res.status == S.UNSOLVABLE_INCOMPLETELY and res.plan is None
-    assert int(res.metrics["expansions"]) >= 1
+    assert res.status == S.SOLVED_SATISFICING, res.log_messages
+    names = [fp.operator_name(a.action.name) for a in res.plan.actions]
+    assert len(names) >= 2 and names[0].startswith("fold_sleeve")
+    assert SequentialPlanValidator().validate(fp.problem, res.plan).status.name == "VALID"
+    assert 1 <= len(names) <= int(res.metrics["expansions"])
+    space = FluentSpace.from_operators(ops, table.state("31:0")).with_goal(fp.goal.bounds)
+    goal = [fp.goal.bounds[n] for n in ops.fluent_names if n in fp.goal.bounds]
+    weights = np.array([n in fp.goal.bounds for n in ops.fluent_names], float)
+    target = np.array([sum(fp.goal.bounds[n]) / 2 if n in fp.goal.bounds else 0.0
+                       for n in ops.fluent_names], float)
+    lib = greedy_plan(space, member_examples(ops, table), target, weights,
+                      goal_box={n: tuple(map(float, b)) for n, b in fp.goal.bounds.items()},
+                      distance_scale=ops.demonstrations["state_std"], applicability="space")
+    assert goal and lib.reached_box and lib.plan == names
+
+
+def test_engine_params_are_checked_when_the_engine_is_made(task):
+    utility, ops, _ = task
+    bad = [(BEAM_NAME, {"utility": utility, "beam_widht": 4}, "did you mean 'beam_width'"),
+           (BEAM_NAME, {"utility": utility, "mode": "bfs"}, "'mode' must be one of"),
+           (BEAM_NAME, {"utility": utility, "beam_width": 0}, "'beam_width' must be an integer"),
+           (BEAM_NAME, {"utility": utility, "max_depth": 2.5}, "'max_depth' must be an integer"),
+           (BEAM_NAME, {"utility": utility, "step_cost": float("nan")}, "'step_cost'"),
+           (BEAM_NAME, {"utility": ops}, "must be a UtilityModel"),
+           (BEAM_NAME, {}, "needs the engine param 'utility'"),
+           (BEAM_NAME, {"utility": UtilityModel()}, "not fitted"),
+           (BEAM_NAME, {"utility": utility, "fluent_names": ["width"]}, "'fluent_names'"),
+           (GREEDY_NAME, {"operators": ops, "max_expansion": 5}, "did you mean 'max_expansions'"),
+           (GREEDY_NAME, {"operators": ops, "applicability": "maybe"}, "'applicability'"),
+           (GREEDY_NAME, {"operators": ops, "target": {"nope": 1.0}}, "unknown fluent 'nope'"),
+           (GREEDY_NAME, {"operators": ops, "target": {"width": "x"}}, "target['width']"),
+           (GREEDY_NAME, {"operators": utility}, "must be a OperatorModel")]
+    for name, params, message in bad:
+        with pytest.raises(EngineParameterError, match=re.escape(message)) as err:
+            OneshotPlanner(name=name, params=params)
+        assert isinstance(err.value, UPUsageError) and name in str(err.value)
+
+
+def test_ups_default_checks_are_kept(task):
+    """Made directly, an engine raises on a problem kind it does not declare (UP's default);
+    by name, UP's factory turns that into a warning and the engine says why."""
+    from unified_planning.shortcuts import MinimizeSequentialPlanLength
+
+    utility, _, fp = task
+    metric = fp.problem.clone()
+    metric.add_quality_metric(MinimizeSequentialPlanLength())
+    engine = BeamPlannerEngine(utility=utility)
+    assert engine.error_on_failed_checks and not engine.skip_checks
+    with pytest.raises(UPUsageError, match="cannot establish"):
+        engine.solve(metric)
+    with OneshotPlanner(name=BEAM_NAME, params={"utility": utility}) as planner:
+        with pytest.warns(UserWarning, match="cannot establish"):
+            res = planner.solve(metric)
+    assert res.status == S.SOLVED_SATISFICING      # the metric is ignored, as UP allows
+
+
+def test_ignored_solve_arguments_warn(task):
+    utility, ops, fp = task
+    for name, params in ((BEAM_NAME, {"utility": utility}), (GREEDY_NAME, {"operators": ops})):
+        with OneshotPlanner(name=name, params=params) as planner:
+            with pytest.warns(UserWarning, match=f"{name} ignores heuristic") as got:
+                res = planner.solve(fp.problem, heuristic=lambda state: 0.0)
+            assert res.status == S.SOLVED_SATISFICING and len(got) == 1
+            with pytest.warns(UserWarning, match="ignores output_stream"):
+                planner.solve(fp.problem, output_stream=io.StringIO())
+            with warnings.catch_warnings():
+                warnings.simplefilter("error")          # timeout is used: no warning
+                planner.solve(fp.problem, timeout=60)
 
 
 @pytest.mark.filterwarnings("ignore:We cannot establish")   # UP's kind check, then ours

@@ -12,7 +12,12 @@ The UP engines (``deductive-fold-beam``, ``deductive-fold-greedy``) are register
 """
 
 from .baseline import greedy_plan, member_examples  # noqa: F401
-from .errors import GoalUnreachable, NoOperatorsError, NotApplicableError  # noqa: F401
+from .errors import (  # noqa: F401
+    EngineParameterError,
+    GoalUnreachable,
+    NoOperatorsError,
+    NotApplicableError,
+)
 from .goals import identify_goal  # noqa: F401
 from .plan import Plan, PlannerSettings, load_plan, make_plan  # noqa: F401
 from .search import SearchResult, search_plans  # noqa: F401

@@ -29,19 +29,33 @@ import numpy as np
 from ..errors import DataError, ModelError
 
 
-@dataclass
+@dataclass(frozen=True)
 class Examples:
-    """The member transitions of each operator: start states, changes, relevance, scale."""
+    """The member transitions of each operator: start states, changes, relevance, scale.
+    A value: ``restrict`` and ``with_fluent_order`` give new Examples."""
     operator_names: list
     starts: list                  # per operator (n_u, m) float
     deltas: list                  # per operator (n_u, m) float
     relevant: np.ndarray          # (k, m) bool
     scale: np.ndarray             # (m,) the precondition cost's s
 
-    def restrict(self, names):
+    def restrict(self, names, as_names=None):
+        """The examples of the operators ``names``, in that order, called ``as_names``
+        (default: the same names; a Problem's action names, say)."""
         idx = [self.operator_names.index(n) for n in names]
-        return Examples([self.operator_names[i] for i in idx], [self.starts[i] for i in idx],
+        as_names = list(names) if as_names is None else list(as_names)
+        if len(as_names) != len(idx):
+            raise ModelError(f"{len(idx)} operators cannot be called {as_names}")
+        return Examples(as_names, [self.starts[i] for i in idx],
                         [self.deltas[i] for i in idx], self.relevant[idx], self.scale)
+
+    def with_fluent_order(self, order):
+        """The examples with their fluents in another order: column i is column
+        ``order[i]`` of these."""
+        order = list(order)
+        return Examples(list(self.operator_names), [s[:, order] for s in self.starts],
+                        [d[:, order] for d in self.deltas], self.relevant[:, order],
+                        self.scale[order])
 
     def nearest_effect(self, j, x):
         """dF of operator j's member whose start is nearest to state x."""

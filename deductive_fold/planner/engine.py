@@ -28,9 +28,20 @@ goal there.
 Both accept problems of one garment with real fluents, actions whose preconditions are
 numeric comparisons and whose effects add constants (``ProblemKind`` below); anything else
 is UNSUPPORTED_PROBLEM with the reason in the log.
+
+Params are checked when the engine is made, as up-enhsp's engines take theirs: an unknown
+name (``beam_widht``) or a bad value (``mode="bfs"``) raises ``EngineParameterError`` (a
+``UPUsageError``) from ``OneshotPlanner(...)``, not an INTERNAL_ERROR at solve time. UP's
+own checks of the problem kind stay as UP sets them. ``solve`` arguments an engine does not
+use (``heuristic``, ``output_stream``, ``warm_start_plan``: both engines order their search
+themselves and print nothing) are ignored with a warning, as UP asks of its engines.
 """
 
+import difflib
+import inspect
+import math
 import time
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -40,8 +51,8 @@ from unified_planning.engines.results import LogLevel, LogMessage
 from unified_planning.model import ProblemKind
 from unified_planning.plans import ActionInstance, SequentialPlan
 
-from ..errors import DeductiveFoldError
-from .errors import UnsupportedProblem
+from ..errors import DeductiveFoldError, ModelError
+from .errors import EngineParameterError, UnsupportedProblem
 from .space import NO_HI, NO_LO, FluentSpace
 
 BEAM_NAME = "deductive-fold-beam"
@@ -63,15 +74,44 @@ def _kind():
     return kind
 
 
-def _load(value, loader):
-    return loader(value) if isinstance(value, (str, Path)) else value
+def _load(value, loader, cls, engine, param):
+    """``value`` itself if it is a ``cls``, else loaded from its path."""
+    if isinstance(value, (str, Path)):
+        return loader(value)
+    if not isinstance(value, cls):
+        raise EngineParameterError(f"{engine}: param {param!r} must be a {cls.__name__} or "
+                                   f"the path of one, got {type(value).__name__}")
+    return value
+
+
+def _number(engine, param, value, integer=False, lo=0):
+    """``value`` as an int (``integer``) or a finite float, at least ``lo`` (None: any)."""
+    ok = (isinstance(value, (int, np.integer)) and not isinstance(value, bool) if integer
+          else isinstance(value, (int, float, np.integer, np.floating))
+          and not isinstance(value, bool) and math.isfinite(value))
+    if not ok or (lo is not None and value < lo):
+        kind = ("an integer" if integer else "a finite number") + (
+            f" >= {lo}" if lo is not None else "")
+        raise EngineParameterError(f"{engine}: param {param!r} must be {kind}, got {value!r}")
+    return int(value) if integer else float(value)
 
 
 class _FluentSpaceEngine(Engine, OneshotPlannerMixin):
-    def __init__(self, **options):
+    """What both engines share: the problem kind, the params check, the fluent space of a
+    Problem, and warnings for solve arguments they ignore."""
+
+    def __init__(self, unknown):
         Engine.__init__(self)
         OneshotPlannerMixin.__init__(self)
-        self.error_on_failed_checks = False
+        if unknown:
+            known = [p for p in inspect.signature(type(self).__init__).parameters
+                     if p not in ("self", "unknown_params")]
+            hints = []
+            for name in unknown:
+                close = difflib.get_close_matches(name, known, n=1)
+                hints.append(f"{name!r}" + (f" (did you mean {close[0]!r}?)" if close else ""))
+            raise EngineParameterError(f"{self.name}: unknown param {', '.join(hints)}; its "
+                                       f"params are {', '.join(known)}")
 
     @staticmethod
     def supported_kind():
@@ -91,7 +131,19 @@ class _FluentSpaceEngine(Engine, OneshotPlannerMixin):
         obj = next(iter(problem.all_objects))
         return SequentialPlan([ActionInstance(problem.action(n), (obj,)) for n in names])
 
-    def _solve(self, problem, heuristic=None, timeout=None, output_stream=None):
+    def _warn_ignored(self, heuristic, output_stream, warm_start_plan, extra):
+        ignored = ([f"heuristic (it orders its search by {self._ordered_by})"]
+                   if heuristic is not None else [])
+        ignored += ["output_stream (it writes no output)"] if output_stream is not None else []
+        ignored += ["warm_start_plan"] if warm_start_plan is not None else []
+        ignored += [repr(k) for k in extra]
+        if ignored:
+            warnings.warn(f"{self.name} ignores {'; '.join(ignored)}", UserWarning,
+                          stacklevel=4)
+
+    def _solve_with_params(self, problem, heuristic=None, timeout=None, output_stream=None,
+                           warm_start_plan=None, **kwargs):
+        self._warn_ignored(heuristic, output_stream, warm_start_plan, kwargs)
         try:
             space = FluentSpace.from_problem(problem)
             return self._search(problem, space, timeout)
@@ -100,22 +152,43 @@ class _FluentSpaceEngine(Engine, OneshotPlannerMixin):
         except DeductiveFoldError as exc:
             return self._fail(S.INTERNAL_ERROR, str(exc))
 
+    def _solve(self, problem, heuristic=None, timeout=None, output_stream=None):
+        return self._solve_with_params(problem, heuristic, timeout, output_stream)
+
 
 class BeamPlannerEngine(_FluentSpaceEngine):
     """Utility-maximising beam search (see the module docstring)."""
 
+    _ordered_by = "the learned utility"
+
     def __init__(self, utility=None, mode="beam", beam_width=16, max_depth=10, step_cost=0.0,
-                 fluent_names=None, **options):
-        super().__init__(**options)
-        from ..utility import load_utility
+                 fluent_names=None, **unknown_params):
+        super().__init__(unknown_params)
+        from ..utility import UtilityModel, load_utility
+        from .search import MODES
 
         if utility is None:
-            raise DeductiveFoldError(f"{BEAM_NAME} needs the engine param 'utility' (a "
-                                     "UtilityModel or the path of one)")
-        self.utility = _load(utility, load_utility)
-        self.mode, self.beam_width, self.max_depth = mode, int(beam_width), int(max_depth)
-        self.step_cost = float(step_cost)
+            raise EngineParameterError(f"{BEAM_NAME} needs the engine param 'utility' (a "
+                                       "UtilityModel or the path of one)")
+        self.utility = _load(utility, load_utility, UtilityModel, BEAM_NAME, "utility")
+        self.beam_width = _number(BEAM_NAME, "beam_width", beam_width, integer=True, lo=1)
+        self.max_depth = _number(BEAM_NAME, "max_depth", max_depth, integer=True)
+        self.step_cost = _number(BEAM_NAME, "step_cost", step_cost)
+        if mode not in MODES:
+            raise EngineParameterError(f"{BEAM_NAME}: param 'mode' must be one of {MODES}, got "
+                                       f"{mode!r}")
+        self.mode = mode
+        if fluent_names is not None and not (
+                isinstance(fluent_names, dict)
+                and all(isinstance(k, str) and isinstance(v, str)
+                        for k, v in fluent_names.items())):
+            raise EngineParameterError(f"{BEAM_NAME}: param 'fluent_names' must map UP fluent "
+                                       f"names to utility fluent names, got {fluent_names!r}")
         self.fluent_names = fluent_names
+        try:
+            self.utility.evaluator()          # a fitted model
+        except ModelError as exc:
+            raise EngineParameterError(f"{BEAM_NAME}: param 'utility': {exc}") from None
 
     @property
     def name(self):
@@ -149,24 +222,59 @@ class BeamPlannerEngine(_FluentSpaceEngine):
                                     metrics)
 
 
+def _goal_of_space(space):
+    """The greedy target of a space's goal box: per fluent its centre (a one-sided bound is
+    its own target), the weights (1 on bounded fluents) and the box {fluent: (lo, hi)}."""
+    m = space.n_fluents
+    goal, weights, box = np.zeros(m), np.zeros(m), {}
+    if space.goal_lo is None:
+        return goal, weights, box
+    for j, n in enumerate(space.fluent_names):
+        has_lo, has_hi = space.goal_lo[j] > NO_LO, space.goal_hi[j] < NO_HI
+        if has_lo or has_hi:
+            lo = space.goal_lo[j] / space.scale if has_lo else -np.inf
+            hi = space.goal_hi[j] / space.scale if has_hi else np.inf
+            goal[j] = (lo + hi) / 2 if has_lo and has_hi else (lo if has_lo else hi)
+            weights[j] = 1.0
+            box[n] = (lo, hi)
+    return goal, weights, box
+
+
 class GreedyPlannerEngine(_FluentSpaceEngine):
     """The paper's greedy best-first planner (see the module docstring)."""
 
+    _ordered_by = "the distance to the goal vector"
+
     def __init__(self, operators=None, table=None, target=None, max_expansions=1000,
-                 applicability="space", **options):
-        super().__init__(**options)
+                 applicability="space", **unknown_params):
+        super().__init__(unknown_params)
         from ..datasets import load_table
-        from ..operators import load_operators
+        from ..operators import OperatorModel, load_operators
         from ..table import FluentTable
+        from .baseline import APPLICABILITY
 
         if operators is None:
-            raise DeductiveFoldError(f"{GREEDY_NAME} needs the engine param 'operators' (an "
-                                     "OperatorModel or the path of one) for its examples")
-        self.operators = _load(operators, load_operators)
+            raise EngineParameterError(f"{GREEDY_NAME} needs the engine param 'operators' (an "
+                                       "OperatorModel or the path of one) for its examples")
+        self.operators = _load(operators, load_operators, OperatorModel, GREEDY_NAME,
+                               "operators")
         self.table = (load_table() if table is None
-                      else _load(table, lambda p: FluentTable.read(p)))
-        self.target = dict(target or {})
-        self.max_expansions = int(max_expansions)
+                      else _load(table, FluentTable.read, FluentTable, GREEDY_NAME, "table"))
+        if not isinstance(target or {}, dict):
+            raise EngineParameterError(f"{GREEDY_NAME}: param 'target' must be a dict "
+                                       f"{{fluent: value}}, got {target!r}")
+        self.target = {}
+        for n, v in (target or {}).items():
+            if n not in self.operators.fluent_names:
+                raise EngineParameterError(f"{GREEDY_NAME}: param 'target' names the unknown "
+                                           f"fluent {n!r} (known: "
+                                           f"{', '.join(self.operators.fluent_names)})")
+            self.target[n] = _number(GREEDY_NAME, f"target[{n!r}]", v, lo=None)
+        self.max_expansions = _number(GREEDY_NAME, "max_expansions", max_expansions,
+                                      integer=True, lo=1)
+        if applicability not in APPLICABILITY:
+            raise EngineParameterError(f"{GREEDY_NAME}: param 'applicability' must be one of "
+                                       f"{APPLICABILITY}, got {applicability!r}")
         self.applicability = applicability
 
     @property
@@ -187,31 +295,18 @@ class GreedyPlannerEngine(_FluentSpaceEngine):
         if sorted(names) != sorted(ops.fluent_names):
             raise UnsupportedProblem("the problem's fluents are not the operator model's")
         perm = [ops.fluent_names.index(n) for n in names]
-        ex = member_examples(ops, self.table).restrict([by_action[a]
-                                                        for a in space.operator_names])
-        ex.operator_names = list(space.operator_names)
-        ex.starts = [s[:, perm] for s in ex.starts]
-        ex.deltas = [d[:, perm] for d in ex.deltas]
-        ex.relevant, ex.scale = ex.relevant[:, perm], ex.scale[perm]
-        goal, weights, box = np.zeros(len(names)), np.zeros(len(names)), {}
-        if space.goal_lo is not None:
-            for j, n in enumerate(space.fluent_names):
-                has_lo, has_hi = space.goal_lo[j] > NO_LO, space.goal_hi[j] < NO_HI
-                if has_lo or has_hi:
-                    lo = space.goal_lo[j] / space.scale if has_lo else -np.inf
-                    hi = space.goal_hi[j] / space.scale if has_hi else np.inf
-                    # the box's centre; a one-sided bound is its own target
-                    goal[j] = (lo + hi) / 2 if has_lo and has_hi else (lo if has_lo else hi)
-                    weights[j] = 1.0
-                    box[n] = (lo, hi)
+        examples = member_examples(ops, self.table).restrict(
+            [by_action[a] for a in space.operator_names], as_names=space.operator_names)
+        examples = examples.with_fluent_order(perm)
+        goal, weights, box = _goal_of_space(space)
         for n, v in self.target.items():
             j = names.index(n)
-            goal[j], weights[j] = float(v), 1.0
+            goal[j], weights[j] = v, 1.0
         if not weights.any():
             raise UnsupportedProblem(f"{GREEDY_NAME} needs a goal (the problem's goals or the "
                                      "engine param 'target')")
         std = ops.demonstrations["state_std"][perm]
-        res = greedy_plan(space, ex, goal, weights, self.max_expansions, box or None, std,
+        res = greedy_plan(space, examples, goal, weights, self.max_expansions, box or None, std,
                           self.applicability, timeout)
         states, ok = space.replay(res.plan)
         metrics = {"expansions": str(res.expansions), "seconds": repr(res.seconds),

@@ -1,5 +1,7 @@
 """The planner's expected failures; the CLI prints each as one line and exits 2."""
 
+from unified_planning.exceptions import UPUsageError
+
 from ..errors import DeductiveFoldError
 
 
@@ -21,3 +23,8 @@ class GoalUnreachable(DeductiveFoldError):
 
 class UnsupportedProblem(DeductiveFoldError):
     """A unified-planning Problem is not of the form the fluent-space planners handle."""
+
+
+class EngineParameterError(DeductiveFoldError, UPUsageError):
+    """A planner engine was made with an unknown or malformed param (raised by
+    ``OneshotPlanner(name=..., params=...)``, before anything is solved)."""

@@ -106,7 +106,7 @@ def _check(mode, beam_width, max_depth, step_cost):
 
 
 def search_plans(space, utility, mode="beam", beam_width=16, max_depth=10, step_cost=0.0,
-           timeout=None, max_nodes=2_000_000):
+                 timeout=None, max_nodes=2_000_000):
     """Search ``space`` from its initial state (see the module docstring). ``utility`` maps
     float states (N, m) in the space's fluent order to utilities (the utility model's
     ``evaluator(space.fluent_names)``)."""
