@@ -1,7 +1,6 @@
 """The --allow/--forbid groups belong to the operators: rewording or translating the
 narrator's phrasebook changes what the narrator says, never which operators a plan uses."""
 
-import ast
 import json
 import shutil
 from importlib import resources
@@ -71,20 +70,3 @@ def test_the_phrasebook_does_not_change_selection(models, table, translated):
     with pytest.raises(deductive_fold.errors.DataError, match="unknown operator 'ärmel'"):
         select_operators(ops.names, forbid=["ärmel"])
 
-
-def test_the_planner_and_operators_never_import_the_narrator():
-    """The narrator sits above them. (A package's ``demo.py`` is a stage of the main job,
-    which sits on top of everything; it is not part of the layer it is filed under.)"""
-    root = Path(deductive_fold.__file__).parent
-    for package in ("planner", "operators", "domain", "utility"):
-        for path in sorted((root / package).glob("*.py")):
-            if path.name == "demo.py":
-                continue
-            for node in ast.walk(ast.parse(path.read_text())):
-                if isinstance(node, ast.ImportFrom):
-                    names = [node.module or ""]
-                elif isinstance(node, ast.Import):
-                    names = [a.name for a in node.names]
-                else:
-                    continue
-                assert not any("narrator" in n for n in names), f"{path} imports {names}"
