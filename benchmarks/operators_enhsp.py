@@ -18,8 +18,9 @@ import time
 import numpy as np
 
 from deductive_fold.datasets import load_segments, load_table, paper_split
+from deductive_fold.domain.bundled import default_operators
 from deductive_fold.domain.enhsp import solve_videos
-from deductive_fold.operators import OperatorLearner
+from deductive_fold.domain.problem import GOAL_TOLERANCE
 from deductive_fold.operators.evaluate import evaluate
 from deductive_fold.operators.report import evaluation_lines, model_lines
 from deductive_fold.text import format_table
@@ -36,7 +37,7 @@ def main():
     table, segments = load_table(), load_segments()
     train, test = paper_split(table)
     t0 = time.perf_counter()
-    model = OperatorLearner(seed=args.seed).fit(table, train, segments).model_
+    model = default_operators(table, train, segments, args.seed)
     fit_s = time.perf_counter() - t0
     print(f"operators learned on videos {train[0]}-{train[-1]} in {fit_s:.2f} s")
     print("\n".join(model_lines(model)))
@@ -45,7 +46,8 @@ def main():
 
     rows = solve_videos(model, table, test, timeout=args.timeout, progress=sys.stderr.isatty())
     print("ENHSP (unified-planning OneshotPlanner, gbfs + hadd): from each test video's "
-          "initial state to +-2 std of the demonstrations' final states, on the fluents they "
+          f"initial state to +-{GOAL_TOLERANCE:g} std of the demonstrations' final states, on "
+          "the fluents they "
           f"agree on ({', '.join(model.demonstrations['goal_fluents'])}), around its final state")
     print(format_table(["video", "status", "seconds", "plan", "demo", "goal ok", "plan steps"],
                        [(r["video"], r["status"], r["seconds"], r["plan_length"] or "-",

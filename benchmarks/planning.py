@@ -1,16 +1,16 @@
 """Three planners on the same 15 problems (the paper's test videos 31-45): from each test
 video's initial state, with the models learned on videos 1-30.
 
-- beam: this planner (beam search with dynamic programming, width 16, at most 10 steps),
-  maximising the utility;
+- beam: this planner (beam search with dynamic programming, the planner's default width
+  and depth), maximising the utility;
 - greedy: the paper's original planner, greedy best-first toward the goal vector (the
   utility-ranked target: the demonstrated final state of highest utility), Euclidean
   distance in standardised fluents, up to 1000 expansions, operators applied from their
   nearest example anywhere (the paper's) -- and, as a second row, only where the Problem's
   preconditions hold;
-- ENHSP (unified-planning OneshotPlanner), goal = the box (+-2 std of the demonstrations'
-  final states, on width and height) around the same target, on the same Problem (the
-  domain's, with the planner's state bounds as preconditions).
+- ENHSP (unified-planning OneshotPlanner), goal = the default box (+-GOAL_TOLERANCE std of
+  the demonstrations' final states, on width and height) around the same target, on the
+  same Problem (the domain's, with the planner's state bounds as preconditions).
 
 Every plan is scored the same way: replayed in that Problem (mean effects, exact numbers)
 up to its first inapplicable step; "U" is the utility where it ends, "ok" whether all of
@@ -31,11 +31,11 @@ import numpy as np
 
 from deductive_fold.datasets import load_table, paper_split
 from deductive_fold.domain import goal_box
+from deductive_fold.domain.bundled import bundled_models
 from deductive_fold.planner.baseline import greedy_plan, member_examples
-from deductive_fold.planner.bundled import bundled_models
 from deductive_fold.planner.goals import demonstrated_candidates, rank
 from deductive_fold.planner.plan import planning_problem
-from deductive_fold.planner.search import search_plans
+from deductive_fold.planner.search import BEAM_WIDTH, search_plans
 from deductive_fold.planner.space import FluentSpace
 from deductive_fold.text import format_table
 
@@ -104,7 +104,7 @@ def main():
 
         def beam(x0=x0):
             sp = FluentSpace.from_operators(ops, x0)
-            r = search_plans(sp, view, "beam", 16, 10)
+            r = search_plans(sp, view)
             return sp, r.plan(r.best)
 
         (space, plan_b), t_b = timed(beam, args.repeat)
@@ -154,8 +154,8 @@ def main():
                         float(np.mean([r["len"] for r in rs])), 1e3 * t.mean(),
                         1e3 * np.median(t), f"{t.mean() / t_beam.mean():.0f}x",
                         f"{np.min(t / t_beam):.0f}x"))
-    print("\nSummary over the 15 problems (beam >=: problems where the beam's utility is at "
-          "least this planner's; ok: plans applicable in the Problem)")
+    print(f"\nSummary over the {len(test)} problems (beam >=: problems where the beam's "
+          "utility is at least this planner's; ok: plans applicable in the Problem)")
     print(format_table(["planner", "beam >=", "mean U", "ok", "mean len", "mean ms",
                         "median ms", "time / beam's", "min ratio"], summary, "{:.2f}"))
     g = res["greedy (paper)"]
@@ -164,7 +164,8 @@ def main():
           f"{int(np.sum(own >= b - 1e-9))} of {len(b)}; expansions: "
           f"{statistics.mean(r['expansions'] for r in g):.0f} on average")
 
-    print("\nBeam search (width 16) vs exhaustive search, best utility, the 15 problems:")
+    print(f"\nBeam search (width {BEAM_WIDTH}) vs exhaustive search, best utility, the "
+          f"{len(test)} problems:")
     brows = []
     for depth in (1, 2, 3, 4, 5):
         eq, t_ex, t_bm, n_ex, n_bm = 0, 0.0, 0.0, 0, 0
@@ -172,14 +173,15 @@ def main():
             sp = FluentSpace.from_operators(ops, table.values[table.rows_of(v)[0]])
             ex, te = timed(lambda sp=sp, depth=depth: search_plans(sp, view, "exhaustive",
                                                              max_depth=depth), 1)
-            bm, tb = timed(lambda sp=sp, depth=depth: search_plans(sp, view, "beam", 16, depth), 1)
+            bm, tb = timed(lambda sp=sp, depth=depth: search_plans(sp, view, max_depth=depth), 1)
             eq += abs(ex.utility[ex.best] - bm.utility[bm.best]) <= 1e-9
             t_ex, t_bm, n_ex, n_bm = t_ex + te, t_bm + tb, n_ex + ex.n_nodes, n_bm + bm.n_nodes
         brows.append((depth, f"{eq}/{len(test)}", n_ex, n_bm, 1e3 * t_ex, 1e3 * t_bm))
     print(format_table(["depth", "equal", "exhaustive nodes", "beam nodes", "exhaustive ms",
                         "beam ms"], brows, "{:.1f}"))
 
-    print("\nThe 15 test videos: plan's final utility vs the demonstrated final state's")
+    print(f"\nThe {len(test)} test videos: plan's final utility vs the demonstrated final "
+          "state's")
     print(format_table(["video", "demonstrated U", "plan U", "plan - demo", "steps",
                         "demo steps"],
                        [(v, r[1], r[2], r[2] - r[1], r[3], len(table.rows_of(v)) - 1)

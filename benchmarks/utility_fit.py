@@ -43,11 +43,11 @@ def main():
     train, _ = paper_split(data)
     rows = []
     for label, kw, target in [
-        ("bundled sparse fit", dict(ranking="sparse"), None),
-        ("bundled dense fit", dict(ranking="dense"), 0.05),
-        ("bundled dense fit, cvxpy", dict(ranking="dense", solver="cvxpy"), None),
-        ("bundled dense pursuit", dict(ranking="dense", pursuit=True), 1.0),
-        ("bundled sparse pursuit", dict(ranking="sparse", pursuit=True), 1.0),
+        ("bundled sparse fit", dict(ranking="sparse", pursuit=False), None),
+        ("bundled dense fit", dict(ranking="dense", pursuit=False), 0.05),
+        ("bundled dense fit, cvxpy", dict(ranking="dense", solver="cvxpy", pursuit=False), None),
+        ("bundled dense pursuit (default)", dict(), 1.0),
+        ("bundled sparse pursuit", dict(ranking="sparse"), 1.0),
     ]:
         t, m = best_time(lambda kw=kw: UtilityModel(**kw).fit(data, train), args.repeat)
         ok = "" if target is None else ("yes" if t <= target else "NO")
@@ -63,7 +63,7 @@ def main():
             videos = int(np.ceil(n_pairs / 15))  # 6 frames a video -> 15 dense pairs
             tab = synthetic_table(videos, 6, n_fluents, seed=1)
             rep = 1 if n_pairs >= 100_000 else min(args.repeat, 3)
-            t, m = best_time(lambda tab=tab: UtilityModel(ranking="dense").fit(tab), rep)
+            t, m = best_time(lambda tab=tab: UtilityModel(pursuit=False).fit(tab), rep)
             target = 10.0 if n_pairs >= 100_000 else None
             ok = "" if target is None else ("yes" if t <= target else "NO")
             rows.append((m.n_pairs_, n_fluents, m.n_pairs_ and len(m.knots_[0]) - 1,
@@ -77,8 +77,8 @@ def main():
     rows = []
     for n_videos, n_fluents, C in [(10, 5, 1.0), (20, 12, 1.0), (30, 12, 10.0), (60, 12, 0.1)]:
         tab = synthetic_table(n_videos, 6, n_fluents, noise=0.2, seed=2)
-        ref = UtilityModel(solver="cvxpy", C=C).fit(tab)
-        fast = UtilityModel(solver="liblinear", C=C, tol=1e-8).fit(tab)
+        ref = UtilityModel(solver="cvxpy", C=C, pursuit=False).fit(tab)
+        fast = UtilityModel(solver="liblinear", C=C, tol=1e-8, pursuit=False).fit(tab)
         gap = (fast.objective_ - ref.objective_) / ref.objective_
         du = np.max(np.abs(fast.utility(tab) - ref.utility(tab)))
         rows.append((ref.n_pairs_, n_fluents, C, f"{ref.objective_:.6f}", f"{fast.objective_:.6f}",

@@ -10,7 +10,7 @@ from deductive_fold.operators import OperatorLearner
 table = load_table()
 train, test = paper_split(table)
 # the segments only name the operators (by majority mirror-merged label)
-model = OperatorLearner(seed=0).fit(table, train, load_segments()).model_
+model = OperatorLearner().fit(table, train, load_segments()).model_
 print(f"{len(model)} operators, k chosen by {model.selection['criterion']}")
 for op in model:
     print(f"  {op.name:<14} {op.n_members:>2} members  W = {', '.join(op.relevant_fluents)}")

@@ -8,7 +8,7 @@ from deductive_fold.utility import UtilityModel
 
 table = load_table()
 train, test = paper_split(table)
-model = UtilityModel(ranking="dense", pursuit=True, seed=0).fit(table, train)
+model = UtilityModel().fit(table, train)    # its defaults: dense ranking, ranking pursuit
 print("fluents chosen by ranking pursuit:", ", ".join(model.selected_))
 
 video = test[0]

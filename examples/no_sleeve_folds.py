@@ -6,9 +6,9 @@ the plan says so and gives the best reachable one.
 """
 
 from deductive_fold.datasets import load_table, paper_split
+from deductive_fold.domain.bundled import bundled_models
 from deductive_fold.narrator import why
 from deductive_fold.planner import NotApplicableError, make_plan
-from deductive_fold.planner.bundled import bundled_models
 
 table = load_table()
 train, _ = paper_split(table)

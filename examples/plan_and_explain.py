@@ -6,9 +6,9 @@ not another fold at step 2.
 """
 
 from deductive_fold.datasets import load_table, paper_split
+from deductive_fold.domain.bundled import bundled_models
 from deductive_fold.narrator import how, why, why_not
 from deductive_fold.planner import make_plan
-from deductive_fold.planner.bundled import bundled_models
 
 table = load_table()
 train, test = paper_split(table)

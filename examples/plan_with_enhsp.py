@@ -6,18 +6,18 @@ the plan's predicted fluents next to what the person in the video did.
 
 import tempfile
 
-from deductive_fold.datasets import load_segments, load_table, paper_split
+from deductive_fold.datasets import load_table, paper_split
 from deductive_fold.domain import build_problem, goal_box, solve, write_pddl
-from deductive_fold.operators import OperatorLearner
+from deductive_fold.domain.bundled import bundled_models
 
 table = load_table()
 train, test = paper_split(table)
-model = OperatorLearner(seed=0).fit(table, train, load_segments()).model_
+_, model = bundled_models()                   # the default operators, learned on videos 1-30
 
 video = test[0]
 rows = table.rows_of(video)
 start, final = table.values[rows[0]], table.values[rows[-1]]
-goal = goal_box(model, final)                 # width and height, +-2 std of final states
+goal = goal_box(model, final)     # the fluents final states agree on, +-2 std (the default)
 task = build_problem(model, start, goal)
 with tempfile.TemporaryDirectory() as tmp:
     domain, problem = write_pddl(task.problem, tmp)     # written by UP, read back, checked

@@ -8,7 +8,7 @@ from unified_planning.shortcuts import OneshotPlanner, get_environment
 
 from deductive_fold.datasets import load_table, paper_split
 from deductive_fold.domain import build_problem, goal_box
-from deductive_fold.planner.bundled import bundled_models
+from deductive_fold.domain.bundled import bundled_models
 from deductive_fold.planner.engine import register_engines
 
 get_environment().credits_stream = None

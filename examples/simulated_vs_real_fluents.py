@@ -12,8 +12,8 @@ import argparse
 import json
 import time
 
-from deductive_fold.datasets import load_table, paper_split
-from deductive_fold.utility import UtilityModel
+from deductive_fold.datasets import load_table
+from deductive_fold.domain.bundled import bundled_models
 from deductive_fold.world.consistency import (
     format_range_table,
     range_comparison,
@@ -35,8 +35,7 @@ def main():
                                 progress=not args.json)
     elapsed = time.perf_counter() - t0
     real = load_table()
-    train, _ = paper_split(real)
-    model = UtilityModel(ranking="dense").fit(real, train)
+    model = bundled_models()[0]      # the default utility, learned on the paper's split
     rows = range_comparison(real, sim)
     rank = ranking_agreement(model, sim)
     if args.json:
@@ -47,8 +46,9 @@ def main():
           f"{len(sim)} states, {elapsed:.0f} s to render and extract")
     print("initial and final states; 'in' = share of simulated values inside the real range\n")
     print(format_range_table(rows))
-    print(f"\nutility (dense, first 30 real videos) ranks the final state above the initial "
-          f"one in {rank['agreement']:.0%} of {rank['n']} simulated demonstrations "
+    print(f"\nthe default utility (learned on real videos {model.train_videos_[0]}-"
+          f"{model.train_videos_[-1]}) ranks the final state above the initial one in "
+          f"{rank['agreement']:.0%} of {rank['n']} simulated demonstrations "
           f"(smallest gain {min(rank['gains']):.2f})")
 
 

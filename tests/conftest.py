@@ -16,9 +16,16 @@ def split(table):
 
 @pytest.fixture(scope="session")
 def models():
-    """The planner's default models (utility, operators) learned on the paper's split."""
-    from deductive_fold.planner.bundled import bundled_models
+    """The default models (utility, operators) learned on the paper's split: the cached
+    ones of ``domain.bundled``, as the CLI, the demo and the examples use them."""
+    from deductive_fold.domain.bundled import bundled_models
     return bundled_models()
+
+
+@pytest.fixture(scope="session")
+def operators(models):
+    """The default operator model (``models[1]``)."""
+    return models[1]
 
 
 @pytest.fixture

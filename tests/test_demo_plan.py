@@ -4,13 +4,12 @@ without sleeve folds."""
 import json
 
 from deductive_fold.demo.plan import stage as demo_stage
-from deductive_fold.planner.bundled import bundled_models
 
 
-def test_demo_stage(table, split, tmp_path):
+def test_demo_stage(table, split, tmp_path, models):
     from deductive_fold.datasets import load_segments
 
-    utility, operators = bundled_models()
+    utility, operators = models
     ctx = {"table": table, "segments": load_segments(), "train": split[0], "test": split[1],
            "out": tmp_path, "seed": 0, "utility": utility, "operators": operators}
     lines, data = demo_stage(ctx)

@@ -4,11 +4,9 @@ import time
 
 import pytest
 
-from deductive_fold.datasets import load_segments
 from deductive_fold.domain import PlannerUnavailable, build_problem, check_enhsp, solve
 from deductive_fold.domain.enhsp import video_task
 from deductive_fold.domain.problem import GoalBox
-from deductive_fold.operators import OperatorLearner
 
 java_missing = None
 try:
@@ -20,8 +18,8 @@ needs_enhsp = pytest.mark.skipif(java_missing is not None, reason=f"ENHSP cannot
 
 
 @pytest.fixture(scope="module")
-def model(table, split):
-    return OperatorLearner().fit(table, split[0], load_segments()).model_
+def model(operators):
+    return operators
 
 
 @needs_enhsp

@@ -3,18 +3,16 @@ from fractions import Fraction
 import numpy as np
 import pytest
 
-from deductive_fold.datasets import load_segments
 from deductive_fold.domain import build_problem, goal_box, read_pddl, write_pddl
 from deductive_fold.domain import pddl as pddl_mod
 from deductive_fold.domain.pddl import PDDLRoundTripError, compare, pddl_text
 from deductive_fold.domain.problem import GoalBox, exact, pddl_name
 from deductive_fold.errors import DataError
-from deductive_fold.operators import OperatorLearner
 
 
 @pytest.fixture(scope="module")
-def model(table, split):
-    return OperatorLearner().fit(table, split[0], load_segments()).model_
+def model(operators):
+    return operators
 
 
 @pytest.fixture(scope="module")

@@ -11,12 +11,11 @@ import pytest
 from deductive_fold.errors import SchemaError
 from deductive_fold.narrator import Phrasebook, how, why, why_not
 from deductive_fold.planner import make_plan
-from deductive_fold.planner.bundled import bundled_models
 
 
 @pytest.fixture(scope="module")
-def plan(table, split):
-    utility, ops = bundled_models()
+def plan(table, split, models):
+    utility, ops = models
     return make_plan(utility, ops, table.state("31:0"), "31:0",
                      demonstrations=(table, split[0]), validate_plan=False)
 

@@ -5,13 +5,11 @@ import json
 
 import pytest
 
-from deductive_fold.planner.bundled import bundled_models
-
 
 @pytest.fixture(scope="module")
-def model_files(tmp_path_factory):
+def model_files(tmp_path_factory, models):
     d = tmp_path_factory.mktemp("models")
-    utility, ops = bundled_models()
+    utility, ops = models
     return utility.save(d / "utility.json"), ops.save(d / "operators.json")
 
 

@@ -12,9 +12,9 @@ from unified_planning.engines import SequentialPlanValidator
 from unified_planning.exceptions import UPUsageError
 from unified_planning.shortcuts import OneshotPlanner, get_environment
 
-from deductive_fold.domain import build_problem, goal_box
+from deductive_fold.domain import build_problem
+from deductive_fold.domain.bundled import bundled_task
 from deductive_fold.planner.baseline import greedy_plan, member_examples
-from deductive_fold.planner.bundled import bundled_models
 from deductive_fold.planner.engine import (
     BEAM_NAME,
     GREEDY_NAME,
@@ -28,14 +28,12 @@ from deductive_fold.utility import UtilityModel
 
 
 @pytest.fixture(scope="module")
-def task(table):
+def task(table, models):
     """The bundled task: video 31's initial state to the box around its final state."""
     get_environment().credits_stream = None
     register_engines()
-    utility, ops = bundled_models()
-    rows = table.rows_of(31)
-    fp = build_problem(ops, table.values[rows[0]], goal_box(ops, table.values[rows[-1]]))
-    return utility, ops, fp
+    utility, ops = models
+    return utility, ops, bundled_task(ops, table)
 
 
 def _utility_of(utility, fp, plan):

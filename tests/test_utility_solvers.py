@@ -9,15 +9,15 @@ from deductive_fold.utility.synthetic import synthetic_table
 @pytest.mark.parametrize("C, seed", [(0.1, 0), (1.0, 1), (10.0, 2)])
 def test_fast_solver_reaches_cvxpy_optimum(C, seed):
     tab = synthetic_table(15, 5, n_fluents=6, noise=0.3, seed=seed)
-    ref = UtilityModel(solver="cvxpy", C=C).fit(tab)
-    fast = UtilityModel(solver="liblinear", C=C, tol=1e-8).fit(tab)
+    ref = UtilityModel(solver="cvxpy", C=C, pursuit=False).fit(tab)
+    fast = UtilityModel(solver="liblinear", C=C, tol=1e-8, pursuit=False).fit(tab)
     assert fast.objective_ == pytest.approx(ref.objective_, rel=1e-5)
     np.testing.assert_allclose(fast.utility(tab), ref.utility(tab), atol=1e-3)
 
 
 def test_bundled_fit_matches_cvxpy(table, split):
-    ref = UtilityModel(solver="cvxpy").fit(table, split[0])
-    fast = UtilityModel().fit(table, split[0])
+    ref = UtilityModel(solver="cvxpy", pursuit=False).fit(table, split[0])
+    fast = UtilityModel(pursuit=False).fit(table, split[0])
     assert fast.objective_ == pytest.approx(ref.objective_, rel=1e-4)
 
 

@@ -4,7 +4,6 @@
 import numpy as np
 import pytest
 
-from deductive_fold.utility import UtilityModel
 from deductive_fold.world.consistency import (
     format_range_table,
     range_comparison,
@@ -43,9 +42,9 @@ def test_simulated_fluents_fall_in_the_real_ranges(simulated, table):
     assert len(text.splitlines()) == 2 + 12 and "hu7" in text
 
 
-def test_the_real_utility_prefers_the_simulated_final_states(simulated, table, split):
+def test_the_real_utility_prefers_the_simulated_final_states(simulated, models):
     sim, _ = simulated
-    model = UtilityModel(ranking="dense").fit(table, split[0])
+    model = models[0]
     res = ranking_agreement(model, sim)
     assert res["n"] == 5 and res["agreement"] == 1.0
     assert np.min(res["gains"]) > 0

@@ -7,6 +7,7 @@
 
 import math
 
+from ..domain.problem import GOAL_TOLERANCE
 from ..errors import DataError
 from ..table import parse_state_ref
 from ..text import format_table
@@ -35,9 +36,9 @@ def register(sub):
     p.add_argument("--goal-fluents", nargs="+", metavar="NAME", default=["agreeing"],
                    help="fluents a V:F goal constrains: 'agreeing' (those the demonstrations' "
                         "final states agree on; default), 'all', or names")
-    p.add_argument("--tolerance", type=float, default=2.0,
+    p.add_argument("--tolerance", type=float, default=GOAL_TOLERANCE,
                    help="half-width of the goal box in std of the demonstrations' final states "
-                        "(default 2)")
+                        "(default %(default)g)")
     p.add_argument("--digits", type=int, default=4, choices=[1, 2, 3, 4],
                    help="decimal places of the problem's exact numbers (default 4)")
     p.add_argument("--name", default="cloth_folding", help="problem name (default cloth_folding)")
@@ -69,13 +70,14 @@ def _number(text, what):
 
 
 def model_from_args(args, table):
-    from ..operators import OperatorLearner, load_operators
+    from ..domain.bundled import default_operators
+    from ..operators import load_operators
 
     if args.operators:
         return load_operators(args.operators), False
     # the defaults (bundled data, paper split, bundled labels) give domains/cloth_folding
     train, _ = split_from_args(args, table)
-    return OperatorLearner().fit(table, train, labels_from_args(args)).model_, True
+    return default_operators(table, train, labels_from_args(args)), True
 
 
 def start_from_args(args, table, operators):

@@ -52,28 +52,38 @@ def register(sub):
     verbs = p.add_subparsers(dest="verb", metavar="VERB")
     verbs.required = True
 
+    d = OperatorLearner().get_params()     # the estimator owns the defaults
     q = verbs.add_parser("learn", help="cluster the training transitions into operators")
     add_data_args(q)
     add_label_args(q)
-    q.add_argument("-k", "--n-operators", type=int, metavar="K",
+    q.add_argument("-k", "--n-operators", type=int, metavar="K", default=d["n_operators"],
                    help="fixed number of operators (default: chosen by --criterion)")
-    q.add_argument("--k-min", type=int, default=2)
-    q.add_argument("--k-max", type=int, default=12)
-    q.add_argument("--criterion", choices=list(CRITERIA), default="silhouette",
-                   help="how k is chosen (default: mean silhouette)")
-    q.add_argument("--method", choices=list(METHODS), default="kmeans")
-    q.add_argument("--start-weight", type=float, default=0.5,
-                   help="weight of F_start next to dF in the features (0: dF only; default 0.5)")
-    q.add_argument("--fluent-weights", choices=list(FLUENT_WEIGHTS), default="decorrelate")
-    q.add_argument("--agree-tol", type=float, default=0.5,
-                   help="W: start values agree if their std <= this x the fluent's std")
-    q.add_argument("--change-tol", type=float, default=1.0,
-                   help="W: a change defines the operator if |mean dF| >= this x std of dF")
-    q.add_argument("--epsilon", type=_epsilon, default="auto",
+    q.add_argument("--k-min", type=int, default=d["k_min"],
+                   help="smallest k the criterion tries (default %(default)s)")
+    q.add_argument("--k-max", type=int, default=d["k_max"],
+                   help="largest k the criterion tries (default %(default)s)")
+    q.add_argument("--criterion", choices=list(CRITERIA), default=d["criterion"],
+                   help="how k is chosen (default %(default)s)")
+    q.add_argument("--method", choices=list(METHODS), default=d["method"],
+                   help="clustering method (default %(default)s)")
+    q.add_argument("--start-weight", type=float, default=d["start_weight"],
+                   help="weight of F_start next to dF in the features (0: dF only; default "
+                        "%(default)g)")
+    q.add_argument("--fluent-weights", choices=list(FLUENT_WEIGHTS), default=d["fluent_weights"],
+                   help="weights of the fluents in the features (default %(default)s)")
+    q.add_argument("--agree-tol", type=float, default=d["agree_tol"],
+                   help="W: start values agree if their std <= this x the fluent's std "
+                        "(default %(default)g)")
+    q.add_argument("--change-tol", type=float, default=d["change_tol"],
+                   help="W: a change defines the operator if |mean dF| >= this x std of dF "
+                        "(default %(default)g)")
+    q.add_argument("--epsilon", type=_epsilon, default=d["epsilon"],
                    help="widening of the precondition boxes, share of each fluent's range, or "
-                        "'auto' (calibrated to --coverage; default)")
-    q.add_argument("--coverage", type=float, default=0.95)
-    q.add_argument("--seed", type=int, default=0)
+                        "'auto' (calibrated to --coverage; default %(default)s)")
+    q.add_argument("--coverage", type=float, default=d["coverage"],
+                   help="share of held-out transitions the auto epsilon keeps inside their "
+                        "box (default %(default)g)")
+    q.add_argument("--seed", type=int, default=d["seed"], help="k-means seed")
     q.add_argument("-o", "--out", default="outputs/operators.json", help="model file to write")
     add_json_flag(q)
     q.set_defaults(func=cmd_learn)

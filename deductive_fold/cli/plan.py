@@ -8,9 +8,11 @@
 
 import math
 
-from ..datasets import PAPER_TRAIN_VIDEOS
+from ..domain.problem import GOAL_TOLERANCE
 from ..errors import DataError
 from ..operators.groups import GROUPS
+from ..planner.plan import PlannerSettings
+from ..planner.space import APPLICABILITY
 from ..text import format_table
 from .common import add_json_flag, emit
 from .data_args import add_data_args, load_data, split_from_args
@@ -19,6 +21,7 @@ from .operators import add_label_args, labels_from_args
 
 
 def register(sub):
+    d = PlannerSettings()      # the planner owns its defaults
     p = sub.add_parser(
         "plan", help="plan the folds of highest utility from a state (plan.json)",
         description="Search for the operator sequence that maximises the learned utility "
@@ -39,9 +42,9 @@ def register(sub):
                         "bounds and NAME=VALUE targets; default: the highest utility")
     p.add_argument("--goal-fluents", nargs="+", metavar="NAME", default=["agreeing"],
                    help="fluents a V:F goal constrains (agreeing, all, or names)")
-    p.add_argument("--tolerance", type=float, default=2.0,
+    p.add_argument("--tolerance", type=float, default=GOAL_TOLERANCE,
                    help="half-width of a V:F goal box in std of the demonstrations' final "
-                        "states (default 2)")
+                        "states (default %(default)g)")
     p.add_argument("--allow", nargs="+", metavar="OP",
                    help="use only these operators: names, patterns (fold_half_*) or groups "
                         f"({', '.join(GROUPS)})")
@@ -53,25 +56,29 @@ def register(sub):
                    help="an operator model (deductive-fold operators learn)")
     add_data_args(p)
     add_label_args(p)
-    p.add_argument("--beam-width", type=int, default=16, help="beam width (default 16)")
-    p.add_argument("--max-depth", type=int, default=10,
-                   help="longest plan searched, in steps (default 10)")
+    p.add_argument("--beam-width", type=int, default=d.beam_width,
+                   help="beam width (default %(default)s)")
+    p.add_argument("--max-depth", type=int, default=d.max_depth,
+                   help="longest plan searched, in steps (default %(default)s)")
     p.add_argument("--exhaustive", action="store_true",
                    help="enumerate every applicable sequence instead of the beam (small "
                         "depths only)")
-    p.add_argument("--step-cost", type=float, default=0.0,
-                   help="utility charged per step (default 0)")
-    p.add_argument("--applicability", choices=["region", "cost"], default="region",
-                   help="an operator applies inside its precondition region (default), or "
-                        "where its precondition cost is at most --max-cost")
-    p.add_argument("--max-cost", type=float, default=3.0,
-                   help="precondition-cost threshold of --applicability cost (default 3)")
-    p.add_argument("--epsilon", type=float, default=None,
+    p.add_argument("--step-cost", type=float, default=d.step_cost,
+                   help="utility charged per step (default %(default)g)")
+    p.add_argument("--applicability", choices=list(APPLICABILITY), default=d.applicability,
+                   help="region: an operator applies inside its precondition region; cost: "
+                        "where its precondition cost is at most --max-cost (default "
+                        "%(default)s)")
+    p.add_argument("--max-cost", type=float, default=d.max_cost,
+                   help="precondition-cost threshold of --applicability cost (default "
+                        "%(default)g)")
+    p.add_argument("--epsilon", type=float, default=d.epsilon,
                    help="widening of the precondition regions (default: the operator "
                         "model's calibrated epsilon)")
-    p.add_argument("--bounds", choices=["physical", "none"], default="physical",
-                   help="state bounds: physical (sizes stay >= 0; default) or none")
-    p.add_argument("--timeout", type=float, default=None, help="search time limit, s")
+    p.add_argument("--bounds", choices=["physical", "none"], default=d.bounds,
+                   help="state bounds: physical (sizes stay >= 0) or none (default "
+                        "%(default)s)")
+    p.add_argument("--timeout", type=float, default=d.timeout, help="search time limit, s")
     p.add_argument("--seed", type=int, default=0, help="seed of the learned models")
     p.add_argument("--pddl-plan", metavar="FILE", help="also write the plan as PDDL text")
     p.add_argument("--no-validate", action="store_true",
@@ -89,9 +96,10 @@ def _finite(value, name, positive=False, optional=False):
 
 
 def models_from_args(args, table):
-    """(utility, operators, sources): from files, or learned (bundled models cached)."""
+    """(utility, operators, sources): from files, or the default models on the split
+    (``domain.bundled.learn_models``: the cached bundled ones for the bundled data)."""
+    from ..domain.bundled import learn_models
     from ..operators import load_operators
-    from ..planner.bundled import bundled_models, learn_models
     from ..utility import load_utility
 
     sources = {}
@@ -102,19 +110,12 @@ def models_from_args(args, table):
     if args.operators:
         sources["operators"] = args.operators
     if utility is None or operators is None:
-        default = not (args.data or args.train_videos or args.actions or args.no_labels
-                       or args.n_train != PAPER_TRAIN_VIDEOS)
-        if default:
-            u, o = bundled_models(args.seed)
-            how = "learned on the bundled data's paper split"
-        else:
-            train, _ = split_from_args(args, table)
-            u, o = learn_models(table, train, labels_from_args(args), args.seed)
-            how = f"learned on videos {','.join(map(str, train))} of {table.source}"
+        train, _ = split_from_args(args, table)
+        learned = learn_models(table, train, labels_from_args(args), args.seed)
         if utility is None:
-            utility, sources["utility"] = u, how
+            utility, sources["utility"] = learned.utility, learned.source
         if operators is None:
-            operators, sources["operators"] = o, how
+            operators, sources["operators"] = learned.operators, learned.source
     return utility, operators, sources
 
 
@@ -155,7 +156,7 @@ def plan_lines(plan, out=None):
 
 def cmd_plan(args):
     from ..planner.errors import GoalUnreachable
-    from ..planner.plan import PlannerSettings, make_plan
+    from ..planner.plan import make_plan
 
     for name in ("tolerance", "step_cost", "max_cost"):
         _finite(getattr(args, name), name.replace("_", "-"))

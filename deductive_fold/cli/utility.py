@@ -10,29 +10,42 @@ from ..text import format_table
 from ..utility import UtilityModel, load_utility
 from ..utility import evaluate as ev
 from ..utility import preferences as prefs
+from ..utility.model import KINDS
+from ..utility.pairs import RANKINGS
+from ..utility.solvers import SOLVERS
 from .common import add_json_flag, emit
 from .data_args import add_data_args, held_out_videos, load_data, split_from_args
 
 
 def register(sub):
+    d = UtilityModel().get_params()     # the estimator owns the defaults
     p = sub.add_parser("learn", help="learn the utility (WHY) from ranked demonstrations")
     add_data_args(p)
-    p.add_argument("--kind", choices=["piecewise", "linear"], default="piecewise",
-                   help="piecewise-linear lambdas (paper) or the linear rankSVM baseline")
-    p.add_argument("--ranking", choices=["dense", "sparse"], default="dense",
-                   help="dense: all ordered pairs per video; sparse: first < last")
-    p.add_argument("--knots", type=int, default=6, help="knots per lambda (default 6)")
-    p.add_argument("--knot-placement", choices=["uniform", "quantile"], default="uniform")
-    p.add_argument("-C", type=float, default=1.0, help="slack weight (default 1)")
-    p.add_argument("--pursuit", action=argparse.BooleanOptionalAction, default=True,
+    p.add_argument("--kind", choices=list(KINDS), default=d["kind"],
+                   help="piecewise-linear lambdas (paper) or the linear rankSVM baseline "
+                        "(default %(default)s)")
+    p.add_argument("--ranking", choices=list(RANKINGS), default=d["ranking"],
+                   help="dense: all ordered pairs per video; sparse: first < last (default "
+                        "%(default)s)")
+    p.add_argument("--knots", type=int, default=d["n_knots"],
+                   help="knots per lambda (default %(default)s)")
+    p.add_argument("--knot-placement", choices=["uniform", "quantile"], default=d["knots"],
+                   help="knots uniform on the normalised range or at quantiles (default "
+                        "%(default)s)")
+    p.add_argument("-C", type=float, default=d["C"], help="slack weight (default %(default)g)")
+    p.add_argument("--pursuit", action=argparse.BooleanOptionalAction, default=d["pursuit"],
                    help="choose fluents by ranking pursuit (--no-pursuit: use all fluents)")
-    p.add_argument("--pursuit-tol", type=float, default=0.01,
+    p.add_argument("--pursuit-tol", type=float, default=d["pursuit_tol"],
                    help="stop when the next fluent removes fewer than this share of the "
-                        "training pairs' violations (default 0.01)")
-    p.add_argument("--max-fluents", type=int, default=None)
+                        "training pairs' violations (default %(default)g)")
+    p.add_argument("--max-fluents", type=int, default=d["max_fluents"],
+                   help="at most this many fluents chosen by pursuit")
     p.add_argument("--fluents", nargs="+", metavar="NAME", help="restrict to these fluents")
-    p.add_argument("--solver", choices=["liblinear", "cvxpy"], default="liblinear")
-    p.add_argument("--seed", type=int, default=0, help="seed of the solver and of --kfold")
+    p.add_argument("--solver", choices=list(SOLVERS), default=d["solver"],
+                   help="liblinear (fast) or cvxpy (CLARABEL, the literal eq. 2; default "
+                        "%(default)s)")
+    p.add_argument("--seed", type=int, default=d["seed"],
+                   help="seed of the solver and of --kfold")
     p.add_argument("--kfold", type=int, metavar="K",
                    help="also k-fold cross-validation over all videos with these settings")
     p.add_argument("-o", "--out", default="outputs/utility.json", help="model file to write")

@@ -4,6 +4,7 @@ operators stage (it uses ``ctx["utility"]`` and ``ctx["operators"]``, and learns
 operators if that stage did not run)."""
 
 from ..artifacts import atomic_write_text
+from ..domain.bundled import default_operators
 from ..narrator import how, why
 from ..planner import NotApplicableError, make_plan
 from ..text import format_table, indent
@@ -17,8 +18,7 @@ def stage(ctx):
     utility = ctx["utility"]
     operators = ctx.get("operators")
     if operators is None:
-        from ..operators import OperatorLearner
-        operators = OperatorLearner(seed=ctx["seed"]).fit(table, train, ctx["segments"]).model_
+        operators = default_operators(table, train, ctx["segments"], ctx["seed"])
     plans_dir = out / "plans"
     sources = {"utility": str(out / "utility.json"), "operators": str(out / "operators.json")}
     rows, records, plans = [], [], {}
@@ -44,8 +44,9 @@ def stage(ctx):
     why_text, how_text = why(first).text, how(first).text
     atomic_write_text(plans_dir / f"plan_{test[0]}_why.txt", why_text + "\n")
     atomic_write_text(plans_dir / f"plan_{test[0]}_how.txt", how_text + "\n")
-    lines = [f"PLAN beam search (width 16, at most 10 steps) from each test video's initial "
-             f"state -> {plans_dir}",
+    s = first.settings
+    lines = [f"PLAN {s['mode']} search (width {s['beam_width']}, at most {s['max_depth']} "
+             f"steps) from each test video's initial state -> {plans_dir}",
              f"     plan's utility >= the demonstration's on {beats} of {len(records)}; every "
              f"plan checked with UP's SequentialPlanValidator and simulator: "
              f"{sum(x['valid'] for x in records)} valid"]

@@ -13,6 +13,7 @@ import time
 from dataclasses import dataclass, field
 
 from ..errors import DeductiveFoldError
+from .problem import GOAL_TOLERANCE
 
 JAVA_HINT = ("install a Java 17 runtime (Debian/Ubuntu: apt-get install openjdk-17-jre-headless; "
              "`make setup` does it)")
@@ -116,7 +117,7 @@ def solve(folding_problem, timeout=10.0, engine="enhsp"):
     return SolveResult(status, plan, actions, seconds, engine, message, states)
 
 
-def video_task(model, table, video, tolerance=2.0, fluents="agreeing", digits=4):
+def video_task(model, table, video, tolerance=GOAL_TOLERANCE, fluents="agreeing", digits=4):
     """The FoldingProblem "from video's initial state, reach a box around its final state"."""
     from .problem import build_problem, goal_box, state_of_video
 
@@ -127,7 +128,7 @@ def video_task(model, table, video, tolerance=2.0, fluents="agreeing", digits=4)
                          name=f"fold_video_{int(video)}", digits=digits)
 
 
-def solve_videos(model, table, videos, tolerance=2.0, fluents="agreeing", timeout=30.0,
+def solve_videos(model, table, videos, tolerance=GOAL_TOLERANCE, fluents="agreeing", timeout=30.0,
                  engine="enhsp", progress=False):
     """Solve each video's task (``video_task``) with ENHSP; one row per video with status,
     plan, plan length, demonstrated length and seconds."""

@@ -39,6 +39,10 @@ PDDL_RESERVED = {
     "goal", "when", "metric", "minimize", "maximize", "total-time", "time", "at", "over",
     "start", "end", "all", "duration", "condition", "object", "garment",
 }
+# Half-width of a goal box around a target state, in standard deviations of the training
+# demonstrations' final states: about the band that holds 95% of them. The one default of
+# the domain, the planner, the demo and the CLI.
+GOAL_TOLERANCE = 2.0
 ROUNDING = {"down": ROUND_FLOOR, "up": ROUND_CEILING, "nearest": ROUND_HALF_EVEN}
 
 
@@ -117,13 +121,13 @@ def goal_fluents(model, fluents="agreeing"):
     return list(fluents)
 
 
-def goal_box(model, target, tolerance=2.0, fluents="agreeing"):
+def goal_box(model, target, tolerance=GOAL_TOLERANCE, fluents="agreeing"):
     """The box target +- tolerance * spread on the goal fluents, where the spread of a
     fluent is its standard deviation over the training demonstrations' final states (how
     much people's finished folds differ; its std over all key frames if that is zero).
 
-    Defaults: the fluents the final states agree on (``goal_fluents``), two standard
-    deviations, i.e. about the band that holds 95% of the demonstrated final states."""
+    Defaults: the fluents the final states agree on (``goal_fluents``), ``GOAL_TOLERANCE``
+    standard deviations."""
     x = model.as_state(target)
     if not (np.isfinite(tolerance) and tolerance >= 0):
         raise DataError(f"goal tolerance must be a number >= 0, got {tolerance}")

@@ -53,6 +53,7 @@ from unified_planning.plans import ActionInstance, SequentialPlan
 
 from ..errors import DeductiveFoldError, ModelError
 from .errors import EngineParameterError, UnsupportedProblem
+from .search import BEAM_WIDTH, MAX_DEPTH
 from .space import NO_HI, NO_LO, FluentSpace
 
 BEAM_NAME = "deductive-fold-beam"
@@ -161,8 +162,8 @@ class BeamPlannerEngine(_FluentSpaceEngine):
 
     _ordered_by = "the learned utility"
 
-    def __init__(self, utility=None, mode="beam", beam_width=16, max_depth=10, step_cost=0.0,
-                 fluent_names=None, **unknown_params):
+    def __init__(self, utility=None, mode="beam", beam_width=BEAM_WIDTH, max_depth=MAX_DEPTH,
+                 step_cost=0.0, fluent_names=None, **unknown_params):
         super().__init__(unknown_params)
         from ..utility import UtilityModel, load_utility
         from .search import MODES

@@ -18,8 +18,8 @@ The Problem checked against is the domain's (``domain.build_problem``: one actio
 allowed operator, regions as preconditions) with the planner's state bounds added to each
 action's preconditions; with ``applicability="cost"`` the region preconditions are replaced
 by the precondition-cost condition ``sum_W ((f - pg_u) / s)^2 <= max_cost^2``. Its goal is
-the explicit goal box if one was given, else the box (``domain.goal_box``, +-2 std of the
-demonstrations' final states) around the plan's final state.
+the explicit goal box if one was given, else the box (``domain.goal_box``, +-
+``GOAL_TOLERANCE`` std of the demonstrations' final states) around the plan's final state.
 """
 
 import math
@@ -33,21 +33,20 @@ from ..artifacts import read_json, write_json
 from ..errors import DataError, ModelError, SchemaError
 from .errors import NotApplicableError
 from .goals import demonstrated_candidates, identify_goal
-from .search import MODES, search_plans
+from .search import BEAM_WIDTH, MAX_DEPTH, MODES, search_plans
 from .select import select_operators
 from .space import APPLICABILITY, NO_HI, NO_LO, FluentSpace
 
 SCHEMA = "deductive-fold/plan"
 VERSION = 1
-GOAL_TOLERANCE = 2.0
 
 
 @dataclass
 class PlannerSettings:
     """How a plan is searched for (see ``search.py`` and ``space.py``)."""
     mode: str = "beam"                # beam or exhaustive
-    beam_width: int = 16
-    max_depth: int = 10
+    beam_width: int = BEAM_WIDTH
+    max_depth: int = MAX_DEPTH
     step_cost: float = 0.0
     applicability: str = "region"     # region or cost
     max_cost: float = 3.0             # threshold of applicability="cost"
@@ -447,7 +446,7 @@ def make_plan(utility, operators, initial, initial_label="given fluents", demons
     then maximises utility inside it. ``settings``: a PlannerSettings, or its fields as
     keyword ``options``. Returns a Plan; when the goal cannot be reached the Plan says so
     (``plan.goal["reached"]`` is False) and holds the best reachable plan."""
-    from ..domain.problem import GoalBox, goal_box
+    from ..domain.problem import GOAL_TOLERANCE, GoalBox, goal_box
 
     s = (settings or PlannerSettings(**options)).check()
     if settings is not None and options:

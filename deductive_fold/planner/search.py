@@ -1,7 +1,8 @@
 """Search over operator sequences in fluent space for the plan of highest utility.
 
     utility_of = utility_model.evaluator(space.fluent_names)    # U in the space's columns
-    result = search_plans(space, utility_of, mode="beam", beam_width=16, max_depth=10)
+    result = search_plans(space, utility_of, mode="beam", beam_width=BEAM_WIDTH,
+                          max_depth=MAX_DEPTH)
     result.plan(result.best)          # operator names of the best plan
 
 The objective of a plan is its final state's utility minus ``step_cost`` per step; the
@@ -27,6 +28,8 @@ import numpy as np
 from ..errors import ModelError
 
 MODES = ("beam", "exhaustive")
+BEAM_WIDTH = 16    # the defaults of every planner entry point (settings, engine, CLI)
+MAX_DEPTH = 10     # longest plan searched, in steps
 TIE = 1e-9     # objectives closer than this are equal (utilities are O(1))
 
 
@@ -105,8 +108,8 @@ def _check(mode, beam_width, max_depth, step_cost):
         raise ModelError(f"step_cost must be a number >= 0, got {step_cost!r}")
 
 
-def search_plans(space, utility, mode="beam", beam_width=16, max_depth=10, step_cost=0.0,
-                 timeout=None, max_nodes=2_000_000):
+def search_plans(space, utility, mode="beam", beam_width=BEAM_WIDTH, max_depth=MAX_DEPTH,
+                 step_cost=0.0, timeout=None, max_nodes=2_000_000):
     """Search ``space`` from its initial state (see the module docstring). ``utility`` maps
     float states (N, m) in the space's fluent order to utilities (the utility model's
     ``evaluator(space.fluent_names)``)."""

@@ -1,6 +1,6 @@
 """UtilityModel: a scikit-learn-style estimator of the human utility over fluent states.
 
-    model = UtilityModel(ranking="dense", n_knots=6, C=1.0, pursuit=True).fit(table, videos)
+    model = UtilityModel().fit(table, videos)   # dense ranking, 6 knots, C=1, ranking pursuit
     model.utility(table.state("31:0"))           # U of one state
     model.contributions(x)                       # lambda_j(f_j) of each fluent
     model.evaluator(names)(X)                    # U of many states, fast (a search's)
@@ -38,7 +38,8 @@ class UtilityModel(BaseEstimator):
     n_knots : knots per lambda (piecewise kind).
     knots : "uniform" on the normalised range, or "quantile" of the training values.
     C : weight of the slack (larger: fewer violations, rougher lambdas).
-    pursuit : choose relevant fluents greedily by ranking pursuit (see ``pursuit.py``).
+    pursuit : choose relevant fluents greedily by ranking pursuit (see ``pursuit.py``;
+        default); False: every fluent (of ``fluents``) has a lambda.
     pursuit_tol : stop pursuit when the best next fluent removes fewer than this share of
         the training pairs' violations (and always when it removes none).
     max_fluents : upper bound on the fluents pursuit may choose.
@@ -48,7 +49,7 @@ class UtilityModel(BaseEstimator):
     """
 
     def __init__(self, kind="piecewise", ranking="dense", n_knots=6, knots="uniform", C=1.0,
-                 pursuit=False, pursuit_tol=0.01, max_fluents=None, fluents=None,
+                 pursuit=True, pursuit_tol=0.01, max_fluents=None, fluents=None,
                  solver="liblinear", tol=1e-5, seed=0):
         self.kind = kind
         self.ranking = ranking
