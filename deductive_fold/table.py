@@ -26,12 +26,45 @@ _FLUENT_LINE = re.compile(r"^#\s*fluent\s+(\d+)\s+(\S+)\s+(\S+)(?:\s+(.*))?$")
 _REF = re.compile(r"^\s*(-?\d+)\s*:\s*(-?\d+)\s*$")
 
 
-def parse_state_ref(text):
-    """``"V:F"`` -> (video, frame) as ints; raises ValueError on anything else."""
+def parse_state_ref(text, what=None):
+    """``"V:F"`` -> (video, frame) as ints; a DataError (a ValueError) on anything else,
+    its message starting with ``what`` (where the text came from) if given."""
     m = _REF.match(str(text))
     if not m:
-        raise ValueError(f"{text!r} is not a state reference V:F (video:frame)")
+        raise DataError(f"{what + ': ' if what else ''}{text!r} is not a state reference V:F "
+                        "(video:frame)")
     return int(m.group(1)), int(m.group(2))
+
+
+def parse_fluent_vector(tokens, names, what="fluent vector"):
+    """A fluent vector in the order of ``names`` from text ``tokens``: one value per
+    fluent in that order, or ``NAME=VALUE`` for every fluent in any order. Every value
+    must be a finite number; a DataError starting with ``what`` says what is wrong."""
+    tokens = [str(t) for t in tokens]
+    names = list(names)
+    if tokens and all("=" in t for t in tokens):
+        given = {}
+        for t in tokens:
+            k, _, v = t.partition("=")
+            if k not in names:
+                raise DataError(f"{what}: unknown fluent {k!r} (the model has "
+                                f"{', '.join(names)})")
+            given[k] = v
+        missing = [n for n in names if n not in given]
+        if missing:
+            raise DataError(f"{what}: missing values for {', '.join(missing)}")
+        tokens = [given[n] for n in names]
+    if len(tokens) != len(names):
+        raise DataError(f"{what}: {len(tokens)} values given, the model has {len(names)} "
+                        f"fluents ({', '.join(names)})")
+    try:
+        x = np.array([float(t) for t in tokens])
+    except ValueError as exc:
+        raise DataError(f"{what}: {exc}") from None
+    bad = [f"{n}={t}" for n, t, v in zip(names, tokens, x) if not np.isfinite(v)]
+    if bad:
+        raise DataError(f"{what}: non-finite value {', '.join(bad)}")
+    return x
 
 
 @dataclass

@@ -113,6 +113,24 @@ def test_mask_pca_is_a_seeded_sklearn_estimator(tmp_path):
     assert recon.shape == (12, 16, 16)
 
 
+def test_mask_pca_scores_are_appended_to_a_table():
+    from deductive_fold.table import FluentTable
+
+    masks = rect_masks(6)
+    table = FluentTable(np.arange(12.0).reshape(6, 2), [1, 1, 1, 2, 2, 2], [0, 1, 2, 0, 1, 2],
+                        ["a", "b"])
+    est = MaskPCA(n_components=2, mask_size=8).fit(masks)
+    out = est.append_scores(table, masks)
+    assert out.fluent_names == ["a", "b", "mask_pc1", "mask_pc2"]
+    np.testing.assert_array_equal(out.values[:, :2], table.values)
+    np.testing.assert_allclose(out.values[:, 2:], est.transform(masks))
+    assert list(out.videos) == list(table.videos) and list(out.frames) == list(table.frames)
+    with pytest.raises(DataError, match="5 masks for a table of 6 rows"):
+        est.append_scores(table, masks[:5])
+    with pytest.raises(DataError, match=r"already has the fluents \['mask_pc1', 'mask_pc2'\]"):
+        est.append_scores(out, masks)
+
+
 def test_mask_pca_errors(tmp_path):
     with pytest.raises(ModelError, match="not fitted"):
         MaskPCA().transform(rect_masks(2))

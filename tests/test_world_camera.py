@@ -13,6 +13,7 @@ from deductive_fold.world.camera import (
     HeightField,
     NoiseModel,
     VirtualCamera,
+    read_simulation,
     state_frames,
     write_recording,
 )
@@ -132,6 +133,7 @@ def test_write_recording_is_the_recording_format(tmp_path, folded_towel):
     doc = json.loads((out / "simulation.json").read_text())
     assert doc["schema"] == "deductive-fold/simulated-recording" and doc["note"] == "test"
     assert [s["keyframe"] for s in doc["states"]] == [0, 1]
+    assert read_simulation(out) == doc
     assert doc["states"][1]["max_layers"] == 4
     # the same inputs give the same files
     again = write_recording(tmp_path / "rec2", [flat, folded_towel], seed=3)
@@ -159,3 +161,22 @@ def test_write_recording_never_leaves_half_a_recording(tmp_path, folded_towel):
     with pytest.raises(DataError, match="at least one frame"):
         write_recording(tmp_path / "empty", [], seed=0)
     assert isinstance(state_frames([flat])[0], FrameSpec)
+
+
+@pytest.mark.parametrize("distance, tilt", [(0.2, 63.0), (4.5, 63.0), (1.0, -1.0),
+                                            (1.0, 80.0), (float("nan"), 63.0)])
+def test_the_kinect_pose_refuses_distances_and_tilts_out_of_range(distance, tilt):
+    with pytest.raises(DataError, match=f"camera distance {distance} m / tilt {tilt} deg out "
+                                        r"of range \(0.3-4 m, 0-75 deg\)"):
+        CameraPose.kinect_over_table(distance, tilt)
+    assert CameraPose.kinect_over_table(4.0, 75.0).position   # the ends are allowed
+
+
+def test_read_simulation_checks_the_schema(tmp_path):
+    from deductive_fold.errors import SchemaError
+
+    with pytest.raises(SchemaError, match="not found"):
+        read_simulation(tmp_path)
+    (tmp_path / "simulation.json").write_text(json.dumps({"schema": "x", "version": 1}))
+    with pytest.raises(SchemaError, match="expected schema"):
+        read_simulation(tmp_path)

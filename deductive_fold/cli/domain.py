@@ -9,7 +9,6 @@ import math
 
 from ..domain.problem import GOAL_TOLERANCE
 from ..errors import DataError
-from ..table import parse_state_ref
 from ..text import format_table
 from .common import add_json_flag, emit
 from .data_args import add_data_args, load_data, split_from_args
@@ -52,23 +51,6 @@ def register(sub):
     p.set_defaults(func=cmd_domain)
 
 
-def _ref(text, what):
-    try:
-        return parse_state_ref(text)
-    except ValueError as exc:
-        raise DataError(f"{what}: {exc}") from None
-
-
-def _number(text, what):
-    try:
-        v = float(text)
-    except ValueError:
-        raise DataError(f"{what}: {text!r} is not a number") from None
-    if not math.isfinite(v):
-        raise DataError(f"{what}: {text!r} is not finite")
-    return v
-
-
 def model_from_args(args, table):
     from ..domain.bundled import default_operators
     from ..operators import load_operators
@@ -81,61 +63,20 @@ def model_from_args(args, table):
 
 
 def start_from_args(args, table, operators):
-    """(fluent vector, label, (video, frame) or None) of ``--from`` or ``--fluents``;
-    default: the initial state of the first video the operators were not trained on."""
-    from ..domain.problem import state_of_video
+    """The Start of ``--from`` or ``--fluents`` (default: the first held-out video's
+    initial state): (fluent vector, label, (video, frame) or None)."""
+    from ..domain.task import start_state
 
-    if args.start and args.fluents:
-        raise DataError("give at most one of --from V:F and --fluents")
-    if args.fluents:
-        from .utility import parse_fluent_vector
-        return parse_fluent_vector(args.fluents, operators.fluent_names), "given fluents", None
-    if args.start:
-        ref = _ref(args.start, "--from")
-    else:
-        seen = set(operators.training.get("videos", []))
-        held = [v for v in table.video_ids() if v not in seen] or table.video_ids()
-        ref = (held[0], int(table.frames[table.rows_of(held[0])[0]]))
-    x = state_of_video(table, ref, operators)
-    return x, f"{ref[0]}:{ref[1]}", ref
+    return start_state(table, operators, args.start, args.fluents, ("--from", "--fluents"))
 
 
-def goal_from_args(args, model, sub, start_ref):
-    from ..domain.problem import GoalBox, goal_box
+def goal_from_args(args, operators, table, start_ref):
+    """(GoalBox, label) of ``--goal`` (default: around the start video's final state)."""
+    from ..domain.task import parse_goal
 
     fluents = args.goal_fluents
     fluents = fluents[0] if len(fluents) == 1 and fluents[0] in ("agreeing", "all") else fluents
-    if not args.goal:
-        if start_ref is None:
-            raise DataError("--goal is needed when the initial state is a fluent vector")
-        rows = sub.rows_of(start_ref[0])
-        return goal_box(model, sub.values[rows[-1]], args.tolerance, fluents), \
-            f"{start_ref[0]}:{int(sub.frames[rows[-1]])}"
-    if len(args.goal) == 1 and "=" not in args.goal[0]:
-        ref = _ref(args.goal[0], "--goal")
-        return goal_box(model, sub.state(ref), args.tolerance, fluents), args.goal[0]
-    bounds, targets = {}, {}
-    for tok in args.goal:
-        name, eq, val = tok.partition("=")
-        if not eq:
-            raise DataError(f"--goal: {tok!r} is not NAME=LO:HI or NAME=VALUE (or one V:F)")
-        if name not in model.fluent_names:
-            raise DataError(f"--goal: unknown fluent {name!r} (known: "
-                            f"{', '.join(model.fluent_names)})")
-        if ":" in val.lstrip("-"):
-            i = val.index(":", 1)
-            lo, hi = _number(val[:i], f"--goal {name}"), _number(val[i + 1:], f"--goal {name}")
-            if lo > hi:
-                raise DataError(f"--goal {name}: lower bound {lo} exceeds upper bound {hi}")
-            bounds[name] = (lo, hi)
-        else:
-            targets[name] = _number(val, f"--goal {name}")
-    if targets:
-        x = model.demonstrations["final_mean"].copy()
-        for n, v in targets.items():
-            x[model.fluent_names.index(n)] = v
-        bounds.update(goal_box(model, x, args.tolerance, list(targets)).bounds)
-    return GoalBox(bounds, note="given bounds"), "given bounds"
+    return parse_goal(args.goal, operators, table, start_ref, args.tolerance, fluents, "--goal")
 
 
 def cmd_domain(args):
@@ -151,12 +92,8 @@ def cmd_domain(args):
             raise DataError(f"--timeout must be a number of seconds > 0, got {args.timeout}")
     table = load_data(args)
     model, learned = model_from_args(args, table)
-    missing = [n for n in model.fluent_names if n not in table.fluent_names]
-    if missing:
-        raise DataError(f"table lacks the operator model's fluents {missing}", table.source)
-    sub = table.select_fluents(model.fluent_names)
     x0, start_label, start_ref = start_from_args(args, table, model)
-    goal, goal_label = goal_from_args(args, model, sub, start_ref)
+    goal, goal_label = goal_from_args(args, model, table, start_ref)
     fp = build_problem(model, x0, goal, name=args.name, digits=args.digits)
     domain_path, problem_path = write_pddl(fp.problem, args.out)
     saved = str(model.save(args.save_operators)) if args.save_operators else None

@@ -3,10 +3,7 @@
 import argparse
 from pathlib import Path
 
-import numpy as np
-
 from ..errors import DataError
-from ..table import FluentTable
 from ..text import format_table
 from .common import add_json_flag, emit
 
@@ -148,14 +145,7 @@ def cmd_extract(args):
         progress=not args.no_progress, on_state=on_state)
     if args.fit_mask_pca:
         model = MaskPCA(n_components=args.mask_pca_components, random_state=args.seed)
-        if len(masks) < model.n_components:
-            raise DataError(f"--fit-mask-pca with {model.n_components} components needs at "
-                            f"least as many key frames; got {len(masks)}")
-        model.fit(masks)
-        scores = model.transform(masks)
-        names = table.fluent_names + list(model.get_feature_names_out())
-        table = FluentTable(np.hstack([table.values, scores]), table.videos, table.frames,
-                            names)
+        table = model.fit(masks).append_scores(table, masks)
         model.save(args.fit_mask_pca)
     table.write(args.output)
 

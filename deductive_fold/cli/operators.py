@@ -5,12 +5,10 @@ import argparse
 import numpy as np
 
 from ..datasets import load_segments
-from ..errors import DataError
 from ..operators import OperatorLearner, load_operators
 from ..operators import evaluate as ev
 from ..operators.learner import CRITERIA, FLUENT_WEIGHTS, METHODS
 from ..operators.report import evaluation_lines, model_lines
-from ..table import parse_state_ref
 from ..text import format_table
 from .common import add_json_flag, emit
 from .data_args import add_data_args, held_out_videos, load_data, split_from_args
@@ -141,19 +139,13 @@ def cmd_learn(args):
 
 
 def _state_from_args(args, model):
-    if args.state is not None and args.fluents is not None:
-        raise DataError("give at most one of --state V:F and --fluents")
-    if args.fluents is not None:
-        from .utility import parse_fluent_vector
-        return parse_fluent_vector(args.fluents, model.fluent_names), "given fluents"
-    if args.state is not None:
-        try:
-            ref = parse_state_ref(args.state)
-        except ValueError as exc:
-            raise DataError(str(exc)) from None
-        from ..domain.problem import state_of_video
-        return state_of_video(load_data(args), ref, model), args.state
-    return None, None
+    from ..domain.task import start_state
+
+    if args.state is None and args.fluents is None:
+        return None, None
+    table = load_data(args) if args.state is not None else None
+    start = start_state(table, model, args.state, args.fluents, ("--state", "--fluents"))
+    return start.fluents, start.label
 
 
 def cmd_show(args):

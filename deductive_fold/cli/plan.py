@@ -168,14 +168,10 @@ def cmd_plan(args):
         raise DataError(f"--max-depth must be >= 0, got {args.max_depth}")
     table = load_data(args)
     utility, operators, sources = models_from_args(args, table)
-    missing = [n for n in operators.fluent_names if n not in table.fluent_names]
-    if missing:
-        raise DataError(f"table lacks the operator model's fluents {missing}", table.source)
     x0, label, ref = start_from_args(args, table, operators)
     goal, goal_label = None, None
     if args.goal:
-        sub = table.select_fluents(operators.fluent_names)
-        box, goal_label = goal_from_args(args, operators, sub, ref)
+        box, goal_label = goal_from_args(args, operators, table, ref)
         goal = box.bounds
     demo_videos = [v for v in utility.train_videos_ if v in set(table.video_ids())]
     if not demo_videos:

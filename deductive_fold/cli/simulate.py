@@ -2,6 +2,12 @@
 
 from ..errors import DataError
 from ..text import format_table
+from ..world.camera import (
+    KINECT_DISTANCE_M,
+    KINECT_DISTANCE_RANGE_M,
+    KINECT_TILT_DEG,
+    KINECT_TILT_RANGE_DEG,
+)
 from .common import add_json_flag, emit
 
 
@@ -31,10 +37,13 @@ def register(sub):
                    help="with --folds: fold with human imprecision and a random placement")
     p.add_argument("--noise", choices=["kinect", "none"], default="kinect",
                    help="sensor noise and cloth wrinkles (default kinect); none: exact")
-    p.add_argument("--camera-distance", type=float, default=None, metavar="M",
-                   help="camera to table centre, metres (default 1.04, as the real data)")
-    p.add_argument("--camera-tilt", type=float, default=None, metavar="DEG",
-                   help="camera tilt from looking straight down (default 63, as the real data)")
+    (dlo, dhi), (tlo, thi) = KINECT_DISTANCE_RANGE_M, KINECT_TILT_RANGE_DEG
+    p.add_argument("--camera-distance", type=float, default=KINECT_DISTANCE_M, metavar="M",
+                   help="camera to table centre, metres (default %(default)g, as the real "
+                        f"data; {dlo:g}-{dhi:g} m)")
+    p.add_argument("--camera-tilt", type=float, default=KINECT_TILT_DEG, metavar="DEG",
+                   help="camera tilt from looking straight down (default %(default)g, as the "
+                        f"real data; {tlo:g}-{thi:g} deg)")
     p.add_argument("--still-frames", type=int, default=8, metavar="N",
                    help="frames of each state at rest (default 8, so that `extract` finds "
                         "the settled states; 1: frame i is state i, extract with "
@@ -68,25 +77,15 @@ def _fold_list(items):
 
 
 def _camera(args):
-    from ..world.camera import (
-        KINECT_DISTANCE_M,
-        KINECT_TILT_DEG,
-        CameraPose,
-        NoiseModel,
-        VirtualCamera,
-    )
+    from ..world.camera import CameraPose, NoiseModel, VirtualCamera
 
-    dist = KINECT_DISTANCE_M if args.camera_distance is None else args.camera_distance
-    tilt = KINECT_TILT_DEG if args.camera_tilt is None else args.camera_tilt
-    if not (0.3 <= dist <= 4.0 and 0.0 <= tilt <= 75.0):
-        raise DataError(f"camera distance {dist} m / tilt {tilt} deg out of range "
-                        "(0.3-4 m, 0-75 deg)")
     noise = NoiseModel() if args.noise == "kinect" else NoiseModel.none()
-    return VirtualCamera(pose=CameraPose.kinect_over_table(dist, tilt), noise=noise)
+    pose = CameraPose.kinect_over_table(args.camera_distance, args.camera_tilt)
+    return VirtualCamera(pose=pose, noise=noise)
 
 
 def cmd_simulate(args):
-    from ..world.camera import write_recording
+    from ..world.camera import read_simulation, write_recording
     from ..world.demos import demonstrate, random_demonstration
     from ..world.garments import garment_from_spec
 
@@ -116,7 +115,7 @@ def cmd_simulate(args):
                      ("2" if act.two_hands else "1") if act else "-",
                      f"{s['extent_m'][0]:.3f} x {s['extent_m'][1]:.3f}", s["max_layers"],
                      1000 * s["max_height_m"]])
-    keyframes = [(a + b) // 2 for a, b in _state_frames(frames)]
+    keyframes = [st["keyframe"] for st in read_simulation(out)["states"]]
     text = (f"{demo.garment.kind}: {len(demo.actions)} folds -> {out} "
             f"({len(frames)} frames; states at frames {', '.join(map(str, keyframes))})\n"
             + format_table(["state", "after", "hands", "extent (m)", "layers", "height (mm)"],
@@ -127,16 +126,6 @@ def cmd_simulate(args):
                       "keyframes": keyframes, "demonstration": demo.to_dict(),
                       "pictures": pictures})
     return 0
-
-
-def _state_frames(frames):
-    """(first, last) frame of each state, in order."""
-    spans = {}
-    for i, f in enumerate(frames):
-        if f.state is not None:
-            a, _ = spans.get(f.state, (i, i))
-            spans[f.state] = (a, i)
-    return [spans[k] for k in sorted(spans)]
 
 
 def cmd_garments(args):

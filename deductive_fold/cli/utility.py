@@ -5,7 +5,7 @@ import argparse
 import numpy as np
 
 from ..errors import DataError
-from ..table import parse_state_ref
+from ..table import parse_fluent_vector, parse_state_ref
 from ..text import format_table
 from ..utility import UtilityModel, load_utility
 from ..utility import evaluate as ev
@@ -141,45 +141,17 @@ def cmd_learn(args):
 
 
 # -- utility ----------------------------------------------------------------------------
-def parse_fluent_vector(tokens, names):
-    if all("=" in t for t in tokens):
-        given = {}
-        for t in tokens:
-            k, _, v = t.partition("=")
-            if k not in names:
-                raise DataError(f"--fluents: unknown fluent {k!r} (model has {', '.join(names)})")
-            given[k] = v
-        missing = [n for n in names if n not in given]
-        if missing:
-            raise DataError(f"--fluents: missing values for {', '.join(missing)}")
-        tokens = [given[n] for n in names]
-    if len(tokens) != len(names):
-        raise DataError(f"--fluents: {len(tokens)} values given, the model has {len(names)} "
-                        f"fluents ({', '.join(names)})")
-    try:
-        x = np.array([float(t) for t in tokens])
-    except ValueError as exc:
-        raise DataError(f"--fluents: {exc}") from None
-    bad = [f"{n}={t}" for n, t, v in zip(names, tokens, x) if not np.isfinite(v)]
-    if bad:
-        raise DataError(f"--fluents: non-finite value {', '.join(bad)}")
-    return x
-
-
 def cmd_utility(args):
     model = load_utility(args.model)
     names = model.fluent_names_
     if (args.state is None) == (args.fluents is None):
         raise DataError("give exactly one of a state V:F (or V:F>V:F) and --fluents")
     if args.fluents is not None:
-        x, label, before = parse_fluent_vector(args.fluents, names), "given fluents", None
+        x, label, before = parse_fluent_vector(args.fluents, names, "--fluents"), \
+            "given fluents", None
     else:
         table = load_data(args).select_fluents(names)
-        parts = args.state.split(">")
-        try:
-            refs = [parse_state_ref(p) for p in parts]
-        except ValueError as exc:
-            raise DataError(str(exc)) from None
+        refs = [parse_state_ref(p) for p in args.state.split(">")]
         if len(refs) > 2:
             raise DataError(f"{args.state!r} is neither V:F nor V:F>V:F")
         before = table.state(refs[0]) if len(refs) == 2 else None

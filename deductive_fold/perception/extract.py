@@ -265,7 +265,7 @@ def extract_table(inputs, extractor=None, keyframes="settled", every=None, indic
     """
     extractor = extractor or FluentExtractor()
     if keyframes not in KEYFRAME_MODES:
-        raise ValueError(f"keyframes must be one of {KEYFRAME_MODES}, not {keyframes!r}")
+        raise DataError(f"keyframes must be one of {KEYFRAME_MODES}, not {keyframes!r}")
     detector = detector or KeyframeDetector()
     names = extractor.fluent_names
     videos = plan_inputs(inputs, intrinsics, first_video)

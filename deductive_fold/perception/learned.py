@@ -90,6 +90,20 @@ class MaskPCA(TransformerMixin, BaseEstimator):
         self._check_fitted()
         return np.array(mask_pca_fluent_names(len(self.components_)), dtype=object)
 
+    def append_scores(self, table, masks):
+        """``table`` with the scores of ``masks`` (one per row, in row order, as
+        ``extract_table`` returns them) appended as fluents ``mask_pc1``, ..."""
+        from ..table import FluentTable
+
+        if len(masks) != len(table):
+            raise DataError(f"{len(masks)} masks for a table of {len(table)} rows")
+        clash = [n for n in self.get_feature_names_out() if n in table.fluent_names]
+        if clash:
+            raise DataError(f"the table already has the fluents {clash}", table.source)
+        scores = self.transform(masks)
+        return FluentTable(np.hstack([table.values, scores]), table.videos, table.frames,
+                           list(table.fluent_names) + list(self.get_feature_names_out()))
+
     # -- artifact ----------------------------------------------------------------------
     def save(self, path):
         self._check_fitted()

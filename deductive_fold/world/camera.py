@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..artifacts import write_json
+from ..artifacts import read_json, write_json
 from ..errors import DataError
 from ..recording import Intrinsics, write_rgbd_frame
 
@@ -26,6 +26,12 @@ from ..recording import Intrinsics, write_rgbd_frame
 # table normal 63 degrees off the optical axis: a Kinect on a stand, looking across.
 KINECT_DISTANCE_M = 1.04
 KINECT_TILT_DEG = 63.0
+# Poses the Kinect-on-a-stand model is meant for: a Kinect v2 measures from about 0.5 m to
+# 4.5 m (the cloth is nearer than the table's far edge), and beyond 75 degrees it would
+# see the table at a grazing angle.
+KINECT_DISTANCE_RANGE_M = (0.3, 4.0)
+KINECT_TILT_RANGE_DEG = (0.0, 75.0)
+SIMULATION_SCHEMA = "deductive-fold/simulated-recording"
 
 
 @dataclass(frozen=True)
@@ -53,7 +59,12 @@ class CameraPose:
     def kinect_over_table(cls, distance=KINECT_DISTANCE_M, tilt_deg=KINECT_TILT_DEG,
                           target=(0.0, 0.0)):
         """On a stand at the near (bottom) edge of the table, ``distance`` metres from
-        ``target`` and tilted ``tilt_deg`` from looking straight down; image up is away."""
+        ``target`` and tilted ``tilt_deg`` from looking straight down; image up is away.
+        Both must lie in ``KINECT_DISTANCE_RANGE_M`` and ``KINECT_TILT_RANGE_DEG``."""
+        (dlo, dhi), (tlo, thi) = KINECT_DISTANCE_RANGE_M, KINECT_TILT_RANGE_DEG
+        if not (dlo <= distance <= dhi and tlo <= tilt_deg <= thi):
+            raise DataError(f"camera distance {distance} m / tilt {tilt_deg} deg out of range "
+                            f"({dlo:g}-{dhi:g} m, {tlo:g}-{thi:g} deg)")
         t = math.radians(tilt_deg)
         eye = (target[0], target[1] - distance * math.sin(t), distance * math.cos(t))
         return cls.looking_at(eye, (target[0], target[1], 0.0), up=(0.0, 1.0, 0.0))
@@ -520,7 +531,7 @@ def write_recording(directory, frames, camera=None, seed=0, metadata=None, overw
                                              "n_frames": len(frames),
                                              "states": list(states.values()),
                                              "motion_frames": motion, **(metadata or {})},
-                   "deductive-fold/simulated-recording", 1)
+                   SIMULATION_SCHEMA, 1)
         if directory.exists():
             old = directory.with_name(f".{directory.name}.old")
             if old.exists():
@@ -534,3 +545,10 @@ def write_recording(directory, frames, camera=None, seed=0, metadata=None, overw
         shutil.rmtree(tmp, ignore_errors=True)
         raise
     return directory
+
+
+def read_simulation(directory):
+    """The ``simulation.json`` of a recording ``write_recording`` made, schema-checked: the
+    camera, the seed, per state its first and last frame and its key frame (the middle
+    one), and the motion frames."""
+    return read_json(Path(directory) / "simulation.json", SIMULATION_SCHEMA)

@@ -1,0 +1,103 @@
+"""The start and the goal of a folding task, from what a person writes.
+
+    start = start_state(table, operators, "31:0")                 # a state of the data
+    start = start_state(table, operators, fluents=["width=0.6", "height=0.5", ...])
+    start = start_state(table, operators)     # the first held-out video's initial state
+    box, label = parse_goal(["width=0.1:0.3", "height=0.2"], operators, table)
+    box, label = parse_goal(["31:27"], operators, table)         # a box around a state
+    box, label = parse_goal(None, operators, table, start.ref)   # around its video's end
+
+A fluent vector is its values in the model's fluent order, or ``NAME=VALUE`` for every
+fluent (``table.parse_fluent_vector``). A goal is one state ``V:F`` (the box of
+``goal_box`` around it), or ``NAME=LO:HI`` bounds and ``NAME=VALUE`` targets (a target
+gets the box of ``goal_box`` on its fluent, around the demonstrations' mean final state).
+Errors are ``DataError``s that start with ``what`` (the option the text came from).
+"""
+
+import math
+from typing import NamedTuple
+
+from ..errors import DataError
+from ..table import parse_fluent_vector, parse_state_ref
+from .problem import GOAL_TOLERANCE, GoalBox, goal_box, state_of_video
+
+
+class Start(NamedTuple):
+    """An initial state: the fluent vector (the operators' fluent order), a label for
+    people ("31:0" or "given fluents") and the (video, frame) it is, if it is one."""
+    fluents: object
+    label: str
+    ref: tuple = None
+
+
+def held_out_start(table, operators):
+    """(video, frame) of the first key frame of the first video of ``table`` that the
+    operators were not trained on (of its first video if they saw them all)."""
+    seen = {int(v) for v in operators.training.get("videos", [])}
+    held = [v for v in table.video_ids() if v not in seen] or table.video_ids()
+    return held[0], int(table.frames[table.rows_of(held[0])[0]])
+
+
+def start_state(table, operators, ref=None, fluents=None, what=("start", "fluent vector")):
+    """The Start of ``ref`` ("V:F"), of ``fluents`` (tokens of a fluent vector) or, given
+    neither, ``held_out_start``. ``what``: the names of the two inputs, for messages."""
+    if ref is not None and fluents is not None:
+        raise DataError(f"give at most one of {what[0]} V:F and {what[1]}")
+    if fluents is not None:
+        return Start(parse_fluent_vector(fluents, operators.fluent_names, what[1]),
+                     "given fluents")
+    at = parse_state_ref(ref, what[0]) if ref is not None else held_out_start(table, operators)
+    return Start(state_of_video(table, at, operators), f"{at[0]}:{at[1]}", at)
+
+
+def _number(text, what):
+    try:
+        v = float(text)
+    except ValueError:
+        raise DataError(f"{what}: {text!r} is not a number") from None
+    if not math.isfinite(v):
+        raise DataError(f"{what}: {text!r} is not finite")
+    return v
+
+
+def parse_goal(tokens, operators, table, start_ref=None, tolerance=GOAL_TOLERANCE,
+               fluents="agreeing", what="goal"):
+    """(GoalBox, label) of goal ``tokens`` (see the module docstring). Without tokens, the
+    box around the final state of the video of ``start_ref``. ``fluents``: which fluents
+    a box around a state constrains (``problem.goal_fluents``); ``tolerance``: its
+    half-width in std of the demonstrations' final states."""
+    names = list(operators.fluent_names)
+    missing = [n for n in names if n not in table.fluent_names]
+    if missing:
+        raise DataError(f"table lacks the operator model's fluents {missing}", table.source)
+    sub = table.select_fluents(names)
+    if not tokens:
+        if start_ref is None:
+            raise DataError(f"{what} is needed when the initial state is a fluent vector")
+        rows = sub.rows_of(start_ref[0])
+        return (goal_box(operators, sub.values[rows[-1]], tolerance, fluents),
+                f"{start_ref[0]}:{int(sub.frames[rows[-1]])}")
+    if len(tokens) == 1 and "=" not in tokens[0]:
+        ref = parse_state_ref(tokens[0], what)
+        return goal_box(operators, sub.state(ref), tolerance, fluents), f"{ref[0]}:{ref[1]}"
+    bounds, targets = {}, {}
+    for tok in tokens:
+        name, eq, val = tok.partition("=")
+        if not eq:
+            raise DataError(f"{what}: {tok!r} is not NAME=LO:HI or NAME=VALUE (or one V:F)")
+        if name not in names:
+            raise DataError(f"{what}: unknown fluent {name!r} (known: {', '.join(names)})")
+        if ":" in val.lstrip("-"):
+            i = val.index(":", 1)
+            lo, hi = _number(val[:i], f"{what} {name}"), _number(val[i + 1:], f"{what} {name}")
+            if lo > hi:
+                raise DataError(f"{what} {name}: lower bound {lo} exceeds upper bound {hi}")
+            bounds[name] = (lo, hi)
+        else:
+            targets[name] = _number(val, f"{what} {name}")
+    if targets:
+        x = operators.demonstrations["final_mean"].copy()
+        for n, v in targets.items():
+            x[names.index(n)] = v
+        bounds.update(goal_box(operators, x, tolerance, list(targets)).bounds)
+    return GoalBox(bounds, note="given bounds"), "given bounds"
