@@ -1,3 +1,4 @@
+import math
 from fractions import Fraction
 
 import numpy as np
@@ -148,3 +149,37 @@ def test_write_into_a_file_path_is_a_data_error(task, tmp_path):
         write_pddl(task.problem, f)
     with pytest.raises(DataError, match="not found"):
         read_pddl(tmp_path / "d.pddl", tmp_path / "p.pddl")
+
+
+def test_state_bound_preconditions_by_hand():
+    from deductive_fold.domain.problem import state_bound_preconditions
+
+    effect = {"width": Fraction(-3, 100), "height": Fraction(1, 10), "thickness": Fraction(0)}
+    bounds = {"width": (0.0, math.inf), "height": (0.0, 0.5), "thickness": (0.0, 1.0)}
+    got = state_bound_preconditions(effect, bounds, digits=4)
+    # lowering width by 0.03 needs width >= 0.03; raising height by 0.1 needs height <= 0.4
+    assert got == {"width": (Fraction(3, 100), None), "height": (None, Fraction(4, 10))}
+    assert state_bound_preconditions(effect, {"width": (-math.inf, 1.0)}) == {}
+
+
+def test_the_planners_variant_of_the_problem(model, table):
+    """Only the given operators, in the given order; state bounds and the cost condition
+    as preconditions; an unknown operator is an error."""
+    from deductive_fold.errors import ModelError
+
+    goal = goal_box(model, table.state("31:27"))
+    names = [model.names[2], model.names[0]]
+    fp = build_problem(model, table.state("31:0"), goal, operators=names,
+                       state_bounds={"width": (0.0, math.inf)})
+    assert list(fp.action_of) == names == list(fp.effects)
+    assert [a.name for a in fp.problem.actions] == [pddl_name(n) for n in names]
+    plain = build_problem(model, table.state("31:0"), goal)
+    for n in names:
+        extra = len(fp.action_of[n].preconditions) - len(plain.action_of[n].preconditions)
+        assert extra == (1 if fp.effects[n].get("width", 0) < 0 else 0)
+    cost = build_problem(model, table.state("31:0"), goal, applicability="cost", max_cost=3.0)
+    assert all(len(a.preconditions) == 1 for a in cost.problem.actions)
+    with pytest.raises(ModelError, match="no operator 'fold_nope'"):
+        build_problem(model, table.state("31:0"), goal, operators=["fold_nope"])
+    with pytest.raises(ModelError, match="max_cost"):
+        build_problem(model, table.state("31:0"), goal, applicability="cost")

@@ -77,7 +77,7 @@ def test_precondition_cost_probability_and_region(model, table):
     assert op.precondition_cost(pg_u) == 0 and op.precondition_probability(pg_u) == 1
     far = pg_u.copy()
     j = int(np.flatnonzero(op.relevant)[0])
-    far[j] += 3 * model.start_scale[j]
+    far[j] += 3 * model.scales.start_std[j]
     assert op.precondition_cost(far) == pytest.approx(3.0)
     assert op.precondition_probability(far) == pytest.approx(np.exp(-4.5 / op.cost_scale ** 2))
     irrelevant = [k for k in range(model.n_fluents) if not op.relevant[k]]
@@ -93,7 +93,7 @@ def test_precondition_cost_probability_and_region(model, table):
     assert not op.in_region(just_out)
     assert op.in_region(just_out, epsilon=model.epsilon + 0.01)
     # the region is the members' box widened by epsilon x range
-    pad = model.epsilon * model.region_scale[j]
+    pad = model.epsilon * model.scales.start_range[j]
     assert lo[j] == pytest.approx(op.start_min[j] - pad)
     # vectorised over states
     X = np.stack([pg_u, far])
@@ -157,3 +157,49 @@ def test_done_means_on_the_paper_split(model, table, split):
 def test_evaluate_needs_test_videos(model, table):
     with pytest.raises(DataError, match="no test videos"):
         ev.evaluate(model, table, [])
+
+
+def test_operators_share_the_models_scales_and_epsilon(model, tmp_path):
+    """One owner: the model's FluentScales and epsilon, which each operator is made with;
+    nothing is injected into an operator afterwards."""
+    from dataclasses import replace
+
+    from deductive_fold.operators import FluentScales, OperatorModel
+
+    sc = model.scales
+    assert all(op.scales is sc and op.epsilon == model.epsilon for op in model)
+    assert model.fluent_names == sc.fluent_names == model[0].fluent_names
+    assert np.array_equal(sc.s, np.where(sc.start_std > 0, sc.start_std, 1.0))
+    assert np.array_equal(sc.nonzero("delta_std"), np.where(sc.delta_std > 0, sc.delta_std, 1))
+    with pytest.raises(ValueError):
+        sc.start_std[0] = 1.0                      # shared, so read-only
+    doc = json.loads(model.save(tmp_path / "ops.json").read_text())
+    assert doc["scales"] == {"start_std": sc.start_std.tolist(),
+                             "start_range": sc.start_range.tolist(),
+                             "delta_std": sc.delta_std.tolist()}
+    back = load_operators(tmp_path / "ops.json")
+    assert all(op.scales is back.scales for op in back)
+    other = FluentScales(fluent_names=sc.fluent_names, start_std=sc.start_std * 2,
+                         start_range=sc.start_range, delta_std=sc.delta_std)
+    parts = dict(units=model.units, scales=sc, epsilon=model.epsilon, features=model.features,
+                 selection=model.selection, demonstrations=model.demonstrations,
+                 training=model.training, hyperparameters=model.hyperparameters)
+    for op in (replace(model[0], scales=other), replace(model[0], epsilon=0.3)):
+        with pytest.raises(ModelError, match="other scales or another epsilon"):
+            OperatorModel(operators=[op], **parts)
+    with pytest.raises(TypeError):                 # keyword-only
+        OperatorModel(model.units, sc, model.epsilon, list(model))
+    with pytest.raises(ValueError, match=r"scales.delta_std has shape \(2,\)"):
+        FluentScales(fluent_names=sc.fluent_names, start_std=sc.start_std,
+                     start_range=sc.start_range, delta_std=[1.0, 2.0])
+
+
+def test_learner_notes_name_the_operators(table):
+    """Per-operator notes carry the operator's final name (no note is parsed back)."""
+    m = OperatorLearner(n_operators=7).fit(table, [1, 2, 3]).model_
+    per_op = [n for n in m.notes if n.startswith("operator ")]
+    assert per_op
+    for note in per_op:
+        name, _, text = note[len("operator "):].partition(": ")
+        assert text in m.operator(name).notes
+    assert sum(len(op.notes) for op in m) == len(per_op)

@@ -180,21 +180,38 @@ class FoldingProblem:
         return out
 
 
+APPLICABILITY = ("region", "cost")
+
+
+def state_bound_preconditions(effect, bounds, digits=4):
+    """The state bounds {fluent: (lo, hi)} as preconditions of an action whose effect adds
+    ``effect`` ({fluent: exact change}): an action may not push a fluent beyond a bound, so a
+    lowering effect d < 0 needs ``f >= lo - d`` and a raising one ``f <= hi - d`` (bounds
+    rounded inwards to ``digits`` places). Returns {fluent: (lowest, highest)} as exact
+    Fractions, None for a side with no precondition. The planner's fluent space reads the
+    same numbers (``FluentSpace.from_operators``)."""
+    out = {}
+    for n, (lo, hi) in bounds.items():
+        d = Fraction(effect.get(n, 0))
+        low = exact(lo, digits, "up") - d if d < 0 and math.isfinite(lo) else None
+        high = exact(hi, digits, "down") - d if d > 0 and math.isfinite(hi) else None
+        if low is not None or high is not None:
+            out[n] = (low, high)
+    return out
+
+
 def build_problem(model, initial, goal, name="cloth_folding", garment="shirt", digits=4,
-                  epsilon=None):
+                  epsilon=None, operators=None, state_bounds=None, applicability="region",
+                  max_cost=None):
     """The UP Problem of reaching ``goal`` (a GoalBox) from ``initial`` (a fluent vector or
-    {fluent: value}) with the operators of ``model``; see the module docstring."""
-    from unified_planning.shortcuts import (
-        GE,
-        LE,
-        And,
-        Fluent,
-        InstantaneousAction,
-        Object,
-        Problem,
-        RealType,
-        UserType,
-    )
+    {fluent: value}) with the operators of ``model``; see the module docstring.
+
+    The planner checks its plans in a variant: ``operators`` (names) makes actions of those
+    operators only, in that order; ``state_bounds`` {fluent: (lo, hi)} adds each bound an
+    action could break as its precondition (``state_bound_preconditions``);
+    ``applicability="cost"`` replaces each action's region by its precondition cost
+    ``sum_W ((f - pg_u) / s)^2 <= max_cost^2``."""
+    from unified_planning.shortcuts import Object, Problem, UserType
 
     x = model.as_state(initial)
     if not isinstance(goal, GoalBox):
@@ -204,6 +221,15 @@ def build_problem(model, initial, goal, name="cloth_folding", garment="shirt", d
         raise DataError(f"goal: unknown fluent(s) {unknown}")
     if not 1 <= int(digits) <= 4:
         raise ModelError("digits must be 1 to 4, so every constant prints as a plain decimal")
+    if applicability not in APPLICABILITY:
+        raise ModelError(f"applicability must be one of {APPLICABILITY}, got "
+                         f"{applicability!r}")
+    if applicability == "cost" and not (max_cost is not None and math.isfinite(max_cost)
+                                        and max_cost >= 0):
+        raise ModelError(f"max_cost must be a number >= 0, got {max_cost!r}")
+    names = list(model.names) if operators is None else list(operators)
+    for n in names:
+        model.operator(n)                  # ModelError naming the unknown operator
     eps = model.epsilon if epsilon is None else float(epsilon)
     taken = set()
     problem_name = pddl_name(name, taken)
@@ -212,40 +238,90 @@ def build_problem(model, initial, goal, name="cloth_folding", garment="shirt", d
     taken |= {problem_name, obj.name, "garment"}
     problem = Problem(problem_name)
     problem.add_object(obj)
-    fluents = {}
-    for n in model.fluent_names:
-        f = Fluent(pddl_name(n, taken), RealType(), g=gtype)
-        taken.add(f.name)
-        fluents[n] = f
-        problem.add_fluent(f)
+    fluents = _add_fluents(problem, model.fluent_names, gtype, taken)
     initial = {}
     for n, v in zip(model.fluent_names, x):
         initial[n] = exact(v, digits)
         problem.set_initial_value(fluents[n](obj), initial[n])
     actions, effects = {}, {}
-    for op in model:
-        a = InstantaneousAction(pddl_name(op.name, taken), g=gtype)
-        taken.add(a.name)
-        g = a.parameter("g")
+    for op in model:     # every operator reserves its PDDL name, in model order
+        action_name = pddl_name(op.name, taken)
+        taken.add(action_name)
+        if op.name in names:
+            actions[op.name], effects[op.name] = _action(
+                op, action_name, gtype, fluents, digits, eps, state_bounds or {},
+                applicability, max_cost)
+    for n in names:
+        problem.add_action(actions[n])
+    box = _add_goal(problem, goal, fluents, obj, digits)
+    return FoldingProblem(problem, model, obj, fluents, {n: actions[n] for n in names},
+                          initial, box, int(digits), eps, {n: effects[n] for n in names})
+
+
+def _add_fluents(problem, fluent_names, gtype, taken):
+    """One real fluent ``f(?g - garment)`` per table fluent: {table name: UP Fluent}."""
+    from unified_planning.shortcuts import Fluent, RealType
+
+    fluents = {}
+    for n in fluent_names:
+        f = Fluent(pddl_name(n, taken), RealType(), g=gtype)
+        taken.add(f.name)
+        fluents[n] = f
+        problem.add_fluent(f)
+    return fluents
+
+
+def _action(op, action_name, gtype, fluents, digits, eps, state_bounds, applicability,
+            max_cost):
+    """The action of an operator and its exact effect {fluent: change}: the region (or the
+    cost condition) and the state bounds as preconditions, the mean change as effects."""
+    from unified_planning.shortcuts import GE, LE, InstantaneousAction, Minus, Plus, Times
+
+    a = InstantaneousAction(action_name, g=gtype)
+    g = a.parameter("g")
+    names = list(fluents)
+    if applicability == "region":
         lo, hi = op.region(eps)
-        for j, n in enumerate(model.fluent_names):
+        for j, n in enumerate(names):
             if op.relevant[j]:
                 a.add_precondition(GE(fluents[n](g), exact(lo[j], digits, "down")))
                 a.add_precondition(LE(fluents[n](g), exact(hi[j], digits, "up")))
-        effects[op.name] = {}
-        for j, n in enumerate(model.fluent_names):
-            d = exact(op.effect_mean[j], digits)
-            if d > 0:
-                a.add_increase_effect(fluents[n](g), d)
-            elif d < 0:
-                a.add_decrease_effect(fluents[n](g), -d)
-            if d != 0:
-                effects[op.name][n] = d
-        if not effects[op.name]:
-            raise ModelError(f"operator {op.name!r} changes no fluent at {digits} decimal "
-                             "places; it cannot be an action")
-        problem.add_action(a)
-        actions[op.name] = a
+    else:
+        terms = []
+        for j, n in enumerate(names):
+            if op.relevant[j]:
+                d = Minus(fluents[n](g), Fraction(float(op.example[j])))
+                terms.append(Times(d, d, 1 / Fraction(float(op.scales.s[j])) ** 2))
+        if terms:
+            bound = Fraction(float(max_cost)) ** 2
+            a.add_precondition(LE(Plus(*terms) if len(terms) > 1 else terms[0], bound))
+    effect = {}
+    for j, n in enumerate(names):
+        d = exact(op.effect_mean[j], digits)
+        if d != 0:
+            effect[n] = d
+    if not effect:
+        raise ModelError(f"operator {op.name!r} changes no fluent at {digits} decimal "
+                         "places; it cannot be an action")
+    limits = state_bound_preconditions(effect, state_bounds, digits)
+    for n in names:
+        low, high = limits.get(n, (None, None))
+        if low is not None:
+            a.add_precondition(GE(fluents[n](g), low))
+        if high is not None:
+            a.add_precondition(LE(fluents[n](g), high))
+    for n, d in effect.items():
+        if d > 0:
+            a.add_increase_effect(fluents[n](g), d)
+        else:
+            a.add_decrease_effect(fluents[n](g), -d)
+    return a, effect
+
+
+def _add_goal(problem, goal, fluents, obj, digits):
+    """The goal box as goals, rounded outwards; the exact GoalBox."""
+    from unified_planning.shortcuts import GE, LE, And
+
     exact_goal = {}
     for n, (lo, hi) in goal.bounds.items():
         lo_q, hi_q = exact(lo, digits, "down"), exact(hi, digits, "up")
@@ -253,9 +329,7 @@ def build_problem(model, initial, goal, name="cloth_folding", garment="shirt", d
         exact_goal[n] = (lo_q, hi_q)
     if not exact_goal:
         raise DataError("the goal box constrains no fluent")
-    box = GoalBox(exact_goal, goal.target, goal.note)
-    return FoldingProblem(problem, model, obj, fluents, actions, initial, box, int(digits), eps,
-                          effects)
+    return GoalBox(exact_goal, goal.target, goal.note)
 
 
 def state_of_video(table, ref, model):

@@ -253,8 +253,7 @@ def how(plan, pb=None, n_changes=3):
             out.append(w.sentence("how_pre_region", step=i, cost=cost, p=prob,
                                   example=pre["example"], fluents=names))
         delta = {f: s["fluents_after"][f] - s["fluents_before"][f] for f in plan.fluent_names}
-        scale = {f: (ops.delta_scale[j] if ops.delta_scale[j] > 0 else 1.0)
-                 for j, f in enumerate(plan.fluent_names)}
+        scale = dict(zip(plan.fluent_names, ops.scales.nonzero("delta_std")))
         dp = pb.precision["delta"]
         top = [f for f in sorted(delta, key=lambda f: -abs(delta[f]) / scale[f])
                if abs(delta[f]) >= 0.5 * 10 ** -dp][:n_changes]
@@ -329,8 +328,7 @@ def why_not(plan, step, instead, pb=None, max_reasons=3):
     k = space.index(instead)
     if not space.applicable(x[None])[0, k]:
         viol = space.violations(x, instead)
-        scale = {n: (ops.region_scale[j] if ops.region_scale[j] > 0 else 1.0)
-                 for j, n in enumerate(plan.fluent_names)}
+        scale = dict(zip(plan.fluent_names, ops.scales.nonzero("start_range")))
 
         def excess(v):
             if v["kind"] != "region":

@@ -6,5 +6,5 @@ cost, probability and region, and an effect (mean dF and its spread).
 """
 
 from .learner import OperatorLearner, learn_operators  # noqa: F401
-from .model import Operator, OperatorModel, load_operators  # noqa: F401
+from .model import FluentScales, Operator, OperatorModel, load_operators  # noqa: F401
 from .transitions import Transitions  # noqa: F401

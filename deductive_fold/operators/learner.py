@@ -51,7 +51,7 @@ from threadpoolctl import threadpool_limits
 
 from ..errors import ModelError
 from .labels import majority, mirror_merged
-from .model import Operator, OperatorModel
+from .model import FluentScales, Operator, OperatorModel
 from .relevance import agreeing, relevance_mask, spread_scale
 from .transitions import Transitions
 
@@ -229,44 +229,21 @@ class OperatorLearner(BaseEstimator):
     def _build_model(self, table, trans, Z, wd, ws, labelled):
         start, delta = trans.start, trans.delta
         names = list(trans.fluent_names)
-        start_std, delta_std = spread_scale(start), spread_scale(delta)
-        start_range = start.max(axis=0) - start.min(axis=0)
-        safe_std = np.where(start_std > 0, start_std, 1.0)
-        refs = trans.refs
+        scales = FluentScales(fluent_names=names, start_std=spread_scale(start),
+                              start_range=start.max(axis=0) - start.min(axis=0),
+                              delta_std=spread_scale(delta))
         order = self._order_clusters(trans, self.labels_)
         relabel = {c: i for i, c in enumerate(order)}
         self.labels_ = np.array([relabel[c] for c in self.labels_])
-        ops, centres = [], []
-        for i in range(len(order)):
-            idx = np.flatnonzero(self.labels_ == i)
-            S, D, z = start[idx], delta[idx], Z[idx]
-            W, agree, change = relevance_mask(S, D, start_std, delta_std, self.agree_tol,
-                                              self.change_tol)
-            dist = np.sqrt(((z[:, None, :] - z[None, :, :]) ** 2).sum(-1)).sum(1)
-            medoid = idx[int(np.argmin(dist))]
-            example = start[medoid]
-            costs = np.sqrt((np.where(W, (S - example) / safe_std, 0.0) ** 2).sum(1))
-            tau = float(np.sqrt(np.mean(costs ** 2)))
-            notes = []
-            if len(idx) == 1:
-                notes.append("one member: every non-constant fluent relevant, zero spread, "
-                             "region = its start state widened by epsilon")
-            if not tau > 0:
-                notes.append("members' start states coincide on the relevant fluents: "
-                             "tau_u = 1 (cost in units of the fluents' spread)")
-                tau = 1.0
-            ops.append(Operator(
-                name=f"op{i}", members=[refs[j] for j in idx], relevant=W, agree=agree,
-                change=change, example=example.copy(), example_ref=refs[medoid],
-                start_min=S.min(0), start_max=S.max(0), effect_mean=D.mean(0),
-                effect_std=D.std(0), cost_scale=tau,
-                member_labels=[trans.labels[j] for j in idx] if labelled else None,
-                notes=notes))
-            centres.append(z.mean(0))
-            self.notes_ += [f"operator {i}: {n}" for n in notes]
-        self._name_operators(ops, names, delta_std)
-        self.notes_ = [self._rename_note(n, ops) for n in self.notes_]
-        epsilon, eps_info = self._epsilon(trans, ops, start_range)
+        parts = [self._operator_parts(trans, Z, np.flatnonzero(self.labels_ == i), scales,
+                                      labelled) for i in range(len(order))]
+        centres = [Z[self.labels_ == i].mean(0) for i in range(len(order))]
+        op_names = self._name_operators(parts, names, scales.delta_std)
+        self.notes_ += [f"operator {n}: {note}" for n, part in zip(op_names, parts)
+                        for note in part["notes"]]
+        epsilon, eps_info = self._epsilon(trans, parts, scales.start_range)
+        ops = [Operator(name=n, scales=scales, epsilon=epsilon, **part)
+               for n, part in zip(op_names, parts)]
         train_videos = [int(v) for v in dict.fromkeys(trans.videos.tolist())]
         sub = table.subset(train_videos)
         finals, states = sub.values[sub.final_rows()], sub.values
@@ -283,44 +260,68 @@ class OperatorLearner(BaseEstimator):
                  "goal_fluents": [n for n, g in zip(names, goal) if g]}
         training = {"source": table.source, "videos": train_videos, "n_transitions": len(trans),
                     "labelled": bool(labelled), "epsilon": eps_info}
-        return OperatorModel(names, list(table.units), ops, epsilon, start_std, start_range,
-                             delta_std, features, self.selection_, demos, training,
-                             self.get_params(), self.notes_)
+        return OperatorModel(units=list(table.units), scales=scales, epsilon=epsilon,
+                             operators=ops, features=features, selection=self.selection_,
+                             demonstrations=demos, training=training,
+                             hyperparameters=self.get_params(), notes=self.notes_)
 
-    @staticmethod
-    def _rename_note(note, ops):
-        head, sep, rest = note.partition(": ")
-        if head.startswith("operator ") and head[9:].isdigit():
-            return f"operator {ops[int(head[9:])].name}: {rest}"
-        return note
+    def _operator_parts(self, trans, Z, idx, scales, labelled):
+        """Everything an Operator of the members ``idx`` holds but its name, scales and
+        epsilon (which need all the operators): W, the medoid as pg_u, the box, the effect,
+        tau_u and notes of degenerate cases."""
+        start, delta = trans.start, trans.delta
+        S, D, z = start[idx], delta[idx], Z[idx]
+        W, agree, change = relevance_mask(S, D, scales.start_std, scales.delta_std,
+                                          self.agree_tol, self.change_tol)
+        dist = np.sqrt(((z[:, None, :] - z[None, :, :]) ** 2).sum(-1)).sum(1)
+        medoid = idx[int(np.argmin(dist))]
+        example = start[medoid]
+        costs = np.sqrt((np.where(W, (S - example) / scales.s, 0.0) ** 2).sum(1))
+        tau = float(np.sqrt(np.mean(costs ** 2)))
+        notes = []
+        if len(idx) == 1:
+            notes.append("one member: every non-constant fluent relevant, zero spread, "
+                         "region = its start state widened by epsilon")
+        if not tau > 0:
+            notes.append("members' start states coincide on the relevant fluents: "
+                         "tau_u = 1 (cost in units of the fluents' spread)")
+            tau = 1.0
+        refs = trans.refs
+        return dict(members=[refs[j] for j in idx], relevant=W, agree=agree, change=change,
+                    example=example.copy(), example_ref=refs[medoid], start_min=S.min(0),
+                    start_max=S.max(0), effect_mean=D.mean(0), effect_std=D.std(0),
+                    cost_scale=tau,
+                    member_labels=[trans.labels[j] for j in idx] if labelled else None,
+                    notes=notes)
 
-    def _name_operators(self, ops, names, delta_std):
+    def _name_operators(self, parts, names, delta_std):
         """Majority mirror-merged label when labels were given, else the dominant changes
         (e.g. ``height_down_y_symmetry_up``); repeated names get _2, _3 ..."""
         raw = []
-        for i, op in enumerate(ops):
+        for i, part in enumerate(parts):
             name = None
-            if op.member_labels is not None:
-                name = majority([mirror_merged(x) for x in op.member_labels])
+            if part["member_labels"] is not None:
+                name = majority([mirror_merged(x) for x in part["member_labels"]])
             if name is None:
-                z = op.effect_mean / np.where(delta_std > 0, delta_std, np.inf)
-                top = [j for j in np.argsort(-np.abs(z)) if op.change[j]][:2]
+                z = part["effect_mean"] / np.where(delta_std > 0, delta_std, np.inf)
+                top = [j for j in np.argsort(-np.abs(z)) if part["change"][j]][:2]
                 name = "_".join(f"{names[j]}_{'up' if z[j] > 0 else 'down'}"
                                 for j in top) if top else f"op{i}"
             raw.append(name)
-        seen = {}
-        for op, name in zip(ops, raw):
+        seen, out = {}, []
+        for name in raw:
             seen[name] = seen.get(name, 0) + 1
-            op.name = name if seen[name] == 1 else f"{name}_{seen[name]}"
+            out.append(name if seen[name] == 1 else f"{name}_{seen[name]}")
+        return out
 
-    def _epsilon(self, trans, ops, start_range):
+    def _epsilon(self, trans, parts, start_range):
         if self.epsilon != "auto":
             return float(self.epsilon), {"mode": "fixed", "value": float(self.epsilon)}
         scale = np.where(start_range > 0, start_range, 1.0)
 
-        def need(x, op, lo, hi):
-            """Smallest epsilon that puts state(s) x inside op's box [lo, hi] on W."""
-            w = op.relevant
+        def need(x, part, lo, hi):
+            """Smallest epsilon that puts state(s) x inside the box [lo, hi] on W."""
+            w = part["relevant"]
             d = np.maximum(lo[w] - x[..., w], x[..., w] - hi[w]) / scale[w]
             return np.max(np.maximum(d, 0.0), axis=-1, initial=0.0)
 
@@ -333,12 +334,12 @@ class OperatorLearner(BaseEstimator):
             fold_of = {int(v): i % n_folds for i, v in enumerate(perm)}
             fold = np.array([fold_of[int(v)] for v in trans.videos])
             for f in range(n_folds):
-                for i, op in enumerate(ops):
+                for i, part in enumerate(parts):
                     mine = self.labels_ == i
                     fit, out = mine & (fold != f), mine & (fold == f)
                     if out.any() and fit.any():
                         S = trans.start[fit]
-                        held.extend(need(trans.start[out], op, S.min(0), S.max(0)).tolist())
+                        held.extend(need(trans.start[out], part, S.min(0), S.max(0)).tolist())
         # (b) each training video replayed as a plan: its operators' mean effects chained
         #     from its initial state; the predicted state must satisfy each precondition
         replay = []
@@ -346,9 +347,9 @@ class OperatorLearner(BaseEstimator):
             idx = np.flatnonzero(trans.videos == v)
             x = trans.start[idx[0]].copy()
             for j in idx:
-                op = ops[self.labels_[j]]
-                replay.append(float(need(x, op, op.start_min, op.start_max)))
-                x = x + op.effect_mean
+                part = parts[self.labels_[j]]
+                replay.append(float(need(x, part, part["start_min"], part["start_max"])))
+                x = x + part["effect_mean"]
         held, replay = np.array(held), np.array(replay)
         info = {"mode": "auto", "coverage_target": float(self.coverage), "folds": n_folds,
                 "grid": EPSILON_GRID.tolist(), "n_held_out": int(len(held)),

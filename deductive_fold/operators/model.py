@@ -13,6 +13,10 @@ An operator u (paper section 4) is a cluster of demonstrated transitions. It car
   (``in_region``); fluents outside W are unconstrained;
 - the effect: mean dF of its members (``apply`` adds it to a state) and its spread (std).
 
+The spreads of the fluents over the training transitions (``FluentScales``: start_std,
+start_range, delta_std, as the JSON names them) and epsilon belong to the model; each of its
+operators is made with a reference to them, nothing is filled in afterwards.
+
 The model saves and loads as JSON (schema ``deductive-fold/operator-model``).
 """
 
@@ -26,7 +30,8 @@ from ..errors import DataError, ModelError, SchemaError
 
 SCHEMA = "deductive-fold/operator-model"
 VERSION = 1
-# per-fluent vectors of the model file's "features" and "demonstrations"
+# per-fluent vectors of the model file's "features" (the clustering's StandardScaler
+# mean_/scale_ and weights of dF and F_start) and "demonstrations"
 FEATURE_VECTORS = ("delta_mean", "delta_scale", "delta_weights", "start_mean", "start_scale",
                    "start_weights")
 DEMONSTRATION_VECTORS = ("final_mean", "final_std", "state_std")
@@ -42,7 +47,37 @@ def _require(doc, part, keys):
         raise KeyError(f"{part} lacks {', '.join(missing)}")
 
 
-@dataclass
+@dataclass(frozen=True, eq=False)
+class FluentScales:
+    """How much each fluent varies over the training transitions; one per OperatorModel,
+    shared by its operators. A scale of 0 marks a constant fluent."""
+    fluent_names: list
+    start_std: np.ndarray       # std of F_start: the precondition cost's s
+    start_range: np.ndarray     # max - min of F_start: the unit of epsilon
+    delta_std: np.ndarray       # std of dF: how far an operator moves a fluent, relatively
+
+    def __post_init__(self):
+        object.__setattr__(self, "fluent_names", [str(n) for n in self.fluent_names])
+        m = len(self.fluent_names)
+        for key in ("start_std", "start_range", "delta_std"):
+            v = np.asarray(getattr(self, key), float)
+            if v.shape != (m,):
+                raise ValueError(f"scales.{key} has shape {v.shape}, expected ({m},)")
+            v.setflags(write=False)
+            object.__setattr__(self, key, v)
+        object.__setattr__(self, "s", self.nonzero("start_std"))
+
+    def nonzero(self, key):
+        """The scale ``key`` with 1 for a constant fluent (it is never relevant, and a
+        change of it counts in the fluent's own units)."""
+        v = getattr(self, key)
+        return np.where(v > 0, v, 1.0)
+
+    def to_dict(self):
+        return {k: getattr(self, k).tolist() for k in ("start_std", "start_range", "delta_std")}
+
+
+@dataclass(kw_only=True, eq=False)
 class Operator:
     name: str
     members: list                 # "V:F-V:F" of each member transition
@@ -56,14 +91,14 @@ class Operator:
     effect_mean: np.ndarray       # mean dF
     effect_std: np.ndarray        # std of dF over the members (the spread)
     cost_scale: float             # tau_u: RMS precondition cost of the members
+    scales: FluentScales = field(repr=False)   # the model's (the cost's s, epsilon's unit)
+    epsilon: float = field(repr=False)         # the model's widening of the region
     member_labels: list = None    # labels of the members when labels were given (judging only)
     notes: list = field(default_factory=list)   # degenerate cases and their fallbacks
-    # shared with the model (not serialised per operator)
-    fluent_names: list = field(default=None, repr=False)
-    start_scale: np.ndarray = field(default=None, repr=False)    # s, for the cost
-    region_scale: np.ndarray = field(default=None, repr=False)   # range, for epsilon
-    delta_scale: np.ndarray = field(default=None, repr=False)    # std of dF, for naming
-    epsilon: float = field(default=0.0, repr=False)
+
+    @property
+    def fluent_names(self):
+        return self.scales.fluent_names
 
     # -- what it needs --------------------------------------------------------------------
     @property
@@ -89,7 +124,7 @@ class Operator:
     def precondition_cost(self, state):
         """||W (pg - pg_u) / s||_2: 0 at the example; a scalar per state."""
         x = self._states(state)
-        d = np.where(self.relevant, (x - self.example) / self.start_scale, 0.0)
+        d = np.where(self.relevant, (x - self.example) / self.scales.s, 0.0)
         return np.sqrt(np.sum(d * d, axis=-1))
 
     def precondition_probability(self, state):
@@ -100,7 +135,7 @@ class Operator:
     def region(self, epsilon=None):
         """(lo, hi) of the precondition region over all fluents; -inf/inf outside W."""
         eps = self.epsilon if epsilon is None else float(epsilon)
-        pad = eps * self.region_scale
+        pad = eps * self.scales.start_range
         lo = np.where(self.relevant, self.start_min - pad, -np.inf)
         hi = np.where(self.relevant, self.start_max + pad, np.inf)
         return lo, hi
@@ -127,7 +162,7 @@ class Operator:
 
     def describe_effect(self, k=3):
         """The k largest changes relative to their spread, e.g. ``width -0.231``."""
-        z = np.abs(self.effect_mean) / np.where(self.delta_scale > 0, self.delta_scale, 1.0)
+        z = np.abs(self.effect_mean) / self.scales.nonzero("delta_std")
         order = [j for j in np.argsort(-z) if self.effect_mean[j] != 0][:k]
         return ", ".join(f"{self.fluent_names[j]} {self.effect_mean[j]:+.3g}" for j in order)
 
@@ -150,7 +185,9 @@ class Operator:
         }
 
     @classmethod
-    def from_dict(cls, d, names):
+    def from_dict(cls, d, scales, epsilon):
+        names = scales.fluent_names
+
         def mask(key):
             unknown = [n for n in d[key] if n not in names]
             if unknown:
@@ -171,23 +208,21 @@ class Operator:
                    example_ref=str(d["example"]["transition"]), start_min=vec(pre["start_min"]),
                    start_max=vec(pre["start_max"]), effect_mean=vec(eff["mean"]),
                    effect_std=vec(eff["std"]), cost_scale=float(pre["cost_scale"]),
-                   member_labels=d.get("member_labels"), notes=list(d.get("notes", [])))
+                   scales=scales, epsilon=float(epsilon), member_labels=d.get("member_labels"),
+                   notes=list(d.get("notes", [])))
 
 
 class OperatorModel:
     """The learned operators, how to assign a transition to one, and the demonstrations'
     statistics a goal needs. Made by ``OperatorLearner.fit``; saved with ``save``."""
 
-    def __init__(self, fluent_names, units, operators, epsilon, start_scale, region_scale,
-                 delta_scale, features, selection, demonstrations, training, hyperparameters,
-                 notes=()):
-        self.fluent_names = list(fluent_names)
+    def __init__(self, *, units, scales, epsilon, operators, features, selection,
+                 demonstrations, training, hyperparameters, notes=()):
+        self.scales = scales
+        self.fluent_names = scales.fluent_names
         self.units = list(units)
-        self.operators = list(operators)
         self.epsilon = float(epsilon)
-        self.start_scale = np.asarray(start_scale, float)
-        self.region_scale = np.asarray(region_scale, float)
-        self.delta_scale = np.asarray(delta_scale, float)
+        self.operators = list(operators)
         self.features = {k: np.asarray(v, float) if k != "start_weight" else float(v)
                          for k, v in features.items()}
         self.selection = dict(selection)
@@ -196,14 +231,10 @@ class OperatorModel:
         self.training = dict(training)
         self.hyperparameters = dict(hyperparameters)
         self.notes = list(notes)
-        # the cost divides by s; a constant fluent (s = 0) is never relevant, use 1
-        safe = np.where(self.start_scale > 0, self.start_scale, 1.0)
         for op in self.operators:
-            op.fluent_names = self.fluent_names
-            op.start_scale = safe
-            op.region_scale = self.region_scale
-            op.delta_scale = self.delta_scale
-            op.epsilon = self.epsilon
+            if op.scales is not scales or op.epsilon != self.epsilon:
+                raise ModelError(f"operator {op.name!r} was made with other scales or another "
+                                 "epsilon than its model's")
         names = [op.name for op in self.operators]
         if len(set(names)) != len(names):
             raise ModelError(f"operator names are not unique: {names}")
@@ -287,9 +318,7 @@ class OperatorModel:
             "fluent_names": self.fluent_names,
             "units": self.units,
             "epsilon": self.epsilon,
-            "scales": {"start_std": self.start_scale.tolist(),
-                       "start_range": self.region_scale.tolist(),
-                       "delta_std": self.delta_scale.tolist()},
+            "scales": self.scales.to_dict(),
             "operators": [op.to_dict() for op in self.operators],
             "features": {"start_weight": f["start_weight"],
                          **{k: f[k].tolist() for k in FEATURE_VECTORS + ("centres",)}},
@@ -310,12 +339,17 @@ class OperatorModel:
             _require(doc, "features", ("start_weight",) + FEATURE_VECTORS + ("centres",))
             _require(doc, "demonstrations", DEMONSTRATION_VECTORS + ("goal_fluents",))
             names = [str(n) for n in doc["fluent_names"]]
-            ops = [Operator.from_dict(d, names) for d in doc["operators"]]
             sc = doc["scales"]
-            model = cls(names, doc.get("units") or [""] * len(names), ops, doc["epsilon"],
-                        sc["start_std"], sc["start_range"], sc["delta_std"], doc["features"],
-                        doc["selection"], doc["demonstrations"], doc["training"],
-                        doc.get("hyperparameters", {}), doc.get("notes", []))
+            scales = FluentScales(fluent_names=names, start_std=sc["start_std"],
+                                  start_range=sc["start_range"], delta_std=sc["delta_std"])
+            epsilon = float(doc["epsilon"])
+            ops = [Operator.from_dict(d, scales, epsilon) for d in doc["operators"]]
+            model = cls(units=doc.get("units") or [""] * len(names), scales=scales,
+                        epsilon=epsilon, operators=ops, features=doc["features"],
+                        selection=doc["selection"], demonstrations=doc["demonstrations"],
+                        training=doc["training"],
+                        hyperparameters=doc.get("hyperparameters", {}),
+                        notes=doc.get("notes", []))
         except (KeyError, TypeError, ValueError, ModelError) as exc:
             raise SchemaError(f"malformed operator model ({type(exc).__name__}: {exc})",
                               source) from None
@@ -323,10 +357,7 @@ class OperatorModel:
         if not ops:
             raise SchemaError("operator model has no operators", source)
         f, demo = model.features, model.demonstrations
-        shapes = {"scales.start_std": model.start_scale.shape,
-                  "scales.start_range": model.region_scale.shape,
-                  "scales.delta_std": model.delta_scale.shape,
-                  **{f"features.{key}": f[key].shape for key in FEATURE_VECTORS},
+        shapes = {**{f"features.{key}": f[key].shape for key in FEATURE_VECTORS},
                   **{f"demonstrations.{key}": demo[key].shape for key in DEMONSTRATION_VECTORS}}
         for key, shape in shapes.items():
             if shape != (m,):

@@ -38,7 +38,7 @@ def plot_operators(model, table, path, max_members=60):
         if len(keep) > max_members:
             keep = np.unique(np.linspace(0, len(S) - 1, max_members).round().astype(int))
         zs = (S[keep] - f["start_mean"]) / f["start_scale"]
-        zd = D[keep] / np.where(model.delta_scale > 0, model.delta_scale, 1.0)
+        zd = D[keep] / model.scales.nonzero("delta_std")
         medoid = [i for i, k in enumerate(keep) if op.members[k] == op.example_ref]
         mats.append((op, zs, zd, medoid[0] if medoid else None))
     heights = [max(len(zs), 3) + 2 for _, zs, _, _ in mats]

@@ -81,7 +81,7 @@ def member_examples(model, table):
         deltas.append(np.array(dl))
     relevant = np.array([op.relevant for op in model])
     return Examples(list(model.names), starts, deltas, relevant,
-                    model.operators[0].start_scale.copy())
+                    model.scales.s.copy())
 
 
 @dataclass

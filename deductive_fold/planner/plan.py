@@ -35,7 +35,7 @@ from .errors import NotApplicableError
 from .goals import demonstrated_candidates, identify_goal
 from .search import BEAM_WIDTH, MAX_DEPTH, MODES, search_plans
 from .select import select_operators
-from .space import APPLICABILITY, NO_HI, NO_LO, FluentSpace
+from .space import APPLICABILITY, FluentSpace
 
 SCHEMA = "deductive-fold/plan"
 VERSION = 1
@@ -363,43 +363,15 @@ def _step_records(space, utility_of, operators, names):
 
 def planning_problem(operators, space, goal_bounds, name="cloth_folding"):
     """The unified-planning FoldingProblem a plan in ``space`` is checked against (see the
-    module docstring): the domain's Problem, the allowed actions only, the state bounds
-    as preconditions, the cost condition in cost mode."""
-    from unified_planning.shortcuts import GE, LE, Minus, Plus, Times
-
+    module docstring): the domain's Problem of the space's operators, with its state
+    bounds, region or cost condition, digits and epsilon."""
     from ..domain.problem import GoalBox, build_problem
 
-    x0 = space.to_float(space.initial)
     s = space.settings
-    fp = build_problem(operators, x0, GoalBox(dict(goal_bounds)), name=name,
-                       digits=s["digits"], epsilon=s["epsilon"])
-    problem = fp.problem
-    keep = [fp.action_of[n] for n in space.operator_names]
-    problem.clear_actions()
-    problem.add_actions(keep)
-    fp.action_of = {n: fp.action_of[n] for n in space.operator_names}
-    for i, n in enumerate(space.operator_names):
-        a = fp.action_of[n]
-        g = a.parameter("g")
-        if space.applicability == "cost":
-            op = operators.operator(n)
-            a.clear_preconditions()
-            terms = []
-            for j, fname in enumerate(space.fluent_names):
-                if op.relevant[j]:
-                    d = Minus(fp.fluent_of[fname](g), Fraction(float(op.example[j])))
-                    inv = 1 / Fraction(float(op.start_scale[j])) ** 2
-                    terms.append(Times(d, d, inv))
-            if terms:
-                bound = Fraction(float(space.max_cost)) ** 2
-                a.add_precondition(LE(Plus(*terms) if len(terms) > 1 else terms[0], bound))
-        for j, fname in enumerate(space.fluent_names):
-            f = fp.fluent_of[fname](g)
-            if space.limit_lo[i, j] > NO_LO:
-                a.add_precondition(GE(f, Fraction(int(space.limit_lo[i, j]), space.scale)))
-            if space.limit_hi[i, j] < NO_HI:
-                a.add_precondition(LE(f, Fraction(int(space.limit_hi[i, j]), space.scale)))
-    return fp
+    return build_problem(operators, space.to_float(space.initial), GoalBox(dict(goal_bounds)),
+                         name=name, digits=s["digits"], epsilon=s["epsilon"],
+                         operators=space.operator_names, state_bounds=s["state_bounds"],
+                         applicability=space.applicability, max_cost=space.max_cost)
 
 
 def validate(fp, operator_names, expected):

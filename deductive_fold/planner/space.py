@@ -34,14 +34,13 @@ from fractions import Fraction
 
 import numpy as np
 
-from ..domain.problem import exact, quantize
+from ..domain.problem import APPLICABILITY, exact, quantize, state_bound_preconditions
 from ..errors import DataError, ModelError
 from ..fluents import fluent_spec
 from .errors import UnsupportedProblem
 
 NO_LO = -(2 ** 60)   # "unconstrained" in integer units, far from any reachable state
 NO_HI = 2 ** 60
-APPLICABILITY = ("region", "cost")
 _LENGTH_UNIT = re.compile(r"^(m|cm|mm)(\^?2|²|\^?3|³)?$")
 
 
@@ -395,18 +394,19 @@ class FluentSpace:
 
 
 def _limits(E, bounds, names, digits, scale):
-    """State bounds as preconditions: an operator may not push a fluent beyond them."""
+    """State bounds as preconditions: an operator may not push a fluent beyond them (the
+    domain's ``state_bound_preconditions``, in integer units)."""
     k, m = E.shape
     LL = np.full((k, m), NO_LO, np.int64)
     LH = np.full((k, m), NO_HI, np.int64)
-    for n, (lo, hi) in bounds.items():
-        j = names.index(n)
-        for i in range(k):
-            d = E[i, j]
-            if d < 0 and math.isfinite(lo):
-                LL[i, j] = units(lo, digits, "up") - d
-            if d > 0 and math.isfinite(hi):
-                LH[i, j] = units(hi, digits, "down") - d
+    for i in range(k):
+        effect = {n: Fraction(int(E[i, j]), scale) for j, n in enumerate(names) if E[i, j]}
+        for n, (low, high) in state_bound_preconditions(effect, bounds, digits).items():
+            j = names.index(n)
+            if low is not None:
+                LL[i, j] = _int(low, scale, "state bound")
+            if high is not None:
+                LH[i, j] = _int(high, scale, "state bound")
     return LL, LH
 
 
