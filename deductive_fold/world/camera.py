@@ -21,6 +21,7 @@ import numpy as np
 from ..artifacts import read_json, write_json
 from ..errors import DataError
 from ..recording import Intrinsics, write_rgbd_frame
+from .folding import stack_height
 
 # The bundled real cloud (kinect_cloth.pcd) puts the cloth 1.04 m from the camera, the
 # table normal 63 degrees off the optical axis: a Kinect on a stand, looking across.
@@ -152,6 +153,105 @@ def _fold_to_angle(fold, angle_deg):
     return [m[0, 0], m[0, 1], m[1, 0], m[1, 1], t[0], t[1]]
 
 
+class _Grid:
+    """A table-frame grid of cells ``resolution`` metres apart from ``origin`` (cell (0, 0)'s
+    centre), ``ny`` by ``nx``; rasterises polygons with OpenCV at 1/16-cell precision."""
+
+    SHIFT = 4      # fillPoly's fractional bits: vertices at 1/16 of a cell
+
+    def __init__(self, bounds, resolution, margin):
+        x0, y0, x1, y1 = bounds
+        x0, y0, x1, y1 = x0 - margin, y0 - margin, x1 + margin, y1 + margin
+        self.origin = (x0, y0)
+        self.resolution = resolution
+        self.nx = int(math.ceil((x1 - x0) / resolution)) + 1
+        self.ny = int(math.ceil((y1 - y0) / resolution)) + 1
+
+    def _ring(self, coords):
+        c = np.asarray(coords)[:, :2]
+        scale = (1 << self.SHIFT) / self.resolution
+        return np.round(np.column_stack([(c[:, 0] - self.origin[0]) * scale,
+                                         (c[:, 1] - self.origin[1]) * scale])).astype(np.int32)
+
+    def raster(self, geom):
+        """(ny, nx) bool: the cells inside the polygon(s) of ``geom``."""
+        import cv2
+        import shapely
+
+        mask = np.zeros((self.ny, self.nx), np.uint8)
+        for poly in shapely.get_parts(geom):
+            if not isinstance(poly, shapely.Polygon):
+                continue
+            cv2.fillPoly(mask, [self._ring(poly.exterior.coords)], 1, cv2.LINE_8, self.SHIFT)
+            holes = [self._ring(r.coords) for r in poly.interiors]
+            if holes:
+                cv2.fillPoly(mask, holes, 0, cv2.LINE_8, self.SHIFT)
+        return mask.astype(bool)
+
+    def centres(self):
+        """(ny, nx, 2) table coordinates of the cell centres."""
+        yy, xx = np.mgrid[0:self.ny, 0:self.nx]
+        return np.stack([self.origin[0] + xx * self.resolution,
+                         self.origin[1] + yy * self.resolution], -1)
+
+
+def _split_at_fold(cloth, lift):
+    """The layers' parts that lie still, as [(layer index, shape)], and the flap of a fold
+    in motion, as [(layer index, its moving part turned up to the angle, seen from above)]."""
+    from shapely import affinity
+
+    layers = list(enumerate(cloth.layers))
+    if lift is None:
+        return [(i, layer.shape) for i, layer in layers], []
+    fold, angle = lift
+    stay_side, move_side = fold.half_plane(False), fold.half_plane(True)
+    m = _fold_to_angle(fold, angle)
+    still, flap = [], []
+    for i, layer in layers:
+        a = layer.shape.intersection(stay_side)
+        b = layer.shape.intersection(move_side)
+        if not a.is_empty:
+            still.append((i, a))
+        if not b.is_empty and b.area > 1e-8:
+            flap.append((i, affinity.affine_transform(b, m)))
+    return still, flap
+
+
+def _stack(cloth, items, grid):
+    """Height, top layer and its face over the grid of the layers ``items`` (bottom to top):
+    the cloth's ``stack_height`` per cell, each layer pressed by the ones above it."""
+    g = cloth.garment
+    top = np.full((grid.ny, grid.nx), -1, np.int32)
+    face = np.ones((grid.ny, grid.nx), bool)
+    masks = [grid.raster(geom) for _, geom in items]
+    for (i, _), msk in zip(items, masks):
+        top[msk] = i
+        face[msk] = cloth.layers[i].face_up
+    thick = [np.float32(cloth.layers[i].thickness) * msk.astype(np.float32)
+             for (i, _), msk in zip(items, masks)]
+    height = stack_height(thick, g.compressed, g.compression_depth)
+    return np.zeros((grid.ny, grid.nx), np.float32) + height, top, face
+
+
+def _with_flap(cloth, grid, lift, flap, height, top, face):
+    """The height field with the flap of a fold in motion on it: the flap's own stack on a
+    plate rising from the fold line at the fold's angle, wherever that is above the cloth
+    that lies still. Past upright one sees the flap's underside: its lowest layer, turned
+    over."""
+    fold, angle = lift
+    fh, ftop, fface = _stack(cloth, flap, grid)
+    s_dist = (grid.centres() - np.asarray(fold.point)) @ np.asarray(fold.normal)
+    plate = np.clip(s_dist * math.tan(math.radians(angle)), 0.0, None)
+    lifted = (plate + fh).astype(np.float32)
+    show = (ftop >= 0) & (lifted >= height)
+    if angle > 90:
+        fface = np.ones((grid.ny, grid.nx), bool)
+        for i, geom in reversed(flap):
+            fface[grid.raster(geom)] = not cloth.layers[i].face_up
+    return (np.where(show, lifted, height), np.where(show, ftop, top),
+            np.where(show, fface, face))
+
+
 @dataclass
 class HeightField:
     """The cloth rasterised on a table grid: height of its top, and which face shows."""
@@ -166,94 +266,15 @@ class HeightField:
     def of(cls, cloth, resolution=0.0015, margin=0.02, lift=None):
         """``lift=(fold, angle_deg)``: the cloth in the middle of ``fold``, its flap turned
         up by the angle about the line (a frame of the fold in motion)."""
-        import cv2
         import shapely
-        from shapely import affinity
 
-        layers = list(enumerate(cloth.layers))
-        flap, flap_shapes = [], []
-        if lift is not None:
-            fold, angle = lift
-            stay_side, move_side = fold.half_plane(False), fold.half_plane(True)
-            m = _fold_to_angle(fold, angle)
-            cut = []
-            for i, layer in layers:
-                a = layer.shape.intersection(stay_side)
-                b = layer.shape.intersection(move_side)
-                if not a.is_empty:
-                    cut.append((i, a))
-                if not b.is_empty and b.area > 1e-8:
-                    flap.append((i, layer))
-                    flap_shapes.append(affinity.affine_transform(b, m))
-            shapes = cut
-        else:
-            shapes = [(i, layer.shape) for i, layer in layers]
-        bounds = shapely.unary_union([g for _, g in shapes] + flap_shapes).bounds
-        x0, y0, x1, y1 = bounds
-        x0, y0, x1, y1 = x0 - margin, y0 - margin, x1 + margin, y1 + margin
-        nx = int(math.ceil((x1 - x0) / resolution)) + 1
-        ny = int(math.ceil((y1 - y0) / resolution)) + 1
-        shift = 4
-        scale = (1 << shift) / resolution
-
-        def ring(coords):
-            c = np.asarray(coords)[:, :2]
-            return np.round(np.column_stack([(c[:, 0] - x0) * scale,
-                                             (c[:, 1] - y0) * scale])).astype(np.int32)
-
-        def raster(geom):
-            mask = np.zeros((ny, nx), np.uint8)
-            for poly in shapely.get_parts(geom):
-                if not isinstance(poly, shapely.Polygon):
-                    continue
-                cv2.fillPoly(mask, [ring(poly.exterior.coords)], 1, cv2.LINE_8, shift)
-                holes = [ring(r.coords) for r in poly.interiors]
-                if holes:
-                    cv2.fillPoly(mask, holes, 0, cv2.LINE_8, shift)
-            return mask.astype(bool)
-
-        g = cloth.garment
-
-        def stack(items):
-            """Pressed stack height, top layer and its face over the grid."""
-            height = np.zeros((ny, nx), np.float32)
-            top = np.full((ny, nx), -1, np.int32)
-            face = np.ones((ny, nx), bool)
-            masks = [raster(geom) for _, geom in items]
-            for (i, _), msk in zip(items, masks):
-                top[msk] = i
-                face[msk] = cloth.layers[i].face_up
-            load = np.zeros((ny, nx), np.float32)
-            for (i, _), msk in zip(reversed(items), reversed(masks)):
-                t = cloth.layers[i].thickness
-                keep = g.compressed + (1.0 - g.compressed) * np.exp(-load[msk]
-                                                                    / g.compression_depth)
-                height[msk] += (t * keep).astype(np.float32)
-                load[msk] += t
-            return height, top, face
-
-        # Folding stack_height, rasterised: each layer pressed by the cloth above it.
-        height, top, face = stack(shapes)
+        still, flap = _split_at_fold(cloth, lift)
+        bounds = shapely.unary_union([g for _, g in still + flap]).bounds
+        grid = _Grid(bounds, resolution, margin)
+        height, top, face = _stack(cloth, still, grid)
         if flap:
-            fold, angle = lift
-            fh, ftop, fface = stack(list(zip([i for i, _ in flap], flap_shapes)))
-            on = ftop >= 0
-            yy, xx = np.mgrid[0:ny, 0:nx]
-            q = np.stack([x0 + xx * resolution, y0 + yy * resolution], -1)
-            s_dist = (q - np.asarray(fold.point)) @ np.asarray(fold.normal)
-            plate = np.clip(s_dist * math.tan(math.radians(angle)), 0.0, None)
-            lifted = (plate + fh).astype(np.float32)
-            show = on & (lifted >= height)
-            height = np.where(show, lifted, height)
-            top = np.where(show, ftop, top)
-            # Past upright one sees the flap's underside: its lowest layer, turned over.
-            if angle > 90:
-                bottom_face = np.ones((ny, nx), bool)
-                for i, geom in reversed(list(zip([i for i, _ in flap], flap_shapes))):
-                    bottom_face[raster(geom)] = not cloth.layers[i].face_up
-                fface = bottom_face
-            face = np.where(show, fface, face)
-        return cls((x0, y0), resolution, height, top, face)
+            height, top, face = _with_flap(cloth, grid, lift, flap, height, top, face)
+        return cls(grid.origin, resolution, height, top, face)
 
     def lookup(self, x, y):
         """Nearest-cell (height, top) at table points; (0, -1) off the grid."""
@@ -309,6 +330,82 @@ def _background(camera):
     return out
 
 
+# Ray-marching the cloth's height field: steps of at most 1 mm, at least 4 and at most 60
+# steps over the cloth's height (a tall lifted flap is marched coarser), then bisection
+# between the last sample above the cloth and the first below it.
+MARCH_STEP_M = 0.001
+MARCH_STEPS = (4, 60)
+BISECTIONS = 6
+
+# Shading of the cloth: Lambert with an ambient floor, lit from above (60 degrees up) and a
+# little from +x and the near edge; a flat, face-up ply comes out at exactly its colour.
+LIGHT = np.array([0.3, -0.4, 0.866])     # unit vector toward the light
+AMBIENT, DIFFUSE = 0.35, 0.65            # shade = AMBIENT + DIFFUSE * cos / cos(flat)
+SHADE_RANGE = (0.2, 1.1)                 # slopes away from the light never go black
+INSIDE_SHADE = 0.82                      # the garment's inside face is a little darker
+
+
+def _cast_on_cloth(hf, C, bg):
+    """Where the camera's rays hit the cloth: (flat pixel indices, ray parameter t of each
+    hit, their ray directions). Only rays passing over the cloth's box below its highest
+    point are marched down its height field."""
+    d, down, safe_dz, hit = bg["rays"], bg["down"], bg["safe_dz"], bg["hit"]
+    hmax = float(hf.height.max())
+    bx0, by0, bx1, by1 = hf.bounds
+    t_top = np.where(down, (hmax - C[2]) / safe_dz, 0.0)
+    p_top = C[None, None, :2] + t_top[..., None] * d[..., :2]
+    lo, hi = np.minimum(p_top, hit), np.maximum(p_top, hit)
+    cand = down & (hi[..., 0] >= bx0) & (lo[..., 0] <= bx1) & (hi[..., 1] >= by0) \
+        & (lo[..., 1] <= by1)
+    idx = np.flatnonzero(cand)
+    dc = d.reshape(-1, 3)[idx]
+    step = max(min(MARCH_STEP_M, hmax / MARCH_STEPS[0]), hmax / MARCH_STEPS[1])
+    found = np.zeros(len(idx), bool)
+    t_above = np.zeros(len(idx))
+    t_below = np.zeros(len(idx))
+    prev_t = np.zeros(len(idx))
+    for z in np.arange(hmax + step, 0.0, -step):
+        li = np.flatnonzero(~found)
+        if not len(li):
+            break
+        t = (z - C[2]) / dc[li, 2]
+        h, _ = hf.lookup(C[0] + t * dc[li, 0], C[1] + t * dc[li, 1])
+        now = z <= h                      # the ray is inside the cloth
+        j = li[now]
+        t_above[j] = prev_t[j]
+        t_below[j] = t[now]
+        found[j] = True
+        prev_t[li] = t
+    hits = np.flatnonzero(found)
+    for _ in range(BISECTIONS):
+        tm = 0.5 * (t_above[hits] + t_below[hits])
+        zm = C[2] + tm * dc[hits, 2]
+        h, _ = hf.lookup(C[0] + tm * dc[hits, 0], C[1] + tm * dc[hits, 1])
+        inside = zm <= h
+        t_below[hits[inside]] = tm[inside]
+        t_above[hits[~inside]] = tm[~inside]
+    return idx[found], t_below[found], dc[found]
+
+
+def _cloth_colour(cloth, hf, C, dc, t_hit):
+    """RGB of each cloth hit: the garment's colour, darker on its inside face, shaded by
+    the height field's slope there (fold edges and wrinkles show)."""
+    base = np.asarray(cloth.garment.color, float)
+    px = C[0] + t_hit * dc[:, 0]
+    py = C[1] + t_hit * dc[:, 1]
+    ii = np.clip(np.round((py - hf.origin[1]) / hf.resolution).astype(int), 0,
+                 hf.height.shape[0] - 1)
+    jj = np.clip(np.round((px - hf.origin[0]) / hf.resolution).astype(int), 0,
+                 hf.height.shape[1] - 1)
+    face = np.where(hf.face_up[ii, jj], 1.0, INSIDE_SHADE)
+    gy, gx = np.gradient(hf.height.astype(float), hf.resolution)
+    nrm = np.stack([-gx[ii, jj], -gy[ii, jj], np.ones(len(ii))], -1)
+    nrm /= np.linalg.norm(nrm, axis=1, keepdims=True)
+    lamb = nrm @ LIGHT
+    shade = np.clip(AMBIENT + DIFFUSE * lamb / LIGHT[2], *SHADE_RANGE)
+    return base[None, :] * (face * shade)[:, None]
+
+
 @dataclass(frozen=True)
 class VirtualCamera:
     """Pinhole RGB-D camera at ``pose`` over a ``scene``, with a ``noise`` model."""
@@ -340,80 +437,20 @@ class VirtualCamera:
         rng = np.random.default_rng(seed)
         nm = self.noise
         bg = _background(self)
-        d, C, down, safe_dz, hit = bg["rays"], self.pose.C, bg["down"], bg["safe_dz"], bg["hit"]
-        dz = d[..., 2]
         depth = bg["depth"].copy()
         color = bg["color"].copy()
-        light = bg["light"]
-        # The cloth: ray-march its height field from above its highest point down to the table.
         hf = HeightField.of(cloth, self.resolution, lift=lift)
         if nm.wrinkle_amplitude_m > 0:
             wr = _smooth_field(hf.height.shape, nm.wrinkle_scale_m / hf.resolution, rng)
             hf.height = np.where(hf.top >= 0, hf.height + nm.wrinkle_amplitude_m
                                  * np.abs(wr).astype(np.float32), 0.0).astype(np.float32)
-        cloth_mask = np.zeros(dz.shape, bool)
-        hmax = float(hf.height.max())
-        if hmax > 0:
-            bx0, by0, bx1, by1 = hf.bounds
-            # Only rays that pass over the cloth's box below hmax can hit it.
-            t_top = np.where(down, (hmax - C[2]) / safe_dz, 0.0)
-            p_top = C[None, None, :2] + t_top[..., None] * d[..., :2]
-            lo, hi = np.minimum(p_top, hit), np.maximum(p_top, hit)
-            cand = down & (hi[..., 0] >= bx0) & (lo[..., 0] <= bx1) & (hi[..., 1] >= by0) \
-                & (lo[..., 1] <= by1)
-            idx = np.flatnonzero(cand)
-            dc = d.reshape(-1, 3)[idx]
-            # March down in steps of at most 1 mm (coarser for a tall lifted flap), then
-            # bisect between the last sample above the cloth and the first below it.
-            step = max(min(0.001, hmax / 4), hmax / 60)
-            levels = np.arange(hmax + step, 0.0, -step)
-            found = np.full(len(idx), -1, np.int64)
-            t_above = np.zeros(len(idx))
-            t_below = np.zeros(len(idx))
-            prev_t = np.zeros(len(idx))
-            for z in levels:
-                live = found < 0
-                if not live.any():
-                    break
-                li = np.flatnonzero(live)
-                t = (z - C[2]) / dc[li, 2]
-                h, _ = hf.lookup(C[0] + t * dc[li, 0], C[1] + t * dc[li, 1])
-                now = z <= h                      # the ray is inside the cloth
-                j = li[now]
-                t_above[j] = prev_t[j]
-                t_below[j] = t[now]
-                found[j] = 1
-                prev_t[li] = t
-            hits = np.flatnonzero(found > 0)
-            for _ in range(6):
-                tm = 0.5 * (t_above[hits] + t_below[hits])
-                zm = C[2] + tm * dc[hits, 2]
-                h, _ = hf.lookup(C[0] + tm * dc[hits, 0], C[1] + tm * dc[hits, 1])
-                inside = zm <= h
-                t_below[hits[inside]] = tm[inside]
-                t_above[hits[~inside]] = tm[~inside]
-            t_hit = t_below
-            ok = found > 0
-            flat = idx[ok]
-            depth.reshape(-1)[flat] = t_hit[ok]
+        cloth_mask = np.zeros(depth.shape, bool)
+        if float(hf.height.max()) > 0:
+            flat, t_hit, dc = _cast_on_cloth(hf, self.pose.C, bg)
+            depth.reshape(-1)[flat] = t_hit
             cloth_mask.reshape(-1)[flat] = True
-            # Colour: the garment's outer face, its inside a little darker; shading from the
-            # height field's slope (fold edges and wrinkles show).
-            base = np.asarray(cloth.garment.color, float)
-            px = C[0] + t_hit[ok] * dc[ok, 0]
-            py = C[1] + t_hit[ok] * dc[ok, 1]
-            ii = np.clip(np.round((py - hf.origin[1]) / hf.resolution).astype(int), 0,
-                         hf.height.shape[0] - 1)
-            jj = np.clip(np.round((px - hf.origin[0]) / hf.resolution).astype(int), 0,
-                         hf.height.shape[1] - 1)
-            face = np.where(hf.face_up[ii, jj], 1.0, 0.82)
-            gy, gx = np.gradient(hf.height.astype(float), hf.resolution)
-            nrm = np.stack([-gx[ii, jj], -gy[ii, jj], np.ones(len(ii))], -1)
-            nrm /= np.linalg.norm(nrm, axis=1, keepdims=True)
-            lamb = nrm @ np.array([0.3, -0.4, 0.866])
-            shade = np.clip(0.35 + 0.65 * lamb / 0.866, 0.2, 1.1)
-            color.reshape(-1, 3)[flat] = base[None, :] * (face * shade)[:, None]
-        color *= light[..., None]
+            color.reshape(-1, 3)[flat] = _cloth_colour(cloth, hf, self.pose.C, dc, t_hit)
+        color *= bg["light"][..., None]
         return RGBDFrame(depth, color, cloth_mask)
 
     def sense(self, scene: RGBDFrame, seed=0) -> RGBDFrame:

@@ -32,14 +32,15 @@ def stack_height(thicknesses, compressed=0.45, depth=0.015):
     A ply under a load of ``L`` metres of loose cloth keeps the share
     ``compressed + (1 - compressed) * exp(-L / depth)`` of its thickness: the top ply
     keeps its loft, deep plies flatten to ``compressed`` of it. Arrays broadcast: each
-    entry of ``thicknesses`` may be an array (one value per point or pixel).
+    entry of ``thicknesses`` may be an array (one value per point or pixel); the result has
+    their dtype (float32 for a rendered height field).
     """
-    load = 0.0
-    total = 0.0
-    for t in reversed(list(thicknesses)):
+    layers = [np.asarray(t) for t in thicknesses]
+    load = total = np.zeros((), np.result_type(*layers, 0.0))
+    for t in reversed(layers):
         total = total + t * (compressed + (1.0 - compressed) * np.exp(-load / depth))
         load = load + t
-    return total
+    return total[()] if total.ndim == 0 else total
 
 
 class FoldError(DataError):
