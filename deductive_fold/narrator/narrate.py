@@ -304,8 +304,6 @@ def _violation_text(w, plan, op, v, i):
 def why_not(plan, step, instead, pb=None, max_reasons=3):
     """Why step ``step`` uses its operator and not ``instead``: either ``instead`` was not
     available or not applicable there, and why, or what it would have given."""
-    from ..planner.search import TIE, search_plans
-
     pb = pb or packaged_phrasebook()
     _check_step(plan, step)
     ops = plan.operator_model()
@@ -325,38 +323,55 @@ def why_not(plan, step, instead, pb=None, max_reasons=3):
         return Narration("why-not", [s], {**data, "outcome": "not available"})
     space = plan.space()
     x = space.to_int(plan.state(step))
-    k = space.index(instead)
-    if not space.applicable(x[None])[0, k]:
-        viol = space.violations(x, instead)
-        scale = dict(zip(plan.fluent_names, ops.scales.nonzero("start_range")))
+    if not space.applicable(x[None])[0, space.index(instead)]:
+        return _why_not_inapplicable(w, plan, step, x, instead, head, data, max_reasons)
+    return _why_not_applicable(w, plan, step, x, instead, head, data)
 
-        def excess(v):
-            if v["kind"] != "region":
-                return np.inf
-            b = v["lo"] if v["side"] == "below" else v["hi"]
-            return abs(v["value"] - b) / scale[v["fluent"]]
 
-        viol.sort(key=lambda v: -excess(v))
-        reasons = pb.word("clause_separator").join(
-            _violation_text(w, plan, ops.operator(instead), v, step) for v in viol[:max_reasons])
-        if len(viol) > max_reasons:
-            reasons = pb.sentence("whynot_more", reasons=reasons, k=len(viol) - max_reasons)
-        s = w.sentence("whynot_inapplicable", step=step, reasons=reasons, **head)
-        return Narration("why-not", [s], {**data, "outcome": "not applicable",
-                                          "violations": viol})
+def _why_not_inapplicable(w, plan, step, x, instead, head, data, max_reasons):
+    """``instead`` does not apply at step ``step``: its violated preconditions, those
+    furthest outside its region (in units of each fluent's range) first."""
+    pb, ops = w.pb, plan.operator_model()
+    viol = plan.space().violations(x, instead)
+    scale = dict(zip(plan.fluent_names, ops.scales.nonzero("start_range")))
+
+    def excess(v):
+        if v["kind"] != "region":
+            return np.inf
+        b = v["lo"] if v["side"] == "below" else v["hi"]
+        return abs(v["value"] - b) / scale[v["fluent"]]
+
+    viol.sort(key=lambda v: -excess(v))
+    reasons = pb.word("clause_separator").join(
+        _violation_text(w, plan, ops.operator(instead), v, step) for v in viol[:max_reasons])
+    if len(viol) > max_reasons:
+        reasons = pb.sentence("whynot_more", reasons=reasons, k=len(viol) - max_reasons)
+    s = w.sentence("whynot_inapplicable", step=step, reasons=reasons, **head)
+    return Narration("why-not", [s], {**data, "outcome": "not applicable",
+                                      "violations": viol})
+
+
+def _why_not_applicable(w, plan, step, x, instead, head, data):
+    """``instead`` applies at step ``step``: the utility it gives, then the best plan on
+    from there (searched as the plan was, ending in its goal box if it had one) against the
+    plan's own score."""
+    from ..planner.search import TIE, search_plans
+
+    pb, space = w.pb, plan.space()
+    chosen = head["chosen"]
     utility_of = plan.utility_evaluator()
-    y = x + space.effects[k]
+    y = x + space.effects[space.index(instead)]
     u_alt = float(utility_of(space.to_float(y[None]))[0])
     s0 = plan.steps[step - 1]
-    u_before, u_chosen = s0["utility_before"], s0["utility_after"]
-    gain = u_alt - u_before
+    gain = u_alt - s0["utility_before"]
     gp = pb.precision["gain"]
     verb = pb.word("raise" if gain >= 0.5 * 10 ** -gp else
                    "lower" if gain <= -0.5 * 10 ** -gp else "leave")
     out = [w.sentence("whynot_applicable", step=step, verb=verb,
                       gain=w.num(abs(gain), "gain", "alternative.abs_gain"),
                       u_alt=w.num(u_alt, "utility", "alternative.utility_after"),
-                      u_chosen=w.num(u_chosen, "utility", f"steps[{step}].utility_after"),
+                      u_chosen=w.num(s0["utility_after"], "utility",
+                                     f"steps[{step}].utility_after"),
                       **head)]
     st = plan.planner_settings()
     remaining = st.max_depth - step
