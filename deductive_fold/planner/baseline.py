@@ -118,19 +118,12 @@ def greedy_plan(space, examples, goal, weights=None, max_expansions=1000, goal_b
     w = np.ones(m) if weights is None else np.asarray(weights, float)
     s = examples.scale if distance_scale is None else np.asarray(distance_scale, float)
     s = np.where(s > 0, s, 1.0)
-    box_lo = box_hi = None
-    if goal_box:
-        box_lo, box_hi = np.full(m, -np.inf), np.full(m, np.inf)
-        for n, (lo, hi) in goal_box.items():
-            i = space.fluent_names.index(n)
-            box_lo[i], box_hi[i] = lo, hi
+    box_lo, box_hi = _box_arrays(space, goal_box)
 
     def dist(x):
         z = (x - g) / s
         return float(np.sqrt(np.sum(w * z * z)))
 
-    lo = space.lo / space.scale
-    hi = space.hi / space.scale
     x0 = space.to_float(space.initial)
     nodes = [(x0, -1, -1)]                    # state, parent, operator
     heap = [(dist(x0), 0)]
@@ -144,15 +137,7 @@ def greedy_plan(space, examples, goal, weights=None, max_expansions=1000, goal_b
         _, i = heapq.heappop(heap)
         x = nodes[i][0]
         expansions += 1
-        if applicability == "any":
-            ok = np.ones(space.n_operators, bool)
-        elif space.applicability == "cost":     # the cost and the state bounds, no region
-            ok = space.applicable(np.round(x * space.scale).astype(np.int64)[None])[0]
-        else:
-            ok = np.all((x >= lo - 1e-12) & (x <= hi + 1e-12), axis=1)
-            if space.conditions:
-                ok &= space.applicable(np.round(x * space.scale).astype(np.int64)[None])[0]
-        for j in np.flatnonzero(ok):
+        for j in np.flatnonzero(_applicable(space, x, applicability)):
             y = x + examples.nearest_effect(j, x)
             key = np.round(y, 9).tobytes()
             if key in seen:
@@ -167,14 +152,44 @@ def greedy_plan(space, examples, goal, weights=None, max_expansions=1000, goal_b
             if box_lo is not None and np.all((y >= box_lo) & (y <= box_hi)):
                 best, best_d, reached = len(nodes) - 1, dy, True
                 break
-    path, states, i = [], [], best
+    path, states = _path(nodes, best, space.operator_names)
+    return GreedyResult(path, states, best_d, reached, expansions, generated,
+                        time.perf_counter() - t0,
+                        {"open": len(heap), "nodes": len(nodes),
+                         "applicability": applicability})
+
+
+def _box_arrays(space, goal_box):
+    """(lo, hi) float vectors of a goal box {fluent: (lo, hi)}, or (None, None)."""
+    if not goal_box:
+        return None, None
+    lo, hi = np.full(space.n_fluents, -np.inf), np.full(space.n_fluents, np.inf)
+    for n, (a, b) in goal_box.items():
+        i = space.fluent_names.index(n)
+        lo[i], hi[i] = a, b
+    return lo, hi
+
+
+def _applicable(space, x, applicability):
+    """(k,) bool: the operators the baseline may apply at float state x."""
+    if applicability == "any":
+        return np.ones(space.n_operators, bool)
+    if space.applicability == "cost":     # the cost and the state bounds, no region
+        return space.applicable(np.round(x * space.scale).astype(np.int64)[None])[0]
+    ok = np.all((x >= space.lo / space.scale - 1e-12) & (x <= space.hi / space.scale + 1e-12),
+                axis=1)
+    if space.conditions:
+        ok &= space.applicable(np.round(x * space.scale).astype(np.int64)[None])[0]
+    return ok
+
+
+def _path(nodes, i, operator_names):
+    """The operator names from the root to node i, and the states along it."""
+    path, states = [], []
     while i >= 0:
         x, parent, j = nodes[i]
         states.append(x)
         if j >= 0:
-            path.append(space.operator_names[j])
+            path.append(operator_names[j])
         i = parent
-    return GreedyResult(path[::-1], np.array(states[::-1]), best_d, reached, expansions,
-                        generated, time.perf_counter() - t0,
-                        {"open": len(heap), "nodes": len(nodes),
-                         "applicability": applicability})
+    return path[::-1], np.array(states[::-1])

@@ -105,7 +105,7 @@ def bounds_from_json(doc):
 
 
 # -- the plan ---------------------------------------------------------------------------
-@dataclass
+@dataclass(kw_only=True)
 class Plan:
     fluent_names: list
     initial: dict                 # label, fluents, utility
@@ -216,6 +216,8 @@ def _state(d, names, source, where):
 
 
 def _parse_plan(doc, source):
+    """The Plan of a plan.json document, every field the narrator reads checked: a
+    SchemaError names the field, never a KeyError later."""
     need = ("fluent_names", "initial", "goal", "steps", "totals", "settings",
             "operators_allowed", "search", "validation", "pddl", "models")
     if not isinstance(doc, dict):
@@ -235,16 +237,13 @@ def _parse_plan(doc, source):
     if not (isinstance(models, dict) and isinstance(models.get("utility"), dict)
             and isinstance(models.get("operators"), dict)):
         _fail(source, "models", "expected the embedded utility and operator models")
-    try:
-        PlannerSettings.from_dict(doc["settings"]).check()
-    except (TypeError, ValueError, ModelError) as exc:
-        _fail(source, "settings", f"malformed ({exc})")
-    missing = [k for k in PlannerSettings.__dataclass_fields__ if k not in doc["settings"]]
-    if missing:    # the narrator reads them as written (make_plan writes every one)
-        _fail(source, "settings", f"missing {missing}")
-    plan = Plan(names, ini, doc["goal"], doc["steps"], doc["totals"], doc["settings"],
-                doc["operators_allowed"], doc["search"], doc["validation"], doc["pddl"],
-                models, dict(doc.get("sources") or {}), dict(doc.get("demonstrations") or {}))
+    _check_settings(doc["settings"], source)
+    plan = Plan(fluent_names=names, initial=ini, goal=doc["goal"], steps=doc["steps"],
+                totals=doc["totals"], settings=doc["settings"],
+                operators_allowed=doc["operators_allowed"], search=doc["search"],
+                validation=doc["validation"], pddl=doc["pddl"], models=models,
+                sources=dict(doc.get("sources") or {}),
+                demonstrations=dict(doc.get("demonstrations") or {}))
     plan.sources["plan"] = source
     ops = plan.operator_model()        # SchemaError if the embedded models are malformed
     util = plan.utility_model()
@@ -257,10 +256,29 @@ def _parse_plan(doc, source):
     if not (isinstance(allowed, list) and allowed and all(a in ops.names for a in allowed)):
         _fail(source, "operators_allowed", f"expected operator names of the plan's model "
                                            f"({', '.join(ops.names)}), got {allowed!r}")
-    steps = doc["steps"]
+    _check_steps(doc["steps"], names, allowed, ini["fluents"], source)
+    _check_totals(doc["totals"], len(doc["steps"]), source)
+    if not isinstance(doc["goal"], dict) or "reached" not in doc["goal"]:
+        _fail(source, "goal", "expected an object with 'reached'")
+    return plan
+
+
+def _check_settings(settings, source):
+    try:
+        PlannerSettings.from_dict(settings).check()
+    except (TypeError, ValueError, ModelError) as exc:
+        _fail(source, "settings", f"malformed ({exc})")
+    missing = [k for k in PlannerSettings.__dataclass_fields__ if k not in settings]
+    if missing:    # the narrator reads them as written (make_plan writes every one)
+        _fail(source, "settings", f"missing {missing}")
+
+
+def _check_steps(steps, names, allowed, initial, source):
+    """Each step: its index, an allowed operator, states that continue from the previous
+    one, numbers, the precondition and the contributions."""
     if not isinstance(steps, list):
         _fail(source, "steps", "expected a list")
-    prev = ini["fluents"]
+    prev = initial
     for i, s in enumerate(steps):
         w = f"steps[{i}]"
         if not isinstance(s, dict):
@@ -277,34 +295,36 @@ def _parse_plan(doc, source):
         prev = s["fluents_after"]
         for k in ("utility_before", "utility_after", "gain"):
             _number(s.get(k), source, f"{w}.{k}")
-        pre = s.get("precondition")
-        if not isinstance(pre, dict):
-            _fail(source, f"{w}.precondition", "expected an object")
-        for k in ("cost", "probability"):
-            _number(pre.get(k), source, f"{w}.precondition.{k}")
-        rel = pre.get("relevant_fluents")
-        if not (isinstance(rel, list) and all(n in names for n in rel)):
-            _fail(source, f"{w}.precondition.relevant_fluents",
-                  f"expected a list of the plan's fluents, got {rel!r}")
-        if not isinstance(pre.get("example"), str):
-            _fail(source, f"{w}.precondition.example",
-                  f"expected the example's transition V:F-V:F, got {pre.get('example')!r}")
+        _check_precondition(s.get("precondition"), names, source, f"{w}.precondition")
         contrib = s.get("contributions")
         if not isinstance(contrib, dict):
             _fail(source, f"{w}.contributions", "expected {fluent: value}")
         for n, v in contrib.items():
             _number(v, source, f"{w}.contributions.{n}")
-    tot = doc["totals"]
+
+
+def _check_precondition(pre, names, source, where):
+    if not isinstance(pre, dict):
+        _fail(source, where, "expected an object")
+    for k in ("cost", "probability"):
+        _number(pre.get(k), source, f"{where}.{k}")
+    rel = pre.get("relevant_fluents")
+    if not (isinstance(rel, list) and all(n in names for n in rel)):
+        _fail(source, f"{where}.relevant_fluents",
+              f"expected a list of the plan's fluents, got {rel!r}")
+    if not isinstance(pre.get("example"), str):
+        _fail(source, f"{where}.example",
+              f"expected the example's transition V:F-V:F, got {pre.get('example')!r}")
+
+
+def _check_totals(tot, n_steps, source):
     if not isinstance(tot, dict):
         _fail(source, "totals", "expected an object")
     for k in ("utility_initial", "utility_final", "gain"):
         _number(tot.get(k), source, f"totals.{k}")
-    if tot.get("length") != len(steps):
+    if tot.get("length") != n_steps:
         _fail(source, "totals.length", f"says {tot.get('length')!r}, the plan has "
-                                       f"{len(steps)} steps")
-    if not isinstance(doc["goal"], dict) or "reached" not in doc["goal"]:
-        _fail(source, "goal", "expected an object with 'reached'")
-    return plan
+                                       f"{n_steps} steps")
 
 
 # -- making ----------------------------------------------------------------------------
@@ -473,8 +493,11 @@ def make_plan(utility, operators, initial, initial_label="given fluents", demons
     if demonstrations is not None:
         demo_doc = {"source": demonstrations[0].source,
                     "videos": [int(v) for v in demonstrations[1]]}
-    return Plan(fl, {"label": initial_label, "fluents": dict(zip(fl, map(float, X[0]))),
-                     "given": dict(zip(fl, map(float, x))), "utility": u0},
-                goal_doc, steps, totals, settings_doc, list(allowed), result.summary(),
-                validation, pddl, {"utility": utility.to_dict(), "operators": operators.to_dict()},
-                dict(sources or {}), demo_doc)
+    return Plan(fluent_names=fl,
+                initial={"label": initial_label, "fluents": dict(zip(fl, map(float, X[0]))),
+                         "given": dict(zip(fl, map(float, x))), "utility": u0},
+                goal=goal_doc, steps=steps, totals=totals, settings=settings_doc,
+                operators_allowed=list(allowed), search=result.summary(),
+                validation=validation, pddl=pddl,
+                models={"utility": utility.to_dict(), "operators": operators.to_dict()},
+                sources=dict(sources or {}), demonstrations=demo_doc)

@@ -33,19 +33,20 @@ MAX_DEPTH = 10     # longest plan searched, in steps
 TIE = 1e-9     # objectives closer than this are equal (utilities are O(1))
 
 
-@dataclass
+@dataclass(kw_only=True)
 class SearchResult:
     operator_names: list
-    states: np.ndarray            # (N, m) int states of every node (root first)
-    utility: np.ndarray           # (N,) utility of each node's state
-    depth: np.ndarray             # (N,)
-    parent: np.ndarray            # (N,) index of the parent node, -1 for the root
-    op: np.ndarray                # (N,) operator index that made the node, -1 for the root
-    in_goal: np.ndarray           # (N,) bool: the node's state is in the space's goal box
     mode: str
     beam_width: int
     max_depth: int
     step_cost: float
+    # the nodes, filled in by the search (root first)
+    states: np.ndarray = None     # (N, m) int states of every node
+    utility: np.ndarray = None    # (N,) utility of each node's state
+    depth: np.ndarray = None      # (N,)
+    parent: np.ndarray = None     # (N,) index of the parent node, -1 for the root
+    op: np.ndarray = None         # (N,) operator index that made the node, -1 for the root
+    in_goal: np.ndarray = None    # (N,) bool: the node's state is in the space's goal box
     expanded: int = 0
     generated: int = 0
     merged: int = 0               # children merged into an equal state (dynamic programming)
@@ -151,8 +152,8 @@ def _beam(space, utility, beam_width, max_depth, step_cost, deadline, max_nodes)
     visited = {x0.tobytes()}
     beam_ids, beam_X, beam_seq = np.array([0]), x0[None], [()]
     offset = 1
-    res = SearchResult(space.operator_names, None, None, None, None, None, None, "beam",
-                       beam_width, max_depth, step_cost)
+    res = SearchResult(operator_names=space.operator_names, mode="beam", beam_width=beam_width,
+                       max_depth=max_depth, step_cost=step_cost)
     for d in range(1, max_depth + 1):
         if not len(beam_ids):
             break
@@ -210,8 +211,8 @@ def _exhaustive(space, utility, beam_width, max_depth, step_cost, deadline, max_
     E = space.effects
     x0 = space.initial
     states, utils, depth, parent, op = _root(space, utility)
-    res = SearchResult(space.operator_names, None, None, None, None, None, None, "exhaustive",
-                       0, max_depth, step_cost)
+    res = SearchResult(operator_names=space.operator_names, mode="exhaustive", beam_width=0,
+                       max_depth=max_depth, step_cost=step_cost)
     level, level_ids, offset = x0[None], np.array([0]), 1
     for d in range(1, max_depth + 1):
         if deadline is not None and time.perf_counter() > deadline:

@@ -84,7 +84,7 @@ def _int(fraction, scale, what):
     return int(v)
 
 
-@dataclass
+@dataclass(kw_only=True)
 class FluentSpace:
     fluent_names: list
     operator_names: list
@@ -291,8 +291,11 @@ class FluentSpace:
                 RL[i, j], RH[i, j] = q(lo[j], "down"), q(hi[j], "up")
         b = resolve_bounds(bounds, names, getattr(model, "units", None))
         LL, LH = _limits(E, b, names, digits, scale)
-        space = cls(names, list(model.names), scale, x0, E, RL, RH, LL, LH, applicability,
-                    float(max_cost) if applicability == "cost" else None, model,
+        space = cls(fluent_names=names, operator_names=list(model.names), scale=scale,
+                    initial=x0, effects=E, region_lo=RL, region_hi=RH, limit_lo=LL,
+                    limit_hi=LH, applicability=applicability,
+                    max_cost=float(max_cost) if applicability == "cost" else None,
+                    cost_model=model,
                     settings={"applicability": applicability, "epsilon": eps,
                               "max_cost": float(max_cost) if applicability == "cost" else None,
                               "bounds": bounds if isinstance(bounds, str) or bounds is None
@@ -305,92 +308,125 @@ class FluentSpace:
     def from_problem(cls, problem, fluent_names=None, cost_model=None):
         """The space of a unified-planning Problem (see the module docstring); raises
         UnsupportedProblem with the reason otherwise. ``fluent_names`` maps UP fluent names
-        to the names the state vector uses (default: the UP names)."""
-        objs = list(problem.all_objects)
-        if len(objs) != 1:
-            raise UnsupportedProblem(f"the problem has {len(objs)} objects; the fluent-space "
-                                     "planners handle one garment")
-        obj = objs[0]
-        ups = [f for f in problem.fluents]
-        for f in ups:
-            if not (f.type.is_real_type() or f.type.is_int_type()) or len(f.signature) != 1:
-                raise UnsupportedProblem(f"fluent {f.name!r} is not a numeric fluent of the "
-                                         "garment")
-        mapping = dict(fluent_names or {})
-        names = [mapping.get(f.name, f.name) for f in ups]
+        to the names the state vector uses (default: the UP names).
+
+        The integer grid is the coarsest that holds every box bound, effect, goal and
+        initial value exactly; other conditions (e.g. a precondition cost) are compiled to
+        numpy and evaluated on float states."""
+        obj, ups = _garment_and_fluents(problem)
         col = {f.name: i for i, f in enumerate(ups)}
-        # the integer grid covers the box bounds, effects, goals and initial values; other
-        # conditions (e.g. a precondition cost) are evaluated in floats
-        consts = []
-        for a in problem.actions:
-            for c in a.preconditions:
-                for atom in _conjuncts(c):
-                    if _box_atom(atom, col, 1, probe=True) is not None:
-                        consts += _constants(atom)
-            for e in a.effects:
-                consts += _constants(e.value)
-        for g in problem.goals:
-            consts += _constants(g)
-        init = {}
-        for fe, v in problem.initial_values.items():
-            if fe.fluent().name in col:
-                init[fe.fluent().name] = Fraction(v.constant_value())
-        missing = [f.name for f in ups if f.name not in init]
-        if missing:
-            raise UnsupportedProblem(f"no initial value for {missing}")
-        consts += list(init.values())
-        den = 1
-        for c in consts:
-            den = math.lcm(den, Fraction(c).denominator)
-            if den > 10 ** 9:
-                raise UnsupportedProblem("the problem's constants need a finer grid than "
-                                         "1e-9; round them (build_problem's digits)")
-        # the smallest power of ten that makes every constant an integer, else den itself
-        scale = next((10 ** p for p in range(10) if (10 ** p) % den == 0), den)
+        init = _initial_values(problem, ups)
+        scale = _grid(problem, col, init)
         k, m = len(problem.actions), len(ups)
         E = np.zeros((k, m), np.int64)
         RL = np.full((k, m), NO_LO, np.int64)
         RH = np.full((k, m), NO_HI, np.int64)
         conditions = [[] for _ in range(k)]
         for i, a in enumerate(problem.actions):
-            if len(a.parameters) != 1:
-                raise UnsupportedProblem(f"action {a.name!r} has {len(a.parameters)} "
-                                         "parameters; expected one garment")
-            for e in a.effects:
-                if e.is_conditional() or not (e.is_increase() or e.is_decrease()):
-                    raise UnsupportedProblem(f"action {a.name!r}: effect {e} is not an "
-                                             "unconditional increase/decrease")
-                if not e.value.is_constant():
-                    raise UnsupportedProblem(f"action {a.name!r}: effect {e} does not add a "
-                                             "constant")
-                d = _int(e.value.constant_value(), scale, f"effect {e}")
-                E[i, col[e.fluent.fluent().name]] += d if e.is_increase() else -d
-            for c in a.preconditions:
-                for atom in _conjuncts(c):
-                    box = _box_atom(atom, col, scale)
-                    if box is None:
-                        conditions[i].append(_compile(atom, col))
-                    else:
-                        j, lo, hi = box
-                        RL[i, j], RH[i, j] = max(RL[i, j], lo), min(RH[i, j], hi)
-        GL = np.full(m, NO_LO, np.int64)
-        GH = np.full(m, NO_HI, np.int64)
-        for g in problem.goals:
-            for atom in _conjuncts(g):
+            E[i] = _action_effects(a, col, scale)
+            for atom in (x for c in a.preconditions for x in _conjuncts(c)):
                 box = _box_atom(atom, col, scale)
                 if box is None:
-                    raise UnsupportedProblem(f"goal {atom} is not a bound on one fluent")
-                j, lo, hi = box
-                GL[j], GH[j] = max(GL[j], lo), min(GH[j], hi)
-        x0 = np.array([_int(init[f.name], scale, f"initial {f.name}") for f in ups], np.int64)
-        L = np.full((k, m), NO_LO, np.int64)
-        H = np.full((k, m), NO_HI, np.int64)
-        has_goal = bool(problem.goals)
-        return cls(names, [a.name for a in problem.actions], scale, x0, E, RL, RH, L, H,
-                   "region", None, cost_model,
-                   conditions if any(conditions) else None,
-                   GL if has_goal else None, GH if has_goal else None,
+                    conditions[i].append(_compile(atom, col))
+                else:
+                    j, lo, hi = box
+                    RL[i, j], RH[i, j] = max(RL[i, j], lo), min(RH[i, j], hi)
+        goal_lo, goal_hi = _goal_box(problem, col, scale, m)
+        mapping = dict(fluent_names or {})
+        return cls(fluent_names=[mapping.get(f.name, f.name) for f in ups],
+                   operator_names=[a.name for a in problem.actions], scale=scale,
+                   initial=np.array([_int(init[f.name], scale, f"initial {f.name}")
+                                     for f in ups], np.int64),
+                   effects=E, region_lo=RL, region_hi=RH,
+                   limit_lo=np.full((k, m), NO_LO, np.int64),
+                   limit_hi=np.full((k, m), NO_HI, np.int64),
+                   cost_model=cost_model, conditions=conditions if any(conditions) else None,
+                   goal_lo=goal_lo, goal_hi=goal_hi,
                    settings={"applicability": "problem", "object": obj.name})
+
+
+def _garment_and_fluents(problem):
+    """The Problem's one object and its numeric fluents of one parameter."""
+    objs = list(problem.all_objects)
+    if len(objs) != 1:
+        raise UnsupportedProblem(f"the problem has {len(objs)} objects; the fluent-space "
+                                 "planners handle one garment")
+    ups = list(problem.fluents)
+    for f in ups:
+        if not (f.type.is_real_type() or f.type.is_int_type()) or len(f.signature) != 1:
+            raise UnsupportedProblem(f"fluent {f.name!r} is not a numeric fluent of the "
+                                     "garment")
+    return objs[0], ups
+
+
+def _initial_values(problem, ups):
+    """{UP fluent name: exact initial value}; every fluent needs one."""
+    names = {f.name for f in ups}
+    init = {fe.fluent().name: Fraction(v.constant_value())
+            for fe, v in problem.initial_values.items() if fe.fluent().name in names}
+    missing = [f.name for f in ups if f.name not in init]
+    if missing:
+        raise UnsupportedProblem(f"no initial value for {missing}")
+    return init
+
+
+def _grid(problem, col, init):
+    """The integer units of the space: the smallest power of ten (else the least common
+    denominator itself) that makes every box bound, effect, goal and initial value an
+    integer."""
+    consts = []
+    for a in problem.actions:
+        for c in a.preconditions:
+            for atom in _conjuncts(c):
+                if _box_atom(atom, col, 1, probe=True) is not None:
+                    consts += _constants(atom)
+        for e in a.effects:
+            consts += _constants(e.value)
+    for g in problem.goals:
+        consts += _constants(g)
+    consts += list(init.values())
+    den = 1
+    for c in consts:
+        den = math.lcm(den, Fraction(c).denominator)
+        if den > 10 ** 9:
+            raise UnsupportedProblem("the problem's constants need a finer grid than "
+                                     "1e-9; round them (build_problem's digits)")
+    return next((10 ** p for p in range(10) if (10 ** p) % den == 0), den)
+
+
+def _action_effects(action, col, scale):
+    """The constant change (int units) an action adds to each fluent."""
+    if len(action.parameters) != 1:
+        raise UnsupportedProblem(f"action {action.name!r} has {len(action.parameters)} "
+                                 "parameters; expected one garment")
+    out = np.zeros(len(col), np.int64)
+    for e in action.effects:
+        if e.is_conditional() or not (e.is_increase() or e.is_decrease()):
+            raise UnsupportedProblem(f"action {action.name!r}: effect {e} is not an "
+                                     "unconditional increase/decrease")
+        if not e.value.is_constant():
+            raise UnsupportedProblem(f"action {action.name!r}: effect {e} does not add a "
+                                     "constant")
+        d = _int(e.value.constant_value(), scale, f"effect {e}")
+        out[col[e.fluent.fluent().name]] += d if e.is_increase() else -d
+    return out
+
+
+def _goal_box(problem, col, scale, m):
+    """(goal_lo, goal_hi) int vectors of the Problem's goals (bounds on single fluents), or
+    (None, None) when it has no goals."""
+    if not problem.goals:
+        return None, None
+    lo = np.full(m, NO_LO, np.int64)
+    hi = np.full(m, NO_HI, np.int64)
+    for g in problem.goals:
+        for atom in _conjuncts(g):
+            box = _box_atom(atom, col, scale)
+            if box is None:
+                raise UnsupportedProblem(f"goal {atom} is not a bound on one fluent")
+            j, a, b = box
+            lo[j], hi[j] = max(lo[j], a), min(hi[j], b)
+    return lo, hi
 
 
 def _limits(E, bounds, names, digits, scale):
