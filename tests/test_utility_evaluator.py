@@ -10,10 +10,11 @@ from deductive_fold.utility import UtilityEvaluator, UtilityModel
 
 KINDS = {
     "piecewise dense pursuit": dict(ranking="dense", pursuit=True),
-    "piecewise dense": dict(ranking="dense"),
-    "piecewise sparse quantile": dict(ranking="sparse", knots="quantile", n_knots=8),
-    "linear dense": dict(kind="linear", ranking="dense"),
-    "linear sparse": dict(kind="linear", ranking="sparse"),
+    "piecewise dense": dict(ranking="dense", pursuit=False),
+    "piecewise sparse quantile": dict(ranking="sparse", knots="quantile", n_knots=8,
+                                      pursuit=False),
+    "linear dense": dict(kind="linear", ranking="dense", pursuit=False),
+    "linear sparse": dict(kind="linear", ranking="sparse", pursuit=False),
 }
 
 
