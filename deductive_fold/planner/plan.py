@@ -428,6 +428,29 @@ def validate(fp, operator_names, expected):
             "goal": {n: [float(lo), float(hi)] for n, (lo, hi) in fp.goal.bounds.items()}}, text
 
 
+def _check_in_problem(operators, space, names, final, box):
+    """UP's check of a plan (``validate``) in the Problem of its space, whose goal is
+    ``box`` when the plan reached it, else the box around the plan's final state."""
+    from ..domain.problem import GOAL_TOLERANCE, goal_box
+
+    fl = space.fluent_names
+    goal = box if box is not None else goal_box(operators, final, GOAL_TOLERANCE).bounds
+    fp = planning_problem(operators, space, goal)
+    exact_states = [{n: Fraction(int(v), space.scale) for n, v in zip(fl, st)}
+                    for st in space.replay(names)[0]]
+    validation, pddl = validate(fp, names, exact_states)
+    validation["goal_kind"] = "given box" if box is not None else "box around the final state"
+    return validation, pddl
+
+
+def _totals(U, steps, step_cost):
+    u0, u1 = float(U[0]), float(U[-1])
+    return {"length": len(steps), "utility_initial": u0, "utility_final": u1,
+            "gain": u1 - u0, "step_cost": float(step_cost),
+            "score": u1 - step_cost * len(steps),
+            "precondition_cost": float(sum(st["precondition"]["cost"] for st in steps))}
+
+
 def make_plan(utility, operators, initial, initial_label="given fluents", demonstrations=None,
               goal=None, goal_label=None, settings=None, validate_plan=True, sources=None,
               **options):
@@ -438,7 +461,7 @@ def make_plan(utility, operators, initial, initial_label="given fluents", demons
     then maximises utility inside it. ``settings``: a PlannerSettings, or its fields as
     keyword ``options``. Returns a Plan; when the goal cannot be reached the Plan says so
     (``plan.goal["reached"]`` is False) and holds the best reachable plan."""
-    from ..domain.problem import GOAL_TOLERANCE, GoalBox, goal_box
+    from ..domain.problem import GoalBox
 
     s = (settings or PlannerSettings(**options)).check()
     if settings is not None and options:
@@ -467,25 +490,14 @@ def make_plan(utility, operators, initial, initial_label="given fluents", demons
     names = result.plan(node)
     steps, X, U = _step_records(space, utility_of, operators, names)
     fl = space.fluent_names
-    final = X[-1]
-    pbox = box if box is not None and gi.reached else goal_box(operators, final,
-                                                               GOAL_TOLERANCE).bounds
     validation, pddl = {"status": "SKIPPED", "valid": None}, ""
     if validate_plan:
-        fp = planning_problem(operators, space, pbox)
-        exact_states = [{n: Fraction(int(v), space.scale) for n, v in zip(fl, st)}
-                        for st in space.replay(names)[0]]
-        validation, pddl = validate(fp, names, exact_states)
-        validation["goal_kind"] = ("given box" if box is not None and gi.reached
-                                   else "box around the final state")
+        validation, pddl = _check_in_problem(operators, space, names, X[-1],
+                                             box if gi.reached else None)
     goal_doc = gi.to_dict(fl)
     goal_doc["label"] = goal_label
     goal_doc["max_depth"] = s.max_depth
-    u0, u1 = float(U[0]), float(U[-1])
-    totals = {"length": len(names), "utility_initial": u0, "utility_final": u1,
-              "gain": u1 - u0, "step_cost": float(s.step_cost),
-              "score": u1 - s.step_cost * len(names),
-              "precondition_cost": float(sum(st["precondition"]["cost"] for st in steps))}
+    u0 = float(U[0])
     settings_doc = s.to_dict()
     settings_doc["epsilon"] = space.settings["epsilon"]
     settings_doc["state_bounds"] = bounds_to_json(space.settings["state_bounds"])
@@ -496,7 +508,8 @@ def make_plan(utility, operators, initial, initial_label="given fluents", demons
     return Plan(fluent_names=fl,
                 initial={"label": initial_label, "fluents": dict(zip(fl, map(float, X[0]))),
                          "given": dict(zip(fl, map(float, x))), "utility": u0},
-                goal=goal_doc, steps=steps, totals=totals, settings=settings_doc,
+                goal=goal_doc, steps=steps, totals=_totals(U, steps, s.step_cost),
+                settings=settings_doc,
                 operators_allowed=list(allowed), search=result.summary(),
                 validation=validation, pddl=pddl,
                 models={"utility": utility.to_dict(), "operators": operators.to_dict()},
