@@ -200,6 +200,19 @@ def state_bound_preconditions(effect, bounds, digits=4):
     return out
 
 
+def check_problem_options(digits=4, applicability="region", max_cost=None):
+    """ModelError unless the options are ones a Problem (and the planner's fluent space,
+    which holds the same numbers) can be built with."""
+    if not 1 <= int(digits) <= 4:
+        raise ModelError("digits must be 1 to 4, so every constant prints as a plain decimal")
+    if applicability not in APPLICABILITY:
+        raise ModelError(f"applicability must be one of {APPLICABILITY}, got "
+                         f"{applicability!r}")
+    if applicability == "cost" and not (max_cost is not None and math.isfinite(max_cost)
+                                        and max_cost >= 0):
+        raise ModelError(f"max_cost must be a number >= 0, got {max_cost!r}")
+
+
 def build_problem(model, initial, goal, name="cloth_folding", garment="shirt", digits=4,
                   epsilon=None, operators=None, state_bounds=None, applicability="region",
                   max_cost=None):
@@ -219,14 +232,7 @@ def build_problem(model, initial, goal, name="cloth_folding", garment="shirt", d
     unknown = [n for n in goal.bounds if n not in model.fluent_names]
     if unknown:
         raise DataError(f"goal: unknown fluent(s) {unknown}")
-    if not 1 <= int(digits) <= 4:
-        raise ModelError("digits must be 1 to 4, so every constant prints as a plain decimal")
-    if applicability not in APPLICABILITY:
-        raise ModelError(f"applicability must be one of {APPLICABILITY}, got "
-                         f"{applicability!r}")
-    if applicability == "cost" and not (max_cost is not None and math.isfinite(max_cost)
-                                        and max_cost >= 0):
-        raise ModelError(f"max_cost must be a number >= 0, got {max_cost!r}")
+    check_problem_options(digits, applicability, max_cost)
     names = list(model.names) if operators is None else list(operators)
     for n in names:
         model.operator(n)                  # ModelError naming the unknown operator

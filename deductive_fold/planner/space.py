@@ -34,7 +34,13 @@ from fractions import Fraction
 
 import numpy as np
 
-from ..domain.problem import APPLICABILITY, exact, quantize, state_bound_preconditions
+from ..domain.problem import (  # noqa: F401 (APPLICABILITY is re-exported)
+    APPLICABILITY,
+    check_problem_options,
+    exact,
+    quantize,
+    state_bound_preconditions,
+)
 from ..errors import DataError, ModelError
 from ..fluents import fluent_spec
 from .errors import UnsupportedProblem
@@ -261,14 +267,7 @@ class FluentSpace:
                        max_cost=3.0, bounds="physical", digits=4, goal=None):
         """The space of an OperatorModel from ``initial`` (a fluent vector or dict), with the
         numbers ``domain.build_problem`` would put in the Problem."""
-        if applicability not in APPLICABILITY:
-            raise ModelError(f"applicability must be one of {APPLICABILITY}, got "
-                             f"{applicability!r}")
-        if applicability == "cost" and not (max_cost is not None and math.isfinite(max_cost)
-                                            and max_cost >= 0):
-            raise ModelError(f"max_cost must be a number >= 0, got {max_cost!r}")
-        if not 1 <= int(digits) <= 4:
-            raise ModelError("digits must be 1 to 4 (as in the domain's Problem)")
+        check_problem_options(digits, applicability, max_cost)
         eps = model.epsilon if epsilon is None else float(epsilon)
         if not (math.isfinite(eps) and eps >= 0):
             raise ModelError(f"epsilon must be a number >= 0, got {epsilon!r}")
