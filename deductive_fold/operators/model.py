@@ -55,6 +55,7 @@ class FluentScales:
     start_std: np.ndarray       # std of F_start: the precondition cost's s
     start_range: np.ndarray     # max - min of F_start: the unit of epsilon
     delta_std: np.ndarray       # std of dF: how far an operator moves a fluent, relatively
+    s: np.ndarray = field(init=False, repr=False)   # start_std, 1 where 0: the cost's divisor
 
     def __post_init__(self):
         object.__setattr__(self, "fluent_names", [str(n) for n in self.fluent_names])
