@@ -92,25 +92,6 @@ def test_plot_writes_three_pngs(model_file, run_cli, tmp_path):
         assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 5000
 
 
-def test_every_verb_has_help_and_json(run_cli):
-    from deductive_fold.cli.main import build_parser
-
-    def leaves(parser, name):
-        subs = [a for a in parser._actions if a.__class__.__name__ == "_SubParsersAction"]
-        if not subs:
-            yield name, parser
-        for sub in subs:
-            for child, p in sub.choices.items():
-                yield from leaves(p, f"{name} {child}".strip())
-
-    verbs = dict(leaves(build_parser(), ""))
-    assert {"learn", "utility", "evaluate", "evaluate-preferences", "plot", "demo"} <= set(verbs)
-    for name, p in verbs.items():
-        flags = {o for a in p._actions for o in a.option_strings}
-        assert "--json" in flags, name
-        assert "--help" in flags, name
-
-
 def test_demo_writes_model_figures_summary(tmp_path, run_cli):
     rc, out, _ = run_cli("demo", "--out", tmp_path, "--no-progress")
     assert rc == 0

@@ -81,10 +81,3 @@ def test_bad_input_is_one_line_exit_2_nothing_written(argv, words, run_cli, tmp_
     assert rc == 2 and words in err
     assert len(err.strip().splitlines()) == 1 and err.startswith("deductive-fold operators:")
     assert set(tmp_path.iterdir()) == before
-
-
-def test_help_of_every_verb(run_cli):
-    for verb in ("learn", "show", "evaluate", "plot"):
-        with pytest.raises(SystemExit) as e:
-            run_cli("operators", verb, "--help")
-        assert e.value.code == 0

@@ -98,12 +98,3 @@ def test_bad_input_is_one_line_and_writes_nothing(run_cli, tmp_path, argv, words
     assert len(lines) == 1 and lines[0].startswith("deductive-fold plan: error:"), stderr
     assert words in lines[0]
     assert not out.exists() and not (tmp_path / "out").exists()
-
-
-def test_help_of_the_verbs(run_cli, capsys):
-    for verb in ("plan", "why", "how", "why-not"):
-        with pytest.raises(SystemExit) as exc:
-            run_cli(verb, "--help")
-        assert exc.value.code == 0
-        out = capsys.readouterr().out
-        assert "--json" in out

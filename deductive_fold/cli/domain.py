@@ -46,7 +46,8 @@ def register(sub):
                    help="also save the operator model used (when it was learned here)")
     p.add_argument("--solve", action="store_true", help="solve the problem with ENHSP")
     p.add_argument("--timeout", type=float, default=30.0, help="ENHSP time limit, s (default 30)")
-    p.add_argument("--engine", choices=["enhsp", "enhsp-opt"], default="enhsp")
+    p.add_argument("--engine", choices=["enhsp", "enhsp-opt"], default="enhsp",
+                   help="ENHSP satisficing (gbfs + hadd) or optimal (default %(default)s)")
     add_json_flag(p)
     p.set_defaults(func=cmd_domain)
 

@@ -44,14 +44,27 @@ def labels_from_args(args):
     return load_segments()
 
 
+MODEL_HELP = "an operator model (deductive-fold operators learn)"
+
+
 def register(sub):
     p = sub.add_parser("operators", help="operators (HOW) learned from fluent changes: "
-                                         "learn, show, evaluate, plot")
+                                         "learn, show, evaluate, plot",
+                       description="Operators are clusters of the demonstrations' fluent "
+                                   "changes between key frames, each with a relevant-fluent "
+                                   "mask W, an example pg_u, a precondition region and an "
+                                   "effect. Labels never drive the clustering; they only "
+                                   "name and judge the operators.")
     verbs = p.add_subparsers(dest="verb", metavar="VERB")
     verbs.required = True
 
     d = OperatorLearner().get_params()     # the estimator owns the defaults
-    q = verbs.add_parser("learn", help="cluster the training transitions into operators")
+    q = verbs.add_parser("learn", help="cluster the training transitions into operators",
+                         description="Cut each training demonstration into transitions "
+                                     "between key frames, cluster [dF, w * F_start] "
+                                     "(standardised, decorrelation-weighted) with k chosen by "
+                                     "--criterion, and write the operator model; evaluate it "
+                                     "on the held-out videos.")
     add_data_args(q)
     add_label_args(q)
     q.add_argument("-k", "--n-operators", type=int, metavar="K", default=d["n_operators"],
@@ -86,8 +99,12 @@ def register(sub):
     add_json_flag(q)
     q.set_defaults(func=cmd_learn)
 
-    q = verbs.add_parser("show", help="the operators of a model; with a state, what applies")
-    q.add_argument("model", metavar="MODEL")
+    q = verbs.add_parser("show", help="the operators of a model; with a state, what applies",
+                         description="List the operators of a model (members, relevant "
+                                     "fluents W, mean effect, labels); with --state or "
+                                     "--fluents, each operator's precondition cost, "
+                                     "probability and whether it applies there.")
+    q.add_argument("model", metavar="MODEL", help=MODEL_HELP)
     q.add_argument("--state", metavar="V:F", help="a state of the data set")
     q.add_argument("--fluents", nargs="+", metavar="X",
                    help="a fluent vector: values in the model's fluent order, or NAME=VALUE")
@@ -96,8 +113,13 @@ def register(sub):
     q.set_defaults(func=cmd_show)
 
     q = verbs.add_parser("evaluate", help="ARI/NMI against the labels, precondition recall and "
-                                          "effect error on held-out videos")
-    q.add_argument("model", metavar="MODEL")
+                                          "effect error on held-out videos",
+                         description="Judge an operator model: agreement of its clusters "
+                                     "with the labelled segments (ARI, NMI; raw and "
+                                     "mirror-merged labels), the share of held-out transitions "
+                                     "inside their operator's precondition region, and the "
+                                     "error of its predicted effects.")
+    q.add_argument("model", metavar="MODEL", help=MODEL_HELP)
     add_data_args(q, split=False)
     add_label_args(q)
     q.add_argument("--test-videos", metavar="LIST",
@@ -105,10 +127,14 @@ def register(sub):
     add_json_flag(q)
     q.set_defaults(func=cmd_evaluate)
 
-    q = verbs.add_parser("plot", help="Figure 4: F_start and dF of each operator's members (PNG)")
-    q.add_argument("model", metavar="MODEL")
+    q = verbs.add_parser("plot", help="Figure 4: F_start and dF of each operator's members (PNG)",
+                         description="Draw the paper's Figure 4: for each operator, the start "
+                                     "fluents and the fluent changes of its member "
+                                     "transitions, as one PNG.")
+    q.add_argument("model", metavar="MODEL", help=MODEL_HELP)
     add_data_args(q, split=False)
-    q.add_argument("-o", "--out", default="outputs/figures/operators.png")
+    q.add_argument("-o", "--out", default="outputs/figures/operators.png",
+                   help="PNG to write (default %(default)s)")
     add_json_flag(q)
     q.set_defaults(func=cmd_plot)
 

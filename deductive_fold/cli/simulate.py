@@ -58,7 +58,11 @@ def register(sub):
     add_json_flag(p)
     p.set_defaults(func=cmd_simulate)
 
-    p = sub.add_parser("garments", help="list the simulated garment kinds and fold primitives")
+    p = sub.add_parser("garments", help="list the simulated garment kinds and fold primitives",
+                       description="The garment kinds of the cloth world (sizes, area, "
+                                   "sleeves) and the fold primitives `simulate --folds` "
+                                   "takes; with a kind, its nominal sizes, their seeded "
+                                   "variation and its landmarks.")
     p.add_argument("kind", nargs="?", help="show one kind's sizes and landmarks")
     add_json_flag(p)
     p.set_defaults(func=cmd_garments)

@@ -16,10 +16,18 @@ from ..utility.solvers import SOLVERS
 from .common import add_json_flag, emit
 from .data_args import add_data_args, held_out_videos, load_data, split_from_args
 
+MODEL_HELP = "a utility model (deductive-fold learn)"
+
 
 def register(sub):
     d = UtilityModel().get_params()     # the estimator owns the defaults
-    p = sub.add_parser("learn", help="learn the utility (WHY) from ranked demonstrations")
+    p = sub.add_parser("learn", help="learn the utility (WHY) from ranked demonstrations",
+                       description="Fit U = sum of one piecewise-linear lambda per fluent to "
+                                   "the ranked key frames of the training videos (later "
+                                   "frames preferred) by the max-margin ranking problem with "
+                                   "slack of the paper (eq. 2), the fluents chosen by ranking "
+                                   "pursuit; write the model and evaluate it on the held-out "
+                                   "videos.")
     add_data_args(p)
     p.add_argument("--kind", choices=list(KINDS), default=d["kind"],
                    help="piecewise-linear lambdas (paper) or the linear rankSVM baseline "
@@ -52,8 +60,12 @@ def register(sub):
     add_json_flag(p)
     p.set_defaults(func=cmd_learn)
 
-    p = sub.add_parser("utility", help="utility of a state (V:F, V:F>V:F, or --fluents)")
-    p.add_argument("model", metavar="MODEL")
+    p = sub.add_parser("utility", help="utility of a state (V:F, V:F>V:F, or --fluents)",
+                       description="The utility of a state of the data (V:F) or of a fluent "
+                                   "vector, with each fluent's lambda; of a transition "
+                                   "(V:F>V:F), the utility gain and each fluent's share of "
+                                   "it.")
+    p.add_argument("model", metavar="MODEL", help=MODEL_HELP)
     p.add_argument("state", nargs="?", metavar="V:F",
                    help="a state of the data set, or V:F>V:F for a transition's gain")
     p.add_argument("--fluents", nargs="+", metavar="X",
@@ -62,8 +74,12 @@ def register(sub):
     add_json_flag(p)
     p.set_defaults(func=cmd_utility)
 
-    p = sub.add_parser("evaluate", help="held-out violations, pairwise accuracy, Kendall tau")
-    p.add_argument("model", metavar="MODEL")
+    p = sub.add_parser("evaluate", help="held-out violations, pairwise accuracy, Kendall tau",
+                       description="Judge a utility model on videos it was not trained on: "
+                                   "videos whose final state does not beat the first, the "
+                                   "share of correctly ordered key-frame pairs, Kendall's "
+                                   "tau; --kfold refits it by cross-validation.")
+    p.add_argument("model", metavar="MODEL", help=MODEL_HELP)
     add_data_args(p, split=False)
     p.add_argument("--test-videos", metavar="LIST",
                    help="videos to evaluate on (default: those the model was not trained on)")
@@ -74,8 +90,12 @@ def register(sub):
     add_json_flag(p)
     p.set_defaults(func=cmd_evaluate)
 
-    p = sub.add_parser("evaluate-preferences", help="compare the model with human judgements")
-    p.add_argument("model", metavar="MODEL")
+    p = sub.add_parser("evaluate-preferences", help="compare the model with human judgements",
+                       description="For each decision of a CSV of human votes between two "
+                                   "states or transitions, the model's choice and strength "
+                                   "(Gibbs probabilities) against the human majority; "
+                                   "--curve refits on 1..N training videos (paper Fig. 3).")
+    p.add_argument("model", metavar="MODEL", help=MODEL_HELP)
     p.add_argument("decisions", metavar="DECISIONS.csv",
                    help="CSV: decision,option_a,option_b,votes_a,votes_b")
     add_data_args(p, split=False)
@@ -86,10 +106,15 @@ def register(sub):
     add_json_flag(p)
     p.set_defaults(func=cmd_preferences)
 
-    p = sub.add_parser("plot", help="utility curves, pursuit chart, MDS landscape (PNG)")
-    p.add_argument("model", metavar="MODEL")
+    p = sub.add_parser("plot", help="utility curves, pursuit chart, MDS landscape (PNG)",
+                       description="Draw the paper's figures of a utility model as PNG: one "
+                                   "lambda per fluent (Fig. 2a), the violations after each "
+                                   "ranking-pursuit step (Fig. 2b) and the utility over all "
+                                   "states embedded in 2-D by MDS (Fig. 1).")
+    p.add_argument("model", metavar="MODEL", help=MODEL_HELP)
     add_data_args(p, split=False)
-    p.add_argument("--out-dir", default="outputs/figures")
+    p.add_argument("--out-dir", default="outputs/figures",
+                   help="directory of the PNGs (default %(default)s)")
     p.add_argument("--seed", type=int, default=0, help="seed of the MDS embedding")
     add_json_flag(p)
     p.set_defaults(func=cmd_plot)
