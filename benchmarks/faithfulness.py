@@ -1,0 +1,275 @@
+"""Does the task model predict what its folds do? The targets of issue 10, measured.
+
+Over seeded garments of the cloth world -- 20 t-shirts (the odd seeds with jitter: laid
+off-centre and turned, every fold made with a person's imprecision) and 3 each of
+long-sleeve shirt, shorts, pants, towel and skirt -- each garment is laid flat, seen by the
+virtual Kinect, measured by the perception pipeline, planned for with the default models
+(``domain.bundled``), and executed by ``deductive_fold.execute``: each step mapped to a fold
+primitive, made in the cloth world, rendered, measured, and its actual utility gain set
+against the predicted one. Closed loop (re-planning when the observation leaves the
+predicted region) and open loop (the first plan as it is), from the same first plan.
+
+The baseline is the fixed recipe sleeves-half-third-half (``fold_sleeves``,
+``fold_half_v_from_left``, ``fold_third_h_from_bottom``, ``fold_half_h_from_top``; without
+the sleeves for a garment that has none), made with the same hands and seen by the same
+camera. The 15 real test videos (31-45): a plan from each first key frame, its utility
+against the demonstration's final state, its check in unified-planning, and ENHSP on the
+Problem it was checked in.
+
+    python benchmarks/faithfulness.py            # the full run, a few minutes on 2 cores
+    python benchmarks/faithfulness.py --quick    # 4 t-shirts, 1 of each other kind, 3 videos
+    python benchmarks/faithfulness.py --applicability cost --json results.json
+
+Seeded: the same arguments print the same table.
+"""
+
+import argparse
+import json
+import os
+import sys
+import time
+from concurrent.futures import ProcessPoolExecutor
+
+import numpy as np
+
+from deductive_fold.datasets import load_table, paper_split
+from deductive_fold.domain.bundled import bundled_models
+from deductive_fold.execute import (
+    CameraObserver,
+    ClothWorldActuator,
+    ExecuteSettings,
+    execute,
+    lay_out,
+)
+from deductive_fold.planner.plan import PlannerSettings, make_plan
+from deductive_fold.text import format_table
+
+OTHER_KINDS = ("long-sleeve-shirt", "shorts", "pants", "towel", "skirt")
+RECIPE = ("fold_sleeves", "fold_half_v_from_left", "fold_third_h_from_bottom",
+          "fold_half_h_from_top")
+NARROW_M = 0.15          # a fold on cloth narrower than this is a fold people do not make
+
+
+def garments(quick):
+    n_shirts, n_other = (4, 1) if quick else (20, 3)
+    out = [("t-shirt", seed, seed % 2 == 1) for seed in range(n_shirts)]
+    out += [(kind, seed, False) for kind in OTHER_KINDS for seed in range(n_other)]
+    return out
+
+
+def recipe(kind, seed, jitter):
+    """The fixed recipe made on the garment: (final utility observed, final max layers,
+    folds made, folds rejected)."""
+    utility, ops = bundled_models()
+    cloth, _ = lay_out(kind, seed, jitter)
+    hands = ClothWorldActuator(jitter=jitter, seed=seed)
+    labels = RECIPE if cloth.garment.has_sleeves else RECIPE[1:]
+    made = 0
+    from deductive_fold.world.folding import FoldError
+    for i, label in enumerate(labels, 1):
+        try:
+            cloth = hands.make(cloth, label, i).cloth
+            made += 1
+        except FoldError:
+            pass
+    seen = CameraObserver(seed=seed).observe(cloth, 99)
+    x = ops.as_state(seen.fluents)
+    u = float(utility.evaluator(list(ops.fluent_names))(x[None])[0])
+    return u, cloth.max_layers, made, len(labels) - made
+
+
+def run_garment(job):
+    """Closed loop, open loop and the recipe on one garment: plain numbers."""
+    kind, seed, jitter, planner = job
+    utility, ops = bundled_models()
+    table = load_table()
+    demos = (table, utility.train_videos_)
+    out = {"kind": kind, "seed": seed, "jitter": jitter}
+    for mode in ("closed", "open"):
+        cloth, garment = lay_out(kind, seed, jitter)
+        ex = execute(utility, ops, cloth, planner=planner, demonstrations=demos,
+                     garment=garment,
+                     settings=ExecuteSettings(closed_loop=mode == "closed", validate=False),
+                     actuator=ClothWorldActuator(jitter=jitter, seed=seed),
+                     observer=CameraObserver(seed=seed))
+        first = ex.plans[0] if ex.plans else None
+        steps, narrow = [], 0
+        extent = min(ex.initial["cloth"]["extent_m"])
+        for s in ex.steps:
+            if s["status"] != "done":
+                continue
+            narrow += extent < NARROW_M
+            extent = min(s["cloth"]["extent_m"])
+            steps.append((s["predicted"]["gain"], s["one_step"]["gain"],
+                          s["observed"]["gain"]))
+        out[mode] = {"planned": bool(first and first["operators"]),
+                     "first_plan": first["operators"] if first else [],
+                     "steps": steps, "done": ex.totals["done"],
+                     "rejected": ex.totals["rejected"], "replans": ex.totals["replans"],
+                     "utility_initial": ex.totals["utility_initial"],
+                     "utility_final": ex.totals["utility_final"],
+                     "layers": ex.totals["final_cloth"]["max_layers"], "narrow": narrow,
+                     "end": ex.end["reason"]}
+    u, layers, made, missed = recipe(kind, seed, jitter)
+    out["recipe"] = {"utility_final": u, "layers": layers, "made": made, "rejected": missed}
+    return out
+
+
+def real_videos(quick, planner, enhsp):
+    """Per test video: (video, demonstrated U, plan U, UP valid, ENHSP status)."""
+    from deductive_fold.planner.plan import planning_problem
+
+    utility, ops = bundled_models()
+    table = load_table()
+    _, test = paper_split(table)
+    rows = []
+    for v in test[:3] if quick else test:
+        rr = table.rows_of(v)
+        x0 = table.values[rr[0]]
+        demo_u = float(utility.utility(table.values[rr[-1]]))
+        plan = make_plan(utility, ops, x0, f"{v}:0", demonstrations=(table, utility.train_videos_),
+                         settings=planner)
+        val = plan.validation
+        valid = bool(val.get("valid") and val.get("states_match"))
+        status = "skipped"
+        if enhsp:
+            from deductive_fold.domain import solve
+            goal = {n: tuple(b) for n, b in val["goal"].items()}
+            fp = planning_problem(ops, plan.space(), goal, name=f"fold_video_{v}")
+            status = solve(fp, timeout=30.0).status
+        rows.append((v, demo_u, plan.totals["utility_final"], len(plan), valid, status))
+    return rows
+
+
+def pearson(a, b):
+    a, b = np.asarray(a, float), np.asarray(b, float)
+    if len(a) < 2 or a.std() == 0 or b.std() == 0:
+        return float("nan")
+    return float(np.corrcoef(a, b)[0, 1])
+
+
+def summarise(results, mode):
+    steps = [s for r in results for s in r[mode]["steps"]]
+    pred, one, act = (np.array([s[i] for s in steps]) for i in range(3)) if steps else \
+        (np.array([]),) * 3
+    planned = [r for r in results if r[mode]["planned"]]
+    full = [r for r in planned if r[mode]["rejected"] == 0]
+    beat = [r for r in results
+            if r[mode]["utility_final"] >= r["recipe"]["utility_final"] - 1e-9]
+    return {"n": len(results), "steps": len(steps),
+            "r": pearson(pred, act), "mae": float(np.mean(np.abs(pred - act))) if steps else
+            float("nan"), "r_one_step": pearson(one, act),
+            "mae_one_step": float(np.mean(np.abs(one - act))) if steps else float("nan"),
+            "planned": len(planned), "executed_fully": len(full),
+            "rejected": sum(r[mode]["rejected"] for r in results),
+            "replans": sum(r[mode]["replans"] for r in results),
+            "beat_recipe": len(beat),
+            "median_layers": float(np.median([r[mode]["layers"] for r in results])),
+            "recipe_layers": float(np.median([r["recipe"]["layers"] for r in results])),
+            "narrow": sum(r[mode]["narrow"] for r in results)}
+
+
+def targets_table(closed, open_, videos):
+    def pct(k, n):
+        return f"{k}/{n} ({100 * k / n:.0f}%)" if n else "-"
+
+    def gain(s):
+        return f"r {s['r']:.2f}, MAE {s['mae']:.2f}"
+
+    n = len(videos)
+    ge = sum(r[2] >= r[1] - 1e-3 for r in videos)
+    valid = sum(r[4] for r in videos)
+    solved = sum(r[5] == "solved" for r in videos)
+    rows = [
+        ("per-step predicted vs actual gain", "r >= 0.8, MAE <= 0.2", gain(closed), gain(open_)),
+        ("  the same, predicted one step from the observed state", "",
+         f"r {closed['r_one_step']:.2f}, MAE {closed['mae_one_step']:.2f}",
+         f"r {open_['r_one_step']:.2f}, MAE {open_['mae_one_step']:.2f}"),
+        ("garments that get a plan", "100%", pct(closed["planned"], closed["n"]),
+         pct(open_["planned"], open_["n"])),
+        ("planned steps the world can execute (plans without a rejected fold)", "100%",
+         pct(closed["executed_fully"], closed["planned"]),
+         pct(open_["executed_fully"], open_["planned"])),
+        ("final actual utility >= the recipe's", ">= 90%", pct(closed["beat_recipe"], closed["n"]),
+         pct(open_["beat_recipe"], open_["n"])),
+        ("median stack depth (layers) vs the recipe's", "<= 1.25x",
+         f"{closed['median_layers']:.0f} vs {closed['recipe_layers']:.0f}",
+         f"{open_['median_layers']:.0f} vs {open_['recipe_layers']:.0f}"),
+        (f"folds on cloth under {NARROW_M} m across", "none",
+         f"{closed['narrow']} of {closed['steps']}", f"{open_['narrow']} of {open_['steps']}"),
+        (f"the {n} real test videos: plan >= demonstrated U / valid in UP / ENHSP solves",
+         "all", f"{ge}/{n}, {valid}/{n}, {solved}/{n}", "(same plans)"),
+    ]
+    return format_table(["measure", "target", "closed loop", "open loop"], rows)
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0],
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--quick", action="store_true",
+                    help="4 t-shirts, 1 garment of each other kind, 3 real videos")
+    ap.add_argument("--applicability", choices=["region", "cost"], default="region",
+                    help="operator applicability of every plan (default region)")
+    ap.add_argument("--max-cost", type=float, default=PlannerSettings().max_cost,
+                    help="precondition-cost threshold of --applicability cost")
+    ap.add_argument("--jobs", type=int, default=min(2, os.cpu_count() or 1),
+                    help="processes (default: 2)")
+    ap.add_argument("--no-enhsp", action="store_true", help="skip ENHSP on the real videos")
+    ap.add_argument("--json", metavar="FILE", help="also write every number as JSON")
+    args = ap.parse_args()
+
+    planner = PlannerSettings(applicability=args.applicability, max_cost=args.max_cost)
+    jobs = [(k, s, j, planner) for k, s, j in garments(args.quick)]
+    enhsp = not args.no_enhsp
+    if enhsp:
+        from deductive_fold.domain.enhsp import PlannerUnavailable, check_enhsp
+        try:
+            check_enhsp()
+        except PlannerUnavailable as exc:
+            print(f"ENHSP skipped: {exc}", file=sys.stderr)
+            enhsp = False
+    t0 = time.perf_counter()
+    if args.jobs > 1:
+        with ProcessPoolExecutor(args.jobs) as pool:
+            results = list(pool.map(run_garment, jobs))
+    else:
+        results = [run_garment(j) for j in jobs]
+    t_garments = time.perf_counter() - t0
+    videos = real_videos(args.quick, planner, enhsp)
+    elapsed = time.perf_counter() - t0
+
+    utility, ops = bundled_models()
+    print(f"{len(results)} garments ({sum(r['kind'] == 't-shirt' for r in results)} t-shirts, "
+          f"{sum(r['jitter'] for r in results)} with jitter), {args.applicability} "
+          f"preconditions; default models: utility on {', '.join(utility.selected_)}, "
+          f"{len(ops)} operators ({', '.join(ops.names)}); {t_garments:.0f} s for the "
+          f"garments, {elapsed:.0f} s in all\n")
+    rows = []
+    for r in results:
+        c, o, rc = r["closed"], r["open"], r["recipe"]
+        rows.append((r["kind"], r["seed"], "yes" if r["jitter"] else "",
+                     " ".join(op.replace("fold_", "") for op in c["first_plan"]) or "(none)",
+                     c["done"], c["rejected"], c["replans"], c["utility_final"], o["done"],
+                     o["rejected"], o["utility_final"], rc["utility_final"], c["layers"],
+                     o["layers"], rc["layers"]))
+    print("Per garment: the first plan; closed loop (folds made, rejected, re-plans, final "
+          "U); open loop (made, rejected, final U); the recipe's final U; final layers "
+          "closed / open / recipe")
+    print(format_table(["garment", "seed", "jitter", "first plan", "made", "rej", "replans",
+                        "U", "made", "rej", "U", "recipe U", "layers", "open", "recipe"],
+                       rows, "{:.2f}"))
+    print("\nThe 15 real test videos (or --quick's 3): plan from the first key frame")
+    print(format_table(["video", "demonstrated U", "plan U", "steps", "valid in UP", "ENHSP"],
+                       videos, "{:.3f}"))
+    closed, open_ = summarise(results, "closed"), summarise(results, "open")
+    print(f"\nTargets (issue 10); closed loop: {closed['steps']} folds, {closed['replans']} "
+          f"re-plans; open loop: {open_['steps']} folds")
+    print(targets_table(closed, open_, videos))
+    if args.json:
+        with open(args.json, "w") as fh:
+            json.dump({"garments": results, "videos": videos, "closed": closed,
+                       "open": open_, "seconds": elapsed}, fh, indent=1, default=str)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,328 @@
+"""The closed loop: plan, map each step to a fold, make it, look, compare, re-plan.
+
+    from deductive_fold.execute import execute, lay_out
+    cloth, garment = lay_out("t-shirt", seed=3, jitter=True)
+    ex = execute(utility, operators, cloth, garment=garment)       # plans from what it sees
+    ex = execute(plan.utility_model(), plan.operator_model(), cloth, plan=plan)
+    ex.save("execution.json")
+
+Each step:
+
+1. the fold mapping (``mapping.choose_fold``) turns the plan's next operator, at the state
+   the camera last saw, into a primitive of the cloth world on the cloth as it lies;
+2. the actuator makes it (``actuator.ClothWorldActuator``; a robot later) -- a fold the
+   world rejects (``FoldError``: no sleeve left, a line that misses the cloth) is recorded
+   as a fault and, closed loop, the plan is made again without that operator until a fold
+   succeeds;
+3. the observer renders the cloth and measures its fluents (``sensing.CameraObserver``);
+4. the step is recorded with the plan's prediction, the operator's effect from the
+   observed state (``one_step``) and the observation, each with its utility and gain;
+5. closed loop, the observation is checked against the predicted region: every fluent the
+   utility or the next operator's precondition reads must lie within ``tolerance`` spreads
+   of the predicted value (a spread is the operator's own spread of effects, at least
+   ``min_spread`` of the demonstrations' spread of changes), and the next planned operator
+   must apply there. Outside it, the loop plans again from the observed state, with the
+   steps left of the budget (``max_steps``, default the planner's ``max_depth``).
+
+A plan given to ``execute`` is first checked the same way against the state observed before
+the first step. The loop ends when the plan has no steps left (and, closed loop, the last
+observation lay in its region), when no operator applies to the observed state, when the
+budget or the number of faults (``max_faults``) is used up.
+"""
+
+import math
+from dataclasses import asdict, dataclass, replace
+
+import numpy as np
+
+from ..errors import ModelError
+from ..world.folding import Cloth, FoldError
+from ..world.garments import Garment, garment_from_spec
+from .actuator import ClothWorldActuator
+from .mapping import choose_fold
+from .record import Execution
+from .sensing import CameraObserver
+
+
+@dataclass
+class ExecuteSettings:
+    """How the loop runs (see the module docstring)."""
+
+    closed_loop: bool = True
+    tolerance: float = 2.0        # half-width of the predicted region, in spreads
+    min_spread: float = 0.25      # floor of a spread, in the demonstrations' spread of changes
+    max_steps: int = None         # folds attempted at most; None: the planner's max_depth
+    max_faults: int = 8           # rejected folds before the loop gives up
+    validate: bool = True         # check every plan (and re-plan) with unified-planning
+
+    def check(self):
+        if not (isinstance(self.tolerance, (int, float)) and math.isfinite(self.tolerance)
+                and self.tolerance > 0):
+            raise ModelError(f"tolerance must be a number > 0, got {self.tolerance!r}")
+        if not (isinstance(self.min_spread, (int, float)) and math.isfinite(self.min_spread)
+                and self.min_spread >= 0):
+            raise ModelError(f"min_spread must be a number >= 0, got {self.min_spread!r}")
+        for name in ("max_steps", "max_faults"):
+            v = getattr(self, name)
+            if v is not None and not (isinstance(v, (int, np.integer)) and v >= 0):
+                raise ModelError(f"{name} must be an integer >= 0, got {v!r}")
+        return self
+
+
+def lay_out(garment, seed=0, jitter=False):
+    """A garment (kind name, outline path or Garment) spread flat on the table: (Cloth,
+    garment record for execution.json). ``jitter``: laid a little off-centre and turned, as
+    a person would, drawn from ``seed``."""
+    spec = garment if isinstance(garment, str) else None
+    if not isinstance(garment, Garment):
+        garment = garment_from_spec(garment, seed=seed)
+    rng = np.random.default_rng(np.random.SeedSequence([int(seed), 7]))
+    placement = ({"position": [float(rng.normal(0, 0.03)), float(rng.normal(0, 0.03))],
+                  "angle_deg": float(rng.normal(0, 4.0))} if jitter
+                 else {"position": [0.0, 0.0], "angle_deg": 0.0})
+    cloth = Cloth.lay_flat(garment, placement["position"], placement["angle_deg"])
+    return cloth, {"spec": spec or garment.kind, "kind": garment.kind, "seed": seed,
+                   "jitter": bool(jitter), "placement": placement,
+                   "outline": garment.to_dict()}
+
+
+class _Loop:
+    """One execution's state: the models, the current plan, the record."""
+
+    def __init__(self, utility, operators, planner, settings, actuator, observer,
+                 demonstrations, goal, budget):
+        self.utility, self.operators = utility, operators
+        self.names = list(operators.fluent_names)
+        self.view = utility.evaluator(self.names)
+        self.planner, self.settings = planner, settings
+        self.actuator, self.observer = actuator, observer
+        self.demonstrations, self.goal = demonstrations, goal
+        self.spread = operators.scales.nonzero("delta_std")
+        self.watched = sorted(set(utility.selected_) & set(self.names),
+                              key=self.names.index)
+        self.budget = budget
+        self.plans, self.steps, self.faults = [], [], []
+        self.n_seen = 0
+
+    # -- helpers ------------------------------------------------------------------------
+    def U(self, x):
+        return float(self.view(np.asarray(x, float)[None])[0])
+
+    def fluents(self, x):
+        return dict(zip(self.names, map(float, x)))
+
+    def observe(self, cloth):
+        seen = self.observer.observe(cloth, self.n_seen)
+        self.n_seen += 1
+        return self.operators.as_state(seen.fluents)
+
+    def make_plan(self, x, at_step, reason, forbid=()):
+        from ..planner.plan import make_plan
+
+        s = self.planner
+        done = sum(st["status"] == "done" for st in self.steps)
+        budget = self.budget - done
+        s = replace(s, max_depth=max(0, budget),
+                    forbid=list(s.forbid or []) + [f for f in forbid if f not in (s.forbid or [])]
+                    or None)
+        plan = make_plan(self.utility, self.operators, x,
+                         "observed flat state" if at_step == 0 else f"observed after step "
+                         f"{at_step}", demonstrations=self.demonstrations, goal=self.goal,
+                         settings=s, validate_plan=self.settings.validate)
+        self.add_plan(plan, at_step, reason)
+        return plan
+
+    def add_plan(self, plan, at_step, reason):
+        v = plan.validation
+        self.plans.append({"index": len(self.plans), "at_step": at_step, "reason": reason,
+                           "initial": plan.initial["fluents"], "operators": plan.operators,
+                           "utility_initial": plan.totals["utility_initial"],
+                           "utility_final": plan.totals["utility_final"],
+                           "predicted_gains": [st["gain"] for st in plan.steps],
+                           "goal": {"kind": plan.goal.get("kind"),
+                                    "reached": plan.goal.get("reached")},
+                           "forbid": plan.settings.get("forbid"),
+                           "max_depth": plan.settings.get("max_depth"),
+                           "validation": {"status": v.get("status"), "valid": v.get("valid"),
+                                          "states_match": v.get("states_match")}})
+
+    def region(self, plan, k, x, name=None):
+        """Whether ``x`` lies in the region predicted before step k (0-based) of ``plan``:
+        the fluents the utility and step k's operator read, within tolerance; and whether
+        that operator applies at ``x``. ``name``: the operator whose effect led here (its
+        spread of effects sets the tolerance), None before the first step."""
+        pred = plan.state(k + 1)
+        nxt = plan.steps[k]["operator"] if k < len(plan.steps) else None
+        watched = list(self.watched)
+        if nxt is not None:
+            watched += [n for n in self.operators.operator(nxt).relevant_fluents
+                        if n not in watched]
+        spread = self.spread * self.settings.min_spread
+        if name is not None:
+            spread = np.maximum(spread, self.operators.operator(name).spread)
+        else:
+            spread = np.maximum(spread, self.spread)
+        z = {n: float((x[j] - pred[j]) / spread[j]) for j, n in enumerate(self.names)
+             if n in watched}
+        outside = sorted((n for n, v in z.items() if abs(v) > self.settings.tolerance),
+                         key=lambda n: -abs(z[n]))
+        applies = None
+        if nxt is not None:
+            sp = plan.space()
+            applies = bool(sp.applicable(sp.to_int(x)[None])[0, sp.index(nxt)])
+        inside = not outside and applies is not False
+        why = []
+        if outside:
+            why.append("observed " + ", ".join(f"{n} {z[n]:+.1f}" for n in outside[:3])
+                       + " spreads off the prediction")
+        if applies is False:
+            why.append(f"{nxt} does not apply to the observed state")
+        return {"inside": inside, "deviation": {n: round(v, 4) for n, v in z.items()},
+                "outside": outside, "next_operator": nxt, "next_applies": applies,
+                "why": "; ".join(why) or None}
+
+    # -- a step ---------------------------------------------------------------------------
+    def predicted(self, step):
+        return {"fluents_before": step["fluents_before"], "fluents_after": step["fluents_after"],
+                "utility_before": step["utility_before"], "utility_after": step["utility_after"],
+                "gain": step["gain"]}
+
+    def attempt(self, cloth, x, plan, k):
+        """Map and make step k of ``plan`` on ``cloth`` (observed as ``x``): (record,
+        cloth after, fluents observed after or None if the fold was rejected)."""
+        step = plan.steps[k]
+        name = step["operator"]
+        record = {"index": len(self.steps) + 1, "operator": name, "plan": len(self.plans) - 1,
+                  "plan_step": k + 1, "predicted": self.predicted(step)}
+        u0 = self.U(x)
+        try:
+            choice = choose_fold(self.operators, name, x, cloth)
+            result = self.actuator.act(cloth, choice, record["index"])
+        except FoldError as exc:
+            msg = " ".join(str(exc).split())
+            record.update(status="rejected", fault=msg, primitive=None,
+                          observed={"fluents_before": self.fluents(x), "utility_before": u0})
+            self.faults.append({"step": record["index"], "operator": name, "fault": msg})
+            return record, cloth, None
+        y = self.observe(result.cloth)
+        one = np.asarray(self.operators.apply(x, name), float)
+        record.update(
+            status="done", fault=None, primitive=choice.to_dict(),
+            executed=result.action.to_dict(), actuator=result.info,
+            one_step={"fluents_after": self.fluents(one), "utility_after": self.U(one),
+                      "gain": self.U(one) - u0},
+            observed={"fluents_before": self.fluents(x), "fluents_after": self.fluents(y),
+                      "utility_before": u0, "utility_after": self.U(y),
+                      "gain": self.U(y) - u0},
+            cloth=result.cloth.summary())
+        return record, result.cloth, y
+
+    # -- the loop -------------------------------------------------------------------------
+    def run(self, cloth, plan):
+        from ..planner.errors import NoOperatorsError, NotApplicableError
+
+        closed = self.settings.closed_loop
+        x = self.observe(cloth)
+        initial = {"fluents": self.fluents(x), "utility": self.U(x), "cloth": cloth.summary()}
+        end = None
+        try:
+            if plan is None:
+                plan = self.make_plan(x, 0, "planned from the observed flat state")
+            else:
+                self.add_plan(plan, 0, "given")
+                if closed:
+                    r = self.region(plan, 0, x)
+                    if not r["inside"]:
+                        plan = self.make_plan(x, 0, f"the given plan's start: {r['why']}")
+        except (NotApplicableError, NoOperatorsError) as exc:
+            return initial, self.finish("no plan", exc)
+        k, rejected = 0, []
+        while end is None:
+            done = sum(s["status"] == "done" for s in self.steps)
+            if k >= len(plan.steps):
+                end = ("plan complete", "the plan has no steps left")
+                break
+            if done >= self.budget:
+                end = ("budget", f"{self.budget} folds made, the most allowed")
+                break
+            record, cloth, y = self.attempt(cloth, x, plan, k)
+            self.steps.append(record)
+            if y is None:                            # rejected by the world
+                if len(self.faults) >= self.settings.max_faults:
+                    end = ("faults", f"{len(self.faults)} folds rejected")
+                    break
+                if not closed:
+                    k += 1                           # open loop: go on with the plan
+                    continue
+                rejected.append(record["operator"])
+                try:
+                    plan = self.make_plan(x, done, f"{record['operator']} was rejected: "
+                                                   f"{record['fault']}", rejected)
+                except (NotApplicableError, NoOperatorsError) as exc:
+                    end = ("no operator", " ".join(str(exc).split()))
+                    break
+                k = 0
+                continue
+            rejected = []
+            region = self.region(plan, k + 1, y, record["operator"])
+            record["region"] = region
+            x, k = y, k + 1
+            if closed and not region["inside"]:
+                record["replanned"] = True
+                try:
+                    plan = self.make_plan(x, record["index"], region["why"])
+                except (NotApplicableError, NoOperatorsError) as exc:
+                    end = ("no operator", " ".join(str(exc).split()))
+                    break
+                k = 0
+        return initial, {"reason": end[0], "detail": end[1]}
+
+    def finish(self, reason, exc):
+        return {"reason": reason, "detail": " ".join(str(exc).split())}
+
+
+def execute(utility, operators, cloth, plan=None, planner=None, settings=None, actuator=None,
+            observer=None, demonstrations=None, goal=None, garment=None, sources=None):
+    """Carry out ``plan`` (a Plan; None: plan from the state observed on ``cloth``) in the
+    cloth world and record it (see the module docstring); returns an ``Execution``.
+
+    ``utility``/``operators``: the models (for a given plan, its own: ``plan.utility_model()``,
+    ``plan.operator_model()``). ``planner``: PlannerSettings of the plans made here (default:
+    the given plan's, else the planner's defaults). ``demonstrations``: (table, videos) whose
+    final states are goal candidates; ``goal``: an explicit goal box. ``actuator``: default
+    ``ClothWorldActuator()``; ``observer``: default ``CameraObserver()``. ``garment``: what
+    ``lay_out`` says of the garment, for the record."""
+    from ..planner.plan import PlannerSettings
+
+    settings = (settings or ExecuteSettings()).check()
+    if planner is None:
+        planner = plan.planner_settings() if plan is not None else PlannerSettings()
+    planner = replace(planner).check()
+    if goal is None and plan is not None and plan.goal.get("kind") == "box":
+        goal = {n: tuple(b) for n, b in plan.goal["box"].items()}
+    budget = planner.max_depth if settings.max_steps is None else settings.max_steps
+    loop = _Loop(utility, operators, planner, settings, actuator or ClothWorldActuator(),
+                 observer or CameraObserver(), demonstrations, goal, budget)
+    initial, end = loop.run(cloth, plan)
+    done = [s for s in loop.steps if s["status"] == "done"]
+    final = done[-1]["observed"]["fluents_after"] if done else initial["fluents"]
+    last = done[-1]["cloth"] if done else initial["cloth"]
+    totals = {"steps": len(loop.steps), "done": len(done), "rejected": len(loop.faults),
+              "replans": max(0, len(loop.plans) - 1), "utility_initial": initial["utility"],
+              "utility_final": loop.U([final[n] for n in loop.names]),
+              "predicted_gain": float(sum(s["predicted"]["gain"] for s in done)),
+              "actual_gain": float(sum(s["observed"]["gain"] for s in done)),
+              "final_cloth": last}
+    return Execution(fluent_names=loop.names, mode="closed" if settings.closed_loop else "open",
+                     garment=garment or {}, initial=initial, plans=loop.plans, steps=loop.steps,
+                     faults=loop.faults, totals=totals, end=end,
+                     settings={"loop": asdict(settings), "planner": planner.to_dict(),
+                               "budget": loop.budget},
+                     actuator=_describe(loop.actuator), observer=_describe(loop.observer),
+                     models={"utility": utility.to_dict(), "operators": operators.to_dict()},
+                     sources=dict(sources or {}))
+
+
+def _describe(part):
+    to_dict = getattr(part, "to_dict", None)
+    return to_dict() if callable(to_dict) else {"kind": type(part).__name__}

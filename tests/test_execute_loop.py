@@ -1,0 +1,172 @@
+"""The execute loop end to end in the cloth world, re-planning after a rejected fold, and
+the execution.json reader."""
+
+import json
+
+import pytest
+
+from deductive_fold.errors import SchemaError
+from deductive_fold.execute import (
+    ClothWorldActuator,
+    ExecuteSettings,
+    execute,
+    lay_out,
+    load_execution,
+)
+from deductive_fold.planner import make_plan
+from deductive_fold.world.folding import FoldError
+
+
+@pytest.fixture(scope="module")
+def towel_run(models, table):
+    """A closed-loop execution on a towel, planned from what the camera sees."""
+    utility, ops = models
+    cloth, garment = lay_out("towel", seed=0)
+    return execute(utility, ops, cloth, demonstrations=(table, utility.train_videos_),
+                   garment=garment, settings=ExecuteSettings(validate=False))
+
+
+def test_a_closed_loop_execution_records_prediction_and_observation(towel_run, models):
+    utility, ops = models
+    ex = towel_run
+    assert ex.mode == "closed" and ex.garment["kind"] == "towel"
+    assert ex.plans[0]["reason"] == "planned from the observed flat state"
+    assert ex.plans[0]["operators"] and ex.totals["done"] >= 1
+    names = list(ops.fluent_names)
+    view = utility.evaluator(names)
+    prev = ex.initial["fluents"]
+    for s in ex.done:
+        obs = s["observed"]
+        # each step starts where the camera last saw the cloth, and its utilities and gain
+        # are the utility model's of the observed fluents
+        assert obs["fluents_before"] == prev
+        u0, u1 = (float(view([[obs[k][n] for n in names]])[0])
+                  for k in ("fluents_before", "fluents_after"))
+        assert obs["utility_before"] == pytest.approx(u0)
+        assert obs["gain"] == pytest.approx(u1 - u0)
+        # the plan's prediction is the plan's, the one-step one the operator's at the state
+        plan = ex.plans[s["plan"]]
+        assert s["predicted"]["gain"] == pytest.approx(plan["predicted_gains"][s["plan_step"] - 1])
+        one = ops.apply([obs["fluents_before"][n] for n in names], s["operator"])
+        assert [s["one_step"]["fluents_after"][n] for n in names] == pytest.approx(list(one))
+        assert s["primitive"]["operator"] == s["operator"]
+        assert s["primitive"]["primitive"].startswith("fold_half_")     # a towel: no sleeves
+        assert isinstance(s["region"]["inside"], bool)
+        prev = obs["fluents_after"]
+    # a re-plan happens exactly after the steps whose observation left the region
+    replanned = [s["index"] for s in ex.done if not s["region"]["inside"]]
+    assert [p["at_step"] for p in ex.plans[1:]] == replanned[:len(ex.plans) - 1]
+    assert ex.totals["utility_final"] == pytest.approx(ex.done[-1]["observed"]["utility_after"])
+
+
+def test_the_same_seed_gives_the_same_execution(towel_run, models, table):
+    utility, ops = models
+    cloth, garment = lay_out("towel", seed=0)
+    again = execute(utility, ops, cloth, demonstrations=(table, utility.train_videos_),
+                    garment=garment, settings=ExecuteSettings(validate=False))
+    assert again.to_dict() == towel_run.to_dict()
+
+
+class _RejectsFirst(ClothWorldActuator):
+    """The cloth world, except that the first fold it is asked for fails."""
+
+    def act(self, cloth, choice, index=0):
+        if index == 1:
+            raise FoldError(f"the gripper slipped on {choice.label}")
+        return super().act(cloth, choice, index)
+
+
+def test_a_rejected_fold_is_reported_and_the_loop_replans(models, table):
+    utility, ops = models
+    cloth, garment = lay_out("t-shirt", seed=2)
+    ex = execute(utility, ops, cloth, demonstrations=(table, utility.train_videos_),
+                 garment=garment, actuator=_RejectsFirst(),
+                 settings=ExecuteSettings(validate=False, max_steps=3))
+    first = ex.steps[0]
+    assert first["status"] == "rejected" and "gripper slipped" in first["fault"]
+    assert ex.faults == [{"step": 1, "operator": first["operator"], "fault": first["fault"]}]
+    again = ex.plans[1]
+    assert again["at_step"] == 0 and again["reason"].startswith(f"{first['operator']} was "
+                                                                "rejected")
+    assert first["operator"] in again["forbid"]
+    assert ex.steps[1]["status"] == "done" and ex.steps[1]["plan"] == 1
+    assert ex.steps[1]["operator"] != first["operator"]
+    assert ex.totals["rejected"] == 1 and ex.totals["done"] <= 3
+
+
+def test_the_world_rejects_a_sleeve_fold_on_a_towel_without_a_crash(models, table):
+    """A plan for a t-shirt carried out open loop on a towel: its sleeve folds are
+    rejected and reported, the rest is made."""
+    utility, ops = models
+    plan = make_plan(utility, ops, table.state("31:0"), "31:0", validate_plan=False)
+    assert any(op.startswith("fold_sleeve") for op in plan.operators)
+    cloth, garment = lay_out("towel", seed=1)
+    ex = execute(utility, ops, cloth, plan=plan, garment=garment,
+                 settings=ExecuteSettings(closed_loop=False, validate=False))
+    assert ex.mode == "open" and len(ex.plans) == 1
+    status = {s["operator"]: s["status"] for s in ex.steps}
+    assert {op for op, st in status.items() if st == "rejected"} == {
+        op for op in plan.operators if op.startswith("fold_sleeve")}
+    assert all("no sleeve fold" in f["fault"] for f in ex.faults)
+    assert [s["operator"] for s in ex.steps] == plan.operators
+
+
+def test_no_plan_is_an_end_not_a_crash(models, table):
+    utility, ops = models
+    cloth, garment = lay_out("long-sleeve-shirt", seed=0)
+    ex = execute(utility, ops, cloth, demonstrations=(table, utility.train_videos_),
+                 garment=garment, settings=ExecuteSettings(validate=False))
+    if ex.end["reason"] != "no plan":
+        pytest.skip("the default models now plan for a long-sleeve shirt")
+    assert ex.steps == [] and ex.plans == [] and "applies" in ex.end["detail"]
+
+
+# -- execution.json -------------------------------------------------------------------------
+def test_execution_json_round_trips(towel_run, tmp_path):
+    path = towel_run.save(tmp_path / "execution.json")
+    doc = json.loads(path.read_text())
+    assert doc["schema"] == "deductive-fold/execution" and doc["version"] == 1
+    back = load_execution(path)
+    assert back.to_dict() == json.loads(json.dumps(towel_run.to_dict()))
+
+
+def _broken(tmp_path, towel_run, edit):
+    doc = json.loads(json.dumps({"schema": "deductive-fold/execution", "version": 1,
+                                 **towel_run.to_dict()}))
+    edit(doc)
+    path = tmp_path / "bad.json"
+    path.write_text(json.dumps(doc))
+    return path
+
+
+@pytest.mark.parametrize("edit, message", [
+    (lambda d: d.update(schema="deductive-fold/plan"), "expected schema"),
+    (lambda d: d.update(version=7), "version 7 is not supported"),
+    (lambda d: d.pop("steps"), "steps: missing"),
+    (lambda d: d.update(mode="sideways"), "mode: expected one of"),
+    (lambda d: d["initial"]["fluents"].pop("width"),
+     r"initial.fluents: missing fluents \['width'\]"),
+    (lambda d: d["steps"][0].update(index=5), r"steps\[0\].index: expected 1"),
+    (lambda d: d["steps"][0].update(plan=99), r"steps\[0\].plan: expected the index"),
+    (lambda d: d["steps"][0]["observed"].update(gain="big"),
+     r"steps\[0\].observed.gain: expected a finite number"),
+    (lambda d: d["steps"][0].update(status="rejected", fault=None),
+     r"steps\[0\].fault: a rejected fold needs its message"),
+    (lambda d: d["faults"].append({"step": 1}), "faults: lists 1 faults"),
+    (lambda d: d["totals"].update(steps=0), "totals.steps: says 0"),
+    (lambda d: d["end"].pop("reason"), "end.reason: expected a sentence"),
+])
+def test_the_reader_names_the_bad_field(towel_run, tmp_path, edit, message):
+    path = _broken(tmp_path, towel_run, edit)
+    with pytest.raises(SchemaError, match=message) as exc:
+        load_execution(path)
+    assert str(path) in str(exc.value)
+
+
+def test_the_reader_rejects_what_is_not_json(tmp_path):
+    bad = tmp_path / "x.json"
+    bad.write_text("{ nope")
+    with pytest.raises(SchemaError, match="not valid JSON"):
+        load_execution(bad)
+    with pytest.raises(SchemaError, match="not found"):
+        load_execution(tmp_path / "missing.json")
