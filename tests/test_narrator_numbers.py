@@ -175,12 +175,43 @@ def test_why_not_numbers_are_the_models(plans, table):
 
 def test_narration_says_the_issue_example(plans):
     text = why(plans["default"]).text
-    assert re.search(r"Folding in half bottom to top raises utility by \d\.\d\d \(from "
-                     r"-?\d\.\d\d to -?\d\.\d\d\), mostly because the cloth becomes narrower "
+    # fold_half_h shortens the long axis (width): the fold and the fluent say the same
+    assert re.search(r"Folding in half end to end raises utility by \d\.\d\d \(from "
+                     r"-?\d\.\d\d to -?\d\.\d\d\), mostly because the cloth becomes shorter "
                      r"\(\+\d\.\d\d\)", text)
     assert "at or above every demonstrated final state" in text
     unreached = why(plans["unreached"]).text
     assert "cannot be reached" in unreached and "best reachable plan" in unreached
+
+
+def test_each_step_names_the_fold_its_effect_makes_there(plans):
+    """The fold a step names is the mapping's (``execute.mapping``): its kind is the
+    operator's group, its axis the principal extent the operator's effect at that state
+    shortens most, in proportion -- recomputed here from the operator model."""
+    from deductive_fold.narrator import Phrasebook
+
+    pb = Phrasebook()
+    words = {"width": "end to end", "height": ("side to side", "from the side")}
+    for name, plan in plans.items():
+        ops = plan.operator_model()
+        j, k = plan.fluent_names.index("width"), plan.fluent_names.index("height")
+        text = why(plan).text
+        for i, step in enumerate(plan.steps, 1):
+            x = plan.state(i)
+            d = ops.apply(x, step["operator"]) - x
+            axis = "width" if d[j] / x[j] <= d[k] / x[k] else "height"
+            kind = next(g for g in ("sleeve", "half", "third") if g in step["operator"])
+            doing = pb.doing(step["operator"], f"{kind}:{axis}")
+            assert re.search(rf"^Step {i}: {re.escape(doing)} ", text, re.M), (name, i)
+            if kind != "sleeve":
+                assert any(w in doing for w in np.atleast_1d(words[axis])), doing
+            # a step that shortens the long axis never says the cloth became narrower
+            # (the short axis' word) as its first reason, and the other way round
+            line = next(t for t in text.splitlines() if t.startswith(f"Step {i}: "))
+            first = re.search(r"because the cloth (becomes \w+)", line)
+            if first and kind != "sleeve" and abs(d[j] / x[j] - d[k] / x[k]) > 0.1:
+                assert first.group(1) == {"width": "becomes shorter",
+                                          "height": "becomes narrower"}[axis], line
 
 
 def test_why_not_weighs_alternatives_inside_the_plans_goal_box(models, table, split):

@@ -50,6 +50,7 @@ def test_unlisted_fluent_and_operator_fall_back(plan, tmp_path):
     (d / "fluents.json").write_text(json.dumps(doc))
     ops = json.loads((d / "operators.json").read_text())
     del ops["verbs"]["fold_half_h"]
+    del ops["folds"]["half:width"]       # the words of the fold fold_half_h makes there
     (d / "operators.json").write_text(json.dumps(ops))
     pb = Phrasebook(d)
     desc = fluent_spec("width").description

@@ -40,6 +40,9 @@ def translated(tmp_path, monkeypatch):
     doc["verbs"] = {"fold_sleeve": {"doing": "Ärmel einschlagen", "noun": "ein Ärmelfalz"},
                     "fold_half_v": {"doing": "Seitlich halbieren", "noun": "ein Halbfalz"},
                     "fold_half_h": {"doing": "Von unten halbieren", "noun": "ein Halbfalz"}}
+    doc["folds"] = {"sleeve:height": {"doing": "Ärmel einschlagen", "noun": "ein Ärmelfalz"},
+                    "half:height": {"doing": "Seitlich halbieren", "noun": "ein Halbfalz"},
+                    "half:width": {"doing": "Von unten halbieren", "noun": "ein Halbfalz"}}
     doc["groups"] = {"ärmel": {"patterns": ["*half*"], "description": "Ärmel"}}
     (tmp_path / "operators.json").write_text(json.dumps(doc, ensure_ascii=False))
     real_files = resources.files

@@ -5,6 +5,12 @@ import sys
 
 import numpy as np
 
+# Exit codes (until one convention for every verb, issue 14): 2 is bad usage or input
+# (``main`` turns every DeductiveFoldError into one line and 2); EXIT_NO_PLAN says that no
+# plan exists from the given or observed state.
+EXIT_INPUT = 2
+EXIT_NO_PLAN = 3
+
 
 def add_json_flag(parser):
     parser.add_argument("--json", action="store_true", help="print machine-readable JSON")

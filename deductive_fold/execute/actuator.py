@@ -16,6 +16,8 @@ import numpy as np
 from ..world.demos import RECENTRE_M, jittered_primitive
 from ..world.primitives import primitive
 
+SEED_STREAM = 1     # the folds' imprecision draws from (seed, 1, step), the camera (seed, 2, .)
+
 
 @dataclass
 class ActResult:
@@ -49,7 +51,8 @@ class ClothWorldActuator:
         if self.home is None:
             self.home = _middle(cloth)
         if self.jitter:
-            rng = np.random.default_rng(np.random.SeedSequence([self.seed, int(index)]))
+            seq = np.random.SeedSequence([self.seed, SEED_STREAM, int(index)])
+            rng = np.random.default_rng(seq)
             action = jittered_primitive(label, rng).plan(cloth)
         elif action is None:
             action = primitive(label).plan(cloth)

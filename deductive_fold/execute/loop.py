@@ -43,6 +43,8 @@ from .mapping import choose_fold
 from .record import Execution
 from .sensing import CameraObserver
 
+PLACEMENT_STREAM = 0    # lay_out draws the placement from (seed, 0)
+
 
 @dataclass
 class ExecuteSettings:
@@ -76,7 +78,7 @@ def lay_out(garment, seed=0, jitter=False):
     spec = garment if isinstance(garment, str) else None
     if not isinstance(garment, Garment):
         garment = garment_from_spec(garment, seed=seed)
-    rng = np.random.default_rng(np.random.SeedSequence([int(seed), 7]))
+    rng = np.random.default_rng(np.random.SeedSequence([int(seed), PLACEMENT_STREAM]))
     placement = ({"position": [float(rng.normal(0, 0.03)), float(rng.normal(0, 0.03))],
                   "angle_deg": float(rng.normal(0, 4.0))} if jitter
                  else {"position": [0.0, 0.0], "angle_deg": 0.0})

@@ -14,6 +14,8 @@ from ..perception.extract import FluentExtractor
 from ..perception.io import Observation
 from ..world.camera import VirtualCamera
 
+SEED_STREAM = 2     # observations draw from (seed, 2, index); the folds from (seed, 1, .)
+
 
 @dataclass
 class Seen:
@@ -35,7 +37,7 @@ class CameraObserver:
 
     def observe(self, cloth, index=0):
         """The Seen of ``cloth``; ``index`` (the observation's number) picks its seed."""
-        rng = np.random.default_rng(np.random.SeedSequence([self.seed, int(index)]))
+        rng = np.random.default_rng(np.random.SeedSequence([self.seed, SEED_STREAM, int(index)]))
         frame = self.camera.render(cloth, rng)
         depth = np.where(frame.depth > 0, frame.depth, np.nan).astype(np.float32)
         obs = Observation(f"rendered frame {index}", depth=depth, color_image=frame.color,

@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..errors import DataError
+from ..errors import DataError, ModelError
 from .phrasebook import packaged_phrasebook
 
 
@@ -78,6 +78,22 @@ def _operators_phrase(pb, plan):
     return pb.join(allowed)
 
 
+def _fold_key(plan, operator, i):
+    """The phrasebook's key of the fold the mapping makes of ``operator`` on the state
+    before step i (``execute.mapping.fold_family``): the words name that fold."""
+    from ..execute.mapping import fold_family
+
+    try:
+        return fold_family(plan.operator_model(), operator, plan.state(i)).key
+    except ModelError:       # no width and height to read an axis from
+        return None
+
+
+def _doing(pb, plan, i):
+    op = plan.steps[i - 1]["operator"]
+    return pb.doing(op, _fold_key(plan, op, i))
+
+
 def _check_step(plan, step):
     n = len(plan.steps)
     if not isinstance(step, (int, np.integer)) or isinstance(step, bool):
@@ -127,7 +143,7 @@ def _step_why(w, plan, i, detail=False):
     contrib = s["contributions"]
     pos = sorted((n for n, c in contrib.items() if c >= half), key=lambda n: -contrib[n])
     neg = sorted((n for n, c in contrib.items() if c <= -half), key=lambda n: contrib[n])
-    doing = pb.doing(s["operator"])
+    doing = _doing(pb, plan, i)
     gain = s["gain"]
     gp = pb.precision["gain"]
     out = []
@@ -185,7 +201,8 @@ def _payoff(w, plan, i):
     for j in range(i + 1, len(plan.steps) + 1):
         k = space.index(plan.steps[j - 1]["operator"])
         if (space.applicable(after[None])[0, k] and not space.applicable(before[None])[0, k]):
-            return w.sentence("enables", step=i, next=w.pb.noun(plan.steps[j - 1]["operator"]),
+            op = plan.steps[j - 1]["operator"]
+            return w.sentence("enables", step=i, next=w.pb.noun(op, _fold_key(plan, op, j)),
                               j=j, u_final=u_final)
     return w.sentence("pays_later", step=i, u_final=u_final)
 
@@ -235,7 +252,7 @@ def how(plan, pb=None, n_changes=3):
     for i, s in enumerate(plan.steps, 1):
         op = ops.operator(s["operator"])
         pre = s["precondition"]
-        out.append(w.sentence("how_step", step=i, i=i, doing=pb.doing(op.name),
+        out.append(w.sentence("how_step", step=i, i=i, doing=_doing(pb, plan, i),
                               operator=op.name))
         rel = list(pre["relevant_fluents"])
         cost = w.num(pre["cost"], "cost", f"steps[{i}].precondition.cost")
@@ -315,7 +332,8 @@ def why_not(plan, step, instead, pb=None, max_reasons=3):
         raise DataError(f"--instead: step {step} already uses {instead}; name another "
                         f"operator ({', '.join(n for n in ops.names if n != chosen)})")
     w = _Writer(pb)
-    head = dict(i=step, noun=_cap(pb.noun(instead)), alt=instead, chosen=chosen)
+    head = dict(i=step, noun=_cap(pb.noun(instead, _fold_key(plan, instead, step))),
+                alt=instead, chosen=chosen)
     data = {"step": step, "chosen": chosen, "instead": instead}
     if instead not in plan.operators_allowed:
         s = w.sentence("whynot_forbidden", step=step, i=step, noun=head["noun"], alt=instead,

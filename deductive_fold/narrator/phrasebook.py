@@ -3,8 +3,10 @@
 
 - ``fluents.json``: per fluent a display name and what the cloth does when it rises or
   falls; a fallback filled from the fluent registry for fluents it does not list;
-- ``operators.json``: per operator what doing it is called and a noun for it (words only:
-  the planner's --allow/--forbid groups belong to the operators, ``operators/groups.py``);
+- ``operators.json``: what doing a fold is called and a noun for it, by the fold the mapping
+  makes of an operator at a state (``execute.mapping.FoldFamily.key``, e.g. ``half:height``),
+  else by operator name (words only: the planner's --allow/--forbid groups belong to the
+  operators, ``operators/groups.py``);
 - ``sentences.json``: sentence templates and the printed precision of each kind of number.
 
 ``packaged_phrasebook()`` loads them once; ``Phrasebook(path)`` reads another directory with
@@ -47,6 +49,7 @@ class Phrasebook:
             self._fluent_fallback = dict(fl["fallback"])
             self._units = dict(fl["units"])
             self._verbs = dict(op["verbs"])
+            self._folds = dict(op.get("folds") or {})
             self._verb_fallback = dict(op["fallback"])
             self.sentences = dict(se["sentences"])
             self.precision = {k: int(v) for k, v in se["precision"].items()}
@@ -87,11 +90,18 @@ class Phrasebook:
                 return self._verbs[key]
         return {k: v.format(name=operator) for k, v in self._verb_fallback.items()}
 
-    def doing(self, operator):
-        return self._verb(operator)["doing"]
+    def _fold(self, operator, fold):
+        if fold is not None and fold in self._folds:
+            return self._folds[fold]
+        return self._verb(operator)
 
-    def noun(self, operator):
-        return self._verb(operator)["noun"]
+    def doing(self, operator, fold=None):
+        """What doing ``operator`` is called; ``fold``: the mapping's key of the fold it
+        makes there (``FoldFamily.key``), whose words come first."""
+        return self._fold(operator, fold)["doing"]
+
+    def noun(self, operator, fold=None):
+        return self._fold(operator, fold)["noun"]
 
     # -- sentences ------------------------------------------------------------------------
     def sentence(self, key, **fields):

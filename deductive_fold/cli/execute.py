@@ -1,0 +1,178 @@
+"""``deductive-fold execute``: carry a plan out in the cloth world, closed loop.
+
+    deductive-fold execute --garment t-shirt --seed 3 -o outputs/execution.json
+    deductive-fold execute --garment towel --seed 1 --jitter --open-loop -o open.json
+    deductive-fold execute --plan plan.json --garment t-shirt --seed 0 -o execution.json
+"""
+
+from ..errors import DataError, ModelError
+from ..operators.groups import GROUPS
+from ..planner.plan import PlannerSettings
+from ..planner.space import APPLICABILITY
+from ..text import format_table
+from .common import EXIT_NO_PLAN, add_json_flag, emit
+from .data_args import add_data_args, load_data
+from .operators import add_label_args
+
+
+def register(sub):
+    from ..execute.loop import ExecuteSettings
+
+    d, e = PlannerSettings(), ExecuteSettings()
+    p = sub.add_parser(
+        "execute", help="carry out a plan in the cloth world, closed loop (execution.json)",
+        description="Carry out a plan in the cloth world: each step's operator is mapped to "
+                    "a fold primitive on the cloth as it lies, made, rendered by the virtual "
+                    "Kinect and measured by the perception pipeline; its actual utility gain "
+                    "is set against the predicted one. When an observation leaves the "
+                    "predicted region, or the world rejects a fold, the loop plans again "
+                    "from what it saw (--open-loop: never). With --garment alone it plans "
+                    "from the garment's flat state as the camera sees it. Writes "
+                    "execution.json. Exit codes: 0 done, 2 bad input, "
+                    f"{EXIT_NO_PLAN} no plan exists from the observed state (execution.json "
+                    "is still written).")
+    p.add_argument("--plan", metavar="PLAN.json",
+                   help="a plan to carry out (deductive-fold plan); its own models are used")
+    p.add_argument("--garment", metavar="KIND|OUTLINE.json",
+                   help="the garment to fold: a kind (deductive-fold garments) or a JSON "
+                        "outline; without --plan the loop plans for it (default with --plan: "
+                        "t-shirt)")
+    p.add_argument("--seed", type=int, default=0,
+                   help="seed of the garment's sizes, its placement, the folds' imprecision "
+                        "and the camera's noise (default 0)")
+    p.add_argument("--jitter", action="store_true",
+                   help="lay the garment off-centre and turned, and fold with a person's "
+                        "imprecision")
+    p.add_argument("--open-loop", action="store_true",
+                   help="carry the first plan out as it is: never plan again")
+    p.add_argument("--tolerance", type=float, default=e.tolerance,
+                   help="half-width of the predicted region, in spreads of the operator's "
+                        "effects (default %(default)g)")
+    p.add_argument("--max-steps", type=int, default=None,
+                   help="folds made at most (default: --max-depth)")
+    p.add_argument("--utility", metavar="FILE",
+                   help="a utility model (deductive-fold learn); without --plan")
+    p.add_argument("--operators", metavar="FILE",
+                   help="an operator model (deductive-fold operators learn); without --plan")
+    add_data_args(p)
+    add_label_args(p)
+    p.add_argument("--max-depth", type=int, default=None,
+                   help=f"longest plan searched, in steps (default: the plan's, else "
+                        f"{d.max_depth})")
+    p.add_argument("--applicability", choices=list(APPLICABILITY), default=d.applicability,
+                   help="operator applicability of the plans made here (default %(default)s)")
+    p.add_argument("--max-cost", type=float, default=d.max_cost,
+                   help="precondition-cost threshold of --applicability cost (default "
+                        "%(default)g)")
+    p.add_argument("--allow", nargs="+", metavar="OP",
+                   help=f"plan only with these operators: names, patterns or groups "
+                        f"({', '.join(GROUPS)})")
+    p.add_argument("--forbid", nargs="+", metavar="OP",
+                   help="plan without these operators (names, patterns or groups)")
+    p.add_argument("--no-validate", action="store_true",
+                   help="skip unified-planning's check of each plan made (faster)")
+    p.add_argument("-o", "--out", default="outputs/execution.json",
+                   help="execution file to write (default %(default)s)")
+    add_json_flag(p)
+    p.set_defaults(func=cmd_execute)
+
+
+def _models(args, table):
+    from ..planner.plan import load_plan
+    from .plan import models_from_args
+
+    if args.plan:
+        if args.utility or args.operators:
+            raise DataError("--plan carries its own models; give --utility/--operators only "
+                            "without --plan")
+        plan = load_plan(args.plan)
+        return plan, plan.utility_model(), plan.operator_model(), {"plan": args.plan}
+    if not args.garment:
+        raise DataError("give --plan PLAN.json or --garment KIND|OUTLINE.json (or both)")
+    utility, operators, sources = models_from_args(args, table)
+    return None, utility, operators, sources
+
+
+def execution_lines(ex, out=None):
+    g, t = ex.garment, ex.totals
+    jitter = ", jitter" if g.get("jitter") else ""
+    lines = [f"{g.get('kind')} (seed {g.get('seed')}{jitter}), {ex.mode} loop: {t['done']} "
+             f"fold(s) made, {t['rejected']} rejected, {t['replans']} re-plan(s); utility "
+             f"{t['utility_initial']:.3f} -> {t['utility_final']:.3f} (predicted gain "
+             f"{t['predicted_gain']:+.3f}, actual {t['actual_gain']:+.3f})"]
+    rows = []
+    for s in ex.steps:
+        if s["status"] == "done":
+            r = s["region"]
+            rows.append((s["index"], s["operator"], s["primitive"]["primitive"],
+                         f"{s['predicted']['gain']:+.3f}", f"{s['one_step']['gain']:+.3f}",
+                         f"{s['observed']['gain']:+.3f}", "yes" if r["inside"] else "no",
+                         s["cloth"]["max_layers"]))
+        else:
+            rows.append((s["index"], s["operator"], "REJECTED", f"{s['predicted']['gain']:+.3f}",
+                         "", "", "", ""))
+    if rows:
+        lines.append(format_table(["step", "operator", "primitive", "predicted gain",
+                                   "one-step gain", "actual gain", "in region", "layers"],
+                                  rows))
+    for f in ex.faults:
+        lines.append(f"step {f['step']}: {f['operator']} rejected: {f['fault']}")
+    for p in ex.plans[1:]:
+        lines.append(f"re-planned after step {p['at_step']} ({p['reason']}): "
+                     f"{' '.join(p['operators']) or '(no steps)'}")
+    lines.append(f"ended: {ex.end['reason']} ({ex.end['detail']})")
+    if out:
+        lines.append(f"-> {out}")
+    return lines
+
+
+def cmd_execute(args):
+    import sys
+    from dataclasses import replace
+
+    from ..execute import (
+        CameraObserver,
+        ClothWorldActuator,
+        ExecuteSettings,
+        execute,
+        lay_out,
+    )
+
+    if args.max_steps is not None and args.max_steps < 0:
+        raise DataError(f"--max-steps must be >= 0, got {args.max_steps}")
+    if args.max_depth is not None and args.max_depth < 0:
+        raise DataError(f"--max-depth must be >= 0, got {args.max_depth}")
+    table = load_data(args)
+    plan, utility, operators, sources = _models(args, table)
+    settings = ExecuteSettings(closed_loop=not args.open_loop, tolerance=args.tolerance,
+                               max_steps=args.max_steps, validate=not args.no_validate)
+    try:
+        settings.check()
+    except ModelError as exc:
+        raise DataError(f"--tolerance: {exc}") from None
+    if plan is not None:
+        planner = plan.planner_settings()
+    else:
+        planner = PlannerSettings(applicability=args.applicability, max_cost=args.max_cost,
+                                  allow=args.allow, forbid=args.forbid)
+    if args.max_depth is not None:
+        planner = replace(planner, max_depth=args.max_depth)
+    cloth, garment = lay_out(args.garment or "t-shirt", args.seed, args.jitter)
+    videos = [v for v in utility.train_videos_ if v in set(table.video_ids())]
+    ex = execute(utility, operators, cloth, plan=plan, planner=planner, settings=settings,
+                 actuator=ClothWorldActuator(jitter=args.jitter, seed=args.seed),
+                 observer=CameraObserver(seed=args.seed),
+                 demonstrations=(table, videos) if videos else None, garment=garment,
+                 sources=sources)
+    path = ex.save(args.out)
+    data = {"execution": str(path), "mode": ex.mode, "totals": ex.totals, "end": ex.end,
+            "plans": [p["operators"] for p in ex.plans],
+            "steps": [{"operator": s["operator"], "status": s["status"],
+                       "primitive": (s["primitive"] or {}).get("primitive"),
+                       "predicted_gain": s["predicted"]["gain"],
+                       "actual_gain": (s["observed"].get("gain"))} for s in ex.steps]}
+    emit(args, "\n".join(execution_lines(ex, path)), data)
+    if ex.end["reason"] == "no plan":
+        print(f"deductive-fold execute: no plan: {ex.end['detail']}", file=sys.stderr)
+        return EXIT_NO_PLAN
+    return 0

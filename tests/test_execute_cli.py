@@ -1,0 +1,75 @@
+"""``deductive-fold execute``: the verb writes execution.json, says what happened, exits 3
+when no plan exists and 2, with one line, on bad input."""
+
+import json
+
+import pytest
+
+from deductive_fold.cli.common import EXIT_NO_PLAN
+from deductive_fold.execute import load_execution
+
+
+def test_execute_a_garment_closed_loop(run_cli, tmp_path):
+    out = tmp_path / "ex.json"
+    rc, text, err = run_cli("execute", "--garment", "towel", "--seed", "0", "--no-validate",
+                            "-o", out)
+    assert rc == 0, err
+    ex = load_execution(out)
+    assert ex.mode == "closed" and ex.garment["kind"] == "towel" and ex.done
+    assert text.startswith(f"towel (seed 0), closed loop: {ex.totals['done']} fold(s) made")
+    rows = [line.split() for line in text.splitlines()[3:3 + len(ex.steps)]]
+    assert [r[1:3] for r in rows] == [[s["operator"], s["primitive"]["primitive"]]
+                                      for s in ex.steps]
+    assert f"ended: {ex.end['reason']}" in text and str(out) in text
+
+
+def test_execute_a_plan_open_loop_as_json(run_cli, tmp_path):
+    plan = tmp_path / "plan.json"
+    assert run_cli("plan", "--from", "36:0", "--forbid", "sleeve", "--no-validate",
+                   "-o", plan)[0] == 0
+    out = tmp_path / "open.json"
+    rc, text, _ = run_cli("execute", "--plan", plan, "--garment", "t-shirt", "--seed", "2",
+                          "--jitter", "--open-loop", "-o", out, "--json")
+    assert rc == 0
+    data = json.loads(text)
+    ex = load_execution(out)
+    assert data["mode"] == ex.mode == "open" and ex.plans[0]["reason"] == "given"
+    planned = [s["operator"] for s in json.loads(plan.read_text())["steps"]]
+    assert [s["operator"] for s in data["steps"]] == [s["operator"] for s in ex.steps] \
+        == planned
+    assert len(ex.plans) == 1
+    assert ex.garment["jitter"] is True and ex.actuator["jitter"] is True
+
+
+def test_no_plan_exits_with_its_own_code(run_cli, tmp_path):
+    out = tmp_path / "ls.json"
+    rc, text, err = run_cli("execute", "--garment", "long-sleeve-shirt", "--no-validate",
+                            "-o", out)
+    if rc == 0:
+        pytest.skip("the default models now plan for a long-sleeve shirt")
+    assert rc == EXIT_NO_PLAN == 3
+    assert err.startswith("deductive-fold execute: no plan: ") and err.count("\n") == 1
+    assert load_execution(out).end["reason"] == "no plan"
+
+
+@pytest.mark.parametrize("argv, message", [
+    ([], "give --plan PLAN.json or --garment"),
+    (["--garment", "kimono"], "unknown garment kind 'kimono'"),
+    (["--plan", "missing.json"], "missing.json: file not found"),
+    (["--garment", "towel", "--tolerance", "0"], "--tolerance: tolerance must be a number > 0"),
+    (["--garment", "towel", "--max-steps", "-1"], "--max-steps must be >= 0"),
+])
+def test_bad_input_is_one_line_and_exit_2(run_cli, tmp_path, argv, message):
+    rc, _, err = run_cli("execute", *argv, "-o", tmp_path / "x.json")
+    assert rc == 2
+    assert err.startswith("deductive-fold execute: error: ") and message in err
+    assert err.count("\n") == 1
+    assert not (tmp_path / "x.json").exists()
+
+
+def test_a_plan_carries_its_models(run_cli, tmp_path):
+    plan = tmp_path / "plan.json"
+    assert run_cli("plan", "--from", "31:0", "--no-validate", "-o", plan)[0] == 0
+    rc, _, err = run_cli("execute", "--plan", plan, "--utility", "u.json", "-o",
+                         tmp_path / "x.json")
+    assert rc == 2 and "--plan carries its own models" in err
