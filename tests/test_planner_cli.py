@@ -40,7 +40,7 @@ def test_plan_text_and_no_sleeve_folds(run_cli, tmp_path):
     assert "cannot be reached; this is the best reachable plan" in stdout
     assert "VALID" in stdout
     rc, stdout, _ = run_cli("why", tmp_path / "p.json")
-    assert rc == 0 and "Folding in half bottom to top raises utility" in stdout
+    assert rc == 0 and "Folding in half end to end raises utility" in stdout
 
 
 def test_plan_exhaustive_cost_and_goal(run_cli, tmp_path):
