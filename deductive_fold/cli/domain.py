@@ -27,9 +27,12 @@ def register(sub):
     p.add_argument("--operators", metavar="FILE", help="an operator model (operators learn)")
     add_data_args(p)
     add_label_args(p)
-    p.add_argument("--from", dest="start", metavar="V:F", help="initial state, a state of the data")
+    p.add_argument("--from", dest="start", metavar="SOURCE",
+                   help="initial state: V:F of the data, TABLE.dat:V:F, a recording directory "
+                        "(its first frame) or a point cloud (.pcd, .ply)")
     p.add_argument("--fluents", nargs="+", metavar="X",
-                   help="initial state as a fluent vector (values in order, or NAME=VALUE)")
+                   help="initial state as a fluent vector: values in order, or NAME=VALUE "
+                        "for the fluents the operators read")
     p.add_argument("--goal", nargs="+", metavar="GOAL",
                    help="a target state V:F, or NAME=LO:HI bounds and NAME=VALUE targets")
     p.add_argument("--goal-fluents", nargs="+", metavar="NAME", default=["agreeing"],
@@ -63,12 +66,13 @@ def model_from_args(args, table):
     return default_operators(table, train, labels_from_args(args)), True
 
 
-def start_from_args(args, table, operators):
+def start_from_args(args, table, operators, utility=None):
     """The Start of ``--from`` or ``--fluents`` (default: the first held-out video's
-    initial state): (fluent vector, label, (video, frame) or None)."""
+    initial state): fluents, label, (video, frame) or None, and the table of that frame."""
     from ..domain.task import start_state
 
-    return start_state(table, operators, args.start, args.fluents, ("--from", "--fluents"))
+    return start_state(table, operators, args.start, args.fluents, ("--from", "--fluents"),
+                       utility)
 
 
 def goal_from_args(args, operators, table, start_ref):
@@ -93,8 +97,11 @@ def cmd_domain(args):
             raise DataError(f"--timeout must be a number of seconds > 0, got {args.timeout}")
     table = load_data(args)
     model, learned = model_from_args(args, table)
-    x0, start_label, start_ref = start_from_args(args, table, model)
-    goal, goal_label = goal_from_args(args, model, table, start_ref)
+    start = start_from_args(args, table, model)
+    x0, start_label = start.fluents, start.label
+    # a V:F goal names a frame of --data; the default goal ends the start's own video
+    goal, goal_label = goal_from_args(args, model, table if args.goal else
+                                      (start.table or table), start.ref)
     fp = build_problem(model, x0, goal, name=args.name, digits=args.digits)
     domain_path, problem_path = write_pddl(fp.problem, args.out)
     saved = str(model.save(args.save_operators)) if args.save_operators else None

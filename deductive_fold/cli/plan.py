@@ -32,11 +32,14 @@ def register(sub):
                     "checked with unified-planning's plan validator and written as "
                     "plan.json. Without --utility/--operators the models are learned from "
                     "the bundled data (paper split, defaults).")
-    p.add_argument("--from", dest="start", metavar="V:F",
-                   help="initial state, a state of the data (default: the first held-out "
+    p.add_argument("--from", dest="start", metavar="SOURCE",
+                   help="initial state: V:F of the data, TABLE.dat:V:F of another table, a "
+                        "recording directory (its first frame) or a point cloud (.pcd, .ply), "
+                        "measured by the perception pipeline (default: the first held-out "
                         "video's initial state)")
     p.add_argument("--fluents", nargs="+", metavar="X",
-                   help="initial state as a fluent vector (values in order, or NAME=VALUE)")
+                   help="initial state as a fluent vector: values in order, or NAME=VALUE "
+                        "for (at least) the fluents the models read; a missing one is named")
     p.add_argument("--goal", nargs="+", metavar="GOAL",
                    help="an explicit goal: a state V:F (a box around it), or NAME=LO:HI "
                         "bounds and NAME=VALUE targets; default: the highest utility")
@@ -168,10 +171,11 @@ def cmd_plan(args):
         raise DataError(f"--max-depth must be >= 0, got {args.max_depth}")
     table = load_data(args)
     utility, operators, sources = models_from_args(args, table)
-    x0, label, ref = start_from_args(args, table, operators)
+    start = start_from_args(args, table, operators, utility)
+    x0, label = start.fluents, start.label
     goal, goal_label = None, None
     if args.goal:
-        box, goal_label = goal_from_args(args, operators, table, ref)
+        box, goal_label = goal_from_args(args, operators, table, start.ref)
         goal = box.bounds
     demo_videos = [v for v in utility.train_videos_ if v in set(table.video_ids())]
     if not demo_videos:

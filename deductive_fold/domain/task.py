@@ -1,14 +1,20 @@
 """The start and the goal of a folding task, from what a person writes.
 
     start = start_state(table, operators, "31:0")                 # a state of the data
-    start = start_state(table, operators, fluents=["width=0.6", "height=0.5", ...])
+    start = start_state(table, operators, "rec/")   # or TABLE.dat:V:F, a cloud (sources.py)
+    start = start_state(table, operators, fluents=["width=0.6", "height=0.5"],
+                        utility=utility)   # only the fluents the models read
     start = start_state(table, operators)     # the first held-out video's initial state
     box, label = parse_goal(["width=0.1:0.3", "height=0.2"], operators, table)
     box, label = parse_goal(["31:27"], operators, table)         # a box around a state
     box, label = parse_goal(None, operators, table, start.ref)   # around its video's end
 
-A fluent vector is its values in the model's fluent order, or ``NAME=VALUE`` for every
-fluent (``table.parse_fluent_vector``). A goal is one state ``V:F`` (the box of
+A start is a source of ``sources.py`` (a key frame ``V:F`` of the table, ``TABLE.dat:V:F``,
+a recording directory, a point cloud), or a fluent vector: its values in the model's fluent
+order, or ``NAME=VALUE`` for the fluents the models read (``model_fluents``: the utility's
+selected fluents and every fluent an operator's precondition or effect reads); a fluent no
+model reads may be left out and takes the demonstrations' mean start value, which changes
+nothing the planner decides. A goal is one state ``V:F`` (the box of
 ``goal_box`` around it), or ``NAME=LO:HI`` bounds and ``NAME=VALUE`` targets (a target
 gets the box of ``goal_box`` on its fluent, around the demonstrations' mean final state).
 Errors are ``DataError``s that start with ``what`` (the option the text came from).
@@ -24,10 +30,63 @@ from .problem import GOAL_TOLERANCE, GoalBox, goal_box, state_of_video
 
 class Start(NamedTuple):
     """An initial state: the fluent vector (the operators' fluent order), a label for
-    people ("31:0" or "given fluents") and the (video, frame) it is, if it is one."""
+    people ("31:0" or "given fluents"), the (video, frame) it is, if it is one, and the
+    table that key frame belongs to."""
     fluents: object
     label: str
     ref: tuple = None
+    table: object = None
+
+
+def model_fluents(operators, utility=None):
+    """The fluents the models read, in the operators' order: the utility's selected
+    fluents, every operator's relevant fluents (its precondition), the fluents a
+    state-dependent effect reads and those measured relative to the garment's flat size."""
+    names = list(operators.fluent_names)
+    used = set(getattr(utility, "selected_", None) or []) if utility is not None else set()
+    used |= set(getattr(operators, "relative_fluents", None) or [])
+    for op in operators:
+        used |= set(op.relevant_fluents)
+        slope = getattr(op, "effect_slope", None)
+        if slope is not None:
+            used |= {n for n, b in zip(names, slope) if b}
+    return [n for n in names if n in used]
+
+
+def _readers(name, operators, utility):
+    who = ["the utility"] if utility is not None and name in (utility.selected_ or []) else []
+    return who + [op.name for op in operators if name in op.relevant_fluents]
+
+
+def given_fluents(tokens, operators, utility=None, what="fluent vector"):
+    """The fluent vector of ``tokens``: every fluent in order, or ``NAME=VALUE`` for (at
+    least) each fluent the models read; the others take the mean start value of the
+    demonstrated transitions. A DataError names what is missing and who reads it."""
+    tokens = [str(t) for t in tokens]
+    names = list(operators.fluent_names)
+    if not any("=" in t for t in tokens):
+        return parse_fluent_vector(tokens, names, what)
+    bad = [t for t in tokens if "=" not in t]
+    if bad:
+        raise DataError(f"{what}: {bad[0]!r} is not NAME=VALUE (give every fluent as "
+                        "NAME=VALUE, or all values in order)")
+    given = dict(t.partition("=")[::2] for t in tokens)
+    unknown = [k for k in given if k not in names]
+    if unknown:
+        raise DataError(f"{what}: unknown fluent {unknown[0]!r} (the model has "
+                        f"{', '.join(names)})")
+    needed = model_fluents(operators, utility)
+    missing = [n for n in needed if n not in given]
+    if missing:
+        readers = list(dict.fromkeys(r for n in missing for r in _readers(n, operators,
+                                                                             utility)))
+        rest = ("; the fluents no model reads may be left out" if len(needed) < len(names)
+                else "")
+        raise DataError(f"{what}: missing {', '.join(missing)} (read by "
+                        f"{', '.join(readers) or 'the models'}){rest}")
+    mean = operators.features["start_mean"]
+    full = [given[n] if n in given else repr(float(mean[j])) for j, n in enumerate(names)]
+    return parse_fluent_vector(full, names, what)
 
 
 def held_out_start(table, operators):
@@ -38,16 +97,22 @@ def held_out_start(table, operators):
     return held[0], int(table.frames[table.rows_of(held[0])[0]])
 
 
-def start_state(table, operators, ref=None, fluents=None, what=("start", "fluent vector")):
-    """The Start of ``ref`` ("V:F"), of ``fluents`` (tokens of a fluent vector) or, given
+def start_state(table, operators, ref=None, fluents=None, what=("start", "fluent vector"),
+                utility=None):
+    """The Start of ``ref`` (a source of ``sources.py``: "V:F" of ``table``,
+    "TABLE.dat:V:F", a recording directory, a cloud file), of ``fluents`` (tokens of a
+    fluent vector, see ``given_fluents``; ``utility`` says which fluents it reads) or, given
     neither, ``held_out_start``. ``what``: the names of the two inputs, for messages."""
+    from .sources import state_source
+
     if ref is not None and fluents is not None:
         raise DataError(f"give at most one of {what[0]} V:F and {what[1]}")
     if fluents is not None:
-        return Start(parse_fluent_vector(fluents, operators.fluent_names, what[1]),
-                     "given fluents")
-    at = parse_state_ref(ref, what[0]) if ref is not None else held_out_start(table, operators)
-    return Start(state_of_video(table, at, operators), f"{at[0]}:{at[1]}", at)
+        return Start(given_fluents(fluents, operators, utility, what[1]), "given fluents")
+    if ref is not None:
+        return Start(*state_source(ref, table, operators, what[0]))
+    at = held_out_start(table, operators)
+    return Start(state_of_video(table, at, operators), f"{at[0]}:{at[1]}", at, table)
 
 
 def _number(text, what):
