@@ -30,6 +30,10 @@ def test_a_closed_loop_execution_records_prediction_and_observation(towel_run, m
     utility, ops = models
     ex = towel_run
     assert ex.mode == "closed" and ex.garment["kind"] == "towel"
+    facts = ex.initial["garment_facts"]
+    assert facts["kind"] == "towel" and facts["sleeves"] == 0
+    seen = ex.initial["fluents"]
+    assert (facts["flat_width"], facts["flat_height"]) == (seen["width"], seen["height"])
     assert ex.plans[0]["reason"] == "planned from the observed flat state"
     assert ex.plans[0]["operators"] and ex.totals["done"] >= 1
     names = list(ops.fluent_names)

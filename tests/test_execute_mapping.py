@@ -12,6 +12,7 @@ from deductive_fold.execute.mapping import (
     family_of_label,
     fold_family,
     operator_family,
+    sleeves_left,
 )
 from deductive_fold.world.folding import Cloth
 from deductive_fold.world.garments import make_garment
@@ -29,6 +30,13 @@ def laid(kind, *folds, seed=1, angle=0.0):
 def state_of(cloth, operators):
     f = cloth_fluents(cloth)
     return np.array([f[n] for n in operators.fluent_names])
+
+
+def test_sleeves_left_are_read_from_the_cloth():
+    assert sleeves_left(laid("t-shirt")) == 2
+    assert sleeves_left(laid("t-shirt", "fold_right_sleeve")) == 1
+    assert sleeves_left(laid("t-shirt", "fold_sleeves")) == 0
+    assert sleeves_left(laid("towel")) == 0
 
 
 def test_the_default_operators_each_have_a_family(operators):

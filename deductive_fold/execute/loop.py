@@ -35,11 +35,12 @@ from dataclasses import asdict, dataclass, replace
 
 import numpy as np
 
+from ..domain.garment import GarmentFacts
 from ..errors import ModelError
 from ..world.folding import Cloth, FoldError
 from ..world.garments import Garment, garment_from_spec
 from .actuator import ClothWorldActuator
-from .mapping import choose_fold
+from .mapping import choose_fold, sleeves_left
 from .record import Execution
 from .sensing import CameraObserver
 
@@ -226,6 +227,11 @@ class _Loop:
         closed = self.settings.closed_loop
         x = self.observe(cloth)
         initial = {"fluents": self.fluents(x), "utility": self.U(x), "cloth": cloth.summary()}
+        # what the task knows of the garment that the fluents cannot see: its kind, the
+        # sleeves still out, its flat extents (as the camera saw it lying flat)
+        self.facts = GarmentFacts.from_state(initial["fluents"], sleeves_left(cloth),
+                                             cloth.garment.kind, "observed flat state")
+        initial["garment_facts"] = self.facts.to_dict()
         end = None
         try:
             if plan is None:

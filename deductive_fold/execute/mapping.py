@@ -55,6 +55,19 @@ class NoFoldPrimitive(FoldError):
     """No primitive of the cloth world can make the operator's fold on this cloth."""
 
 
+def sleeves_left(cloth):
+    """How many sleeves of ``cloth`` are still out to fold (0, 1 or 2): those a sleeve
+    primitive can still fold."""
+    n = 0
+    for label in FAMILY_LABELS["sleeve"][:2]:
+        try:
+            primitive(label).plan(cloth)
+            n += 1
+        except FoldError:
+            pass
+    return n
+
+
 def family_of_label(label):
     """The family ("sleeve", "half", "third") of a primitive label, or None (a line fold)."""
     return next((f for f, labels in FAMILY_LABELS.items() if label in labels), None)
