@@ -85,3 +85,28 @@ def read_json(path, schema: str, versions=(1,)):
             f"{schema} version {doc.get('version')!r} is not supported "
             f"(supported: {', '.join(map(str, versions))})", path)
     return doc
+
+
+# -- readers check each field, naming the file and the field ------------------------------
+def field_error(source, where, what):
+    """Raise the SchemaError of a malformed field ``where`` of the artifact ``source``."""
+    raise SchemaError(f"{where}: {what}", source)
+
+
+def finite_number(v, source, where):
+    """``v`` as a float, or the SchemaError of field ``where``."""
+    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+        field_error(source, where, f"expected a finite number, got {v!r}")
+    return float(v)
+
+
+def fluent_values(d, names, source, where):
+    """``d``, checked to be {fluent: finite number} holding every one of ``names``."""
+    if not isinstance(d, dict):
+        field_error(source, where, f"expected {{fluent: value}}, got {type(d).__name__}")
+    missing = [n for n in names if n not in d]
+    if missing:
+        field_error(source, where, f"missing fluents {missing}")
+    for n in names:
+        finite_number(d[n], source, f"{where}.{n}")
+    return d

@@ -22,12 +22,10 @@ The reader checks every field the benchmark, the report and the narrator read, a
 the file and the field when one is wrong.
 """
 
-import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from ..artifacts import read_json, write_json
-from ..errors import SchemaError
+from ..artifacts import field_error, finite_number, fluent_values, read_json, write_json
 
 SCHEMA = "deductive-fold/execution"
 VERSION = 1
@@ -85,31 +83,13 @@ def load_execution(path):
     return Execution.from_dict(doc, source=str(Path(path)))
 
 
-def _fail(source, where, what):
-    raise SchemaError(f"{where}: {what}", source)
-
-
-def _number(v, source, where, optional=False):
-    if v is None and optional:
-        return None
-    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
-        _fail(source, where, f"expected a finite number, got {v!r}")
-    return float(v)
+_fail, _number, _state = field_error, finite_number, fluent_values
 
 
 def _object(v, source, where):
     if not isinstance(v, dict):
         _fail(source, where, f"expected an object, got {type(v).__name__}")
     return v
-
-
-def _state(d, names, source, where):
-    _object(d, source, where)
-    missing = [n for n in names if n not in d]
-    if missing:
-        _fail(source, where, f"missing fluents {missing}")
-    for n in names:
-        _number(d[n], source, f"{where}.{n}")
 
 
 def _prediction(d, names, source, where, parts=PARTS):

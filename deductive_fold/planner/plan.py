@@ -29,8 +29,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ..artifacts import read_json, write_json
-from ..errors import DataError, ModelError, SchemaError
+from ..artifacts import field_error, finite_number, fluent_values, read_json, write_json
+from ..errors import DataError, ModelError
 from .errors import NotApplicableError
 from .goals import demonstrated_candidates, identify_goal
 from .search import BEAM_WIDTH, MAX_DEPTH, MODES, search_plans
@@ -194,25 +194,7 @@ def load_plan(path):
 
 
 # -- reading ----------------------------------------------------------------------------
-def _fail(source, where, what):
-    raise SchemaError(f"{where}: {what}", source)
-
-
-def _number(v, source, where):
-    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
-        _fail(source, where, f"expected a finite number, got {v!r}")
-    return float(v)
-
-
-def _state(d, names, source, where):
-    if not isinstance(d, dict):
-        _fail(source, where, f"expected {{fluent: value}}, got {type(d).__name__}")
-    missing = [n for n in names if n not in d]
-    if missing:
-        _fail(source, where, f"missing fluents {missing}")
-    for n in names:
-        _number(d[n], source, f"{where}.{n}")
-    return d
+_fail, _number, _state = field_error, finite_number, fluent_values
 
 
 def _parse_plan(doc, source):
