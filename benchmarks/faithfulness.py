@@ -19,6 +19,7 @@ Problem it was checked in.
     python benchmarks/faithfulness.py            # the full run, a few minutes on 2 cores
     python benchmarks/faithfulness.py --quick    # 4 t-shirts, 1 of each other kind, 3 videos
     python benchmarks/faithfulness.py --applicability cost --json results.json
+    python benchmarks/faithfulness.py --quick --plot gains.png   # predicted vs actual gain
 
 Seeded: the same arguments print the same table.
 """
@@ -203,6 +204,31 @@ def targets_table(closed, open_, videos):
     return format_table(["measure", "target", "closed loop", "open loop"], rows)
 
 
+def plot_gains(results, path):
+    """Predicted against actual gain of every fold, closed and open loop (the paper's
+    Figure 5 as a scatter): the plan's prediction and the one-step one from the observed
+    state, with the diagonal of a perfect prediction."""
+    from deductive_fold.plotting import plt, save_png
+
+    fig, axes = plt.subplots(1, 2, figsize=(10, 4.6), sharex=True, sharey=True)
+    for ax, mode in zip(axes, ("closed", "open")):
+        steps = np.array([s for r in results for s in r[mode]["steps"]]).reshape(-1, 3)
+        s = summarise(results, mode)
+        ax.scatter(steps[:, 0], steps[:, 2], s=14, alpha=0.7, label=f"plan's prediction "
+                   f"(r {s['r']:.2f}, MAE {s['mae']:.2f})")
+        ax.scatter(steps[:, 1], steps[:, 2], s=14, alpha=0.5, marker="x",
+                   label=f"one step from the observed state (r {s['r_one_step']:.2f}, MAE "
+                         f"{s['mae_one_step']:.2f})")
+        lo = float(np.nanmin(steps)) if len(steps) else 0.0
+        hi = float(np.nanmax(steps)) if len(steps) else 1.0
+        ax.plot([lo, hi], [lo, hi], color="grey", lw=1)
+        ax.set_title(f"{mode} loop: {len(steps)} folds on {len(results)} garments")
+        ax.set_xlabel("predicted utility gain")
+        ax.legend(loc="upper left", fontsize=8)
+    axes[0].set_ylabel("actual utility gain (camera + perception)")
+    return save_png(fig, path)
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0],
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -216,6 +242,7 @@ def main():
                     help="processes (default: 2)")
     ap.add_argument("--no-enhsp", action="store_true", help="skip ENHSP on the real videos")
     ap.add_argument("--json", metavar="FILE", help="also write every number as JSON")
+    ap.add_argument("--plot", metavar="FILE.png", help="also draw predicted vs actual gain")
     args = ap.parse_args()
 
     planner = PlannerSettings(applicability=args.applicability, max_cost=args.max_cost)
@@ -265,6 +292,8 @@ def main():
     print(f"\nTargets (issue 10); closed loop: {closed['steps']} folds, {closed['replans']} "
           f"re-plans; open loop: {open_['steps']} folds")
     print(targets_table(closed, open_, videos))
+    if args.plot:
+        print(f"predicted vs actual gain -> {plot_gains(results, args.plot)}")
     if args.json:
         with open(args.json, "w") as fh:
             json.dump({"garments": results, "videos": videos, "closed": closed,
