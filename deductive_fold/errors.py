@@ -23,3 +23,17 @@ class SchemaError(DataError):
 
 class ModelError(DeductiveFoldError):
     """A model cannot be fitted or used as asked (e.g. not fitted, unknown fluent)."""
+
+
+class GroundingError(DeductiveFoldError):
+    """A plan step cannot be grounded on the robot. ``kind`` says why: one of
+    ``GroundingError.KINDS``; the message is one line, ``"<kind>: <what and where>"``."""
+
+    KINDS = ("unreachable grasp", "IK failure", "no collision-free path", "time-out")
+
+    def __init__(self, kind, message):
+        if kind not in self.KINDS:
+            raise ValueError(f"unknown grounding failure kind {kind!r}")
+        self.kind = kind
+        self.detail = " ".join(str(message).split())
+        super().__init__(f"{kind}: {self.detail}")

@@ -93,6 +93,40 @@ class Fold:
         return cls(tuple(a), tuple(left if side == "left" else -left))
 
     @classmethod
+    def from_grasp_place(cls, grasp, place):
+        """The fold that lays the cloth point ``grasp`` down at ``place``: the
+        perpendicular bisector of grasp -> place, the grasp's side moving."""
+        g, q = np.asarray(grasp, float)[:2], np.asarray(place, float)[:2]
+        if float(np.hypot(*(g - q))) < 1e-9:
+            raise FoldError(f"a fold needs a place apart from its grasp, got {tuple(g)} twice")
+        return cls(tuple((g + q) / 2), tuple(g - q))
+
+    @classmethod
+    def from_hands(cls, pairs, min_travel=0.005):
+        """The fold made by hands that carried cloth points (grasp, place): one hand, its
+        bisector; two, the line through both midpoints (each on the fold line of a
+        reflection), the grasps' side moving. A hand that let go where it took hold gives a
+        point that stays on the line. None when no hand moved ``min_travel``."""
+        pairs = [(np.asarray(g, float)[:2], np.asarray(q, float)[:2]) for g, q in pairs]
+        moved = [(g, q) for g, q in pairs if float(np.hypot(*(g - q))) >= min_travel]
+        if len(pairs) > 2:
+            raise FoldError(f"a fold is made by one or two hands, not {len(pairs)}")
+        if not moved:
+            return None
+        if len(pairs) == 1:
+            return cls.from_grasp_place(*moved[0])
+        mids = [(g + q) / 2 for g, q in pairs]
+        if float(np.hypot(*(mids[1] - mids[0]))) < 0.01:
+            n = sum((g - q) / np.hypot(*(g - q)) for g, q in moved)
+            return cls(tuple(sum(mids) / len(mids)), tuple(n))
+        d = mids[1] - mids[0]
+        n = np.array([-d[1], d[0]])
+        grasps = np.mean([g for g, _ in moved], axis=0)
+        if (grasps - mids[0]) @ n < 0:
+            n = -n
+        return cls(tuple(mids[0]), tuple(n))
+
+    @classmethod
     def vertical(cls, x, moving="right"):
         """The line x = const; ``moving`` is "left" (x smaller) or "right"."""
         return cls((x, 0.0), (1.0, 0.0) if moving == "right" else (-1.0, 0.0))
