@@ -107,10 +107,28 @@ class Trace:
 class ExecutedMove:
     move: object
     hands: list
+    before: object = None         # the cloth when the move began
     fold: object = None           # the Fold actually made (None: the cloth did not fold)
     stopped: str = None           # why a protective stop ended it
     rejected: str = None          # why the cloth world refused the fold
     tracking_error_rad: float = 0.0
+
+    def fold_made(self):
+        """The fold the hands made so far: each hand that pinched and let go carried its
+        cloth point from where it took it to where it let go; a hand that never took hold
+        leaves the cloth point it should have moved where it was."""
+        pairs = []
+        for h in self.hands:
+            if h.pinched and h.released_at is not None:
+                pairs.append((h.cloth_point, h.released_at))
+            elif not h.pinched:
+                near = shapely.ops.nearest_points(self.before.outline,
+                                                  shapely.Point(*h.planned_point))
+                stay = near[0].coords[0]
+                pairs.append((stay, stay))
+        if not pairs:
+            return None
+        return Fold.from_hands(pairs)
 
     def to_dict(self):
         return {"fold_index": self.move.fold_index,
@@ -169,7 +187,8 @@ class Executor:
     def execute(self, grounded, cloth, fault=None, on_event=None) -> "ExecutedStep":
         """Execute ``grounded`` (a GroundedStep planned on ``cloth``) and return what
         happened. ``fault`` (``faults.StepFault``) injects an execution fault;
-        ``on_event(name, executor, move)`` is called at "grasp" and "place" (pictures)."""
+        ``on_event(name, executor, executed_move)`` is called when the hands have closed
+        ("grasp") and opened ("place"), e.g. to take pictures."""
         p, kw = self.scene.p, self.scene._kw
         p.setTimeStep(self.dt, **kw)
         t0 = time.perf_counter()
@@ -228,11 +247,11 @@ class Executor:
         hands = {arm: HandOutcome(arm, t.hand, t.point, t.place)
                  for arm, t in move.assignment.items()}
         state = _HandState(move, cloth)
-        em = ExecutedMove(move, list(hands.values()))
+        em = ExecutedMove(move, list(hands.values()), cloth)
         targets = {arm: np.asarray(move.start[arm], float) for arm in ARMS}
         try:
             for leg in move.legs:
-                slip = fault.slip_for(index, leg.name) if fault is not None else {}
+                slip = fault.slip_for(index, move, leg.name) if fault is not None else {}
                 self._run_leg(leg, targets, state, trace, em, slip, hands)
                 if leg.gripper:
                     self._settle(targets, state, trace, leg.name, em)
@@ -243,21 +262,13 @@ class Executor:
                             self._release(arm, state, hands[arm])
                     if on_event is not None:
                         on_event("grasp" if "close" in leg.gripper.values() else "place",
-                                 self, move)
+                                 self, em)
         except _Stop as stop:
             em.stopped = str(stop)
             for arm in move.assignment:
                 if state.held.get(arm) is not None:
                     self._release(arm, state, hands[arm], event="stop")
-        pairs = []
-        for arm, h in hands.items():
-            if h.pinched and h.released_at is not None:
-                pairs.append((h.cloth_point, h.released_at))
-            else:      # never took hold: the cloth point it should have moved stays put
-                near = shapely.ops.nearest_points(cloth.outline, shapely.Point(*h.planned_point))
-                stay = near[0].coords[0]
-                pairs.append((stay, stay))
-        em.fold = Fold.from_hands(pairs)
+        em.fold = em.fold_made()
         return em
 
     def _sample(self, state, leg_name, trace):

@@ -45,6 +45,8 @@ GRIPPER_SECONDS = 0.4       # to close or open the fingers
 ENVELOPE_M = (0.05, 0.80)   # horizontal distance from a carriage that IK may reach
 COMFORT_M = 0.42            # ... and where it reaches best
 RAIL_SPREAD_M = 0.06        # carriage positions tried by IK lie this far apart
+SIDE_BY_SIDE_M = 0.35       # two working carriages closer than this ...
+SIDE_BY_SIDE_COST = 0.5     # ... cost this much more per metre closer
 PHASES = ("pre-grasp", "grasp", "lift", "pre-place", "place", "retreat")
 
 
@@ -229,18 +231,26 @@ class Grounder:
     def __post_init__(self):
         if self.ik is None:
             self.ik = IKSolver(posture=self.scene.layout.posture, seed=self.seed)
+        lay = self.scene.layout
+        self._park = {a: lay.park_of(a) for a in ARMS}
+        self._posture = {a: lay.posture_of(a) for a in ARMS}
         if self.planner is None:
             self.planner = MotionPlanner(self.scene, seed=self.seed + 1)
 
     # -- public --------------------------------------------------------------------------
-    def ground(self, cloth, action) -> GroundedStep:
-        """Ground ``action`` (a FoldAction planned on ``cloth``)."""
+    def ground(self, cloth, action, retarget=None) -> GroundedStep:
+        """Ground ``action`` (a FoldAction planned on ``cloth``). ``retarget(move index,
+        fold, cloth, [HandTask]) -> [HandTask]`` may change what the hands aim at (fault
+        injection: a robot whose idea of the cloth is off)."""
         t0 = time.perf_counter()
         self._deadline = t0 + self.max_seconds
         self.ik.reseed(self.seed)
         moves, current = [], cloth
         for index, grasps in split_moves(action):
-            moves.append(self._move(current, action, index, grasps))
+            tasks = hand_tasks(current, grasps)
+            if retarget is not None:
+                tasks = retarget(len(moves), action.folds[index], current, tasks)
+            moves.append(self._move(current, action, index, tasks))
             current = current.fold(action.folds[index])
         return GroundedStep(action, moves, time.perf_counter() - t0)
 
@@ -263,8 +273,8 @@ class Grounder:
         order = np.argsort(np.where(inside, cost, np.inf), kind="stable")
         picked = []
         for i in order:     # candidates apart: a pose blocked at one is blocked next to it
-            if inside[i] and all(abs(ys[i] - y) >= RAIL_SPREAD_M for y in picked):
-                picked.append(float(ys[i]))
+            if inside[i] and all(abs(ys[i] - y) >= RAIL_SPREAD_M for y, _ in picked):
+                picked.append((float(ys[i]), float(cost[i])))
         return picked, float(cost[order[0]])
 
     def _park_rail(self, arm, points):
@@ -276,36 +286,35 @@ class Grounder:
         d = np.min(np.hypot(pts[None, :, 0] - x, pts[None, :, 1] - ys[:, None]), axis=1)
         return float(ys[int(np.argmax(d))])
 
-    def _solve_arm(self, arm, targets, down, q_start):
-        """IK for the six phases of one arm at the current rail: [Pose] or None."""
+    def _solve_arm(self, arm, targets, down, partner=None):
+        """IK for the six phases of one arm at its current rail, each seeded by the one
+        before; ``partner`` = (other arm, its Poses) puts the other arm at the same phase
+        while solving. ([Pose], all solved)."""
         scene = self.scene
-        poses, q = [], q_start
+        poses, q = [], None
 
         def valid(qq):
             scene.set_joints(arm, qq)
             return not scene.in_collision()
 
-        for phase in PHASES:
+        for k, phase in enumerate(PHASES):
+            if partner is not None:
+                scene.set_joints(partner[0], partner[1][k].ik.q)
             tgt = targets[phase]
             local = scene.to_base(arm, tgt)
-            first = phase in ("pre-grasp", "pre-place")
-            res = self.ik.solve(local, down, seed_q=None if phase == "pre-grasp" else q,
-                                valid=valid)
-            if not res.success and not first:
+            res = self.ik.solve(local, down, seed_q=q, valid=valid,
+                                posture=self._posture[arm])
+            if not res.success and q is not None:
                 # A seeded solve that fails gets the full restarts from the posture.
-                res = self.ik.solve(local, down, valid=valid)
+                res = self.ik.solve(local, down, valid=valid, posture=self._posture[arm])
             poses.append(Pose(phase, arm, tgt, res))
             if not res.success:
                 return poses, False
             q = res.q
-            scene.set_joints(arm, q)
         return poses, True
 
-    def _move(self, cloth, action, index, grasps):
-        scene = self.scene
-        lay = scene.layout
+    def _move(self, cloth, action, index, tasks):
         t0 = time.perf_counter()
-        tasks = hand_tasks(cloth, grasps)
         fold = action.folds[index]
         targets = [t.targets(self.approach) for t in tasks]
         points = [np.stack(list(tg.values())) for tg in targets]
@@ -336,81 +345,59 @@ class Grounder:
 
     def _try(self, cloth, action, index, fold, tasks, targets, points, arms, rails):
         """Ground the move with this arm assignment; a GroundedMove, or the GroundingError
-        that stopped it."""
+        that stopped it. The first arm's carriage positions are tried in turn; for each,
+        the second arm's, with the first arm at the same phase of the fold."""
         scene = self.scene
         lay = scene.layout
         idle = [a for a in ARMS if a not in arms]
-        park = np.asarray(lay.park, float)
-        all_points = np.concatenate(points)
+        park = self._park
         for a in idle:
-            scene.set_rail(a, self._park_rail(a, all_points))
-            scene.set_joints(a, park)
+            scene.set_rail(a, self._park_rail(a, np.concatenate(points)))
+            scene.set_joints(a, park[a])
         down = {a: lay.base_rotation(a).T @ np.array([0.0, 0.0, -1.0]) for a in ARMS}
-        # Search each working arm's carriage position (with the other arm parked first,
-        # then checked together phase by phase).
-        chosen, poses = {}, {}
-        tried = 0
-        for arm, task_targets, ys in zip(arms, targets, rails):
-            for other in arms:
-                if other != arm and other not in chosen:
-                    scene.set_joints(other, park)
-            ok = False
-            for y in ys[:self.rail_candidates]:
-                self._check_time(f"{action.label}, {arm} arm IK")
-                tried += 1
-                scene.set_rail(arm, y)
-                scene.set_joints(arm, park)
-                ps, ok = self._solve_arm(arm, task_targets, down[arm], park)
-                scene.set_joints(arm, park)
-                if ok:
-                    chosen[arm], poses[arm] = y, ps
-                    break
+        first, second = arms[0], arms[1] if len(arms) == 2 else None
+        if second is not None:          # out of the way while the first arm is solved
+            scene.set_rail(second, rails[1][0][0])
+            scene.set_joints(second, park[second])
+        failed = None
+        for ya, _ in rails[0][:self.rail_candidates]:
+            self._check_time(f"{action.label}, {first} arm IK")
+            scene.set_rail(first, ya)
+            pa, ok = self._solve_arm(first, targets[0], down[first])
+            scene.set_joints(first, park[first])
             if not ok:
-                t = tasks[arms.index(arm)]
-                bad = ps[-1].phase if ps else "pre-grasp"
-                return GroundingError(
-                    "IK failure", f"{action.label}: the {arm} arm finds no collision-free "
-                    f"{bad} pose for the point ({t.point[0]:.3f}, {t.point[1]:.3f}) -> "
-                    f"({t.place[0]:.3f}, {t.place[1]:.3f}) at {min(len(ys), self.rail_candidates)}"
-                    " rail positions")
-        if len(arms) == 2:
-            err = self._joint_phases(arms, poses, down)
-            if err is not None:
-                return GroundingError("IK failure", f"{action.label}: {err}")
-        try:
-            legs = self._legs(arms, poses, park)
-        except GroundingError as exc:
-            return exc
-        start = {a: park.copy() for a in ARMS}
-        flat = [p for a in arms for p in poses[a]]
-        return GroundedMove(index, fold, dict(zip(arms, tasks)),
-                            {a: scene.rail(a) for a in ARMS}, start, flat, legs, 0.0)
-
-    def _joint_phases(self, arms, poses, down):
-        """Both arms at each phase together must touch nothing; re-solve the second arm
-        against the first where they do. None, or what failed."""
-        scene = self.scene
-        a, b = arms
-        for k, phase in enumerate(PHASES):
-            scene.set_joints(a, poses[a][k].ik.q)
-            scene.set_joints(b, poses[b][k].ik.q)
-            if not scene.in_collision():
+                failed = failed or (first, pa[-1].phase, tasks[0])
                 continue
-
-            def valid(qq):
-                scene.set_joints(b, qq)
-                return not scene.in_collision()
-
-            seed = poses[b][k - 1].ik.q if k else None
-            res = self.ik.solve(scene.to_base(b, poses[b][k].target), down[b], seed_q=seed,
-                                valid=valid)
-            if not res.success:
-                res = self.ik.solve(scene.to_base(b, poses[b][k].target), down[b],
-                                    valid=valid)
-            if not res.success:
-                return f"the two arms collide at {phase} and no other {b} arm pose is free"
-            poses[b][k] = Pose(phase, b, poses[b][k].target, res)
-        return None
+            poses = {first: pa}
+            if second is not None:
+                # carriages side by side get in each other's way: try them later
+                ys = sorted(rails[1], key=lambda yc: yc[1] + SIDE_BY_SIDE_COST * max(
+                    0.0, SIDE_BY_SIDE_M - abs(yc[0] - ya)))
+                for yb, _ in ys[:self.rail_candidates]:
+                    self._check_time(f"{action.label}, {second} arm IK")
+                    scene.set_rail(second, yb)
+                    pb, ok = self._solve_arm(second, targets[1], down[second], (first, pa))
+                    scene.set_joints(first, park[first])
+                    scene.set_joints(second, park[second])
+                    if ok:
+                        poses[second] = pb
+                        break
+                    failed = (second, pb[-1].phase, tasks[1])
+                if not ok:
+                    continue
+            try:
+                legs = self._legs(arms, poses, park)
+            except GroundingError as exc:
+                return exc
+            start = {a: park[a].copy() for a in ARMS}
+            flat = [p for a in arms for p in poses[a]]
+            return GroundedMove(index, fold, dict(zip(arms, tasks)),
+                                {a: scene.rail(a) for a in ARMS}, start, flat, legs, 0.0)
+        arm, phase, t = failed
+        return GroundingError(
+            "IK failure", f"{action.label}: the {arm} arm finds no collision-free {phase} "
+            f"pose for the point ({t.point[0]:.3f}, {t.point[1]:.3f}) -> "
+            f"({t.place[0]:.3f}, {t.place[1]:.3f}) at {self.rail_candidates} rail positions")
 
     # -- legs ----------------------------------------------------------------------------
     def _cartesian(self, arms, poses, k0, k1, down):
@@ -424,7 +411,8 @@ class Grounder:
             qs, q = [p0.ik.q], p0.ik.q
             for i in range(1, n):
                 tgt = p0.target + (p1.target - p0.target) * i / n
-                res = self.ik.solve(scene.to_base(arm, tgt), down[arm], seed_q=q)
+                res = self.ik.solve(scene.to_base(arm, tgt), down[arm], seed_q=q,
+                                    posture=self._posture[arm])
                 if not res.success or np.abs(res.q - q).max() > 0.5:
                     return None
                 q = res.q
@@ -455,9 +443,9 @@ class Grounder:
         def q_of(phase):
             return np.concatenate([poses[a][k[phase]].ik.q for a in arms])
 
-        q_park = np.concatenate([park for _ in arms])
+        q_park = np.concatenate([park[a] for a in arms])
         for a in arms:
-            scene.set_joints(a, park)
+            scene.set_joints(a, park[a])
         legs = []
 
         def ompl(name, q0, q1):
@@ -487,5 +475,5 @@ class Grounder:
         cart("retreat", "place", "retreat")
         ompl("return", q_of("retreat"), q_park)
         for a in arms:
-            scene.set_joints(a, park)
+            scene.set_joints(a, park[a])
         return legs

@@ -185,6 +185,22 @@ def time_parameterise(path: JointPath, smooth=False) -> Trajectory:
     return Trajectory(tuple(path.arms), w, blocks)
 
 
+def _bisection_order(n):
+    """0..n, ends first, then midpoints of ever finer halves: a blocked segment is
+    usually blocked in its middle, so checks in this order fail early."""
+    order, seen = [0, n], {0, n}
+    step = n
+    while step > 1:
+        half = step // 2 if step % 2 == 0 else (step + 1) // 2
+        for k in range(half, n, step):
+            if k not in seen:
+                order.append(k)
+                seen.add(k)
+        step = half
+    order += [k for k in range(n + 1) if k not in seen]
+    return order
+
+
 @dataclass
 class MotionPlanner:
     """OMPL RRTConnect legs in the joint space of one or both arms of a ``RobotScene``.
@@ -194,7 +210,7 @@ class MotionPlanner:
     """
 
     scene: object
-    timeout: float = 1.0
+    timeout: float = 2.0
     resolution_rad: float = 0.03
     seed: int = 1
     simplify: bool = True
@@ -219,7 +235,7 @@ class MotionPlanner:
         """True if the straight joint-space segment a -> b touches nothing."""
         a, b = np.asarray(a, float), np.asarray(b, float)
         n = max(1, int(np.ceil(np.linalg.norm(b - a) / self.resolution_rad)))
-        return all(self.valid(arms, a + (b - a) * k / n) for k in range(n + 1))
+        return all(self.valid(arms, a + (b - a) * k / n) for k in _bisection_order(n))
 
     def plan(self, arms, start, goal, seed=None) -> JointPath:
         """A collision-free path of ``arms`` (a tuple of arm names) from ``start`` to

@@ -45,6 +45,15 @@ def _rot_x_pi():
     return np.diag([1.0, -1.0, -1.0])
 
 
+MIRROR = np.array([-1.0, 1.0, -1.0, 1.0, -1.0, 1.0, -1.0])
+
+
+def mirror_joints(q):
+    """The joints that mirror a Panda configuration across its base's x-z plane (joints
+    1, 3, 5, 7 turn about the base z axis at zero, 2, 4, 6 about y)."""
+    return MIRROR * np.asarray(q, float)
+
+
 @dataclass(frozen=True)
 class Layout:
     """Where the arms hang and how far their carriages travel."""
@@ -54,12 +63,22 @@ class Layout:
     rail_y: tuple = (-0.95, 0.75)        # carriage travel along y (both rails)
     table: TableScene = field(default_factory=TableScene)
     arm_clearance: float = 0.01          # the arms keep this far apart, metres
-    # Posture the IK pulls toward, in the arm's own base frame (the gripper points
-    # away from the mount, i.e. down): the best joint-limit margin of many solutions
-    # for a point 0.4 m in front of the carriage and 0.15 m above the table.
+    # Posture the IK pulls toward, of the left arm in its own base frame (the gripper
+    # points away from the mount, i.e. down): the best joint-limit margin of many
+    # solutions for a point 0.4 m in front of the carriage and 0.15 m above the table;
+    # its elbow points away from the other arm. The right arm's is its mirror image.
     posture: tuple = (-1.41, -1.28, 1.17, -2.51, -2.06, 1.56, -1.28)
-    # Folded up under the beam, out of the camera's view and of the other arm's way.
-    park: tuple = (0.0, -1.2, 0.0, -2.9, 0.0, 1.9, 0.785)
+    # Folded up beside the beam, out of the camera's view and of the other arm's way
+    # (left arm; the right arm's is its mirror image).
+    park: tuple = (2.81, 1.57, 0.0, -2.03, 0.46, 3.42, 0.785)
+
+    def posture_of(self, arm):
+        q = np.asarray(self.posture, float)
+        return q if arm == ARMS[0] else mirror_joints(q)
+
+    def park_of(self, arm):
+        q = np.asarray(self.park, float)
+        return q if arm == ARMS[0] else mirror_joints(q)
 
     def base_rotation(self, arm):
         """World-from-base rotation: upside down, the arm's front (base +x) toward the
@@ -127,11 +146,12 @@ class RobotScene:
         joints = [p.getJointInfo(body, j, **self._kw) for j in ARM_JOINTS]
         self.lower_limits = np.array([j[8] for j in joints])
         self.upper_limits = np.array([j[9] for j in joints])
+        self._arm_joints = list(ARM_JOINTS)
         self.obstacles = []
         self._cloth_bodies = []
         self._markers = {}
         for arm in ARMS:
-            self.set_joints(arm, self.layout.park)
+            self.set_joints(arm, self.layout.park_of(arm))
             self.set_fingers(arm, FINGER_OPEN)
 
     # -- building ------------------------------------------------------------------------
@@ -197,9 +217,8 @@ class RobotScene:
         return r @ np.asarray(xyz, float) + t
 
     def set_joints(self, arm, q):
-        body = self.arms[arm]
-        for j, v in zip(ARM_JOINTS, q):
-            self.p.resetJointState(body, j, float(v), **self._kw)
+        self.p.resetJointStatesMultiDof(self.arms[arm], self._arm_joints,
+                                        [[float(v)] for v in q], **self._kw)
 
     def joints(self, arm):
         body = self.arms[arm]
@@ -341,7 +360,7 @@ def view_matrix(p, eye, target, up=(0.0, 0.0, 1.0)):
     return p.computeViewMatrix(list(eye), list(target), list(up))
 
 
-def overview_eye(layout, azimuth_deg=-35.0, elevation_deg=32.0, distance=2.3):
+def overview_eye(layout, azimuth_deg=-28.0, elevation_deg=38.0, distance=2.5):
     """A camera position looking at the table from the front-left, above the gantry."""
     a, e = math.radians(azimuth_deg), math.radians(elevation_deg)
     t = layout.table.centre
