@@ -33,7 +33,14 @@ import numpy as np
 
 from ..errors import GroundingError
 from .ik import IKResult, IKSolver
-from .motion import JointPath, MotionPlanner, PlanStats, Trajectory, time_parameterise
+from .motion import (
+    CORNER_DEG,
+    JointPath,
+    MotionPlanner,
+    PlanStats,
+    Trajectory,
+    time_parameterise,
+)
 from .scene import ARMS, FINGERTIP_M
 
 APPROACH_M = 0.08           # pre-grasp and retreat above the grasp and place points
@@ -452,14 +459,14 @@ class Grounder:
             self._check_time(f"the {name} leg")
             path = self.planner.plan(arms, q0, q1)
             legs.append(Leg(name, "ompl" if path.stats.planner == "RRTConnect" else "straight",
-                            path, time_parameterise(path)))
+                            path, time_parameterise(path, corner_deg=CORNER_DEG)))
 
         def cart(name, ph0, ph1):
             path = self._cartesian(arms, poses, k[ph0], k[ph1], down)
             if path is None:        # not straight: plan it
                 ompl(name, q_of(ph0), q_of(ph1))
                 return
-            legs.append(Leg(name, "cartesian", path, time_parameterise(path, smooth=True)))
+            legs.append(Leg(name, "cartesian", path, time_parameterise(path, corner_deg=180.0)))
 
         def grip(name, phase, what):
             path, traj = _hold(arms, q_of(phase), GRIPPER_SECONDS)

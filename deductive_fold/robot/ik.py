@@ -1,17 +1,18 @@
 """Kinematics of one Panda arm with pinocchio, and inverse kinematics by damped least squares.
 
 The model is pybullet_data's ``franka_panda/panda.urdf`` reduced to its 7 arm joints (the
-fingers locked open), with the grasp frame ``panda_grasptarget``. Targets are positions
-with the gripper pointing straight down; the yaw about the vertical is left free (a pinch
-of flat cloth works at any yaw), so the task has 5 dimensions and the arm keeps two
-redundant ones, which a small null-space pull toward a nominal posture uses to stay away
-from the joint limits.
+fingers locked), with the grasp frame ``panda_grasptarget``. Targets are positions with
+the gripper pointing straight down; the yaw about the vertical is left free (a pinch of
+flat cloth works at any yaw), so the task has 5 dimensions and the arm two redundant
+ones. The first start is a nominal posture turned about joint 1 to face the target (the
+elbow then points the way the posture's does); restarts alternate between that posture
+with noise and uniform draws within the limits.
 
 CLIK: ``dq = J^T (J J^T + lambda I)^-1 e`` with the damping ``lambda = lambda_0 + k |e|^2``
 (large steps far from the target, Gauss-Newton near it), each step scaled so that no joint
-moves more than ``step_cap`` rad, and the joints clipped to their limits. Random restarts
-are drawn uniformly within the limits from a seeded generator; a solution is accepted only
-when a validity callback (collision check) accepts it.
+moves more than ``step_cap`` rad, and the joints clipped to their limits; a start that
+stops making progress is given up early. Restarts come from a seeded generator; a
+solution is accepted only when a validity callback (collision check) accepts it.
 """
 
 import time
@@ -107,14 +108,19 @@ class IKSolver:
     start when no seed is given); ``seed`` seeds the random restarts.
     """
 
-    max_iter: int = 80
-    restarts: int = 8
+    max_iter: int = 100
+    restarts: int = 16
     tol_m: float = 1e-4
     tol_rad: float = 1e-3
     damping: float = 1e-5          # lambda_0
     damping_gain: float = 0.1      # k in lambda = lambda_0 + k |e|^2
     step_cap: float = 0.3          # rad per joint and iteration
-    posture_gain: float = 0.05
+    # A null-space pull toward the posture costs convergence (first-start success 95% ->
+    # 82% at 0.05 on table targets): starting from the posture turned toward the target
+    # keeps the solutions in the posture's family without it.
+    posture_gain: float = 0.0
+    restart_spread: float = 0.5    # rad: random starts near the turned posture
+    stall_iter: int = 12           # give a start up after this many steps without progress
     posture: tuple = None
     seed: int = 0
     kinematics: PandaKinematics = field(default=None, repr=False)
@@ -129,12 +135,28 @@ class IKSolver:
     def reseed(self, seed):
         self._rng = np.random.default_rng(seed)
 
+    def _turned(self, posture, target):
+        """The posture turned about the base's vertical axis (joint 1) to face the target:
+        joint 1 turns the whole arm about it, so the posture's grasp point turns with it."""
+        pos, _ = self.kinematics.fk(posture)
+        turn = np.arctan2(target[1], target[0]) - np.arctan2(pos[1], pos[0])
+        q = np.array(posture, float)
+        lo, hi = self.kinematics.lower[0], self.kinematics.upper[0]
+        j1 = (q[0] + turn + np.pi) % (2 * np.pi) - np.pi
+        if j1 > hi:
+            j1 -= 2 * np.pi
+        if j1 < lo:      # the turn falls in joint 1's dead zone: the nearest limit
+            j1 = hi if abs(j1 + 2 * np.pi - hi) < abs(j1 - lo) else lo
+        q[0] = j1
+        return q
+
     def _descend(self, p, z, q, posture):
         """Iterate from ``q``: (q, converged, iterations, position error, angle error)."""
         kin = self.kinematics
         lo, hi = kin.lower, kin.upper
         eye6, eye7 = np.eye(6), np.eye(N_JOINTS)
         ep_n = ang = np.inf
+        best, since = np.inf, 0
         for it in range(1, self.max_iter + 1):
             pos, rot = kin.fk(q)
             ep = p - pos
@@ -152,14 +174,23 @@ class IKSolver:
             ep_n = float(np.linalg.norm(ep))
             if ep_n < self.tol_m and ang < self.tol_rad:
                 return q, True, it - 1, ep_n, ang
+            score = ep_n + 0.1 * ang
+            if score < 0.9 * best:
+                best, since = score, 0
+            else:
+                since += 1
+                if since >= self.stall_iter:      # stuck (a limit, a local minimum)
+                    return q, False, it, ep_n, ang
             J = kin.jacobian(q)
             # The yaw about the gripper axis is free: drop angular velocity about it.
             Jr = J[3:] - np.outer(zc, zc @ J[3:])
             Jt = np.vstack([J[:3], Jr])
             e = np.concatenate([ep, er])
             A = Jt @ Jt.T + (self.damping + self.damping_gain * float(e @ e)) * eye6
-            inv = Jt.T @ np.linalg.inv(A)
-            dq = inv @ e + (eye7 - inv @ Jt) @ (self.posture_gain * (posture - q))
+            dq = Jt.T @ np.linalg.solve(A, e)
+            if self.posture_gain:   # a pull toward the posture, in the task's null space
+                null = eye7 - np.linalg.pinv(Jt, rcond=1e-4) @ Jt
+                dq += null @ (self.posture_gain * (posture - q))
             biggest = float(np.abs(dq).max())
             if biggest > self.step_cap:
                 dq *= self.step_cap / biggest
@@ -177,14 +208,17 @@ class IKSolver:
         z = z / np.linalg.norm(z)
         posture = np.asarray(self.posture if posture is None else posture, float)
         kin = self.kinematics
+        turned = self._turned(posture, p)
         iterations, rejected = 0, 0
         best = (np.inf, np.inf)
         for attempt in range(self.restarts + 1):
             if attempt == 0:
-                q0 = posture if seed_q is None else np.asarray(seed_q, float)
-                q0 = np.clip(q0, kin.lower, kin.upper)
-            else:
+                q0 = turned if seed_q is None else np.asarray(seed_q, float)
+            elif attempt % 2:        # near the posture turned toward the target ...
+                q0 = turned + self._rng.normal(0.0, self.restart_spread, N_JOINTS)
+            else:                    # ... or anywhere
                 q0 = self._rng.uniform(kin.lower, kin.upper)
+            q0 = np.clip(q0, kin.lower, kin.upper)
             q, ok, it, ep, ang = self._descend(p, z, q0.copy(), posture)
             iterations += it
             if ok and (valid is None or valid(q)):

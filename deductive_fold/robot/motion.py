@@ -10,8 +10,8 @@ then ``ropeShortcutPath`` (a tenth of ``simplifyMax``'s time for about the same 
 
 The time law moves along the collision-checked polyline itself (so the executed motion
 is exactly the checked path) with trapezoidal speed profiles within the joint velocity
-and acceleration limits: rest to rest on each segment of an OMPL path, in one run over
-a Cartesian leg's closely spaced vertices.
+and acceleration limits, rest to rest between the corners where the path turns by more
+than ``CORNER_DEG`` (a Cartesian leg's closely spaced vertices are one run).
 """
 
 import time
@@ -26,6 +26,8 @@ PANDA_VELOCITY = np.array([2.175, 2.175, 2.175, 2.175, 2.61, 2.61, 2.61])
 PANDA_ACCELERATION = np.array([15.0, 7.5, 10.0, 12.5, 15.0, 20.0, 20.0])
 VELOCITY_SCALE = 0.5
 ACCELERATION_SCALE = 0.3
+CORNER_DEG = 20.0          # an OMPL path stops where it turns more than this
+ROPE_DELTA = 2.0           # ropeShortcutPath's step (1.0 doubles the checks for 8% shorter)
 
 
 @dataclass
@@ -171,12 +173,29 @@ def _trapezoid(w, vmax, amax):
     return T, (v / a) / T
 
 
-def time_parameterise(path: JointPath, smooth=False) -> Trajectory:
+def _corners(w, corner_deg):
+    """Indices of the inner vertices of the polyline ``w`` where it turns by more than
+    ``corner_deg`` degrees."""
+    d = np.diff(w, axis=0)
+    n = np.linalg.norm(d, axis=1)
+    out = []
+    for i in range(1, len(w) - 1):
+        if n[i - 1] < 1e-12 or n[i] < 1e-12:
+            continue
+        c = float(d[i - 1] @ d[i] / (n[i - 1] * n[i]))
+        if np.degrees(np.arccos(np.clip(c, -1.0, 1.0))) > corner_deg:
+            out.append(i)
+    return out
+
+
+def time_parameterise(path: JointPath, corner_deg=0.0) -> Trajectory:
     """Rest-to-rest trapezoids within every joint's scaled velocity and acceleration
-    limit: one per segment, or (``smooth``) one over the whole polyline."""
+    limit, one per run of the polyline between corners that turn by more than
+    ``corner_deg`` (0: stop at every vertex; 180: one run over the whole path)."""
     vmax, amax = _limits(path.arms)
     w = np.asarray(path.waypoints, float)
-    cuts = [(0, len(w) - 1)] if smooth else [(i, i + 1) for i in range(len(w) - 1)]
+    stops = [0] + _corners(w, corner_deg) + [len(w) - 1]
+    cuts = list(zip(stops[:-1], stops[1:]))
     blocks, t = [], 0.0
     for i0, i1 in cuts:
         T, f = _trapezoid(w[i0:i1 + 1], vmax, amax)
@@ -314,7 +333,7 @@ class MotionPlanner:
         if self.simplify:
             simplifier = og.PathSimplifier(si)
             simplifier.reduceVertices(path)
-            simplifier.ropeShortcutPath(path)
+            simplifier.ropeShortcutPath(path, ROPE_DELTA)
         t2 = time.perf_counter()
         out = states(path)
         out[0], out[-1] = start, goal

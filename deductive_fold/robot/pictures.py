@@ -69,7 +69,7 @@ def save_scene_png(path, scene, title=None, cloth=None, fold=None, marks=None,
         img, v, proj = render_rgb(scene, view, width, height)
         ax.imshow(img)
 
-        def line(xyz, **style):
+        def line(xyz, ax=ax, v=v, proj=proj, **style):
             uv = project(v, proj, xyz, width, height)
             ax.plot(uv[:, 0], uv[:, 1], **style)
 

@@ -19,6 +19,8 @@ Everything runs headless (``p.DIRECT``), one physics client per scene, determini
 """
 
 import math
+import os
+import sys
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -70,7 +72,7 @@ class Layout:
     posture: tuple = (-1.41, -1.28, 1.17, -2.51, -2.06, 1.56, -1.28)
     # Folded up beside the beam, out of the camera's view and of the other arm's way
     # (left arm; the right arm's is its mirror image).
-    park: tuple = (2.81, 1.57, 0.0, -2.03, 0.46, 3.42, 0.785)
+    park: tuple = (-0.56, -1.68, 1.99, -1.75, -2.29, 1.63, -1.34)
 
     def posture_of(self, arm):
         q = np.asarray(self.posture, float)
@@ -102,6 +104,22 @@ class Layout:
                 "mount": "inverted on overhead rails along y"}
 
 
+def import_pybullet():
+    """pybullet, imported without the build-time banner it writes on stderr."""
+    if "pybullet" in sys.modules:
+        return sys.modules["pybullet"]
+    sys.stderr.flush()
+    saved, devnull = os.dup(2), os.open(os.devnull, os.O_WRONLY)
+    try:
+        os.dup2(devnull, 2)
+        import pybullet
+    finally:
+        os.dup2(saved, 2)
+        os.close(saved)
+        os.close(devnull)
+    return pybullet
+
+
 def _quat(rot):
     """pybullet quaternion (x, y, z, w) of a rotation matrix."""
     from scipy.spatial.transform import Rotation
@@ -117,9 +135,9 @@ class RobotScene:
     """
 
     def __init__(self, layout=None):
-        import pybullet as p
         import pybullet_data
 
+        p = import_pybullet()
         self.p = p
         self.layout = layout or Layout()
         self.client = p.connect(p.DIRECT)
