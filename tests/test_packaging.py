@@ -51,6 +51,13 @@ def test_every_imported_distribution_is_declared():
     modules -= set(sys.stdlib_module_names) | {"deductive_fold"}
     assert {"numpy", "sklearn", "threadpoolctl", "unified_planning"} <= modules
     owners = md.packages_distributions()
+    # cmeel wheels (pin: the module pinocchio) install under cmeel.prefix/.../site-packages
+    for dist in md.distributions():
+        for f in dist.files or ():
+            parts = f.parts
+            if len(parts) > 2 and parts[0] == "cmeel.prefix" and parts[-1] == "__init__.py" \
+                    and parts[-3] == "site-packages":
+                owners.setdefault(parts[-2], []).append(dist.metadata["Name"])
     unknown = sorted(m for m in modules if m not in owners)
     assert not unknown, f"imported but not installed by any distribution: {unknown}"
     declared = _declared()
