@@ -1,0 +1,281 @@
+"""Grounding fold steps on the two-arm robot: IK, OMPL legs, a whole step, reach per
+garment kind, fault detection at the FoldAction level, and Fluent Dynamics of a t-shirt.
+Prints the table of issue 12's targets that can be measured without a planner in the loop.
+
+    python benchmarks/grounding.py [--quick] [--seed 0] [--json]
+
+Timings are wall-clock on this machine; when other work shares its cores (the load
+average is printed) they are inflated accordingly.
+"""
+
+import argparse
+import json
+import os
+import statistics
+import time
+
+import numpy as np
+
+from deductive_fold.errors import GroundingError
+from deductive_fold.robot.dynamics import fluent_dynamics
+from deductive_fold.robot.execution import Executor
+from deductive_fold.robot.faults import (
+    FAULT_KINDS,
+    FaultInjector,
+    calibrate_threshold,
+    flagged,
+    fold_trial,
+    hands_per_move,
+)
+from deductive_fold.robot.grounding import Grounder
+from deductive_fold.robot.ik import IKSolver
+from deductive_fold.robot.motion import MotionPlanner
+from deductive_fold.robot.observe import Observer
+from deductive_fold.robot.reach import reach_study
+from deductive_fold.robot.scene import ARMS, RobotScene
+from deductive_fold.text import format_table
+from deductive_fold.world.demos import demonstrate, random_demonstrations
+
+
+def ik_benchmark(scene, n, seed):
+    """CLIK on table targets around a carriage that a reference solver (80 restarts)
+    reaches: per-solve time, success with restarts, success from the first start."""
+    arm = "left"
+    scene.set_rail(arm, 0.0)
+    rot, base = scene.base_frame(arm)
+    down = rot.T @ np.array([0.0, 0.0, -1.0])
+    ref = IKSolver(posture=scene.layout.posture, seed=seed + 11, restarts=80, max_iter=200,
+                   stall_iter=1000)
+    rng = np.random.default_rng(seed)
+    targets, tried = [], 0
+    while len(targets) < n:
+        tried += 1
+        r, a = rng.uniform(0.08, 0.8), rng.uniform(-np.pi, np.pi)
+        xyz = np.array([base[0] + r * np.cos(a), base[1] + r * np.sin(a),
+                        rng.uniform(0.009, 0.25)])
+        if ref.solve(scene.to_base(arm, xyz), down).success:
+            targets.append(xyz)
+    ik = IKSolver(posture=scene.layout.posture, seed=seed)
+    res = [ik.solve(scene.to_base(arm, x), down) for x in targets]
+    ms = np.array([r.seconds for r in res]) * 1e3
+    ok = np.array([r.success for r in res])
+    return {"targets": n, "reference_reachable_share": n / tried,
+            "median_ms": float(np.median(ms)), "p90_ms": float(np.percentile(ms, 90)),
+            "success": float(ok.mean()),
+            "first_start": float(np.mean([r.success and r.restarts == 0 for r in res])),
+            "median_iterations": float(np.median([r.iterations for r in res if r.success]))}
+
+
+def collect_legs(grounder, demos):
+    """(move, leg) of every transit, carry and return leg of the grounded steps."""
+    legs, steps = [], []
+    for demo in demos:
+        for action, cloth in zip(demo.actions, demo.states[:-1]):
+            try:
+                step = grounder.ground(cloth, action)
+            except GroundingError:
+                continue
+            steps.append((action, cloth, step))
+            for move in step.moves:
+                for leg in move.legs:
+                    if leg.name in ("transit", "carry", "return"):
+                        legs.append((move, leg))
+    return legs, steps
+
+
+def ompl_benchmark(scene, legs, seed):
+    """Each leg planned again by RRTConnect (no straight-line shortcut), from a fresh
+    seed: planning time, simplification time, solved share; per number of arms."""
+    out = {}
+    for dim in (1, 2):
+        times, simp, solved, n = [], [], 0, 0
+        for k, (move, leg) in enumerate(legs):
+            if len(leg.arms) != dim:
+                continue
+            n += 1
+            for arm in ARMS:
+                scene.set_rail(arm, move.rails[arm])
+                scene.set_joints(arm, move.start[arm])
+            planner = MotionPlanner(scene, seed=seed + k + 1, straight_first=False)
+            w = leg.path.waypoints
+            try:
+                path = planner.plan(leg.arms, w[0], w[-1])
+                solved += 1
+                times.append(path.stats.plan_seconds)
+                simp.append(path.stats.simplify_seconds)
+            except GroundingError:
+                pass
+        out[dim] = {"legs": n, "solved": solved / n if n else float("nan"),
+                    "median_plan_s": statistics.median(times) if times else float("nan"),
+                    "median_simplify_s": statistics.median(simp) if simp else float("nan"),
+                    "max_plan_s": max(times) if times else float("nan")}
+    return out
+
+
+def step_benchmark(scene, steps):
+    """Ground and execute (no rendering, no pictures) each step again: wall seconds."""
+    grounder = Grounder(scene)
+    executor = Executor(scene, show=False)
+    walls, grounds = [], []
+    for action, cloth, _ in steps:
+        t0 = time.perf_counter()
+        step = grounder.ground(cloth, action)
+        t1 = time.perf_counter()
+        executor.execute(step, cloth)
+        walls.append(time.perf_counter() - t0)
+        grounds.append(t1 - t0)
+    return {"steps": len(walls), "median_s": statistics.median(walls),
+            "median_ground_s": statistics.median(grounds), "max_s": max(walls)}
+
+
+def fault_benchmark(scene, utility, n_clean, n_fault, seed):
+    """Calibrate the shortfall threshold on fault-free folds, then count false alarms on
+    other fault-free folds and detections per fault kind (FoldAction level: predicted =
+    the ideal fold observed, actual = the executed fold observed)."""
+    grounder = Grounder(scene)
+    executor = Executor(scene, show=False)
+    observer = Observer()
+    pool = []
+    for kind in ("t-shirt", "towel", "pants", "skirt", "long-sleeve-shirt", "shorts"):
+        for demo in random_demonstrations(3, kind, seed):
+            pool += list(zip(demo.actions, demo.states[:-1]))
+    rng = np.random.default_rng(seed)
+    order = rng.permutation(len(pool))
+    pick = [pool[i] for i in order]
+
+    def trial(i, fault):
+        action, cloth = pick[i % len(pick)]
+        return fold_trial(grounder, executor, utility, observer, cloth, action, fault,
+                          seed=seed * 1000 + i)
+
+    calib = [trial(i, None) for i in range(n_clean)]
+    threshold = calibrate_threshold([t.shortfall for t in calib])
+    clean = [trial(n_clean + i, None) for i in range(n_clean)]
+    rows = {"none": clean}
+    start = 2 * n_clean
+    for kind in FAULT_KINDS:
+        inj = FaultInjector(rate=1.0, kinds=(kind,), seed=seed)
+        got, i = [], start
+        while len(got) < n_fault and i < start + 10 * n_fault:
+            action, cloth = pick[i % len(pick)]
+            fault = inj.draw(i, hands_per_move(action))
+            if fault is not None:
+                got.append(trial(i, fault))
+            i += 1
+        rows[kind] = got
+        start = i
+    table = {}
+    for kind, trials in rows.items():
+        flags = [flagged(t.predicted, t.actual, threshold) for t in trials]
+        table[kind] = {"trials": len(trials), "flagged": float(np.mean(flags)) if flags else 0.0,
+                       "median_shortfall": float(np.median([t.shortfall for t in trials]))
+                       if trials else float("nan"),
+                       "not_grounded": sum(1 for t in trials if t.error)}
+    pred = np.array([t.predicted for t in calib + clean])
+    act = np.array([t.actual for t in calib + clean])
+    return {"threshold": threshold, "by_kind": table,
+            "pearson_r": float(np.corrcoef(pred, act)[0, 1]),
+            "mae": float(np.mean(np.abs(pred - act)))}
+
+
+def dynamics_table(scene, utility, seed):
+    """Fluent Dynamics per move of the sleeves-half-third-half t-shirt recipe."""
+    demo = demonstrate("t-shirt", ["fold_sleeves", "fold_half_v_from_left",
+                                   "fold_third_h_from_bottom", "fold_half_h_from_top"],
+                       seed=seed)
+    grounder, executor, observer = Grounder(scene), Executor(scene, show=False), Observer()
+    rows = []
+    for action, cloth in zip(demo.actions, demo.states):
+        done = executor.execute(grounder.ground(cloth, action), cloth)
+        for move in done.moves:
+            fd = fluent_dynamics(utility, observer, move, scene, seed=seed)
+            if fd is None:
+                continue
+            joint, slope = fd.most_sensitive_joint()
+            place, dv = fd.costliest_placement()
+            rows.append({"step": action.label, "arms": list(move.move.arms),
+                         "norm_dV_da": fd.norm, "joint": joint, "dV_dq": slope,
+                         "placement": place, "dV_per_cm": 0.01 * dv})
+    return rows
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--quick", action="store_true", help="fewer samples (about a third)")
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--json", action="store_true")
+    args = ap.parse_args()
+    q = args.quick
+    from deductive_fold.planner.bundled import bundled_models
+
+    utility, _ = bundled_models()
+    load = os.getloadavg()[0]
+    t_all = time.perf_counter()
+    with RobotScene() as scene:
+        ik = ik_benchmark(scene, 100 if q else 300, args.seed)
+        grounder = Grounder(scene)
+        demos = random_demonstrations(2 if q else 4, "t-shirt", args.seed) \
+            + random_demonstrations(1 if q else 2, "towel", args.seed) \
+            + random_demonstrations(1 if q else 2, "pants", args.seed)
+        legs, steps = collect_legs(grounder, demos)
+        ompl = ompl_benchmark(scene, legs, args.seed)
+        step = step_benchmark(scene, steps)
+        reach = reach_study(grounder, n_demos=3 if q else 8, seed=args.seed)
+        faults = fault_benchmark(scene, utility, 10 if q else 30, 6 if q else 20, args.seed)
+        dyn = dynamics_table(scene, utility, args.seed)
+    out = {"load_average": load, "cores": os.cpu_count(), "ik": ik, "ompl": ompl,
+           "step": step, "reach": [r.to_dict() for r in reach], "faults": faults,
+           "dynamics": dyn, "seconds": time.perf_counter() - t_all}
+    if args.json:
+        print(json.dumps(out, indent=2))
+        return
+    print(f"{os.cpu_count()} cores, load average {load:.1f} at the start "
+          f"(timings are wall-clock and shared with whatever else runs)\n")
+    o1, o2 = ompl[1], ompl[2]
+    worst = min(reach, key=lambda r: r.share)
+    rows = [
+        ["IK per solve (median)", "<= 2 ms", f"{ik['median_ms']:.2f} ms (p90 {ik['p90_ms']:.1f})"],
+        ["IK success, reachable targets, restarts", ">= 99%",
+         f"{100 * ik['success']:.1f}% of {ik['targets']} "
+         f"(first start {100 * ik['first_start']:.1f}%)"],
+        ["OMPL single-arm leg (median plan)", "<= 0.1 s",
+         f"{o1['median_plan_s']:.3f} s (+{o1['median_simplify_s']:.3f} s simplify), "
+         f"{o1['legs']} legs"],
+        ["OMPL single-arm legs solved", ">= 98%", f"{100 * o1['solved']:.1f}%"],
+        ["OMPL two-arm leg (median plan)", "<= 0.2 s",
+         f"{o2['median_plan_s']:.3f} s (+{o2['median_simplify_s']:.3f} s simplify), "
+         f"{o2['legs']} legs"],
+        ["OMPL two-arm legs solved", ">= 98%", f"{100 * o2['solved']:.1f}%"],
+        ["fold step grounded + executed (median)", "<= 1 s",
+         f"{step['median_s']:.2f} s (grounding {step['median_ground_s']:.2f} s), "
+         f"{step['steps']} steps"],
+        ["steps grounded, worst kind", ">= 95%", f"{100 * worst.share:.1f}% ({worst.kind})"],
+        ["predicted vs actual gain, fault-free (FoldAction level)", "r >= 0.8",
+         f"r {faults['pearson_r']:.3f}, MAE {faults['mae']:.3f}"],
+    ]
+    fk = faults["by_kind"]
+    rows.append(["false alarms on fault-free folds", "<= 5%",
+                 f"{100 * fk['none']['flagged']:.1f}% of {fk['none']['trials']}"])
+    for kind in FAULT_KINDS:
+        rows.append([f"detected: {kind}", ">= 90%",
+                     f"{100 * fk[kind]['flagged']:.0f}% of {fk[kind]['trials']} "
+                     f"(median shortfall {fk[kind]['median_shortfall']:.2f})"])
+    print(format_table(["measure", "target", "measured"], rows))
+    print(f"\nshortfall threshold {faults['threshold']:.3f} (95% quantile of fault-free "
+          "folds' predicted minus actual utility gain)")
+    print("\nsteps grounded per garment kind (full IK, collisions, OMPL legs)")
+    print(format_table(["kind", "steps", "grounded", "share", "failures"],
+                       [[r.kind, r.steps, r.grounded, f"{100 * r.share:.1f}%",
+                         ", ".join(f"{k}: {v}" for k, v in r.failures.items()) or "-"]
+                        for r in reach]))
+    print("\nFluent Dynamics, sleeves-half-third-half t-shirt: dV/da = dV/dF dF/du du/da")
+    print(format_table(["step", "arms", "|dV/da|", "most sensitive joint", "dV/dq",
+                        "costliest placement", "dV per cm"],
+                       [[d["step"], "+".join(d["arms"]), f"{d['norm_dV_da']:.3f}", d["joint"],
+                         f"{d['dV_dq']:+.3f}", d["placement"], f"{d['dV_per_cm']:+.4f}"]
+                        for d in dyn]))
+    print(f"\n{out['seconds']:.0f} s in all")
+
+
+if __name__ == "__main__":
+    main()
