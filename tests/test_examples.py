@@ -44,6 +44,21 @@ def check_fold_primitives(tmp_path):
     assert (tmp_path / "overview.png").exists()
 
 
+def check_ground_and_execute(tmp_path):
+    out = run("ground_and_execute.py", "--out", tmp_path / "grounded.json")
+    steps = re.findall(r"^(fold_\w+): (\d) move\(s\), (\d+) IK solves", out, re.M)
+    assert [s[0] for s in steps] == ["fold_sleeves", "fold_half_v_from_left",
+                                     "fold_third_h_from_bottom", "fold_half_h_from_top"]
+    assert [int(s[1]) for s in steps] == [2, 1, 1, 1]          # both sleeves: two moves
+    offs = [(float(a), float(b)) for a, b in
+            re.findall(r"fold line ([\d.]+) mm and ([\d.]+) deg off", out)]
+    assert len(offs) == 5 and all(mm < 2.0 and deg < 0.5 for mm, deg in offs)
+    layers = [int(n) for n in re.findall(r"cloth: (\d+) layers", out)]
+    assert layers == sorted(layers) and layers[-1] >= 16
+    from deductive_fold.robot import read_grounded_plan
+    assert len(read_grounded_plan(tmp_path / "grounded.json")["steps"]) == 4
+
+
 def check_learn_operators(tmp_path):
     out = run("learn_operators.py")
     k = int(re.match(r"(\d+) operators, k chosen by silhouette", out).group(1))
