@@ -92,6 +92,60 @@ def test_plot_writes_three_pngs(model_file, run_cli, tmp_path):
         assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 5000
 
 
+MAGIC = {"png": b"\x89PNG\r\n\x1a\n", "pdf": b"%PDF-", "svg": b"<?xml"}
+
+
+@pytest.mark.parametrize("fmt", ["pdf", "svg"])
+def test_plot_format_writes_that_format(model_file, run_cli, tmp_path, fmt):
+    rc, out, _ = run_cli("plot", model_file, "--out-dir", tmp_path, "--format", fmt, "--json")
+    assert rc == 0
+    for path in json.loads(out).values():
+        data = open(path, "rb").read()
+        assert path.endswith("." + fmt) and data.startswith(MAGIC[fmt])
+        if fmt == "svg":
+            assert b"<svg" in data[:2000]
+
+
+def test_plot_dpi_sets_the_raster_size(model_file, run_cli, tmp_path):
+    import matplotlib.image as mpimg
+
+    sizes = []
+    for dpi in (60, 120):
+        rc, out, _ = run_cli("plot", model_file, "--out-dir", tmp_path / str(dpi), "--dpi", dpi,
+                             "--json")
+        sizes.append(mpimg.imread(json.loads(out)["pursuit"]).shape[1])
+    assert rc == 0 and sizes[1] == pytest.approx(2 * sizes[0], rel=0.05)
+
+
+def test_lambda_figure_draws_only_the_fluents_used_and_lists_the_rest(model_file, table,
+                                                                     monkeypatch, tmp_path):
+    from deductive_fold.utility import plots
+
+    seen = {}
+    monkeypatch.setattr(plots, "save_figure", lambda fig, path, fmt, dpi: seen.update(fig=fig))
+    m = load_utility(model_file)
+    plots.plot_lambdas(m, table, tmp_path / "l.png")
+    axes = [ax for ax in seen["fig"].axes if ax.axison]
+    assert [ax.get_title().split()[-1] for ax in axes] == m.selected_
+    ys = {ax.get_ylim() for ax in axes}
+    assert len(ys) == 1                                          # one shared utility axis
+    caption = seen["fig"]._supxlabel.get_text()
+    assert all(n in caption for n in m.fluent_names_ if n not in m.selected_)
+
+
+def test_figure_suffix_and_format_must_agree(tmp_path):
+    from deductive_fold.errors import DataError
+    from deductive_fold.plotting import figure_path
+
+    assert figure_path(tmp_path / "a.svg") == (tmp_path / "a.svg", "svg")
+    assert figure_path(tmp_path / "a", "pdf") == (tmp_path / "a.pdf", "pdf")
+    assert figure_path(tmp_path / "a") == (tmp_path / "a.png", "png")
+    with pytest.raises(DataError, match="suffix .png but the format asked is pdf"):
+        figure_path(tmp_path / "a.png", "pdf")
+    with pytest.raises(DataError, match="not a supported format"):
+        figure_path(tmp_path / "a.jpg")
+
+
 def test_demo_writes_model_figures_summary(tmp_path, run_cli):
     rc, out, _ = run_cli("demo", "--out", tmp_path, "--no-progress")
     assert rc == 0

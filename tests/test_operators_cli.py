@@ -59,6 +59,13 @@ def test_evaluate_and_plot(model_file, run_cli, tmp_path):
     rc, stdout, _ = run_cli("operators", "plot", model_file, "-o", png, "--json")
     assert rc == 0 and json.loads(stdout)["figure"] == str(png)
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    import matplotlib.image as mpimg
+    h, w = mpimg.imread(png).shape[:2]
+    assert 1.6 < w / h < 1.9                      # a 16:9 slide, whatever k is
+    for fmt, magic in (("pdf", b"%PDF-"), ("svg", b"<?xml")):
+        rc, stdout, _ = run_cli("operators", "plot", model_file, "-o", tmp_path / f"o.{fmt}",
+                                "--json")
+        assert rc == 0 and (tmp_path / f"o.{fmt}").read_bytes().startswith(magic)
 
 
 @pytest.mark.parametrize("argv, words", [

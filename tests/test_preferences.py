@@ -50,20 +50,74 @@ def test_cli_prints_each_decision_and_total(tmp_path, run_cli, model_path):
     rc, out, _ = run_cli("evaluate-preferences", model_path[0], path)
     assert rc == 0
     assert "d1" in out and "d2" in out
-    assert out.strip().endswith("1 of 2 decisions agree with the human majority")
+    assert out.strip().endswith("1 of 2 decisions agree with the human majority, 1 disagree, "
+                                "0 are model ties")
 
 
-def test_curve_table_and_png(tmp_path, run_cli, model_path):
+def test_curve_draws_random_subsets_and_carries_the_numbers(tmp_path, run_cli, model_path):
     path = write_csv(tmp_path / "d.csv", [["d1", "31:27", "31:0", 9, 1],
                                           ["d2", "35:0", "35:27", 1, 9]])
-    png = tmp_path / "curve.png"
+    fig = tmp_path / "curve.pdf"
     rc, out, _ = run_cli("evaluate-preferences", model_path[0], path, "--curve", 3,
-                         "--plot", png, "--json")
-    assert rc == 0 and png.stat().st_size > 1000
+                         "--draws", 4, "--plot", fig, "--json")
+    assert rc == 0 and fig.read_bytes()[:5] == b"%PDF-"
     import json
     res = json.loads(out)
-    assert [r["n_videos"] for r in res["curve"]["curve"]] == [1, 2, 3]
-    assert all(0 <= r["dense"] <= 2 and 0 <= r["sparse"] <= 2 for r in res["curve"]["curve"])
+    curve = res["curve"]["curve"]
+    assert [r["n_videos"] for r in curve] == [1, 2, 3]
+    train = set(model_path[1].train_videos_)
+    for r in curve:
+        assert len(r["subsets"]) == 4 and all(len(s) == r["n_videos"] for s in r["subsets"])
+        assert all(set(s) <= train for s in r["subsets"])
+        for k in ("sparse", "dense"):
+            agree = r[k]["agree"]
+            assert len(agree) == 4 and all(0 <= a + t <= 2 for a, t in
+                                           zip(agree, r[k]["model_ties"]))
+            assert r[k]["min"] <= r[k]["median"] <= r[k]["max"]
+            assert r[k]["median"] == pytest.approx(float(np.median(agree)))
+    assert len({tuple(s) for s in curve[0]["subsets"]}) > 1      # random, not the first n
+
+
+def test_a_tie_is_reported_as_a_tie_with_its_strength(tmp_path, table, model_path):
+    """Consecutive transitions of training videos whose gains sit on the hinge margin
+    differ by solver noise only: the model calls them ties, never a choice."""
+    _, m = model_path
+    u = m.utility(table)
+    steps = [(r[i], r[i + 1]) for v in m.train_videos_ for r in [table.rows_of(v)]
+             for i in range(len(r) - 1)]
+    gains = np.array([u[b] - u[a] for a, b in steps])
+    pinned = [s for s, g in zip(steps, gains) if abs(g - 1.0) < 1e-6]
+    assert len(pinned) >= 2
+    ref = lambda r: f"{table.videos[r]}:{table.frames[r]}"  # noqa: E731
+    (a0, a1), (b0, b1) = pinned[:2]
+    rows = [["pinned", f"{ref(a0)}>{ref(a1)}", f"{ref(b0)}>{ref(b1)}", 6, 4],
+            ["same", "31:0", "31:0", 7, 3],
+            ["clear", "31:27", "31:0", 9, 1]]
+    res = prefs.compare(m, table, prefs.read_decisions(write_csv(tmp_path / "t.csv", rows),
+                                                       table))
+    by = {r["decision"]: r for r in res["decisions"]}
+    for name in ("pinned", "same"):
+        assert by[name]["model_choice"] == "tie" and by[name]["agree"] is None
+        assert abs(by[name]["score_a"] - by[name]["score_b"]) <= by[name]["tie_tolerance"]
+        assert abs(by[name]["model_strength"]) < 1e-2
+    assert by["clear"]["model_choice"] == "a" and by["clear"]["agree"] is True
+    assert abs(by["clear"]["score_a"] - by["clear"]["score_b"]) > 100 * by["clear"]["tie_tolerance"]
+    assert (res["n_agree"], res["n_disagree"], res["n_model_ties"]) == (1, 0, 2)
+
+
+def test_decisions_from_held_out_videos(tmp_path, table, split):
+    test = split[1][:4]
+    states = prefs.decisions_from_videos(table, test, "states")
+    trans = prefs.decisions_from_videos(table, test, "transitions")
+    assert states and trans
+    for d in states + trans:
+        va = {table.videos[r] for r in d.a.rows}
+        vb = {table.videos[r] for r in d.b.rows}
+        assert va.isdisjoint(vb) and va | vb <= set(test) and (d.votes_a, d.votes_b) == (1, 0)
+    path = prefs.write_decisions(tmp_path / "derived.csv", states[:5] + trans[:5])
+    back = prefs.read_decisions(path, table)
+    assert [(d.a.rows, d.b.rows) for d in back] == [(d.a.rows, d.b.rows)
+                                                    for d in states[:5] + trans[:5]]
 
 
 @pytest.mark.parametrize("rows, header, words, line", [

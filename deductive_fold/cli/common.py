@@ -31,3 +31,17 @@ def emit(args, text, data):
         sys.stdout.write("\n")
     else:
         print(text)
+
+
+def add_figure_args(parser):
+    """--format and --dpi of a verb that writes figures."""
+    from ..plotting import DPI, FORMATS
+
+    parser.add_argument("--format", choices=list(FORMATS),
+                        help="figure format (default: from the file's suffix, else png)")
+    parser.add_argument("--dpi", type=float, default=DPI,
+                        help="resolution of raster output (default %(default)g)")
+
+
+def figure_kwargs(args):
+    return {"fmt": args.format, "dpi": args.dpi}

@@ -10,7 +10,7 @@ from ..operators import evaluate as ev
 from ..operators.learner import CRITERIA, FLUENT_WEIGHTS, METHODS
 from ..operators.report import evaluation_lines, model_lines
 from ..text import format_table
-from .common import add_json_flag, emit
+from .common import add_figure_args, add_json_flag, emit, figure_kwargs
 from .data_args import add_data_args, held_out_videos, load_data, split_from_args
 
 
@@ -127,14 +127,17 @@ def register(sub):
     add_json_flag(q)
     q.set_defaults(func=cmd_evaluate)
 
-    q = verbs.add_parser("plot", help="Figure 4: F_start and dF of each operator's members (PNG)",
+    q = verbs.add_parser("plot", help="Figure 4: F_start and dF of each operator's members "
+                                      "(PNG, PDF or SVG)",
                          description="Draw the paper's Figure 4: for each operator, the start "
                                      "fluents and the fluent changes of its member "
-                                     "transitions, as one PNG.")
+                                     "transitions, sized for a 16:9 slide.")
     q.add_argument("model", metavar="MODEL", help=MODEL_HELP)
     add_data_args(q, split=False)
     q.add_argument("-o", "--out", default="outputs/figures/operators.png",
-                   help="PNG to write (default %(default)s)")
+                   help="figure to write; its suffix (.png, .pdf, .svg) sets the format "
+                        "(default %(default)s)")
+    add_figure_args(q)
     add_json_flag(q)
     q.set_defaults(func=cmd_plot)
 
@@ -214,5 +217,5 @@ def cmd_plot(args):
     from ..operators.plots import plot_operators
 
     model = load_operators(args.model)
-    png = plot_operators(model, load_data(args), args.out)
-    emit(args, f"Figure 4 (operators' F_start and dF) -> {png}", {"figure": str(png)})
+    fig = plot_operators(model, load_data(args), args.out, **figure_kwargs(args))
+    emit(args, f"Figure 4 (operators' F_start and dF) -> {fig}", {"figure": str(fig)})

@@ -13,7 +13,7 @@ from ..utility import preferences as prefs
 from ..utility.model import KINDS
 from ..utility.pairs import RANKINGS
 from ..utility.solvers import SOLVERS
-from .common import add_json_flag, emit
+from .common import add_figure_args, add_json_flag, emit, figure_kwargs
 from .data_args import add_data_args, held_out_videos, load_data, split_from_args
 
 MODEL_HELP = "a utility model (deductive-fold learn)"
@@ -93,29 +93,39 @@ def register(sub):
     p = sub.add_parser("evaluate-preferences", help="compare the model with human judgements",
                        description="For each decision of a CSV of human votes between two "
                                    "states or transitions, the model's choice and strength "
-                                   "(Gibbs probabilities) against the human majority; "
-                                   "--curve refits on 1..N training videos (paper Fig. 3).")
+                                   "(Gibbs probabilities) against the human majority; a "
+                                   "difference within the model's tie tolerance is a tie, "
+                                   "counted apart. --curve refits on random subsets of 1..N "
+                                   "training videos (paper Fig. 3).")
     p.add_argument("model", metavar="MODEL", help=MODEL_HELP)
     p.add_argument("decisions", metavar="DECISIONS.csv",
                    help="CSV: decision,option_a,option_b,votes_a,votes_b")
     add_data_args(p, split=False)
     p.add_argument("--curve", type=int, metavar="N",
-                   help="refit on the first n training videos, n = 1..N, sparse and dense")
-    p.add_argument("--plot", metavar="PNG", default="outputs/agreement_curve.png",
-                   help="where --curve writes its figure")
+                   help="refit on random subsets of n training videos, n = 1..N, sparse and "
+                        "dense; draw the median and range (Fig. 3)")
+    p.add_argument("--draws", type=int, default=10, metavar="R",
+                   help="random subsets per size for --curve (default %(default)s)")
+    p.add_argument("--seed", type=int, default=0, help="seed of the --curve subsets")
+    p.add_argument("--plot", metavar="FILE", default="outputs/agreement_curve.png",
+                   help="where --curve writes its figure (.png, .pdf or .svg)")
+    add_figure_args(p)
     add_json_flag(p)
     p.set_defaults(func=cmd_preferences)
 
-    p = sub.add_parser("plot", help="utility curves, pursuit chart, MDS landscape (PNG)",
-                       description="Draw the paper's figures of a utility model as PNG: one "
-                                   "lambda per fluent (Fig. 2a), the violations after each "
-                                   "ranking-pursuit step (Fig. 2b) and the utility over all "
-                                   "states embedded in 2-D by MDS (Fig. 1).")
+    p = sub.add_parser("plot", help="utility curves, pursuit chart, MDS landscape (PNG, PDF "
+                                    "or SVG)",
+                       description="Draw the paper's figures of a utility model: one lambda "
+                                   "per fluent it uses (Fig. 2a), the violations after each "
+                                   "ranking-pursuit step with its runners-up and stop rule "
+                                   "(Fig. 2b) and the utility over all states embedded in 2-D "
+                                   "by MDS (Fig. 1).")
     p.add_argument("model", metavar="MODEL", help=MODEL_HELP)
     add_data_args(p, split=False)
     p.add_argument("--out-dir", default="outputs/figures",
-                   help="directory of the PNGs (default %(default)s)")
+                   help="directory of the figures (default %(default)s)")
     p.add_argument("--seed", type=int, default=0, help="seed of the MDS embedding")
+    add_figure_args(p)
     add_json_flag(p)
     p.set_defaults(func=cmd_plot)
 
@@ -240,21 +250,24 @@ def cmd_preferences(args):
     decisions = prefs.read_decisions(args.decisions, table)
     res = prefs.compare(model, table, decisions)
     rows = [(r["decision"], r["option_a"], r["option_b"], r["model_choice"], r["human_majority"],
-             "yes" if r["agree"] else "no", r["model_strength"], r["human_strength"])
-            for r in res["decisions"]]
+             {True: "yes", False: "no", None: "tie"}[r["agree"]], r["model_strength"],
+             r["tie_tolerance"], r["human_strength"]) for r in res["decisions"]]
     lines = [format_table(["decision", "option a", "option b", "model", "humans", "agree",
-                           "model str.", "human str."], rows, "{:+.3f}"),
-             f"{res['n_agree']} of {res['n_decisions']} decisions agree with the human majority"
+                           "model str.", "tie tol.", "human str."], rows, "{:+.3g}"),
+             f"{res['n_agree']} of {res['n_decisions']} decisions agree with the human majority, "
+             f"{res['n_disagree']} disagree, {res['n_model_ties']} are model ties"
              + (f" ({res['n_human_ties']} human ties)" if res["n_human_ties"] else "")]
     if args.curve:
         from ..utility.plots import plot_agreement_curve
-        curve = prefs.agreement_curve(model, table, decisions, args.curve)
-        png = plot_agreement_curve(curve, args.plot)
-        crow = [(r["n_videos"], *[r[k] for k in curve["rankings"]]) for r in curve["curve"]]
-        lines += [f"agreement (of {res['n_decisions']}) when trained on the first n videos:",
-                  format_table(["n"] + curve["rankings"], crow), f"curve -> {png}"]
+        curve = prefs.agreement_curve(model, table, decisions, args.curve, args.draws, args.seed)
+        fig = plot_agreement_curve(curve, args.plot, **figure_kwargs(args))
+        crow = [(r["n_videos"], *[f"{r[k]['median']:g} [{r[k]['min']}-{r[k]['max']}]"
+                                  for k in curve["rankings"]]) for r in curve["curve"]]
+        lines += [f"agreement (of {res['n_decisions']}), median [range] over {args.draws} random "
+                  "subsets of n training videos:",
+                  format_table(["n"] + curve["rankings"], crow), f"curve -> {fig}"]
         res["curve"] = curve
-        res["curve_png"] = str(png)
+        res["curve_figure"] = str(fig)
     emit(args, "\n".join(lines), res)
 
 
@@ -263,5 +276,6 @@ def cmd_plot(args):
     from ..utility.plots import make_figures
 
     model = load_utility(args.model)
-    figs = make_figures(model, load_data(args), args.out_dir, args.seed)
+    figs = make_figures(model, load_data(args), args.out_dir, args.seed,
+                        fmt=args.format or "png", dpi=args.dpi)
     emit(args, "\n".join(f"{k:<10} -> {v}" for k, v in figs.items()), figs)

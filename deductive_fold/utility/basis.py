@@ -64,3 +64,17 @@ def evaluate_lambda(z, knots, values, extrapolate=False):
         y = np.where(z < knots[0], values[0] + (z - knots[0]) * lo_slope, y)
         y = np.where(z > knots[-1], values[-1] + (z - knots[-1]) * hi_slope, y)
     return y
+
+
+def second_differences(knots):
+    """(K-2, K-1) matrix S with S @ d the second differences of the knot values of one
+    lambda, from its increments d: h * (d_k / h_k - d_{k-1} / h_{k-1}) for the inner knots,
+    h the mean knot spacing (on uniform knots exactly theta_{k+1} - 2 theta_k + theta_{k-1}).
+    A smoothness penalty on ||S d||^2 is the discrete form of the integral of lambda''^2
+    that regularises lambda as a function rather than each knot alone (paper eq. 2)."""
+    h = np.diff(np.asarray(knots, float))
+    k = len(h)
+    S = np.zeros((max(k - 1, 0), k))
+    for i in range(k - 1):
+        S[i, i], S[i, i + 1] = -h.mean() / h[i], h.mean() / h[i + 1]
+    return S

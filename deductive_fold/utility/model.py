@@ -38,6 +38,8 @@ class UtilityModel(BaseEstimator):
     n_knots : knots per lambda (piecewise kind).
     knots : "uniform" on the normalised range, or "quantile" of the training values.
     C : weight of the slack (larger: fewer violations, rougher lambdas).
+    smoothness : weight of 1/2 ||second differences of each lambda's knot values||^2 in
+        the objective (0: the increments alone are regularised, each knot on its own).
     pursuit : choose relevant fluents greedily by ranking pursuit (see ``pursuit.py``;
         default); False: every fluent (of ``fluents``) has a lambda.
     pursuit_tol : stop pursuit when the best next fluent removes fewer than this share of
@@ -46,16 +48,21 @@ class UtilityModel(BaseEstimator):
     fluents : restrict the model to these fluent names (pursuit chooses among them).
     solver : "liblinear" (fast, default) or "cvxpy" (CLARABEL, the literal eq. 2).
     tol, seed : solver tolerance and seed (liblinear's coordinate order).
+
+    After ``fit``, ``tie_tolerance(phi)`` bounds how far each score difference phi . d can
+    be from the exact optimum's, from the solver's duality gap (``solvers.py``): a
+    comparison within it is a tie.
     """
 
     def __init__(self, kind="piecewise", ranking="dense", n_knots=6, knots="uniform", C=1.0,
-                 pursuit=True, pursuit_tol=0.01, max_fluents=None, fluents=None,
-                 solver="liblinear", tol=1e-5, seed=0):
+                 smoothness=0.0, pursuit=True, pursuit_tol=0.01, max_fluents=None,
+                 fluents=None, solver="liblinear", tol=1e-5, seed=0):
         self.kind = kind
         self.ranking = ranking
         self.n_knots = n_knots
         self.knots = knots
         self.C = C
+        self.smoothness = smoothness
         self.pursuit = pursuit
         self.pursuit_tol = pursuit_tol
         self.max_fluents = max_fluents
@@ -76,6 +83,8 @@ class UtilityModel(BaseEstimator):
             raise ModelError(f"n_knots must be an integer >= 2, got {self.n_knots!r}")
         if not (np.isfinite(self.C) and self.C > 0):
             raise ModelError(f"C must be a positive number, got {self.C!r}")
+        if not (np.isfinite(self.smoothness) and self.smoothness >= 0):
+            raise ModelError(f"smoothness must be a number >= 0, got {self.smoothness!r}")
 
     def fit(self, table: FluentTable, videos=None):
         """Fit on the ranked key frames of ``videos`` (default: all) of ``table``."""
@@ -98,18 +107,20 @@ class UtilityModel(BaseEstimator):
         self.extrapolate_ = self.kind == "linear"
         pairs = ranking_pairs(sub, ranking=self.ranking)
         blocks = self._pair_blocks(z, pairs)
+        penalties = [np.sqrt(self.smoothness) * basis.second_differences(t) for t in self.knots_]
         self.n_pairs_ = len(pairs)
         if self.pursuit:
             from .pursuit import ranking_pursuit
-            self.selected_, self.pursuit_trace_ = ranking_pursuit(
+            self.selected_, self.pursuit_trace_, self.pursuit_stop_ = ranking_pursuit(
                 blocks, names, C=self.C, tol=self.pursuit_tol, max_fluents=self.max_fluents,
-                solver=self.solver, solver_tol=self.tol, seed=self.seed)
+                solver=self.solver, solver_tol=self.tol, seed=self.seed, penalties=penalties)
         else:
-            self.selected_, self.pursuit_trace_ = list(names), []
+            self.selected_, self.pursuit_trace_, self.pursuit_stop_ = list(names), [], None
         sel = [names.index(s) for s in self.selected_]
         D = (sp.hstack([blocks[j] for j in sel], format="csr") if sel
              else sp.csr_matrix((len(pairs), 0)))
-        d, info = solve_ranking_svm(D, C=self.C, solver=self.solver, tol=self.tol, seed=self.seed)
+        d, info = solve_ranking_svm(D, C=self.C, solver=self.solver, tol=self.tol, seed=self.seed,
+                                    P=self._penalty(sel))
         self.values_ = [np.zeros(len(t)) for t in self.knots_]
         offset = 0
         for j in sel:
@@ -120,6 +131,11 @@ class UtilityModel(BaseEstimator):
         self.objective_ = info["objective"]
         self.train_violations_ = int(np.sum(D @ d <= 1e-12)) if D.shape[1] else len(pairs)
         return self
+
+    def _penalty(self, sel):
+        """The smoothness rows P over the increments of the fluents ``sel`` (block diagonal)."""
+        mats = [np.sqrt(self.smoothness) * basis.second_differences(self.knots_[j]) for j in sel]
+        return sp.block_diag(mats, format="csr") if mats else None
 
     def _pair_blocks(self, z, pairs):
         """Per fluent, the sparse (n_pairs, K-1) difference of ramp features later - earlier."""
@@ -166,6 +182,30 @@ class UtilityModel(BaseEstimator):
 
         return UtilityEvaluator(self, fluent_names)
 
+    def features(self, X):
+        """Ramp features of the chosen fluents, (n, p): U(x) = features(x) . d with d the
+        fit's increments, so a comparison's score difference is phi . d for phi a signed
+        sum of feature rows (``tie_tolerance``)."""
+        X, _ = self._as_matrix(X)
+        z = basis.normalise(X, self.lo_, self.hi_)
+        cols = [basis.ramp_features(z[:, j], self.knots_[j], self.extrapolate_)
+                for j in self._selected_columns()]
+        return np.hstack(cols) if cols else np.zeros((len(X), 0))
+
+    def _selected_columns(self):
+        return [self.fluent_names_.index(s) for s in self.selected_]
+
+    def tie_tolerance(self, phi):
+        """Per row of ``phi`` (differences of ``features`` rows), the largest amount by
+        which phi . d can differ from the exact optimum's: ||R^-T phi|| sqrt(2 gap) from
+        the fit's duality gap, plus a float floor. Within it a comparison is a tie."""
+        from .solvers import penalty_factor, score_bound
+
+        sel = self._selected_columns()
+        p = sum(len(self.knots_[j]) - 1 for j in sel)
+        R = penalty_factor(self._penalty(sel), p)
+        return score_bound(phi, R, float(self.solver_info_.get("radius", 0.0)))
+
     def utility(self, X):
         """U of each state (scalar for one state)."""
         c = self.contributions(X)
@@ -201,6 +241,7 @@ class UtilityModel(BaseEstimator):
                               "lo": self.lo_.tolist(), "hi": self.hi_.tolist()},
             "selected_fluents": self.selected_,
             "pursuit_trace": self.pursuit_trace_,
+            "pursuit_stop": self.pursuit_stop_,
             "lambdas": [{"fluent": n, "knots": t.tolist(), "values": v.tolist(),
                          "extrapolate": bool(self.extrapolate_)}
                         for n, t, v in zip(self.fluent_names_, self.knots_, self.values_)],
@@ -217,6 +258,7 @@ class UtilityModel(BaseEstimator):
     def from_dict(cls, doc, source="<dict>"):
         try:
             hp = dict(doc["hyperparameters"])
+            hp.setdefault("smoothness", 0.0)     # files written before it existed had none
             if hp.get("fluents") is not None:
                 hp["fluents"] = list(hp["fluents"])
             model = cls(**hp)
@@ -230,6 +272,7 @@ class UtilityModel(BaseEstimator):
             model.extrapolate_ = bool(doc["lambdas"][0]["extrapolate"]) if doc["lambdas"] else False
             model.selected_ = list(doc["selected_fluents"])
             model.pursuit_trace_ = list(doc.get("pursuit_trace", []))
+            model.pursuit_stop_ = doc.get("pursuit_stop")
             tr = doc["training"]
             model.source_ = tr.get("source")
             model.train_videos_ = list(tr["videos"])

@@ -8,6 +8,17 @@ be of the same kind.
 Preference strengths are normalised to [-1, 1]: the humans' is
 (votes_a - votes_b) / (votes_a + votes_b); the model's is p(a) - p(b) under the Gibbs
 distribution p proportional to exp(score) over the two options, i.e. tanh((s_a - s_b) / 2).
+
+A model tie: when |s_a - s_b| is within the model's tie tolerance for that comparison (the
+most the solver's duality gap lets it differ from the exact optimum's, see
+``solvers.py``), its sign is the solver's, not the data's. Such a decision is a tie,
+reported with its strength and tolerance, and counted apart: never as agreement, never as
+disagreement. Humans tie when the votes are equal.
+
+``decisions_from_videos`` builds decisions from held-out demonstrations instead of people:
+a state late in one video against an early state of another, and a transition that makes
+much more of its video's progress against one that makes little, each "voted" for by the
+relative progress (key-frame position / (key frames - 1)).
 """
 
 import csv
@@ -22,7 +33,6 @@ from ..errors import DataError
 from ..table import parse_state_ref
 
 HEADER = ["decision", "option_a", "option_b", "votes_a", "votes_b"]
-_TIE = 1e-12
 
 
 @dataclass(frozen=True)
@@ -104,44 +114,147 @@ def read_decisions(path, table):
     return out
 
 
-def _score(u, option):
-    return u[option.rows[0]] if not option.is_transition else u[option.rows[1]] - u[option.rows[0]]
+def write_decisions(path, decisions):
+    """Write ``decisions`` as a decisions CSV (atomically)."""
+    from ..artifacts import atomic_write_text
+
+    lines = [",".join(HEADER)] + [f"{d.name},{d.a.text},{d.b.text},{d.votes_a:g},{d.votes_b:g}"
+                                  for d in decisions]
+    return atomic_write_text(path, "\n".join(lines) + "\n")
 
 
-def _choice(diff):
-    return "tie" if abs(diff) <= _TIE else ("a" if diff > 0 else "b")
+def _state_option(table, row):
+    return Option(f"{int(table.videos[row])}:{int(table.frames[row])}", (int(row),))
+
+
+def _progress(table, videos):
+    rows, prog, vid = [], [], []
+    for v in videos:
+        r = table.rows_of(v)
+        if len(r) >= 2:
+            rows.extend(r)
+            prog.extend(np.arange(len(r)) / (len(r) - 1))
+            vid.extend([v] * len(r))
+    return np.array(rows, int), np.array(prog), np.array(vid)
+
+
+def decisions_from_videos(table, videos, kind="states", min_gap=0.5):
+    """Decisions between different ``videos`` whose relative progress differs by at
+    least ``min_gap``, the more advanced option "voted" 1 to 0: ``kind="states"`` compares
+    states; ``kind="transitions"`` compares the gains of within-video transitions (i < j)
+    by their progress span. Deterministic: every such pair, in table order."""
+    rows, prog, vid = _progress(table, videos)
+    if kind == "states":
+        opts = [_state_option(table, r) for r in rows]
+        value, owner = prog, vid
+    elif kind == "transitions":
+        opts, value, owner = [], [], []
+        for v in dict.fromkeys(vid):
+            idx = np.flatnonzero(vid == v)
+            for a in range(len(idx)):
+                for b in range(a + 1, len(idx)):
+                    ra, rb = rows[idx[a]], rows[idx[b]]
+                    opts.append(Option(f"{_state_option(table, ra).text}>"
+                                       f"{_state_option(table, rb).text}", (int(ra), int(rb))))
+                    value.append(prog[idx[b]] - prog[idx[a]])
+                    owner.append(v)
+        value, owner = np.array(value), np.array(owner)
+    else:
+        raise DataError(f"kind must be states or transitions, got {kind!r}")
+    i, j = np.nonzero((value[:, None] - value[None, :] >= min_gap)
+                      & (owner[:, None] != owner[None, :]))
+    return [Decision(f"{kind[0]}{n + 1}", opts[a], opts[b], 1.0, 0.0, 0)
+            for n, (a, b) in enumerate(zip(i, j))]
+
+
+def _signed_rows(decisions, table_rows):
+    """(n, n_rows) matrix M with M @ (anything per row) = score_a - score_b."""
+    M = np.zeros((len(decisions), table_rows))
+    for k, d in enumerate(decisions):
+        for option, sign in ((d.a, 1.0), (d.b, -1.0)):
+            if option.is_transition:
+                M[k, option.rows[1]] += sign
+                M[k, option.rows[0]] -= sign
+            else:
+                M[k, option.rows[0]] += sign
+    return M
+
+
+def score_decisions(model, table, decisions, M=None):
+    """Arrays (score_a - score_b, tie tolerance) of the model over ``decisions``;
+    ``M`` is ``_signed_rows`` of them when the caller reuses it over many models."""
+    M = _signed_rows(decisions, len(table)) if M is None else M
+    diff = M @ np.atleast_1d(model.utility(table))
+    return diff, model.tie_tolerance(M @ model.features(table))
+
+
+def outcomes(diff, tol, human):
+    """Per decision "agree", "disagree" or "tie" (the model's), from the model's score
+    differences, its tolerances and the humans' signed strengths."""
+    model = np.where(np.abs(diff) <= tol, 0, np.sign(diff))
+    out = np.where(model == np.sign(human), "agree", "disagree")
+    return np.where(model == 0, "tie", out)
 
 
 def compare(model, table, decisions):
-    """Per decision: model and human choice, agreement, both strengths in [-1, 1]."""
+    """Per decision: model and human choice, agreement, both strengths in [-1, 1], the
+    tie tolerance; totals with model ties counted apart."""
     u = np.atleast_1d(model.utility(table))
+    sa_sb = [(_score(u, d.a), _score(u, d.b)) for d in decisions]
+    diff, tol = score_decisions(model, table, decisions)
+    human = np.array([(d.votes_a - d.votes_b) / (d.votes_a + d.votes_b) for d in decisions])
+    outcome = outcomes(diff, tol, human)
     rows = []
-    for d in decisions:
-        sa, sb = float(_score(u, d.a)), float(_score(u, d.b))
-        human = (d.votes_a - d.votes_b) / (d.votes_a + d.votes_b)
+    for d, (sa, sb), x, t, h, o in zip(decisions, sa_sb, diff, tol, human, outcome):
         rows.append({
             "decision": d.name, "option_a": d.a.text, "option_b": d.b.text,
-            "score_a": sa, "score_b": sb,
-            "model_choice": _choice(sa - sb), "human_majority": _choice(human),
-            "agree": _choice(sa - sb) == _choice(human),
-            "model_strength": float(np.tanh((sa - sb) / 2.0)), "human_strength": float(human),
+            "score_a": sa, "score_b": sb, "tie_tolerance": float(t),
+            "model_choice": "tie" if o == "tie" else ("a" if x > 0 else "b"),
+            "human_majority": "tie" if h == 0 else ("a" if h > 0 else "b"),
+            "agree": None if o == "tie" else bool(o == "agree"),
+            "model_strength": float(np.tanh(x / 2.0)), "human_strength": float(h),
         })
-    n_agree = sum(r["agree"] for r in rows)
-    return {"decisions": rows, "n_decisions": len(rows), "n_agree": n_agree,
-            "n_human_ties": sum(r["human_majority"] == "tie" for r in rows)}
+    return {"decisions": rows, "n_decisions": len(rows),
+            "n_agree": int(np.sum(outcome == "agree")),
+            "n_disagree": int(np.sum(outcome == "disagree")),
+            "n_model_ties": int(np.sum(outcome == "tie")),
+            "n_human_ties": int(np.sum(human == 0))}
 
 
-def agreement_curve(model, table, decisions, n_max, rankings=("sparse", "dense")):
-    """Refit on the first n training videos (n = 1..n_max) for each ranking; count agreement."""
+def _score(u, option):
+    rows = option.rows
+    return float(u[rows[0]] if not option.is_transition else u[rows[1]] - u[rows[0]])
+
+
+def agreement_curve(model, table, decisions, n_max, draws=10, seed=0,
+                    rankings=("sparse", "dense")):
+    """Refit on ``draws`` random subsets of n of the model's training videos (n = 1..n_max;
+    one subset when n is all of them) for each ranking; per n the agreements, model ties,
+    and their median, min and max."""
     train = list(model.train_videos_)
     n_max = min(int(n_max), len(train))
     if n_max < 1:
         raise DataError("--curve needs N >= 1")
+    if draws < 1:
+        raise DataError("--draws needs at least 1 draw per size")
+    rng = np.random.default_rng(seed)
+    M = _signed_rows(decisions, len(table))
+    human = np.array([(d.votes_a - d.votes_b) / (d.votes_a + d.votes_b) for d in decisions])
     curve = []
     for n in range(1, n_max + 1):
-        row = {"n_videos": n}
+        subsets = ([train] if n == len(train) else
+                   [sorted(rng.choice(train, n, replace=False).tolist()) for _ in range(draws)])
+        row = {"n_videos": n, "subsets": subsets}
         for ranking in rankings:
-            m = clone(model).set_params(ranking=ranking).fit(table, train[:n])
-            row[ranking] = compare(m, table, decisions)["n_agree"]
+            agree, ties = [], []
+            for sub in subsets:
+                m = clone(model).set_params(ranking=ranking).fit(table, sub)
+                o = outcomes(*score_decisions(m, table, decisions, M), human)
+                agree.append(int(np.sum(o == "agree")))
+                ties.append(int(np.sum(o == "tie")))
+            row[ranking] = {"agree": agree, "model_ties": ties,
+                            "median": float(np.median(agree)), "min": int(min(agree)),
+                            "max": int(max(agree))}
         curve.append(row)
-    return {"n_decisions": len(decisions), "rankings": list(rankings), "curve": curve}
+    return {"n_decisions": len(decisions), "rankings": list(rankings), "draws": draws,
+            "seed": seed, "curve": curve}
