@@ -37,8 +37,9 @@ def plot_lambdas(model, table, path, videos=None, fmt=None, dpi=DPI):
         j = model.fluent_names_.index(name)
         lo, hi, t, v = model.lo_[j], model.hi_[j], model.knots_[j], model.values_[j]
         span = hi - lo
-        lam = lambda x: basis.evaluate_lambda(basis.normalise(x, lo, hi), t, v,  # noqa: E731
-                                              model.extrapolate_)
+        def lam(x, lo=lo, hi=hi, t=t, v=v):
+            return basis.evaluate_lambda(basis.normalise(x, lo, hi), t, v, model.extrapolate_)
+
         x = np.linspace(lo - 0.08 * span, hi + 0.08 * span, 200)
         ax.plot(x, lam(x), color="k", lw=1.5)
         ax.plot(lo + t * span, v, "k.", ms=4)
