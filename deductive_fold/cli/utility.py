@@ -41,6 +41,9 @@ def register(sub):
                    help="knots uniform on the normalised range or at quantiles (default "
                         "%(default)s)")
     p.add_argument("-C", type=float, default=d["C"], help="slack weight (default %(default)g)")
+    p.add_argument("--smoothness", type=float, default=d["smoothness"],
+                   help="weight of the penalty on second differences of each lambda's knot "
+                        "values (default %(default)g; 0: none)")
     p.add_argument("--pursuit", action=argparse.BooleanOptionalAction, default=d["pursuit"],
                    help="choose fluents by ranking pursuit (--no-pursuit: use all fluents)")
     p.add_argument("--pursuit-tol", type=float, default=d["pursuit_tol"],
@@ -133,7 +136,8 @@ def register(sub):
 # -- learn ------------------------------------------------------------------------------
 def learn_from_args(args, table, train):
     return UtilityModel(kind=args.kind, ranking=args.ranking, n_knots=args.knots,
-                        knots=args.knot_placement, C=args.C, pursuit=args.pursuit,
+                        knots=args.knot_placement, C=args.C, smoothness=args.smoothness,
+                        pursuit=args.pursuit,
                         pursuit_tol=args.pursuit_tol, max_fluents=args.max_fluents,
                         fluents=args.fluents, solver=args.solver, seed=args.seed
                         ).fit(table, train)

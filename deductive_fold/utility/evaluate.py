@@ -2,6 +2,7 @@
 Kendall tau of utility against time, and k-fold cross-validation over videos."""
 
 import numpy as np
+import scipy.sparse as sp
 from scipy.stats import kendalltau
 from sklearn.base import clone
 
@@ -80,3 +81,54 @@ def cross_validate(model, table, videos=None, k=5, seed=0):
             "dense_pairwise_accuracy_std": float(np.std(acc)),
             "first_last_violations_total": int(sum(f["first_last_violations"] for f in folds)),
             "kendall_tau_mean": float(np.nanmean([f["kendall_tau_mean"] for f in folds]))}
+
+
+class ComparisonSuite:
+    """Held-out comparisons built once and scored for many models, ties counted apart:
+
+    - ``dense``: within-video pairs, later > earlier (dense pairwise accuracy);
+    - ``first_last``: each video's final state > its first (violations = not preferred);
+    - ``cross_states``: a state of one video against a state of another video at least
+      ``min_gap`` behind it in relative progress;
+    - ``cross_gains``: the gains of transitions of different videos whose relative
+      progress spans differ by at least ``min_gap``.
+
+    ``score(model)`` gives per kind the share agreeing (beyond the model's tie tolerance),
+    the share of ties, the count, and the smallest |difference| / tolerance among the
+    choices it made (> 1 by construction: no choice rests on solver noise)."""
+
+    def __init__(self, table, videos, min_gap=0.5):
+        from . import preferences as prefs
+
+        self.table = table
+        self.videos = [int(v) for v in videos]
+        n = len(table)
+        self.matrices = {}
+        for kind, ranking in (("dense", "dense"), ("first_last", "sparse")):
+            P = ranking_pairs(table, self.videos, ranking)
+            rows = np.repeat(np.arange(len(P)), 2)
+            vals = np.tile([1.0, -1.0], len(P))
+            self.matrices[kind] = sp.csr_matrix((vals, (rows, P[:, ::-1].ravel())),
+                                                shape=(len(P), n))
+        for kind, what in (("cross_states", "states"), ("cross_gains", "transitions")):
+            ds = prefs.decisions_from_videos(table, self.videos, what, min_gap)
+            self.matrices[kind] = prefs._signed_rows(ds, n)
+
+    def score(self, model):
+        u = np.atleast_1d(model.utility(self.table))
+        F = model.features(self.table)
+        out = {}
+        for kind, M in self.matrices.items():
+            diff = M @ u
+            tol = model.tie_tolerance(M @ F)
+            tie = np.abs(diff) <= tol
+            chosen = ~tie
+            n = M.shape[0]
+            out[kind] = {"agree": float(np.mean(diff > tol)) if n else float("nan"),
+                         "ties": float(np.mean(tie)) if n else float("nan"),
+                         "n": int(n),
+                         "min_margin_ratio": float(np.min(np.abs(diff[chosen]) / tol[chosen]))
+                         if chosen.any() else float("nan")}
+        out["first_last"]["violations"] = int(round((1 - out["first_last"]["agree"])
+                                                    * out["first_last"]["n"]))
+        return out

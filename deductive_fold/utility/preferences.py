@@ -168,16 +168,19 @@ def decisions_from_videos(table, videos, kind="states", min_gap=0.5):
 
 
 def _signed_rows(decisions, table_rows):
-    """(n, n_rows) matrix M with M @ (anything per row) = score_a - score_b."""
-    M = np.zeros((len(decisions), table_rows))
+    """Sparse (n, n_rows) matrix M with M @ (anything per row) = score_a - score_b."""
+    import scipy.sparse as sp
+
+    r, c, v = [], [], []
     for k, d in enumerate(decisions):
         for option, sign in ((d.a, 1.0), (d.b, -1.0)):
-            if option.is_transition:
-                M[k, option.rows[1]] += sign
-                M[k, option.rows[0]] -= sign
-            else:
-                M[k, option.rows[0]] += sign
-    return M
+            ends = ((option.rows[1], sign), (option.rows[0], -sign)) if option.is_transition \
+                else ((option.rows[0], sign),)
+            for row, s in ends:
+                r.append(k)
+                c.append(row)
+                v.append(s)
+    return sp.csr_matrix((v, (r, c)), shape=(len(decisions), table_rows))
 
 
 def score_decisions(model, table, decisions, M=None):

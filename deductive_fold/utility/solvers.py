@@ -77,8 +77,8 @@ def score_bound(phi, R, radius):
     phi = np.atleast_2d(np.asarray(phi, float))
     if phi.shape[1] == 0:
         return np.full(len(phi), NUMERIC_FLOOR)
-    g = solve_triangular(R, phi.T, trans="T")             # R^-T phi
-    return np.linalg.norm(g, axis=0) * radius + NUMERIC_FLOOR
+    g = phi @ solve_triangular(R, np.eye(len(R)))         # rows (R^-T phi)^T = phi R^-1
+    return np.linalg.norm(g, axis=1) * radius + NUMERIC_FLOOR
 
 
 def solve_ranking_svm(D, C=1.0, solver="liblinear", tol=1e-6, max_iter=100_000, seed=0,
