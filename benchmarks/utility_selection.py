@@ -16,8 +16,9 @@ default (pursuit, 6 knots, C = 1) with each smoothness of the grid.
 Every model is also fitted on the paper's 30/15 split, which must keep 0 first<last
 violations and dense accuracy >= 99% to be eligible. The eligible models whose mean cross
 score over all sizes and seeds lies within two paired standard errors (over the seeds'
-splits) of the best are tied with it; among them the one that changes the fewest
-hyper-parameters of the previous default wins (then the higher score).
+splits) of the best are tied with it; of those resolved better than the previous default
+(by 2 paired s.e.) the one that changes the fewest of its hyper-parameters wins (then the
+higher score): no choice rests on a difference the splits cannot resolve.
 
     python benchmarks/utility_selection.py            # the full grid (~minutes)
     python benchmarks/utility_selection.py --quick    # a small grid, 3 seeds
@@ -107,7 +108,8 @@ def summarise(cfg, per_size, paper):
     row["gap_5_vs_30"] = (c30 - c5) / c30
     row["paper"] = {"dense": paper["dense"]["agree"],
                     "first_last_violations": paper["first_last"]["violations"],
-                    "cross": cross(paper), "ties": float(np.mean([paper[k]["ties"] for k in KINDS]))}
+                    "cross": cross(paper),
+                    "ties": float(np.mean([paper[k]["ties"] for k in KINDS]))}
     row["eligible"] = (row["paper"]["first_last_violations"] == 0
                        and row["paper"]["dense"] >= 0.99)
     return row
@@ -137,6 +139,12 @@ def changes(cfg):
     keys = ("kind", "C", "smoothness", "pursuit") + (("n_knots",) if cfg["kind"] != "linear"
                                                        else ())
     return sum(cfg[k] != PREVIOUS_DEFAULT[k] for k in keys)
+
+
+def resolved(a, b):
+    """True if ``a`` beats ``b`` by more than 2 paired s.e., False if it loses by more."""
+    m, e = paired(a, b)
+    return True if m > 2 * e else (False if m < -2 * e else None)
 
 
 def paired(a, b):
@@ -174,14 +182,16 @@ def main():
                                  [{**c, "pursuit": True} for c in best] + extra}.values()))
     rows = sorted(stage1 + stage2, key=lambda r: -r["score"])
     elig = [r for r in rows if r["eligible"]]
-    # Models within two paired standard errors of the best are tied with it: among those
-    # the one that changes the fewest hyper-parameters of the previous default wins (then
-    # the better score), so no change rests on a difference the splits cannot resolve.
-    tied = [r for r in elig if r is elig[0] or paired(elig[0], r)[0] < 2 * paired(elig[0], r)[1]]
-    win = min(tied, key=lambda r: (changes(r["config"]), -r["score"]))
+    # No choice may rest on a difference the splits cannot resolve (2 paired s.e.): the
+    # candidates are the models not resolved worse than the best and resolved better than
+    # the previous default; the one changing the fewest of its hyper-parameters wins (then
+    # the higher score). With no candidate the previous default stays.
+    prev = next(r for r in rows if r["config"] == PREVIOUS_DEFAULT)
+    tied = [r for r in elig if r is elig[0] or resolved(elig[0], r) is not True]
+    better = [r for r in tied if resolved(r, prev) is True]
+    win = min(better, key=lambda r: (changes(r["config"]), -r["score"])) if better else prev
     run = next(r for r in elig if r is not win)
     margin, se = paired(win, run)
-    prev = next(r for r in rows if r["config"] == PREVIOUS_DEFAULT)
     margin_prev, sep = paired(win, prev)
 
     print(f"utility selection: {seeds} random 30/15 splits, nested training subsets "
@@ -193,9 +203,9 @@ def main():
     print(format_table(HEADERS, table_rows(rows)))
     print(f"\nwinner: {win['name']}  cross {100 * win['score']:.2f}%, "
           f"{100 * win['sizes'][5]['cross_mean']:.2f}% with 5 videos")
-    print(f"  {len(tied)} models tied with the best {elig[0]['name']} (within 2 paired s.e.);"
-          f" the winner changes {changes(win['config'])} hyper-parameter(s) of the previous "
-          "default, fewest among them")
+    print(f"  {len(tied)} models are not resolved worse than the best {elig[0]['name']}, "
+          f"{len(better)} of them are resolved better than the previous default; the winner "
+          f"changes {changes(win['config'])} of its hyper-parameters, the fewest")
     print(f"  over the best other eligible model {run['name']}: {100 * margin:+.3f} points "
           f"(paired s.e. {100 * se:.3f} over {seeds} splits)")
     for key, alt in (("pursuit", True), ("smoothness", 0.0)):
@@ -218,7 +228,8 @@ def main():
         with open(args.json, "w") as fh:
             json.dump({"seeds": seeds, "sizes": SIZES, "gap": GAP, "rows": rows,
                        "winner": win["name"], "runner_up": run["name"],
-                       "tied": [r["name"] for r in tied], "margin": margin, "paired_se": se,
+                       "tied": [r["name"] for r in tied], "better": [r["name"] for r in better],
+                       "margin": margin, "paired_se": se,
                        "previous_default": prev["name"], "margin_previous": margin_prev,
                        "paired_se_previous": sep}, fh, indent=1)
 

@@ -8,8 +8,10 @@ from deductive_fold.utility import UtilityModel
 
 table = load_table()
 train, test = paper_split(table)
-model = UtilityModel().fit(table, train)    # its defaults: dense ranking, ranking pursuit
-print("fluents chosen by ranking pursuit:", ", ".join(model.selected_))
+model = UtilityModel().fit(table, train)    # defaults: dense ranking, every fluent, smoothness 10
+print("fluents with a lambda:", ", ".join(model.selected_))
+pursued = UtilityModel(pursuit=True).fit(table, train)
+print("fluents ranking pursuit would choose:", ", ".join(pursued.selected_))
 
 video = test[0]
 rows = table.rows_of(video)

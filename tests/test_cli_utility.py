@@ -117,13 +117,14 @@ def test_plot_dpi_sets_the_raster_size(model_file, run_cli, tmp_path):
     assert rc == 0 and sizes[1] == pytest.approx(2 * sizes[0], rel=0.05)
 
 
-def test_lambda_figure_draws_only_the_fluents_used_and_lists_the_rest(model_file, table,
+def test_lambda_figure_draws_only_the_fluents_used_and_lists_the_rest(table, split,
                                                                      monkeypatch, tmp_path):
-    from deductive_fold.utility import plots
+    from deductive_fold.utility import UtilityModel, plots
 
     seen = {}
     monkeypatch.setattr(plots, "save_figure", lambda fig, path, fmt, dpi: seen.update(fig=fig))
-    m = load_utility(model_file)
+    m = UtilityModel(pursuit=True).fit(table, split[0])
+    assert 0 < len(m.selected_) < len(m.fluent_names_)
     plots.plot_lambdas(m, table, tmp_path / "l.png")
     axes = [ax for ax in seen["fig"].axes if ax.axison]
     assert [ax.get_title().split()[-1] for ax in axes] == m.selected_
@@ -154,6 +155,8 @@ def test_demo_writes_model_figures_summary(tmp_path, run_cli):
     assert {"utility_lambdas.png", "ranking_pursuit.png", "utility_landscape.png"} <= figs
     summary = json.loads((tmp_path / "summary.json").read_text())
     assert summary["schema"] == "deductive-fold/demo-summary"
-    assert np.isclose(summary["stages"]["utility"]["variants"]["piecewise, dense, pursuit"]
-                      ["dense_pairwise_accuracy"], 1.0, atol=0.03)
-    assert "ranking pursuit" in out
+    variants = summary["stages"]["utility"]["variants"]
+    assert variants["piecewise, dense, all fluents, s=10"]["dense_pairwise_accuracy"] == 1.0
+    assert np.isclose(variants["piecewise, dense, pursuit, s=10"]["dense_pairwise_accuracy"],
+                      1.0, atol=0.03)
+    assert "all 12 fluents (no pursuit)" in out

@@ -32,7 +32,8 @@ def test_cli_learn_and_the_library_have_the_same_utility_defaults():
     table = load_table()
     cli = learn_from_args(args, table, table.video_ids()[:3])
     assert cli.get_params() == UtilityModel().get_params()
-    assert UtilityModel().pursuit is True          # the CLI's default: ranking pursuit
+    # the CLI's defaults, chosen by benchmarks/utility_selection.py
+    assert (UtilityModel().pursuit, UtilityModel().smoothness) == (False, 10.0)
 
 
 def test_cli_operators_learn_has_the_learners_defaults():

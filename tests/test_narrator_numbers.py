@@ -27,11 +27,11 @@ def plans(models, table, split):
 
     utility, ops = models
     train = split[0]
-    # a utility that rewards a longer cloth: a fold that shortens it lowers the utility,
-    # and the goal box (narrow) forces one, so the narration of a lowering step is checked
+    # a utility that rewards only narrowing: every other change a fold makes lowers it, and
+    # the goal box (narrow) forces folds, so the narration of a lowering step is checked
     doc = copy.deepcopy(utility.to_dict())
     for lam in doc["lambdas"]:
-        if lam["fluent"] == "height":
+        if lam["fluent"] != "width":
             lam["values"] = [-v for v in lam["values"]]
     longer = UtilityModel.from_dict(doc)
     # a utility that rewards a large cloth: every fold lowers it, the best plan is empty
@@ -42,7 +42,7 @@ def plans(models, table, split):
     mk = lambda u, ref, **kw: make_plan(u, ops, table.state(ref), ref,  # noqa: E731
                                         demonstrations=(table, train), **kw)
     return {"default": mk(utility, "31:0"), "no sleeves": mk(utility, "36:0", forbid=["sleeve"]),
-            "unreached": mk(utility, "34:0"),
+            "unreached": mk(utility, "34:0", forbid=["half"]),   # demonstrations outrank
             "cost": mk(utility, "31:0", applicability="cost", max_cost=3.0),
             "lowering": mk(longer, "31:0", goal={"width": (0.0, 0.3)}),
             "empty": mk(larger, "31:0")}

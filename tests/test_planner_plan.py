@@ -43,7 +43,12 @@ def test_every_test_video_plan_beats_its_demonstration(plans, models, table):
         assert 0 < len(plan) <= 10
 
 
-def test_goal_ranking(plans):
+def test_goal_ranking(plans, models, table, split):
+    utility, ops = models
+    # without half folds, the demonstrations' final states outrank every reachable state
+    plans = {**plans, "34:0 without half folds": make_plan(
+        utility, ops, table.state("34:0"), "34:0", demonstrations=(table, split[0]),
+        validate_plan=False, forbid=["half"])}
     reached = [v for v, p in plans.items() if p.goal["reached"]]
     unreached = [v for v, p in plans.items() if not p.goal["reached"]]
     assert reached and unreached

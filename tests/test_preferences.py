@@ -80,8 +80,9 @@ def test_curve_draws_random_subsets_and_carries_the_numbers(tmp_path, run_cli, m
 
 def test_a_tie_is_reported_as_a_tie_with_its_strength(tmp_path, table, model_path):
     """Consecutive transitions of training videos whose gains sit on the hinge margin
-    differ by solver noise only: the model calls them ties, never a choice."""
-    _, m = model_path
+    differ by solver noise only: the model calls them ties, never a choice. (The issue's
+    model: pursuit, no smoothness; its gains 1.0000002 and 0.9999999 were called a choice.)"""
+    m = UtilityModel(pursuit=True, smoothness=0.0).fit(table, model_path[1].train_videos_)
     u = m.utility(table)
     steps = [(r[i], r[i + 1]) for v in m.train_videos_ for r in [table.rows_of(v)]
              for i in range(len(r) - 1)]

@@ -255,7 +255,7 @@ def cmd_preferences(args):
     res = prefs.compare(model, table, decisions)
     rows = [(r["decision"], r["option_a"], r["option_b"], r["model_choice"], r["human_majority"],
              {True: "yes", False: "no", None: "tie"}[r["agree"]], r["model_strength"],
-             r["tie_tolerance"], r["human_strength"]) for r in res["decisions"]]
+             f"{r['tie_tolerance']:.2g}", r["human_strength"]) for r in res["decisions"]]
     lines = [format_table(["decision", "option a", "option b", "model", "humans", "agree",
                            "model str.", "tie tol.", "human str."], rows, "{:+.3g}"),
              f"{res['n_agree']} of {res['n_decisions']} decisions agree with the human majority, "

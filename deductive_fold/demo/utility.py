@@ -9,23 +9,27 @@ from ..utility.plots import make_figures
 
 
 def _label(model):
-    """"piecewise, dense, pursuit", "linear rankSVM, sparse", ... from its parameters."""
+    """"piecewise, dense, all fluents, s=10", "linear rankSVM, sparse", ... from its
+    parameters."""
     parts = ["linear rankSVM" if model.kind == "linear" else "piecewise", model.ranking]
     if model.kind != "linear" or model.pursuit:
         parts.append("pursuit" if model.pursuit else "all fluents")
+    if model.kind != "linear":
+        parts.append(f"s={model.smoothness:g}")
     return ", ".join(parts)
 
 
 def stage(ctx):
-    """WHY: the default utility (dense ranking, ranking pursuit) on the paper's 30/15 split,
-    baselines that change one setting of it, k-fold CV."""
+    """WHY: the default utility (dense ranking, the defaults chosen by
+    benchmarks/utility_selection.py) on the paper's 30/15 split, baselines that change one
+    setting of it, k-fold CV."""
     table, train, test, out = ctx["table"], ctx["train"], ctx["test"], ctx["out"]
     model = default_utility(table, train, ctx["seed"])
     model.save(out / "utility.json")
     ctx["utility"] = model
     rows = {}
     variants = [model, clone(model).set_params(ranking="sparse"),
-                clone(model).set_params(pursuit=False),
+                clone(model).set_params(pursuit=not model.pursuit),
                 clone(model).set_params(kind="linear", pursuit=False),
                 clone(model).set_params(kind="linear", ranking="sparse", pursuit=False)]
     for m in variants:
@@ -41,7 +45,9 @@ def stage(ctx):
     trace = ", ".join(f"{t['fluent']} ({t['violations']})" for t in model.pursuit_trace_)
     lines = [f"WHY  utility learned on videos {train[0]}-{train[-1]}, tested on "
              f"{test[0]}-{test[-1]}  -> {out / 'utility.json'}",
-             f"     ranking pursuit (violated training pairs of {model.n_pairs_}): {trace}"]
+             f"     ranking pursuit (violated training pairs of {model.n_pairs_}): {trace}"
+             if trace else f"     all {len(model.selected_)} fluents (no pursuit), "
+             f"{model.n_pairs_} training pairs, {model.train_violations_} violated"]
     for name, r in rows.items():
         lines.append(f"     {name:<30} test: {r['first_last_violations']} first<last violations, "
                      f"{100 * r['dense_pairwise_accuracy']:.1f}% pairs, tau "

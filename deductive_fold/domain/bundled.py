@@ -2,7 +2,8 @@
 whose PDDL lives in ``domains/cloth_folding/``.
 
 The default models are the estimators' own defaults (``UtilityModel()``: dense ranking,
-ranking pursuit; ``OperatorLearner()``: k by silhouette, labels of ``actions.txt`` only to
+every fluent, smoothness 10, as chosen by ``benchmarks/utility_selection.py``;
+``OperatorLearner()``: k by silhouette, labels of ``actions.txt`` only to
 name the operators) fitted on the paper's 30 training videos. ``make demo``, the CLI
 verbs that learn when no model file is given, the examples, the benchmarks and the tests
 all read them from here. They take a fraction of a second to learn and are kept for the

@@ -1,6 +1,6 @@
 """UtilityModel: a scikit-learn-style estimator of the human utility over fluent states.
 
-    model = UtilityModel().fit(table, videos)   # dense ranking, 6 knots, C=1, ranking pursuit
+    model = UtilityModel().fit(table, videos)   # dense ranking, 6 knots, C=1, smoothness 10
     model.utility(table.state("31:0"))           # U of one state
     model.contributions(x)                       # lambda_j(f_j) of each fluent
     model.evaluator(names)(X)                    # U of many states, fast (a search's)
@@ -40,8 +40,11 @@ class UtilityModel(BaseEstimator):
     C : weight of the slack (larger: fewer violations, rougher lambdas).
     smoothness : weight of 1/2 ||second differences of each lambda's knot values||^2 in
         the objective (0: the increments alone are regularised, each knot on its own).
-    pursuit : choose relevant fluents greedily by ranking pursuit (see ``pursuit.py``;
-        default); False: every fluent (of ``fluents``) has a lambda.
+
+    The defaults (no pursuit, 6 knots, C = 1, smoothness 10) were chosen by
+    ``benchmarks/utility_selection.py`` (cross-validation over whole videos; README).
+    pursuit : choose relevant fluents greedily by ranking pursuit (see ``pursuit.py``);
+        False (default): every fluent (of ``fluents``) has a lambda.
     pursuit_tol : stop pursuit when the best next fluent removes fewer than this share of
         the training pairs' violations (and always when it removes none).
     max_fluents : upper bound on the fluents pursuit may choose.
@@ -55,7 +58,7 @@ class UtilityModel(BaseEstimator):
     """
 
     def __init__(self, kind="piecewise", ranking="dense", n_knots=6, knots="uniform", C=1.0,
-                 smoothness=0.0, pursuit=True, pursuit_tol=0.01, max_fluents=None,
+                 smoothness=10.0, pursuit=False, pursuit_tol=0.01, max_fluents=None,
                  fluents=None, solver="liblinear", tol=1e-5, seed=0):
         self.kind = kind
         self.ranking = ranking

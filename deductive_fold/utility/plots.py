@@ -171,9 +171,11 @@ def plot_agreement_curve(curve, path, fmt=None, dpi=DPI):
                 label=f"{ranking}: median")
     ax.axhline(curve["n_decisions"], color="0.5", ls=":", lw=1, label="all decisions")
     ax.set_xlabel("training videos (random subsets of the model's)")
-    ax.set_ylabel("decisions agreeing")
-    ax.set_ylim(0, curve["n_decisions"] * 1.04 + 0.5)
+    ax.set_ylabel(f"decisions agreeing (of {curve['n_decisions']})")
+    low = min(r[k]["min"] for r in curve["curve"] for k in curve["rankings"])
+    ax.set_ylim(max(0.0, low - 0.1 * curve["n_decisions"]), curve["n_decisions"] * 1.02 + 0.5)
     ax.xaxis.set_major_locator(MaxNLocator(integer=True))
+    ax.yaxis.set_major_locator(MaxNLocator(integer=True))
     ax.grid(alpha=0.25, lw=0.5)
     ax.legend(fontsize=7, loc="lower right", ncol=2)
     ax.set_title(f"Agreement with {curve['n_decisions']} judgements ({curve['draws']} random "
