@@ -127,7 +127,7 @@ def test_lambda_figure_draws_only_the_fluents_used_and_lists_the_rest(table, spl
     assert 0 < len(m.selected_) < len(m.fluent_names_)
     plots.plot_lambdas(m, table, tmp_path / "l.png")
     axes = [ax for ax in seen["fig"].axes if ax.axison]
-    assert [ax.get_title().split()[-1] for ax in axes] == m.selected_
+    assert [ax.get_title().split()[1] for ax in axes] == m.selected_     # "#1 height (...)"
     ys = {ax.get_ylim() for ax in axes}
     assert len(ys) == 1                                          # one shared utility axis
     caption = seen["fig"]._supxlabel.get_text()

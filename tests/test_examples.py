@@ -71,11 +71,23 @@ def check_learn_operators(tmp_path):
 
 def check_learn_utility(tmp_path):
     out = run("learn_utility.py")
-    assert out.startswith("fluents chosen by ranking pursuit: height, width")
+    assert out.startswith("fluents with a lambda: thickness, width, height, x_symmetry")
+    assert "\nfluents ranking pursuit would choose: height, width\n" in out
     u = [float(x) for x in re.findall(r"^U\(31:\d+\) = +(-?[\d.]+)", out, re.M)]
     assert len(u) == 5 and u == sorted(u)            # later key frames are preferred
     p = [float(x) for x in out.rsplit(":", 1)[1].split()]
     assert len(p) == 5 and abs(sum(p) - 1) < 0.01 and p[-1] == max(p)
+
+
+def check_decisions_from_videos(tmp_path):
+    from deductive_fold.datasets import load_table
+    from deductive_fold.utility.preferences import read_decisions
+
+    out = run("decisions_from_videos.py", "-o", tmp_path / "d.csv", "--n", 5)
+    assert out.startswith("10 decisions from the 15 held-out videos")
+    decisions = read_decisions(tmp_path / "d.csv", load_table())
+    assert len(decisions) == 10 and sum(d.b.is_transition for d in decisions) == 5
+    assert {(d.votes_a, d.votes_b) for d in decisions} <= {(1, 0), (0, 1)}
 
 
 def check_no_sleeve_folds(tmp_path):

@@ -138,3 +138,19 @@ def test_bad_decisions_give_one_line_and_exit_2(tmp_path, run_cli, model_path, r
     assert rc == 2
     assert err.count("\n") == 1
     assert f"bad.csv:{line}:" in err and words in err
+
+
+def test_comparison_suite_agrees_with_the_held_out_measures(table, split, model_path):
+    from deductive_fold.utility import evaluate as ev
+
+    m = UtilityModel(pursuit=True, smoothness=0.0).fit(table, split[0][:5])
+    suite = ev.ComparisonSuite(table, split[1])
+    s = suite.score(m)
+    assert s["first_last"]["violations"] == len(ev.first_last_violations(m, table, split[1]))
+    # agreement beyond the tolerance, plus ties, covers what the plain accuracy counts
+    acc = ev.dense_pairwise_accuracy(m, table, split[1])
+    assert s["dense"]["agree"] <= acc <= s["dense"]["agree"] + s["dense"]["ties"]
+    assert s["cross_states"]["n"] == len(prefs.decisions_from_videos(table, split[1], "states",
+                                                                    0.5))
+    for k in ("dense", "cross_states", "cross_gains"):
+        assert 0.9 < s[k]["agree"] <= 1 and s[k]["min_margin_ratio"] > 1

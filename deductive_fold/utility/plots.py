@@ -12,15 +12,23 @@ from ..plotting import DPI, plt, save_figure
 from . import basis
 
 
+def _spread(model, name):
+    """Range of a fluent's lambda over its knots: how much utility the fluent can move."""
+    return float(np.ptp(model.values_[model.fluent_names_.index(name)]))
+
+
 def _used_fluents(model):
-    """The fluents the utility uses (pursuit order; a non-zero lambda), and the rest."""
-    used = [n for n in model.selected_
-            if np.any(model.values_[model.fluent_names_.index(n)] != 0)]
+    """The fluents the utility uses (a non-zero lambda), in pursuit order or, without
+    pursuit, by the spread of their lambda; and the rest."""
+    used = [n for n in model.selected_ if _spread(model, n) > 0]
+    if not model.pursuit_trace_:
+        used.sort(key=lambda n: -_spread(model, n))
     return used, [n for n in model.fluent_names_ if n not in used]
 
 
 def plot_lambdas(model, table, path, videos=None, fmt=None, dpi=DPI):
-    """One panel per fluent the utility uses, in pursuit order, on one shared utility axis:
+    """One panel per fluent the utility uses (pursuit order, else by the spread of its
+    lambda), on one shared utility axis:
     lambda over the fluent's value, its knots, the demonstrations' initial (o) and final
     (x) values; the unused fluents are listed under the panels."""
     used, unused = _used_fluents(model)
@@ -48,7 +56,8 @@ def plot_lambdas(model, table, path, videos=None, fmt=None, dpi=DPI):
         ax.plot(final[:, j], lam(final[:, j]), "x", color="tab:green", ms=5,
                 label="final states")
         unit = f" [{model.units_[j]}]" if model.units_[j] else ""
-        ax.set_title(f"#{i + 1} {name}" if model.pursuit_trace_ else name, fontsize=9)
+        ax.set_title((f"#{i + 1} {name}" if model.pursuit_trace_ else name)
+                     + f"  (spread {_spread(model, name):.2f})", fontsize=9)
         ax.set_xlabel(name + unit, fontsize=8)
         ax.xaxis.set_major_locator(MaxNLocator(4))
         ax.ticklabel_format(axis="x", style="sci", scilimits=(-2, 3), useOffset=False)
