@@ -78,15 +78,27 @@ def narrow_operators(operators):
     return OperatorModel.from_dict(doc)
 
 
-def test_the_fluents_the_models_read(models, narrow_operators):
+@pytest.fixture(scope="module")
+def narrow_utility(table, split):
+    """A utility of width and height only (ranking pursuit's choice; the default utility
+    has a lambda for every fluent)."""
+    from deductive_fold.utility import UtilityModel
+
+    u = UtilityModel(pursuit=True).fit(table, split[0])
+    assert sorted(u.selected_) == ["height", "width"]
+    return u
+
+
+def test_the_fluents_the_models_read(models, narrow_operators, narrow_utility):
     utility, ops = models
     assert model_fluents(ops, utility) == list(ops.fluent_names)      # W of fold_sleeve_2
-    assert model_fluents(narrow_operators, utility) == ["width", "height"]
+    assert model_fluents(narrow_operators, utility) == list(ops.fluent_names)   # every lambda
+    assert model_fluents(narrow_operators, narrow_utility) == ["width", "height"]
     assert set(model_fluents(ops)) == {n for op in ops for n in op.relevant_fluents}
 
 
-def test_fluents_no_model_reads_may_be_left_out(models, narrow_operators):
-    utility, ops = models
+def test_fluents_no_model_reads_may_be_left_out(models, narrow_operators, narrow_utility):
+    ops, utility = models[1], narrow_utility
     x = given_fluents(["height=0.5", "width=0.6"], narrow_operators, utility, "--fluents")
     names = list(narrow_operators.fluent_names)
     mean = narrow_operators.features["start_mean"]

@@ -38,8 +38,10 @@ def test_plan_from_the_fluents_the_models_read(run_cli, tmp_path, operators):
         op["relevant_fluents"] = [n for n in op["relevant_fluents"] if n in ("width", "height")]
     narrow = tmp_path / "ops.json"
     narrow.write_text(json.dumps(doc))
-    rc, _, err, plan = _plan(run_cli, tmp_path, "--operators", narrow, "--fluents",
-                             "width=0.70", "height=0.66")
+    # a utility of width and height only (the default one has a lambda for every fluent)
+    assert run_cli("learn", "--pursuit", "-o", tmp_path / "u.json")[0] == 0
+    rc, _, err, plan = _plan(run_cli, tmp_path, "--operators", narrow, "--utility",
+                             tmp_path / "u.json", "--fluents", "width=0.70", "height=0.66")
     assert rc == 0, err
     assert plan["initial"]["fluents"]["width"] == 0.7 and plan["steps"]
     rc, _, err, _ = _plan(run_cli, tmp_path, "--fluents", "width=0.70", "height=0.66")

@@ -40,9 +40,6 @@ class UtilityModel(BaseEstimator):
     C : weight of the slack (larger: fewer violations, rougher lambdas).
     smoothness : weight of 1/2 ||second differences of each lambda's knot values||^2 in
         the objective (0: the increments alone are regularised, each knot on its own).
-
-    The defaults (no pursuit, 6 knots, C = 1, smoothness 10) were chosen by
-    ``benchmarks/utility_selection.py`` (cross-validation over whole videos; README).
     pursuit : choose relevant fluents greedily by ranking pursuit (see ``pursuit.py``);
         False (default): every fluent (of ``fluents``) has a lambda.
     pursuit_tol : stop pursuit when the best next fluent removes fewer than this share of
@@ -51,6 +48,9 @@ class UtilityModel(BaseEstimator):
     fluents : restrict the model to these fluent names (pursuit chooses among them).
     solver : "liblinear" (fast, default) or "cvxpy" (CLARABEL, the literal eq. 2).
     tol, seed : solver tolerance and seed (liblinear's coordinate order).
+
+    The defaults (no pursuit, 6 knots, C = 1, smoothness 10) were chosen by
+    ``benchmarks/utility_selection.py`` (cross-validation over whole videos; README).
 
     After ``fit``, ``tie_tolerance(phi)`` bounds how far each score difference phi . d can
     be from the exact optimum's, from the solver's duality gap (``solvers.py``): a
@@ -110,7 +110,7 @@ class UtilityModel(BaseEstimator):
         self.extrapolate_ = self.kind == "linear"
         pairs = ranking_pairs(sub, ranking=self.ranking)
         blocks = self._pair_blocks(z, pairs)
-        penalties = [np.sqrt(self.smoothness) * basis.second_differences(t) for t in self.knots_]
+        penalties = self._penalties()
         self.n_pairs_ = len(pairs)
         if self.pursuit:
             from .pursuit import ranking_pursuit
@@ -135,9 +135,13 @@ class UtilityModel(BaseEstimator):
         self.train_violations_ = int(np.sum(D @ d <= 1e-12)) if D.shape[1] else len(pairs)
         return self
 
+    def _penalties(self):
+        """Per fluent, sqrt(smoothness) times the second differences of its knot values."""
+        return [np.sqrt(self.smoothness) * basis.second_differences(t) for t in self.knots_]
+
     def _penalty(self, sel):
         """The smoothness rows P over the increments of the fluents ``sel`` (block diagonal)."""
-        mats = [np.sqrt(self.smoothness) * basis.second_differences(self.knots_[j]) for j in sel]
+        mats = [self._penalties()[j] for j in sel]
         return sp.block_diag(mats, format="csr") if mats else None
 
     def _pair_blocks(self, z, pairs):
