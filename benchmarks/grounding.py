@@ -4,8 +4,8 @@ Prints the table of issue 12's targets that can be measured without a planner in
 
     python benchmarks/grounding.py [--quick] [--seed 0] [--json]
 
-Timings are wall-clock on this machine; when other work shares its cores (the load
-average is printed) they are inflated accordingly.
+Timings are wall-clock on this machine (a step also in CPU seconds); when other work
+shares its cores (the load average is printed) wall-clock times are inflated accordingly.
 """
 
 import argparse
@@ -116,16 +116,20 @@ def step_benchmark(scene, steps):
     """Ground and execute (no rendering, no pictures) each step again: wall seconds."""
     grounder = Grounder(scene)
     executor = Executor(scene, show=False)
-    walls, grounds = [], []
+    walls, grounds, cpus, sims = [], [], [], []
     for action, cloth, _ in steps:
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         step = grounder.ground(cloth, action)
         t1 = time.perf_counter()
-        executor.execute(step, cloth)
+        done = executor.execute(step, cloth)
         walls.append(time.perf_counter() - t0)
+        cpus.append(time.process_time() - c0)
         grounds.append(t1 - t0)
+        sims.append(done.sim_seconds)
     return {"steps": len(walls), "median_s": statistics.median(walls),
-            "median_ground_s": statistics.median(grounds), "max_s": max(walls)}
+            "median_cpu_s": statistics.median(cpus),
+            "median_ground_s": statistics.median(grounds), "max_s": max(walls),
+            "median_motion_s": statistics.median(sims)}
 
 
 def fault_benchmark(scene, utility, n_clean, n_fault, seed):
@@ -206,7 +210,7 @@ def main():
     ap.add_argument("--json", action="store_true")
     args = ap.parse_args()
     q = args.quick
-    from deductive_fold.planner.bundled import bundled_models
+    from deductive_fold.domain.bundled import bundled_models
 
     utility, _ = bundled_models()
     load = os.getloadavg()[0]
@@ -247,8 +251,9 @@ def main():
          f"{o2['legs']} legs"],
         ["OMPL two-arm legs solved", ">= 98%", f"{100 * o2['solved']:.1f}%"],
         ["fold step grounded + executed (median)", "<= 1 s",
-         f"{step['median_s']:.2f} s (grounding {step['median_ground_s']:.2f} s), "
-         f"{step['steps']} steps"],
+         f"{step['median_s']:.2f} s wall, {step['median_cpu_s']:.2f} s CPU (grounding "
+         f"{step['median_ground_s']:.2f} s; {step['median_motion_s']:.1f} s of motion "
+         f"simulated), {step['steps']} steps"],
         ["steps grounded, worst kind", ">= 95%", f"{100 * worst.share:.1f}% ({worst.kind})"],
         ["predicted vs actual gain, fault-free (FoldAction level)", "r >= 0.8",
          f"r {faults['pearson_r']:.3f}, MAE {faults['mae']:.3f}"],
@@ -257,9 +262,11 @@ def main():
     rows.append(["false alarms on fault-free folds", "<= 5%",
                  f"{100 * fk['none']['flagged']:.1f}% of {fk['none']['trials']}"])
     for kind in FAULT_KINDS:
+        cannot = fk[kind]["not_grounded"]
         rows.append([f"detected: {kind}", ">= 90%",
                      f"{100 * fk[kind]['flagged']:.0f}% of {fk[kind]['trials']} "
-                     f"(median shortfall {fk[kind]['median_shortfall']:.2f})"])
+                     f"(median shortfall {fk[kind]['median_shortfall']:.2f}"
+                     + (f"; {cannot} not groundable" if cannot else "") + ")"])
     print(format_table(["measure", "target", "measured"], rows))
     print(f"\nshortfall threshold {faults['threshold']:.3f} (95% quantile of fault-free "
           "folds' predicted minus actual utility gain)")

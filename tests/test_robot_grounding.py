@@ -19,6 +19,7 @@ from deductive_fold.robot.scene import ARMS, RobotScene
 from deductive_fold.robot.spaces import ACTUATOR_NAMES, UNION_NAMES
 from deductive_fold.world.demos import demonstrate
 from deductive_fold.world.folding import Cloth
+from deductive_fold.world.garments import load_outline
 from deductive_fold.world.primitives import primitive
 
 RECIPE = ["fold_sleeves", "fold_half_v_from_left", "fold_third_h_from_bottom",
@@ -87,16 +88,42 @@ def test_grounding_is_reproducible(robot, shirt):
             assert np.array_equal(la.path.waypoints, lb.path.waypoints)
 
 
-def test_a_fold_out_of_every_arms_reach_is_an_unreachable_grasp(robot, tmp_path):
-    _, grounder, _ = robot
+def test_a_fold_too_long_for_one_arm_is_handed_over(robot, tmp_path):
+    scene, grounder, executor = robot
     scarf = next(g for g in user_garments(tmp_path) if g.kind == "scarf")
     cloth = Cloth.lay_flat(scarf)
     action = primitive("fold_half_v_from_left").plan(cloth)     # one hand carries 1.3 m
     assert not action.two_hands and action.grasps[0].place[0] > 0.6
+    step = grounder.ground(cloth, action)
+    move = step.moves[0]
+    assert move.handover is not None and set(move.arms) == set(ARMS)
+    giver, taker = move.handover["from"], move.handover["to"]
+    assert [(leg.name, leg.arms) for leg in move.legs][4:9] == [
+        ("carry", (giver,)), ("transit", (taker,)), ("descend", (taker,)),
+        ("close", (taker,)), ("open", (giver,))]
+    done = executor.execute(step, cloth)
+    hands = {h.arm: h for h in done.moves[0].hands}
+    assert hands[giver].event == "handed over" and hands[giver].released_at is None
+    assert hands[taker].event == "take" and hands[taker].place_error_m < 0.002
+    want = action.apply(cloth).outline
+    assert shapely.intersection(want, done.after.outline).area / want.area > 0.99
+    doc = step_record(0, step, cloth, done)
+    assert doc["moves"][0]["handover"]["from"] == giver
+    path = write_grounded_plan(tmp_path / "relay.json", [doc], scene.layout)
+    assert read_grounded_plan(path)["steps"][0]["moves"][0]["handover"]["to"] == taker
+
+
+def test_a_fold_out_of_every_arms_reach_is_an_unreachable_grasp(robot, tmp_path):
+    _, grounder, _ = robot
+    sheet = tmp_path / "sheet.json"        # a bed sheet: its corners lie beyond the rails'
+    sheet.write_text(json.dumps({"kind": "sheet", "vertices": [[-1.2, -0.6], [1.2, -0.6],
+                                                              [1.2, 0.6], [-1.2, 0.6]]}))
+    cloth = Cloth.lay_flat(load_outline(sheet))
+    action = primitive("fold_half_h_from_bottom").plan(cloth)
     with pytest.raises(GroundingError) as err:
         grounder.ground(cloth, action)
     assert err.value.kind == "unreachable grasp"
-    assert "fold_half_v_from_left" in str(err.value) and "\n" not in str(err.value)
+    assert "fold_half_h_from_bottom" in str(err.value) and "\n" not in str(err.value)
     assert set(USER_OUTLINES) >= {"scarf", "apron"}
 
 

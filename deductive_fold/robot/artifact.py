@@ -8,7 +8,8 @@ Schema ``deductive-fold/grounded-plan``, version 1::
      "steps": [{"index", "primitive",         # the FoldAction (folds, grasps, two_hands)
                 "cloth_before",               # summary of the cloth it was planned on
                 "moves": [{"fold_index", "fold", "arms": {arm: hand task}, "idle",
-                           "rails", "start", "poses": [{"phase", "arm", "target", "ik"}],
+                           "rails", "start", "handover": null | {"from", "to", "point"},
+                           "poses": [{"phase", "arm", "target", "ik"}],
                            "legs": [{"name", "kind", "arms", "gripper", "stats",
                                      "trajectory": {"times_s", "waypoints", "blocks"}}]}],
                 "statistics",
@@ -29,6 +30,7 @@ from ..artifacts import read_json, write_json
 from ..errors import SchemaError
 from .grounding import PHASES
 from .ik import GRASP_FRAME, PANDA_URDF
+from .relay import A_PHASES, B_PHASES
 from .scene import ARMS
 from .spaces import ACTUATOR_NAMES, UNION_NAMES
 
@@ -135,19 +137,22 @@ def _check_move(c, move, where):
     for arm in ARMS:
         v = c.get(rails, arm, f"{where}.rails")
         c.numbers([v], f"{where}.rails.{arm}")
+    relay = move.get("handover") is not None
+    phases = (A_PHASES + B_PHASES) if relay else PHASES
     poses = c.get(move, "poses", where, list)
     for i, p in enumerate(poses):
         w = f"{where}.poses[{i}]"
-        if c.get(p, "phase", w, str) not in PHASES:
-            c.fail(f"{w}.phase", f"unknown phase {p['phase']!r} (known: {', '.join(PHASES)})")
+        if c.get(p, "phase", w, str) not in phases:
+            c.fail(f"{w}.phase", f"unknown phase {p['phase']!r} (known: {', '.join(phases)})")
         c.numbers(c.get(p, "target", w), f"{w}.target", 3)
         ik = c.get(p, "ik", w, dict)
         if ik.get("q") is not None:
             c.numbers(ik["q"], f"{w}.ik.q", 7)
-    expected = len(arms) * len(PHASES)
+    expected = len(phases) if relay else len(arms) * len(PHASES)
     if len(poses) != expected:
         c.fail(f"{where}.poses", f"has {len(poses)} poses, expected {expected} "
-                                 f"({len(arms)} arm(s) x {len(PHASES)} phases)")
+                                 + ("(a hand-over)" if relay else
+                                    f"({len(arms)} arm(s) x {len(PHASES)} phases)"))
     legs = c.get(move, "legs", where, list)
     if not legs:
         c.fail(f"{where}.legs", "no legs")

@@ -32,6 +32,7 @@ from .spaces import actuator_vector, union_vector
 
 PINCH_TOLERANCE_M = 0.003   # fingertips at most this far above the cloth top pinch it
 EDGE_TOLERANCE_M = 0.004    # ... and at most this far outside its outline
+RELAY_TOLERANCE_M = 0.02    # a hand-over: the taker's fingertips this near the held edge
 MAX_FORCE = (87.0, 87.0, 87.0, 87.0, 12.0, 12.0, 12.0)   # Franka joint torque limits, N m
 FINGER_FORCE = 20.0
 
@@ -118,10 +119,11 @@ class ExecutedMove:
         cloth point from where it took it to where it let go; a hand that never took hold
         leaves the cloth point it should have moved where it was."""
         pairs = []
+        relay = self.move.handover is not None
         for h in self.hands:
             if h.pinched and h.released_at is not None:
                 pairs.append((h.cloth_point, h.released_at))
-            elif not h.pinched:
+            elif not h.pinched and not relay:   # (in a relay both hands hold one point)
                 near = shapely.ops.nearest_points(self.before.outline,
                                                   shapely.Point(*h.planned_point))
                 stay = near[0].coords[0]
@@ -187,8 +189,8 @@ class Executor:
     def execute(self, grounded, cloth, fault=None, on_event=None) -> "ExecutedStep":
         """Execute ``grounded`` (a GroundedStep planned on ``cloth``) and return what
         happened. ``fault`` (``faults.StepFault``) injects an execution fault;
-        ``on_event(name, executor, executed_move)`` is called when the hands have closed
-        ("grasp") and opened ("place"), e.g. to take pictures."""
+        ``on_event(name, executor, executed_move)`` is called when hands have closed
+        ("grasp") and opened ("place", or "hand-over" in a relay), e.g. for pictures."""
         p, kw = self.scene.p, self.scene._kw
         p.setTimeStep(self.dt, **kw)
         t0 = time.perf_counter()
@@ -246,7 +248,7 @@ class Executor:
             scene.show_cloth(cloth)
         hands = {arm: HandOutcome(arm, t.hand, t.point, t.place)
                  for arm, t in move.assignment.items()}
-        state = _HandState(move, cloth)
+        state = _HandState(move, cloth, hands)
         em = ExecutedMove(move, list(hands.values()), cloth)
         targets = {arm: np.asarray(move.start[arm], float) for arm in ARMS}
         try:
@@ -261,8 +263,9 @@ class Executor:
                         else:
                             self._release(arm, state, hands[arm])
                     if on_event is not None:
-                        on_event("grasp" if "close" in leg.gripper.values() else "place",
-                                 self, em)
+                        handed = any(hands[a].event == "handed over" for a in leg.gripper)
+                        on_event("grasp" if "close" in leg.gripper.values()
+                                 else "hand-over" if handed else "place", self, em)
         except _Stop as stop:
             em.stopped = str(stop)
             for arm in move.assignment:
@@ -346,6 +349,10 @@ class Executor:
         state.closed[arm] = True
         pos, rot = scene.grasp_frame(arm)
         hand.pinch_at = tuple(float(v) for v in pos)
+        relay = state.move.handover
+        if relay is not None and arm == relay["to"]:
+            self._take(arm, state, hand, pos, rot, relay["from"])
+            return
         tip = pos[2] - FINGERTIP_M
         xy = pos[:2]
         inside = cloth.outline.buffer(EDGE_TOLERANCE_M).contains(shapely.Point(*xy))
@@ -358,9 +365,31 @@ class Executor:
         else:
             hand.event = "miss"
 
+    def _take(self, arm, state, hand, pos, rot, giver):
+        """A hand-over: ``arm`` pinches the edge held up by ``giver`` if its fingertips
+        are where the cloth beside the giver's fingers hangs."""
+        tip = pos + FINGERTIP_M * rot[:, 2]
+        beside = np.subtract(state.planned[arm], state.planned[giver])
+        if state.held.get(giver) is not None:
+            expected = state.points[giver] + np.array([beside[0], beside[1], 0.0])
+            if float(np.linalg.norm(tip - expected)) <= RELAY_TOLERANCE_M:
+                flat = np.asarray(state.hands[giver].cloth_point) \
+                    + (tip[:2] - state.points[giver][:2])
+                hand.pinched = True
+                hand.cloth_point = (float(flat[0]), float(flat[1]))
+                hand.event = "take"
+                state.attach(arm, tip, pos, rot)
+                state.took[arm] = giver
+                return
+        hand.event = "miss"
+
     def _release(self, arm, state, hand, event=None):
         self._fingers(arm, FINGER_OPEN)
         state.closed[arm] = False
+        if any(g == arm and state.held.get(t) is not None for t, g in state.took.items()):
+            state.held.pop(arm, None)          # handed over: the other hand holds it now
+            hand.event = "handed over"
+            return
         point = state.detach(arm)
         if point is not None:
             hand.released_at = (float(point[0]), float(point[1]))
@@ -371,12 +400,15 @@ class Executor:
 class _HandState:
     """The cloth points the hands hold, and where each hand's cloth point is."""
 
-    def __init__(self, move, cloth):
+    def __init__(self, move, cloth, hands):
         self.move = move
         self.cloth = cloth
+        self.hands = hands
         self.closed = {a: False for a in ARMS}
         self.held = {}                 # arm -> offset of the point in the grasp frame
         self.points = {}               # arm -> current (x, y, z) of its cloth point
+        self.took = {}                 # arm -> the arm it took the cloth from (hand-over)
+        self.planned = {arm: t.point for arm, t in move.assignment.items()}
         for arm, t in move.assignment.items():
             z = float(cloth.height_at(t.point))
             self.points[arm] = np.array([t.point[0], t.point[1], z])

@@ -165,6 +165,7 @@ class GroundedMove:
     poses: list
     legs: list
     seconds: float
+    handover: dict = None     # a relay: {"from": arm, "to": arm, "point": xyz} (relay.py)
 
     @property
     def arms(self):
@@ -185,6 +186,9 @@ class GroundedMove:
                 "start": {a: [round(float(v), 5) for v in q] for a, q in self.start.items()},
                 "poses": [p.to_dict() for p in self.poses],
                 "legs": [leg.to_dict() for leg in self.legs],
+                "handover": None if self.handover is None else {
+                    "from": self.handover["from"], "to": self.handover["to"],
+                    "point": [round(float(v), 5) for v in self.handover["point"]]},
                 "seconds": round(self.seconds, 4)}
 
 
@@ -293,27 +297,29 @@ class Grounder:
         d = np.min(np.hypot(pts[None, :, 0] - x, pts[None, :, 1] - ys[:, None]), axis=1)
         return float(ys[int(np.argmax(d))])
 
-    def _solve_arm(self, arm, targets, down, partner=None):
-        """IK for the six phases of one arm at its current rail, each seeded by the one
-        before; ``partner`` = (other arm, its Poses) puts the other arm at the same phase
-        while solving. ([Pose], all solved)."""
+    def _solve_arm(self, arm, targets, down, partner=None, phases=PHASES, yaw=None):
+        """IK for the ``phases`` of one arm at its current rail, each seeded by the one
+        before; ``partner`` = (other arm, its joints at each phase) puts the other arm
+        there while solving. ([Pose], all solved)."""
         scene = self.scene
         poses, q = [], None
+        yaw_b = None if yaw is None else scene.layout.base_rotation(arm).T @ np.asarray(yaw)
 
         def valid(qq):
             scene.set_joints(arm, qq)
             return not scene.in_collision()
 
-        for k, phase in enumerate(PHASES):
+        for k, phase in enumerate(phases):
             if partner is not None:
-                scene.set_joints(partner[0], partner[1][k].ik.q)
+                scene.set_joints(partner[0], partner[1][k])
             tgt = targets[phase]
             local = scene.to_base(arm, tgt)
             res = self.ik.solve(local, down, seed_q=q, valid=valid,
-                                posture=self._posture[arm])
+                                posture=self._posture[arm], yaw=yaw_b)
             if not res.success and q is not None:
                 # A seeded solve that fails gets the full restarts from the posture.
-                res = self.ik.solve(local, down, valid=valid, posture=self._posture[arm])
+                res = self.ik.solve(local, down, valid=valid, posture=self._posture[arm],
+                                    yaw=yaw_b)
             poses.append(Pose(phase, arm, tgt, res))
             if not res.success:
                 return poses, False
@@ -336,10 +342,19 @@ class Grounder:
                 options.append((max(c for _, c in per_arm), arms, [o for o, _ in per_arm]))
         where = "; ".join(f"{t.hand} hand at ({t.point[0]:.3f}, {t.point[1]:.3f}) -> "
                           f"({t.place[0]:.3f}, {t.place[1]:.3f})" for t in tasks)
+        if not options and len(tasks) == 1:
+            # too far for one arm: one carries it part way and hands it to the other
+            from .relay import ground_relay
+            move = ground_relay(self, cloth, action, index, fold, tasks[0])
+            if move is not None:
+                move.seconds = time.perf_counter() - t0
+                return move
         if not options:
             raise GroundingError("unreachable grasp",
                                  f"{action.label}: no rail position puts {where} within "
-                                 f"{ENVELOPE_M[1]:.2f} m of an arm")
+                                 f"{ENVELOPE_M[1]:.2f} m of an arm"
+                                 + (", nor a hand-over between the arms"
+                                    if len(tasks) == 1 else ""))
         options.sort(key=lambda o: o[0])
         failure = None
         for _, arms, rails in options:
@@ -383,7 +398,8 @@ class Grounder:
                 for yb, _ in ys[:self.rail_candidates]:
                     self._check_time(f"{action.label}, {second} arm IK")
                     scene.set_rail(second, yb)
-                    pb, ok = self._solve_arm(second, targets[1], down[second], (first, pa))
+                    pb, ok = self._solve_arm(second, targets[1], down[second],
+                                             (first, [p.ik.q for p in pa]))
                     scene.set_joints(first, park[first])
                     scene.set_joints(second, park[second])
                     if ok:
@@ -407,19 +423,20 @@ class Grounder:
             f"({t.place[0]:.3f}, {t.place[1]:.3f}) at {self.rail_candidates} rail positions")
 
     # -- legs ----------------------------------------------------------------------------
-    def _cartesian(self, arms, poses, k0, k1, down):
-        """Straight vertical motion of the grasp frames from phase k0 to phase k1: IK every
+    def _cartesian(self, arms, poses, k0, k1, down, yaw=None):
+        """Straight motion of the grasp frames from phase k0 to phase k1: IK every
         CARTESIAN_STEP_M, each seeded by the last; a JointPath or None."""
         scene = self.scene
         per_arm = []
         for arm in arms:
+            yaw_b = None if yaw is None else scene.layout.base_rotation(arm).T @ np.asarray(yaw)
             p0, p1 = poses[arm][k0], poses[arm][k1]
             n = max(1, int(np.ceil(np.linalg.norm(p1.target - p0.target) / CARTESIAN_STEP_M)))
             qs, q = [p0.ik.q], p0.ik.q
             for i in range(1, n):
                 tgt = p0.target + (p1.target - p0.target) * i / n
                 res = self.ik.solve(scene.to_base(arm, tgt), down[arm], seed_q=q,
-                                    posture=self._posture[arm])
+                                    posture=self._posture[arm], yaw=yaw_b)
                 if not res.success or np.abs(res.q - q).max() > 0.5:
                     return None
                 q = res.q

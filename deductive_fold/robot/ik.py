@@ -150,8 +150,9 @@ class IKSolver:
         q[0] = j1
         return q
 
-    def _descend(self, p, z, q, posture):
-        """Iterate from ``q``: (q, converged, iterations, position error, angle error)."""
+    def _descend(self, p, z, q, posture, yaw=None):
+        """Iterate from ``q``: (q, converged, iterations, position error, angle error).
+        ``yaw``: a horizontal axis the grasp frame's x axis must lie along (either way)."""
         kin = self.kinematics
         lo, hi = kin.lower, kin.upper
         eye6, eye7 = np.eye(6), np.eye(N_JOINTS)
@@ -171,6 +172,12 @@ class IKSolver:
                 er *= ang / max(np.linalg.norm(er), 1e-12)
             else:
                 er = np.zeros(3)
+            if yaw is not None:      # turn about the gripper axis onto the nearer of +-yaw
+                xc = rot[:, 0]
+                target = yaw if float(xc @ yaw) >= 0 else -yaw
+                turn = float(np.arctan2(np.cross(xc, target) @ zc, xc @ target))
+                er = er + turn * zc
+                ang = max(ang, abs(turn))
             ep_n = float(np.linalg.norm(ep))
             if ep_n < self.tol_m and ang < self.tol_rad:
                 return q, True, it - 1, ep_n, ang
@@ -182,8 +189,8 @@ class IKSolver:
                 if since >= self.stall_iter:      # stuck (a limit, a local minimum)
                     return q, False, it, ep_n, ang
             J = kin.jacobian(q)
-            # The yaw about the gripper axis is free: drop angular velocity about it.
-            Jr = J[3:] - np.outer(zc, zc @ J[3:])
+            # A free yaw about the gripper axis: drop angular velocity about it.
+            Jr = J[3:] if yaw is not None else J[3:] - np.outer(zc, zc @ J[3:])
             Jt = np.vstack([J[:3], Jr])
             e = np.concatenate([ep, er])
             A = Jt @ Jt.T + (self.damping + self.damping_gain * float(e @ e)) * eye6
@@ -197,15 +204,20 @@ class IKSolver:
             q = np.clip(q + dq, lo, hi)
         return q, False, self.max_iter, ep_n, ang
 
-    def solve(self, position, direction=DOWN, seed_q=None, valid=None, posture=None):
+    def solve(self, position, direction=DOWN, seed_q=None, valid=None, posture=None,
+              yaw=None):
         """Joints putting the grasp frame at ``position`` with its z axis along ``direction``
         (both in the arm's base frame). ``seed_q`` is the first start (default: the
         posture); then up to ``restarts`` random starts. ``valid(q) -> bool`` rejects
-        solutions (e.g. in collision)."""
+        solutions (e.g. in collision). ``yaw`` (base frame, perpendicular to
+        ``direction``) fixes the yaw too: the grasp frame's x axis along +-yaw."""
         t0 = time.perf_counter()
         p = np.asarray(position, float)
         z = np.asarray(direction, float)
         z = z / np.linalg.norm(z)
+        if yaw is not None:
+            yaw = np.asarray(yaw, float) - (np.asarray(yaw, float) @ z) * z
+            yaw = yaw / np.linalg.norm(yaw)
         posture = np.asarray(self.posture if posture is None else posture, float)
         kin = self.kinematics
         turned = self._turned(posture, p)
@@ -219,7 +231,7 @@ class IKSolver:
             else:                    # ... or anywhere
                 q0 = self._rng.uniform(kin.lower, kin.upper)
             q0 = np.clip(q0, kin.lower, kin.upper)
-            q, ok, it, ep, ang = self._descend(p, z, q0.copy(), posture)
+            q, ok, it, ep, ang = self._descend(p, z, q0.copy(), posture, yaw)
             iterations += it
             if ok and (valid is None or valid(q)):
                 return IKResult(q, True, ep, ang, iterations, attempt,

@@ -136,11 +136,21 @@ class StepPictures:
                   h.released_at if event == "place" else h.planned_place)
                  for h in executed_move.hands]
         k = executed_move.move.fold_index
-        arms = " and ".join(f"the {a} arm" for a in executed_move.move.arms)
-        many = len(executed_move.move.arms) > 1
-        what = ("pinch" if many else "pinches") if event == "grasp" else \
-            ("have put the cloth down" if many else "has put the cloth down")
+        relay = executed_move.move.handover
+        if relay is not None:        # one arm at a time: A takes, hands over, B puts down
+            taker = next(h for h in executed_move.hands if h.arm == relay["to"])
+            acting = [relay["to"] if event == "place" or (event == "grasp" and taker.event)
+                      else relay["from"]]
+        else:
+            acting = list(executed_move.move.arms)
+        arms = " and ".join(f"the {a} arm" for a in acting)
+        many = len(acting) > 1
+        what = {"grasp": "pinch" if many else "pinches",
+                "hand-over": "hands the cloth over",
+                "place": "have put the cloth down" if many else "has put the cloth down"}[event]
         title = f"{self.title}: {arms} {what}".strip(": ")
-        path = self.directory / f"{self.prefix}move{k}_{event}.png"
+        name = f"{self.prefix}move{k}_{event}"
+        n = sum(1 for p in self.written if p.stem.startswith(name))
+        path = self.directory / (f"{name}.png" if n == 0 else f"{name}_{n + 1}.png")
         save_scene_png(path, scene, title, cloth, fold, marks, *self.size)
         self.written.append(path)
