@@ -78,14 +78,19 @@ def test_ik_solutions_put_the_gripper_on_its_targets_without_collision(robot, sh
         scene.set_joints(arm, scene.layout.park_of(arm))
 
 
-def test_grounding_is_reproducible(robot, shirt):
-    _, grounder, _ = robot
-    a = grounder.ground(shirt.states[2], shirt.actions[2])
-    b = grounder.ground(shirt.states[2], shirt.actions[2])
+def test_grounding_and_execution_are_reproducible(robot, shirt):
+    _, grounder, executor = robot
+    cloth, action = shirt.states[2], shirt.actions[2]
+    a = grounder.ground(cloth, action)
+    b = grounder.ground(cloth, action)
     for ma, mb in zip(a.moves, b.moves):
         assert ma.rails == mb.rails
         for la, lb in zip(ma.legs, mb.legs):
             assert np.array_equal(la.path.waypoints, lb.path.waypoints)
+    ea, eb = executor.execute(a, cloth), executor.execute(b, cloth)
+    for x, y in zip(ea.trace.arrays(), eb.trace.arrays()):
+        assert np.array_equal(x, y)
+    assert ea.moves[0].fold == eb.moves[0].fold
 
 
 def test_a_fold_too_long_for_one_arm_is_handed_over(robot, tmp_path):
