@@ -15,7 +15,9 @@ Five faults, each drawn with a seed:
 
 Detection compares the utility gain the fold should have made (the ideal fold of the
 primitive, observed) with the gain it made (the executed fold, observed): a step whose
-shortfall exceeds a threshold calibrated on fault-free steps is flagged.
+shortfall exceeds a threshold calibrated on fault-free steps is flagged. A second
+detector compares the fluents themselves (each residual in units of its fault-free
+spread), which sees faults that leave the utility alone (a place a few cm off).
 """
 
 from dataclasses import dataclass, replace
@@ -182,10 +184,30 @@ def flagged(predicted, actual, threshold):
     return bool(predicted - actual > threshold)
 
 
+def calibrate_fluent_residuals(predicted, actual, false_alarm=0.05):
+    """A second detector, on the fluents rather than the gain: the spread of each fluent's
+    residual (actual minus predicted, median absolute deviation) over fault-free steps,
+    and the ``1 - false_alarm`` quantile of their largest standardised residual.
+    Returns (scale per fluent, threshold)."""
+    r = np.asarray(actual, float) - np.asarray(predicted, float)
+    if r.ndim != 2 or len(r) == 0:
+        raise ValueError("calibration needs fault-free steps' predicted and actual fluents")
+    scale = 1.4826 * np.median(np.abs(r - np.median(r, axis=0)), axis=0)
+    scale = np.where(scale > 1e-12, scale, 1.0)
+    z = np.max(np.abs(r) / scale, axis=1)
+    return scale, float(np.quantile(z, 1.0 - false_alarm, method="higher"))
+
+
+def fluents_flagged(predicted, actual, scale, threshold):
+    """Is some fluent further from its prediction than fault-free steps' residuals go?"""
+    z = np.abs(np.asarray(actual, float) - np.asarray(predicted, float)) / scale
+    return bool(np.max(z) > threshold)
+
+
 @dataclass
 class FoldTrial:
-    """One fold at the FoldAction level: predicted gain (the ideal fold, observed) and
-    actual gain (the executed fold, observed), and what went wrong if anything."""
+    """One fold at the FoldAction level: predicted gain and fluents (the ideal fold,
+    observed) and actual ones (the executed fold, observed), and what went wrong."""
 
     label: str
     fault: str                # fault kind, or "none"
@@ -193,6 +215,8 @@ class FoldTrial:
     actual: float
     completed: bool
     error: str = None         # a GroundingError that kept the step from running
+    predicted_fluents: np.ndarray = None
+    actual_fluents: np.ndarray = None
 
     @property
     def shortfall(self):
@@ -211,14 +235,17 @@ def fold_trial(grounder, executor, utility, observer, cloth, action, fault=None,
     ideal = action.apply(cloth)
     names = utility.fluent_names_
     s_before, s_ideal, s_actual = (int(v) for v in np.random.SeedSequence(seed).generate_state(3))
-    u0 = float(utility.utility(observer.vector(cloth, names, seed=s_before)))
-    predicted = float(utility.utility(observer.vector(ideal, names, seed=s_ideal))) - u0
+    x0 = observer.vector(cloth, names, seed=s_before)
+    u0 = float(utility.utility(x0))
+    x_ideal = observer.vector(ideal, names, seed=s_ideal)
+    predicted = float(utility.utility(x_ideal)) - u0
     kind = fault.kind if fault is not None else "none"
     try:
         grounded = fault.ground(grounder, cloth, action) if fault is not None else \
             grounder.ground(cloth, action)
-    except GroundingError as exc:
-        return FoldTrial(action.label, kind, predicted, 0.0, False, str(exc))
+    except GroundingError as exc:      # nothing moves: the cloth is as it was
+        return FoldTrial(action.label, kind, predicted, 0.0, False, str(exc), x_ideal, x0)
     done = executor.execute(grounded, cloth, fault)
-    actual = float(utility.utility(observer.vector(done.after, names, seed=s_actual))) - u0
-    return FoldTrial(action.label, kind, predicted, actual, done.completed)
+    x1 = observer.vector(done.after, names, seed=s_actual)
+    actual = float(utility.utility(x1)) - u0
+    return FoldTrial(action.label, kind, predicted, actual, done.completed, None, x_ideal, x1)
