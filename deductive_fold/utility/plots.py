@@ -91,12 +91,14 @@ def plot_pursuit(trace, path, stop=None, fmt=None, dpi=DPI, runners_up=3):
         labelled = False
         for t in trace:
             others = [c for c in t.get("candidates", []) if c["fluent"] != t["fluent"]]
-            for c in others[:runners_up]:
+            for k, c in enumerate(others[:runners_up]):
                 ax.plot(t["step"] + 0.08, c["violations"], "o", ms=4, color="0.55",
                         mfc="none", label=None if labelled else "runners-up")
                 labelled = True
+                # staggered upwards in rank order, so near-equal runners-up stay legible
                 ax.annotate(c["fluent"], (t["step"] + 0.08, c["violations"]),
-                            textcoords="offset points", xytext=(5, -3), fontsize=6, color="0.4")
+                            textcoords="offset points", xytext=(5, -7 + 6 * k), fontsize=6,
+                            color="0.4")
         last = trace[-1]["violations"]
         if stop and "fluent" in stop:
             k = trace[-1]["step"] + 1
