@@ -11,6 +11,7 @@ class DataError(DeductiveFoldError, ValueError):
     def __init__(self, message, path=None, line=None):
         self.path = str(path) if path is not None else None
         self.line = line
+        self.message = message      # without the file and line
         where = ""
         if self.path is not None:
             where = self.path + (f":{line}" if line is not None else "") + ": "

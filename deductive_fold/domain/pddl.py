@@ -9,10 +9,10 @@ one. A failed check or a crash leaves the target as it was.
 
 import os
 import shutil
-import tempfile
 from fractions import Fraction
 from pathlib import Path
 
+from ..artifacts import check_output_dir, check_output_file, signals_deferred, temp_dir_for
 from ..errors import DataError, ModelError
 
 DOMAIN_FILE, PROBLEM_FILE = "domain.pddl", "problem.pddl"
@@ -121,15 +121,8 @@ def check_round_trip(problem, domain_path, problem_path):
 def write_pddl(problem, out_dir, check=True):
     """Write ``domain.pddl`` and ``problem.pddl`` of ``problem`` into ``out_dir``; returns
     their paths. With ``check`` (default) they are read back and compared first."""
-    out_dir = Path(out_dir)
-    if out_dir.exists() and not out_dir.is_dir():
-        raise DataError("output path exists and is not a directory", out_dir)
-    parent = out_dir.parent
-    try:
-        parent.mkdir(parents=True, exist_ok=True)
-        tmp = Path(tempfile.mkdtemp(prefix=f".{out_dir.name}.", suffix=".tmp", dir=parent))
-    except OSError as exc:
-        raise DataError(f"cannot create the output directory: {exc.strerror}", out_dir) from None
+    out_dir = check_output_dir(out_dir)
+    tmp = temp_dir_for(out_dir)
     try:
         domain_text, problem_text = pddl_text(problem)
         for name, text in ((DOMAIN_FILE, domain_text), (PROBLEM_FILE, problem_text)):
@@ -143,20 +136,16 @@ def write_pddl(problem, out_dir, check=True):
             except (DataError, PDDLRoundTripError) as exc:  # name the output, not the tmp copy
                 raise type(exc)(f"{out_dir}: nothing written; "
                                 + str(exc).replace(str(tmp), str(out_dir))) from None
-        if not out_dir.exists():
-            os.replace(tmp, out_dir)
-            os.chmod(out_dir, 0o777 & ~_umask())
-        else:
-            for name in (DOMAIN_FILE, PROBLEM_FILE):
-                os.replace(tmp / name, out_dir / name)
+        with signals_deferred():
+            if not out_dir.exists():
+                os.replace(tmp, out_dir)
+            else:
+                for name in (DOMAIN_FILE, PROBLEM_FILE):
+                    check_output_file(out_dir / name)
+                    os.replace(tmp / name, out_dir / name)
     except OSError as exc:
         raise DataError(f"cannot write the PDDL pair: {exc.strerror or exc}", out_dir) from None
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
     return out_dir / DOMAIN_FILE, out_dir / PROBLEM_FILE
 
-
-def _umask():
-    mask = os.umask(0)
-    os.umask(mask)
-    return mask
