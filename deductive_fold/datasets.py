@@ -1,5 +1,6 @@
 """The bundled real data (45 Kinect demonstrations of t-shirt folding) and video splits."""
 
+import re
 from importlib import resources
 from pathlib import Path
 
@@ -38,24 +39,37 @@ def paper_split(table, n_train=PAPER_TRAIN_VIDEOS):
 
 
 def parse_video_list(text, table):
-    """``"1-30,35,40-45"`` -> list of video ids, each checked against the table."""
+    """``"1-30,35,40-45"`` -> list of video ids, each checked against the table (a range
+    runs upwards; no video twice)."""
     known = set(table.video_ids())
     out = []
     for part in str(text).split(","):
         part = part.strip()
         if not part:
             continue
-        try:
-            if "-" in part:
-                a, b = part.split("-", 1)
-                out.extend(range(int(a), int(b) + 1))
-            else:
-                out.append(int(part))
-        except ValueError:
-            raise DataError(f"video list {text!r}: {part!r} is not a number or range") from None
-    missing = [v for v in out if v not in known]
-    if missing:
-        raise DataError(f"video(s) {missing} are not in the table", table.source)
+        m = re.fullmatch(r"([0-9]+)(?:\s*-\s*([0-9]+))?", part)
+        if not m:
+            raise DataError(f"video list {text!r}: {part!r} is not a number or range A-B")
+        a = int(m.group(1))
+        b = a if m.group(2) is None else int(m.group(2))
+        if b < a:
+            raise DataError(f"video list {text!r}: range {part!r} runs backwards (write "
+                            f"{b}-{a})")
+        inside = sorted(v for v in known if a <= v <= b)
+        if len(inside) != b - a + 1:       # name the first missing ones, never all of them
+            gaps, v = [], a
+            while len(gaps) < 3 and v <= b:
+                if v not in known:
+                    gaps.append(v)
+                v += 1
+            more = " ..." if b - a + 1 - len(inside) > len(gaps) else ""
+            raise DataError(f"video(s) {gaps}{more} are not in the table", table.source)
+        out.extend(inside)
+    if not out:
+        raise DataError(f"video list {text!r} names no video")
+    twice = sorted({v for v in out if out.count(v) > 1})
+    if twice:
+        raise DataError(f"video list {text!r} names video(s) {twice[:5]} twice")
     return out
 
 

@@ -21,10 +21,14 @@ from pathlib import Path
 
 import numpy as np
 
-from .artifacts import atomic_write_bytes, read_json, write_json
+from .artifacts import atomic_file, atomic_write_bytes, read_json, write_json
 from .errors import DataError, SchemaError
 
 INTRINSICS_SCHEMA = "deductive-fold/camera-intrinsics"
+# Most frames a written recording may have: the virtual camera renders about 5 frames/s
+# on 2 cores, so 2000 frames (a minute of Kinect video at 30 fps) take about 7 minutes.
+MAX_RECORDING_FRAMES = 2000
+MAX_IMAGE_SIDE = 16384   # widest or tallest frame (a Kinect v2 colour frame is 1920 wide)
 _FRAME = re.compile(r"^frame_(\d+)(?:_(color|depth))?\.(png|pcd|ply)$")
 
 
@@ -39,13 +43,15 @@ class Intrinsics:
     depth_scale: float = 1000.0   # depth PNG units per metre (1000: millimetres)
 
     def validate(self, source=None):
-        ok = (self.width > 0 and self.height > 0 and self.fx > 0 and self.fy > 0
+        ok = (0 < self.width <= MAX_IMAGE_SIDE and 0 < self.height <= MAX_IMAGE_SIDE
+              and self.fx > 0 and self.fy > 0
               and 0 <= self.cx <= self.width and 0 <= self.cy <= self.height
               and self.depth_scale > 0
               and all(np.isfinite([self.fx, self.fy, self.cx, self.cy, self.depth_scale])))
         if not ok:
-            raise DataError(f"implausible camera intrinsics {asdict(self)} (need positive "
-                            "size and focal lengths, principal point inside the image)", source)
+            raise DataError(f"implausible camera intrinsics {asdict(self)} (need a size of 1 "
+                            f"to {MAX_IMAGE_SIDE} pixels, positive focal lengths, principal "
+                            "point inside the image)", source)
         return self
 
     @classmethod
@@ -102,12 +108,13 @@ def write_rgbd_frame(directory, index, depth_m, color=None, depth_scale=1000.0):
     ok, buf = cv2.imencode(".png", d16)
     if not ok:
         raise DataError("could not encode depth PNG", directory)
-    atomic_write_bytes(directory / f"frame_{index:06d}_depth.png", buf.tobytes())
+    atomic_write_bytes(directory / f"frame_{index:06d}_depth.png", buf.tobytes(), sweep=False)
     if color is not None:
         ok, buf = cv2.imencode(".png", np.asarray(color, np.uint8))
         if not ok:
             raise DataError("could not encode colour PNG", directory)
-        atomic_write_bytes(directory / f"frame_{index:06d}_color.png", buf.tobytes())
+        atomic_write_bytes(directory / f"frame_{index:06d}_color.png", buf.tobytes(),
+                           sweep=False)
 
 
 def write_cloud_frame(directory, index, points, colors=None, binary=True):
@@ -116,9 +123,6 @@ def write_cloud_frame(directory, index, points, colors=None, binary=True):
     ``colors``: (N, 3) RGB in [0, 1], or None. Written through a temporary file and
     renamed, like the other writers.
     """
-    import os
-    import tempfile
-
     import open3d as o3d
 
     directory = Path(directory)
@@ -131,14 +135,7 @@ def write_cloud_frame(directory, index, points, colors=None, binary=True):
     if colors is not None:
         pc.colors = o3d.utility.Vector3dVector(np.clip(np.asarray(colors, float), 0, 1))
     target = directory / f"frame_{index:06d}.pcd"
-    fd, tmp = tempfile.mkstemp(prefix=".tmp_", suffix=".pcd", dir=directory)
-    os.close(fd)
-    try:
+    with atomic_file(target, ".pcd") as tmp:
         if not o3d.io.write_point_cloud(tmp, pc, write_ascii=not binary):
             raise DataError("could not write the point cloud", target)
-        os.replace(tmp, target)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
     return target

@@ -8,6 +8,11 @@ go in header comments that this module writes and reads::
     # fluent 1 thickness m largest distance of a cloth point above the table plane
 
 A table without that header and with 12 columns gets the paper's 12 fluent names.
+
+Limits (each a one-line DataError naming the file and line): a table file of at most
+``MAX_TABLE_BYTES``, fluent values of magnitude at most ``MAX_FLUENT_MAGNITUDE`` (a fluent
+is a measurement; anything larger overflows the normalisation and the fits), video and
+frame numbers 0 ... ``MAX_INDEX``.
 """
 
 import math
@@ -22,6 +27,9 @@ from .errors import DataError
 from .fluents import PAPER_FLUENT_NAMES, fluent_spec
 
 HEADER = "# deductive-fold FluentTable v1"
+MAX_TABLE_BYTES = 32 * 2 ** 20     # largest table file read (the bundled one is 36 kB)
+MAX_FLUENT_MAGNITUDE = 1e9         # largest |fluent value| (metres, moments, counts ...)
+MAX_INDEX = 2 ** 31 - 1            # largest video or frame number
 _FLUENT_LINE = re.compile(r"^#\s*fluent\s+(\d+)\s+(\S+)\s+(\S+)(?:\s+(.*))?$")
 _REF = re.compile(r"^\s*(-?\d+)\s*:\s*(-?\d+)\s*$")
 
@@ -64,7 +72,18 @@ def parse_fluent_vector(tokens, names, what="fluent vector"):
     bad = [f"{n}={t}" for n, t, v in zip(names, tokens, x) if not np.isfinite(v)]
     if bad:
         raise DataError(f"{what}: non-finite value {', '.join(bad)}")
+    big = [f"{n}={t}" for n, t, v in zip(names, tokens, x) if abs(v) > MAX_FLUENT_MAGNITUDE]
+    if big:
+        raise DataError(f"{what}: {', '.join(big)} is beyond the largest fluent magnitude "
+                        f"{MAX_FLUENT_MAGNITUDE:g}")
     return x
+
+
+def _index(token, what, source, lineno):
+    if not re.fullmatch(r"[0-9]+", token) or int(token) > MAX_INDEX:
+        raise DataError(f"{what} {token[:20]!r} is not an integer 0 ... {MAX_INDEX}", source,
+                        lineno)
+    return int(token)
 
 
 @dataclass
@@ -85,8 +104,16 @@ class FluentTable:
             raise DataError(f"fluent values must be 2-D, got shape {self.values.shape}",
                             self.source)
         n, m = self.values.shape
-        self.videos = np.asarray(self.videos, dtype=int).reshape(n)
-        self.frames = np.asarray(self.frames, dtype=int).reshape(n)
+        for key in ("videos", "frames"):
+            ids = np.asarray(getattr(self, key)).reshape(-1)
+            integral = ids.dtype.kind in "iu" or (ids.dtype.kind == "f"
+                                                  and np.all(np.isfinite(ids))
+                                                  and np.all(ids == np.round(ids)))
+            if ids.size != n or (ids.size and not integral):
+                raise DataError(f"{key} must be {n} integers", self.source)
+            if ids.size and (ids.min() < 0 or ids.max() > MAX_INDEX):
+                raise DataError(f"{key} must be numbers 0 ... {MAX_INDEX}", self.source)
+            setattr(self, key, ids.astype(int))
         self.fluent_names = [str(s) for s in self.fluent_names]
         if len(self.fluent_names) != m:
             raise DataError(f"{len(self.fluent_names)} fluent names for {m} columns", self.source)
@@ -97,11 +124,14 @@ class FluentTable:
         self.units = [str(u) for u in self.units]
         if self.line_numbers is None:
             self.line_numbers = np.arange(1, n + 1)
-        bad = np.argwhere(~np.isfinite(self.values))
+        bad = np.argwhere(~(np.abs(self.values) <= MAX_FLUENT_MAGNITUDE))
         if len(bad):
             r, c = bad[0]
+            v = self.values[r, c]
+            why = (f"is {v}" if not np.isfinite(v) else
+                   f"is {v:g}, beyond the largest fluent magnitude {MAX_FLUENT_MAGNITUDE:g}")
             raise DataError(f"fluent {c + 1} ({self.fluent_names[c]}) of video "
-                            f"{self.videos[r]} frame {self.frames[r]} is {self.values[r, c]}",
+                            f"{self.videos[r]} frame {self.frames[r]} {why}",
                             self.source, int(self.line_numbers[r]) if self.source else None)
         self._index = {(int(v), int(f)): i
                        for i, (v, f) in enumerate(zip(self.videos, self.frames))}
@@ -180,7 +210,7 @@ class FluentTable:
     # -- SVMrank I/O ------------------------------------------------------------------
     @classmethod
     def read(cls, path, fluent_names=None):
-        text = read_text(path, "fluent table file")
+        text = read_text(path, "fluent table file", max_bytes=MAX_TABLE_BYTES)
         return cls.parse(text, source=str(Path(path)), fluent_names=fluent_names)
 
     @classmethod
@@ -200,19 +230,10 @@ class FluentTable:
                     header[int(m.group(1))] = (m.group(2), unit)
                 continue
             body = stripped.split("#", 1)[0].split()
-            frame_tok = body[0]
-            try:
-                frame = int(frame_tok)
-            except ValueError:
-                raise DataError(f"frame index {frame_tok!r} is not an integer", source,
-                                lineno) from None
+            frame = _index(body[0], "frame index", source, lineno)
             if len(body) < 2 or not body[1].startswith("qid:"):
                 raise DataError("missing qid:<video> after the frame index", source, lineno)
-            try:
-                video = int(body[1][4:])
-            except ValueError:
-                raise DataError(f"video id {body[1][4:]!r} in qid is not an integer", source,
-                                lineno) from None
+            video = _index(body[1][4:], "video id in qid", source, lineno)
             vals = []
             for k, tok in enumerate(body[2:], start=1):
                 idx, sep, val = tok.partition(":")
@@ -229,6 +250,9 @@ class FluentTable:
                 if not math.isfinite(x):
                     raise DataError(f"value of fluent {k} is {val} (must be finite)", source,
                                     lineno)
+                if abs(x) > MAX_FLUENT_MAGNITUDE:
+                    raise DataError(f"value of fluent {k} is {val}, beyond the largest fluent "
+                                    f"magnitude {MAX_FLUENT_MAGNITUDE:g}", source, lineno)
                 vals.append(x)
             if not vals:
                 raise DataError("no fluent values on the line", source, lineno)

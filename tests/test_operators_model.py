@@ -41,12 +41,12 @@ def test_schema_errors_say_what_is_wrong(model, tmp_path):
     doc = json.loads(model.save(tmp_path / "ok.json").read_text())
     doc["operators"][0]["effect"]["mean"] = [0.0, 1.0]
     bad.write_text(json.dumps(doc))
-    with pytest.raises(SchemaError, match="malformed operator model"):
+    with pytest.raises(SchemaError, match=r"operators\[0\].effect.mean: expected 12 numbers"):
         load_operators(bad)
     doc = json.loads((tmp_path / "ok.json").read_text())
     doc["operators"][0]["relevant_fluents"] = ["wingspan"]
     bad.write_text(json.dumps(doc))
-    with pytest.raises(SchemaError, match="unknown fluents"):
+    with pytest.raises(SchemaError, match="relevant_fluents.0.: unknown name 'wingspan'"):
         load_operators(bad)
     with pytest.raises(SchemaError, match="file not found"):
         load_operators(tmp_path / "missing.json")
@@ -56,10 +56,10 @@ def test_missing_or_short_feature_and_demonstration_fields(model, tmp_path):
     """A SchemaError naming the file and field, not a KeyError from deep inside."""
     bad = tmp_path / "bad.json"
     for part, key, value, message in (
-            ("features", "centres", None, "features lacks centres"),
-            ("demonstrations", "final_std", None, "demonstrations lacks final_std"),
-            ("demonstrations", "state_std", [1.0], r"demonstrations.state_std has shape"),
-            ("demonstrations", "goal_fluents", ["wingspan"], "goal_fluents names unknown")):
+            ("features", "centres", None, "features.centres: missing"),
+            ("demonstrations", "final_std", None, "demonstrations.final_std: missing"),
+            ("demonstrations", "state_std", [1.0], r"demonstrations.state_std: expected 12"),
+            ("demonstrations", "goal_fluents", ["wingspan"], "goal_fluents.0.: unknown name")):
         doc = json.loads(model.save(tmp_path / "ok.json").read_text())
         if value is None:
             del doc[part][key]

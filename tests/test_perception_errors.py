@@ -33,8 +33,8 @@ def check_error(run_cli, tmp_path, inputs, named, says, extra=()):
     out.write_text("previous table\n")
     rc, stdout, stderr = run_cli("extract", *inputs, "-o", out, "--no-progress", *extra)
     assert rc == 2, stdout + stderr
-    lines = stderr.strip().splitlines()
-    assert len(lines) == 1, stderr
+    lines = stderr.strip().splitlines()       # usage errors add a hint
+    assert lines[1:] in ([], ["hint: deductive-fold extract --help"]), stderr
     assert lines[0].startswith("deductive-fold extract: error: ")
     assert str(named) in lines[0]
     assert says in lines[0]
@@ -165,7 +165,7 @@ def test_bad_options(run_cli, tmp_path):
     from deductive_fold.datasets import bundled_path
 
     check_error(run_cli, tmp_path, [bundled_path("kinect_cloth.pcd")], "--height-threshold",
-                "must be positive", ["--height-threshold", "0"])
+                "value must be a finite number in (0, 1], got 0", ["--height-threshold", "0"])
     check_error(run_cli, tmp_path, [bundled_path("kinect_cloth.pcd")], "--keyframes every",
                 "needs --every", ["--keyframes", "every"])
 

@@ -180,7 +180,7 @@ def saved(plans, tmp_path_factory):
     (lambda d: d["steps"][2].update(index=7), "steps[2].index"),
     (lambda d: d["steps"][2]["fluents_before"].update(width=0.9), "does not continue"),
     (lambda d: d["totals"].update(length=3), "totals.length"),
-    (lambda d: d["models"]["operators"].pop("operators"), "malformed operator model"),
+    (lambda d: d["models"]["operators"].pop("operators"), "models.operators.operators: missing"),
     (lambda d: d["settings"].update(mode="astar"), "settings"),
     (lambda d: d["settings"].pop("max_depth"), "settings: missing ['max_depth']"),
     (lambda d: d["steps"][0]["precondition"].pop("relevant_fluents"),

@@ -113,6 +113,6 @@ def test_cli_reports_malformed_table_in_one_line(tmp_path, run_cli, second, word
 def test_cli_reports_one_frame_video(tmp_path, run_cli):
     p = tmp_path / "one.dat"
     p.write_text("0 qid:1 1:0.1\n4 qid:1 1:0.2\n0 qid:2 1:0.3\n3 qid:2 1:0.4\n0 qid:3 1:0.5\n")
-    rc, _, err = run_cli("learn", "--data", p, "--train-videos", "1-3", "--test-videos", "1",
+    rc, _, err = run_cli("learn", "--data", p, "--train-videos", "2-3", "--test-videos", "1",
                          "-o", tmp_path / "m.json")
     assert rc == 2 and "one.dat:5: video 3 has 1 key frame" in err

@@ -119,8 +119,8 @@ def test_simulate_cli_random_recipe_text_output(tmp_path, run_cli):
 
 
 @pytest.mark.parametrize("argv, message", [
-    (["--still-frames", "0"], "at least 1 still frame"),
-    (["--camera-tilt", "89"], "out of range"),
+    (["--still-frames", "0"], "argument --still-frames: value must be an integer in [1, 2000]"),
+    (["--camera-tilt", "89"], "argument --camera-tilt: value must be a finite number in [0, 75]"),
     (["--folds", "fold_half_h_from_bottom", "fold_left_sleeve"], "already folded"),
 ])
 def test_simulate_cli_bad_options_exit_2(tmp_path, run_cli, argv, message):
@@ -131,5 +131,6 @@ def test_simulate_cli_bad_options_exit_2(tmp_path, run_cli, argv, message):
         argv = ["--folds", "fold_left_sleeve", "fold_left_sleeve"]
     rc, stdout, stderr = run_cli(*base, *argv)
     assert rc == 2 and stdout == "" and message in stderr
-    assert len(stderr.strip().splitlines()) == 1
+    lines = stderr.strip().splitlines()       # a usage error adds a hint
+    assert lines[1:] in ([], ["hint: deductive-fold simulate --help"])
     assert not (tmp_path / "rec").exists()

@@ -49,9 +49,11 @@ from sklearn.metrics import calinski_harabasz_score, davies_bouldin_score, silho
 from sklearn.preprocessing import StandardScaler
 from threadpoolctl import threadpool_limits
 
-from ..errors import ModelError
+from ..checks import check_integer, check_number, check_seed
+from ..errors import DataError, ModelError
+from ..progress import progress
 from .labels import majority, mirror_merged
-from .model import FluentScales, Operator, OperatorModel
+from .model import MAX_EPSILON, FluentScales, Operator, OperatorModel
 from .relevance import agreeing, relevance_mask, spread_scale
 from .transitions import Transitions
 
@@ -64,6 +66,9 @@ CRITERIA = {
 METHODS = ("kmeans", "ward")
 FLUENT_WEIGHTS = ("decorrelate", "equal")
 EPSILON_GRID = np.round(np.arange(0.0, 0.5001, 0.025), 3)
+MAX_OPERATORS = 64        # largest k: more operators than a fold vocabulary has words
+MAX_TRANSITIONS = 10_000  # the clustering is quadratic in them (silhouette, ward)
+MAX_START_WEIGHT = 100.0  # beyond it dF no longer counts in the features
 
 
 def decorrelation_weights(z):
@@ -124,25 +129,22 @@ class OperatorLearner(BaseEstimator):
         if self.fluent_weights not in FLUENT_WEIGHTS:
             raise ModelError(f"fluent_weights must be one of {FLUENT_WEIGHTS}, got "
                              f"{self.fluent_weights!r}")
-        if self.n_operators is not None and not (
-                isinstance(self.n_operators, (int, np.integer)) and self.n_operators >= 1):
-            raise ModelError(f"n_operators must be a positive integer or None, got "
-                             f"{self.n_operators!r}")
-        ints = (int, np.integer)
-        if not (isinstance(self.k_min, ints) and isinstance(self.k_max, ints)
-                and 2 <= self.k_min <= self.k_max):
+        if self.n_operators is not None:
+            check_integer(self.n_operators, "n_operators", 1, MAX_OPERATORS, ModelError)
+        check_integer(self.k_min, "k_min", 2, MAX_OPERATORS, ModelError)
+        check_integer(self.k_max, "k_max", 2, MAX_OPERATORS, ModelError)
+        if self.k_min > self.k_max:
             raise ModelError(f"need integers 2 <= k_min <= k_max, got {self.k_min}, {self.k_max}")
-        if not (np.isfinite(self.start_weight) and self.start_weight >= 0):
-            raise ModelError(f"start_weight must be >= 0, got {self.start_weight!r}")
+        check_number(self.start_weight, "start_weight", 0, MAX_START_WEIGHT, error=ModelError)
         for name in ("agree_tol", "change_tol"):
-            v = getattr(self, name)
-            if not (np.isfinite(v) and v >= 0):
-                raise ModelError(f"{name} must be a number >= 0, got {v!r}")
-        if self.epsilon != "auto" and not (isinstance(self.epsilon, (int, float, np.floating))
-                                           and np.isfinite(self.epsilon) and self.epsilon >= 0):
-            raise ModelError(f"epsilon must be 'auto' or a number >= 0, got {self.epsilon!r}")
-        if not 0 < self.coverage <= 1:
-            raise ModelError(f"coverage must be in (0, 1], got {self.coverage!r}")
+            check_number(getattr(self, name), name, 0, error=ModelError)
+        if not (isinstance(self.epsilon, str) and self.epsilon == "auto"):
+            if isinstance(self.epsilon, str):
+                raise ModelError(f"epsilon must be 'auto' or a number >= 0, got {self.epsilon!r}")
+            check_number(self.epsilon, "epsilon", 0, MAX_EPSILON, error=ModelError)
+        check_number(self.coverage, "coverage", 0, 1, lo_open=True, error=ModelError)
+        check_integer(self.n_init, "n_init", 1, 1000, ModelError)
+        check_seed(self.seed, "seed", ModelError)
 
     # -- fitting --------------------------------------------------------------------------
     def fit(self, table, videos=None, segments=None):
@@ -153,6 +155,9 @@ class OperatorLearner(BaseEstimator):
         trans = Transitions.from_table(table, videos, segments)
         if len(trans) == 0:
             raise ModelError("no transitions to learn from: every video has a single key frame")
+        if len(trans) > MAX_TRANSITIONS:
+            raise DataError(f"{len(trans)} transitions exceed the limit of {MAX_TRANSITIONS} "
+                            "the clustering handles (fewer videos or key frames)", table.source)
         self.notes_ = []
         self.transitions_ = trans
         start, delta = trans.start, trans.delta
@@ -199,7 +204,7 @@ class OperatorLearner(BaseEstimator):
                                            "k": 1, "scores": {}}
         score, larger = CRITERIA[self.criterion]
         scores, best, best_labels = {}, None, None
-        for k in range(int(self.k_min), hi + 1):
+        for k in progress(range(int(self.k_min), hi + 1), "choosing k", unit="k"):
             labels = self._cluster_k(Z, k)
             if len(np.unique(labels)) < 2:
                 continue

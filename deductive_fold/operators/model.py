@@ -25,8 +25,10 @@ from pathlib import Path
 
 import numpy as np
 
+from .. import fields
 from ..artifacts import read_json, write_json
-from ..errors import DataError, ModelError, SchemaError
+from ..errors import DataError, ModelError
+from ..table import MAX_FLUENT_MAGNITUDE
 
 SCHEMA = "deductive-fold/operator-model"
 VERSION = 1
@@ -35,16 +37,7 @@ VERSION = 1
 FEATURE_VECTORS = ("delta_mean", "delta_scale", "delta_weights", "start_mean", "start_scale",
                    "start_weights")
 DEMONSTRATION_VECTORS = ("final_mean", "final_std", "state_std")
-
-
-def _require(doc, part, keys):
-    """KeyError/TypeError (made a SchemaError by the reader) unless ``doc[part]`` is an
-    object holding ``keys``."""
-    if not isinstance(doc[part], dict):
-        raise TypeError(f"{part} is not an object")
-    missing = [k for k in keys if k not in doc[part]]
-    if missing:
-        raise KeyError(f"{part} lacks {', '.join(missing)}")
+MAX_EPSILON = 10.0   # widest region widening: 10 ranges either side already admits anything
 
 
 @dataclass(frozen=True, eq=False)
@@ -186,31 +179,53 @@ class Operator:
         }
 
     @classmethod
-    def from_dict(cls, d, scales, epsilon):
+    def from_dict(cls, d, scales, epsilon, where="operator", source=None):
+        """An operator of a model file (``where`` its JSON path); SchemaError naming the
+        file and the field if anything is missing, mistyped or out of range."""
+        f = fields
         names = scales.fluent_names
+        m = len(names)
+        f.obj(d, where, source)
+        name = f.string(f.get(d, "name", where, source), f"{where}.name", source)
 
         def mask(key):
-            unknown = [n for n in d[key] if n not in names]
-            if unknown:
-                raise ValueError(f"operator {d['name']!r}: {key} names unknown fluents {unknown}")
-            return np.array([n in set(d[key]) for n in names])
+            given = f.strings(f.get(d, key, where, source), f"{where}.{key}", source,
+                              allowed=names)
+            return np.array([n in set(given) for n in names])
 
-        def vec(x):
-            v = np.array(x, float)
-            if v.shape != (len(names),) or not np.all(np.isfinite(v)):
-                raise ValueError(f"operator {d['name']!r}: a vector has shape {v.shape} or "
-                                 f"non-finite values; expected {len(names)} finite numbers")
-            return v
+        def vec(part, key, lo=-MAX_FLUENT_MAGNITUDE):
+            w = f"{where}.{part}"
+            return f.numbers(f.get(f.obj(f.get(d, part, where, source), w, source), key, w,
+                                   source), f"{w}.{key}", source, m, lo, MAX_FLUENT_MAGNITUDE)
 
-        pre, eff = d["precondition"], d["effect"]
-        return cls(name=str(d["name"]), members=list(d["members"]),
-                   relevant=mask("relevant_fluents"), agree=mask("agreeing_fluents"),
-                   change=mask("changing_fluents"), example=vec(d["example"]["start"]),
-                   example_ref=str(d["example"]["transition"]), start_min=vec(pre["start_min"]),
-                   start_max=vec(pre["start_max"]), effect_mean=vec(eff["mean"]),
-                   effect_std=vec(eff["std"]), cost_scale=float(pre["cost_scale"]),
-                   scales=scales, epsilon=float(epsilon), member_labels=d.get("member_labels"),
-                   notes=list(d.get("notes", [])))
+        ex = f.obj(f.get(d, "example", where, source), f"{where}.example", source)
+        pre = f.obj(f.get(d, "precondition", where, source), f"{where}.precondition", source)
+        labels = d.get("member_labels")
+        members = f.strings(f.get(d, "members", where, source), f"{where}.members", source)
+        if labels is not None:
+            labels = f.array(labels, f"{where}.member_labels", source)
+            if len(labels) != len(members):
+                f.fail(source, f"{where}.member_labels", f"{len(labels)} labels for "
+                                                         f"{len(members)} members")
+            for i, x in enumerate(labels):
+                f.string(x, f"{where}.member_labels[{i}]", source, optional=True)
+        op = cls(name=name, members=members,
+                 relevant=mask("relevant_fluents"), agree=mask("agreeing_fluents"),
+                 change=mask("changing_fluents"), example=vec("example", "start"),
+                 example_ref=f.string(f.get(ex, "transition", f"{where}.example", source),
+                                      f"{where}.example.transition", source),
+                 start_min=vec("precondition", "start_min"),
+                 start_max=vec("precondition", "start_max"),
+                 effect_mean=vec("effect", "mean"), effect_std=vec("effect", "std", 0.0),
+                 cost_scale=f.number(f.get(pre, "cost_scale", f"{where}.precondition", source),
+                                     f"{where}.precondition.cost_scale", source),
+                 scales=scales, epsilon=float(epsilon), member_labels=labels,
+                 notes=f.strings(d.get("notes", []), f"{where}.notes", source))
+        if not op.cost_scale > 0:
+            f.fail(source, f"{where}.precondition.cost_scale", "must be > 0")
+        if np.any(op.start_min > op.start_max):
+            f.fail(source, f"{where}.precondition", "start_min exceeds start_max")
+        return op
 
 
 class OperatorModel:
@@ -336,48 +351,89 @@ class OperatorModel:
 
     @classmethod
     def from_dict(cls, doc, source="<dict>"):
-        try:
-            _require(doc, "features", ("start_weight",) + FEATURE_VECTORS + ("centres",))
-            _require(doc, "demonstrations", DEMONSTRATION_VECTORS + ("goal_fluents",))
-            names = [str(n) for n in doc["fluent_names"]]
-            sc = doc["scales"]
-            scales = FluentScales(fluent_names=names, start_std=sc["start_std"],
-                                  start_range=sc["start_range"], delta_std=sc["delta_std"])
-            epsilon = float(doc["epsilon"])
-            ops = [Operator.from_dict(d, scales, epsilon) for d in doc["operators"]]
-            model = cls(units=doc.get("units") or [""] * len(names), scales=scales,
-                        epsilon=epsilon, operators=ops, features=doc["features"],
-                        selection=doc["selection"], demonstrations=doc["demonstrations"],
-                        training=doc["training"],
-                        hyperparameters=doc.get("hyperparameters", {}),
-                        notes=doc.get("notes", []))
-        except (KeyError, TypeError, ValueError, ModelError) as exc:
-            raise SchemaError(f"malformed operator model ({type(exc).__name__}: {exc})",
-                              source) from None
-        m, k = len(names), len(ops)
+        """The model of an operator-model document; every field is checked and a
+        SchemaError names the file and the field."""
+        f = fields
+        f.obj(doc, "", source)
+        names = f.strings(f.get(doc, "fluent_names", "", source), "fluent_names", source,
+                          unique=True)
+        m = len(names)
+        if not m:
+            f.fail(source, "fluent_names", "the model has no fluents")
+        units = doc.get("units")
+        units = [""] * m if units is None else f.strings(units, "units", source, m)
+        sc = f.obj(f.get(doc, "scales", "", source), "scales", source)
+        scales = FluentScales(fluent_names=names, **{
+            k: f.numbers(f.get(sc, k, "scales", source), f"scales.{k}", source, m, 0,
+                         MAX_FLUENT_MAGNITUDE) for k in ("start_std", "start_range", "delta_std")})
+        epsilon = f.number(f.get(doc, "epsilon", "", source), "epsilon", source, 0, MAX_EPSILON)
+        ops = [Operator.from_dict(d, scales, epsilon, f"operators[{i}]", source)
+               for i, d in enumerate(f.array(f.get(doc, "operators", "", source), "operators",
+                                             source))]
         if not ops:
-            raise SchemaError("operator model has no operators", source)
-        f, demo = model.features, model.demonstrations
-        shapes = {**{f"features.{key}": f[key].shape for key in FEATURE_VECTORS},
-                  **{f"demonstrations.{key}": demo[key].shape for key in DEMONSTRATION_VECTORS}}
-        for key, shape in shapes.items():
-            if shape != (m,):
-                raise SchemaError(f"{key} has shape {shape}, expected ({m},)", source)
-        unknown = [n for n in demo["goal_fluents"] if n not in names]
-        if unknown:
-            raise SchemaError(f"demonstrations.goal_fluents names unknown fluents {unknown}",
-                              source)
-        if f["centres"].shape != (k, 2 * m):
-            raise SchemaError(f"features.centres has shape {f['centres'].shape}, expected "
-                              f"({k}, {2 * m})", source)
-        if not np.isfinite(model.epsilon) or model.epsilon < 0:
-            raise SchemaError(f"epsilon must be a finite number >= 0, got {model.epsilon}", source)
-        for op in ops:
-            if not (np.isfinite(op.cost_scale) and op.cost_scale > 0):
-                raise SchemaError(f"operator {op.name!r}: cost_scale must be > 0", source)
-            if np.any(op.start_min > op.start_max):
-                raise SchemaError(f"operator {op.name!r}: start_min exceeds start_max", source)
-        return model
+            f.fail(source, "operators", "the operator model has no operators")
+        k = len(ops)
+        feat = f.obj(f.get(doc, "features", "", source), "features", source)
+        features = {"start_weight": f.number(f.get(feat, "start_weight", "features", source),
+                                             "features.start_weight", source, 0)}
+        for key in FEATURE_VECTORS:
+            features[key] = f.numbers(f.get(feat, key, "features", source), f"features.{key}",
+                                      source, m, -MAX_FLUENT_MAGNITUDE, MAX_FLUENT_MAGNITUDE)
+        for key in ("delta_scale", "start_scale"):
+            if np.any(features[key] <= 0):
+                f.fail(source, f"features.{key}", "scales must be > 0")
+        features["centres"] = f.matrix(f.get(feat, "centres", "features", source),
+                                       "features.centres", source, (k, 2 * m))
+        demo = f.obj(f.get(doc, "demonstrations", "", source), "demonstrations", source)
+        demonstrations = {key: f.numbers(f.get(demo, key, "demonstrations", source),
+                                         f"demonstrations.{key}", source, m,
+                                         -MAX_FLUENT_MAGNITUDE, MAX_FLUENT_MAGNITUDE)
+                          for key in DEMONSTRATION_VECTORS}
+        demonstrations["goal_fluents"] = f.strings(
+            f.get(demo, "goal_fluents", "demonstrations", source),
+            "demonstrations.goal_fluents", source, allowed=names)
+        selection = _selection(f.get(doc, "selection", "", source), source)
+        training = _training(f.get(doc, "training", "", source), source)
+        hyper = f.obj(doc.get("hyperparameters", {}), "hyperparameters", source)
+        notes = f.strings(doc.get("notes", []), "notes", source)
+        try:
+            return cls(units=units, scales=scales, epsilon=epsilon, operators=ops,
+                       features=features, selection=selection, demonstrations=demonstrations,
+                       training=training, hyperparameters=hyper, notes=notes)
+        except ModelError as exc:
+            f.fail(source, "operators", str(exc))
+
+
+def _selection(sel, source):
+    """How k was chosen, as ``report.model_lines`` reads it."""
+    f = fields
+    f.obj(sel, "selection", source)
+    mode = f.get(sel, "mode", "selection", source)
+    if mode not in ("auto", "fixed", "fallback"):
+        f.fail(source, "selection.mode", f"expected auto, fixed or fallback, got "
+                                         f"{f.describe(mode)}")
+    f.integer(f.get(sel, "k", "selection", source), "selection.k", source, 1)
+    if mode == "auto":
+        f.string(f.get(sel, "criterion", "selection", source), "selection.criterion", source)
+        for k, v in f.obj(f.get(sel, "scores", "selection", source), "selection.scores",
+                          source).items():
+            f.number(v, f"selection.scores.{k}", source)
+        if "larger_is_better" in sel:
+            f.boolean(sel["larger_is_better"], "selection.larger_is_better", source)
+    return dict(sel)
+
+
+def _training(tr, source):
+    """What the model was trained on, as the CLI, the report and the planner read it."""
+    f = fields
+    f.obj(tr, "training", source)
+    f.integers(f.get(tr, "videos", "training", source), "training.videos", source, lo=0)
+    f.integer(f.get(tr, "n_transitions", "training", source), "training.n_transitions",
+              source, 0)
+    eps = f.obj(f.get(tr, "epsilon", "training", source), "training.epsilon", source)
+    f.string(f.get(eps, "mode", "training.epsilon", source), "training.epsilon.mode", source)
+    f.string(tr.get("source"), "training.source", source, optional=True)
+    return dict(tr)
 
 
 def load_operators(path) -> OperatorModel:

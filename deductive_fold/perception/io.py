@@ -17,6 +17,7 @@ import numpy as np
 
 from ..errors import DataError
 from ..recording import Intrinsics
+from .cloud_files import check_cloud_file
 
 CLOUD_SUFFIXES = (".pcd", ".ply")
 
@@ -92,22 +93,6 @@ def _quiet_open3d():
     return o3d
 
 
-def _header_point_count(path):
-    """Number of points the PCD/PLY header declares, or None if it cannot be told."""
-    try:
-        with open(path, "rb") as fh:
-            head = fh.read(4096).decode("latin-1")
-    except OSError:
-        return None
-    for line in head.splitlines():
-        tok = line.split()
-        if len(tok) == 2 and tok[0] == "POINTS" and tok[1].isdigit():
-            return int(tok[1])
-        if len(tok) == 3 and tok[:2] == ["element", "vertex"] and tok[2].isdigit():
-            return int(tok[2])
-    return None
-
-
 def _check_readable(path):
     path = Path(path)
     if not path.exists():
@@ -128,13 +113,15 @@ def read_cloud(path) -> Observation:
     if path.suffix.lower() not in CLOUD_SUFFIXES:
         raise DataError(f"not a point cloud file (expected {' or '.join(CLOUD_SUFFIXES)})",
                         path)
+    try:
+        check_cloud_file(path)         # open3d pads a short file with zeros; check first
+    except OSError as exc:
+        raise DataError(f"cannot read: {exc.strerror or exc}", path) from None
     o3d = _quiet_open3d()
     cloud = o3d.io.read_point_cloud(str(path), remove_nan_points=False,
                                     remove_infinite_points=False)
     points = np.asarray(cloud.points)
     if len(points) == 0:
-        if _header_point_count(path) == 0:
-            raise DataError("empty point cloud (the header declares 0 points)", path)
         raise DataError("unreadable point cloud: open3d could not parse it as "
                         f"{path.suffix[1:].upper()}", path)
     colors = np.asarray(cloud.colors) if cloud.has_colors() else None

@@ -29,11 +29,21 @@ from pathlib import Path
 
 import numpy as np
 
+from .. import fields
 from ..artifacts import field_error, finite_number, fluent_values, read_json, write_json
-from ..errors import DataError, ModelError
+from ..checks import check_integer, check_number
+from ..errors import DataError, ModelError, SchemaError
+from ..operators.model import MAX_EPSILON
 from .errors import NotApplicableError
 from .goals import demonstrated_candidates, identify_goal
-from .search import BEAM_WIDTH, MAX_DEPTH, MODES, search_plans
+from .search import (
+    BEAM_WIDTH,
+    MAX_BEAM_WIDTH,
+    MAX_DEPTH,
+    MAX_SEARCH_DEPTH,
+    MODES,
+    search_plans,
+)
 from .select import select_operators
 from .space import APPLICABILITY, FluentSpace
 
@@ -63,19 +73,23 @@ class PlannerSettings:
         if self.applicability not in APPLICABILITY:
             raise ModelError(f"applicability must be one of {APPLICABILITY}, got "
                              f"{self.applicability!r}")
-        for name in ("beam_width", "max_depth"):
+        check_integer(self.beam_width, "beam_width", 1, MAX_BEAM_WIDTH, ModelError)
+        check_integer(self.max_depth, "max_depth", 0, MAX_SEARCH_DEPTH, ModelError)
+        check_number(self.step_cost, "step_cost", 0, error=ModelError)
+        check_number(self.max_cost, "max_cost", 0, error=ModelError)
+        if self.epsilon is not None:
+            check_number(self.epsilon, "epsilon", 0, MAX_EPSILON, error=ModelError)
+        check_integer(self.digits, "digits", 1, 4, ModelError)
+        if self.timeout is not None:
+            check_number(self.timeout, "timeout", 0, lo_open=True, error=ModelError)
+        if not (self.bounds in ("physical", "none", None) or isinstance(self.bounds, dict)):
+            raise ModelError(f"bounds must be 'physical', 'none' or {{fluent: (lo, hi)}}, got "
+                             f"{self.bounds!r}")
+        for name in ("allow", "forbid"):
             v = getattr(self, name)
-            if not (isinstance(v, (int, np.integer)) and v >= (1 if name == "beam_width" else 0)):
-                raise ModelError(f"{name} must be an integer >= "
-                                 f"{1 if name == 'beam_width' else 0}, got {v!r}")
-        for name in ("step_cost", "max_cost"):
-            v = getattr(self, name)
-            if not (isinstance(v, (int, float, np.floating)) and math.isfinite(v) and v >= 0):
-                raise ModelError(f"{name} must be a number >= 0, got {v!r}")
-        if self.epsilon is not None and not (math.isfinite(self.epsilon) and self.epsilon >= 0):
-            raise ModelError(f"epsilon must be a number >= 0, got {self.epsilon!r}")
-        if self.timeout is not None and not (math.isfinite(self.timeout) and self.timeout > 0):
-            raise ModelError(f"timeout must be a number of seconds > 0, got {self.timeout!r}")
+            if v is not None and not (isinstance(v, (list, tuple))
+                                      and all(isinstance(x, str) for x in v)):
+                raise ModelError(f"{name} must be a list of operator names, got {v!r}")
         return self
 
     def to_dict(self):
@@ -133,16 +147,22 @@ class Plan:
     def utility_model(self):
         if "utility" not in self._cache:
             from ..utility import UtilityModel
-            self._cache["utility"] = UtilityModel.from_dict(self.models["utility"],
-                                                            source=self.sources.get("plan"))
+            self._cache["utility"] = self._embedded(UtilityModel, "utility")
         return self._cache["utility"]
 
     def operator_model(self):
         if "operators" not in self._cache:
             from ..operators import OperatorModel
-            self._cache["operators"] = OperatorModel.from_dict(
-                self.models["operators"], source=self.sources.get("plan"))
+            self._cache["operators"] = self._embedded(OperatorModel, "operators")
         return self._cache["operators"]
+
+    def _embedded(self, cls, key):
+        """The model embedded under ``models.<key>``; its errors name that path."""
+        source = self.sources.get("plan")
+        try:
+            return cls.from_dict(self.models[key], source=source)
+        except SchemaError as exc:
+            raise SchemaError(f"models.{key}.{exc.message}", source) from None
 
     def planner_settings(self):
         return PlannerSettings.from_dict(self.settings)
@@ -219,13 +239,21 @@ def _parse_plan(doc, source):
     if not (isinstance(models, dict) and isinstance(models.get("utility"), dict)
             and isinstance(models.get("operators"), dict)):
         _fail(source, "models", "expected the embedded utility and operator models")
+    fields.string(ini.get("label"), "initial.label", source, optional=True)
     _check_settings(doc["settings"], source)
+    sources = fields.obj(doc.get("sources") or {}, "sources", source)
+    for k, v in sources.items():
+        fields.string(v, f"sources.{k}", source, optional=True)
+    demos = fields.obj(doc.get("demonstrations") or {}, "demonstrations", source)
+    if demos:
+        fields.string(demos.get("source"), "demonstrations.source", source, optional=True)
+        fields.integers(fields.get(demos, "videos", "demonstrations", source),
+                        "demonstrations.videos", source, lo=0)
     plan = Plan(fluent_names=names, initial=ini, goal=doc["goal"], steps=doc["steps"],
                 totals=doc["totals"], settings=doc["settings"],
                 operators_allowed=doc["operators_allowed"], search=doc["search"],
                 validation=doc["validation"], pddl=doc["pddl"], models=models,
-                sources=dict(doc.get("sources") or {}),
-                demonstrations=dict(doc.get("demonstrations") or {}))
+                sources=dict(sources), demonstrations=dict(demos))
     plan.sources["plan"] = source
     ops = plan.operator_model()        # SchemaError if the embedded models are malformed
     util = plan.utility_model()
@@ -240,9 +268,35 @@ def _parse_plan(doc, source):
                                            f"({', '.join(ops.names)}), got {allowed!r}")
     _check_steps(doc["steps"], names, allowed, ini["fluents"], source)
     _check_totals(doc["totals"], len(doc["steps"]), source)
-    if not isinstance(doc["goal"], dict) or "reached" not in doc["goal"]:
-        _fail(source, "goal", "expected an object with 'reached'")
+    _check_goal(doc["goal"], names, source)
     return plan
+
+
+def _check_goal(goal, names, source):
+    """The goal as the narrator reads it: its kind, whether it was reached, the box (of
+    the plan's fluents, lo <= hi) and the best demonstrated state it names."""
+    f = fields
+    f.obj(goal, "goal", source)
+    kind = f.get(goal, "kind", "goal", source)
+    if kind not in ("box", "max-utility"):
+        f.fail(source, "goal.kind", f"expected 'box' or 'max-utility', got {f.describe(kind)}")
+    reached = f.boolean(f.get(goal, "reached", "goal", source), "goal.reached", source)
+    box = goal.get("box")
+    if kind == "box" or box is not None:
+        for n, pair in f.obj(box, "goal.box", source).items():
+            w = f"goal.box.{n}"
+            if n not in names:
+                f.fail(source, w, "is not a fluent of the plan")
+            lo, hi = f.numbers(pair, w, source, 2)
+            if lo > hi:
+                f.fail(source, w, f"lower bound {lo:g} exceeds upper bound {hi:g}")
+    bd = goal.get("best_demonstrated")
+    if bd is not None or (kind == "max-utility" and not reached):
+        f.obj(bd, "goal.best_demonstrated", source)
+        f.string(f.get(bd, "ref", "goal.best_demonstrated", source),
+                 "goal.best_demonstrated.ref", source)
+        f.number(f.get(bd, "utility", "goal.best_demonstrated", source),
+                 "goal.best_demonstrated.utility", source)
 
 
 def _check_settings(settings, source):
@@ -302,7 +356,7 @@ def _check_precondition(pre, names, source, where):
 def _check_totals(tot, n_steps, source):
     if not isinstance(tot, dict):
         _fail(source, "totals", "expected an object")
-    for k in ("utility_initial", "utility_final", "gain"):
+    for k in ("utility_initial", "utility_final", "gain", "score"):
         _number(tot.get(k), source, f"totals.{k}")
     if tot.get("length") != n_steps:
         _fail(source, "totals.length", f"says {tot.get('length')!r}, the plan has "

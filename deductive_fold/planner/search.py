@@ -25,11 +25,16 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..checks import check_integer, check_number
 from ..errors import ModelError
 
 MODES = ("beam", "exhaustive")
 BEAM_WIDTH = 16    # the defaults of every planner entry point (settings, engine, CLI)
 MAX_DEPTH = 10     # longest plan searched, in steps
+# Limits of the search's size: every level keeps up to beam_width states and expands each
+# by every operator, so width x depth bounds the work (the exhaustive mode has max_nodes).
+MAX_BEAM_WIDTH = 10_000
+MAX_SEARCH_DEPTH = 100
 TIE = 1e-9     # objectives closer than this are equal (utilities are O(1))
 
 
@@ -101,12 +106,10 @@ class SearchResult:
 def _check(mode, beam_width, max_depth, step_cost):
     if mode not in MODES:
         raise ModelError(f"search mode must be one of {MODES}, got {mode!r}")
-    if not (isinstance(max_depth, (int, np.integer)) and max_depth >= 0):
-        raise ModelError(f"max_depth must be an integer >= 0, got {max_depth!r}")
-    if mode == "beam" and not (isinstance(beam_width, (int, np.integer)) and beam_width >= 1):
-        raise ModelError(f"beam_width must be an integer >= 1, got {beam_width!r}")
-    if not (np.isfinite(step_cost) and step_cost >= 0):
-        raise ModelError(f"step_cost must be a number >= 0, got {step_cost!r}")
+    check_integer(max_depth, "max_depth", 0, MAX_SEARCH_DEPTH, ModelError)
+    if mode == "beam":
+        check_integer(beam_width, "beam_width", 1, MAX_BEAM_WIDTH, ModelError)
+    check_number(step_cost, "step_cost", 0, error=ModelError)
 
 
 def search_plans(space, utility, mode="beam", beam_width=BEAM_WIDTH, max_depth=MAX_DEPTH,

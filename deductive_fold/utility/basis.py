@@ -13,6 +13,9 @@ is the special case K = 2 with linear extrapolation.
 
 import numpy as np
 
+MAX_KNOTS = 100   # knots per lambda: more pieces than a demonstration set can rank
+PLACEMENTS = ("uniform", "quantile")
+
 
 def normaliser(values):
     """Min-max range of each column; a constant column gets scale 1 (it ranks nothing)."""
@@ -28,8 +31,8 @@ def normalise(values, lo, hi):
 
 def knot_positions(z_column, n_knots, placement="uniform"):
     """Knots on the normalised axis: evenly spaced on [0, 1], or at training quantiles."""
-    if n_knots < 2:
-        raise ValueError("a piecewise-linear function needs at least 2 knots")
+    if not 2 <= n_knots <= MAX_KNOTS:
+        raise ValueError(f"a piecewise-linear function needs 2 to {MAX_KNOTS} knots")
     if placement == "uniform":
         return np.linspace(0.0, 1.0, n_knots)
     if placement == "quantile":

@@ -7,6 +7,7 @@ from scipy.stats import kendalltau
 from sklearn.base import clone
 
 from ..datasets import kfold_videos
+from ..progress import progress
 from .pairs import ranking_pairs
 
 
@@ -68,7 +69,8 @@ def cross_validate(model, table, videos=None, k=5, seed=0):
     """Refit a clone of ``model`` on k-1 folds of whole videos, evaluate on the held-out fold."""
     videos = table.video_ids() if videos is None else list(videos)
     folds = []
-    for i, (train, test) in enumerate(kfold_videos(videos, k, seed)):
+    for i, (train, test) in enumerate(progress(kfold_videos(videos, k, seed), "cross-validation",
+                                               k, "fold")):
         m = clone(model).fit(table, train)
         r = evaluate(m, table, test)
         r.pop("kendall_tau_per_video")

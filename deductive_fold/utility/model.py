@@ -16,16 +16,21 @@ import numpy as np
 import scipy.sparse as sp
 from sklearn.base import BaseEstimator
 
+from .. import fields
 from ..artifacts import read_json, write_json
-from ..errors import DataError, ModelError, SchemaError
-from ..table import FluentTable
+from ..checks import check_integer, check_number, check_seed
+from ..errors import DataError, ModelError
+from ..table import MAX_FLUENT_MAGNITUDE, FluentTable
 from . import basis
 from .pairs import RANKINGS, ranking_pairs
-from .solvers import SOLVERS, solve_ranking_svm
+from .solvers import MAX_C, SOLVERS, solve_ranking_svm
 
 SCHEMA = "deductive-fold/utility-model"
 VERSION = 1
 KINDS = ("piecewise", "linear")
+MAX_LAMBDA_VALUE = 1e9   # largest |lambda| at a knot a model file may hold (fits give < 1e5)
+MIN_SPAN = 1e-12         # the normaliser's smallest range (basis.normaliser)
+MIN_KNOT_GAP = 5e-10     # knots are rounded to 9 decimals (basis.knot_positions)
 
 
 class UtilityModel(BaseEstimator):
@@ -82,12 +87,24 @@ class UtilityModel(BaseEstimator):
             raise ModelError(f"ranking must be one of {RANKINGS}, got {self.ranking!r}")
         if self.solver not in SOLVERS:
             raise ModelError(f"solver must be one of {SOLVERS}, got {self.solver!r}")
-        if not (isinstance(self.n_knots, (int, np.integer)) and self.n_knots >= 2):
-            raise ModelError(f"n_knots must be an integer >= 2, got {self.n_knots!r}")
-        if not (np.isfinite(self.C) and self.C > 0):
-            raise ModelError(f"C must be a positive number, got {self.C!r}")
-        if not (np.isfinite(self.smoothness) and self.smoothness >= 0):
-            raise ModelError(f"smoothness must be a number >= 0, got {self.smoothness!r}")
+        if self.knots not in basis.PLACEMENTS:
+            raise ModelError(f"knots must be one of {basis.PLACEMENTS}, got {self.knots!r}")
+        check_integer(self.n_knots, "n_knots", 2, basis.MAX_KNOTS, ModelError)
+        check_number(self.C, "C", 0, MAX_C, lo_open=True, error=ModelError)
+        check_number(self.smoothness, "smoothness", 0, error=ModelError)
+        if not isinstance(self.pursuit, (bool, np.bool_)):
+            raise ModelError(f"pursuit must be True or False, got {self.pursuit!r}")
+        check_number(self.pursuit_tol, "pursuit_tol", 0, 1, hi_open=True, error=ModelError)
+        if self.max_fluents is not None:
+            check_integer(self.max_fluents, "max_fluents", 1, error=ModelError)
+        if self.fluents is not None and (
+                not isinstance(self.fluents, (list, tuple))
+                or not all(isinstance(f, str) for f in self.fluents)
+                or not len(self.fluents) or len(set(self.fluents)) != len(self.fluents)):
+            raise ModelError(f"fluents must be a list of different fluent names, got "
+                             f"{self.fluents!r}")
+        check_number(self.tol, "tol", 0, 1, lo_open=True, error=ModelError)
+        check_seed(self.seed, "seed", ModelError)
 
     def fit(self, table: FluentTable, videos=None):
         """Fit on the ranked key frames of ``videos`` (default: all) of ``table``."""
@@ -172,6 +189,9 @@ class UtilityModel(BaseEstimator):
                             f"{len(self.fluent_names_)} ({', '.join(self.fluent_names_)})")
         if not np.all(np.isfinite(X)):
             raise DataError("a fluent value is NaN or infinite")
+        if np.any(np.abs(X) > MAX_FLUENT_MAGNITUDE):
+            raise DataError(f"a fluent value is beyond the largest fluent magnitude "
+                            f"{MAX_FLUENT_MAGNITUDE:g}")
         return X, one
 
     def contributions(self, X):
@@ -263,42 +283,104 @@ class UtilityModel(BaseEstimator):
 
     @classmethod
     def from_dict(cls, doc, source="<dict>"):
-        try:
-            hp = dict(doc["hyperparameters"])
-            hp.setdefault("smoothness", 0.0)     # files written before it existed had none
-            if hp.get("fluents") is not None:
-                hp["fluents"] = list(hp["fluents"])
-            model = cls(**hp)
-            model.fluent_names_ = list(doc["fluent_names"])
-            model.units_ = list(doc.get("units") or [""] * len(model.fluent_names_))
-            model.lo_ = np.array(doc["normalisation"]["lo"], float)
-            model.hi_ = np.array(doc["normalisation"]["hi"], float)
-            lams = {d["fluent"]: d for d in doc["lambdas"]}
-            model.knots_ = [np.array(lams[n]["knots"], float) for n in model.fluent_names_]
-            model.values_ = [np.array(lams[n]["values"], float) for n in model.fluent_names_]
-            model.extrapolate_ = bool(doc["lambdas"][0]["extrapolate"]) if doc["lambdas"] else False
-            model.selected_ = list(doc["selected_fluents"])
-            model.pursuit_trace_ = list(doc.get("pursuit_trace", []))
-            model.pursuit_stop_ = doc.get("pursuit_stop")
-            tr = doc["training"]
-            model.source_ = tr.get("source")
-            model.train_videos_ = list(tr["videos"])
-            model.n_pairs_ = int(tr["n_pairs"])
-            model.train_violations_ = int(tr["violations"])
-            model.objective_ = float(tr["objective"])
-            model.solver_info_ = dict(tr.get("solver", {}))
-        except (KeyError, TypeError, ValueError) as exc:
-            raise SchemaError(f"malformed utility model ({type(exc).__name__}: {exc})",
-                              source) from None
-        n = len(model.fluent_names_)
-        if not (len(model.lo_) == len(model.hi_) == len(model.knots_) == n):
-            raise SchemaError("utility model arrays do not match its fluent names", source)
-        for name, t, v in zip(model.fluent_names_, model.knots_, model.values_):
-            if len(t) < 2 or len(t) != len(v) or np.any(np.diff(t) <= 0):
-                raise SchemaError(f"lambda of {name!r} has bad knots or values", source)
-            if not (np.all(np.isfinite(t)) and np.all(np.isfinite(v))):
-                raise SchemaError(f"lambda of {name!r} has non-finite numbers", source)
+        """The model of a utility-model document; every field the model uses is checked
+        and a SchemaError names the file and the field (``_fields_from_dict``)."""
+        model = cls.__new__(cls)
+        _fields_from_dict(model, doc, source)
         return model
+
+
+def _fields_from_dict(model, doc, source):
+    f = fields
+    f.obj(doc, "", source)
+    hp = dict(f.obj(f.get(doc, "hyperparameters", "", source), "hyperparameters", source))
+    unknown = sorted(set(hp) - set(UtilityModel._get_param_names()))
+    if unknown:
+        f.fail(source, "hyperparameters", f"unknown {', '.join(map(str, unknown))[:80]}")
+    hp.setdefault("smoothness", 0.0)     # files written before it existed had none
+    if isinstance(hp.get("fluents"), list):
+        hp["fluents"] = list(hp["fluents"])
+    UtilityModel.__init__(model, **hp)
+    try:
+        model._check_params()
+    except ModelError as exc:
+        f.fail(source, "hyperparameters", str(exc))
+    if f.get(doc, "kind", "", source) != model.kind:
+        f.fail(source, "kind", f"{f.describe(doc['kind'])} differs from hyperparameters.kind "
+                               f"{model.kind!r}")
+    names = f.strings(f.get(doc, "fluent_names", "", source), "fluent_names", source,
+                      unique=True)
+    n = len(names)
+    if not n:
+        f.fail(source, "fluent_names", "the model has no fluents")
+    if model.fluents is not None and list(model.fluents) != names:
+        f.fail(source, "fluent_names", f"differ from hyperparameters.fluents {model.fluents}")
+    model.fluent_names_ = names
+    units = f.get(doc, "units", "", source, None)
+    model.units_ = [""] * n if units is None else f.strings(units, "units", source, n)
+    norm = f.obj(f.get(doc, "normalisation", "", source), "normalisation", source)
+    big = MAX_FLUENT_MAGNITUDE
+    model.lo_ = f.numbers(f.get(norm, "lo", "normalisation", source), "normalisation.lo",
+                          source, n, -big, big)
+    model.hi_ = f.numbers(f.get(norm, "hi", "normalisation", source), "normalisation.hi",
+                          source, n, -big, big)
+    bad = np.flatnonzero(~(model.hi_ - model.lo_ > MIN_SPAN))
+    if len(bad):
+        f.fail(source, "normalisation", f"hi must exceed lo by more than {MIN_SPAN:g} for "
+                                        f"every fluent; not for {names[bad[0]]!r}")
+    lams = f.array(f.get(doc, "lambdas", "", source), "lambdas", source)
+    order = [f.get(f.obj(d, f"lambdas[{i}]", source), "fluent", f"lambdas[{i}]", source)
+             for i, d in enumerate(lams)]
+    if order != names:
+        f.fail(source, "lambdas", f"are for the fluents {order} but fluent_names are "
+                                  f"{names}")
+    model.knots_, model.values_, extrapolate = [], [], []
+    for i, (name, d) in enumerate(zip(names, lams)):
+        w = f"lambdas[{i}]"
+        t = f.numbers(f.get(d, "knots", w, source), f"{w}.knots", source)
+        if not (2 <= len(t) <= basis.MAX_KNOTS and t[0] == 0 and t[-1] == 1
+                and np.all(np.diff(t) >= MIN_KNOT_GAP)):
+            f.fail(source, f"{w}.knots", f"lambda of {name!r} has bad knots (it needs 2 to "
+                                         f"{basis.MAX_KNOTS}, increasing from 0 to 1 on the "
+                                         "normalised fluent)")
+        v = f.numbers(f.get(d, "values", w, source), f"{w}.values", source, len(t),
+                      -MAX_LAMBDA_VALUE, MAX_LAMBDA_VALUE)
+        model.knots_.append(t)
+        model.values_.append(v)
+        extrapolate.append(f.boolean(f.get(d, "extrapolate", w, source), f"{w}.extrapolate",
+                                     source))
+    model.extrapolate_ = model.kind == "linear"
+    if any(e != model.extrapolate_ for e in extrapolate):
+        f.fail(source, "lambdas", f"a {model.kind} model's lambdas "
+                                  f"{'extrapolate' if model.extrapolate_ else 'are constant'} "
+                                  "beyond their knots")
+    model.selected_ = f.strings(f.get(doc, "selected_fluents", "", source), "selected_fluents",
+                                source, unique=True, allowed=names)
+    trace = f.array(f.get(doc, "pursuit_trace", "", source, []), "pursuit_trace", source)
+    for i, t in enumerate(trace):
+        w = f"pursuit_trace[{i}]"
+        f.integer(f.get(t, "step", w, source), f"{w}.step", source, 1)
+        f.string(f.get(t, "fluent", w, source), f"{w}.fluent", source)
+        f.integer(f.get(t, "violations", w, source), f"{w}.violations", source, 0)
+        f.integer(f.get(t, "n_pairs", w, source), f"{w}.n_pairs", source, 1)
+        f.number(f.get(t, "objective", w, source), f"{w}.objective", source)
+    model.pursuit_trace_ = list(trace)
+    stop = doc.get("pursuit_stop")
+    model.pursuit_stop_ = None if stop is None else dict(f.obj(stop, "pursuit_stop", source))
+    tr = f.obj(f.get(doc, "training", "", source), "training", source)
+    model.source_ = f.string(tr.get("source"), "training.source", source, optional=True)
+    model.train_videos_ = f.integers(f.get(tr, "videos", "training", source),
+                                     "training.videos", source, lo=0)
+    model.n_pairs_ = f.integer(f.get(tr, "n_pairs", "training", source), "training.n_pairs",
+                               source, 0)
+    model.train_violations_ = f.integer(f.get(tr, "violations", "training", source),
+                                        "training.violations", source, 0)
+    model.objective_ = f.number(f.get(tr, "objective", "training", source),
+                                "training.objective", source)
+    model.solver_info_ = dict(f.obj(tr.get("solver", {}), "training.solver", source))
+    if "radius" in model.solver_info_:        # the duality gap's bound (tie_tolerance)
+        f.number(model.solver_info_["radius"], "training.solver.radius", source, 0)
+    return model
 
 
 def load_utility(path) -> UtilityModel:

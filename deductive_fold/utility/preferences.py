@@ -30,9 +30,11 @@ from sklearn.base import clone
 
 from ..artifacts import read_text
 from ..errors import DataError
+from ..progress import progress
 from ..table import parse_state_ref
 
 HEADER = ["decision", "option_a", "option_b", "votes_a", "votes_b"]
+MAX_VOTES = 1e12           # votes of one option (a count of people)
 
 
 @dataclass(frozen=True)
@@ -77,8 +79,8 @@ def _votes(text, what, path, line):
         x = float(text)
     except ValueError:
         raise DataError(f"{what} {text!r} is not a number", path, line) from None
-    if not np.isfinite(x) or x < 0:
-        raise DataError(f"{what} {text!r} must be a non-negative number", path, line)
+    if not (np.isfinite(x) and 0 <= x <= MAX_VOTES):
+        raise DataError(f"{what} {text[:20]!r} must be a number 0 ... {MAX_VOTES:g}", path, line)
     return x
 
 
@@ -90,10 +92,19 @@ def read_decisions(path, table):
         header = [h.strip() for h in next(reader)]
     except StopIteration:
         raise DataError("empty decisions file", path) from None
+    except csv.Error as exc:
+        raise DataError(f"not valid CSV ({exc})", path, 1) from None
     if header != HEADER:
         raise DataError(f"header must be {','.join(HEADER)}, found {','.join(header)}", path, 1)
     out = []
-    for row in reader:
+    rows = iter(reader)
+    while True:
+        try:
+            row = next(rows)
+        except StopIteration:
+            break
+        except csv.Error as exc:
+            raise DataError(f"not valid CSV ({exc})", path, reader.line_num) from None
         line = reader.line_num
         if not row or all(not c.strip() for c in row):
             continue
@@ -244,7 +255,7 @@ def agreement_curve(model, table, decisions, n_max, draws=10, seed=0,
     M = _signed_rows(decisions, len(table))
     human = np.array([(d.votes_a - d.votes_b) / (d.votes_a + d.votes_b) for d in decisions])
     curve = []
-    for n in range(1, n_max + 1):
+    for n in progress(range(1, n_max + 1), "agreement curve", unit="size"):
         subsets = ([train] if n == len(train) else
                    [sorted(rng.choice(train, n, replace=False).tolist()) for _ in range(draws)])
         row = {"n_videos": n, "subsets": subsets}

@@ -12,6 +12,7 @@ a candidate was refused, which one and what it would have removed.
 import numpy as np
 import scipy.sparse as sp
 
+from ..progress import progress
 from .solvers import solve_ranking_svm
 
 
@@ -30,34 +31,38 @@ def ranking_pursuit(blocks, names, C=1.0, tol=0.01, max_fluents=None, solver="li
     selected, trace = [], []
     current = n_pairs
     stop = {"reason": "every fluent chosen", "need": need}
-    while True:
-        if current == 0:
-            stop = {"reason": "no violated pair left", "need": need}
-            break
-        if len(selected) >= max_fluents:
-            stop = {"reason": f"max_fluents = {max_fluents} reached", "need": need}
-            break
-        candidates = []
-        for j, name in enumerate(names):
-            if name in selected:
-                continue
-            cols = [names.index(s) for s in selected] + [j]
-            D = sp.hstack([blocks[c] for c in cols], format="csr")
-            P = None if penalties is None else sp.block_diag([penalties[c] for c in cols],
-                                                             format="csr")
-            d, info = solve_ranking_svm(D, C=C, solver=solver, tol=solver_tol, seed=seed, P=P,
-                                        certify=False)
-            candidates.append((_violations(D, d), info["objective"], j))
-        candidates.sort()
-        violations, obj, j = candidates[0]
-        runners = [{"fluent": names[c], "violations": v} for v, _, c in candidates]
-        if current - violations < need:
-            stop = {"reason": "the best next fluent removes fewer violations than needed",
-                    "need": need, "fluent": names[j], "violations": violations,
-                    "removed": current - violations, "candidates": runners}
-            break
-        selected.append(names[j])
-        current = violations
-        trace.append({"step": len(selected), "fluent": names[j], "violations": violations,
-                      "n_pairs": n_pairs, "objective": obj, "candidates": runners})
+    m = len(names)
+    most = sum(m - s for s in range(max_fluents))    # fits if pursuit never stops early
+    with progress(total=most, desc="ranking pursuit", unit="fit") as bar:
+        while True:
+            if current == 0:
+                stop = {"reason": "no violated pair left", "need": need}
+                break
+            if len(selected) >= max_fluents:
+                stop = {"reason": f"max_fluents = {max_fluents} reached", "need": need}
+                break
+            candidates = []
+            for j, name in enumerate(names):
+                if name in selected:
+                    continue
+                cols = [names.index(s) for s in selected] + [j]
+                D = sp.hstack([blocks[c] for c in cols], format="csr")
+                P = None if penalties is None else sp.block_diag([penalties[c] for c in cols],
+                                                                 format="csr")
+                d, info = solve_ranking_svm(D, C=C, solver=solver, tol=solver_tol, seed=seed, P=P,
+                                            certify=False)
+                bar.update(1)
+                candidates.append((_violations(D, d), info["objective"], j))
+            candidates.sort()
+            violations, obj, j = candidates[0]
+            runners = [{"fluent": names[c], "violations": v} for v, _, c in candidates]
+            if current - violations < need:
+                stop = {"reason": "the best next fluent removes fewer violations than needed",
+                        "need": need, "fluent": names[j], "violations": violations,
+                        "removed": current - violations, "candidates": runners}
+                break
+            selected.append(names[j])
+            current = violations
+            trace.append({"step": len(selected), "fluent": names[j], "violations": violations,
+                          "n_pairs": n_pairs, "objective": obj, "candidates": runners})
     return selected, trace, stop

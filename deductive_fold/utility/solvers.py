@@ -32,6 +32,9 @@ from ..errors import ModelError
 
 SOLVERS = ("liblinear", "cvxpy")
 NUMERIC_FLOOR = 1e-9     # below this a score difference is float round-off at any gap
+# Largest slack weight: liblinear's dual coordinate descent crawls as C grows (ranking
+# pursuit on the bundled data: 1 s at C = 10, 13 s at 1e4, 30 s at 1e5, minutes beyond).
+MAX_C = 1e4
 
 
 def penalty_factor(P, p):

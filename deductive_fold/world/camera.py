@@ -9,18 +9,15 @@ camera-frame z in metres, as a Kinect reports it.
 """
 
 import math
-import os
-import shutil
-import tempfile
 from dataclasses import asdict, dataclass, field
 from functools import lru_cache
 from pathlib import Path
 
 import numpy as np
 
-from ..artifacts import read_json, write_json
+from ..artifacts import atomic_directory, check_output_dir, read_json, write_json
 from ..errors import DataError
-from ..recording import Intrinsics, write_rgbd_frame
+from ..recording import MAX_RECORDING_FRAMES, Intrinsics, write_rgbd_frame
 from .folding import stack_height
 
 # The bundled real cloud (kinect_cloth.pcd) puts the cloth 1.04 m from the camera, the
@@ -497,6 +494,8 @@ def state_frames(cloths, still_frames=1, folds=None, motion_frames=0):
     if int(still_frames) < 1 or int(motion_frames) < 0:
         raise DataError(f"need at least 1 still frame per state and no negative number of "
                         f"motion frames (got {still_frames}, {motion_frames})")
+    n_folds = sum(len(f) for f in folds[:len(cloths) - 1]) if folds is not None else 0
+    _check_frame_count(len(cloths) * int(still_frames) + n_folds * int(motion_frames))
     angles = np.linspace(0.0, 180.0, int(motion_frames) + 2)[1:-1]
     angles = np.where(np.abs(angles - 90.0) < 5.0, angles + 10.0, angles)   # never upright
     specs = []
@@ -529,16 +528,12 @@ def write_recording(directory, frames, camera=None, seed=0, metadata=None, overw
     frames = [f if isinstance(f, FrameSpec) else FrameSpec(f, i) for i, f in enumerate(frames)]
     if not frames:
         raise DataError("a recording needs at least one frame")
-    directory = Path(directory)
-    if directory.exists() and not directory.is_dir():
-        raise DataError("output exists and is not a directory", directory)
+    _check_frame_count(len(frames))
+    directory = check_output_dir(directory, replace=True)
     if directory.is_dir() and any(directory.iterdir()) and not overwrite:
         raise DataError("output directory exists and is not empty (choose another, or "
                         "overwrite it: --overwrite)", directory)
-    directory.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{directory.name}.", suffix=".tmp",
-                                dir=directory.parent))
-    try:
+    with atomic_directory(directory) as tmp:
         camera.intrinsics.save(tmp / "intrinsics.json")
         seeds = np.random.SeedSequence(seed).spawn(2 * len(frames))
         states, motion, scene, last = {}, [], None, None
@@ -569,19 +564,13 @@ def write_recording(directory, frames, camera=None, seed=0, metadata=None, overw
                                              "states": list(states.values()),
                                              "motion_frames": motion, **(metadata or {})},
                    SIMULATION_SCHEMA, 1)
-        if directory.exists():
-            old = directory.with_name(f".{directory.name}.old")
-            if old.exists():
-                shutil.rmtree(old)
-            os.replace(directory, old)
-            os.replace(tmp, directory)
-            shutil.rmtree(old)
-        else:
-            os.replace(tmp, directory)
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
-        raise
     return directory
+
+
+def _check_frame_count(n):
+    if n > MAX_RECORDING_FRAMES:
+        raise DataError(f"{n} frames exceed the limit of {MAX_RECORDING_FRAMES} frames a "
+                        "recording may have (fewer still or motion frames per state)")
 
 
 def read_simulation(directory):

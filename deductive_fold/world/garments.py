@@ -10,7 +10,6 @@ A user garment is a JSON outline (``load_outline``); it is checked to be a simpl
 of plausible size before anything folds it.
 """
 
-import json
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -21,7 +20,7 @@ from shapely.geometry import Polygon
 from shapely.geometry.polygon import orient
 from shapely.validation import explain_validity
 
-from ..artifacts import read_text, write_json
+from ..artifacts import MAX_JSON_BYTES, parse_json, read_text, write_json
 from ..errors import DataError
 
 OUTLINE_SCHEMA = "deductive-fold/garment-outline"
@@ -433,12 +432,8 @@ def load_outline(path) -> Garment:
     Vertices are in metres, in order around the outline; only ``vertices`` is required.
     """
     path = Path(path)
-    text = read_text(path, "garment outline file")
-    try:
-        doc = json.loads(text)
-    except json.JSONDecodeError as exc:
-        raise DataError(f"garment outline is not valid JSON ({exc.msg})", path,
-                        exc.lineno) from None
+    text = read_text(path, "garment outline file", max_bytes=MAX_JSON_BYTES)
+    doc = parse_json(text, path, DataError)
     if not isinstance(doc, dict):
         raise DataError("garment outline must be a JSON object with a 'vertices' list", path)
     if "schema" in doc and doc["schema"] != OUTLINE_SCHEMA:
@@ -466,7 +461,7 @@ def load_outline(path) -> Garment:
         color = tuple(int(c) for c in doc.get("color", (200, 200, 200)))
         compressed = float(doc.get("compressed", Garment.compressed))
         depth = float(doc.get("compression_depth", Garment.compression_depth))
-    except (TypeError, ValueError):
+    except (TypeError, ValueError, OverflowError):
         raise DataError("'plies' must be an integer, 'ply_thickness', 'compressed' and "
                         "'compression_depth' numbers and 'color' three integers 0-255",
                         path) from None
