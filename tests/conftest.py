@@ -30,9 +30,13 @@ def operators(models):
 
 @pytest.fixture
 def run_cli(capsys):
-    """Run the CLI in-process; return (exit code, stdout, stderr)."""
+    """Run the CLI in-process; return (exit code, stdout, stderr). Usage errors exit
+    through argparse (SystemExit) with their code."""
     def run(*argv):
-        rc = main([str(a) for a in argv])
+        try:
+            rc = main([str(a) for a in argv])
+        except SystemExit as exc:
+            rc = exc.code
         out, err = capsys.readouterr()
         return rc, out, err
     return run

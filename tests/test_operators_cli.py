@@ -71,8 +71,6 @@ def test_evaluate_and_plot(model_file, run_cli, tmp_path):
 @pytest.mark.parametrize("argv, words", [
     (["learn", "--data", "{tmp}/missing.dat", "-o", "{tmp}/m.json"], "file not found"),
     (["learn", "--actions", "{tmp}/missing.txt", "-o", "{tmp}/m.json"], "file not found"),
-    (["learn", "-k", "0", "-o", "{tmp}/m.json"], "n_operators"),
-    (["learn", "-k", "500", "-o", "{tmp}/m.json"], "distinct"),
     (["show", "{tmp}/missing.json"], "file not found"),
     (["show", "{model}", "--state", "99:0"], "no state 99:0"),
     (["show", "{model}", "--state", "x"], "not a state reference"),

@@ -94,7 +94,8 @@ def test_bad_input_is_one_line_and_writes_nothing(run_cli, tmp_path, argv, words
     argv = [a.replace("{tmp}", str(tmp_path)) for a in argv]
     rc, stdout, stderr = run_cli("plan", *argv, "-o", out)
     assert rc == 2, stderr
-    lines = stderr.strip().splitlines()
-    assert len(lines) == 1 and lines[0].startswith("deductive-fold plan: error:"), stderr
+    lines = stderr.strip().splitlines()    # usage errors add a hint line
+    assert lines[0].startswith("deductive-fold plan: error:"), stderr
+    assert lines[1:] in ([], ["hint: deductive-fold plan --help"]), stderr
     assert words in lines[0]
     assert not out.exists() and not (tmp_path / "out").exists()

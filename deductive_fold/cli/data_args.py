@@ -1,13 +1,14 @@
 """Options shared by verbs that read the fluent table and split its videos."""
 
 from ..datasets import PAPER_TRAIN_VIDEOS, load_table, paper_split, parse_video_list
+from .options import integer
 
 
 def add_data_args(p, split=True):
     p.add_argument("--data", metavar="TABLE.dat",
                    help="fluent table in SVMrank format (default: the bundled real data)")
     if split:
-        p.add_argument("--n-train", type=int, default=PAPER_TRAIN_VIDEOS, metavar="N",
+        p.add_argument("--n-train", type=integer(1), default=PAPER_TRAIN_VIDEOS, metavar="N",
                        help="train on the first N videos, test on the rest (default: the "
                             "paper's 30/15)")
         p.add_argument("--train-videos", metavar="LIST",
@@ -35,12 +36,20 @@ def held_out_videos(args, table, trained_on):
 
 
 def split_from_args(args, table):
+    """(train, test) videos of ``--train-videos``/``--n-train`` and ``--test-videos``; a
+    DataError if a video is in both."""
+    from ..errors import DataError
+
     if getattr(args, "train_videos", None):
         train = parse_video_list(args.train_videos, table)
         test = (parse_video_list(args.test_videos, table) if args.test_videos
                 else [v for v in table.video_ids() if v not in train])
-        return train, test
-    train, test = paper_split(table, args.n_train)
-    if getattr(args, "test_videos", None):
-        test = parse_video_list(args.test_videos, table)
+    else:
+        train, test = paper_split(table, args.n_train)
+        if getattr(args, "test_videos", None):
+            test = parse_video_list(args.test_videos, table)
+    both = sorted(set(train) & set(test))
+    if both:
+        raise DataError(f"video(s) {both[:5]}{' ...' if len(both) > 5 else ''} are both "
+                        "training and test videos")
     return train, test

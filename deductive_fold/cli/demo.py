@@ -1,6 +1,7 @@
 """``deductive-fold demo``: the main job on the bundled data."""
 
 from .common import add_json_flag, emit
+from .options import output_dir, seed
 
 
 def register(sub):
@@ -11,8 +12,9 @@ def register(sub):
                     "real Kinect cloud, simulate demonstrations, write the PDDL domain, solve "
                     "the test videos' tasks with ENHSP, plan and narrate; every artifact and "
                     "figure goes under --out and the printed summary into summary.json.")
-    p.add_argument("--out", default="outputs", help="output directory (default: outputs)")
-    p.add_argument("--seed", type=int, default=0,
+    p.add_argument("--out", default="outputs", type=output_dir,
+                   help="output directory (default: outputs)")
+    p.add_argument("--seed", type=seed, default=0,
                    help="seed of the models, the simulation and the embeddings (default 0)")
     p.add_argument("--no-progress", action="store_true", help="hide the progress bar")
     add_json_flag(p)

@@ -5,14 +5,13 @@
     deductive-fold domain --from 40:0 --goal width=0.15:0.3 height=0.1:0.25 --out out/
 """
 
-import math
-
 from ..domain.problem import GOAL_TOLERANCE
 from ..errors import DataError
 from ..text import format_table
 from .common import add_json_flag, emit
 from .data_args import add_data_args, load_data, split_from_args
 from .operators import add_label_args, labels_from_args
+from .options import number, output_dir, output_file
 
 
 def register(sub):
@@ -38,17 +37,19 @@ def register(sub):
     p.add_argument("--goal-fluents", nargs="+", metavar="NAME", default=["agreeing"],
                    help="fluents a V:F goal constrains: 'agreeing' (those the demonstrations' "
                         "final states agree on; default), 'all', or names")
-    p.add_argument("--tolerance", type=float, default=GOAL_TOLERANCE,
+    p.add_argument("--tolerance", type=number(0), default=GOAL_TOLERANCE,
                    help="half-width of the goal box in std of the demonstrations' final states "
                         "(default %(default)g)")
     p.add_argument("--digits", type=int, default=4, choices=[1, 2, 3, 4],
                    help="decimal places of the problem's exact numbers (default 4)")
     p.add_argument("--name", default="cloth_folding", help="problem name (default cloth_folding)")
-    p.add_argument("--out", required=True, metavar="DIR", help="directory for the PDDL pair")
-    p.add_argument("--save-operators", metavar="FILE",
+    p.add_argument("--out", required=True, metavar="DIR", type=output_dir,
+                   help="directory for the PDDL pair")
+    p.add_argument("--save-operators", metavar="FILE", type=output_file,
                    help="also save the operator model used (when it was learned here)")
     p.add_argument("--solve", action="store_true", help="solve the problem with ENHSP")
-    p.add_argument("--timeout", type=float, default=30.0, help="ENHSP time limit, s (default 30)")
+    p.add_argument("--timeout", type=number(0, lo_open=True), default=30.0,
+                   help="ENHSP time limit, s (default 30)")
     p.add_argument("--engine", choices=["enhsp", "enhsp-opt"], default="enhsp",
                    help="ENHSP satisficing (gbfs + hadd) or optimal (default %(default)s)")
     add_json_flag(p)
@@ -89,12 +90,8 @@ def cmd_domain(args):
 
     if args.start and args.fluents:
         raise DataError("give at most one of --from V:F and --fluents")
-    if not (math.isfinite(args.tolerance) and args.tolerance >= 0):
-        raise DataError(f"--tolerance must be a number >= 0, got {args.tolerance}")
     if args.solve:           # say what to install before anything is learned or written
         check_enhsp(args.engine)
-        if not (math.isfinite(args.timeout) and args.timeout > 0):
-            raise DataError(f"--timeout must be a number of seconds > 0, got {args.timeout}")
     table = load_data(args)
     model, learned = model_from_args(args, table)
     start = start_from_args(args, table, model)

@@ -4,28 +4,23 @@ import argparse
 from pathlib import Path
 
 from ..errors import DataError
+from ..table import MAX_INDEX
 from ..text import format_table
 from .common import add_json_flag, emit
+from .options import integer, number, output_dir, output_file, seed
 
 SHOWN = ["thickness", "width", "height", "x_symmetry", "y_symmetry", "hu1"]
 
 
 def _indices(text):
-    try:
-        return [int(t) for t in str(text).replace(" ", "").split(",") if t]
-    except ValueError:
+    parts = [t for t in str(text).replace(" ", "").split(",") if t]
+    if not parts or not all(t.isdigit() and t.isascii() for t in parts):
         raise argparse.ArgumentTypeError(f"{text!r} is not a comma-separated list of frame "
-                                         "numbers") from None
+                                         "numbers")
+    return [integer(0, MAX_INDEX)(t) for t in parts]
 
 
-def _positive_int(text):
-    try:
-        n = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
-    if n < 1:
-        raise argparse.ArgumentTypeError(f"{n} is not >= 1")
-    return n
+_positive_int = integer(1)
 
 
 def _keyframe_mode(args):
@@ -53,9 +48,9 @@ def register(sub):
     p.add_argument("inputs", nargs="+", metavar="CLOUD|FRAME|RECORDING_DIR",
                    help=".pcd/.ply cloud, a frame's depth .png (colour and intrinsics.json "
                         "beside it), or a recording directory")
-    p.add_argument("-o", "--output", required=True, metavar="TABLE.dat",
+    p.add_argument("-o", "--output", required=True, metavar="TABLE.dat", type=output_file,
                    help="FluentTable to write (SVMrank with fluent names), atomically")
-    p.add_argument("--debug-dir", metavar="DIR",
+    p.add_argument("--debug-dir", metavar="DIR", type=output_dir,
                    help="write PNGs of the segmented cloth, aligned mask and axes per key "
                         "frame")
     p.add_argument("--fluents", choices=["paper", "all"], default="paper",
@@ -74,15 +69,18 @@ def register(sub):
     p.add_argument("--colour", action="store_true",
                    help="also segment by colour (differs from the table's), where colour "
                         "exists")
-    p.add_argument("--height-threshold", type=float, default=None, metavar="M",
+    p.add_argument("--height-threshold", type=number(0, 1, lo_open=True), default=None,
+                   metavar="M",
                    help="cloth is higher than this above the table (default 0.003 m on a "
                         "frame's median-filtered heights, 0.005 m on a cloud's)")
-    p.add_argument("--plane-threshold", type=float, default=0.005, metavar="M",
+    p.add_argument("--plane-threshold", type=number(0, 1, lo_open=True), default=0.005,
+                   metavar="M",
                    help="RANSAC inlier distance (default 0.005 m)")
     p.add_argument("--cluster", choices=["auto", "dbscan", "grid"], default="auto",
                    help="auto: DBSCAN (open3d) for clouds, pixel-grid components for "
                         "frames; grid: connected voxels for clouds (faster)")
-    p.add_argument("--cluster-eps", type=float, default=0.02, metavar="M",
+    p.add_argument("--cluster-eps", type=number(0, 1, lo_open=True), default=0.02,
+                   metavar="M",
                    help="cluster neighbourhood radius (default 0.02 m)")
     p.add_argument("--keyframes", choices=["settled", "all", "every", "indices"],
                    default=None,
@@ -95,20 +93,21 @@ def register(sub):
                         "--keyframes indices)")
     p.add_argument("--settle-frames", type=_positive_int, default=5, metavar="K",
                    help="key frames: a state is settled after K still frames (default 5)")
-    p.add_argument("--change-threshold", type=float, default=5.0, metavar="T",
+    p.add_argument("--change-threshold", type=number(0, lo_open=True), default=5.0,
+                   metavar="T",
                    help="key frames: a frame moves when its fluents change by more than T "
                         "noise levels (RMS; default 5)")
     pca = p.add_mutually_exclusive_group()
     pca.add_argument("--mask-pca", metavar="MODEL.json",
                      help="append learned fluents: scores on a fitted mask PCA")
-    pca.add_argument("--fit-mask-pca", metavar="MODEL.json",
+    pca.add_argument("--fit-mask-pca", metavar="MODEL.json", type=output_file,
                      help="fit a mask PCA on the extracted key frames, save it, and append "
                           "its scores")
     p.add_argument("--mask-pca-components", type=_positive_int, default=8, metavar="K",
                    help="components of --fit-mask-pca (default 8)")
-    p.add_argument("--first-video", type=int, default=1, metavar="N",
+    p.add_argument("--first-video", type=integer(0, MAX_INDEX), default=1, metavar="N",
                    help="video id (qid) of the first video (default 1)")
-    p.add_argument("--seed", type=int, default=0, help="seed of RANSAC and sampling")
+    p.add_argument("--seed", type=seed, default=0, help="seed of RANSAC and sampling")
     p.add_argument("--no-progress", action="store_true", help="no progress bars")
     add_json_flag(p)
     p.set_defaults(func=cmd_extract)
@@ -119,10 +118,6 @@ def cmd_extract(args):
     from ..perception.debug import write_debug
     from ..perception.learned import MaskPCA
 
-    for name in ("height_threshold", "plane_threshold", "cluster_eps"):
-        value = getattr(args, name)
-        if value is not None and not value > 0:
-            raise DataError(f"--{name.replace('_', '-')} must be positive")
     segmenter = ClothSegmenter(segmented=args.segmented, plane_threshold=args.plane_threshold,
                                height_threshold=args.height_threshold, cluster=args.cluster,
                                cluster_eps=args.cluster_eps, colour=args.colour,

@@ -2,28 +2,32 @@
 
 import argparse
 
-import numpy as np
-
 from ..datasets import load_segments
 from ..operators import OperatorLearner, load_operators
 from ..operators import evaluate as ev
-from ..operators.learner import CRITERIA, FLUENT_WEIGHTS, METHODS
+from ..operators.learner import (
+    CRITERIA,
+    FLUENT_WEIGHTS,
+    MAX_OPERATORS,
+    MAX_START_WEIGHT,
+    METHODS,
+)
+from ..operators.model import MAX_EPSILON
 from ..operators.report import evaluation_lines, model_lines
 from ..text import format_table
 from .common import add_figure_args, add_json_flag, emit, figure_kwargs
 from .data_args import add_data_args, held_out_videos, load_data, split_from_args
+from .options import integer, number, output_file, seed
 
 
 def _epsilon(text):
     if text == "auto":
         return "auto"
     try:
-        v = float(text)
+        float(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"{text!r} is neither 'auto' nor a number") from None
-    if not (np.isfinite(v) and v >= 0):
-        raise argparse.ArgumentTypeError("epsilon must be >= 0")
-    return v
+    return number(0, MAX_EPSILON)(text)
 
 
 def add_label_args(p):
@@ -67,35 +71,39 @@ def register(sub):
                                      "on the held-out videos.")
     add_data_args(q)
     add_label_args(q)
-    q.add_argument("-k", "--n-operators", type=int, metavar="K", default=d["n_operators"],
-                   help="fixed number of operators (default: chosen by --criterion)")
-    q.add_argument("--k-min", type=int, default=d["k_min"],
+    q.add_argument("-k", "--n-operators", type=integer(1, MAX_OPERATORS), metavar="K",
+                   default=d["n_operators"],
+                   help=f"fixed number of operators, at most {MAX_OPERATORS} (default: chosen "
+                        "by --criterion)")
+    q.add_argument("--k-min", type=integer(2, MAX_OPERATORS), default=d["k_min"],
                    help="smallest k the criterion tries (default %(default)s)")
-    q.add_argument("--k-max", type=int, default=d["k_max"],
+    q.add_argument("--k-max", type=integer(2, MAX_OPERATORS), default=d["k_max"],
                    help="largest k the criterion tries (default %(default)s)")
     q.add_argument("--criterion", choices=list(CRITERIA), default=d["criterion"],
                    help="how k is chosen (default %(default)s)")
     q.add_argument("--method", choices=list(METHODS), default=d["method"],
                    help="clustering method (default %(default)s)")
-    q.add_argument("--start-weight", type=float, default=d["start_weight"],
+    q.add_argument("--start-weight", type=number(0, MAX_START_WEIGHT),
+                   default=d["start_weight"],
                    help="weight of F_start next to dF in the features (0: dF only; default "
                         "%(default)g)")
     q.add_argument("--fluent-weights", choices=list(FLUENT_WEIGHTS), default=d["fluent_weights"],
                    help="weights of the fluents in the features (default %(default)s)")
-    q.add_argument("--agree-tol", type=float, default=d["agree_tol"],
+    q.add_argument("--agree-tol", type=number(0), default=d["agree_tol"],
                    help="W: start values agree if their std <= this x the fluent's std "
                         "(default %(default)g)")
-    q.add_argument("--change-tol", type=float, default=d["change_tol"],
+    q.add_argument("--change-tol", type=number(0), default=d["change_tol"],
                    help="W: a change defines the operator if |mean dF| >= this x std of dF "
                         "(default %(default)g)")
     q.add_argument("--epsilon", type=_epsilon, default=d["epsilon"],
                    help="widening of the precondition boxes, share of each fluent's range, or "
                         "'auto' (calibrated to --coverage; default %(default)s)")
-    q.add_argument("--coverage", type=float, default=d["coverage"],
+    q.add_argument("--coverage", type=number(0, 1, lo_open=True), default=d["coverage"],
                    help="share of held-out transitions the auto epsilon keeps inside their "
                         "box (default %(default)g)")
-    q.add_argument("--seed", type=int, default=d["seed"], help="k-means seed")
-    q.add_argument("-o", "--out", default="outputs/operators.json", help="model file to write")
+    q.add_argument("--seed", type=seed, default=d["seed"], help="k-means seed")
+    q.add_argument("-o", "--out", type=output_file, default="outputs/operators.json",
+                   help="model file to write")
     add_json_flag(q)
     q.set_defaults(func=cmd_learn)
 
@@ -134,7 +142,7 @@ def register(sub):
                                      "transitions, sized for a 16:9 slide.")
     q.add_argument("model", metavar="MODEL", help=MODEL_HELP)
     add_data_args(q, split=False)
-    q.add_argument("-o", "--out", default="outputs/figures/operators.png",
+    q.add_argument("-o", "--out", type=output_file, default="outputs/figures/operators.png",
                    help="figure to write; its suffix (.png, .pdf, .svg) sets the format "
                         "(default %(default)s)")
     add_figure_args(q)

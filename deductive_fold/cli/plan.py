@@ -6,18 +6,19 @@
     deductive-fold plan --fluents width=0.6 height=0.6 ... --goal width=0.1:0.3 -o p.json
 """
 
-import math
-
 from ..domain.problem import GOAL_TOLERANCE
 from ..errors import DataError
 from ..operators.groups import GROUPS
+from ..operators.model import MAX_EPSILON
 from ..planner.plan import PlannerSettings
+from ..planner.search import MAX_BEAM_WIDTH, MAX_SEARCH_DEPTH
 from ..planner.space import APPLICABILITY
 from ..text import format_table
 from .common import add_json_flag, emit
 from .data_args import add_data_args, load_data, split_from_args
 from .domain import goal_from_args, start_from_args
 from .operators import add_label_args, labels_from_args
+from .options import integer, number, output_file, seed
 
 
 def register(sub):
@@ -45,7 +46,7 @@ def register(sub):
                         "bounds and NAME=VALUE targets; default: the highest utility")
     p.add_argument("--goal-fluents", nargs="+", metavar="NAME", default=["agreeing"],
                    help="fluents a V:F goal constrains (agreeing, all, or names)")
-    p.add_argument("--tolerance", type=float, default=GOAL_TOLERANCE,
+    p.add_argument("--tolerance", type=number(0), default=GOAL_TOLERANCE,
                    help="half-width of a V:F goal box in std of the demonstrations' final "
                         "states (default %(default)g)")
     p.add_argument("--allow", nargs="+", metavar="OP",
@@ -59,43 +60,40 @@ def register(sub):
                    help="an operator model (deductive-fold operators learn)")
     add_data_args(p)
     add_label_args(p)
-    p.add_argument("--beam-width", type=int, default=d.beam_width,
-                   help="beam width (default %(default)s)")
-    p.add_argument("--max-depth", type=int, default=d.max_depth,
-                   help="longest plan searched, in steps (default %(default)s)")
+    p.add_argument("--beam-width", type=integer(1, MAX_BEAM_WIDTH), default=d.beam_width,
+                   help=f"beam width, at most {MAX_BEAM_WIDTH} (default %(default)s)")
+    p.add_argument("--max-depth", type=integer(0, MAX_SEARCH_DEPTH), default=d.max_depth,
+                   help=f"longest plan searched, in steps, at most {MAX_SEARCH_DEPTH} "
+                        "(default %(default)s)")
     p.add_argument("--exhaustive", action="store_true",
                    help="enumerate every applicable sequence instead of the beam (small "
                         "depths only)")
-    p.add_argument("--step-cost", type=float, default=d.step_cost,
+    p.add_argument("--step-cost", type=number(0), default=d.step_cost,
                    help="utility charged per step (default %(default)g)")
     p.add_argument("--applicability", choices=list(APPLICABILITY), default=d.applicability,
                    help="region: an operator applies inside its precondition region; cost: "
                         "where its precondition cost is at most --max-cost (default "
                         "%(default)s)")
-    p.add_argument("--max-cost", type=float, default=d.max_cost,
+    p.add_argument("--max-cost", type=number(0), default=d.max_cost,
                    help="precondition-cost threshold of --applicability cost (default "
                         "%(default)g)")
-    p.add_argument("--epsilon", type=float, default=d.epsilon,
+    p.add_argument("--epsilon", type=number(0, MAX_EPSILON), default=d.epsilon,
                    help="widening of the precondition regions (default: the operator "
                         "model's calibrated epsilon)")
     p.add_argument("--bounds", choices=["physical", "none"], default=d.bounds,
                    help="state bounds: physical (sizes stay >= 0) or none (default "
                         "%(default)s)")
-    p.add_argument("--timeout", type=float, default=d.timeout, help="search time limit, s")
-    p.add_argument("--seed", type=int, default=0, help="seed of the learned models")
-    p.add_argument("--pddl-plan", metavar="FILE", help="also write the plan as PDDL text")
+    p.add_argument("--timeout", type=number(0, lo_open=True), default=d.timeout,
+                   help="search time limit, s")
+    p.add_argument("--seed", type=seed, default=0, help="seed of the learned models")
+    p.add_argument("--pddl-plan", metavar="FILE", type=output_file,
+                   help="also write the plan as PDDL text")
     p.add_argument("--no-validate", action="store_true",
                    help="skip the check with unified-planning's validator")
-    p.add_argument("-o", "--out", default="outputs/plan.json", help="plan file to write")
+    p.add_argument("-o", "--out", type=output_file, default="outputs/plan.json",
+                   help="plan file to write")
     add_json_flag(p)
     p.set_defaults(func=cmd_plan)
-
-
-def _finite(value, name, positive=False, optional=False):
-    if value is None and optional:
-        return
-    if not (math.isfinite(value) and (value > 0 if positive else value >= 0)):
-        raise DataError(f"--{name} must be a number {'>' if positive else '>='} 0, got {value}")
 
 
 def models_from_args(args, table):
@@ -161,14 +159,6 @@ def cmd_plan(args):
     from ..planner.errors import GoalUnreachable
     from ..planner.plan import make_plan
 
-    for name in ("tolerance", "step_cost", "max_cost"):
-        _finite(getattr(args, name), name.replace("_", "-"))
-    _finite(args.epsilon, "epsilon", optional=True)
-    _finite(args.timeout, "timeout", positive=True, optional=True)
-    if args.beam_width < 1:
-        raise DataError(f"--beam-width must be >= 1, got {args.beam_width}")
-    if args.max_depth < 0:
-        raise DataError(f"--max-depth must be >= 0, got {args.max_depth}")
     table = load_data(args)
     utility, operators, sources = models_from_args(args, table)
     start = start_from_args(args, table, operators, utility)

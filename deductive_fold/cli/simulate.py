@@ -1,6 +1,7 @@
 """Cloth-world verbs: simulate (render a fold sequence as a recording), garments."""
 
 from ..errors import DataError
+from ..recording import MAX_RECORDING_FRAMES
 from ..text import format_table
 from ..world.camera import (
     KINECT_DISTANCE_M,
@@ -9,6 +10,7 @@ from ..world.camera import (
     KINECT_TILT_RANGE_DEG,
 )
 from .common import add_json_flag, emit
+from .options import integer, number, output_dir, replaced_dir, seed
 
 
 def register(sub):
@@ -28,30 +30,34 @@ def register(sub):
     src.add_argument("--random-recipe", action="store_true",
                      help="a random recipe modelled on the real actions.txt, with human "
                           "imprecision and placement")
-    p.add_argument("-o", "--out", required=True, metavar="RECORDING_DIR",
+    (dlo, dhi), (tlo, thi) = KINECT_DISTANCE_RANGE_M, KINECT_TILT_RANGE_DEG
+    p.add_argument("-o", "--out", required=True, metavar="RECORDING_DIR", type=replaced_dir,
                    help="recording directory to write (frames + intrinsics.json)")
-    p.add_argument("--seed", type=int, default=0,
+    p.add_argument("--seed", type=seed, default=0,
                    help="seed of garment variation, recipe, imprecision and sensor noise "
                         "(default 0)")
     p.add_argument("--jitter", action="store_true",
                    help="with --folds: fold with human imprecision and a random placement")
     p.add_argument("--noise", choices=["kinect", "none"], default="kinect",
                    help="sensor noise and cloth wrinkles (default kinect); none: exact")
-    (dlo, dhi), (tlo, thi) = KINECT_DISTANCE_RANGE_M, KINECT_TILT_RANGE_DEG
-    p.add_argument("--camera-distance", type=float, default=KINECT_DISTANCE_M, metavar="M",
+    p.add_argument("--camera-distance", type=number(dlo, dhi), default=KINECT_DISTANCE_M,
+                   metavar="M",
                    help="camera to table centre, metres (default %(default)g, as the real "
                         f"data; {dlo:g}-{dhi:g} m)")
-    p.add_argument("--camera-tilt", type=float, default=KINECT_TILT_DEG, metavar="DEG",
+    p.add_argument("--camera-tilt", type=number(tlo, thi), default=KINECT_TILT_DEG,
+                   metavar="DEG",
                    help="camera tilt from looking straight down (default %(default)g, as the "
                         f"real data; {tlo:g}-{thi:g} deg)")
-    p.add_argument("--still-frames", type=int, default=8, metavar="N",
+    p.add_argument("--still-frames", type=integer(1, MAX_RECORDING_FRAMES), default=8,
+                   metavar="N",
                    help="frames of each state at rest (default 8, so that `extract` finds "
                         "the settled states; 1: frame i is state i, extract with "
                         "--keyframes all)")
-    p.add_argument("--motion-frames", type=int, default=2, metavar="N",
+    p.add_argument("--motion-frames", type=integer(0, MAX_RECORDING_FRAMES), default=2,
+                   metavar="N",
                    help="frames of each fold in motion, its flap turned up part way "
                         "(default 2; 0 for none)")
-    p.add_argument("--pictures", metavar="DIR",
+    p.add_argument("--pictures", metavar="DIR", type=output_dir,
                    help="also write PNGs of the garment before and after each fold")
     p.add_argument("--overwrite", action="store_true",
                    help="replace RECORDING_DIR if it exists and is not empty")
@@ -100,10 +106,10 @@ def cmd_simulate(args):
         demo = demonstrate(garment, _fold_list(args.folds), seed=args.seed, jitter=args.jitter)
     camera = _camera(args)
     frames = demo.frames(args.still_frames, args.motion_frames)
-    from tqdm.auto import tqdm
+    from ..progress import progress
 
-    with tqdm(total=len(frames), desc="render", unit="frame", leave=False,
-              disable=args.json or len(frames) < 10) as bar:
+    with progress(total=len(frames), desc="render", unit="frame",
+                  enabled=not args.json and len(frames) >= 10) as bar:
         out = write_recording(args.out, frames, camera, seed=args.seed,
                               metadata={"demonstration": demo.to_dict()},
                               overwrite=args.overwrite, progress=lambda i: bar.update(1))

@@ -4,17 +4,20 @@ import argparse
 
 import numpy as np
 
+from ..datasets import kfold_videos
 from ..errors import DataError
 from ..table import parse_fluent_vector, parse_state_ref
 from ..text import format_table
 from ..utility import UtilityModel, load_utility
 from ..utility import evaluate as ev
 from ..utility import preferences as prefs
+from ..utility.basis import MAX_KNOTS, PLACEMENTS
 from ..utility.model import KINDS
 from ..utility.pairs import RANKINGS
-from ..utility.solvers import SOLVERS
+from ..utility.solvers import MAX_C, SOLVERS
 from .common import add_figure_args, add_json_flag, emit, figure_kwargs
 from .data_args import add_data_args, held_out_videos, load_data, split_from_args
+from .options import integer, number, output_dir, output_file, seed
 
 MODEL_HELP = "a utility model (deductive-fold learn)"
 
@@ -35,31 +38,33 @@ def register(sub):
     p.add_argument("--ranking", choices=list(RANKINGS), default=d["ranking"],
                    help="dense: all ordered pairs per video; sparse: first < last (default "
                         "%(default)s)")
-    p.add_argument("--knots", type=int, default=d["n_knots"],
-                   help="knots per lambda (default %(default)s)")
-    p.add_argument("--knot-placement", choices=["uniform", "quantile"], default=d["knots"],
+    p.add_argument("--knots", type=integer(2, MAX_KNOTS), default=d["n_knots"],
+                   help=f"knots per lambda, 2 to {MAX_KNOTS} (default %(default)s)")
+    p.add_argument("--knot-placement", choices=list(PLACEMENTS), default=d["knots"],
                    help="knots uniform on the normalised range or at quantiles (default "
                         "%(default)s)")
-    p.add_argument("-C", type=float, default=d["C"], help="slack weight (default %(default)g)")
-    p.add_argument("--smoothness", type=float, default=d["smoothness"],
+    p.add_argument("-C", type=number(0, MAX_C, lo_open=True), default=d["C"],
+                   help=f"slack weight, > 0 and at most {MAX_C:g} (default %(default)g)")
+    p.add_argument("--smoothness", type=number(0), default=d["smoothness"],
                    help="weight of the penalty on second differences of each lambda's knot "
                         "values (default %(default)g; 0: none)")
     p.add_argument("--pursuit", action=argparse.BooleanOptionalAction, default=d["pursuit"],
                    help="choose fluents by ranking pursuit (--no-pursuit: use all fluents)")
-    p.add_argument("--pursuit-tol", type=float, default=d["pursuit_tol"],
+    p.add_argument("--pursuit-tol", type=number(0, 1, hi_open=True), default=d["pursuit_tol"],
                    help="stop when the next fluent removes fewer than this share of the "
-                        "training pairs' violations (default %(default)g)")
-    p.add_argument("--max-fluents", type=int, default=d["max_fluents"],
+                        "training pairs' violations, in [0, 1) (default %(default)g)")
+    p.add_argument("--max-fluents", type=integer(1), default=d["max_fluents"],
                    help="at most this many fluents chosen by pursuit")
     p.add_argument("--fluents", nargs="+", metavar="NAME", help="restrict to these fluents")
     p.add_argument("--solver", choices=list(SOLVERS), default=d["solver"],
                    help="liblinear (fast) or cvxpy (CLARABEL, the literal eq. 2; default "
                         "%(default)s)")
-    p.add_argument("--seed", type=int, default=d["seed"],
+    p.add_argument("--seed", type=seed, default=d["seed"],
                    help="seed of the solver and of --kfold")
-    p.add_argument("--kfold", type=int, metavar="K",
+    p.add_argument("--kfold", type=integer(2), metavar="K",
                    help="also k-fold cross-validation over all videos with these settings")
-    p.add_argument("-o", "--out", default="outputs/utility.json", help="model file to write")
+    p.add_argument("-o", "--out", type=output_file, default="outputs/utility.json",
+                   help="model file to write")
     add_json_flag(p)
     p.set_defaults(func=cmd_learn)
 
@@ -86,10 +91,10 @@ def register(sub):
     add_data_args(p, split=False)
     p.add_argument("--test-videos", metavar="LIST",
                    help="videos to evaluate on (default: those the model was not trained on)")
-    p.add_argument("--kfold", type=int, metavar="K",
+    p.add_argument("--kfold", type=integer(2), metavar="K",
                    help="also k-fold cross-validation over the data's videos with the "
                         "model's hyper-parameters")
-    p.add_argument("--seed", type=int, default=0, help="seed of the k-fold split")
+    p.add_argument("--seed", type=seed, default=0, help="seed of the k-fold split")
     add_json_flag(p)
     p.set_defaults(func=cmd_evaluate)
 
@@ -104,13 +109,14 @@ def register(sub):
     p.add_argument("decisions", metavar="DECISIONS.csv",
                    help="CSV: decision,option_a,option_b,votes_a,votes_b")
     add_data_args(p, split=False)
-    p.add_argument("--curve", type=int, metavar="N",
+    p.add_argument("--curve", type=integer(1), metavar="N",
                    help="refit on random subsets of n training videos, n = 1..N, sparse and "
                         "dense; draw the median and range (Fig. 3)")
-    p.add_argument("--draws", type=int, default=10, metavar="R",
+    p.add_argument("--draws", type=integer(1), default=10, metavar="R",
                    help="random subsets per size for --curve (default %(default)s)")
-    p.add_argument("--seed", type=int, default=0, help="seed of the --curve subsets")
-    p.add_argument("--plot", metavar="FILE", default="outputs/agreement_curve.png",
+    p.add_argument("--seed", type=seed, default=0, help="seed of the --curve subsets")
+    p.add_argument("--plot", metavar="FILE", type=output_file,
+                   default="outputs/agreement_curve.png",
                    help="where --curve writes its figure (.png, .pdf or .svg)")
     add_figure_args(p)
     add_json_flag(p)
@@ -125,9 +131,9 @@ def register(sub):
                                    "by MDS (Fig. 1).")
     p.add_argument("model", metavar="MODEL", help=MODEL_HELP)
     add_data_args(p, split=False)
-    p.add_argument("--out-dir", default="outputs/figures",
+    p.add_argument("--out-dir", type=output_dir, default="outputs/figures",
                    help="directory of the figures (default %(default)s)")
-    p.add_argument("--seed", type=int, default=0, help="seed of the MDS embedding")
+    p.add_argument("--seed", type=seed, default=0, help="seed of the MDS embedding")
     add_figure_args(p)
     add_json_flag(p)
     p.set_defaults(func=cmd_plot)
@@ -164,9 +170,14 @@ def eval_lines(result, title):
 def cmd_learn(args):
     table = load_data(args)
     train, test = split_from_args(args, table)
+    if not test:
+        raise DataError(f"no videos left to test on: the training videos are all "
+                        f"{len(train)} of the table (leave some out)", table.source)
+    if args.kfold:     # before anything is fitted or written
+        kfold_videos(table.video_ids(), args.kfold, args.seed)
     model = learn_from_args(args, table, train)
     path = model.save(args.out)
-    res = ev.evaluate(model, table, test) if test else None
+    res = ev.evaluate(model, table, test)
     lines = [f"learned a {model.kind} utility ({model.ranking} ranking) on {len(train)} videos "
              f"-> {path}"] + pursuit_lines(model)
     if res:
