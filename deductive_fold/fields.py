@@ -128,6 +128,14 @@ def strings(v, where, source, n=None, unique=False, allowed=None):
     return list(v)
 
 
+def string_map(v, where, source):
+    """An object of strings (or nulls), e.g. an artifact's ``sources``; null or absent: {}."""
+    v = {} if v is None else obj(v, where, source)
+    for k, x in v.items():
+        string(x, f"{where}.{k}", source, optional=True)
+    return dict(v)
+
+
 def matrix(v, where, source, shape):
     """A list of equal-length lists of finite numbers with ``shape`` (rows, cols)."""
     rows = array(v, where, source)

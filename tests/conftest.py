@@ -30,12 +30,15 @@ def operators(models):
 
 @pytest.fixture
 def run_cli(capsys):
-    """Run the CLI in-process; return (exit code, stdout, stderr). Usage errors exit
-    through argparse (SystemExit) with their code."""
+    """Run the CLI in-process; return (exit code, stdout, stderr). A usage error exits
+    through argparse (SystemExit) with code 2, returned as the others; ``--help``'s
+    SystemExit(0) is raised."""
     def run(*argv):
         try:
             rc = main([str(a) for a in argv])
         except SystemExit as exc:
+            if not exc.code:
+                raise
             rc = exc.code
         out, err = capsys.readouterr()
         return rc, out, err

@@ -73,7 +73,9 @@ def test_bad_input_is_one_line_exit_2_nothing_written(argv, words, run_cli, tmp_
     argv = [a.format(tmp=tmp_path, ops=ops_file) for a in argv]
     rc, _, err = run_cli("domain", *argv, "--out", tmp_path / "out")
     assert rc == 2 and words in err, err
-    assert len(err.strip().splitlines()) == 1 and err.startswith("deductive-fold domain:")
+    lines = err.strip().splitlines()          # a usage error adds a hint
+    assert lines[1:] in ([], ["hint: deductive-fold domain --help"]), err
+    assert err.startswith("deductive-fold domain:")
     assert not (tmp_path / "out").exists()
 
 

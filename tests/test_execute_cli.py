@@ -56,14 +56,17 @@ def test_no_plan_exits_with_its_own_code(run_cli, tmp_path):
     ([], "give --plan PLAN.json or --garment"),
     (["--garment", "kimono"], "unknown garment kind 'kimono'"),
     (["--plan", "missing.json"], "missing.json: file not found"),
-    (["--garment", "towel", "--tolerance", "0"], "--tolerance: tolerance must be a number > 0"),
-    (["--garment", "towel", "--max-steps", "-1"], "--max-steps must be >= 0"),
+    (["--garment", "towel", "--tolerance", "0"],
+     "argument --tolerance: value must be a finite number > 0, got 0"),
+    (["--garment", "towel", "--max-steps", "-1"],
+     "argument --max-steps: value must be an integer in [0, 100], got -1"),
 ])
 def test_bad_input_is_one_line_and_exit_2(run_cli, tmp_path, argv, message):
     rc, _, err = run_cli("execute", *argv, "-o", tmp_path / "x.json")
     assert rc == 2
     assert err.startswith("deductive-fold execute: error: ") and message in err
-    assert err.count("\n") == 1
+    lines = err.strip().splitlines()          # a usage error adds a hint
+    assert lines[1:] in ([], ["hint: deductive-fold execute --help"])
     assert not (tmp_path / "x.json").exists()
 
 

@@ -260,7 +260,7 @@ def test_too_many_transitions_for_the_operators(tmp_path):
       "100000", "-o", "{tmp}/r"], "--still-frames: value must be an integer in [1, 2000]"),
     (["operators", "learn", "--k-max", "100000"], "--k-max: value must be an integer in"),
     (["plan", "--max-depth", "1000000"], "--max-depth: value must be an integer in [0, 100]"),
-    (["plan", "--beam-width", "1000000000"], "--beam-width: value must be an integer in"),
+    (["plan", "--beam-width", "0"], "--beam-width: value must be an integer >= 1, got 0"),
 ])
 def test_limits_are_usage_errors(run_cli, tmp_path, argv, words):
     argv = [a.format(tmp=tmp_path) for a in argv]

@@ -184,10 +184,12 @@ def test_decisions_reader(table, work):
     check()
 
 
-# -- utility model, operator model, plan, garment outline: JSON artifacts ----------------
+# -- utility model, operator model, plan, garment outline, execution: JSON artifacts -----
 @pytest.fixture(scope="module")
 def json_artifacts(models, table):
     """Per reader: (loader, a valid document, a use of what it read)."""
+    from deductive_fold.execute import ExecuteSettings, execute, lay_out
+    from deductive_fold.execute.record import load_execution
     from deductive_fold.narrator import how
     from deductive_fold.operators import load_operators
     from deductive_fold.planner import load_plan, make_plan
@@ -196,6 +198,8 @@ def json_artifacts(models, table):
 
     x = table.values[:5]
     plan = make_plan(*models, table.state("31:0"), "31:0", validate_plan=False)
+    cloth, garment = lay_out("towel", seed=0)
+    ex = execute(*models, cloth, garment=garment, settings=ExecuteSettings(validate=False))
 
     def use_utility(model):
         assert np.all(np.isfinite(model.utility(x)))
@@ -215,6 +219,10 @@ def json_artifacts(models, table):
     def use_outline(g):
         assert g.outline.is_valid and g.area > 0 and g.cloth_area > 0
 
+    def use_execution(ex):
+        predicted, one_step, actual = ex.gains()
+        assert len(predicted) == len(one_step) == len(actual) == len(ex.done)
+
     return {
         "utility": (load_utility, {"schema": "deductive-fold/utility-model", "version": 1,
                                    **models[0].to_dict()}, use_utility),
@@ -224,10 +232,12 @@ def json_artifacts(models, table):
                              **plan.to_dict()}, use_plan),
         "outline": (load_outline, {"schema": OUTLINE_SCHEMA, "version": 1,
                                    **make_garment("t-shirt").to_dict()}, use_outline),
+        "execution": (load_execution, {"schema": "deductive-fold/execution", "version": 1,
+                                       **ex.to_dict()}, use_execution),
     }
 
 
-@pytest.mark.parametrize("reader", ["utility", "operators", "plan", "outline"])
+@pytest.mark.parametrize("reader", ["utility", "operators", "plan", "outline", "execution"])
 def test_json_artifact_reader(json_artifacts, work, reader):
     load, doc, use = json_artifacts[reader]
     path = work / f"{reader}.json"

@@ -8,11 +8,13 @@
 from ..errors import DataError, ModelError
 from ..operators.groups import GROUPS
 from ..planner.plan import PlannerSettings
+from ..planner.search import MAX_SEARCH_DEPTH
 from ..planner.space import APPLICABILITY
 from ..text import format_table
 from .common import EXIT_NO_PLAN, add_json_flag, emit
 from .data_args import add_data_args, load_data
 from .operators import add_label_args
+from .options import integer, number, output_file, seed
 
 
 def register(sub):
@@ -37,7 +39,7 @@ def register(sub):
                    help="the garment to fold: a kind (deductive-fold garments) or a JSON "
                         "outline; without --plan the loop plans for it (default with --plan: "
                         "t-shirt)")
-    p.add_argument("--seed", type=int, default=0,
+    p.add_argument("--seed", type=seed, default=0,
                    help="seed of the garment's sizes, its placement, the folds' imprecision "
                         "and the camera's noise (default 0)")
     p.add_argument("--jitter", action="store_true",
@@ -45,10 +47,10 @@ def register(sub):
                         "imprecision")
     p.add_argument("--open-loop", action="store_true",
                    help="carry the first plan out as it is: never plan again")
-    p.add_argument("--tolerance", type=float, default=e.tolerance,
+    p.add_argument("--tolerance", type=number(0, lo_open=True), default=e.tolerance,
                    help="half-width of the predicted region, in spreads of the operator's "
                         "effects (default %(default)g)")
-    p.add_argument("--max-steps", type=int, default=None,
+    p.add_argument("--max-steps", type=integer(0, MAX_SEARCH_DEPTH), default=None,
                    help="folds made at most (default: --max-depth)")
     p.add_argument("--utility", metavar="FILE",
                    help="a utility model (deductive-fold learn); without --plan")
@@ -56,12 +58,12 @@ def register(sub):
                    help="an operator model (deductive-fold operators learn); without --plan")
     add_data_args(p)
     add_label_args(p)
-    p.add_argument("--max-depth", type=int, default=None,
+    p.add_argument("--max-depth", type=integer(0, MAX_SEARCH_DEPTH), default=None,
                    help=f"longest plan searched, in steps (default: the plan's, else "
                         f"{d.max_depth})")
     p.add_argument("--applicability", choices=list(APPLICABILITY), default=d.applicability,
                    help="operator applicability of the plans made here (default %(default)s)")
-    p.add_argument("--max-cost", type=float, default=d.max_cost,
+    p.add_argument("--max-cost", type=number(0), default=d.max_cost,
                    help="precondition-cost threshold of --applicability cost (default "
                         "%(default)g)")
     p.add_argument("--allow", nargs="+", metavar="OP",
@@ -71,7 +73,7 @@ def register(sub):
                    help="plan without these operators (names, patterns or groups)")
     p.add_argument("--no-validate", action="store_true",
                    help="skip unified-planning's check of each plan made (faster)")
-    p.add_argument("-o", "--out", default="outputs/execution.json",
+    p.add_argument("-o", "--out", type=output_file, default="outputs/execution.json",
                    help="execution file to write (default %(default)s)")
     add_json_flag(p)
     p.set_defaults(func=cmd_execute)
@@ -138,10 +140,6 @@ def cmd_execute(args):
         lay_out,
     )
 
-    if args.max_steps is not None and args.max_steps < 0:
-        raise DataError(f"--max-steps must be >= 0, got {args.max_steps}")
-    if args.max_depth is not None and args.max_depth < 0:
-        raise DataError(f"--max-depth must be >= 0, got {args.max_depth}")
     table = load_data(args)
     plan, utility, operators, sources = _models(args, table)
     settings = ExecuteSettings(closed_loop=not args.open_loop, tolerance=args.tolerance,

@@ -11,7 +11,7 @@ from ..errors import DataError
 from ..operators.groups import GROUPS
 from ..operators.model import MAX_EPSILON
 from ..planner.plan import PlannerSettings
-from ..planner.search import MAX_BEAM_WIDTH, MAX_SEARCH_DEPTH
+from ..planner.search import MAX_SEARCH_DEPTH
 from ..planner.space import APPLICABILITY
 from ..text import format_table
 from .common import add_json_flag, emit
@@ -60,8 +60,8 @@ def register(sub):
                    help="an operator model (deductive-fold operators learn)")
     add_data_args(p)
     add_label_args(p)
-    p.add_argument("--beam-width", type=integer(1, MAX_BEAM_WIDTH), default=d.beam_width,
-                   help=f"beam width, at most {MAX_BEAM_WIDTH} (default %(default)s)")
+    p.add_argument("--beam-width", type=integer(1), default=d.beam_width,
+                   help="beam width (default %(default)s)")
     p.add_argument("--max-depth", type=integer(0, MAX_SEARCH_DEPTH), default=d.max_depth,
                    help=f"longest plan searched, in steps, at most {MAX_SEARCH_DEPTH} "
                         "(default %(default)s)")

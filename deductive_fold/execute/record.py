@@ -25,6 +25,7 @@ the file and the field when one is wrong.
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from .. import fields
 from ..artifacts import field_error, finite_number, fluent_values, read_json, write_json
 
 SCHEMA = "deductive-fold/execution"
@@ -150,7 +151,8 @@ def _parse(doc, source):
         _number(tot.get(k), source, f"totals.{k}")
     if not isinstance(doc["end"].get("reason"), str):
         _fail(source, "end.reason", "expected a sentence")
-    return Execution(**{k: doc[k] for k in need}, sources=dict(doc.get("sources") or {}))
+    return Execution(**{k: doc[k] for k in need},
+                     sources=fields.string_map(doc.get("sources"), "sources", source))
 
 
 def _check_step(s, i, names, n_plans, source):

@@ -38,7 +38,6 @@ from .errors import NotApplicableError
 from .goals import demonstrated_candidates, identify_goal
 from .search import (
     BEAM_WIDTH,
-    MAX_BEAM_WIDTH,
     MAX_DEPTH,
     MAX_SEARCH_DEPTH,
     MODES,
@@ -73,7 +72,7 @@ class PlannerSettings:
         if self.applicability not in APPLICABILITY:
             raise ModelError(f"applicability must be one of {APPLICABILITY}, got "
                              f"{self.applicability!r}")
-        check_integer(self.beam_width, "beam_width", 1, MAX_BEAM_WIDTH, ModelError)
+        check_integer(self.beam_width, "beam_width", 1, error=ModelError)
         check_integer(self.max_depth, "max_depth", 0, MAX_SEARCH_DEPTH, ModelError)
         check_number(self.step_cost, "step_cost", 0, error=ModelError)
         check_number(self.max_cost, "max_cost", 0, error=ModelError)
@@ -241,9 +240,7 @@ def _parse_plan(doc, source):
         _fail(source, "models", "expected the embedded utility and operator models")
     fields.string(ini.get("label"), "initial.label", source, optional=True)
     _check_settings(doc["settings"], source)
-    sources = fields.obj(doc.get("sources") or {}, "sources", source)
-    for k, v in sources.items():
-        fields.string(v, f"sources.{k}", source, optional=True)
+    sources = fields.string_map(doc.get("sources"), "sources", source)
     demos = fields.obj(doc.get("demonstrations") or {}, "demonstrations", source)
     if demos:
         fields.string(demos.get("source"), "demonstrations.source", source, optional=True)

@@ -31,9 +31,8 @@ from ..errors import ModelError
 MODES = ("beam", "exhaustive")
 BEAM_WIDTH = 16    # the defaults of every planner entry point (settings, engine, CLI)
 MAX_DEPTH = 10     # longest plan searched, in steps
-# Limits of the search's size: every level keeps up to beam_width states and expands each
-# by every operator, so width x depth bounds the work (the exhaustive mode has max_nodes).
-MAX_BEAM_WIDTH = 10_000
+# Deepest search: a level costs at most beam_width x operators expansions (a beam wider
+# than the distinct states is exact and costs no more), the exhaustive mode has max_nodes.
 MAX_SEARCH_DEPTH = 100
 TIE = 1e-9     # objectives closer than this are equal (utilities are O(1))
 
@@ -108,7 +107,7 @@ def _check(mode, beam_width, max_depth, step_cost):
         raise ModelError(f"search mode must be one of {MODES}, got {mode!r}")
     check_integer(max_depth, "max_depth", 0, MAX_SEARCH_DEPTH, ModelError)
     if mode == "beam":
-        check_integer(beam_width, "beam_width", 1, MAX_BEAM_WIDTH, ModelError)
+        check_integer(beam_width, "beam_width", 1, error=ModelError)
     check_number(step_cost, "step_cost", 0, error=ModelError)
 
 
