@@ -184,22 +184,34 @@ def test_decisions_reader(table, work):
     check()
 
 
-# -- utility model, operator model, plan, garment outline, execution: JSON artifacts -----
+# -- JSON artifacts: utility and operator models, plan, outline, execution, grounded plan --
 @pytest.fixture(scope="module")
-def json_artifacts(models, table):
+def json_artifacts(models, table, work):
     """Per reader: (loader, a valid document, a use of what it read)."""
     from deductive_fold.execute import ExecuteSettings, execute, lay_out
     from deductive_fold.execute.record import load_execution
     from deductive_fold.narrator import how
     from deductive_fold.operators import load_operators
     from deductive_fold.planner import load_plan, make_plan
+    from deductive_fold.robot.artifact import read_grounded_plan, step_record, write_grounded_plan
+    from deductive_fold.robot.execution import Executor
+    from deductive_fold.robot.grounding import Grounder
+    from deductive_fold.robot.scene import RobotScene
     from deductive_fold.utility import load_utility
+    from deductive_fold.world.demos import demonstrate
     from deductive_fold.world.garments import OUTLINE_SCHEMA, load_outline, make_garment
 
     x = table.values[:5]
     plan = make_plan(*models, table.state("31:0"), "31:0", validate_plan=False)
     cloth, garment = lay_out("towel", seed=0)
     ex = execute(*models, cloth, garment=garment, settings=ExecuteSettings(validate=False))
+    demo = demonstrate("towel", ["fold_half_h_from_top"], seed=0)
+    with RobotScene() as scene:
+        step = Grounder(scene, seed=0).ground(demo.states[0], demo.actions[0])
+        done = Executor(scene).execute(step, demo.states[0])
+        grounded = write_grounded_plan(work / "grounded_src.json",
+                                       [step_record(0, step, demo.states[0], done)],
+                                       scene.layout, {"seed": 0})
 
     def use_utility(model):
         assert np.all(np.isfinite(model.utility(x)))
@@ -223,6 +235,13 @@ def json_artifacts(models, table):
         predicted, one_step, actual = ex.gains()
         assert len(predicted) == len(one_step) == len(actual) == len(ex.done)
 
+    def use_grounded(doc):
+        json.dumps(doc, allow_nan=False)      # a plain document: nothing non-finite in it
+        for s in doc["steps"]:
+            for m in s["moves"]:
+                assert all(len(w) == 7 * len(leg["arms"]) for leg in m["legs"]
+                           for w in leg["trajectory"]["waypoints"])
+
     return {
         "utility": (load_utility, {"schema": "deductive-fold/utility-model", "version": 1,
                                    **models[0].to_dict()}, use_utility),
@@ -234,10 +253,12 @@ def json_artifacts(models, table):
                                    **make_garment("t-shirt").to_dict()}, use_outline),
         "execution": (load_execution, {"schema": "deductive-fold/execution", "version": 1,
                                        **ex.to_dict()}, use_execution),
+        "grounded": (read_grounded_plan, json.loads(grounded.read_text()), use_grounded),
     }
 
 
-@pytest.mark.parametrize("reader", ["utility", "operators", "plan", "outline", "execution"])
+@pytest.mark.parametrize("reader", ["utility", "operators", "plan", "outline", "execution",
+                                    "grounded"])
 def test_json_artifact_reader(json_artifacts, work, reader):
     load, doc, use = json_artifacts[reader]
     path = work / f"{reader}.json"
@@ -249,7 +270,8 @@ def test_json_artifact_reader(json_artifacts, work, reader):
         if obj is None:
             return
         use(obj)
-        obj.save(work / f"{reader}_again.json")     # what was read can be written back
+        if hasattr(obj, "save"):
+            obj.save(work / f"{reader}_again.json")     # what was read can be written back
     check()
 
 
