@@ -325,7 +325,7 @@ def named_cases():
               "8", "-o", "rec", "--overwrite"], expect="any",
              kill=(signal.SIGINT, _temp_appears(".rec."))))
     add(Case("partial write", "SIGTERM during learn -o u.json",
-             ["learn", "-C", "10000", "-o", "u.json"], expect="any",
+             ["learn", "--pursuit", "-C", "10000", "-o", "u.json"], expect="any",
              kill=(signal.SIGTERM, _after(5.0))))
     add(Case("partial write", "SIGTERM during extract -o table.dat",
              ["extract", "rec", "-o", "table.dat", "--keyframes", "all"], expect="any",

@@ -18,6 +18,7 @@ from .errors import DataError  # noqa: E402
 
 FORMATS = ("png", "pdf", "svg")
 DPI = 150
+DPI_RANGE = (20, 1200)   # beyond 1200 dpi a raster figure takes gigabytes
 
 
 def figure_path(path, fmt=None):
@@ -41,8 +42,9 @@ def figure_path(path, fmt=None):
 def save_figure(fig, path, fmt=None, dpi=DPI):
     """Write ``fig`` to ``path`` in ``fmt`` (see ``figure_path``); returns the path."""
     path, fmt = figure_path(path, fmt)
-    if not (isinstance(dpi, (int, float)) and 20 <= dpi <= 1200):
-        raise DataError(f"dpi must be a number between 20 and 1200, got {dpi!r}")
+    lo, hi = DPI_RANGE
+    if not (isinstance(dpi, (int, float)) and lo <= dpi <= hi):
+        raise DataError(f"dpi must be a number between {lo} and {hi}, got {dpi!r}")
     buf = io.BytesIO()
     # no creation date in pdf/svg: the same figure gives the same bytes
     meta = {"pdf": {"Creator": "deductive-fold", "CreationDate": None},
@@ -56,4 +58,4 @@ def save_png(fig, path, dpi=120):
     return save_figure(fig, path, "png", dpi)
 
 
-__all__ = ["plt", "save_figure", "save_png", "figure_path", "FORMATS", "DPI"]
+__all__ = ["plt", "save_figure", "save_png", "figure_path", "FORMATS", "DPI", "DPI_RANGE"]

@@ -203,7 +203,7 @@ def test_signal_during_simulate_overwrite_keeps_the_old_recording(recording, tmp
 def test_sigterm_during_learn_keeps_the_old_model(tmp_path):
     out = tmp_path / "u.json"
     out.write_text("the previous model\n")
-    proc = _cli("learn", "-C", "10000", "-o", out, cwd=tmp_path)   # about 10 s of pursuit
+    proc = _cli("learn", "--pursuit", "-C", "10000", "-o", out, cwd=tmp_path)   # ~15 s
     time.sleep(5.0)
     assert proc.poll() is None, "learn ended before it could be signalled"
     proc.send_signal(signal.SIGTERM)

@@ -403,15 +403,15 @@ def test_recording_reader(recording, work):
 
 # -- numeric options ---------------------------------------------------------------------
 NUMERIC = [
-    (["learn"], ["--knots", "-C", "--pursuit-tol", "--max-fluents", "--seed", "--kfold",
-                 "--n-train"]),
+    (["learn"], ["--knots", "-C", "--smoothness", "--pursuit-tol", "--max-fluents", "--seed",
+                 "--kfold", "--n-train"]),
     (["operators", "learn"], ["-k", "--k-min", "--k-max", "--start-weight", "--agree-tol",
                               "--change-tol", "--epsilon", "--coverage", "--seed"]),
     (["plan"], ["--beam-width", "--max-depth", "--step-cost", "--max-cost", "--epsilon",
                 "--tolerance", "--timeout", "--seed"]),
     (["evaluate", "m.json"], ["--kfold", "--seed"]),
-    (["evaluate-preferences", "m.json", "d.csv"], ["--curve"]),
-    (["plot", "m.json"], ["--seed"]),
+    (["evaluate-preferences", "m.json", "d.csv"], ["--curve", "--draws", "--seed", "--dpi"]),
+    (["plot", "m.json"], ["--seed", "--dpi"]),
     (["extract", "c.pcd", "-o", "t.dat"], ["--height-threshold", "--plane-threshold",
                                            "--cluster-eps", "--settle-frames",
                                            "--change-threshold", "--mask-pca-components",
@@ -421,6 +421,8 @@ NUMERIC = [
                                                           "--motion-frames"]),
     (["domain", "--out", "d"], ["--tolerance", "--timeout"]),
     (["demo"], ["--seed"]),
+    (["execute", "--garment", "towel"], ["--seed", "--tolerance", "--max-steps", "--max-depth",
+                                         "--max-cost"]),
 ]
 OPTIONS = [(verb, opt) for verb, opts in NUMERIC for opt in opts]
 numeric_text = (st.sampled_from(NASTY_TEXT) | st.text(max_size=10)

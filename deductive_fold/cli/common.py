@@ -35,11 +35,12 @@ def emit(args, text, data):
 
 def add_figure_args(parser):
     """--format and --dpi of a verb that writes figures."""
-    from ..plotting import DPI, FORMATS
+    from ..plotting import DPI, DPI_RANGE, FORMATS
+    from .options import number
 
     parser.add_argument("--format", choices=list(FORMATS),
                         help="figure format (default: from the file's suffix, else png)")
-    parser.add_argument("--dpi", type=float, default=DPI,
+    parser.add_argument("--dpi", type=number(*DPI_RANGE), default=DPI,
                         help="resolution of raster output (default %(default)g)")
 
 
