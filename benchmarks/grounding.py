@@ -22,10 +22,8 @@ from deductive_fold.robot.execution import Executor
 from deductive_fold.robot.faults import (
     FAULT_KINDS,
     FaultInjector,
-    calibrate_fluent_residuals,
     calibrate_threshold,
     flagged,
-    fluents_flagged,
     fold_trial,
     hands_per_move,
 )
@@ -156,8 +154,6 @@ def fault_benchmark(scene, utility, n_clean, n_fault, seed):
 
     calib = [trial(i, None) for i in range(n_clean)]
     threshold = calibrate_threshold([t.shortfall for t in calib])
-    scale, z_threshold = calibrate_fluent_residuals([t.predicted_fluents for t in calib],
-                                                    [t.actual_fluents for t in calib])
     clean = [trial(n_clean + i, None) for i in range(n_clean)]
     rows = {"none": clean}
     start = 2 * n_clean
@@ -175,18 +171,13 @@ def fault_benchmark(scene, utility, n_clean, n_fault, seed):
     table = {}
     for kind, trials in rows.items():
         flags = [flagged(t.predicted, t.actual, threshold) for t in trials]
-        by_fluents = [fluents_flagged(t.predicted_fluents, t.actual_fluents, scale, z_threshold)
-                      for t in trials]
         table[kind] = {"trials": len(trials), "flagged": float(np.mean(flags)) if flags else 0.0,
-                       "flagged_by_fluents": float(np.mean(by_fluents)) if by_fluents else 0.0,
-                       "either": float(np.mean(np.logical_or(flags, by_fluents)))
-                       if flags else 0.0,
                        "median_shortfall": float(np.median([t.shortfall for t in trials]))
                        if trials else float("nan"),
                        "not_grounded": sum(1 for t in trials if t.error)}
     pred = np.array([t.predicted for t in calib + clean])
     act = np.array([t.actual for t in calib + clean])
-    return {"threshold": threshold, "fluent_threshold": z_threshold, "by_kind": table,
+    return {"threshold": threshold, "by_kind": table,
             "pearson_r": float(np.corrcoef(pred, act)[0, 1]),
             "mae": float(np.mean(np.abs(pred - act)))}
 
@@ -269,21 +260,16 @@ def main():
     ]
     fk = faults["by_kind"]
     rows.append(["false alarms on fault-free folds", "<= 5%",
-                 f"{100 * fk['none']['flagged']:.1f}% of {fk['none']['trials']} (by the "
-                 f"fluents {100 * fk['none']['flagged_by_fluents']:.1f}%, either "
-                 f"{100 * fk['none']['either']:.1f}%)"])
+                 f"{100 * fk['none']['flagged']:.1f}% of {fk['none']['trials']}"])
     for kind in FAULT_KINDS:
         cannot = fk[kind]["not_grounded"]
         rows.append([f"detected: {kind}", ">= 90%",
                      f"{100 * fk[kind]['flagged']:.0f}% of {fk[kind]['trials']} "
                      f"(median shortfall {fk[kind]['median_shortfall']:.2f}"
-                     + (f"; {cannot} not groundable" if cannot else "") + "); by the "
-                     f"fluents {100 * fk[kind]['flagged_by_fluents']:.0f}%, either "
-                     f"{100 * fk[kind]['either']:.0f}%"])
+                     + (f"; {cannot} not groundable" if cannot else "") + ")"])
     print(format_table(["measure", "target", "measured"], rows))
     print(f"\nshortfall threshold {faults['threshold']:.3f} (95% quantile of fault-free "
-          "folds' predicted minus actual utility gain); the fluent detector flags a fold "
-          f"with a residual over {faults['fluent_threshold']:.1f} of its fault-free spread")
+          "folds' predicted minus actual utility gain)")
     print("\nsteps grounded per garment kind (full IK, collisions, OMPL legs)")
     print(format_table(["kind", "steps", "grounded", "share", "failures"],
                        [[r.kind, r.steps, r.grounded, f"{100 * r.share:.1f}%",

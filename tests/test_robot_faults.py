@@ -10,10 +10,8 @@ from deductive_fold.robot.faults import (
     FaultInjector,
     StepFault,
     _beyond_edge,
-    calibrate_fluent_residuals,
     calibrate_threshold,
     flagged,
-    fluents_flagged,
     fold_trial,
     hands_per_move,
 )
@@ -106,18 +104,6 @@ def test_calibration_takes_the_quantile_of_fault_free_shortfalls():
     assert np.mean([flagged(x, 0.0, calibrate_threshold(s)) for x in s]) <= 0.05
     with pytest.raises(ValueError):
         calibrate_threshold([])
-
-
-def test_the_fluent_detector_standardises_each_residual():
-    rng = np.random.default_rng(0)
-    pred = rng.normal(0, 1, (200, 3))
-    act = pred + rng.normal(0, [0.01, 0.1, 1.0], (200, 3))       # fluents of unlike noise
-    scale, z = calibrate_fluent_residuals(pred, act)
-    assert scale == pytest.approx([0.01, 0.1, 1.0], rel=0.25)
-    assert np.mean([fluents_flagged(p, a, scale, z) for p, a in zip(pred, act)]) <= 0.05
-    off = act[0] + np.array([0.1, 0.0, 0.0])       # 10 of the quiet fluent's spreads
-    assert fluents_flagged(pred[0], off, scale, z)
-    assert not fluents_flagged(pred[0], act[0] + np.array([0.0, 0.0, 0.5]), scale, z + 1)
 
 
 def test_a_missed_grasp_aims_just_past_the_cloth_edge(shirt):

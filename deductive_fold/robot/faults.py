@@ -15,9 +15,7 @@ Five faults, each drawn with a seed:
 
 Detection compares the utility gain the fold should have made (the ideal fold of the
 primitive, observed) with the gain it made (the executed fold, observed): a step whose
-shortfall exceeds a threshold calibrated on fault-free steps is flagged. A second
-detector compares the fluents themselves (each residual in units of its fault-free
-spread), which sees faults that leave the utility alone (a place a few cm off).
+shortfall exceeds a threshold calibrated on fault-free steps is flagged.
 """
 
 from dataclasses import dataclass, replace
@@ -182,26 +180,6 @@ def calibrate_threshold(shortfalls, false_alarm=0.05, floor=0.02):
 def flagged(predicted, actual, threshold):
     """Did the step fall short of its predicted gain by more than ``threshold``?"""
     return bool(predicted - actual > threshold)
-
-
-def calibrate_fluent_residuals(predicted, actual, false_alarm=0.05):
-    """A second detector, on the fluents rather than the gain: the spread of each fluent's
-    residual (actual minus predicted, median absolute deviation) over fault-free steps,
-    and the ``1 - false_alarm`` quantile of their largest standardised residual.
-    Returns (scale per fluent, threshold)."""
-    r = np.asarray(actual, float) - np.asarray(predicted, float)
-    if r.ndim != 2 or len(r) == 0:
-        raise ValueError("calibration needs fault-free steps' predicted and actual fluents")
-    scale = 1.4826 * np.median(np.abs(r - np.median(r, axis=0)), axis=0)
-    scale = np.where(scale > 1e-12, scale, 1.0)
-    z = np.max(np.abs(r) / scale, axis=1)
-    return scale, float(np.quantile(z, 1.0 - false_alarm, method="higher"))
-
-
-def fluents_flagged(predicted, actual, scale, threshold):
-    """Is some fluent further from its prediction than fault-free steps' residuals go?"""
-    z = np.abs(np.asarray(actual, float) - np.asarray(predicted, float)) / scale
-    return bool(np.max(z) > threshold)
 
 
 @dataclass

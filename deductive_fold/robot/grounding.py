@@ -342,10 +342,11 @@ class Grounder:
                 options.append((max(c for _, c in per_arm), arms, [o for o, _ in per_arm]))
         where = "; ".join(f"{t.hand} hand at ({t.point[0]:.3f}, {t.point[1]:.3f}) -> "
                           f"({t.place[0]:.3f}, {t.place[1]:.3f})" for t in tasks)
+        why_not = ""
         if not options and len(tasks) == 1:
             # too far for one arm: one carries it part way and hands it to the other
             from .relay import ground_relay
-            move = ground_relay(self, cloth, action, index, fold, tasks[0])
+            move, why_not = ground_relay(self, cloth, action, index, fold, tasks[0])
             if move is not None:
                 move.seconds = time.perf_counter() - t0
                 return move
@@ -353,8 +354,7 @@ class Grounder:
             raise GroundingError("unreachable grasp",
                                  f"{action.label}: no rail position puts {where} within "
                                  f"{ENVELOPE_M[1]:.2f} m of an arm"
-                                 + (", nor a hand-over between the arms"
-                                    if len(tasks) == 1 else ""))
+                                 + (f"; {why_not}" if why_not else ""))
         options.sort(key=lambda o: o[0])
         failure = None
         for _, arms, rails in options:

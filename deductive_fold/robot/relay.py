@@ -29,7 +29,8 @@ from .grounding import (
 from .motion import time_parameterise
 from .scene import ARMS
 
-RELAY_OFFSET_M = (0.12, 0.10)      # B's pinch beside A's, along the edge (tried in turn)
+RELAY_OFFSET_M = (0.12, 0.10, 0.085)   # B's pinch beside A's, along the edge, in turn
+RELAY_TURNS_DEG = (0.0, 15.0, -15.0, 30.0, -30.0)   # ... off the fold line's direction
 RELAY_APPROACH_M = 0.08            # B comes in from the side, along the edge
 RELAY_SHARES = (0.5, 0.4, 0.6, 0.3, 0.7)    # where along the way the hand-over is tried
 A_PHASES = ("pre-grasp", "grasp", "lift", "hand-over", "release")
@@ -38,9 +39,9 @@ B_PHASES = ("pre-take", "take", "pre-place", "place", "retreat")
 
 def _targets(task, fold, offset, share, approach):
     """(A's targets, B's targets, A's and B's HandTasks) for a hand-over at ``share`` of
-    the way, B pinching ``offset`` metres along the fold line from A's point."""
+    the way, B pinching the cloth ``offset`` (a vector, metres) from A's point."""
     g = np.asarray(task.point, float)
-    gb = g + offset * np.asarray(fold.direction)
+    gb = g + np.asarray(offset, float)
     pb = np.asarray(fold.reflect(gb))
     carry = task.grasp_z + task.lift
     h = g + share * (np.asarray(task.place) - g)
@@ -63,21 +64,40 @@ def _targets(task, fold, offset, share, approach):
     return a, b, task_a, task_b
 
 
+def _offsets(fold):
+    """Where B may pinch relative to A's point: along the fold line either way, then
+    turned a little toward either side (a slanted line leaves the edge beside A's point
+    off the line's direction)."""
+    t = np.asarray(fold.direction, float)
+    for d in RELAY_OFFSET_M:
+        for turn in RELAY_TURNS_DEG:
+            for sign in (1.0, -1.0):
+                a = np.radians(turn)
+                r = np.array([[np.cos(a), -np.sin(a)], [np.sin(a), np.cos(a)]])
+                yield sign * d * (r @ t)
+
+
 def ground_relay(grounder, cloth, action, index, fold, task):
-    """A GroundedMove that hands ``task``'s cloth point over between the arms, or None
-    when no hand-over point, offset and carriage positions work."""
+    """(GroundedMove, None) handing ``task``'s cloth point over between the arms, or
+    (None, why not)."""
     inner = cloth.outline.buffer(-0.005)       # the grasp itself lies 1 cm inside the edge
-    for offset in (s * d for d in RELAY_OFFSET_M for s in (1.0, -1.0)):
-        gb = np.asarray(task.point) + offset * np.asarray(fold.direction)
+    room = False
+    for offset in _offsets(fold):
+        gb = np.asarray(task.point) + offset
         if not inner.contains(shapely.Point(*gb)):
             continue          # B's pinch would miss the edge
+        room = True
         for share in RELAY_SHARES:
             ta, tb, task_a, task_b = _targets(task, fold, offset, share, grounder.approach)
             for arms in (ARMS, ARMS[::-1]):
                 move = _try(grounder, action, index, fold, task_a, task_b, ta, tb, arms)
                 if move is not None:
-                    return move
-    return None
+                    return move, None
+    if not room:
+        return None, (f"no hand-over either: the cloth's edge has no room for a second "
+                      f"hand {min(RELAY_OFFSET_M):.3f}-{max(RELAY_OFFSET_M):.2f} m beside "
+                      "the grasp")
+    return None, "no hand-over either: no collision-free poses and legs for one"
 
 
 def _try(grounder, action, index, fold, task_a, task_b, ta, tb, arms):
