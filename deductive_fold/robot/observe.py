@@ -1,6 +1,5 @@
-"""What the camera sees of a cloth state: render with the virtual Kinect, extract the fluents
-with the perception pipeline, in memory (no recording written), and the utility gain of a
-fold as the robot would observe it."""
+"""What the camera sees of a cloth state: render with the virtual Kinect and extract the
+fluents with the perception pipeline, in memory (no recording written)."""
 
 from dataclasses import dataclass, field
 
@@ -31,11 +30,3 @@ class Observer:
     def vector(self, cloth, names, seed=0):
         f = self.fluents(cloth, seed)
         return np.array([f[n] for n in names], float)
-
-
-def observed_gain(utility, observer, before, after, seed=0):
-    """U(observed after) - U(observed before), with different sensor noise for each."""
-    names = utility.fluent_names_
-    x0 = observer.vector(before, names, seed=2 * seed)
-    x1 = observer.vector(after, names, seed=2 * seed + 1)
-    return float(utility.utility(x1) - utility.utility(x0)), x0, x1

@@ -350,11 +350,6 @@ class RobotScene:
             p.resetBasePositionAndOrientation(self._markers[name], list(map(float, xyz)),
                                               [0, 0, 0, 1], **kw)
 
-    def clear_markers(self):
-        for b in self._markers.values():
-            self.p.removeBody(b, **self._kw)
-        self._markers = {}
-
     # -- lifetime ------------------------------------------------------------------------
     def close(self):
         if self.client is not None:
@@ -372,10 +367,6 @@ class RobotScene:
             self.close()
         except Exception:
             pass
-
-
-def view_matrix(p, eye, target, up=(0.0, 0.0, 1.0)):
-    return p.computeViewMatrix(list(eye), list(target), list(up))
 
 
 def overview_eye(layout, azimuth_deg=-28.0, elevation_deg=38.0, distance=2.5):
