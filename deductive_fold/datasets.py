@@ -47,7 +47,7 @@ def parse_video_list(text, table):
         part = part.strip()
         if not part:
             continue
-        m = re.fullmatch(r"([0-9]+)(?:\s*-\s*([0-9]+))?", part)
+        m = re.fullmatch(r"([0-9]{1,10})(?:\s*-\s*([0-9]{1,10}))?", part)
         if not m:
             raise DataError(f"video list {text!r}: {part!r} is not a number or range A-B")
         a = int(m.group(1))

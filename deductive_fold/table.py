@@ -30,8 +30,9 @@ HEADER = "# deductive-fold FluentTable v1"
 MAX_TABLE_BYTES = 32 * 2 ** 20     # largest table file read (the bundled one is 36 kB)
 MAX_FLUENT_MAGNITUDE = 1e9         # largest |fluent value| (metres, moments, counts ...)
 MAX_INDEX = 2 ** 31 - 1            # largest video or frame number
-_FLUENT_LINE = re.compile(r"^#\s*fluent\s+(\d+)\s+(\S+)\s+(\S+)(?:\s+(.*))?$")
-_REF = re.compile(r"^\s*(-?\d+)\s*:\s*(-?\d+)\s*$")
+# at most 10 digits, so that int() never meets a number too long to convert (4300 digits)
+_FLUENT_LINE = re.compile(r"^#\s*fluent\s+(\d{1,10})\s+(\S+)\s+(\S+)(?:\s+(.*))?$")
+_REF = re.compile(r"^\s*(-?\d{1,10})\s*:\s*(-?\d{1,10})\s*$")
 
 
 def parse_state_ref(text, what=None):
@@ -80,7 +81,7 @@ def parse_fluent_vector(tokens, names, what="fluent vector"):
 
 
 def _index(token, what, source, lineno):
-    if not re.fullmatch(r"[0-9]+", token) or int(token) > MAX_INDEX:
+    if not re.fullmatch(r"[0-9]{1,10}", token) or int(token) > MAX_INDEX:
         raise DataError(f"{what} {token[:20]!r} is not an integer 0 ... {MAX_INDEX}", source,
                         lineno)
     return int(token)

@@ -203,8 +203,10 @@ def test_signal_during_simulate_overwrite_keeps_the_old_recording(recording, tmp
 def test_sigterm_during_learn_keeps_the_old_model(tmp_path):
     out = tmp_path / "u.json"
     out.write_text("the previous model\n")
-    proc = _cli("learn", "--pursuit", "-C", "10000", "-o", out, cwd=tmp_path)   # ~15 s
-    time.sleep(5.0)
+    # pursuit inside 5-fold cross-validation: ~18 s on one quiet core, so still running at
+    # 3 s even on a fast machine, and the CLI's handlers are installed after ~1 s
+    proc = _cli("learn", "--pursuit", "-C", "10000", "--kfold", "5", "-o", out, cwd=tmp_path)
+    time.sleep(3.0)
     assert proc.poll() is None, "learn ended before it could be signalled"
     proc.send_signal(signal.SIGTERM)
     _, err = proc.communicate(timeout=60)

@@ -6,7 +6,8 @@ another JSON value (NaN, huge, nested, of another type), a key deleted, the text
 short or spliced with garbage, a header line changed. The property: the input either
 reads as a valid object (checked by using it) or raises the project's error type with a
 one-line message naming the file. Any other exception fails the test. Examples are few
-(``EXAMPLES``) and unbounded in time, so the suite stays fast.
+(``EXAMPLES``) and unbounded in time, so the suite stays fast; set
+``DEDUCTIVE_FOLD_FUZZ=N`` to draw N random ones instead.
 """
 
 import argparse
@@ -14,6 +15,7 @@ import contextlib
 import io
 import json
 import math
+import os
 import shutil
 
 import numpy as np
@@ -25,8 +27,11 @@ from hypothesis import strategies as st  # noqa: E402
 
 from deductive_fold.errors import DeductiveFoldError  # noqa: E402
 
-EXAMPLES = 60
+# The suite draws the same examples on every run (derandomize), so CI cannot fail by luck;
+# DEDUCTIVE_FOLD_FUZZ=N draws N fresh random examples per reader to look for new failures.
+EXAMPLES = int(os.environ.get("DEDUCTIVE_FOLD_FUZZ", "60"))
 fuzz = settings(max_examples=EXAMPLES, deadline=None, database=None,
+                derandomize="DEDUCTIVE_FOLD_FUZZ" not in os.environ,
                 suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
 
 NASTY_TEXT = ["nan", "NaN", "inf", "-inf", "1e999", "-1e999", "1e300", "-0.0", "0", "-1",

@@ -11,6 +11,8 @@ DataError names the file and, for ASCII, the line.
 The largest cloud file read is ``MAX_CLOUD_BYTES``.
 """
 
+import re
+
 import numpy as np
 
 from ..errors import DataError
@@ -52,7 +54,7 @@ def _header(path, data, end):
 
 
 def _int(tok, what, path):
-    if not tok.isdigit():
+    if not re.fullmatch(r"[0-9]{1,12}", tok):   # ASCII digits, short enough for int()
         raise DataError(f"header: {what} {tok[:20]!r} is not a whole number", path)
     return int(tok)
 
