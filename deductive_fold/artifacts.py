@@ -327,12 +327,14 @@ def atomic_directory(path):
         raise
 
 
-def _check_finite(obj, where="$"):
+def _check_finite(obj, where="$", path=None):
+    """A DataError (a ValueError) at the first NaN or infinity: JSON has none, and a
+    computation that made one must not leave it in a file."""
     stack = [(obj, where)]
     while stack:
         obj, where = stack.pop()
         if isinstance(obj, float) and not math.isfinite(obj):
-            raise ValueError(f"non-finite number at {where}")
+            raise DataError(f"non-finite number {obj} at {where}; nothing written", path)
         if isinstance(obj, dict):
             stack.extend((v, f"{where}.{k}") for k, v in obj.items())
         elif isinstance(obj, (list, tuple)):
@@ -343,7 +345,7 @@ def write_json(path, payload: dict, schema: str, version: int):
     """Write ``payload`` with ``{"schema": schema, "version": version}`` first."""
     doc = {"schema": schema, "version": version}
     doc.update(payload)
-    _check_finite(doc)
+    _check_finite(doc, path=path)
     return atomic_write_text(path, json.dumps(doc, indent=2, sort_keys=False) + "\n")
 
 

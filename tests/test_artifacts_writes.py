@@ -19,7 +19,7 @@ from deductive_fold.artifacts import (
     read_json,
     sweep_stale,
 )
-from deductive_fold.errors import SchemaError
+from deductive_fold.errors import DataError, SchemaError
 
 DEAD_PID = 4194305     # above Linux's largest pid_max: never a live process
 
@@ -115,6 +115,16 @@ def test_json_numbers_and_nesting(tmp_path, text, words):
         parse_json(text, tmp_path / "x.json")
     assert str(tmp_path / "x.json") in str(exc.value) and "\n" not in str(exc.value)
     assert parse_json("[" * 64 + "]" * 64, "ok.json") is not None
+
+
+def test_a_non_finite_number_is_never_written(tmp_path):
+    from deductive_fold.artifacts import write_json
+
+    out = tmp_path / "m.json"
+    out.write_text("previous\n")
+    with pytest.raises(DataError, match=r"m.json: non-finite number nan at \$.a\[1\]"):
+        write_json(out, {"a": [1.0, float("nan")]}, "s", 1)
+    assert out.read_text() == "previous\n" and [p.name for p in tmp_path.iterdir()] == ["m.json"]
 
 
 def test_json_artifacts_larger_than_the_limit(tmp_path, monkeypatch):
