@@ -96,6 +96,10 @@ BAD_OUTLINES = {
     "two-points": (json.dumps({"vertices": [[0, 0], [0.5, 0]]}), "at least 3"),
     "far-landmark": (json.dumps({"vertices": [[0, 0], [0.5, 0], [0.5, 0.5], [0, 0.5]],
                                  "landmarks": {"x": [3, 3]}}), "outside the outline"),
+    # found by the property test: a null vertex of an opening reached GEOS as an open ring
+    "null-opening-vertex": (json.dumps({"vertices": [[0, 0], [0.5, 0], [0.5, 0.5], [0, 0.5]],
+                                        "openings": [[[None, 0.1], [0.2, 0.1], [0.2, 0.2]]]}),
+                            r"openings\[0\]\[0\]\[0\]: expected a finite number"),
     "wrong-schema": (json.dumps({"schema": "other", "vertices": [[0, 0], [1, 0], [1, 1]]}),
                      "expected schema"),
 }

@@ -20,6 +20,7 @@ from shapely.geometry import Polygon
 from shapely.geometry.polygon import orient
 from shapely.validation import explain_validity
 
+from .. import fields
 from ..artifacts import MAX_JSON_BYTES, parse_json, read_text, write_json
 from ..errors import DataError
 
@@ -360,8 +361,8 @@ def _openings(rings, shift, outline, source, what):
     out = []
     for i, ring in enumerate(rings):
         try:
-            poly = Polygon(np.asarray(ring, float))
-        except (TypeError, ValueError):
+            poly = Polygon(np.asarray(ring, float).reshape(-1, 2))
+        except (ValueError, shapely.errors.GEOSException):
             raise DataError(f"{what}: opening {i} must be a list of [x, y] vertices",
                             source) from None
         if len(poly.exterior.coords) < 4 or not poly.is_valid:
@@ -454,6 +455,9 @@ def load_outline(path) -> Garment:
     rings = doc.get("openings") or []
     if not isinstance(rings, list):
         raise DataError("'openings' must be a list of polygons (lists of [x, y])", path)
+    for i, ring in enumerate(rings):   # finite pairs: a null vertex reaches GEOS as an open ring
+        for j, v in enumerate(fields.array(ring, f"openings[{i}]", path)):
+            fields.numbers(v, f"openings[{i}][{j}]", path, n=2)
     openings = _openings(rings, shift, outline, path, f"garment {name!r}")
     try:
         plies = int(doc.get("plies", 1))
