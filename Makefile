@@ -19,7 +19,7 @@ $(STAMP): pyproject.toml constraints.txt tools/setup-system.sh
 	touch $@
 
 demo: setup
-	$(BIN)/deductive-fold demo --out $(OUT)
+	$(BIN)/deductive-fold demo --out-dir $(OUT)
 
 test: setup
 	$(BIN)/python -m pytest
@@ -28,7 +28,7 @@ bench: setup
 	for b in benchmarks/*.py; do $(BIN)/python $$b || exit 1; done
 
 domains: setup
-	$(BIN)/deductive-fold domain --out domains/cloth_folding
+	$(BIN)/deductive-fold domain --operators bundled --out-dir domains/cloth_folding
 
 clean:
 	rm -rf $(OUT) .pytest_cache

@@ -8,4 +8,12 @@ Deductive Planning in Robotics", CoRL 2017.
 __version__ = "0.1.0"
 
 from .errors import DataError, DeductiveFoldError, SchemaError  # noqa: F401
-from .table import FluentTable  # noqa: F401
+
+
+def __getattr__(name):
+    # FluentTable brings numpy: imported when first asked for, so that `deductive-fold
+    # --version` and `--help` start without it
+    if name == "FluentTable":
+        from .table import FluentTable
+        return FluentTable
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -1,8 +1,32 @@
-"""The project's own error types. The CLI turns each into one line and exit code 2."""
+"""The project's own error types and the exit codes of the command line.
+
+Each expected failure raises one of these types; the CLI prints it as one line and exits
+with the type's ``exit_code``. The codes have one meaning each, listed in ``EXIT_CODES``
+(the README and ``deductive-fold --help`` print this table):
+"""
+
+EXIT_OK = 0           # done
+EXIT_FAILURE = 1      # an unexpected failure (a bug: the traceback is printed)
+EXIT_USAGE = 2        # usage or input error: a bad option, file or value (argparse's too)
+EXIT_NO_PLAN = 3      # no plan exists: unsolvable, goal unreachable, nothing applicable
+EXIT_TIMEOUT = 4      # a time limit ran out before an answer (the best so far is kept)
+EXIT_INTERRUPTED = 130  # interrupted (Ctrl-C); nothing half-written is kept
+
+EXIT_CODES = {
+    EXIT_OK: "done",
+    EXIT_FAILURE: "unexpected failure (a bug; a traceback is printed)",
+    EXIT_USAGE: "usage or input error: a bad option, file or value",
+    EXIT_NO_PLAN: "no plan exists: the task is unsolvable, its goal unreachable or no "
+                  "operator applies",
+    EXIT_TIMEOUT: "a time limit ran out before an answer (the best result so far is written)",
+    EXIT_INTERRUPTED: "interrupted (Ctrl-C); nothing half-written is kept",
+}
 
 
 class DeductiveFoldError(Exception):
     """Base class of expected, user-facing failures (bad input, unreachable goal ...)."""
+
+    exit_code = EXIT_USAGE
 
 
 class DataError(DeductiveFoldError, ValueError):
@@ -38,3 +62,23 @@ class GroundingError(DeductiveFoldError):
         self.kind = kind
         self.detail = " ".join(str(message).split())
         super().__init__(f"{kind}: {self.detail}")
+
+
+class NoPlanError(DeductiveFoldError):
+    """No plan exists for the task as given: it is unsolvable, its goal cannot be reached,
+    or no operator applies. Not an input error: the input was fine, the answer is "no"."""
+
+    exit_code = EXIT_NO_PLAN
+
+
+class TimeLimitError(DeductiveFoldError):
+    """A time limit ran out before an answer was found."""
+
+    exit_code = EXIT_TIMEOUT
+
+
+class CheckFailed(DeductiveFoldError):
+    """An internal check of a result failed (e.g. a plan does not validate in its own
+    problem): not the user's input, a fault of the program."""
+
+    exit_code = EXIT_FAILURE

@@ -29,10 +29,13 @@ def operators(models):
 
 
 @pytest.fixture
-def run_cli(capsys):
-    """Run the CLI in-process; return (exit code, stdout, stderr). A usage error exits
-    through argparse (SystemExit) with code 2, returned as the others; ``--help``'s
-    SystemExit(0) is raised."""
+def run_cli(capsys, monkeypatch, tmp_path_factory):
+    """Run the CLI in-process from an empty working directory (so that no outputs/ of an
+    earlier run is read as a default model); return (exit code, stdout, stderr). A usage
+    error exits through argparse (SystemExit) with code 2, returned as the others;
+    ``--help``'s SystemExit(0) is raised."""
+    monkeypatch.chdir(tmp_path_factory.mktemp("cwd"))
+
     def run(*argv):
         try:
             rc = main([str(a) for a in argv])

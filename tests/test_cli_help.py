@@ -1,5 +1,7 @@
-"""Every verb of the parser has a ``--help`` that says what it does and lists each of its
-options with an explanation, and ``--json``; the README's tour names every verb."""
+"""Every verb of the parser has a ``--help`` that says what it does, shows examples and
+lists each of its options with an explanation, and ``--json`` and ``--no-progress``; the
+README's tour names every verb; ``--version`` and ``--help`` start without the numerical
+libraries."""
 
 import argparse
 from pathlib import Path
@@ -11,7 +13,7 @@ from deductive_fold.cli.main import build_parser
 README = (Path(__file__).resolve().parents[1] / "README.md").read_text()
 KNOWN = {"learn", "utility", "evaluate", "evaluate-preferences", "plot", "operators learn",
          "operators show", "operators evaluate", "operators plot", "domain", "plan", "why",
-         "how", "why-not", "extract", "simulate", "garments", "demo", "execute"}
+         "how", "why-not", "extract", "simulate", "garments", "demo", "execute", "report"}
 
 
 def verbs(parser=None, name=""):
@@ -60,7 +62,54 @@ def test_help_describes_the_verb_and_each_option(name, run_cli, capsys):
         assert all(s in out for s in shown), f"{name}: {what} missing from --help"
         assert _flat(action.help.split("%(")[0]) in _flat(out), f"{name} {what}"
     flags = {o for a in parser._actions for o in a.option_strings}
-    assert {"--help", "--json"} <= flags, name
+    assert {"--help", "--json", "--no-progress"} <= flags, name
+    examples = out.split("\nexamples:\n", 1)
+    assert len(examples) == 2, f"{name}: no examples in --help (common.add_verb)"
+    shown = [x.strip() for x in examples[1].split("\n\n")[0].splitlines()]
+    assert shown and all(x.startswith(f"deductive-fold {name}") for x in shown), shown
+    assert "exit codes: 0 done, 2 usage or input error, 3 no plan exists" in _flat(out)
+
+
+def test_one_meaning_per_flag_name():
+    """-o/--out is a file, --out-dir a folder, --fluents a fluent vector (values), --from a
+    state; a flag name means the same in every verb."""
+    meaning = {}
+    for name, parser in ALL.items():
+        for a in parser._actions:
+            for flag in a.option_strings:
+                meaning.setdefault(flag, set()).add((a.metavar, a.nargs, bool(a.choices)))
+    assert meaning["-o"] == meaning["--out"]
+    assert all(m in ("FILE", "TABLE.dat") for m, _, _ in meaning["--out"]), meaning["--out"]
+    assert all(m in ("DIR", "RECORDING_DIR") for m, _, _ in meaning["--out-dir"])
+    assert meaning["--fluents"] == {("X", "+", False)}
+    assert {m for m, _, _ in meaning["--from"]} <= {"V:F", "SOURCE"}
+    for old in ("--output", "--state", "--plot", "--pictures", "--pddl-plan"):
+        assert old not in meaning, f"{old} was renamed (README, Conventions)"
+
+
+def test_every_verb_is_listed_in_its_group():
+    from deductive_fold.cli.common import VERBS
+
+    listed = [name for _, verbs in VERBS for name, _, _ in verbs]
+    tops = {name.split()[0] for name in ALL}
+    assert sorted(listed) == sorted(tops), "add the verb to cli/common.py VERBS"
+
+
+@pytest.mark.parametrize("argv", [["--version"], ["--help"]])
+def test_version_and_help_import_no_numerical_library(argv):
+    """They start in well under a second because nothing heavy is imported."""
+    import subprocess
+    import sys
+
+    code = ("import sys; from deductive_fold.cli.main import main\n"
+            "try:\n    main(sys.argv[1:])\nexcept SystemExit:\n    pass\n"
+            "heavy = [m for m in ('numpy', 'scipy', 'sklearn', 'unified_planning', 'cvxpy', "
+            "'matplotlib', 'open3d', 'cv2', 'pybullet') if m in sys.modules]\n"
+            "print('HEAVY', heavy)")
+    proc = subprocess.run([sys.executable, "-c", code, *argv], capture_output=True, text=True,
+                          timeout=60)
+    assert proc.returncode == 0, proc.stderr
+    assert "HEAVY []" in proc.stdout, proc.stdout[-300:]
 
 
 def test_the_top_level_help_lists_every_verb(run_cli, capsys):

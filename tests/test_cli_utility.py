@@ -148,7 +148,7 @@ def test_figure_suffix_and_format_must_agree(tmp_path):
 
 
 def test_demo_writes_model_figures_summary(tmp_path, run_cli):
-    rc, out, _ = run_cli("demo", "--out", tmp_path, "--no-progress")
+    rc, out, _ = run_cli("demo", "--out-dir", tmp_path, "--no-progress")
     assert rc == 0
     assert (tmp_path / "utility.json").exists() and (tmp_path / "summary.json").exists()
     figs = {p.name for p in (tmp_path / "figures").glob("*.png")}

@@ -50,7 +50,7 @@ def test_planner_defaults_have_one_source():
     for field in ("beam_width", "max_depth", "step_cost", "applicability", "max_cost",
                   "epsilon", "bounds", "timeout"):
         assert getattr(args, field) == getattr(d, field), field
-    assert args.tolerance == GOAL_TOLERANCE == _args("domain", "--out", "x").tolerance
+    assert args.tolerance == GOAL_TOLERANCE == _args("domain", "--out-dir", "x").tolerance
     defaults = {p.name: p.default for p in inspect.signature(search_plans).parameters.values()}
     assert (defaults["beam_width"], defaults["max_depth"]) == (BEAM_WIDTH, MAX_DEPTH)
     assert {f.name: f.default for f in dataclasses.fields(PlannerSettings)}["mode"] == "beam"

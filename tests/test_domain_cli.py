@@ -22,10 +22,10 @@ def test_domain_from_a_state_to_a_state(ops_file, run_cli, tmp_path, table):
     out = tmp_path / "d"
     rc, stdout, _ = run_cli("domain", "--operators", ops_file, "--from", "40:0",
                             "--goal", _final(table, 40), "--goal-fluents", "all",
-                            "--tolerance", 3, "--out", out, "--json")
+                            "--tolerance", 3, "--out-dir", out, "--json")
     assert rc == 0
     res = json.loads(stdout)
-    assert res["operators_learned"] is False and res["initial"]["state"] == "40:0"
+    assert res["operators_source"] == str(ops_file) and res["initial"]["state"] == "40:0"
     assert len(res["goal"]["bounds"]) == 12
     p = read_pddl(out / "domain.pddl", out / "problem.pddl")
     assert len(p.actions) == len(res["actions"]) and len(p.fluents) == 12
@@ -35,7 +35,7 @@ def test_domain_from_a_fluent_vector_to_given_bounds(ops_file, run_cli, tmp_path
     x = table.state("33:0")
     rc, stdout, _ = run_cli("domain", "--operators", ops_file, "--fluents",
                             *(repr(float(v)) for v in x), "--goal", "width=0.15:0.3",
-                            "height=0.2", "--out", tmp_path / "d", "--json")
+                            "height=0.2", "--out-dir", tmp_path / "d", "--json")
     assert rc == 0
     res = json.loads(stdout)
     assert res["goal"]["bounds"]["width"] == [0.15, 0.3]
@@ -50,10 +50,21 @@ def test_domain_solve_prints_the_plan(ops_file, run_cli, tmp_path):
     except PlannerUnavailable as exc:
         pytest.skip(str(exc))
     rc, stdout, _ = run_cli("domain", "--operators", ops_file, "--from", "36:0",
-                            "--out", tmp_path / "d", "--solve", "--json")
+                            "--out-dir", tmp_path / "d", "--solve", "--json")
     assert rc == 0
     s = json.loads(stdout)["solve"]
     assert s["status"] == "solved" and s["plan"] and len(s["states"]) == len(s["plan"]) + 1
+    # the plan is saved beside the domain and problem, and validates against them as read
+    from unified_planning.engines import SequentialPlanValidator
+    from unified_planning.io import PDDLReader
+
+    d = tmp_path / "d"
+    assert s["plan_file"] == str(d / "plan.pddl")
+    reader = PDDLReader()
+    problem = reader.parse_problem(str(d / "domain.pddl"), str(d / "problem.pddl"))
+    plan = reader.parse_plan(problem, str(d / "plan.pddl"))
+    assert [a.action.name for a in plan.actions] == [a.split("(")[0] for a in s["actions"]]
+    assert SequentialPlanValidator().validate(problem, plan).status.name == "VALID"
 
 
 @pytest.mark.parametrize("argv, words", [
@@ -71,7 +82,7 @@ def test_domain_solve_prints_the_plan(ops_file, run_cli, tmp_path):
 ])
 def test_bad_input_is_one_line_exit_2_nothing_written(argv, words, run_cli, tmp_path, ops_file):
     argv = [a.format(tmp=tmp_path, ops=ops_file) for a in argv]
-    rc, _, err = run_cli("domain", *argv, "--out", tmp_path / "out")
+    rc, _, err = run_cli("domain", *argv, "--out-dir", tmp_path / "out")
     assert rc == 2 and words in err, err
     lines = err.strip().splitlines()          # a usage error adds a hint
     assert lines[1:] in ([], ["hint: deductive-fold domain --help"]), err
@@ -82,5 +93,5 @@ def test_bad_input_is_one_line_exit_2_nothing_written(argv, words, run_cli, tmp_
 def test_out_must_be_a_directory(run_cli, tmp_path, ops_file):
     f = tmp_path / "file"
     f.write_text("x")
-    rc, _, err = run_cli("domain", "--operators", ops_file, "--out", f)
+    rc, _, err = run_cli("domain", "--operators", ops_file, "--out-dir", f)
     assert rc == 2 and "not a directory" in err and f.read_text() == "x"

@@ -91,7 +91,7 @@ def test_missing_enhsp_package_says_what_to_install(monkeypatch):
 
 def test_cli_without_java_is_one_line_and_writes_nothing(monkeypatch, tmp_path, run_cli):
     monkeypatch.setenv("PATH", str(tmp_path / "empty"))
-    rc, out, err = run_cli("domain", "--out", tmp_path / "dom", "--solve")
+    rc, out, err = run_cli("domain", "--out-dir", tmp_path / "dom", "--solve")
     assert rc == 2 and len(err.strip().splitlines()) == 1
     assert "openjdk-17-jre-headless" in err and "Traceback" not in err
     assert not (tmp_path / "dom").exists()

@@ -37,7 +37,7 @@ def test_learn_without_labels_names_by_changes(tmp_path, run_cli):
 
 
 def test_show_with_a_state(model_file, run_cli, table):
-    rc, stdout, _ = run_cli("operators", "show", model_file, "--state", "31:0", "--json")
+    rc, stdout, _ = run_cli("operators", "show", model_file, "--from", "31:0", "--json")
     assert rc == 0
     res = json.loads(stdout)
     m = load_operators(model_file)
@@ -72,8 +72,8 @@ def test_evaluate_and_plot(model_file, run_cli, tmp_path):
     (["learn", "--data", "{tmp}/missing.dat", "-o", "{tmp}/m.json"], "file not found"),
     (["learn", "--actions", "{tmp}/missing.txt", "-o", "{tmp}/m.json"], "file not found"),
     (["show", "{tmp}/missing.json"], "file not found"),
-    (["show", "{model}", "--state", "99:0"], "no state 99:0"),
-    (["show", "{model}", "--state", "x"], "not a state reference"),
+    (["show", "{model}", "--from", "99:0"], "no state 99:0"),
+    (["show", "{model}", "--from", "x"], "not a state reference"),
     (["show", "{model}", "--fluents", "1", "2"], "2 values given"),
     (["evaluate", "{model}", "--test-videos", "99"], "not in the table"),
     (["plot", "{tmp}/missing.json", "-o", "{tmp}/f.png"], "file not found"),

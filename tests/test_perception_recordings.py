@@ -74,7 +74,7 @@ def test_settled_key_frames_of_a_dense_recording(run_cli, dense, tmp_path):
 def test_table_reads_back_unchanged(run_cli, dense, tmp_path):
     d, _, _ = dense
     out = tmp_path / "t.dat"
-    data = json.loads(extract(run_cli, d, "-o", out, "--fluents", "all", "--json"))
+    data = json.loads(extract(run_cli, d, "-o", out, "--fluent-set", "all", "--json"))
     table = FluentTable.read(out)
     assert table.fluent_names == ALL_FLUENT_NAMES == data["fluent_names"]
     assert len(ALL_FLUENT_NAMES) >= 20

@@ -15,21 +15,51 @@ def model_files(tmp_path_factory, models):
 
 def test_plan_default_and_from_files(run_cli, tmp_path, model_files):
     out = tmp_path / "plan.json"
-    rc, stdout, stderr = run_cli("plan", "--from", "31:0", "-o", out, "--pddl-plan",
-                                 tmp_path / "plan.pddl", "--json")
+    rc, stdout, stderr = run_cli("plan", "--from", "31:0", "-o", out, "--json")
     assert rc == 0, stderr
+    # no model files in the working directory: the fallback says so in one line
+    assert stderr.count("\n") == 1 and "note: using the default utility and operators" in stderr
     res = json.loads(stdout)
     doc = json.loads(out.read_text())
     assert doc["schema"] == "deductive-fold/plan" and doc["version"] == 1
     assert res["operators"] == [s["operator"] for s in doc["steps"]] and res["operators"]
     assert res["validation"]["status"] == "VALID" and res["goal"]["reached"]
-    assert (tmp_path / "plan.pddl").read_text() == doc["pddl"]
+    pddl = tmp_path / "plan_pddl"
+    assert sorted(p.name for p in pddl.iterdir()) == ["domain.pddl", "plan.pddl", "problem.pddl"]
+    assert res["written"] == [str(out)] + [str(pddl / n) for n in
+                                           ("domain.pddl", "problem.pddl", "plan.pddl")]
+    assert (pddl / "plan.pddl").read_text() == doc["pddl"]
     assert doc["pddl"].splitlines()[0] == f"({res['operators'][0]} shirt)"
     u, o = model_files
     rc, stdout2, _ = run_cli("plan", "--from", "31:0", "--utility", u, "--operators", o,
                              "-o", tmp_path / "files.json", "--json")
     assert rc == 0 and json.loads(stdout2)["operators"] == res["operators"]
     assert json.loads(stdout2)["sources"] == {"utility": str(u), "operators": str(o)}
+
+
+def test_models_flow_through_the_default_files(run_cli, tmp_path, model_files):
+    """plan reads outputs/utility.json and outputs/operators.json when they exist (what
+    learn and operators learn write), and never replaces a default output it was not
+    told to."""
+    import os
+    import shutil
+
+    u, o = model_files
+    os.makedirs("outputs")
+    shutil.copy(u, "outputs/utility.json")
+    shutil.copy(o, "outputs/operators.json")
+    rc, stdout, stderr = run_cli("plan", "--from", "31:0", "--json")
+    assert rc == 0 and "note:" not in stderr, stderr
+    assert json.loads(stdout)["sources"] == {"utility": "outputs/utility.json",
+                                             "operators": "outputs/operators.json"}
+    before = os.path.getmtime("outputs/plan.json")
+    rc, _, stderr = run_cli("plan", "--from", "36:0")
+    assert rc == 2 and "outputs/plan.json exists from an earlier run" in stderr
+    assert os.path.getmtime("outputs/plan.json") == before
+    rc, _, stderr = run_cli("learn", "--kfold", 2)
+    assert rc == 2 and "outputs/utility.json exists" in stderr
+    rc, _, stderr = run_cli("plan", "--from", "36:0", "-o", "outputs/plan.json")
+    assert rc == 0, stderr
 
 
 def test_plan_text_and_no_sleeve_folds(run_cli, tmp_path):
@@ -59,8 +89,8 @@ def test_plan_exhaustive_cost_and_goal(run_cli, tmp_path):
 def test_unreachable_goal_says_so_and_keeps_the_best_plan(run_cli, tmp_path):
     out = tmp_path / "far.json"
     rc, stdout, stderr = run_cli("plan", "--from", "36:0", "--goal", "width=2:3", "-o", out)
-    assert rc == 2
-    line = stderr.strip()
+    assert rc == 3           # errors.EXIT_NO_PLAN
+    line = stderr.strip().splitlines()[-1]
     assert "\n" not in line and "cannot be reached" in line and "best reachable plan" in line
     assert str(out) in line and out.exists()
     assert json.loads(out.read_text())["goal"]["reached"] is False
@@ -70,6 +100,17 @@ def test_unreachable_goal_says_so_and_keeps_the_best_plan(run_cli, tmp_path):
     (["--allow", "third"], "no operators left"),
     (["--forbid", "sleeve", "half"], "no operators left"),
     (["--from", "31:0", "--forbid", "sleeve"], "none of the available operators"),
+])
+def test_no_plan_is_exit_3_in_one_line(run_cli, tmp_path, argv, words):
+    out = tmp_path / "out" / "plan.json"
+    rc, stdout, stderr = run_cli("plan", *argv, "-o", out)
+    assert rc == 3, stderr                       # errors.EXIT_NO_PLAN, not a usage error
+    lines = [x for x in stderr.strip().splitlines() if ": note: " not in x]
+    assert len(lines) == 1 and lines[0].startswith("deductive-fold plan: error:"), stderr
+    assert words in lines[0] and not out.exists()
+
+
+@pytest.mark.parametrize("argv, words", [
     (["--allow", "fold_nope"], "unknown operator 'fold_nope'"),
     (["--forbid", "fold_x*"], "matches no operator"),
     (["--from", "99:0"], "no state 99:0"),
@@ -94,7 +135,7 @@ def test_bad_input_is_one_line_and_writes_nothing(run_cli, tmp_path, argv, words
     argv = [a.replace("{tmp}", str(tmp_path)) for a in argv]
     rc, stdout, stderr = run_cli("plan", *argv, "-o", out)
     assert rc == 2, stderr
-    lines = stderr.strip().splitlines()    # usage errors add a hint line
+    lines = [x for x in stderr.strip().splitlines() if ": note: " not in x]
     assert lines[0].startswith("deductive-fold plan: error:"), stderr
     assert lines[1:] in ([], ["hint: deductive-fold plan --help"]), stderr
     assert words in lines[0]

@@ -59,7 +59,7 @@ def test_curve_draws_random_subsets_and_carries_the_numbers(tmp_path, run_cli, m
                                           ["d2", "35:0", "35:27", 1, 9]])
     fig = tmp_path / "curve.pdf"
     rc, out, _ = run_cli("evaluate-preferences", model_path[0], path, "--curve", 3,
-                         "--draws", 4, "--plot", fig, "--json")
+                         "--draws", 4, "-o", fig, "--json")
     assert rc == 0 and fig.read_bytes()[:5] == b"%PDF-"
     import json
     res = json.loads(out)

@@ -84,8 +84,8 @@ def test_simulate_cli_writes_a_recording_and_its_pictures(tmp_path, run_cli):
     out, pics = tmp_path / "rec", tmp_path / "pics"
     rc, stdout, stderr = run_cli("simulate", "--garment", "t-shirt", "--folds",
                                  "fold_sleeves,fold_half_v_from_left", "fold_half_h_from_bottom",
-                                 "-o", out, "--still-frames", 2, "--motion-frames", 1,
-                                 "--pictures", pics, "--seed", 2, "--json")
+                                 "--out-dir", out, "--still-frames", 2, "--motion-frames", 1,
+                                 "--pictures-dir", pics, "--seed", 2, "--json")
     assert rc == 0, stderr
     doc = json.loads(stdout)
     assert doc["frames"] == 4 * 2 + 4 * 1          # fold_sleeves is two folds in motion
@@ -103,7 +103,7 @@ def test_simulate_cli_writes_a_recording_and_its_pictures(tmp_path, run_cli):
     # the same command again gives the same frames
     rc, _, _ = run_cli("simulate", "--garment", "t-shirt", "--folds",
                        "fold_sleeves,fold_half_v_from_left", "fold_half_h_from_bottom",
-                       "-o", tmp_path / "again", "--still-frames", 2, "--motion-frames", 1,
+                       "--out-dir", tmp_path / "again", "--still-frames", 2, "--motion-frames", 1,
                        "--seed", 2)
     assert rc == 0
     for i in (0, 5, 11):
@@ -112,7 +112,7 @@ def test_simulate_cli_writes_a_recording_and_its_pictures(tmp_path, run_cli):
 
 
 def test_simulate_cli_random_recipe_text_output(tmp_path, run_cli):
-    rc, stdout, _ = run_cli("simulate", "--random-recipe", "--seed", 1, "-o", tmp_path / "r",
+    rc, stdout, _ = run_cli("simulate", "--random-recipe", "--seed", 1, "--out-dir", tmp_path / "r",
                             "--still-frames", 1, "--motion-frames", 0, "--noise", "none")
     assert rc == 0 and "t-shirt:" in stdout and "(laid flat)" in stdout
     assert len(frame_paths(tmp_path / "r")) == len(stdout.strip().splitlines()) - 3
@@ -124,7 +124,7 @@ def test_simulate_cli_random_recipe_text_output(tmp_path, run_cli):
     (["--folds", "fold_half_h_from_bottom", "fold_left_sleeve"], "already folded"),
 ])
 def test_simulate_cli_bad_options_exit_2(tmp_path, run_cli, argv, message):
-    base = ["simulate", "-o", tmp_path / "rec"]
+    base = ["simulate", "--out-dir", tmp_path / "rec"]
     if "--folds" not in argv:
         base += ["--folds", "fold_half_h_from_bottom"]
     if "already folded" in message:

@@ -223,9 +223,9 @@ def test_sleeve_folds_need_sleeves_and_only_fold_once():
 def test_line_fold_through_the_cli_misses_the_cloth(tmp_path, run_cli):
     out = tmp_path / "rec"
     rc, stdout, stderr = run_cli("simulate", "--garment", "towel", "--folds",
-                                 "line:2,0,2,1", "-o", out)
+                                 "line:2,0,2,1", "--out-dir", out)
     assert rc == 2 and "misses the cloth" in stderr and len(stderr.strip().splitlines()) == 1
     assert not out.exists() and list(tmp_path.iterdir()) == []
     rc, _, stderr = run_cli("simulate", "--garment", "towel", "--folds", "fold_left_sleeve",
-                            "-o", out)
+                            "--out-dir", out)
     assert rc == 2 and "no left sleeve" in stderr

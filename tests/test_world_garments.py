@@ -122,7 +122,7 @@ def test_bad_outline_through_the_cli_is_one_line_and_exit_2(tmp_path, run_cli, c
     p.write_text(text)
     out = tmp_path / "rec"
     rc, stdout, stderr = run_cli("simulate", "--garment", p, "--folds",
-                                 "fold_half_h_from_bottom", "-o", out)
+                                 "fold_half_h_from_bottom", "--out-dir", out)
     assert rc == 2 and stdout == ""
     assert len(stderr.strip().splitlines()) == 1 and message in stderr and str(p) in stderr
     assert not out.exists()
@@ -130,7 +130,7 @@ def test_bad_outline_through_the_cli_is_one_line_and_exit_2(tmp_path, run_cli, c
 
 def test_unknown_kind_through_the_cli(tmp_path, run_cli):
     rc, _, stderr = run_cli("simulate", "--garment", "sock", "--folds", "fold_sleeves",
-                            "-o", tmp_path / "rec")
+                            "--out-dir", tmp_path / "rec")
     assert rc == 2 and "unknown garment kind 'sock'" in stderr
     assert len(stderr.strip().splitlines()) == 1
 
@@ -150,7 +150,7 @@ def test_a_user_outline_folds_through_the_cli(tmp_path, run_cli):
                              "vertices": [[0, 0], [0.5, 0], [0.55, 0.6], [-0.05, 0.6]]}))
     rc, stdout, stderr = run_cli("simulate", "--garment", p, "--folds",
                                  "fold_half_v_from_left", "line:-0.3,0.1,0.3,0.1,left",
-                                 "-o", tmp_path / "rec", "--still-frames", 1,
+                                 "--out-dir", tmp_path / "rec", "--still-frames", 1,
                                  "--motion-frames", 0, "--json")
     assert rc == 0, stderr
     doc = json.loads(stdout)

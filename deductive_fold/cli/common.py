@@ -1,9 +1,86 @@
-"""Helpers shared by the CLI verbs: the --json flag and JSON output."""
+"""What every verb shares: the list of verbs, their help layout (a description and
+examples), the --json and --no-progress flags, JSON output, and the rules for outputs and
+model files.
 
+Conventions (README, "Conventions"):
+
+- ``-o/--out FILE`` names every output file, ``--out-dir DIR`` every output folder, and
+  ``--X-dir DIR`` a further folder of a verb (``--debug-dir``, ``--pictures-dir``);
+- a state is ``--from REF`` (a state V:F of the data) or ``--fluents`` (its fluent values);
+  fluent names are ``--X-fluents NAME ...``;
+- outputs go under ``outputs/`` unless the user names another place, and a default output
+  that already exists is replaced only when the user names it;
+- verbs that need a model take it by path, by default the file its learning verb writes.
+"""
+
+import argparse
 import json
 import sys
+import textwrap
+from pathlib import Path
 
-import numpy as np
+from ..errors import EXIT_CODES, DataError
+
+OUTPUTS = Path("outputs")
+UTILITY_FILE = OUTPUTS / "utility.json"        # what `learn` writes by default
+OPERATORS_FILE = OUTPUTS / "operators.json"    # what `operators learn` writes by default
+
+# (group, [(verb, module of deductive_fold.cli that registers it, one-line help)]), in the
+# order a user meets them; `deductive-fold --help` lists them so.
+VERBS = [
+    ("the main job", [
+        ("demo", "demo", "run every stage on the bundled data (what `make demo` runs)")]),
+    ("WHY: the utility, learned from ranked demonstrations", [
+        ("learn", "utility", "learn the utility from ranked demonstrations"),
+        ("utility", "utility", "the utility of a state (V:F, V:F>V:F, or --fluents)"),
+        ("evaluate", "utility", "held-out violations, pairwise accuracy, Kendall tau"),
+        ("evaluate-preferences", "utility", "compare the utility with human judgements"),
+        ("plot", "utility", "figures of a utility: lambdas, pursuit, MDS landscape")]),
+    ("HOW: operators from fluent changes, the numeric PDDL domain", [
+        ("operators", "operators", "operators: learn, show, evaluate, plot"),
+        ("domain", "domain", "write domain.pddl/problem.pddl (and solve with ENHSP)")]),
+    ("SEE and WORLD: perception, the simulated cloth world", [
+        ("extract", "extract", "fluents of point clouds, RGB-D frames and recordings"),
+        ("simulate", "simulate", "fold a simulated garment and render its RGB-D recording"),
+        ("garments", "simulate", "the simulated garment kinds and fold primitives")]),
+    ("PLAN and EXPLAIN", [
+        ("plan", "plan", "the folds of highest utility from a state (plan.json)"),
+        ("why", "narrate", "why the plan: utility gains and their top contributors"),
+        ("how", "narrate", "how the plan: each step's precondition and effect"),
+        ("why-not", "narrate", "why not another operator at a step: the contrast"),
+        ("report", "report", "a plan or execution as one HTML page to open in a browser")]),
+]
+SHORT_HELP = {name: short for _, verbs in VERBS for name, _, short in verbs}
+
+
+def exit_code_lines():
+    return [f"  {code:<3} {what}" for code, what in EXIT_CODES.items()]
+
+
+class HelpFormatter(argparse.HelpFormatter):
+    """Fills prose paragraphs to the terminal; keeps indented lines (examples) as written."""
+
+    def _fill_text(self, text, width, indent):
+        out = []
+        for para in text.split("\n\n"):
+            if para.startswith(" ") or "\n " in para:
+                out.append("\n".join(indent + line for line in para.splitlines()))
+            else:
+                out.append(textwrap.fill(" ".join(para.split()), width, break_on_hyphens=False,
+                                         initial_indent=indent, subsequent_indent=indent))
+        return "\n\n".join(out)
+
+
+def add_verb(sub, name, description, examples, short=None):
+    """A verb's parser: its one-line help (from VERBS unless ``short``), its description,
+    and an epilog of examples (each a command line, a comment after two spaces and #)."""
+    lines = "\n".join(f"  {e}" for e in examples)
+    codes = ", ".join(f"{c} {w.split(':')[0].split(' (')[0]}" for c, w in EXIT_CODES.items()
+                      if c in (0, 2, 3, 4))
+    return sub.add_parser(name, help=short or SHORT_HELP[name], description=description,
+                          epilog=f"examples:\n{lines}\n\nexit codes: {codes} "
+                                 "(`deductive-fold --help` lists them all)",
+                          formatter_class=HelpFormatter)
 
 # Exit codes (until one convention for every verb, issue 14): 2 is bad usage or input
 # (``main`` turns every DeductiveFoldError into one line and 2); EXIT_NO_PLAN says that no
@@ -13,14 +90,53 @@ EXIT_NO_PLAN = 3
 
 
 def add_json_flag(parser):
+    """--json and --no-progress: every verb has both."""
     parser.add_argument("--json", action="store_true", help="print machine-readable JSON")
+    parser.add_argument("--no-progress", action="store_true",
+                        help="show no progress bars (they go to stderr; --json hides them too)")
+
+
+def progress(args):
+    """True if the verb may show progress bars."""
+    return not (getattr(args, "no_progress", False) or getattr(args, "json", False))
+
+
+def note(args, text):
+    """One line for the user that is not the verb's result: on stderr, so that stdout
+    (and --json) hold only the result."""
+    print(f"deductive-fold {args.command}: note: {text}", file=sys.stderr)
+
+
+def output_path(value, default, flag="-o"):
+    """The path an output goes to: ``value`` if the user named one, else ``default``,
+    which must not exist yet (a file the user did not name is never replaced)."""
+    if value is not None:
+        return Path(value)
+    default = Path(default)
+    if default.exists():
+        raise DataError(f"{default} exists from an earlier run and was not named; give "
+                        f"{flag} {default} to replace it, or {flag} with another path")
+    return default
+
+
+def default_outputs_free(paths, flag):
+    """A DataError if any of ``paths`` (the default outputs of a verb) exists."""
+    taken = [str(p) for p in paths if Path(p).exists()]
+    if taken:
+        raise DataError(f"{', '.join(taken)} exist(s) from an earlier run and the folder "
+                        f"was not named; give {flag} {Path(taken[0]).parent} to replace, or "
+                        f"{flag} with another folder")
 
 
 def _default(o):
+    import numpy as np
+
     if isinstance(o, np.generic):
         return o.item()
     if isinstance(o, np.ndarray):
         return o.tolist()
+    if isinstance(o, Path):
+        return str(o)
     raise TypeError(f"cannot serialise {type(o).__name__}")
 
 

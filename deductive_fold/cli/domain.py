@@ -1,29 +1,36 @@
 """``deductive-fold domain``: write the numeric PDDL domain and a problem; solve it with ENHSP.
 
-    deductive-fold domain --out domains/cloth_folding            # the bundled task
-    deductive-fold domain --operators ops.json --from 40:0 --goal 40:31 --out out/ --solve
-    deductive-fold domain --from 40:0 --goal width=0.15:0.3 height=0.1:0.25 --out out/
+    deductive-fold domain --operators bundled --out-dir domains/cloth_folding   # bundled task
+    deductive-fold domain --from 40:0 --goal 40:31 --out-dir outputs/domain --solve
+    deductive-fold domain --from 40:0 --goal width=0.15:0.3 height=0.1:0.25
 """
 
+from pathlib import Path
+
 from ..domain.problem import GOAL_TOLERANCE
-from ..errors import DataError
+from ..errors import DataError, NoPlanError, TimeLimitError
 from ..text import format_table
-from .common import add_json_flag, emit
-from .data_args import add_data_args, load_data, split_from_args
+from .common import OUTPUTS, add_json_flag, add_verb, default_outputs_free, emit
+from .data_args import add_data_args, add_model_args, load_data, models_from_args
 from .operators import add_label_args, labels_from_args
 from .options import number, output_dir, output_file
 
+DOMAIN_DIR = OUTPUTS / "domain"
+PLAN_FILE = "plan.pddl"        # the ENHSP plan, beside domain.pddl and problem.pddl
+
 
 def register(sub):
-    p = sub.add_parser(
-        "domain", help="write domain.pddl/problem.pddl from operators (and solve with ENHSP)",
-        description="Build the unified-planning problem of folding from an operator model, "
-                    "write it as PDDL with UP's PDDLWriter (read back and checked), and "
-                    "optionally solve it with ENHSP. Without --operators the operators are "
-                    "learned with default settings on the training videos; without --from "
-                    "the problem starts at the first test video's initial state, and without "
-                    "--goal it ends in a box around that video's final state.")
-    p.add_argument("--operators", metavar="FILE", help="an operator model (operators learn)")
+    p = add_verb(
+        sub, "domain",
+        "Build the unified-planning problem of folding from an operator model, write it as "
+        "PDDL with UP's PDDLWriter (read back and checked), and optionally solve it with "
+        "ENHSP and write its plan as plan.pddl beside them. Without --from the problem "
+        "starts at the first test video's initial state, and without --goal it ends in a "
+        "box around that video's final state.",
+        ["deductive-fold domain --out-dir outputs/domain",
+         "deductive-fold domain --from 31:0 --goal 31:27 --out-dir outputs/domain --solve",
+         "deductive-fold domain --operators bundled --out-dir domains/cloth_folding"])
+    add_model_args(p, utility=False)
     add_data_args(p)
     add_label_args(p)
     p.add_argument("--from", dest="start", metavar="SOURCE",
@@ -43,11 +50,13 @@ def register(sub):
     p.add_argument("--digits", type=int, default=4, choices=[1, 2, 3, 4],
                    help="decimal places of the problem's exact numbers (default 4)")
     p.add_argument("--name", default="cloth_folding", help="problem name (default cloth_folding)")
-    p.add_argument("--out", required=True, metavar="DIR", type=output_dir,
-                   help="directory for the PDDL pair")
+    p.add_argument("--out-dir", metavar="DIR", type=output_dir,
+                   help=f"folder of domain.pddl, problem.pddl (and {PLAN_FILE}) (default: "
+                        f"{DOMAIN_DIR}; files there are replaced only when it is named)")
     p.add_argument("--save-operators", metavar="FILE", type=output_file,
                    help="also save the operator model used (when it was learned here)")
-    p.add_argument("--solve", action="store_true", help="solve the problem with ENHSP")
+    p.add_argument("--solve", action="store_true",
+                   help=f"solve the problem with ENHSP and write its plan as {PLAN_FILE}")
     p.add_argument("--timeout", type=number(0, lo_open=True), default=30.0,
                    help="ENHSP time limit, s (default 30)")
     p.add_argument("--engine", choices=["enhsp", "enhsp-opt"], default="enhsp",
@@ -57,14 +66,9 @@ def register(sub):
 
 
 def model_from_args(args, table):
-    from ..domain.bundled import default_operators
-    from ..operators import load_operators
-
-    if args.operators:
-        return load_operators(args.operators), False
-    # the defaults (bundled data, paper split, bundled labels) give domains/cloth_folding
-    train, _ = split_from_args(args, table)
-    return default_operators(table, train, labels_from_args(args)), True
+    """(operator model, its source): the file named, the default file, or learned."""
+    _, model, sources = models_from_args(args, table, labels_from_args(args), utility=False)
+    return model, sources["operators"]
 
 
 def start_from_args(args, table, operators, utility=None):
@@ -92,15 +96,20 @@ def cmd_domain(args):
         raise DataError("give at most one of --from V:F and --fluents")
     if args.solve:           # say what to install before anything is learned or written
         check_enhsp(args.engine)
+    out_dir = Path(args.out_dir) if args.out_dir else None
+    if out_dir is None:
+        out_dir = DOMAIN_DIR
+        default_outputs_free([out_dir / n for n in ("domain.pddl", "problem.pddl", PLAN_FILE)],
+                             "--out-dir")
     table = load_data(args)
-    model, learned = model_from_args(args, table)
+    model, source = model_from_args(args, table)
     start = start_from_args(args, table, model)
     x0, start_label = start.fluents, start.label
     # a V:F goal names a frame of --data; the default goal ends the start's own video
     goal, goal_label = goal_from_args(args, model, table if args.goal else
                                       (start.table or table), start.ref)
     fp = build_problem(model, x0, goal, name=args.name, digits=args.digits)
-    domain_path, problem_path = write_pddl(fp.problem, args.out)
+    domain_path, problem_path = write_pddl(fp.problem, out_dir)
     saved = str(model.save(args.save_operators)) if args.save_operators else None
     bounds = ", ".join(f"{n} in [{float(lo):g}, {float(hi):g}]"
                        for n, (lo, hi) in fp.goal.bounds.items())
@@ -111,7 +120,7 @@ def cmd_domain(args):
     if saved:
         lines.append(f"operators -> {saved}")
     data = {"domain": str(domain_path), "problem": str(problem_path), "operators": saved,
-            "operators_learned": learned, "actions": {op: a.name for op, a in fp.action_of.items()},
+            "operators_source": source, "actions": {op: a.name for op, a in fp.action_of.items()},
             "initial": {"state": start_label,
                         "fluents": {n: float(v) for n, v in fp.initial.items()}},
             "goal": {"around": goal_label, **fp.goal.to_dict()}, "digits": fp.digits,
@@ -124,11 +133,28 @@ def cmd_domain(args):
                 emit(args, "", data)
             why = {"unsolvable": "the goal box is unreachable with these operators",
                    "timeout": res.message}.get(res.status, res.message)
-            raise DataError(f"ENHSP found no plan ({res.status}, {res.seconds:.2f} s): {why}")
+            error = {"unsolvable": NoPlanError, "timeout": TimeLimitError}.get(res.status,
+                                                                              DataError)
+            raise error(f"ENHSP found no plan ({res.status}, {res.seconds:.2f} s): {why}")
         rows = []
         names = list(fp.goal.bounds)
         for i, (step, state) in enumerate(zip(["(initial)"] + res.plan, res.states)):
             rows.append((i, step, *[float(state[n]) for n in names]))
-        lines += [f"ENHSP ({res.engine}) plan of {len(res.plan)} steps in {res.seconds:.2f} s:",
+        plan_path = write_plan_text(fp, res, out_dir / PLAN_FILE)
+        data["solve"]["plan_file"] = str(plan_path)
+        lines += [f"ENHSP ({res.engine}) plan of {len(res.plan)} steps in {res.seconds:.2f} s "
+                  f"-> {plan_path}:",
                   format_table(["step", "operator", *names], rows, "{:.4f}")]
     emit(args, "\n".join(lines), data)
+
+
+def write_plan_text(fp, res, path):
+    """ENHSP's plan as PDDL plan text (UP's PDDLWriter), checkable with the domain and
+    problem beside it by any PDDL plan validator."""
+    from unified_planning.io import PDDLWriter
+    from unified_planning.plans import ActionInstance, SequentialPlan
+
+    from ..artifacts import atomic_write_text
+
+    plan = SequentialPlan([ActionInstance(fp.action_of[n], (fp.garment,)) for n in res.plan])
+    return atomic_write_text(path, PDDLWriter(fp.problem).get_plan(plan))

@@ -6,7 +6,7 @@ from pathlib import Path
 from ..errors import DataError
 from ..table import MAX_INDEX
 from ..text import format_table
-from .common import add_json_flag, emit
+from .common import add_json_flag, add_verb, emit, progress
 from .options import integer, number, output_dir, output_file, seed
 
 SHOWN = ["thickness", "width", "height", "x_symmetry", "y_symmetry", "hu1"]
@@ -38,22 +38,28 @@ def _keyframe_mode(args):
 
 
 def register(sub):
-    p = sub.add_parser(
-        "extract", help="fluents of point clouds, RGB-D frames and recordings (perception)",
-        description="Segment the cloth (table plane by RANSAC, points above it, largest "
-                    "cluster), align it to its principal axes, and measure the fluents of "
-                    "the real data (thickness, width, height, symmetries, Hu moments) or "
-                    "the larger dictionary. Each RECORDING_DIR is one video; loose "
-                    "files given together form one more video.")
+    p = add_verb(
+        sub, "extract",
+        "Segment the cloth (table plane by RANSAC, points above it, largest cluster), align "
+        "it to its principal axes, and measure the fluents of the real data (thickness, "
+        "width, height, symmetries, Hu moments) or the larger dictionary. Each "
+        "RECORDING_DIR is one video; loose files given together form one more video. The "
+        "output says which frames of each recording became key frames, and why.",
+        ["deductive-fold extract deductive_fold/data/cloth_folding/kinect_cloth.pcd "
+         "-o outputs/kinect.dat",
+         "deductive-fold extract outputs/sim/tshirt -o outputs/sim/tshirt.dat "
+         "--debug-dir outputs/debug",
+         "deductive-fold extract outputs/sim/tshirt -o outputs/t.dat --keyframes every "
+         "--every 10"])
     p.add_argument("inputs", nargs="+", metavar="CLOUD|FRAME|RECORDING_DIR",
                    help=".pcd/.ply cloud, a frame's depth .png (colour and intrinsics.json "
                         "beside it), or a recording directory")
-    p.add_argument("-o", "--output", required=True, metavar="TABLE.dat", type=output_file,
+    p.add_argument("-o", "--out", required=True, metavar="TABLE.dat", type=output_file,
                    help="FluentTable to write (SVMrank with fluent names), atomically")
     p.add_argument("--debug-dir", metavar="DIR", type=output_dir,
                    help="write PNGs of the segmented cloth, aligned mask and axes per key "
                         "frame")
-    p.add_argument("--fluents", choices=["paper", "all"], default="paper",
+    p.add_argument("--fluent-set", choices=["paper", "all"], default="paper",
                    help="paper: the 12 columns of the real data (default); all: plus the "
                         "dictionary (area, solidity, layer count, ...)")
     p.add_argument("--intrinsics", metavar="JSON",
@@ -108,7 +114,6 @@ def register(sub):
     p.add_argument("--first-video", type=integer(0, MAX_INDEX), default=1, metavar="N",
                    help="video id (qid) of the first video (default 1)")
     p.add_argument("--seed", type=seed, default=0, help="seed of RANSAC and sampling")
-    p.add_argument("--no-progress", action="store_true", help="no progress bars")
     add_json_flag(p)
     p.set_defaults(func=cmd_extract)
 
@@ -123,7 +128,7 @@ def cmd_extract(args):
                                cluster_eps=args.cluster_eps, colour=args.colour,
                                seed=args.seed)
     mask_pca = MaskPCA.load(args.mask_pca) if args.mask_pca else None
-    extractor = FluentExtractor(args.fluents, segmenter, mask_pca=mask_pca)
+    extractor = FluentExtractor(args.fluent_set, segmenter, mask_pca=mask_pca)
     mode = _keyframe_mode(args)
     detector = KeyframeDetector(threshold=args.change_threshold, min_still=args.settle_frames)
 
@@ -137,16 +142,16 @@ def cmd_extract(args):
     table, report, rows, masks = extract_table(
         args.inputs, extractor, keyframes=mode, every=args.every, indices=args.indices,
         detector=detector, intrinsics=args.intrinsics, first_video=args.first_video,
-        progress=not args.no_progress, on_state=on_state)
+        progress=progress(args), on_state=on_state)
     if args.fit_mask_pca:
         model = MaskPCA(n_components=args.mask_pca_components, random_state=args.seed)
         table = model.fit(masks).append_scores(table, masks)
         model.save(args.fit_mask_pca)
-    table.write(args.output)
+    table.write(args.out)
 
     shown = [n for n in SHOWN if n in table.fluent_names]
     cols = [table.fluent_index(n) for n in shown]
-    lines = [f"wrote {args.output}: {len(table)} key frame(s) of {len(report)} video(s) x "
+    lines = [f"wrote {args.out}: {len(table)} key frame(s) of {len(report)} video(s) x "
              f"{table.n_fluents} fluents"]
     lines.append(format_table(["video", "frame", "source"] + shown,
                               [[int(v), int(f), Path(r.source).name, *map(float, vals[cols])]
@@ -163,7 +168,7 @@ def cmd_extract(args):
     if debug_files:
         lines.append(f"wrote {len(debug_files)} debug PNGs to {args.debug_dir}")
     data = {
-        "output": args.output,
+        "output": args.out,
         "fluent_names": table.fluent_names,
         "videos": report,
         "rows": [{"video": int(v), "frame": int(f), "source": r.source,

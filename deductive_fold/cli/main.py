@@ -1,4 +1,11 @@
-"""Entry point of the ``deductive-fold`` console script."""
+"""Entry point of the ``deductive-fold`` console script.
+
+The verbs are listed in ``common.VERBS`` (grouped, in the order of the pipeline) with the
+module that registers each. ``main`` imports only the module of the verb it runs, so
+``--version`` and the top-level ``--help`` import no numerical library, and a verb's
+``--help`` only its own module's. Usage errors are one line and a hint (exit 2); SIGTERM
+and SIGHUP stop a run as Ctrl-C does (exit 128 + the signal's number).
+"""
 
 import argparse
 import importlib
@@ -6,10 +13,12 @@ import pkgutil
 import signal
 import sys
 
-from .. import __version__
 from ..errors import DeductiveFoldError
+from .common import VERBS, exit_code_lines
 
+PACKAGE = __name__.rsplit(".", 1)[0]
 PROG = "deductive-fold"
+NOT_VERBS = ("main", "common", "options")      # CLI modules that register no verb
 
 
 class Parser(argparse.ArgumentParser):
@@ -33,26 +42,64 @@ def _raise_interrupted(signum, frame):
     raise Interrupted(signum)
 
 
-def build_parser():
+class _TopFormatter(argparse.RawDescriptionHelpFormatter):
+    """Lists the verbs in VERBS' groups and order, not argparse's order of registration."""
+
+    def _format_action(self, action):
+        if not isinstance(action, argparse._SubParsersAction):
+            return super()._format_action(action)
+        lines = []
+        for title, verbs in VERBS:
+            lines.append(f"  {title}:")
+            lines += [f"    {name:<21} {short}" for name, _, short in verbs]
+        return "\n".join(lines) + "\n"
+
+
+def _top_parser():
+    from .. import __version__
+
     parser = Parser(
-        prog=PROG,
+        prog=PROG, formatter_class=_TopFormatter,
         description="Learn why (utility), how (operators) and what (motion) of cloth folding "
-                    "from human demonstrations; plan deductively and explain.")
+                    "from human demonstrations; plan deductively and explain.\n\n"
+                    "`deductive-fold COMMAND --help` describes a command, with examples.",
+        epilog="exit codes:\n" + "\n".join(exit_code_lines()) + "\n\n"
+               "Outputs go under outputs/ unless you name another place; a file you did not "
+               "name is never replaced.")
     parser.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
-    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", title="commands")
     sub.required = True
-    from .. import cli as cli_pkg
-    for info in sorted(pkgutil.iter_modules(cli_pkg.__path__), key=lambda m: m.name):
-        if info.name in ("main", "common", "options"):
-            continue
-        module = importlib.import_module(f"{cli_pkg.__name__}.{info.name}")
-        if hasattr(module, "register"):
-            module.register(sub)
+    return parser, sub
+
+
+def _modules(names=None):
+    """The CLI modules that register verbs: those of ``names`` (verb names), or all."""
+    listed = {name: module for _, verbs in VERBS for name, module, _ in verbs}
+    if names is not None and all(n in listed for n in names):
+        return list(dict.fromkeys(listed[n] for n in names))
+    found = [m.name for m in pkgutil.iter_modules(importlib.import_module(PACKAGE).__path__)
+             if m.name not in NOT_VERBS]
+    return list(dict.fromkeys(list(listed.values()) + sorted(found)))
+
+
+def build_parser(verb=None):
+    """The parser; with ``verb`` (a top-level verb name) only that verb's module is
+    imported and the other verbs are placeholders (enough to list them)."""
+    parser, sub = _top_parser()
+    for module in _modules(None if verb is None else [verb] if verb else []):
+        mod = importlib.import_module(f"{PACKAGE}.{module}")
+        if hasattr(mod, "register"):
+            mod.register(sub)
+    for _, verbs in VERBS:
+        for name, _, short in verbs:
+            if name not in sub.choices:
+                sub.add_parser(name, help=short, add_help=False)
     return parser
 
 
-def _command(args):
-    return getattr(args, "command", None) or ""
+def _verb_of(argv):
+    """The verb named on the command line (its first word that is not an option)."""
+    return next((a for a in argv if not a.startswith("-")), "")
 
 
 def _install_handlers():
@@ -70,24 +117,26 @@ def _install_handlers():
 def main(argv=None):
     old = _install_handlers()
     try:
-        return _run(argv)
+        return _run(sys.argv[1:] if argv is None else [str(a) for a in argv])
     finally:
         for name, handler in old.items():
             signal.signal(getattr(signal, name), handler)
 
 
 def _run(argv):
+    verb = _verb_of(argv)
     try:
-        parser = build_parser()
+        parser = build_parser(verb)
         args = parser.parse_args(argv)
+        if not hasattr(args, "func"):      # a placeholder: cannot happen for a listed verb
+            parser.error(f"{args.command}: this command is not installed")
         rc = args.func(args)
     except DeductiveFoldError as exc:
         msg = " ".join(str(exc).split())  # one line, whatever the message held
-        print(f"{PROG} {_command(args)}: error: {msg}", file=sys.stderr)
-        return 2
+        print(f"{PROG} {verb}: error: {msg}", file=sys.stderr)
+        return exc.exit_code
     except KeyboardInterrupt as exc:
-        where = _command(args) if "args" in locals() else ""
-        print(f"{PROG}{' ' + where if where else ''}: interrupted; nothing half-written was "
+        print(f"{PROG}{' ' + verb if verb else ''}: interrupted; nothing half-written was "
               "kept", file=sys.stderr)
         return 128 + getattr(exc, "signum", signal.SIGINT)
     except BrokenPipeError:

@@ -1,12 +1,12 @@
 """Narration verbs: ``why``, ``how``, ``why-not`` about a plan.json.
 
-    deductive-fold why plan.json [--step 2]
-    deductive-fold how plan.json
-    deductive-fold why-not plan.json --step 2 --instead fold_half_v
+    deductive-fold why outputs/plan.json --step 2
+    deductive-fold how outputs/plan.json
+    deductive-fold why-not outputs/plan.json --step 2 --instead fold_half_v
 """
 
 from ..errors import DataError
-from .common import add_json_flag, emit
+from .common import add_json_flag, add_verb, emit
 
 
 def _step(text, required=False):
@@ -21,27 +21,30 @@ def _step(text, required=False):
 
 
 def register(sub):
-    p = sub.add_parser("why", help="why the plan: utility gains and their top contributors",
-                       description="Explain a plan (plan.json) in sentences: how much each "
-                                   "step raises or lowers the utility and which fluents "
-                                   "contribute most; with --step, every fluent of one step.")
+    p = add_verb(sub, "why",
+                 "Explain a plan (plan.json) in sentences: how much each step raises or "
+                 "lowers the utility and which fluents contribute most; with --step, every "
+                 "fluent of one step.",
+                 ["deductive-fold why outputs/plan.json",
+                  "deductive-fold why outputs/plan.json --step 2"])
     p.add_argument("plan", metavar="PLAN", help="a plan.json (deductive-fold plan)")
     p.add_argument("--step", metavar="I", help="explain only step I (1-based)")
     add_json_flag(p)
     p.set_defaults(func=cmd_why)
 
-    p = sub.add_parser("how", help="how the plan: each step's precondition and effect",
-                       description="Walk through a plan: per step the operator, why its "
-                                   "precondition holds (its relevant fluents, the distance "
-                                   "to its example) and what it changes.")
+    p = add_verb(sub, "how",
+                 "Walk through a plan: per step the operator, why its precondition holds "
+                 "(its relevant fluents, the distance to its example) and what it changes.",
+                 ["deductive-fold how outputs/plan.json"])
     p.add_argument("plan", metavar="PLAN", help="a plan.json (deductive-fold plan)")
     add_json_flag(p)
     p.set_defaults(func=cmd_how)
 
-    p = sub.add_parser("why-not", help="why not another operator at a step: the contrast",
-                       description="Contrast a plan's step with another operator: either it "
-                                   "was not available or not applicable there (and why), or "
-                                   "what it would have given, continuing from there.")
+    p = add_verb(sub, "why-not",
+                 "Contrast a plan's step with another operator: either it was not available "
+                 "or not applicable there (and why), or what it would have given, continuing "
+                 "from there.",
+                 ["deductive-fold why-not outputs/plan.json --step 1 --instead fold_half_h"])
     p.add_argument("plan", metavar="PLAN", help="a plan.json (deductive-fold plan)")
     p.add_argument("--step", metavar="I", required=True, help="the step (1-based)")
     p.add_argument("--instead", metavar="OPERATOR", required=True,

@@ -15,7 +15,16 @@ from ..operators.learner import (
 from ..operators.model import MAX_EPSILON
 from ..operators.report import evaluation_lines, model_lines
 from ..text import format_table
-from .common import add_figure_args, add_json_flag, emit, figure_kwargs
+from .common import (
+    OPERATORS_FILE,
+    OUTPUTS,
+    add_figure_args,
+    add_json_flag,
+    add_verb,
+    emit,
+    figure_kwargs,
+    output_path,
+)
 from .data_args import add_data_args, held_out_videos, load_data, split_from_args
 from .options import integer, number, output_file, seed
 
@@ -48,27 +57,30 @@ def labels_from_args(args):
     return load_segments()
 
 
-MODEL_HELP = "an operator model (deductive-fold operators learn)"
+MODEL_HELP = f"an operator model (deductive-fold operators learn; usually {OPERATORS_FILE})"
+FIGURE_FILE = OUTPUTS / "figures" / "operators.png"
 
 
 def register(sub):
-    p = sub.add_parser("operators", help="operators (HOW) learned from fluent changes: "
-                                         "learn, show, evaluate, plot",
-                       description="Operators are clusters of the demonstrations' fluent "
-                                   "changes between key frames, each with a relevant-fluent "
-                                   "mask W, an example pg_u, a precondition region and an "
-                                   "effect. Labels never drive the clustering; they only "
-                                   "name and judge the operators.")
+    p = add_verb(sub, "operators",
+                 "Operators are clusters of the demonstrations' fluent changes between key "
+                 "frames, each with a relevant-fluent mask W, an example pg_u, a precondition "
+                 "region and an effect. Labels never drive the clustering; they only name and "
+                 "judge the operators.",
+                 ["deductive-fold operators learn -o outputs/operators.json",
+                  "deductive-fold operators show outputs/operators.json --from 31:0"])
     verbs = p.add_subparsers(dest="verb", metavar="VERB")
     verbs.required = True
 
     d = OperatorLearner().get_params()     # the estimator owns the defaults
-    q = verbs.add_parser("learn", help="cluster the training transitions into operators",
-                         description="Cut each training demonstration into transitions "
-                                     "between key frames, cluster [dF, w * F_start] "
-                                     "(standardised, decorrelation-weighted) with k chosen by "
-                                     "--criterion, and write the operator model; evaluate it "
-                                     "on the held-out videos.")
+    q = add_verb(verbs, "learn",
+                 "Cut each training demonstration into transitions between key frames, "
+                 "cluster [dF, w * F_start] (standardised, decorrelation-weighted) with k "
+                 "chosen by --criterion, and write the operator model; evaluate it on the "
+                 "held-out videos.",
+                 ["deductive-fold operators learn -o outputs/operators.json",
+                  "deductive-fold operators learn -k 6 --no-labels -o outputs/ops6.json"],
+                 short="cluster the training transitions into operators")
     add_data_args(q)
     add_label_args(q)
     q.add_argument("-k", "--n-operators", type=integer(1, MAX_OPERATORS), metavar="K",
@@ -102,31 +114,35 @@ def register(sub):
                    help="share of held-out transitions the auto epsilon keeps inside their "
                         "box (default %(default)g)")
     q.add_argument("--seed", type=seed, default=d["seed"], help="k-means seed")
-    q.add_argument("-o", "--out", type=output_file, default="outputs/operators.json",
-                   help="model file to write")
+    q.add_argument("-o", "--out", metavar="FILE", type=output_file,
+                   help=f"model file to write (default: {OPERATORS_FILE}, which `plan` and "
+                        "`domain` read; replaced only when named)")
     add_json_flag(q)
     q.set_defaults(func=cmd_learn)
 
-    q = verbs.add_parser("show", help="the operators of a model; with a state, what applies",
-                         description="List the operators of a model (members, relevant "
-                                     "fluents W, mean effect, labels); with --state or "
-                                     "--fluents, each operator's precondition cost, "
-                                     "probability and whether it applies there.")
+    q = add_verb(verbs, "show",
+                 "List the operators of a model (members, relevant fluents W, mean effect, "
+                 "labels); with --from or --fluents, each operator's precondition cost, "
+                 "probability and whether it applies at that state.",
+                 ["deductive-fold operators show outputs/operators.json",
+                  "deductive-fold operators show outputs/operators.json --from 31:0"],
+                 short="the operators of a model; with a state, what applies")
     q.add_argument("model", metavar="MODEL", help=MODEL_HELP)
-    q.add_argument("--state", metavar="V:F", help="a state of the data set")
+    q.add_argument("--from", dest="start", metavar="V:F", help="a state of the data set")
     q.add_argument("--fluents", nargs="+", metavar="X",
                    help="a fluent vector: values in the model's fluent order, or NAME=VALUE")
     add_data_args(q, split=False)
     add_json_flag(q)
     q.set_defaults(func=cmd_show)
 
-    q = verbs.add_parser("evaluate", help="ARI/NMI against the labels, precondition recall and "
-                                          "effect error on held-out videos",
-                         description="Judge an operator model: agreement of its clusters "
-                                     "with the labelled segments (ARI, NMI; raw and "
-                                     "mirror-merged labels), the share of held-out transitions "
-                                     "inside their operator's precondition region, and the "
-                                     "error of its predicted effects.")
+    q = add_verb(verbs, "evaluate",
+                 "Judge an operator model: agreement of its clusters with the labelled "
+                 "segments (ARI, NMI; raw and mirror-merged labels), the share of held-out "
+                 "transitions inside their operator's precondition region, and the error of "
+                 "its predicted effects.",
+                 ["deductive-fold operators evaluate outputs/operators.json"],
+                 short="ARI/NMI against the labels, precondition recall and effect error on "
+                       "held-out videos")
     q.add_argument("model", metavar="MODEL", help=MODEL_HELP)
     add_data_args(q, split=False)
     add_label_args(q)
@@ -135,16 +151,19 @@ def register(sub):
     add_json_flag(q)
     q.set_defaults(func=cmd_evaluate)
 
-    q = verbs.add_parser("plot", help="Figure 4: F_start and dF of each operator's members "
-                                      "(PNG, PDF or SVG)",
-                         description="Draw the paper's Figure 4: for each operator, the start "
-                                     "fluents and the fluent changes of its member "
-                                     "transitions, sized for a 16:9 slide.")
+    q = add_verb(verbs, "plot",
+                 "Draw the paper's Figure 4: for each operator, the start fluents and the "
+                 "fluent changes of its member transitions, sized for a 16:9 slide.",
+                 ["deductive-fold operators plot outputs/operators.json "
+                  "-o outputs/figures/operators.png",
+                  "deductive-fold operators plot outputs/operators.json "
+                  "-o outputs/figures/operators.svg"],
+                 short="Figure 4: F_start and dF of each operator's members (PNG, PDF or SVG)")
     q.add_argument("model", metavar="MODEL", help=MODEL_HELP)
     add_data_args(q, split=False)
-    q.add_argument("-o", "--out", type=output_file, default="outputs/figures/operators.png",
-                   help="figure to write; its suffix (.png, .pdf, .svg) sets the format "
-                        "(default %(default)s)")
+    q.add_argument("-o", "--out", metavar="FILE", type=output_file,
+                   help=f"figure to write; its suffix (.png, .pdf, .svg) sets the format "
+                        f"(default: {FIGURE_FILE}; replaced only when named)")
     add_figure_args(q)
     add_json_flag(q)
     q.set_defaults(func=cmd_plot)
@@ -160,11 +179,12 @@ def learner_from_args(args):
 
 
 def cmd_learn(args):
+    out = output_path(args.out, OPERATORS_FILE)
     table = load_data(args)
     train, test = split_from_args(args, table)
     segments = labels_from_args(args)
     model = learner_from_args(args).fit(table, train, segments).model_
-    path = model.save(args.out)
+    path = model.save(out)
     res = ev.evaluate(model, table, test, segments) if test else None
     lines = [f"learned operators from {model.training['n_transitions']} transitions of "
              f"{len(train)} videos -> {path}"] + model_lines(model)
@@ -178,10 +198,10 @@ def cmd_learn(args):
 def _state_from_args(args, model):
     from ..domain.task import start_state
 
-    if args.state is None and args.fluents is None:
+    if args.start is None and args.fluents is None:
         return None, None
-    table = load_data(args) if args.state is not None else None
-    start = start_state(table, model, args.state, args.fluents, ("--state", "--fluents"))
+    table = load_data(args) if args.start is not None else None
+    start = start_state(table, model, args.start, args.fluents, ("--from", "--fluents"))
     return start.fluents, start.label
 
 
@@ -224,6 +244,7 @@ def cmd_evaluate(args):
 def cmd_plot(args):
     from ..operators.plots import plot_operators
 
+    out = output_path(args.out, FIGURE_FILE)
     model = load_operators(args.model)
-    fig = plot_operators(model, load_data(args), args.out, **figure_kwargs(args))
+    fig = plot_operators(model, load_data(args), out, **figure_kwargs(args))
     emit(args, f"Figure 4 (operators' F_start and dF) -> {fig}", {"figure": str(fig)})

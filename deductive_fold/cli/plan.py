@@ -1,38 +1,46 @@
-"""``deductive-fold plan``: the plan of highest utility from a state, as plan.json.
+"""``deductive-fold plan``: the plan of highest utility from a state, as plan.json, with
+the domain, problem and plan text it validates in (``<plan>_pddl/``).
 
-    deductive-fold plan --from 31:0 -o plan.json
-    deductive-fold plan --from 36:0 --forbid sleeve -o no_sleeves.json
-    deductive-fold plan --from 36:0 --allow half --exhaustive --max-depth 6 -o half.json
-    deductive-fold plan --fluents width=0.6 height=0.6 ... --goal width=0.1:0.3 -o p.json
+    deductive-fold plan --from 31:0 -o outputs/plan.json
+    deductive-fold plan --from 36:0 --forbid sleeve -o outputs/no_sleeves.json
+    deductive-fold plan --from 36:0 --allow half --exhaustive --max-depth 6 -o outputs/half.json
 """
 
+from pathlib import Path
+
 from ..domain.problem import GOAL_TOLERANCE
-from ..errors import DataError
+from ..errors import CheckFailed, TimeLimitError
 from ..operators.groups import GROUPS
 from ..operators.model import MAX_EPSILON
 from ..planner.plan import PlannerSettings
 from ..planner.search import MAX_SEARCH_DEPTH
 from ..planner.space import APPLICABILITY
 from ..text import format_table
-from .common import add_json_flag, emit
-from .data_args import add_data_args, load_data, split_from_args
+from .common import OUTPUTS, add_json_flag, add_verb, emit, note, output_path
+from .data_args import add_data_args, add_model_args, load_data, models_from_args, split_from_args
 from .domain import goal_from_args, start_from_args
 from .operators import add_label_args, labels_from_args
 from .options import integer, number, output_file, seed
 
+PLAN_FILE = OUTPUTS / "plan.json"
+
 
 def register(sub):
     d = PlannerSettings()      # the planner owns its defaults
-    p = sub.add_parser(
-        "plan", help="plan the folds of highest utility from a state (plan.json)",
-        description="Search for the operator sequence that maximises the learned utility "
-                    "from an initial state (beam search with dynamic programming over the "
-                    "operators' fluent space; --exhaustive enumerates every sequence). The "
-                    "goal is the top-ranked of the reachable states and the demonstrations' "
-                    "final states; with --goal, the best state inside that box. The plan is "
-                    "checked with unified-planning's plan validator and written as "
-                    "plan.json. Without --utility/--operators the models are learned from "
-                    "the bundled data (paper split, defaults).")
+    p = add_verb(
+        sub, "plan",
+        "Search for the operator sequence that maximises the learned utility from an "
+        "initial state (beam search with dynamic programming over the operators' fluent "
+        "space; --exhaustive enumerates every sequence). The goal is the top-ranked of the "
+        "reachable states and the demonstrations' final states; with --goal, the best state "
+        "inside that box. The plan is checked with unified-planning's plan validator and "
+        "written as plan.json, and beside it, in PLAN_pddl/, the domain.pddl, problem.pddl "
+        "and plan.pddl it validates in. The models are read from --utility/--operators "
+        "(default: the files `learn` and `operators learn` write).",
+        ["deductive-fold plan --from 31:0 -o outputs/plan.json",
+         "deductive-fold plan --from 36:0 --forbid sleeve -o outputs/no_sleeves.json",
+         "deductive-fold plan --from 31:0 --allow half --applicability cost --max-cost 5 "
+         "-o outputs/halves.json"])
     p.add_argument("--from", dest="start", metavar="SOURCE",
                    help="initial state: V:F of the data, TABLE.dat:V:F of another table, a "
                         "recording directory (its first frame) or a point cloud (.pcd, .ply), "
@@ -55,9 +63,7 @@ def register(sub):
     p.add_argument("--forbid", nargs="+", metavar="OP",
                    help="never use these operators (names, patterns or groups), e.g. "
                         "--forbid sleeve for 'no sleeve folds'")
-    p.add_argument("--utility", metavar="FILE", help="a utility model (deductive-fold learn)")
-    p.add_argument("--operators", metavar="FILE",
-                   help="an operator model (deductive-fold operators learn)")
+    add_model_args(p)
     add_data_args(p)
     add_label_args(p)
     p.add_argument("--beam-width", type=integer(1), default=d.beam_width,
@@ -86,38 +92,19 @@ def register(sub):
     p.add_argument("--timeout", type=number(0, lo_open=True), default=d.timeout,
                    help="search time limit, s")
     p.add_argument("--seed", type=seed, default=0, help="seed of the learned models")
-    p.add_argument("--pddl-plan", metavar="FILE", type=output_file,
-                   help="also write the plan as PDDL text")
     p.add_argument("--no-validate", action="store_true",
                    help="skip the check with unified-planning's validator")
-    p.add_argument("-o", "--out", type=output_file, default="outputs/plan.json",
-                   help="plan file to write")
+    p.add_argument("-o", "--out", metavar="FILE", type=output_file,
+                   help=f"plan file to write (default: {PLAN_FILE}; replaced only when "
+                        "named); its PDDL goes to FILE's stem + _pddl/")
     add_json_flag(p)
     p.set_defaults(func=cmd_plan)
 
 
-def models_from_args(args, table):
-    """(utility, operators, sources): from files, or the default models on the split
-    (``domain.bundled.learn_models``: the cached bundled ones for the bundled data)."""
-    from ..domain.bundled import learn_models
-    from ..operators import load_operators
-    from ..utility import load_utility
-
-    sources = {}
-    utility = load_utility(args.utility) if args.utility else None
-    operators = load_operators(args.operators) if args.operators else None
-    if args.utility:
-        sources["utility"] = args.utility
-    if args.operators:
-        sources["operators"] = args.operators
-    if utility is None or operators is None:
-        train, _ = split_from_args(args, table)
-        learned = learn_models(table, train, labels_from_args(args), args.seed)
-        if utility is None:
-            utility, sources["utility"] = learned.utility, learned.source
-        if operators is None:
-            operators, sources["operators"] = learned.operators, learned.source
-    return utility, operators, sources
+def pddl_dir(plan_path):
+    """Where the PDDL of ``plan_path`` goes: ``outputs/plan.json`` -> ``outputs/plan_pddl/``."""
+    plan_path = Path(plan_path)
+    return plan_path.with_name(plan_path.stem + "_pddl")
 
 
 def plan_lines(plan, out=None):
@@ -159,8 +146,10 @@ def cmd_plan(args):
     from ..planner.errors import GoalUnreachable
     from ..planner.plan import make_plan
 
+    out = output_path(args.out, PLAN_FILE)
     table = load_data(args)
-    utility, operators, sources = models_from_args(args, table)
+    utility, operators, sources = models_from_args(args, table, labels_from_args(args),
+                                                   args.seed)
     start = start_from_args(args, table, operators, utility)
     x0, label = start.fluents, start.label
     goal, goal_label = None, None
@@ -178,26 +167,34 @@ def cmd_plan(args):
     plan = make_plan(utility, operators, x0, label, demonstrations=(table, demo_videos),
                      goal=goal, goal_label=goal_label, settings=settings,
                      validate_plan=not args.no_validate, sources=sources)
-    path = plan.save(args.out)
-    written = [str(path)]
-    if args.pddl_plan:
-        from ..artifacts import atomic_write_text
-        written.append(str(atomic_write_text(args.pddl_plan, plan.pddl)))
+    path = plan.save(out)
     if plan.validation.get("valid") is False or plan.validation.get("states_match") is False:
-        raise DataError(f"the plan did not validate against the problem "
-                        f"({plan.validation.get('status')}: "
-                        f"{'; '.join(plan.validation.get('mismatches') or [])}); kept in {path}")
+        raise CheckFailed(f"the plan did not validate against the problem "
+                          f"({plan.validation.get('status')}: "
+                          f"{'; '.join(plan.validation.get('mismatches') or [])}); kept in "
+                          f"{path}")
+    written = [str(path)]
+    from ..planner.plan import pddl_unavailable, write_plan_pddl
+    why_no_pddl = pddl_unavailable(plan)
+    if why_no_pddl:
+        note(args, f"no PDDL files: {why_no_pddl}")
+    else:
+        written += [str(p) for p in write_plan_pddl(plan, pddl_dir(path))]
     data = {"plan": str(path), "written": written, "operators": plan.operators,
             "totals": plan.totals, "goal": {k: plan.goal[k] for k in
                                             ("kind", "reached", "box", "label")},
             "validation": plan.validation, "search": plan.search, "sources": sources}
+    failure = None
     if plan.goal["kind"] == "box" and not plan.goal["reached"]:
-        if args.json:
-            emit(args, "", data)
-        else:
-            print("\n".join(plan_lines(plan, ", ".join(written))))
-        raise GoalUnreachable(
+        failure = GoalUnreachable(
             f"the goal box cannot be reached with {', '.join(plan.operators_allowed)} in at "
             f"most {settings.max_depth} steps; the best reachable plan ({len(plan)} steps, "
             f"utility {plan.totals['utility_final']:.3f}) was written to {path}", plan)
+    elif plan.search.get("timed_out"):
+        failure = TimeLimitError(
+            f"the search stopped at its time limit ({settings.timeout:g} s, depth "
+            f"{plan.search['depth_reached']}); the best plan found so far ({len(plan)} steps, "
+            f"utility {plan.totals['utility_final']:.3f}) was written to {path}")
     emit(args, "\n".join(plan_lines(plan, ", ".join(written))), data)
+    if failure is not None:
+        raise failure

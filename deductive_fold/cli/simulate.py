@@ -9,16 +9,21 @@ from ..world.camera import (
     KINECT_TILT_DEG,
     KINECT_TILT_RANGE_DEG,
 )
-from .common import add_json_flag, emit
+from .common import add_json_flag, add_verb, emit, progress
 from .options import integer, number, output_dir, replaced_dir, seed
 
 
 def register(sub):
-    p = sub.add_parser(
-        "simulate", help="fold a simulated garment and render the RGB-D recording",
-        description="Lay a garment flat on a virtual table, fold it by a recipe of fold "
-                    "primitives and write what a Kinect-like camera sees, one frame per "
-                    "state, in the recording format that `deductive-fold extract` reads.")
+    p = add_verb(
+        sub, "simulate",
+        "Lay a garment flat on a virtual table, fold it by a recipe of fold primitives and "
+        "write what a Kinect-like camera sees, each state at rest for --still-frames "
+        "frames, in the recording format that `deductive-fold extract` reads.",
+        ["deductive-fold simulate --garment t-shirt --folds fold_sleeves "
+         "fold_half_h_from_bottom --out-dir outputs/sim/tshirt",
+         "deductive-fold simulate --random-recipe --seed 3 --out-dir outputs/sim/random",
+         "deductive-fold simulate --garment examples/apron.json "
+         "--folds line:-0.3,0.1,0.3,0.1 --out-dir outputs/sim/apron"])
     p.add_argument("--garment", default="t-shirt", metavar="KIND|OUTLINE.json",
                    help="a garment kind (see `deductive-fold garments`) or a JSON outline "
                         "(default t-shirt)")
@@ -31,7 +36,7 @@ def register(sub):
                      help="a random recipe modelled on the real actions.txt, with human "
                           "imprecision and placement")
     (dlo, dhi), (tlo, thi) = KINECT_DISTANCE_RANGE_M, KINECT_TILT_RANGE_DEG
-    p.add_argument("-o", "--out", required=True, metavar="RECORDING_DIR", type=replaced_dir,
+    p.add_argument("--out-dir", required=True, metavar="RECORDING_DIR", type=replaced_dir,
                    help="recording directory to write (frames + intrinsics.json)")
     p.add_argument("--seed", type=seed, default=0,
                    help="seed of garment variation, recipe, imprecision and sensor noise "
@@ -57,18 +62,19 @@ def register(sub):
                    metavar="N",
                    help="frames of each fold in motion, its flap turned up part way "
                         "(default 2; 0 for none)")
-    p.add_argument("--pictures", metavar="DIR", type=output_dir,
+    p.add_argument("--pictures-dir", metavar="DIR", type=output_dir,
                    help="also write PNGs of the garment before and after each fold")
     p.add_argument("--overwrite", action="store_true",
                    help="replace RECORDING_DIR if it exists and is not empty")
     add_json_flag(p)
     p.set_defaults(func=cmd_simulate)
 
-    p = sub.add_parser("garments", help="list the simulated garment kinds and fold primitives",
-                       description="The garment kinds of the cloth world (sizes, area, "
-                                   "sleeves) and the fold primitives `simulate --folds` "
-                                   "takes; with a kind, its nominal sizes, their seeded "
-                                   "variation and its landmarks.")
+    p = add_verb(sub, "garments",
+                 "The garment kinds of the cloth world (sizes, area, sleeves) and the fold "
+                 "primitives `simulate --folds` takes; with a kind, its nominal sizes, their "
+                 "seeded variation and its landmarks. Your own garment is a JSON outline "
+                 "(see examples/apron.json and the README).",
+                 ["deductive-fold garments", "deductive-fold garments t-shirt"])
     p.add_argument("kind", nargs="?", help="show one kind's sizes and landmarks")
     add_json_flag(p)
     p.set_defaults(func=cmd_garments)
@@ -106,17 +112,17 @@ def cmd_simulate(args):
         demo = demonstrate(garment, _fold_list(args.folds), seed=args.seed, jitter=args.jitter)
     camera = _camera(args)
     frames = demo.frames(args.still_frames, args.motion_frames)
-    from ..progress import progress
+    from ..progress import progress as progress_bar
 
-    with progress(total=len(frames), desc="render", unit="frame",
-                  enabled=not args.json and len(frames) >= 10) as bar:
-        out = write_recording(args.out, frames, camera, seed=args.seed,
+    with progress_bar(total=len(frames), desc="render", unit="frame",
+                      enabled=progress(args) and len(frames) >= 10) as bar:
+        out = write_recording(args.out_dir, frames, camera, seed=args.seed,
                               metadata={"demonstration": demo.to_dict()},
                               overwrite=args.overwrite, progress=lambda i: bar.update(1))
     pictures = []
-    if args.pictures:
+    if args.pictures_dir:
         from ..world.plots import plot_demonstration
-        pictures = [str(p) for p in plot_demonstration(demo, args.pictures)]
+        pictures = [str(p) for p in plot_demonstration(demo, args.pictures_dir)]
     rows = []
     for i, st in enumerate(demo.states):
         s = st.summary()
@@ -131,7 +137,7 @@ def cmd_simulate(args):
             + format_table(["state", "after", "hands", "extent (m)", "layers", "height (mm)"],
                            rows, "{:.1f}"))
     if pictures:
-        text += f"\npictures: {len(pictures)} PNG in {args.pictures}"
+        text += f"\npictures: {len(pictures)} PNG in {args.pictures_dir}"
     emit(args, text, {"recording": str(out), "frames": len(frames),
                       "keyframes": keyframes, "demonstration": demo.to_dict(),
                       "pictures": pictures})

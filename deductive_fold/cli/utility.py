@@ -15,22 +15,37 @@ from ..utility.basis import MAX_KNOTS, PLACEMENTS
 from ..utility.model import KINDS
 from ..utility.pairs import RANKINGS
 from ..utility.solvers import MAX_C, SOLVERS
-from .common import add_figure_args, add_json_flag, emit, figure_kwargs
+from .common import (
+    OUTPUTS,
+    UTILITY_FILE,
+    add_figure_args,
+    add_json_flag,
+    add_verb,
+    default_outputs_free,
+    emit,
+    figure_kwargs,
+    output_path,
+    progress,
+)
 from .data_args import add_data_args, held_out_videos, load_data, split_from_args
 from .options import integer, number, output_dir, output_file, seed
 
-MODEL_HELP = "a utility model (deductive-fold learn)"
+MODEL_HELP = f"a utility model (deductive-fold learn; usually {UTILITY_FILE})"
+CURVE_FILE = OUTPUTS / "figures" / "agreement_curve.png"
+FIGURES_DIR = OUTPUTS / "figures"
+FIGURE_STEMS = ("utility_lambdas", "ranking_pursuit", "utility_landscape")
 
 
 def register(sub):
     d = UtilityModel().get_params()     # the estimator owns the defaults
-    p = sub.add_parser("learn", help="learn the utility (WHY) from ranked demonstrations",
-                       description="Fit U = sum of one piecewise-linear lambda per fluent to "
-                                   "the ranked key frames of the training videos (later "
-                                   "frames preferred) by the max-margin ranking problem with "
-                                   "slack of the paper (eq. 2), the fluents chosen by ranking "
-                                   "pursuit; write the model and evaluate it on the held-out "
-                                   "videos.")
+    p = add_verb(sub, "learn",
+                 "Fit U = sum of one piecewise-linear lambda per fluent to the ranked key "
+                 "frames of the training videos (later frames preferred) by the max-margin "
+                 "ranking problem with slack of the paper (eq. 2), the fluents chosen by "
+                 "ranking pursuit; write the model and evaluate it on the held-out videos.",
+                 ["deductive-fold learn -o outputs/utility.json",
+                  "deductive-fold learn --kind linear -o outputs/ranksvm.json",
+                  "deductive-fold learn --train-videos 1-20 --kfold 5 -o outputs/u20.json"])
     add_data_args(p)
     p.add_argument("--kind", choices=list(KINDS), default=d["kind"],
                    help="piecewise-linear lambdas (paper) or the linear rankSVM baseline "
@@ -55,7 +70,8 @@ def register(sub):
                         "training pairs' violations, in [0, 1) (default %(default)g)")
     p.add_argument("--max-fluents", type=integer(1), default=d["max_fluents"],
                    help="at most this many fluents chosen by pursuit")
-    p.add_argument("--fluents", nargs="+", metavar="NAME", help="restrict to these fluents")
+    p.add_argument("--use-fluents", nargs="+", metavar="NAME",
+                   help="consider only these fluents (names; pursuit chooses among them)")
     p.add_argument("--solver", choices=list(SOLVERS), default=d["solver"],
                    help="liblinear (fast) or cvxpy (CLARABEL, the literal eq. 2; default "
                         "%(default)s)")
@@ -63,16 +79,18 @@ def register(sub):
                    help="seed of the solver and of --kfold")
     p.add_argument("--kfold", type=integer(2), metavar="K",
                    help="also k-fold cross-validation over all videos with these settings")
-    p.add_argument("-o", "--out", type=output_file, default="outputs/utility.json",
-                   help="model file to write")
+    p.add_argument("-o", "--out", metavar="FILE", type=output_file,
+                   help=f"model file to write (default: {UTILITY_FILE}, which `plan` and "
+                        "`domain` read; replaced only when named)")
     add_json_flag(p)
     p.set_defaults(func=cmd_learn)
 
-    p = sub.add_parser("utility", help="utility of a state (V:F, V:F>V:F, or --fluents)",
-                       description="The utility of a state of the data (V:F) or of a fluent "
-                                   "vector, with each fluent's lambda; of a transition "
-                                   "(V:F>V:F), the utility gain and each fluent's share of "
-                                   "it.")
+    p = add_verb(sub, "utility",
+                 "The utility of a state of the data (V:F) or of a fluent vector, with each "
+                 "fluent's lambda; of a transition (V:F>V:F), the utility gain and each "
+                 "fluent's share of it.",
+                 ["deductive-fold utility outputs/utility.json 31:0",
+                  "deductive-fold utility outputs/utility.json \"31:0>31:27\""])
     p.add_argument("model", metavar="MODEL", help=MODEL_HELP)
     p.add_argument("state", nargs="?", metavar="V:F",
                    help="a state of the data set, or V:F>V:F for a transition's gain")
@@ -82,11 +100,12 @@ def register(sub):
     add_json_flag(p)
     p.set_defaults(func=cmd_utility)
 
-    p = sub.add_parser("evaluate", help="held-out violations, pairwise accuracy, Kendall tau",
-                       description="Judge a utility model on videos it was not trained on: "
-                                   "videos whose final state does not beat the first, the "
-                                   "share of correctly ordered key-frame pairs, Kendall's "
-                                   "tau; --kfold refits it by cross-validation.")
+    p = add_verb(sub, "evaluate",
+                 "Judge a utility model on videos it was not trained on: videos whose final "
+                 "state does not beat the first, the share of correctly ordered key-frame "
+                 "pairs, Kendall's tau; --kfold refits it by cross-validation.",
+                 ["deductive-fold evaluate outputs/utility.json",
+                  "deductive-fold evaluate outputs/utility.json --kfold 5"])
     p.add_argument("model", metavar="MODEL", help=MODEL_HELP)
     add_data_args(p, split=False)
     p.add_argument("--test-videos", metavar="LIST",
@@ -98,13 +117,16 @@ def register(sub):
     add_json_flag(p)
     p.set_defaults(func=cmd_evaluate)
 
-    p = sub.add_parser("evaluate-preferences", help="compare the model with human judgements",
-                       description="For each decision of a CSV of human votes between two "
-                                   "states or transitions, the model's choice and strength "
-                                   "(Gibbs probabilities) against the human majority; a "
-                                   "difference within the model's tie tolerance is a tie, "
-                                   "counted apart. --curve refits on random subsets of 1..N "
-                                   "training videos (paper Fig. 3).")
+    p = add_verb(sub, "evaluate-preferences",
+                 "For each decision of a CSV of human votes between two states or "
+                 "transitions, the model's choice and strength (Gibbs probabilities) against "
+                 "the human majority; a difference within the model's tie tolerance is a tie, "
+                 "counted apart. --curve refits on random subsets of 1..N training videos "
+                 "(paper Fig. 3).",
+                 ["deductive-fold evaluate-preferences outputs/utility.json "
+                  "examples/decisions.csv",
+                  "deductive-fold evaluate-preferences outputs/utility.json "
+                  "examples/decisions.csv --curve 5 -o outputs/figures/agreement.pdf"])
     p.add_argument("model", metavar="MODEL", help=MODEL_HELP)
     p.add_argument("decisions", metavar="DECISIONS.csv",
                    help="CSV: decision,option_a,option_b,votes_a,votes_b")
@@ -115,24 +137,26 @@ def register(sub):
     p.add_argument("--draws", type=integer(1), default=10, metavar="R",
                    help="random subsets per size for --curve (default %(default)s)")
     p.add_argument("--seed", type=seed, default=0, help="seed of the --curve subsets")
-    p.add_argument("--plot", metavar="FILE", type=output_file,
-                   default="outputs/agreement_curve.png",
-                   help="where --curve writes its figure (.png, .pdf or .svg)")
+    p.add_argument("-o", "--out", metavar="FILE", type=output_file,
+                   help=f"the figure --curve writes, .png, .pdf or .svg (default: {CURVE_FILE}; "
+                        "replaced only when named)")
     add_figure_args(p)
     add_json_flag(p)
     p.set_defaults(func=cmd_preferences)
 
-    p = sub.add_parser("plot", help="utility curves, pursuit chart, MDS landscape (PNG, PDF "
-                                    "or SVG)",
-                       description="Draw the paper's figures of a utility model: one lambda "
-                                   "per fluent it uses (Fig. 2a), the violations after each "
-                                   "ranking-pursuit step with its runners-up and stop rule "
-                                   "(Fig. 2b) and the utility over all states embedded in 2-D "
-                                   "by MDS (Fig. 1).")
+    p = add_verb(sub, "plot",
+                 "Draw the paper's figures of a utility model: one lambda per fluent it uses "
+                 "(Fig. 2a), the violations after each ranking-pursuit step with its "
+                 "runners-up and stop rule (Fig. 2b) and the utility over all states embedded "
+                 "in 2-D by MDS (Fig. 1); PNG, PDF or SVG.",
+                 ["deductive-fold plot outputs/utility.json --out-dir outputs/figures",
+                  "deductive-fold plot outputs/utility.json --out-dir outputs/figures "
+                  "--format svg"])
     p.add_argument("model", metavar="MODEL", help=MODEL_HELP)
     add_data_args(p, split=False)
-    p.add_argument("--out-dir", type=output_dir, default="outputs/figures",
-                   help="directory of the figures (default %(default)s)")
+    p.add_argument("--out-dir", metavar="DIR", type=output_dir,
+                   help=f"folder of the figures (default: {FIGURES_DIR}; figures there are "
+                        "replaced only when it is named)")
     p.add_argument("--seed", type=seed, default=0, help="seed of the MDS embedding")
     add_figure_args(p)
     add_json_flag(p)
@@ -145,7 +169,7 @@ def learn_from_args(args, table, train):
                         knots=args.knot_placement, C=args.C, smoothness=args.smoothness,
                         pursuit=args.pursuit,
                         pursuit_tol=args.pursuit_tol, max_fluents=args.max_fluents,
-                        fluents=args.fluents, solver=args.solver, seed=args.seed
+                        fluents=args.use_fluents, solver=args.solver, seed=args.seed
                         ).fit(table, train)
 
 
@@ -168,6 +192,7 @@ def eval_lines(result, title):
 
 
 def cmd_learn(args):
+    out = output_path(args.out, UTILITY_FILE)
     table = load_data(args)
     train, test = split_from_args(args, table)
     if not test:
@@ -176,8 +201,8 @@ def cmd_learn(args):
     if args.kfold:     # before anything is fitted or written
         kfold_videos(table.video_ids(), args.kfold, args.seed)
     model = learn_from_args(args, table, train)
-    path = model.save(args.out)
-    res = ev.evaluate(model, table, test)
+    path = model.save(out)
+    res = ev.evaluate(model, table, test) if test else None
     lines = [f"learned a {model.kind} utility ({model.ranking} ranking) on {len(train)} videos "
              f"-> {path}"] + pursuit_lines(model)
     if res:
@@ -185,7 +210,8 @@ def cmd_learn(args):
     data = {"model": str(path), "selected_fluents": model.selected_,
             "pursuit_trace": model.pursuit_trace_, "train_videos": train, "test": res}
     if args.kfold:
-        cv_lines, data["cross_validation"] = cross_validation(model, table, args.kfold, args.seed)
+        cv_lines, data["cross_validation"] = cross_validation(model, table, args.kfold, args.seed,
+                                                              progress(args))
         lines += cv_lines
     emit(args, "\n".join(lines), data)
 
@@ -238,14 +264,15 @@ def cmd_evaluate(args):
         lines.append(f"videos whose final state does not beat the first: {res['violating_videos']}")
     data = {"held_out": res}
     if args.kfold:
-        cv_lines, data["cross_validation"] = cross_validation(model, table, args.kfold, args.seed)
+        cv_lines, data["cross_validation"] = cross_validation(model, table, args.kfold, args.seed,
+                                                              progress(args))
         lines += cv_lines
     emit(args, "\n".join(lines), data)
 
 
-def cross_validation(model, table, k, seed):
+def cross_validation(model, table, k, seed, show_progress=False):
     """k-fold cross-validation over all videos of ``table``: (printed lines, results)."""
-    cv = ev.cross_validate(model, table, None, k, seed)
+    cv = ev.cross_validate(model, table, None, k, seed, progress=show_progress)
     rows = [(f["fold"], f["n_videos"], f["first_last_violations"],
              100 * f["dense_pairwise_accuracy"], f["kendall_tau_mean"],
              ",".join(f["selected_fluents"][:4])) for f in cv["folds"]]
@@ -260,6 +287,7 @@ def cross_validation(model, table, k, seed):
 
 # -- evaluate-preferences ---------------------------------------------------------------
 def cmd_preferences(args):
+    curve_out = output_path(args.out, CURVE_FILE) if args.curve else None
     model = load_utility(args.model)
     table = load_data(args)
     decisions = prefs.read_decisions(args.decisions, table)
@@ -275,7 +303,7 @@ def cmd_preferences(args):
     if args.curve:
         from ..utility.plots import plot_agreement_curve
         curve = prefs.agreement_curve(model, table, decisions, args.curve, args.draws, args.seed)
-        fig = plot_agreement_curve(curve, args.plot, **figure_kwargs(args))
+        fig = plot_agreement_curve(curve, curve_out, **figure_kwargs(args))
         crow = [(r["n_videos"], *[f"{r[k]['median']:g} [{r[k]['min']}-{r[k]['max']}]"
                                   for k in curve["rankings"]]) for r in curve["curve"]]
         lines += [f"agreement (of {res['n_decisions']}), median [range] over {args.draws} random "
@@ -290,7 +318,12 @@ def cmd_preferences(args):
 def cmd_plot(args):
     from ..utility.plots import make_figures
 
+    out_dir = args.out_dir
+    if out_dir is None:
+        out_dir = FIGURES_DIR
+        default_outputs_free([out_dir / f"{f}.{args.format or 'png'}" for f in FIGURE_STEMS],
+                             "--out-dir")
     model = load_utility(args.model)
-    figs = make_figures(model, load_data(args), args.out_dir, args.seed,
+    figs = make_figures(model, load_data(args), out_dir, args.seed,
                         fmt=args.format or "png", dpi=args.dpi)
     emit(args, "\n".join(f"{k:<10} -> {v}" for k, v in figs.items()), figs)

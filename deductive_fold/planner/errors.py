@@ -1,19 +1,20 @@
-"""The planner's expected failures; the CLI prints each as one line and exits 2."""
+"""The planner's expected failures; the CLI prints each as one line and exits with its
+``exit_code`` (``errors.EXIT_CODES``: 3 when no plan exists)."""
 
 from unified_planning.exceptions import UPUsageError
 
-from ..errors import DeductiveFoldError
+from ..errors import DeductiveFoldError, NoPlanError
 
 
-class NoOperatorsError(DeductiveFoldError):
+class NoOperatorsError(NoPlanError):
     """The allowed/forbidden options leave no operator to plan with."""
 
 
-class NotApplicableError(DeductiveFoldError):
+class NotApplicableError(NoPlanError):
     """None of the available operators applies to the initial state."""
 
 
-class GoalUnreachable(DeductiveFoldError):
+class GoalUnreachable(NoPlanError):
     """An explicit goal cannot be reached; ``plan`` holds the best reachable plan."""
 
     def __init__(self, message, plan=None):

@@ -189,6 +189,17 @@ class Plan:
             d = self.steps[i - 1]["fluents_before"]
         return np.array([d[n] for n in self.fluent_names])
 
+    def validation_problem(self):
+        """The unified-planning FoldingProblem the plan was checked in, rebuilt from the
+        embedded models and settings (its goal: the box of ``validation["goal"]``), or
+        None if the plan was not checked."""
+        goal = self.validation.get("goal")
+        if not goal:
+            return None
+        exact = lambda v: Fraction(v).limit_denominator(10 ** 9)   # noqa: E731
+        box = {n: (exact(lo), exact(hi)) for n, (lo, hi) in goal.items()}
+        return planning_problem(self.operator_model(), self.space(), box)
+
     # -- persistence ----------------------------------------------------------------------
     def to_dict(self):
         return {"fluent_names": self.fluent_names, "initial": self.initial, "goal": self.goal,
@@ -547,3 +558,41 @@ def make_plan(utility, operators, initial, initial_label="given fluents", demons
                 validation=validation, pddl=pddl,
                 models={"utility": utility.to_dict(), "operators": operators.to_dict()},
                 sources=dict(sources or {}), demonstrations=demo_doc)
+
+
+def pddl_unavailable(plan):
+    """Why the plan's Problem cannot be written as PDDL that reads back exactly, or None."""
+    if not plan.validation.get("goal"):
+        return "the plan was not checked, so it has no problem"
+    if plan.settings.get("applicability") == "cost":
+        return ("the precondition-cost condition of --applicability cost has constants "
+                "that PDDL's decimals cannot represent exactly")
+    return None
+
+
+def write_plan_pddl(plan, out_dir):
+    """The plan as three PDDL files in ``out_dir``: ``domain.pddl`` and ``problem.pddl`` of
+    the Problem it was checked in (``Plan.validation_problem``, written and read back by
+    ``domain.write_pddl``) and ``plan.pddl``, its plan text. Before they are kept, the plan
+    text is read back with UP's PDDLReader against the files as written and checked with
+    its SequentialPlanValidator, as an external validator would. Returns the three paths."""
+    from unified_planning.engines import SequentialPlanValidator
+    from unified_planning.io import PDDLReader
+
+    from ..artifacts import atomic_write_text
+    from ..domain.pddl import write_pddl
+
+    why = pddl_unavailable(plan)
+    if why:
+        raise DataError(f"no PDDL written: {why}")
+    fp = plan.validation_problem()
+    domain, problem = write_pddl(fp.problem, out_dir)
+    text_path = atomic_write_text(Path(out_dir) / "plan.pddl", plan.pddl)
+    reader = PDDLReader()
+    back = reader.parse_problem(str(domain), str(problem))
+    res = SequentialPlanValidator().validate(back, reader.parse_plan(back, str(text_path)))
+    if res.status.name != "VALID":
+        from ..errors import CheckFailed
+        raise CheckFailed(f"{text_path}: the plan does not validate against {domain} and "
+                          f"{problem} as written ({res.status.name})")
+    return domain, problem, text_path

@@ -7,7 +7,7 @@ from scipy.stats import kendalltau
 from sklearn.base import clone
 
 from ..datasets import kfold_videos
-from ..progress import progress
+from ..progress import progress as progress_bar
 from .pairs import ranking_pairs
 
 
@@ -65,12 +65,14 @@ def evaluate(model, table, videos=None):
     }
 
 
-def cross_validate(model, table, videos=None, k=5, seed=0):
-    """Refit a clone of ``model`` on k-1 folds of whole videos, evaluate on the held-out fold."""
+def cross_validate(model, table, videos=None, k=5, seed=0, progress=True):
+    """Refit a clone of ``model`` on k-1 folds of whole videos, evaluate on the held-out
+    fold (``progress``: a bar over the folds, on a terminal only)."""
     videos = table.video_ids() if videos is None else list(videos)
     folds = []
-    for i, (train, test) in enumerate(progress(kfold_videos(videos, k, seed), "cross-validation",
-                                               k, "fold")):
+    for i, (train, test) in enumerate(progress_bar(kfold_videos(videos, k, seed),
+                                                   "cross-validation", k, "fold",
+                                                   enabled=progress)):
         m = clone(model).fit(table, train)
         r = evaluate(m, table, test)
         r.pop("kendall_tau_per_video")
