@@ -3,7 +3,8 @@
 # libusb; its offscreen renderer needs Vulkan; ENHSP (up-enhsp) runs on a Java 17 JRE.
 # Packages already present are not touched, so a second run does nothing.
 set -euo pipefail
-debs=(libusb-1.0-0 libvulkan1 mesa-vulkan-drivers libgl1 libgomp1)
+# chromium: the report test loads the HTML report in a real headless browser.
+debs=(libusb-1.0-0 libvulkan1 mesa-vulkan-drivers libgl1 libgomp1 chromium)
 missing=()
 for d in "${debs[@]}"; do
   dpkg-query -W -f='${Status}' "$d" 2>/dev/null | grep -q "install ok installed" || missing+=("$d")

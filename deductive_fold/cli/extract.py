@@ -37,6 +37,22 @@ def _keyframe_mode(args):
     return mode
 
 
+def kept_line(entry, args):
+    """Which frames of a video became rows, and why (no frame is dropped unsaid)."""
+    n, kept, mode = entry["frames"], len(entry["keyframes"]), entry["mode"]
+    head = f"video {entry['video']} ({Path(entry['source']).name}): kept {kept} of {n} frame(s)"
+    if mode == "settled":
+        why = (f"the frame where the cloth had been still for {args.settle_frames} frames, "
+               f"once after each change ({len(entry.get('runs', []))} still run(s))")
+        if kept <= 1 < n:
+            why += (f"; it never stood still for {args.settle_frames} frames elsewhere, as in "
+                    "a recording of one frame per state: --keyframes all keeps every frame")
+        return f"{head}: {why}"
+    return head + {"all": ": every frame (--keyframes all, or a single cloud or frame)",
+                   "every": f": every {args.every}th frame",
+                   "indices": ": the frames of --indices"}[mode]
+
+
 def register(sub):
     p = add_verb(
         sub, "extract",
@@ -158,6 +174,7 @@ def cmd_extract(args):
                                for v, f, r, vals in zip(table.videos, table.frames, rows,
                                                         table.values)], floatfmt="{:.4f}"))
     for entry in report:
+        lines.append(kept_line(entry, args))
         if entry["skipped"]:
             lines.append(f"video {entry['video']}: {len(entry['skipped'])} of "
                          f"{entry['frames']} frame(s) could not be measured (treated as "

@@ -8,6 +8,8 @@ from ..world.camera import (
     KINECT_DISTANCE_RANGE_M,
     KINECT_TILT_DEG,
     KINECT_TILT_RANGE_DEG,
+    RECORDING_MOTION_FRAMES,
+    RECORDING_STILL_FRAMES,
 )
 from .common import add_json_flag, add_verb, emit, progress
 from .options import integer, number, output_dir, replaced_dir, seed
@@ -53,15 +55,15 @@ def register(sub):
                    metavar="DEG",
                    help="camera tilt from looking straight down (default %(default)g, as the "
                         f"real data; {tlo:g}-{thi:g} deg)")
-    p.add_argument("--still-frames", type=integer(1, MAX_RECORDING_FRAMES), default=8,
-                   metavar="N",
-                   help="frames of each state at rest (default 8, so that `extract` finds "
-                        "the settled states; 1: frame i is state i, extract with "
+    p.add_argument("--still-frames", type=integer(1, MAX_RECORDING_FRAMES),
+                   default=RECORDING_STILL_FRAMES, metavar="N",
+                   help="frames of each state at rest (default %(default)s, so that `extract` "
+                        "finds the settled states; 1: frame i is state i, extract with "
                         "--keyframes all)")
-    p.add_argument("--motion-frames", type=integer(0, MAX_RECORDING_FRAMES), default=2,
-                   metavar="N",
+    p.add_argument("--motion-frames", type=integer(0, MAX_RECORDING_FRAMES),
+                   default=RECORDING_MOTION_FRAMES, metavar="N",
                    help="frames of each fold in motion, its flap turned up part way "
-                        "(default 2; 0 for none)")
+                        "(default %(default)s; 0 for none)")
     p.add_argument("--pictures-dir", metavar="DIR", type=output_dir,
                    help="also write PNGs of the garment before and after each fold")
     p.add_argument("--overwrite", action="store_true",

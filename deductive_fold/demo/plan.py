@@ -6,6 +6,7 @@ operators if that stage did not run)."""
 from ..artifacts import atomic_write_text
 from ..domain.bundled import default_operators
 from ..narrator import how, why
+from ..report import write_report
 from ..planner import NotApplicableError, make_plan
 from ..text import format_table, indent
 
@@ -54,6 +55,8 @@ def stage(ctx):
         ["video", "demo U", "plan U", "steps", "demo steps", "valid", "plan"], rows, "{:.3f}")])
     lines.append(f"     why plan {test[0]} (all of it in {plans_dir / f'plan_{test[0]}_why.txt'}):")
     lines += ["       " + x for x in why_text.split("\n")[:4]]
+    report = write_report(plans_dir / f"plan_{test[0]}.json", ctx["out"] / "report.html")
+    lines.append(f"     report of plan {test[0]} to open in a browser -> {report['html']}")
     no_sleeve = None
     for v in test:
         r = sub.rows_of(v)

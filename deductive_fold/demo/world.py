@@ -2,7 +2,12 @@
 
 import numpy as np
 
-from ..world.camera import VirtualCamera, write_recording
+from ..world.camera import (
+    RECORDING_MOTION_FRAMES,
+    RECORDING_STILL_FRAMES,
+    VirtualCamera,
+    write_recording,
+)
 from ..world.consistency import range_comparison, ranking_agreement, simulate_table
 from ..world.demos import random_demonstration
 from ..world.plots import plot_demonstration
@@ -27,10 +32,13 @@ def stage(ctx):
         t, demos = simulate_table(2, kind, seed)
         r = ranking_agreement(model, t)
         data[kind] = {"ranking": r, "recipes": [d.labels for d in demos]}
-        lines.append(f"      unseen {kind:<18} recipe {' > '.join(demos[0].labels)}: "
-                     "utility gain " + ", ".join(f"{g:+.2f}" for g in r["gains"]))
+        lines.append(f"      unseen {kind:<18} {len(demos)} demonstrations, utility gain "
+                     + ", ".join(f"{g:+.2f} ({' > '.join(x.replace('fold_', '') for x in d.labels)})"
+                                 for g, d in zip(r["gains"], demos)))
     demo = random_demonstration("t-shirt", seed=seed)
-    rec = write_recording(out / "sim" / "t-shirt", demo.frames(), VirtualCamera(), seed=seed,
+    # each state at rest as long as `simulate` holds it, so that `extract` finds every state
+    frames = demo.frames(RECORDING_STILL_FRAMES, RECORDING_MOTION_FRAMES)
+    rec = write_recording(out / "sim" / "t-shirt", frames, VirtualCamera(), seed=seed,
                           metadata={"demonstration": demo.to_dict()}, overwrite=True)
     pics = plot_demonstration(demo, out / "sim" / "pictures")
     lines.append(f"      a recording (read it with `deductive-fold extract`) -> "

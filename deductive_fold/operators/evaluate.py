@@ -29,7 +29,7 @@ def agreement(assigned, labels):
     a = [int(assigned[i]) for i in keep]
     raw = [labels[i] for i in keep]
     merged = [mirror_merged(x) for x in raw]
-    return {"n": len(keep),
+    return {"n": len(keep), "n_transitions": len(labels),
             "n_labels": len(set(raw)), "n_merged_labels": len(set(merged)),
             "ari": float(adjusted_rand_score(raw, a)),
             "nmi": float(normalized_mutual_info_score(raw, a)),

@@ -50,8 +50,8 @@ def evaluation_lines(res):
             which = "training clusters" if part.endswith("train") else "test assignments"
             out.append(f"{which:<17} vs {a['n_labels']} labels: ARI {a['ari']:.3f}  NMI "
                        f"{a['nmi']:.3f} | vs {a['n_merged_labels']} mirror-merged labels: ARI "
-                       f"{a['ari_merged']:.3f}  NMI {a['nmi_merged']:.3f}  ({a['n']} "
-                       "transitions)")
+                       f"{a['ari_merged']:.3f}  NMI {a['nmi_merged']:.3f}  ({a['n']} of "
+                       f"{a.get('n_transitions', a['n'])} transitions labelled)")
     if out:
         out.append("(fluents do not change under mirroring: left/right and top/bottom variants "
                    "of a fold cannot be told apart, so the merged labels are the fair test)")

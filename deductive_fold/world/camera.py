@@ -487,6 +487,12 @@ class FrameSpec:
     lift: tuple = None
 
 
+# A recording holds each state at rest for this many frames (enough for extract's key-frame
+# detector, which wants 5 still frames) and shows each fold in motion this many times.
+RECORDING_STILL_FRAMES = 8
+RECORDING_MOTION_FRAMES = 2
+
+
 def state_frames(cloths, still_frames=1, folds=None, motion_frames=0):
     """Frame specs of a sequence of states: each state held for ``still_frames`` frames,
     and between states ``motion_frames`` frames of each fold in ``folds[i]`` (the folds

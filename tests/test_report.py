@@ -1,0 +1,110 @@
+"""``deductive-fold report``: one self-contained HTML page about a plan, loaded in a real
+headless browser (Debian's chromium, installed by tools/setup-system.sh) that must show it
+without a console error, and a screenshot of it; the PDDL beside it validates."""
+
+import re
+import shutil
+import subprocess
+
+import pytest
+
+from deductive_fold.planner.plan import make_plan
+from deductive_fold.report import write_report
+
+CHROMIUM_FLAGS = ["--headless", "--no-sandbox", "--disable-gpu",
+                  "--disable-background-networking", "--disable-component-update",
+                  "--disable-sync", "--no-first-run", "--enable-logging=stderr", "--v=0",
+                  "--hide-scrollbars"]
+
+
+@pytest.fixture(scope="module")
+def report(tmp_path_factory, models, table):
+    utility, operators = models
+    d = tmp_path_factory.mktemp("report")
+    plan = make_plan(utility, operators, table.state("31:0"), "31:0",
+                     demonstrations=(table, utility.train_videos_))
+    plan.save(d / "plan.json")
+    res = write_report(d / "plan.json", d / "report.html")
+    return d, res, (d / "report.html").read_text()
+
+
+def test_the_page_is_self_contained_and_holds_every_section(report):
+    d, res, page = report
+    assert res["sections"] == ["summary", "pictures", "utility", "contributions", "why",
+                               "how", "pddl", "absent"]
+    # nothing is fetched: every picture is a data URI, no script, no remote reference
+    srcs = re.findall(r'src="([^"]*)"', page)
+    assert len(srcs) >= 3 and all(s.startswith("data:image/png;base64,") for s in srcs)
+    assert "<script" not in page and "http://" not in page and "https://" not in page
+    for words in ("Plan from 31:0: 5 folds", "SequentialPlanValidator", "VALID",
+                  "Step 1: Folding a sleeve in raises utility by 2.04",
+                  "fold_sleeve_2", "(define (domain", "Not in this report"):
+        assert words in page, words
+
+
+def test_the_pddl_beside_the_page_validates_as_read(report):
+    from unified_planning.engines import SequentialPlanValidator
+    from unified_planning.io import PDDLReader
+
+    d, res, page = report
+    pddl = d / "report_pddl"
+    assert res["pddl"] == [str(pddl / n) for n in ("domain.pddl", "problem.pddl", "plan.pddl")]
+    reader = PDDLReader()          # a fresh reader: only the files, no object of the plan
+    problem = reader.parse_problem(str(pddl / "domain.pddl"), str(pddl / "problem.pddl"))
+    plan = reader.parse_plan(problem, str(pddl / "plan.pddl"))
+    assert len(plan.actions) == 5
+    assert SequentialPlanValidator().validate(problem, plan).status.name == "VALID"
+    assert 'href="report_pddl/plan.pddl"' in page        # linked relative to the page
+
+
+def test_the_steps_are_pictured_when_the_fold_mapping_is_installed(report):
+    _, res, page = report
+    try:
+        import deductive_fold.execute  # noqa: F401
+    except ImportError:
+        assert res["pictured_steps"] == [] and "not pictured" in page
+    else:
+        assert len(res["pictured_steps"]) == 5 and "step 5: fold_half_h" in page
+
+
+def _chromium():
+    exe = shutil.which("chromium") or shutil.which("chromium-browser")
+    assert exe, "chromium is missing: run `bash tools/setup-system.sh` (make setup does)"
+    return exe
+
+
+def _load(page, tmp_path, *extra):
+    """Load ``page`` headless: (DOM after load, console/load errors, process)."""
+    proc = subprocess.run([_chromium(), *CHROMIUM_FLAGS, f"--user-data-dir={tmp_path}/prof",
+                           *extra, f"file://{page}"], capture_output=True, text=True,
+                          timeout=180)
+    errors = [line for line in proc.stderr.splitlines()
+              if re.search(r"CONSOLE|Failed to load|net::ERR|Uncaught", line)]
+    return proc.stdout, errors, proc
+
+
+def test_the_console_check_catches_an_error(tmp_path):
+    """The check below can fail: a page that logs an error and loads a missing picture
+    is caught."""
+    bad = tmp_path / "bad.html"
+    bad.write_text('<html><body><img src="missing.png"><script>console.error("boom")'
+                   "</script></body></html>")
+    _, errors, _ = _load(bad, tmp_path, "--dump-dom")
+    assert any("boom" in e for e in errors), errors
+
+
+@pytest.mark.slow
+def test_the_report_loads_in_a_headless_browser_without_errors(report, tmp_path):
+    d, _, _ = report
+    page = d / "report.html"
+    dom, errors, proc = _load(page, tmp_path, "--dump-dom")
+    assert proc.returncode == 0, proc.stderr[-1000:]
+    assert not errors, errors
+    assert "Plan from 31:0: 5 folds" in dom and "What each fluent contributes" in dom
+    shot = d / "report.png"
+    _, errors, proc = _load(page, tmp_path, "--window-size=1200,2600", f"--screenshot={shot}")
+    assert proc.returncode == 0 and not errors, errors
+    from matplotlib.image import imread
+    img = imread(shot)
+    assert img.shape[:2] == (2600, 1200)
+    assert img[..., :3].std() > 0.05            # not a blank page
