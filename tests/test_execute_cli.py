@@ -5,7 +5,7 @@ import json
 
 import pytest
 
-from deductive_fold.cli.common import EXIT_NO_PLAN
+from deductive_fold.errors import EXIT_NO_PLAN
 from deductive_fold.execute import load_execution
 
 
@@ -41,6 +41,11 @@ def test_execute_a_plan_open_loop_as_json(run_cli, tmp_path):
     assert ex.garment["jitter"] is True and ex.actuator["jitter"] is True
 
 
+def _without_notes(err):
+    """stderr less the one-line notes (e.g. which default models were used)."""
+    return "".join(line + "\n" for line in err.splitlines() if ": note: " not in line)
+
+
 def test_no_plan_exits_with_its_own_code(run_cli, tmp_path):
     out = tmp_path / "ls.json"
     rc, text, err = run_cli("execute", "--garment", "long-sleeve-shirt", "--no-validate",
@@ -48,6 +53,7 @@ def test_no_plan_exits_with_its_own_code(run_cli, tmp_path):
     if rc == 0:
         pytest.skip("the default models now plan for a long-sleeve shirt")
     assert rc == EXIT_NO_PLAN == 3
+    err = _without_notes(err)
     assert err.startswith("deductive-fold execute: no plan: ") and err.count("\n") == 1
     assert load_execution(out).end["reason"] == "no plan"
 
@@ -64,6 +70,7 @@ def test_no_plan_exits_with_its_own_code(run_cli, tmp_path):
 def test_bad_input_is_one_line_and_exit_2(run_cli, tmp_path, argv, message):
     rc, _, err = run_cli("execute", *argv, "-o", tmp_path / "x.json")
     assert rc == 2
+    err = _without_notes(err)
     assert err.startswith("deductive-fold execute: error: ") and message in err
     lines = err.strip().splitlines()          # a usage error adds a hint
     assert lines[1:] in ([], ["hint: deductive-fold execute --help"])

@@ -108,3 +108,22 @@ def test_the_report_loads_in_a_headless_browser_without_errors(report, tmp_path)
     img = imread(shot)
     assert img.shape[:2] == (2600, 1200)
     assert img[..., :3].std() > 0.05            # not a blank page
+
+
+def test_an_execution_report_sets_predicted_against_actual_gain(run_cli, tmp_path):
+    ex = tmp_path / "execution.json"
+    rc, _, err = run_cli("execute", "--garment", "towel", "--seed", "0", "--no-validate",
+                         "-o", ex)
+    assert rc == 0, err
+    rc, out, err = run_cli("report", ex, "-o", tmp_path / "ex.html", "--json")
+    assert rc == 0, err
+    import json
+    res = json.loads(out)
+    assert res["kind"] == "execution" and "gains" in res["sections"]
+    page = (tmp_path / "ex.html").read_text()
+    doc = json.loads(ex.read_text())
+    for s in doc["steps"]:
+        if s["status"] == "done":       # every step's predicted and actual gain is shown
+            assert f"{s['predicted']['gain']:+.3f}" in page
+            assert f"{s['observed']['gain']:+.3f}" in page
+    assert "predicted against actual gain" in page

@@ -45,6 +45,8 @@ VERBS = [
         ("garments", "simulate", "the simulated garment kinds and fold primitives")]),
     ("PLAN and EXPLAIN", [
         ("plan", "plan", "the folds of highest utility from a state (plan.json)"),
+        ("execute", "execute", "carry out a plan in the cloth world, closed loop "
+                               "(execution.json)"),
         ("why", "narrate", "why the plan: utility gains and their top contributors"),
         ("how", "narrate", "how the plan: each step's precondition and effect"),
         ("why-not", "narrate", "why not another operator at a step: the contrast"),
@@ -82,11 +84,6 @@ def add_verb(sub, name, description, examples, short=None):
                                  "(`deductive-fold --help` lists them all)",
                           formatter_class=HelpFormatter)
 
-# Exit codes (until one convention for every verb, issue 14): 2 is bad usage or input
-# (``main`` turns every DeductiveFoldError into one line and 2); EXIT_NO_PLAN says that no
-# plan exists from the given or observed state.
-EXIT_INPUT = 2
-EXIT_NO_PLAN = 3
 
 
 def add_json_flag(parser):

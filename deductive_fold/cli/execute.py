@@ -5,25 +5,27 @@
     deductive-fold execute --plan plan.json --garment t-shirt --seed 0 -o execution.json
 """
 
-from ..errors import DataError, ModelError
+from ..errors import EXIT_NO_PLAN, DataError, ModelError
 from ..operators.groups import GROUPS
 from ..planner.plan import PlannerSettings
 from ..planner.search import MAX_SEARCH_DEPTH
 from ..planner.space import APPLICABILITY
 from ..text import format_table
-from .common import EXIT_NO_PLAN, add_json_flag, emit
-from .data_args import add_data_args, load_data
-from .operators import add_label_args
+from .common import OUTPUTS, add_json_flag, add_verb, emit, output_path
+from .data_args import add_data_args, add_model_args, load_data, models_from_args
+from .operators import add_label_args, labels_from_args
 from .options import integer, number, output_file, seed
+
+EXECUTION_FILE = OUTPUTS / "execution.json"
 
 
 def register(sub):
     from ..execute.loop import ExecuteSettings
 
     d, e = PlannerSettings(), ExecuteSettings()
-    p = sub.add_parser(
-        "execute", help="carry out a plan in the cloth world, closed loop (execution.json)",
-        description="Carry out a plan in the cloth world: each step's operator is mapped to "
+    p = add_verb(
+        sub, "execute",
+        "Carry out a plan in the cloth world: each step's operator is mapped to "
                     "a fold primitive on the cloth as it lies, made, rendered by the virtual "
                     "Kinect and measured by the perception pipeline; its actual utility gain "
                     "is set against the predicted one. When an observation leaves the "
@@ -32,7 +34,12 @@ def register(sub):
                     "from the garment's flat state as the camera sees it. Writes "
                     "execution.json. Exit codes: 0 done, 2 bad input, "
                     f"{EXIT_NO_PLAN} no plan exists from the observed state (execution.json "
-                    "is still written).")
+                    "is still written).",
+        ["deductive-fold execute --garment t-shirt --seed 3 -o outputs/execution.json",
+         "deductive-fold execute --plan outputs/plan.json --garment t-shirt "
+         "-o outputs/execution_31.json",
+         "deductive-fold execute --garment towel --seed 1 --jitter --open-loop "
+         "-o outputs/open.json"])
     p.add_argument("--plan", metavar="PLAN.json",
                    help="a plan to carry out (deductive-fold plan); its own models are used")
     p.add_argument("--garment", metavar="KIND|OUTLINE.json",
@@ -52,10 +59,7 @@ def register(sub):
                         "effects (default %(default)g)")
     p.add_argument("--max-steps", type=integer(0, MAX_SEARCH_DEPTH), default=None,
                    help="folds made at most (default: --max-depth)")
-    p.add_argument("--utility", metavar="FILE",
-                   help="a utility model (deductive-fold learn); without --plan")
-    p.add_argument("--operators", metavar="FILE",
-                   help="an operator model (deductive-fold operators learn); without --plan")
+    add_model_args(p)
     add_data_args(p)
     add_label_args(p)
     p.add_argument("--max-depth", type=integer(0, MAX_SEARCH_DEPTH), default=None,
@@ -73,15 +77,15 @@ def register(sub):
                    help="plan without these operators (names, patterns or groups)")
     p.add_argument("--no-validate", action="store_true",
                    help="skip unified-planning's check of each plan made (faster)")
-    p.add_argument("-o", "--out", type=output_file, default="outputs/execution.json",
-                   help="execution file to write (default %(default)s)")
+    p.add_argument("-o", "--out", metavar="FILE", type=output_file,
+                   help=f"execution file to write (default: {EXECUTION_FILE}; replaced only "
+                        "when named)")
     add_json_flag(p)
     p.set_defaults(func=cmd_execute)
 
 
 def _models(args, table):
     from ..planner.plan import load_plan
-    from .plan import models_from_args
 
     if args.plan:
         if args.utility or args.operators:
@@ -91,7 +95,8 @@ def _models(args, table):
         return plan, plan.utility_model(), plan.operator_model(), {"plan": args.plan}
     if not args.garment:
         raise DataError("give --plan PLAN.json or --garment KIND|OUTLINE.json (or both)")
-    utility, operators, sources = models_from_args(args, table)
+    utility, operators, sources = models_from_args(args, table, labels_from_args(args),
+                                                   args.seed)
     return None, utility, operators, sources
 
 
@@ -140,6 +145,7 @@ def cmd_execute(args):
         lay_out,
     )
 
+    out = output_path(args.out, EXECUTION_FILE)
     table = load_data(args)
     plan, utility, operators, sources = _models(args, table)
     settings = ExecuteSettings(closed_loop=not args.open_loop, tolerance=args.tolerance,
@@ -162,7 +168,7 @@ def cmd_execute(args):
                  observer=CameraObserver(seed=args.seed),
                  demonstrations=(table, videos) if videos else None, garment=garment,
                  sources=sources)
-    path = ex.save(args.out)
+    path = ex.save(out)
     data = {"execution": str(path), "mode": ex.mode, "totals": ex.totals, "end": ex.end,
             "plans": [p["operators"] for p in ex.plans],
             "steps": [{"operator": s["operator"], "status": s["status"],
