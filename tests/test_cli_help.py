@@ -74,7 +74,7 @@ def test_one_meaning_per_flag_name():
     """-o/--out is a file, --out-dir a folder, --fluents a fluent vector (values), --from a
     state; a flag name means the same in every verb."""
     meaning = {}
-    for name, parser in ALL.items():
+    for parser in ALL.values():
         for a in parser._actions:
             for flag in a.option_strings:
                 meaning.setdefault(flag, set()).add((a.metavar, a.nargs, bool(a.choices)))

@@ -20,7 +20,8 @@ def test_bundled_pddl_is_in_sync_with_the_generator(table):
 
 
 def test_cli_regenerates_the_same_files(tmp_path, run_cli):
-    rc, out, _ = run_cli("domain", "--operators", "bundled", "--out-dir", tmp_path / "cloth_folding")
+    rc, out, _ = run_cli("domain", "--operators", "bundled", "--out-dir",
+                         tmp_path / "cloth_folding")
     assert rc == 0 and "read back and checked" in out
     for name in ("domain.pddl", "problem.pddl"):
         assert (tmp_path / "cloth_folding" / name).read_text() == (BUNDLED / name).read_text()

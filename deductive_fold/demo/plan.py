@@ -6,8 +6,8 @@ operators if that stage did not run)."""
 from ..artifacts import atomic_write_text
 from ..domain.bundled import default_operators
 from ..narrator import how, why
-from ..report import write_report
 from ..planner import NotApplicableError, make_plan
+from ..report import write_report
 from ..text import format_table, indent
 
 

@@ -13,6 +13,10 @@ from ..world.demos import random_demonstration
 from ..world.plots import plot_demonstration
 
 
+def _recipe(demo):
+    return " > ".join(x.replace("fold_", "") for x in demo.labels)
+
+
 def stage(ctx):
     """WORLD: simulated demonstrations of t-shirts and of garments never seen in the real
     data, rendered by the virtual Kinect, measured by the extractor, ranked by the utility
@@ -33,8 +37,7 @@ def stage(ctx):
         r = ranking_agreement(model, t)
         data[kind] = {"ranking": r, "recipes": [d.labels for d in demos]}
         lines.append(f"      unseen {kind:<18} {len(demos)} demonstrations, utility gain "
-                     + ", ".join(f"{g:+.2f} ({' > '.join(x.replace('fold_', '') for x in d.labels)})"
-                                 for g, d in zip(r["gains"], demos)))
+                     + ", ".join(f"{g:+.2f} ({_recipe(d)})" for g, d in zip(r["gains"], demos)))
     demo = random_demonstration("t-shirt", seed=seed)
     # each state at rest as long as `simulate` holds it, so that `extract` finds every state
     frames = demo.frames(RECORDING_STILL_FRAMES, RECORDING_MOTION_FRAMES)

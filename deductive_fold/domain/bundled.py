@@ -15,7 +15,8 @@ process (one per seed); treat them as read-only.
 
 The bundled task folds the shirt of the first test video (video 31) from its initial state
 to the default goal box (``problem.GOAL_TOLERANCE``) around its final state. ``deductive-fold
-domain --operators bundled --out-dir domains/cloth_folding`` regenerates it, and a test checks the files are in
+domain --operators bundled --out-dir domains/cloth_folding`` (``make domains``)
+regenerates it, and a test checks the files are in
 sync with ``bundled_task``.
 """
 
