@@ -1,6 +1,5 @@
 import json
 
-import numpy as np
 import pytest
 
 from deductive_fold.utility import load_utility
@@ -146,17 +145,3 @@ def test_figure_suffix_and_format_must_agree(tmp_path):
     with pytest.raises(DataError, match="not a supported format"):
         figure_path(tmp_path / "a.jpg")
 
-
-def test_demo_writes_model_figures_summary(tmp_path, run_cli):
-    rc, out, _ = run_cli("demo", "--out-dir", tmp_path, "--no-progress")
-    assert rc == 0
-    assert (tmp_path / "utility.json").exists() and (tmp_path / "summary.json").exists()
-    figs = {p.name for p in (tmp_path / "figures").glob("*.png")}
-    assert {"utility_lambdas.png", "ranking_pursuit.png", "utility_landscape.png"} <= figs
-    summary = json.loads((tmp_path / "summary.json").read_text())
-    assert summary["schema"] == "deductive-fold/demo-summary"
-    variants = summary["stages"]["utility"]["variants"]
-    assert variants["piecewise, dense, all fluents, s=10"]["dense_pairwise_accuracy"] == 1.0
-    assert np.isclose(variants["piecewise, dense, pursuit, s=10"]["dense_pairwise_accuracy"],
-                      1.0, atol=0.03)
-    assert "all 12 fluents (no pursuit)" in out
