@@ -12,7 +12,9 @@ DAT = bundled_path("fluents.dat")
 
 def _plan(run_cli, tmp_path, *argv):
     out = tmp_path / "p.json"
-    rc, text, err = run_cli("plan", *argv, "--no-validate", "-o", out)
+    # the bundled models by name: no note of a fallback, and argv may name others
+    rc, text, err = run_cli("plan", "--utility", "bundled", "--operators", "bundled", *argv,
+                            "--no-validate", "-o", out)
     return rc, text, err, (json.loads(out.read_text()) if out.exists() else None)
 
 
@@ -26,7 +28,7 @@ def test_plan_from_each_source(run_cli, tmp_path):
     assert cloud["initial"]["label"] == "kinect_cloth.pcd"
     rec = tmp_path / "rec"
     assert run_cli("simulate", "--garment", "towel", "--folds", "fold_half_h_from_bottom",
-                   "--still-frames", "1", "--motion-frames", "0", "-o", rec)[0] == 0
+                   "--still-frames", "1", "--motion-frames", "0", "--out-dir", rec)[0] == 0
     rc, text, _, doc = _plan(run_cli, tmp_path, "--from", rec)
     assert rc == 0 and doc["initial"]["label"] == "rec frame 0"
 
