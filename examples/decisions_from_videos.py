@@ -2,7 +2,7 @@
 
     .venv/bin/python examples/decisions_from_videos.py -o outputs/derived_decisions.csv
     deductive-fold evaluate-preferences outputs/utility.json outputs/derived_decisions.csv \
-        --curve 30 --draws 10 --plot outputs/figures/agreement_curve.png
+        --curve 30 --draws 10 -o outputs/figures/agreement_curve.png
 
 The paper's human votes are not shipped. Here a decision compares a state of one held-out
 video with a state of another that is at least ``--gap`` behind it in relative progress
