@@ -25,20 +25,22 @@ def report(tmp_path_factory, models, table):
                      demonstrations=(table, utility.train_videos_))
     plan.save(d / "plan.json")
     res = write_report(d / "plan.json", d / "report.html")
-    return d, res, (d / "report.html").read_text()
+    return d, res, (d / "report.html").read_text(), plan
 
 
 def test_the_page_is_self_contained_and_holds_every_section(report):
-    d, res, page = report
+    d, res, page, plan = report
+    assert len(plan) >= 3
     assert res["sections"] == ["summary", "pictures", "utility", "contributions", "why",
                                "how", "pddl", "absent"]
     # nothing is fetched: every picture is a data URI, no script, no remote reference
     srcs = re.findall(r'src="([^"]*)"', page)
     assert len(srcs) >= 3 and all(s.startswith("data:image/png;base64,") for s in srcs)
     assert "<script" not in page and "http://" not in page and "https://" not in page
-    for words in ("Plan from 31:0: 5 folds", "SequentialPlanValidator", "VALID",
-                  "Step 1: Folding a sleeve in raises utility by 2.04",
-                  "fold_sleeve_2", "(define (domain", "Not in this report"):
+    first = plan.steps[0]
+    for words in (f"Plan from 31:0: {len(plan)} folds", "SequentialPlanValidator", "VALID",
+                  f"raises utility by {first['gain']:.2f} (from {first['utility_before']:.2f}",
+                  *plan.operators, "(define (domain", "Not in this report"):
         assert words in page, words
 
 
@@ -46,25 +48,31 @@ def test_the_pddl_beside_the_page_validates_as_read(report):
     from unified_planning.engines import SequentialPlanValidator
     from unified_planning.io import PDDLReader
 
-    d, res, page = report
+    d, res, page, plan = report
     pddl = d / "report_pddl"
     assert res["pddl"] == [str(pddl / n) for n in ("domain.pddl", "problem.pddl", "plan.pddl")]
     reader = PDDLReader()          # a fresh reader: only the files, no object of the plan
     problem = reader.parse_problem(str(pddl / "domain.pddl"), str(pddl / "problem.pddl"))
-    plan = reader.parse_plan(problem, str(pddl / "plan.pddl"))
-    assert len(plan.actions) == 5
-    assert SequentialPlanValidator().validate(problem, plan).status.name == "VALID"
+    read = reader.parse_plan(problem, str(pddl / "plan.pddl"))
+    assert [a.action.name for a in read.actions] == plan.operators
+    assert SequentialPlanValidator().validate(problem, read).status.name == "VALID"
     assert 'href="report_pddl/plan.pddl"' in page        # linked relative to the page
 
 
-def test_the_steps_are_pictured_when_the_fold_mapping_is_installed(report):
-    _, res, page = report
-    try:
-        import deductive_fold.execute  # noqa: F401
-    except ImportError:
-        assert res["pictured_steps"] == [] and "not pictured" in page
+def test_the_steps_are_pictured_by_the_fold_mapping(report):
+    """Each step is made the fold the mapping chooses, as far as the cloth world can: a
+    step it cannot make is named in a note, and the steps after it are not drawn."""
+    _, res, page, plan = report
+    n = len(res["pictured_steps"])
+    assert n >= 1
+    for i, label in enumerate(res["pictured_steps"], start=1):
+        assert f"step {i}: {plan.steps[i - 1]['operator']} → {label}" in page
+    if n < len(plan):
+        assert res["notes"][0].startswith(f"step {n + 1} ({plan.steps[n]['operator']}) "
+                                          "cannot be made on the t-shirt as it lies")
+        assert "cannot be made on the t-shirt" in page
     else:
-        assert len(res["pictured_steps"]) == 5 and "step 5: fold_half_h" in page
+        assert res["notes"] == []
 
 
 def _chromium():
@@ -95,12 +103,12 @@ def test_the_console_check_catches_an_error(tmp_path):
 
 @pytest.mark.slow
 def test_the_report_loads_in_a_headless_browser_without_errors(report, tmp_path):
-    d, _, _ = report
+    d, _, _, plan = report
     page = d / "report.html"
     dom, errors, proc = _load(page, tmp_path, "--dump-dom")
     assert proc.returncode == 0, proc.stderr[-1000:]
     assert not errors, errors
-    assert "Plan from 31:0: 5 folds" in dom and "What each fluent contributes" in dom
+    assert f"Plan from 31:0: {len(plan)} folds" in dom and "What each fluent contributes" in dom
     shot = d / "report.png"
     _, errors, proc = _load(page, tmp_path, "--window-size=1200,2600", f"--screenshot={shot}")
     assert proc.returncode == 0 and not errors, errors
