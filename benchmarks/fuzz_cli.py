@@ -63,7 +63,7 @@ def make_base(base, python, env):
     cli("plan", "--from", "31:0", "--utility", "u.json", "--operators", "ops.json",
         "-o", "plan.json")
     cli("simulate", "--garment", "towel", "--folds", "fold_half_h_from_top", "--still-frames",
-        "1", "--motion-frames", "0", "--noise", "none", "-o", "rec")
+        "1", "--motion-frames", "0", "--noise", "none", "--out-dir", "rec")
     script = textwrap.dedent("""
         import shutil
         from deductive_fold.datasets import bundled_path
@@ -292,7 +292,7 @@ def named_cases():
     add(Case("crash", "learn -o DIR", ["learn", "-o", "adir"], _mkdir("adir")))
     add(Case("crash", "extract -o DIR", ["extract", "cloud.pcd", "-o", "adir"], _mkdir("adir")))
     add(Case("crash", "evaluate-preferences --plot DIR",
-             ["evaluate-preferences", "u.json", "decisions.csv", "--curve", "1", "--plot",
+             ["evaluate-preferences", "u.json", "decisions.csv", "--curve", "1", "-o",
               "adir"], _mkdir("adir")))
     add(Case("crash", "learn -o FILE/o.json", ["learn", "-o", "table.dat/o.json"]))
     add(Case("crash", "learn -o unwritable/o.json", ["learn", "-o", "ro/o.json"],
@@ -300,7 +300,7 @@ def named_cases():
     for argv in (["learn", "--pursuit-tol", "nan"], ["learn", "--train-videos", "5-1"],
                  ["learn", "--seed", "-1"], ["learn", "--seed", "18446744073709551616"],
                  ["simulate", "--garment", "towel", "--folds", "fold_half_h_from_top",
-                  "--seed", "-1", "-o", "r2"]):
+                  "--seed", "-1", "--out-dir", "r2"]):
         add(Case("crash", " ".join(argv[:1] + argv[-2:]), argv + (["-o", "n.json"]
                                                                    if argv[0] == "learn" else [])))
     # -- hangs
@@ -310,7 +310,7 @@ def named_cases():
     add(Case("hang", "learn -C 1e308", ["learn", "-C", "1e308", "-o", "n.json"]))
     add(Case("hang", "simulate --still-frames 100000",
              ["simulate", "--garment", "towel", "--folds", "fold_half_h_from_top",
-              "--still-frames", "100000", "-o", "r2"]))
+              "--still-frames", "100000", "--out-dir", "r2"]))
     # -- partial writes
     for k in ("1", "-1", "1000"):
         setup, check = _unchanged("existing.json")
@@ -318,11 +318,11 @@ def named_cases():
                  ["learn", "--kfold", k, "-o", "existing.json"], setup, check=check))
     add(Case("partial write", "SIGTERM during simulate --overwrite",
              ["simulate", "--garment", "t-shirt", "--folds", "fold_sleeves", "--still-frames",
-              "8", "-o", "rec", "--overwrite"], expect="any",
+              "8", "--out-dir", "rec", "--overwrite"], expect="any",
              kill=(signal.SIGTERM, _temp_appears(".rec."))))
     add(Case("partial write", "SIGINT during simulate --overwrite",
              ["simulate", "--garment", "t-shirt", "--folds", "fold_sleeves", "--still-frames",
-              "8", "-o", "rec", "--overwrite"], expect="any",
+              "8", "--out-dir", "rec", "--overwrite"], expect="any",
              kill=(signal.SIGINT, _temp_appears(".rec."))))
     add(Case("partial write", "SIGTERM during learn -o u.json",
              ["learn", "--pursuit", "-C", "10000", "-o", "u.json"], expect="any",
@@ -334,11 +334,11 @@ def named_cases():
              ["learn", "-o", "u.json"], _stale_then("file"), expect="ok"))
     add(Case("partial write", "stale .rec.*.tmp/ of a killed simulate swept",
              ["simulate", "--garment", "towel", "--folds", "fold_half_h_from_top",
-              "--still-frames", "1", "--motion-frames", "0", "-o", "rec", "--overwrite"],
+              "--still-frames", "1", "--motion-frames", "0", "--out-dir", "rec", "--overwrite"],
              _stale_then("dir"), expect="ok", protect=("u.json", "ops.json", "plan.json")))
     add(Case("partial write", "simulate --overwrite: window without the recording",
              ["simulate", "--garment", "towel", "--folds", "fold_half_h_from_top",
-              "--still-frames", "1", "--motion-frames", "0", "-o", "rec", "--overwrite"],
+              "--still-frames", "1", "--motion-frames", "0", "--out-dir", "rec", "--overwrite"],
              expect="ok", wrapper=WINDOW_WRAPPER, protect=("u.json", "ops.json", "plan.json"),
              check=lambda d, r: "window" if "WINDOW" in r.stderr else None))
     # -- accepted silently
@@ -372,7 +372,7 @@ def named_cases():
              expect="ok", umask=0o022, check=_mode_check("t.dat", 0o644)))
     add(Case("other", "umask 022: new recording folder is 0755",
              ["simulate", "--garment", "towel", "--folds", "fold_half_h_from_top",
-              "--still-frames", "1", "--motion-frames", "0", "-o", "r3"], expect="ok",
+              "--still-frames", "1", "--motion-frames", "0", "--out-dir", "r3"], expect="ok",
              umask=0o022, check=_mode_check("r3", 0o755)))
     add(Case("other", "argparse error: unknown option", ["learn", "--no-such-option"]))
     add(Case("other", "argparse error: bad choice", ["learn", "--kind", "cubic"]))
@@ -400,7 +400,7 @@ NUMERIC_OPTIONS = [
                                                 "--cluster-eps", "--settle-frames",
                                                 "--change-threshold", "--first-video",
                                                 "--seed"]),
-    (["simulate", "--garment", "towel", "--folds", "fold_half_h_from_top", "-o", "r2"],
+    (["simulate", "--garment", "towel", "--folds", "fold_half_h_from_top", "--out-dir", "r2"],
      ["--seed", "--camera-distance", "--camera-tilt", "--still-frames", "--motion-frames"]),
     (["why", "plan.json"], ["--step"]),
 ]
@@ -409,7 +409,7 @@ JSON_TARGETS = {"u.json": ["utility", "u.json", "31:0"],
                 "plan.json": ["how", "plan.json"],
                 "outline.json": ["simulate", "--garment", "outline.json", "--folds",
                                  "fold_half_h_from_top", "--still-frames", "1",
-                                 "--motion-frames", "0", "-o", "r2"]}
+                                 "--motion-frames", "0", "--out-dir", "r2"]}
 BAD_VALUES = [float("nan"), float("inf"), -0.0, 10 ** 40, -(10 ** 40), "x", "", [], {}, None,
               True, [[[[]]]], 1e300, -1e300, 0, -1, [1e300] * 3]
 

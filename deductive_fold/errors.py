@@ -10,7 +10,7 @@ EXIT_FAILURE = 1      # an unexpected failure (a bug: the traceback is printed)
 EXIT_USAGE = 2        # usage or input error: a bad option, file or value (argparse's too)
 EXIT_NO_PLAN = 3      # no plan exists: unsolvable, goal unreachable, nothing applicable
 EXIT_TIMEOUT = 4      # a time limit ran out before an answer (the best so far is kept)
-EXIT_INTERRUPTED = 130  # interrupted (Ctrl-C); nothing half-written is kept
+EXIT_INTERRUPTED = 130  # interrupted (Ctrl-C; 128 + n for signal n); nothing half-written kept
 
 EXIT_CODES = {
     EXIT_OK: "done",
@@ -19,7 +19,8 @@ EXIT_CODES = {
     EXIT_NO_PLAN: "no plan exists: the task is unsolvable, its goal unreachable or no "
                   "operator applies",
     EXIT_TIMEOUT: "a time limit ran out before an answer (the best result so far is written)",
-    EXIT_INTERRUPTED: "interrupted (Ctrl-C); nothing half-written is kept",
+    EXIT_INTERRUPTED: "interrupted by Ctrl-C (SIGTERM gives 143, SIGHUP 129: 128 + the "
+                      "signal's number); nothing half-written is kept",
 }
 
 

@@ -184,7 +184,7 @@ def recording(tmp_path_factory):
     d = tmp_path_factory.mktemp("signals")
     r = subprocess.run([sys.executable, "-m", "deductive_fold", "simulate", "--garment", "towel",
                         "--folds", "fold_half_h_from_top", "--still-frames", "1",
-                        "--motion-frames", "0", "--noise", "none", "-o", str(d / "rec")],
+                        "--motion-frames", "0", "--noise", "none", "--out-dir", str(d / "rec")],
                        capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
     return d / "rec"
@@ -198,7 +198,7 @@ def test_signal_during_simulate_overwrite_keeps_the_old_recording(recording, tmp
     shutil.copytree(recording, rec)
     before = _snapshot(rec)
     proc = _cli("simulate", "--garment", "t-shirt", "--folds", "fold_sleeves",
-                "--still-frames", "8", "-o", rec, "--overwrite", cwd=tmp_path)
+                "--still-frames", "8", "--out-dir", rec, "--overwrite", cwd=tmp_path)
     assert _wait_for_temp(proc, tmp_path, ".rec."), proc.communicate()
     proc.send_signal(sig)
     _, err = proc.communicate(timeout=60)
@@ -231,7 +231,7 @@ def test_a_killed_simulate_leaves_a_temp_folder_that_the_next_run_sweeps(recordi
     rec = tmp_path / "rec"
     shutil.copytree(recording, rec)
     before = _snapshot(rec)
-    proc = _cli("simulate", "--garment", "t-shirt", "--folds", "fold_sleeves", "-o", rec,
+    proc = _cli("simulate", "--garment", "t-shirt", "--folds", "fold_sleeves", "--out-dir", rec,
                 "--overwrite", cwd=tmp_path)
     assert _wait_for_temp(proc, tmp_path, ".rec.")
     proc.send_signal(signal.SIGKILL)           # no handler can run: the temp folder stays
@@ -239,7 +239,7 @@ def test_a_killed_simulate_leaves_a_temp_folder_that_the_next_run_sweeps(recordi
     assert _snapshot(rec) == before
     assert [p.name for p in tmp_path.iterdir() if p.name != "rec"]
     again = _cli("simulate", "--garment", "towel", "--folds", "fold_half_h_from_top",
-                 "--still-frames", "1", "--motion-frames", "0", "-o", rec, "--overwrite",
+                 "--still-frames", "1", "--motion-frames", "0", "--out-dir", rec, "--overwrite",
                  cwd=tmp_path)
     _, err = again.communicate(timeout=120)
     assert again.returncode == 0, err

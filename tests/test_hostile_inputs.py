@@ -122,7 +122,7 @@ def test_plan_with_wrong_types(files, tmp_path, run_cli, edit, where):
 @pytest.mark.parametrize("argv", [
     ["learn", "-o", "{d}"],
     ["extract", str(bundled_path("kinect_cloth.pcd")), "-o", "{d}"],
-    ["evaluate-preferences", "{u}", "{dec}", "--curve", "1", "--plot", "{d}"],
+    ["evaluate-preferences", "{u}", "{dec}", "--curve", "1", "-o", "{d}"],
     ["operators", "plot", "{ops}", "-o", "{d}"],
     ["plan", "--from", "31:0", "-o", "{d}"],
 ])
@@ -169,7 +169,7 @@ def test_output_in_an_unwritable_folder(unwritable, run_cli, tmp_path):
     one_line_error(rc, err, f"cannot write in folder {unwritable}: permission denied",
                    usage=True)
     rc, _, err = run_cli("simulate", "--garment", "towel", "--folds", "fold_half_h_from_top",
-                         "-o", unwritable / "rec")
+                         "--out-dir", unwritable / "rec")
     one_line_error(rc, err, "permission denied", usage=True)
     with pytest.raises(DataError, match="permission denied"):
         atomic_write_text(unwritable / "sub" / "x.txt", "x")
@@ -181,7 +181,7 @@ def test_output_in_an_unwritable_folder(unwritable, run_cli, tmp_path):
     (["learn", "--seed", "-1"], "argument --seed: -1 is not a seed"),
     (["learn", "--seed", "18446744073709551616"], "is not a seed (an integer 0 to 4294967295)"),
     (["simulate", "--garment", "towel", "--folds", "fold_half_h_from_top", "--seed", "-1",
-      "-o", "{tmp}/r"], "argument --seed: -1 is not a seed"),
+      "--out-dir", "{tmp}/r"], "argument --seed: -1 is not a seed"),
     (["extract", str(bundled_path("kinect_cloth.pcd")), "-o", "{tmp}/t.dat", "--seed", "-1"],
      "argument --seed"),
     (["plot", "m.json", "--seed", "abc"], "argument --seed: 'abc' is not an integer"),
@@ -257,7 +257,7 @@ def test_too_many_transitions_for_the_operators(tmp_path):
     (["learn", "--knots", "1000000"], "argument --knots: value must be an integer in [2, 100]"),
     (["learn", "-C", "1e308"], "argument -C: value must be a finite number in (0, 10000]"),
     (["simulate", "--garment", "towel", "--folds", "fold_half_h_from_top", "--still-frames",
-      "100000", "-o", "{tmp}/r"], "--still-frames: value must be an integer in [1, 2000]"),
+      "100000", "--out-dir", "{tmp}/r"], "--still-frames: value must be an integer in [1, 2000]"),
     (["operators", "learn", "--k-max", "100000"], "--k-max: value must be an integer in"),
     (["plan", "--max-depth", "1000000"], "--max-depth: value must be an integer in [0, 100]"),
     (["plan", "--beam-width", "0"], "--beam-width: value must be an integer >= 1, got 0"),
