@@ -8,6 +8,7 @@ from pathlib import Path
 
 import pytest
 
+from deductive_fold.cli.common import VERBS
 from deductive_fold.cli.main import build_parser
 
 README = (Path(__file__).resolve().parents[1] / "README.md").read_text()
@@ -88,7 +89,6 @@ def test_one_meaning_per_flag_name():
 
 
 def test_every_verb_is_listed_in_its_group():
-    from deductive_fold.cli.common import VERBS
 
     listed = [name for _, verbs in VERBS for name, _, _ in verbs]
     tops = {name.split()[0] for name in ALL}
@@ -110,6 +110,42 @@ def test_version_and_help_import_no_numerical_library(argv):
                           timeout=60)
     assert proc.returncode == 0, proc.stderr
     assert "HEAVY []" in proc.stdout, proc.stdout[-300:]
+
+
+def test_a_verbs_help_imports_no_slow_library():
+    """``deductive-fold VERB --help`` builds only that verb's parser: its module must not
+    load scikit-learn, scipy, the solvers, the cloth world or the plotting (the package
+    __init__s export lazily; defaults shown in --help live in light modules)."""
+    import subprocess
+    import sys
+
+    code = ("import sys\nfrom deductive_fold.cli.main import build_parser\n"
+            "from deductive_fold.cli.common import VERBS\n"
+            "slow = ('scipy', 'sklearn', 'cvxpy', 'unified_planning.model', 'matplotlib', "
+            "'open3d', 'cv2', 'pybullet', 'pinocchio', 'ompl', 'PIL')\n"
+            "for _, verbs in VERBS:\n"
+            "    for name, _, _ in verbs:\n"
+            "        build_parser(name)\n"
+            "        print(name, [m for m in slow if m in sys.modules])\n")
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    lines = proc.stdout.splitlines()
+    assert len(lines) == len({n for _, verbs in VERBS for n, _, _ in verbs}) >= 15
+    loaded = [line for line in lines if not line.endswith(" []")]
+    assert not loaded, f"the first verb whose parser loads them: {loaded[0]}"
+
+
+def test_the_estimators_defaults_are_the_ones_help_shows():
+    from deductive_fold.operators import OperatorLearner
+    from deductive_fold.operators import params as operator_params
+    from deductive_fold.operators.learner import CRITERIA
+    from deductive_fold.utility import UtilityModel
+    from deductive_fold.utility import params as utility_params
+
+    assert UtilityModel().get_params() == utility_params.DEFAULTS
+    assert OperatorLearner().get_params() == operator_params.DEFAULTS
+    assert tuple(CRITERIA) == operator_params.CRITERION_NAMES
 
 
 def test_the_top_level_help_lists_every_verb(run_cli, capsys):

@@ -20,7 +20,7 @@ EXECUTION_FILE = OUTPUTS / "execution.json"
 
 
 def register(sub):
-    from ..execute.loop import ExecuteSettings
+    from ..execute.settings import ExecuteSettings
 
     d, e = PlannerSettings(), ExecuteSettings()
     p = add_verb(

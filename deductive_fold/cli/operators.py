@@ -3,16 +3,15 @@
 import argparse
 
 from ..datasets import load_segments
-from ..operators import OperatorLearner, load_operators
-from ..operators import evaluate as ev
-from ..operators.learner import (
-    CRITERIA,
+from ..operators.model import MAX_EPSILON
+from ..operators.params import (
+    CRITERION_NAMES,
+    DEFAULTS,
     FLUENT_WEIGHTS,
     MAX_OPERATORS,
     MAX_START_WEIGHT,
     METHODS,
 )
-from ..operators.model import MAX_EPSILON
 from ..operators.report import evaluation_lines, model_lines
 from ..text import format_table
 from .common import (
@@ -72,7 +71,7 @@ def register(sub):
     verbs = p.add_subparsers(dest="verb", metavar="VERB")
     verbs.required = True
 
-    d = OperatorLearner().get_params()     # the estimator owns the defaults
+    d = DEFAULTS   # OperatorLearner's (operators/params.py: --help loads no scikit-learn)
     q = add_verb(verbs, "learn",
                  "Cut each training demonstration into transitions between key frames, "
                  "cluster [dF, w * F_start] (standardised, decorrelation-weighted) with k "
@@ -91,7 +90,7 @@ def register(sub):
                    help="smallest k the criterion tries (default %(default)s)")
     q.add_argument("--k-max", type=integer(2, MAX_OPERATORS), default=d["k_max"],
                    help="largest k the criterion tries (default %(default)s)")
-    q.add_argument("--criterion", choices=list(CRITERIA), default=d["criterion"],
+    q.add_argument("--criterion", choices=list(CRITERION_NAMES), default=d["criterion"],
                    help="how k is chosen (default %(default)s)")
     q.add_argument("--method", choices=list(METHODS), default=d["method"],
                    help="clustering method (default %(default)s)")
@@ -171,6 +170,7 @@ def register(sub):
 
 # -- verbs -------------------------------------------------------------------------------
 def learner_from_args(args):
+    from ..operators import OperatorLearner
     return OperatorLearner(n_operators=args.n_operators, k_min=args.k_min, k_max=args.k_max,
                            criterion=args.criterion, method=args.method,
                            start_weight=args.start_weight, fluent_weights=args.fluent_weights,
@@ -179,6 +179,7 @@ def learner_from_args(args):
 
 
 def cmd_learn(args):
+    from ..operators import evaluate as ev
     out = output_path(args.out, OPERATORS_FILE)
     table = load_data(args)
     train, test = split_from_args(args, table)
@@ -206,6 +207,7 @@ def _state_from_args(args, model):
 
 
 def cmd_show(args):
+    from ..operators import load_operators
     model = load_operators(args.model)
     x, label = _state_from_args(args, model)
     lines = model_lines(model)
@@ -234,6 +236,8 @@ def cmd_show(args):
 
 
 def cmd_evaluate(args):
+    from ..operators import evaluate as ev
+    from ..operators import load_operators
     model = load_operators(args.model)
     table = load_data(args)
     test = held_out_videos(args, table, model.training["videos"])
@@ -242,6 +246,7 @@ def cmd_evaluate(args):
 
 
 def cmd_plot(args):
+    from ..operators import load_operators
     from ..operators.plots import plot_operators
 
     out = output_path(args.out, FIGURE_FILE)

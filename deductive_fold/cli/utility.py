@@ -8,13 +8,8 @@ from ..datasets import kfold_videos
 from ..errors import DataError
 from ..table import parse_fluent_vector, parse_state_ref
 from ..text import format_table
-from ..utility import UtilityModel, load_utility
-from ..utility import evaluate as ev
-from ..utility import preferences as prefs
 from ..utility.basis import MAX_KNOTS, PLACEMENTS
-from ..utility.model import KINDS
-from ..utility.pairs import RANKINGS
-from ..utility.solvers import MAX_C, SOLVERS
+from ..utility.params import DEFAULTS, KINDS, MAX_C, RANKINGS, SOLVERS
 from .common import (
     OUTPUTS,
     UTILITY_FILE,
@@ -37,7 +32,7 @@ FIGURE_STEMS = ("utility_lambdas", "ranking_pursuit", "utility_landscape")
 
 
 def register(sub):
-    d = UtilityModel().get_params()     # the estimator owns the defaults
+    d = DEFAULTS     # UtilityModel's (utility/params.py: --help loads no scikit-learn)
     p = add_verb(sub, "learn",
                  "Fit U = sum of one piecewise-linear lambda per fluent to the ranked key "
                  "frames of the training videos (later frames preferred) by the max-margin "
@@ -165,6 +160,7 @@ def register(sub):
 
 # -- learn ------------------------------------------------------------------------------
 def learn_from_args(args, table, train):
+    from ..utility import UtilityModel
     return UtilityModel(kind=args.kind, ranking=args.ranking, n_knots=args.knots,
                         knots=args.knot_placement, C=args.C, smoothness=args.smoothness,
                         pursuit=args.pursuit,
@@ -192,6 +188,7 @@ def eval_lines(result, title):
 
 
 def cmd_learn(args):
+    from ..utility import evaluate as ev
     out = output_path(args.out, UTILITY_FILE)
     table = load_data(args)
     train, test = split_from_args(args, table)
@@ -218,6 +215,7 @@ def cmd_learn(args):
 
 # -- utility ----------------------------------------------------------------------------
 def cmd_utility(args):
+    from ..utility import load_utility
     model = load_utility(args.model)
     names = model.fluent_names_
     if (args.state is None) == (args.fluents is None):
@@ -255,6 +253,8 @@ def cmd_utility(args):
 
 # -- evaluate ---------------------------------------------------------------------------
 def cmd_evaluate(args):
+    from ..utility import evaluate as ev
+    from ..utility import load_utility
     model = load_utility(args.model)
     table = load_data(args)
     test = held_out_videos(args, table, model.train_videos_)
@@ -271,6 +271,7 @@ def cmd_evaluate(args):
 
 
 def cross_validation(model, table, k, seed, show_progress=False):
+    from ..utility import evaluate as ev
     """k-fold cross-validation over all videos of ``table``: (printed lines, results)."""
     cv = ev.cross_validate(model, table, None, k, seed, progress=show_progress)
     rows = [(f["fold"], f["n_videos"], f["first_last_violations"],
@@ -287,6 +288,8 @@ def cross_validation(model, table, k, seed, show_progress=False):
 
 # -- evaluate-preferences ---------------------------------------------------------------
 def cmd_preferences(args):
+    from ..utility import load_utility
+    from ..utility import preferences as prefs
     curve_out = output_path(args.out, CURVE_FILE) if args.curve else None
     model = load_utility(args.model)
     table = load_data(args)
@@ -316,6 +319,7 @@ def cmd_preferences(args):
 
 # -- plot -------------------------------------------------------------------------------
 def cmd_plot(args):
+    from ..utility import load_utility
     from ..utility.plots import make_figures
 
     out_dir = args.out_dir

@@ -1,7 +1,11 @@
 """The numeric planning domain of folding: a unified-planning Problem built from an
 OperatorModel, its PDDL (written and read back by UP), and ENHSP to solve it."""
 
-from .enhsp import PlannerUnavailable, SolveResult, check_enhsp, solve  # noqa: F401
-from .garment import GarmentFacts  # noqa: F401
-from .pddl import read_pddl, write_pddl  # noqa: F401
-from .problem import FoldingProblem, GoalBox, build_problem, goal_box  # noqa: F401
+from ..lazy import lazy_exports
+
+__getattr__, __dir__, __all__ = lazy_exports(__name__, {
+    ".garment": ["GarmentFacts"],
+    ".enhsp": ["PlannerUnavailable", "SolveResult", "check_enhsp", "solve"],
+    ".pddl": ["read_pddl", "write_pddl"],
+    ".problem": ["FoldingProblem", "GoalBox", "build_problem", "goal_box"],
+})

@@ -7,8 +7,13 @@ act -> perceive -> compare -> re-plan; and the one mapping from operators to fol
     ex.save("execution.json")
 """
 
-from .actuator import ActResult, ClothWorldActuator  # noqa: F401
-from .loop import ExecuteSettings, execute, lay_out  # noqa: F401
-from .mapping import FoldChoice, FoldFamily, NoFoldPrimitive, choose_fold, fold_family  # noqa: F401
-from .record import Execution, load_execution  # noqa: F401
-from .sensing import CameraObserver, Seen  # noqa: F401
+from ..lazy import lazy_exports
+
+__getattr__, __dir__, __all__ = lazy_exports(__name__, {
+    ".actuator": ["ActResult", "ClothWorldActuator"],
+    ".loop": ["execute", "lay_out"],
+    ".mapping": ["FoldChoice", "FoldFamily", "NoFoldPrimitive", "choose_fold", "fold_family"],
+    ".settings": ["ExecuteSettings"],
+    ".record": ["Execution", "load_execution"],
+    ".sensing": ["CameraObserver", "Seen"],
+})

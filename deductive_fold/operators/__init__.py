@@ -5,6 +5,10 @@ operators; each has a relevant-fluent mask W, a representative example pg_u, a p
 cost, probability and region, and an effect (mean dF and its spread).
 """
 
-from .learner import OperatorLearner, learn_operators  # noqa: F401
-from .model import FluentScales, Operator, OperatorModel, load_operators  # noqa: F401
-from .transitions import Transitions  # noqa: F401
+from ..lazy import lazy_exports
+
+__getattr__, __dir__, __all__ = lazy_exports(__name__, {
+    ".learner": ["OperatorLearner", "learn_operators"],
+    ".model": ["FluentScales", "Operator", "OperatorModel", "load_operators"],
+    ".transitions": ["Transitions"],
+})

@@ -54,21 +54,18 @@ from ..errors import DataError, ModelError
 from ..progress import progress
 from .labels import majority, mirror_merged
 from .model import MAX_EPSILON, FluentScales, Operator, OperatorModel
+from .params import FLUENT_WEIGHTS, MAX_OPERATORS, MAX_START_WEIGHT, METHODS
 from .relevance import agreeing, relevance_mask, spread_scale
 from .transitions import Transitions
 
 CRITERIA = {
-    # name: (score function, larger is better)
+    # name (params.CRITERION_NAMES): (score function, larger is better)
     "silhouette": (silhouette_score, True),
     "calinski_harabasz": (calinski_harabasz_score, True),
     "davies_bouldin": (davies_bouldin_score, False),
 }
-METHODS = ("kmeans", "ward")
-FLUENT_WEIGHTS = ("decorrelate", "equal")
 EPSILON_GRID = np.round(np.arange(0.0, 0.5001, 0.025), 3)
-MAX_OPERATORS = 64        # largest k: more operators than a fold vocabulary has words
 MAX_TRANSITIONS = 10_000  # the clustering is quadratic in them (silhouette, ward)
-MAX_START_WEIGHT = 100.0  # beyond it dF no longer counts in the features
 
 
 def decorrelation_weights(z):

@@ -10,8 +10,12 @@
     recordings -> key frames -> FluentTable   keyframes.py, extract.py
 """
 
-from .dictionary import ALL_FLUENT_NAMES, DICTIONARY_FLUENT_NAMES  # noqa: F401
-from .extract import ClothState, FluentExtractor, extract_table  # noqa: F401
-from .io import Observation, read_cloud, read_observation, read_rgbd_frame  # noqa: F401
-from .keyframes import KeyframeDetector  # noqa: F401
-from .segment import ClothSegmenter  # noqa: F401
+from ..lazy import lazy_exports
+
+__getattr__, __dir__, __all__ = lazy_exports(__name__, {
+    ".dictionary": ["ALL_FLUENT_NAMES", "DICTIONARY_FLUENT_NAMES"],
+    ".extract": ["ClothState", "FluentExtractor", "extract_table"],
+    ".io": ["Observation", "read_cloud", "read_observation", "read_rgbd_frame"],
+    ".keyframes": ["KeyframeDetector"],
+    ".segment": ["ClothSegmenter"],
+})

@@ -11,15 +11,15 @@ The UP engines (``deductive-fold-beam``, ``deductive-fold-greedy``) are register
 ``deductive_fold.planner.engine.register_engines()``.
 """
 
-from .baseline import greedy_plan, member_examples  # noqa: F401
-from .errors import (  # noqa: F401
-    EngineParameterError,
-    GoalUnreachable,
-    NoOperatorsError,
-    NotApplicableError,
-)
-from .goals import identify_goal  # noqa: F401
-from .plan import Plan, PlannerSettings, load_plan, make_plan  # noqa: F401
-from .search import SearchResult, search_plans  # noqa: F401
-from .select import select_operators  # noqa: F401
-from .space import FluentSpace  # noqa: F401
+from ..lazy import lazy_exports
+
+__getattr__, __dir__, __all__ = lazy_exports(__name__, {
+    ".baseline": ["greedy_plan", "member_examples"],
+    ".errors": ["EngineParameterError", "GoalUnreachable", "NoOperatorsError",
+                "NotApplicableError"],
+    ".goals": ["identify_goal"],
+    ".plan": ["Plan", "PlannerSettings", "load_plan", "make_plan"],
+    ".search": ["SearchResult", "search_plans"],
+    ".select": ["select_operators"],
+    ".space": ["FluentSpace"],
+})

@@ -4,7 +4,11 @@ U(pg) = sum_j lambda_j(f_j(pg)), one piecewise-linear lambda per normalised flue
 by a max-margin ranking problem with slack; relevant fluents chosen by ranking pursuit.
 """
 
-from .evaluator import UtilityEvaluator  # noqa: F401
-from .model import UtilityModel, load_utility  # noqa: F401
-from .pairs import ranking_pairs  # noqa: F401
-from .pursuit import ranking_pursuit  # noqa: F401
+from ..lazy import lazy_exports
+
+__getattr__, __dir__, __all__ = lazy_exports(__name__, {
+    ".evaluator": ["UtilityEvaluator"],
+    ".model": ["UtilityModel", "load_utility"],
+    ".pairs": ["ranking_pairs"],
+    ".pursuit": ["ranking_pursuit"],
+})

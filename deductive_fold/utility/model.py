@@ -22,12 +22,12 @@ from ..checks import check_integer, check_number, check_seed
 from ..errors import DataError, ModelError
 from ..table import MAX_FLUENT_MAGNITUDE, FluentTable
 from . import basis
-from .pairs import RANKINGS, ranking_pairs
-from .solvers import MAX_C, SOLVERS, solve_ranking_svm
+from .pairs import ranking_pairs
+from .params import KINDS, MAX_C, RANKINGS, SOLVERS
+from .solvers import solve_ranking_svm
 
 SCHEMA = "deductive-fold/utility-model"
 VERSION = 1
-KINDS = ("piecewise", "linear")
 MAX_LAMBDA_VALUE = 1e9   # largest |lambda| at a knot a model file may hold (fits give < 1e5)
 MIN_SPAN = 1e-12         # the normaliser's smallest range (basis.normaliser)
 MIN_KNOT_GAP = 5e-10     # knots are rounded to 9 decimals (basis.knot_positions)

@@ -8,8 +8,8 @@ one ranking SVM per candidate fluent and step, and beyond this it runs for many 
 import numpy as np
 
 from ..errors import DataError
+from .params import RANKINGS
 
-RANKINGS = ("sparse", "dense")
 MAX_RANKING_PAIRS = 250_000   # pursuit on 10^5 dense pairs takes about 35 s on 2 cores
 
 

@@ -29,13 +29,9 @@ from scipy.linalg import solve_triangular
 from scipy.optimize import lsq_linear
 
 from ..errors import ModelError
+from .params import MAX_C, SOLVERS  # noqa: F401 (MAX_C: read here by tests and the README)
 
-SOLVERS = ("liblinear", "cvxpy")
 NUMERIC_FLOOR = 1e-9     # below this a score difference is float round-off at any gap
-# Largest slack weight: liblinear's dual coordinate descent slows as C grows (ranking
-# pursuit on the bundled data, 2 cores: 0.8 s at C = 1, 8 s at 1e4, 21 s at 1e5, 37 s at
-# 1e8), and C * slack overflows to an objective that cannot be saved near 1e308.
-MAX_C = 1e4
 
 
 def penalty_factor(P, p):

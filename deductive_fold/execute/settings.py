@@ -1,0 +1,34 @@
+"""How the execute loop runs (``ExecuteSettings``), in a module of its own that imports no
+perception or cloth world: ``execute --help`` shows its defaults without loading them."""
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import ModelError
+
+
+@dataclass
+class ExecuteSettings:
+    """How the loop runs (see the module docstring)."""
+
+    closed_loop: bool = True
+    tolerance: float = 2.0        # half-width of the predicted region, in spreads
+    min_spread: float = 0.25      # floor of a spread, in the demonstrations' spread of changes
+    max_steps: int = None         # folds attempted at most; None: the planner's max_depth
+    max_faults: int = 8           # rejected folds before the loop gives up
+    validate: bool = True         # check every plan (and re-plan) with unified-planning
+
+    def check(self):
+        if not (isinstance(self.tolerance, (int, float)) and math.isfinite(self.tolerance)
+                and self.tolerance > 0):
+            raise ModelError(f"tolerance must be a number > 0, got {self.tolerance!r}")
+        if not (isinstance(self.min_spread, (int, float)) and math.isfinite(self.min_spread)
+                and self.min_spread >= 0):
+            raise ModelError(f"min_spread must be a number >= 0, got {self.min_spread!r}")
+        for name in ("max_steps", "max_faults"):
+            v = getattr(self, name)
+            if v is not None and not (isinstance(v, (int, np.integer)) and v >= 0):
+                raise ModelError(f"{name} must be an integer >= 0, got {v!r}")
+        return self
