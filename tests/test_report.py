@@ -135,3 +135,15 @@ def test_an_execution_report_sets_predicted_against_actual_gain(run_cli, tmp_pat
             assert f"{s['predicted']['gain']:+.3f}" in page
             assert f"{s['observed']['gain']:+.3f}" in page
     assert "predicted against actual gain" in page
+    # the folds it made, replayed from the record and checked against it
+    assert "pictures" in res["sections"] and res["notes"] == []
+    assert '<img alt="the folds it made" src="data:image/png;base64,' in page
+    done = [s for s in doc["steps"] if s["status"] == "done"]
+    done[-1]["cloth"]["bounds_m"][0] += 0.05         # a record the replay cannot reproduce
+    ex.write_text(json.dumps(doc))
+    rc, out, err = run_cli("report", ex, "-o", tmp_path / "bad.html", "--json")
+    assert rc == 0, err
+    notes = json.loads(out)["notes"]
+    assert len(notes) == 1, notes
+    assert notes[0].startswith(f"not pictured: replaying step {done[-1]['index']} ")
+    assert 'alt="the folds it made"' not in (tmp_path / "bad.html").read_text()

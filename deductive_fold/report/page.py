@@ -54,11 +54,7 @@ def read_artifact(path):
     if kind == "plan":
         from ..planner.plan import load_plan
         return kind, load_plan(path)
-    try:
-        from ..execute import load_execution
-    except ImportError:
-        raise SchemaError("an execution report needs deductive_fold.execute, which this "
-                          "installation lacks", path) from None
+    from ..execute import load_execution
     return kind, load_execution(path)
 
 

@@ -5,11 +5,18 @@ of the cloth world on the garment as it lies (``execute.choose_fold``, the one m
 from operators to folds). An execution pictures the folds it made.
 """
 
+import numpy as np
+
+from ..errors import DeductiveFoldError
+from ..execute import choose_fold
 from ..plotting import plt
 from ..world.folding import Cloth, FoldError
 from ..world.garments import garment_from_spec
 from ..world.plots import draw_cloth
+from ..world.primitives import FoldAction
 from .charts import data_uri
+
+AGREE_M = 2e-3       # a replayed fold's cloth must lie within this of the one recorded
 
 
 def _strip(cloths, actions, titles):
@@ -36,26 +43,53 @@ def plan_pictures(plan, garment="t-shirt", seed=0):
     g = garment_from_spec(garment, seed=seed)
     cloth = Cloth.lay_flat(g)
     notes = []
-    try:
-        from ..execute import choose_fold
-    except ImportError:          # the operator -> fold mapping is not installed yet
-        choose_fold = None
-        notes.append("the planned steps are not pictured: the operator -> fold-primitive "
-                     "mapping (deductive_fold.execute) is not part of this installation")
     cloths, actions, titles, chosen = [cloth], [], [f"{g.kind}, laid flat"], []
     ops = plan.operator_model()
-    if choose_fold is not None:
-        for i, step in enumerate(plan.steps, start=1):
-            state = plan.state(i)
-            try:
-                choice = choose_fold(ops, step["operator"], state, cloths[-1])
-            except FoldError as exc:         # no primitive of its kind fits this cloth
-                notes.append(f"step {i} ({step['operator']}) cannot be made on the "
-                             f"{g.kind} as it lies: {' '.join(str(exc).split())}")
-                break
-            actions.append(choice.action)
-            cloths.append(choice.action.apply(cloths[-1]))
-            titles.append(f"after {i}: {choice.label.replace('fold_', '')}")
-            chosen.append((i, choice.label))
+    for i, step in enumerate(plan.steps, start=1):
+        state = plan.state(i)
+        try:
+            choice = choose_fold(ops, step["operator"], state, cloths[-1])
+        except FoldError as exc:         # no primitive of its kind fits this cloth
+            notes.append(f"step {i} ({step['operator']}) cannot be made on the "
+                         f"{g.kind} as it lies: {' '.join(str(exc).split())}")
+            break
+        actions.append(choice.action)
+        cloths.append(choice.action.apply(cloths[-1]))
+        titles.append(f"after {i}: {choice.label.replace('fold_', '')}")
+        chosen.append((i, choice.label))
     actions.append(None)
     return _strip(cloths, actions, titles), chosen, notes
+
+
+def execution_pictures(ex):
+    """(picture URI or None, notes): an execution's own garment as it lay, then after each
+    fold it made: the folds the actuator recorded (``executed``, with any slide back to
+    the middle) replayed in the cloth world, each checked against the cloth the execution
+    recorded after it. Nothing is drawn that the replay does not reproduce."""
+    g = ex.garment
+    try:
+        garment = garment_from_spec(g["spec"], seed=g.get("seed"))
+    except DeductiveFoldError as exc:
+        return None, [f"not pictured: its garment {g['spec']!r} cannot be made again "
+                      f"({' '.join(str(exc).split())})"]
+    if garment.to_dict()["vertices"] != g["outline"]["vertices"]:
+        return None, [f"not pictured: the garment {g['spec']!r} made again differs from the "
+                      "one the execution recorded"]
+    place = g["placement"]
+    cloths = [Cloth.lay_flat(garment, place["position"], place["angle_deg"])]
+    actions, titles = [], [f"{garment.kind}, as it lay"]
+    for s in ex.done:
+        action = FoldAction.from_dict(s["executed"])
+        after = action.apply(cloths[-1]).slide(*s.get("actuator", {}).get("slide_m", (0, 0)))
+        seen = after.summary()
+        off = float(np.max(np.abs(np.subtract(seen["bounds_m"], s["cloth"]["bounds_m"]))))
+        if seen["layers"] != s["cloth"]["layers"] or off > AGREE_M:
+            return None, [f"not pictured: replaying step {s['index']} ({action.label}) gives "
+                          f"{seen['layers']} layers within {seen['bounds_m']} m, the "
+                          f"execution recorded {s['cloth']['layers']} within "
+                          f"{s['cloth']['bounds_m']} m"]
+        actions.append(action)
+        cloths.append(after)
+        titles.append(f"after {s['index']}: {action.label.replace('fold_', '')}")
+    actions.append(None)
+    return _strip(cloths, actions, titles), []

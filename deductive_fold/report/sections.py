@@ -150,11 +150,18 @@ def execution_sections(ex, pddl_dir, page_dir):
              f"{s['observed']['gain']:+.3f}" if s["status"] == "done" else "-",
              s["status"] if s["status"] == "done" else f"rejected: {s.get('fault')}")
             for s in ex.steps]
+    pic, notes = pictures.execution_pictures(ex)
+    pic_html = ((f"<p>The {_esc(ex.garment['kind'])} as it lay, then after each fold the "
+                 "execution made, as it made it (fold line dashed red, grasp → place arrows "
+                 "orange, darker blue: more layers).</p><img alt=\"the folds it made\" "
+                 f"src=\"{pic}\">" if pic else "")
+                + "".join(f'<p class="note">{_esc(n)}</p>' for n in notes))
     parts = [("summary", None, f"<h1>{_esc(title)}</h1><p class=\"lead\">"
                                f"{_esc(ex.end['reason'])}</p><div class=\"facts\">{facts}</div>"),
+             ("pictures", "The folds it made", pic_html),
              ("gains", "Predicted against actual gain",
               f"<img alt=\"predicted against actual gain\" src=\"{charts.gain_chart(ex.steps)}\">"
               + _table(["step", "operator", "fold", "predicted gain", "actual gain", "status"],
                        rows)),
              absent("execution")]
-    return title, parts, {"pddl": [], "notes": []}
+    return title, parts, {"pddl": [], "notes": notes}

@@ -38,6 +38,10 @@ class Grasp:
         return {"hand": self.hand, "point": [round(c, 5) for c in self.point],
                 "height": round(self.height, 5), "place": [round(c, 5) for c in self.place]}
 
+    @classmethod
+    def from_dict(cls, d):
+        return cls(d["hand"], tuple(d["point"]), float(d["height"]), tuple(d["place"]))
+
 
 @dataclass(frozen=True)
 class FoldAction:
@@ -60,6 +64,14 @@ class FoldAction:
                 "grasps": [g.to_dict() for g in self.grasps],
                 "params": {k: (round(v, 5) if isinstance(v, float) else v)
                            for k, v in self.params.items()}}
+
+    @classmethod
+    def from_dict(cls, d):
+        """The action ``to_dict`` wrote (an execution's record of the fold it made): its
+        fold lines exactly, its grasps to 0.01 mm."""
+        return cls(d["label"], tuple(Fold.from_dict(f) for f in d["folds"]),
+                   tuple(Grasp.from_dict(g) for g in d["grasps"]), bool(d["two_hands"]),
+                   dict(d.get("params", {})))
 
 
 def _flap(cloth, fold):
