@@ -32,6 +32,7 @@ import time
 from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
+from tqdm.auto import tqdm
 
 from deductive_fold.datasets import load_table, paper_split
 from deductive_fold.domain.bundled import bundled_models
@@ -116,7 +117,7 @@ def run_garment(job):
     return out
 
 
-def real_videos(quick, planner, enhsp):
+def real_videos(quick, planner, enhsp, progress=False):
     """Per test video: (video, demonstrated U, plan U, UP valid, ENHSP status)."""
     from deductive_fold.planner.plan import planning_problem
 
@@ -124,7 +125,8 @@ def real_videos(quick, planner, enhsp):
     table = load_table()
     _, test = paper_split(table)
     rows = []
-    for v in test[:3] if quick else test:
+    for v in tqdm(test[:3] if quick else test, desc="videos", unit="video", leave=False,
+                  disable=None if progress else True):
         rr = table.rows_of(v)
         x0 = table.values[rr[0]]
         demo_u = float(utility.utility(table.values[rr[-1]]))
@@ -243,6 +245,8 @@ def main():
     ap.add_argument("--no-enhsp", action="store_true", help="skip ENHSP on the real videos")
     ap.add_argument("--json", metavar="FILE", help="also write every number as JSON")
     ap.add_argument("--plot", metavar="FILE.png", help="also draw predicted vs actual gain")
+    ap.add_argument("--no-progress", action="store_true",
+                    help="no progress bars (they show on a terminal only, on stderr)")
     args = ap.parse_args()
 
     planner = PlannerSettings(applicability=args.applicability, max_cost=args.max_cost)
@@ -256,13 +260,15 @@ def main():
             print(f"ENHSP skipped: {exc}", file=sys.stderr)
             enhsp = False
     t0 = time.perf_counter()
+    bar = dict(total=len(jobs), desc="garments", unit="garment", leave=False,
+               disable=True if args.no_progress else None)
     if args.jobs > 1:
         with ProcessPoolExecutor(args.jobs) as pool:
-            results = list(pool.map(run_garment, jobs))
+            results = list(tqdm(pool.map(run_garment, jobs), **bar))
     else:
-        results = [run_garment(j) for j in jobs]
+        results = [run_garment(j) for j in tqdm(jobs, **bar)]
     t_garments = time.perf_counter() - t0
-    videos = real_videos(args.quick, planner, enhsp)
+    videos = real_videos(args.quick, planner, enhsp, not args.no_progress)
     elapsed = time.perf_counter() - t0
 
     utility, ops = bundled_models()

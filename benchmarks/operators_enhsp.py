@@ -32,7 +32,10 @@ def main():
     ap.add_argument("--timeout", type=float, default=30.0, help="ENHSP limit per problem, s")
     ap.add_argument("--sweep", action="store_true", help="also other goal boxes")
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--no-progress", action="store_true",
+                    help="no progress bars (they show on a terminal only, on stderr)")
     args = ap.parse_args()
+    bars = sys.stderr.isatty() and not args.no_progress
 
     table, segments = load_table(), load_segments()
     train, test = paper_split(table)
@@ -44,7 +47,7 @@ def main():
     print("\n".join(evaluation_lines(evaluate(model, table, test, segments))))
     print()
 
-    rows = solve_videos(model, table, test, timeout=args.timeout, progress=sys.stderr.isatty())
+    rows = solve_videos(model, table, test, timeout=args.timeout, progress=bars)
     print("ENHSP (unified-planning OneshotPlanner, gbfs + hadd): from each test video's "
           f"initial state to +-{GOAL_TOLERANCE:g} std of the demonstrations' final states, on "
           "the fluents they "
@@ -63,7 +66,7 @@ def main():
         for fluents in ("agreeing", "all"):
             for tol in (1.0, 1.5, 2.0, 3.0):
                 rs = solve_videos(model, table, test, tolerance=tol, fluents=fluents,
-                                  timeout=args.timeout, progress=sys.stderr.isatty())
+                                  timeout=args.timeout, progress=bars)
                 out.append((fluents, tol, sum(r["status"] == "solved" for r in rs),
                             sum(r["status"] == "unsolvable" for r in rs),
                             sum(r["status"] == "timeout" for r in rs),

@@ -28,6 +28,7 @@ import sys
 import time
 
 import numpy as np
+from tqdm.auto import tqdm
 
 from deductive_fold.datasets import load_table, paper_split
 from deductive_fold.domain import goal_box
@@ -68,6 +69,8 @@ def main():
     ap.add_argument("--no-enhsp", action="store_true", help="skip ENHSP")
     ap.add_argument("--repeat", type=int, default=5, help="time each call as the best of N")
     ap.add_argument("--timeout", type=float, default=30.0, help="ENHSP limit per problem, s")
+    ap.add_argument("--no-progress", action="store_true",
+                    help="no progress bars (they show on a terminal only, on stderr)")
     args = ap.parse_args()
 
     table = load_table()
@@ -98,7 +101,8 @@ def main():
                 "greedy, stops in the box": dict(applicability="any", goal_box=box),
                 "greedy, Problem's preconditions": dict(applicability="space", goal_box=None)}
     rows, res = [], {k: [] for k in ["beam", *variants, "ENHSP"]}
-    for v in test:
+    quiet = True if args.no_progress else None          # None: bars on a terminal only
+    for v in tqdm(test, desc="planners", unit="problem", leave=False, disable=quiet):
         rr = table.rows_of(v)
         x0, demo_u = table.values[rr[0]], float(utility.utility(table.values[rr[-1]]))
 
@@ -167,7 +171,8 @@ def main():
     print(f"\nBeam search (width {BEAM_WIDTH}) vs exhaustive search, best utility, the "
           f"{len(test)} problems:")
     brows = []
-    for depth in (1, 2, 3, 4, 5):
+    for depth in tqdm((1, 2, 3, 4, 5), desc="beam vs exhaustive", unit="depth", leave=False,
+                      disable=quiet):
         eq, t_ex, t_bm, n_ex, n_bm = 0, 0.0, 0.0, 0, 0
         for v in test:
             sp = FluentSpace.from_operators(ops, table.values[table.rows_of(v)[0]])

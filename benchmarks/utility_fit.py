@@ -9,6 +9,7 @@ import argparse
 import time
 
 import numpy as np
+from tqdm.auto import tqdm
 
 from deductive_fold.datasets import load_table, paper_split
 from deductive_fold.utility import UtilityModel
@@ -37,6 +38,8 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--repeat", type=int, default=5)
     ap.add_argument("--skip-large", action="store_true", help="skip the 10^5-pair rows")
+    ap.add_argument("--no-progress", action="store_true",
+                    help="no progress bars (they show on a terminal only, on stderr)")
     args = ap.parse_args()
 
     data = load_table()
@@ -58,7 +61,8 @@ def main():
 
     rows = []
     sizes = [1_000, 10_000] + ([] if args.skip_large else [100_000])
-    for n_pairs in sizes:
+    for n_pairs in tqdm(sizes, desc="synthetic sizes", unit="size", leave=False,
+                        disable=True if args.no_progress else None):
         for n_fluents in (12, 50):
             videos = int(np.ceil(n_pairs / 15))  # 6 frames a video -> 15 dense pairs
             tab = synthetic_table(videos, 6, n_fluents, seed=1)
