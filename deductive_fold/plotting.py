@@ -15,10 +15,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 
 from .artifacts import atomic_write_bytes  # noqa: E402
 from .errors import DataError  # noqa: E402
-
-FORMATS = ("png", "pdf", "svg")
-DPI = 150
-DPI_RANGE = (20, 1200)   # beyond 1200 dpi a raster figure takes gigabytes
+from .figure_formats import DPI, DPI_RANGE, FORMATS  # noqa: E402
 
 
 def figure_path(path, fmt=None):

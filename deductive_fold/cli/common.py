@@ -148,7 +148,7 @@ def emit(args, text, data):
 
 def add_figure_args(parser):
     """--format and --dpi of a verb that writes figures."""
-    from ..plotting import DPI, DPI_RANGE, FORMATS
+    from ..figure_formats import DPI, DPI_RANGE, FORMATS
     from .options import number
 
     parser.add_argument("--format", choices=list(FORMATS),
