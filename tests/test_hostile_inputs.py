@@ -195,7 +195,8 @@ def test_bad_option_values_are_usage_errors(run_cli, tmp_path, argv, words):
 
 @pytest.mark.parametrize("videos, words", [
     ("5-1", "range '5-1' runs backwards"),
-    ("1-99999999999999", "are not in the table"),
+    ("1-9999999999", "are not in the table"),
+    ("1-99999999999999", "is not a number or range A-B"),
     ("1,1,2", "names video(s) [1] twice"),
     ("1-45", "no videos left to test on"),
     (",", "names no video"),
