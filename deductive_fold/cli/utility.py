@@ -198,8 +198,10 @@ def cmd_learn(args):
     if args.kfold:     # before anything is fitted or written
         kfold_videos(table.video_ids(), args.kfold, args.seed)
     model = learn_from_args(args, table, train)
-    path = model.save(out)
     res = ev.evaluate(model, table, test) if test else None
+    cv_lines, cv = (cross_validation(model, table, args.kfold, args.seed, progress(args))
+                    if args.kfold else ([], None))
+    path = model.save(out)     # last: an interrupted run (fit or CV) leaves the old model
     lines = [f"learned a {model.kind} utility ({model.ranking} ranking) on {len(train)} videos "
              f"-> {path}"] + pursuit_lines(model)
     if res:
@@ -207,8 +209,7 @@ def cmd_learn(args):
     data = {"model": str(path), "selected_fluents": model.selected_,
             "pursuit_trace": model.pursuit_trace_, "train_videos": train, "test": res}
     if args.kfold:
-        cv_lines, data["cross_validation"] = cross_validation(model, table, args.kfold, args.seed,
-                                                              progress(args))
+        data["cross_validation"] = cv
         lines += cv_lines
     emit(args, "\n".join(lines), data)
 
@@ -271,8 +272,8 @@ def cmd_evaluate(args):
 
 
 def cross_validation(model, table, k, seed, show_progress=False):
-    from ..utility import evaluate as ev
     """k-fold cross-validation over all videos of ``table``: (printed lines, results)."""
+    from ..utility import evaluate as ev
     cv = ev.cross_validate(model, table, None, k, seed, progress=show_progress)
     rows = [(f["fold"], f["n_videos"], f["first_last_violations"],
              100 * f["dense_pairwise_accuracy"], f["kendall_tau_mean"],
