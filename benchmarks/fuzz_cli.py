@@ -329,7 +329,7 @@ def named_cases():
              kill=(signal.SIGTERM, _after(5.0))))
     add(Case("partial write", "SIGTERM during extract -o table.dat",
              ["extract", "rec", "-o", "table.dat", "--keyframes", "all"], expect="any",
-             kill=(signal.SIGTERM, _after(4.0))))
+             kill=(signal.SIGTERM, _after(1.0))))   # extract takes ~2-3 s
     add(Case("partial write", "stale .u.json.*.tmp of a killed run swept",
              ["learn", "-o", "u.json"], _stale_then("file"), expect="ok"))
     add(Case("partial write", "stale .rec.*.tmp/ of a killed simulate swept",
@@ -704,6 +704,9 @@ def judge(case, res, d, before, stale):
     left = [t for t in _temps(d) if t not in stale] + [t for t in stale if (d / t).exists()]
     if left:
         return "partial write", f"left {', '.join(sorted(left)[:3])}"
+    if case.kill and not res.extra.get("signalled"):
+        # ended before the signal could be sent: a finished run may replace its output
+        return "not signalled", f"rc {res.returncode} before the signal"
     after = _snapshot(d, case.protect)
     changed = [k for k in before if after.get(k) != before[k]]
     if changed and not (case.expect == "ok" or res.returncode == 0 and case.expect == "any"
@@ -713,8 +716,6 @@ def judge(case, res, d, before, stale):
         out = case.check(d, res)
         if out:
             return out, last
-    if case.kill and not res.extra.get("signalled"):
-        return "not signalled", f"rc {res.returncode} before the signal"
     if case.kill:
         return "clean stop", f"rc {res.returncode}: {last}"
     if case.expect == "ok":

@@ -308,7 +308,7 @@ def atomic_directory(path):
         with signals_deferred():      # no signal between making the folder and the try
             tmp = temp_dir_for(path)
         yield tmp
-        with signals_deferred():
+        with signals_deferred():   # held for the renames only, not for removing the old folder
             if path.is_dir():
                 if not _exchange(tmp, path):       # two renames: a short window
                     old = Path(tempfile.mkdtemp(prefix=_temp_prefix(path), suffix=".tmp",
@@ -316,9 +316,11 @@ def atomic_directory(path):
                     os.replace(path, old / "old")
                     os.replace(tmp, path)
                     tmp = old
-                shutil.rmtree(tmp, ignore_errors=True)
             else:
                 os.replace(tmp, path)
+                tmp = None
+        if tmp is not None:     # the old folder, now under the temporary name
+            shutil.rmtree(tmp, ignore_errors=True)
     except BaseException as exc:
         if tmp is not None:
             shutil.rmtree(tmp, ignore_errors=True)
