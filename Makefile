@@ -15,7 +15,7 @@ $(STAMP): pyproject.toml constraints.txt tools/setup-system.sh
 	bash tools/setup-system.sh
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install -q --upgrade pip
-	$(BIN)/python -m pip install -q -c constraints.txt -e '.[dev]'
+	$(BIN)/python -m pip install -q -c constraints.txt -e '.[dev,cluster]'
 	touch $@
 
 demo: setup

@@ -18,7 +18,7 @@ PACKAGE = "deductive_fold"
 # Bottom to top. A module may import its own layer and the layers before it.
 LAYERS = [
     ("base types", {"errors", "fluents", "text", "checks", "fields", "progress", "lazy",
-                    "figure_formats"}),
+                    "figure_formats", "parallel"}),
     ("artifacts and tables", {"", "artifacts", "table", "recording", "datasets", "segments",
                               "plotting", "explain"}),
     ("perception", {"perception"}),

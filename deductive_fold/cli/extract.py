@@ -136,7 +136,6 @@ def register(sub):
 
 def cmd_extract(args):
     from ..perception import ClothSegmenter, FluentExtractor, KeyframeDetector, extract_table
-    from ..perception.debug import write_debug
     from ..perception.learned import MaskPCA
 
     segmenter = ClothSegmenter(segmented=args.segmented, plane_threshold=args.plane_threshold,
@@ -148,17 +147,11 @@ def cmd_extract(args):
     mode = _keyframe_mode(args)
     detector = KeyframeDetector(threshold=args.change_threshold, min_still=args.settle_frames)
 
-    debug_files = []
-    on_state = None
-    if args.debug_dir:
-        def on_state(video, frame, state):
-            debug_files.extend(str(p) for p in
-                               write_debug(state, args.debug_dir, f"v{video:03d}_f{frame:06d}"))
-
     table, report, rows, masks = extract_table(
         args.inputs, extractor, keyframes=mode, every=args.every, indices=args.indices,
         detector=detector, intrinsics=args.intrinsics, first_video=args.first_video,
-        progress=progress(args), on_state=on_state)
+        progress=progress(args), debug_dir=args.debug_dir)
+    debug_files = [f for entry in report for f in entry.get("debug_files", [])]
     if args.fit_mask_pca:
         model = MaskPCA(n_components=args.mask_pca_components, random_state=args.seed)
         table = model.fit(masks).append_scores(table, masks)

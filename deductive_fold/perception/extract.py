@@ -19,6 +19,7 @@ from pathlib import Path
 
 import numpy as np
 from sklearn.base import BaseEstimator, clone
+from threadpoolctl import threadpool_limits
 
 from ..errors import DataError
 from ..fluents import PAPER_FLUENT_NAMES
@@ -187,35 +188,51 @@ def _file_ref(path, frame, intrinsics):
                     "recording directory)", p)
 
 
-def plan_inputs(paths, intrinsics=None, first_video=1):
-    """Group CLI inputs into videos: each directory one video, loose files one more."""
+def group_inputs(paths, first_video=1):
+    """Group CLI inputs into videos without reading them: each directory one video, loose
+    files together one more (at the place of the first). A list of ``(video, source,
+    paths, is_recording)``; a worker turns each into a :class:`VideoInput`."""
     if not paths:
         raise DataError("no input given (clouds, depth PNGs or recording directories)")
-    if isinstance(intrinsics, (str, Path)):
-        intrinsics = Intrinsics.load(intrinsics)
-    videos, loose, loose_at = [], [], None
+    groups, loose, loose_at = [], [], None
     for p in map(Path, paths):
         if p.is_dir():
-            videos.append(VideoInput(0, str(p), recording_frames(p, intrinsics), True))
+            groups.append((str(p), [p], True))
         else:
-            if not p.exists():
-                raise DataError("file not found", p)
             if loose_at is None:
-                loose_at = len(videos)
-                videos.append(None)
+                loose_at = len(groups)
+                groups.append(None)
             loose.append(p)
     if loose:
-        numbers = [_FRAME_NUMBER.match(p.name) for p in loose]
-        if all(numbers) and all(int(b.group(1)) > int(a.group(1))
-                                for a, b in zip(numbers, numbers[1:])):
-            frames = [int(m.group(1)) for m in numbers]
-        else:
-            frames = list(range(len(loose)))
-        refs = [_file_ref(p, f, intrinsics) for p, f in zip(loose, frames)]
-        videos[loose_at] = VideoInput(0, "files", refs, False)
-    for i, v in enumerate(videos):
-        v.video = first_video + i
-    return videos
+        groups[loose_at] = ("files", loose, False)
+    return [(first_video + i, source, ps, rec) for i, (source, ps, rec) in enumerate(groups)]
+
+
+def video_input(video, source, paths, is_recording, intrinsics=None):
+    """The :class:`VideoInput` of one group of ``group_inputs`` (reads the directory
+    listing and the intrinsics, not the frames)."""
+    if isinstance(intrinsics, (str, Path)):
+        intrinsics = Intrinsics.load(intrinsics)
+    if is_recording:
+        return VideoInput(video, source, recording_frames(paths[0], intrinsics), True)
+    for p in paths:
+        if not p.exists():
+            raise DataError("file not found", p)
+    numbers = [_FRAME_NUMBER.match(p.name) for p in paths]
+    if all(numbers) and all(int(b.group(1)) > int(a.group(1))
+                            for a, b in zip(numbers, numbers[1:])):
+        frames = [int(m.group(1)) for m in numbers]
+    else:
+        frames = list(range(len(paths)))
+    return VideoInput(video, source, [_file_ref(p, f, intrinsics)
+                                      for p, f in zip(paths, frames)], False)
+
+
+def plan_inputs(paths, intrinsics=None, first_video=1):
+    """Group CLI inputs into videos: each directory one video, loose files one more."""
+    if isinstance(intrinsics, (str, Path)):
+        intrinsics = Intrinsics.load(intrinsics)
+    return [video_input(*g, intrinsics) for g in group_inputs(paths, first_video)]
 
 
 # --- recordings -> table --------------------------------------------------------------------
@@ -252,78 +269,174 @@ def _measure_all(extractor, refs, desc, progress, tolerate):
     return values, masks, errors
 
 
-def extract_table(inputs, extractor=None, keyframes="settled", every=None, indices=None,
-                  detector=None, intrinsics=None, first_video=1, progress=True,
-                  on_state=None):
-    """Measure inputs (paths) and build a FluentTable.
+@dataclass
+class VideoJob:
+    """One video to extract, as a unit of work: paths and settings, never frames (the
+    worker that runs it reads the recording itself)."""
 
-    Returns ``(table, report, rows, masks)``: ``report`` has one dict per video (source,
-    frames read, key frames, settled runs, frames skipped), ``rows`` one :class:`Row` per
-    table row (with its source file), ``masks`` the aligned 100x100 mask of each row (for
-    fitting learned fluents). ``on_state(video, frame, state)`` is called with each key
-    frame's ClothState (the CLI writes debug pictures with it).
-    """
+    video: int
+    source: str
+    paths: list
+    is_recording: bool
+    extractor: FluentExtractor
+    keyframes: str = "settled"
+    every: int = None
+    indices: list = None
+    detector: KeyframeDetector = None
+    intrinsics: object = None
+    debug_dir: str = None
+    progress: bool = False
+
+
+@dataclass
+class VideoResult:
+    """What a worker sends back for one video: its report entry, rows (numbers only),
+    the rows' masks packed to bits, and the debug PNGs it wrote."""
+
+    entry: dict
+    rows: list
+    packed_masks: list
+    debug_files: list
+
+
+def extract_video(job: VideoJob) -> VideoResult:
+    """Measure one video (the unit of ``extract_table``; runs on a worker).
+
+    BLAS runs single-threaded here: a frame's matrices are small (threads only add
+    overhead, about 20% here), and a threaded BLAS sums in an order that depends on its
+    thread count, which would make a cluster's last digits differ from this machine's."""
+    with threadpool_limits(1, user_api="blas"):
+        return _extract_video(job)
+
+
+def _extract_video(job):
+    extractor = job.extractor
+    names = extractor.fluent_names
+    vid = video_input(job.video, job.source, job.paths, job.is_recording, job.intrinsics)
+    refs = vid.frames
+    mode = job.keyframes if vid.is_recording else "all"
+    entry = {"video": vid.video, "source": vid.source, "frames": len(refs), "mode": mode,
+             "skipped": []}
+    rows, packed, debug_files = [], [], []
+
+    def debug(frame, state):
+        if job.debug_dir is not None:
+            from .debug import write_debug
+            debug_files.extend(str(p) for p in write_debug(
+                state, job.debug_dir, f"v{vid.video:03d}_f{frame:06d}"))
+
+    if mode == "settled":
+        values, masks, errors = _measure_all(extractor, refs, f"video {vid.video}",
+                                             job.progress, tolerate=True)
+        entry["skipped"] = [str(e) for e in errors]
+        if len(errors) == len(refs):
+            raise errors[0]
+        # detect on the same, well-behaved fluents whatever the set extracted
+        cols = [names.index(n) for n in DETECTION_FLUENTS]
+        det = clone(job.detector or KeyframeDetector())
+        det.fit(values[:, cols], source=vid.source)
+        chosen = det.keyframes_
+        entry["runs"] = [[refs[a].frame, refs[b - 1].frame] for a, b in det.runs_]
+        for pos in chosen:
+            rows.append(Row(vid.video, refs[pos].frame, str(refs[pos].path),
+                            values=values[pos]))
+            packed.append(masks[pos])
+        if job.debug_dir is not None:
+            for pos in chosen:
+                debug(refs[pos].frame, extractor.measure(refs[pos].read()))
+    else:
+        if mode == "every":
+            chosen = every_nth(len(refs), job.every if job.every is not None else 1)
+        elif mode == "indices":
+            chosen = given_indices([r.frame for r in refs], job.indices or [], vid.source)
+        else:
+            chosen = np.arange(len(refs))
+        from tqdm.auto import tqdm
+
+        quiet = None if job.progress and len(chosen) > 1 else True
+        for pos in tqdm(chosen, desc=f"video {vid.video}", unit="frame", disable=quiet,
+                        leave=False):
+            st = extractor.measure(refs[pos].read())
+            # keep the numbers, not the state: a frame's state holds its depth image
+            rows.append(Row(vid.video, refs[pos].frame, str(refs[pos].path),
+                            values=st.vector(names)))
+            packed.append(np.packbits(st.mask.binary))
+            debug(refs[pos].frame, st)
+    entry["keyframes"] = [int(refs[p].frame) for p in chosen]
+    return VideoResult(entry, rows, packed, debug_files)
+
+
+def video_jobs(inputs, extractor=None, keyframes="settled", every=None, indices=None,
+               detector=None, intrinsics=None, first_video=1, progress=False, debug_dir=None):
+    """The :class:`VideoJob` of each video of ``inputs`` (the units of ``extract_table``),
+    checking the settings first; nothing is read but the intrinsics."""
     extractor = extractor or FluentExtractor()
     if keyframes not in KEYFRAME_MODES:
         raise DataError(f"keyframes must be one of {KEYFRAME_MODES}, not {keyframes!r}")
-    detector = detector or KeyframeDetector()
-    names = extractor.fluent_names
-    videos = plan_inputs(inputs, intrinsics, first_video)
-    rows, row_masks, report = [], [], []
-    size = extractor.mask_size
-    for vid in videos:
-        refs = vid.frames
-        mode = keyframes if vid.is_recording else "all"
-        entry = {"video": vid.video, "source": vid.source, "frames": len(refs), "mode": mode,
-                 "skipped": []}
-        if mode == "settled":
-            values, packed, errors = _measure_all(extractor, refs, f"video {vid.video}",
-                                                  progress, tolerate=True)
-            entry["skipped"] = [str(e) for e in errors]
-            if len(errors) == len(refs):
-                raise errors[0]
-            # detect on the same, well-behaved fluents whatever the set extracted
-            cols = [names.index(n) for n in DETECTION_FLUENTS]
-            det = clone(detector)
-            det.fit(values[:, cols], source=vid.source)
-            chosen = det.keyframes_
-            entry["runs"] = [[refs[a].frame, refs[b - 1].frame] for a, b in det.runs_]
-            for pos in chosen:
-                rows.append(Row(vid.video, refs[pos].frame, str(refs[pos].path),
-                                values=values[pos]))
-                row_masks.append(np.unpackbits(packed[pos])[: size * size]
-                                 .reshape(size, size) * np.uint8(255))
-            if on_state is not None:
-                for pos in chosen:
-                    on_state(vid.video, refs[pos].frame, extractor.measure(refs[pos].read()))
-        else:
-            if mode == "every":
-                chosen = every_nth(len(refs), every if every is not None else 1)
-            elif mode == "indices":
-                chosen = given_indices([r.frame for r in refs], indices or [], vid.source)
-            else:
-                chosen = np.arange(len(refs))
-            from tqdm.auto import tqdm
+    _ = extractor.fluent_names      # checks the fluent set before any work
+    if isinstance(intrinsics, (str, Path)):
+        intrinsics = Intrinsics.load(intrinsics)
+    return [VideoJob(v, source, paths, rec, extractor, keyframes, every, indices, detector,
+                     intrinsics, None if debug_dir is None else str(debug_dir), progress)
+            for v, source, paths, rec in group_inputs(inputs, first_video)]
 
-            quiet = None if progress and len(chosen) > 1 else True
-            for pos in tqdm(chosen, desc=f"video {vid.video}", unit="frame", disable=quiet,
-                            leave=False):
-                st = extractor.measure(refs[pos].read())
-                # keep the numbers, not the state: a frame's state holds its depth image
-                rows.append(Row(vid.video, refs[pos].frame, str(refs[pos].path),
-                                values=st.vector(names)))
-                row_masks.append(st.mask.mask)
-                if on_state is not None:
-                    on_state(vid.video, refs[pos].frame, st)
-        entry["keyframes"] = [int(refs[p].frame) for p in chosen]
-        report.append(entry)
+
+def assemble_table(jobs, done):
+    """``(table, report, rows, masks)`` from the jobs and their
+    :class:`deductive_fold.parallel.UnitResults` (see ``extract_table``)."""
+    if not done.succeeded:
+        if len(jobs) == 1:
+            raise done.failures[0].exception
+        more = len(done.failures) - 1
+        raise DataError(f"no video could be extracted: {done.failures[0]}"
+                        + (f" (and {more} more)" if more else ""))
+    failed = {f.index: f for f in done.failures}
+    rows, row_masks, report = [], [], []
+    extractor = jobs[0].extractor
+    size = extractor.mask_size
+    for i, job in enumerate(jobs):
+        if i in failed:
+            report.append({"video": job.video, "source": job.source,
+                           "failed": failed[i].error, "error_kind": failed[i].kind})
+            continue
+        res = done.results[i]
+        report.append({**res.entry, "debug_files": res.debug_files})
+        rows.extend(res.rows)
+        row_masks.extend(np.unpackbits(m)[: size * size].reshape(size, size) * np.uint8(255)
+                         for m in res.packed_masks)
     if not rows:
-        raise DataError("no key frames chosen (empty --indices?)",
-                        videos[0].source if videos else None)
+        raise DataError("no key frames chosen (empty --indices?)", jobs[0].source)
     table = FluentTable(np.array([r.values for r in rows]), [r.video for r in rows],
-                        [r.frame for r in rows], names)
+                        [r.frame for r in rows], extractor.fluent_names)
     return table, report, rows, row_masks
 
 
-__all__ = ["FluentExtractor", "ClothState", "extract_table", "plan_inputs",
+def extract_table(inputs, extractor=None, keyframes="settled", every=None, indices=None,
+                  detector=None, intrinsics=None, first_video=1, progress=True,
+                  debug_dir=None, runner=None, strict=True):
+    """Measure inputs (paths) and build a FluentTable, one video per unit of ``runner``
+    (a :class:`deductive_fold.parallel.Runner`; None: in this process).
+
+    Returns ``(table, report, rows, masks)``: ``report`` has one dict per video (source,
+    frames read, key frames, settled runs, frames skipped, debug PNGs written; a video
+    that failed has ``failed``, the one-line reason, and no rows), ``rows`` one
+    :class:`Row` per table row (with its source file), ``masks`` the aligned 100x100 mask
+    of each row (for fitting learned fluents). With ``strict`` the first failed video
+    raises its error; otherwise the others still finish and only a run in which every
+    video failed raises. ``debug_dir``: write PNGs of each key frame's segmentation, mask
+    and axes there.
+    """
+    from ..parallel import Runner
+
+    runner = runner or Runner()
+    jobs = video_jobs(inputs, extractor, keyframes, every, indices, detector, intrinsics,
+                      first_video, progress and not runner.distributed, debug_dir)
+    done = runner.map(extract_video, jobs, names=[j.source for j in jobs], desc="extract",
+                      unit="video", progress=progress, strict=strict)
+    return assemble_table(jobs, done)
+
+
+__all__ = ["FluentExtractor", "ClothState", "extract_table", "extract_video", "plan_inputs",
+           "group_inputs", "video_input", "video_jobs", "assemble_table", "VideoJob",
+           "VideoResult",
            "recording_frames", "FLUENT_SETS", "KEYFRAME_MODES"]

@@ -1,0 +1,242 @@
+"""Where independent units of work run: in this process, on a local Dask cluster, or on a
+running Dask cluster (``dask.distributed``).
+
+A unit is one recording to extract, one seeded demonstration to simulate, one fold of a
+cross-validation. ``map_units(fn, units)`` calls ``fn(unit)`` for each and returns the
+results in the order of ``units`` whatever order they finish in, so a run on a cluster
+gives the same output as a serial one. Units carry paths and parameters, never frames:
+a worker reads its recording itself, and only the (small) results travel back.
+
+- neither ``workers`` nor ``scheduler``: in this process, one unit after the other (Dask
+  is not even imported, so the one-machine path costs nothing);
+- ``workers=N``: a ``LocalCluster`` of N single-threaded worker processes on this machine,
+  closed when the call (or the :class:`Runner` block) ends;
+- ``scheduler="tcp://HOST:PORT"``: a ``Client`` of a running scheduler, whose workers must
+  have this package installed and see the same paths (a shared file system).
+
+A unit that raises one of ``catch`` (the project's expected failures: a malformed
+recording, a fold that cannot be made) is a :class:`Failure` named after the unit, and the
+other units still finish; with ``strict`` the first failure is raised instead and the
+rest is cancelled. A worker lost mid-run is Dask's business: its tasks are run again on
+another worker, so the results are the same; a unit that kills a worker every time it runs
+(Dask gives up after ``distributed.scheduler.allowed-failures`` tries) is a Failure too.
+Any other exception is a bug and propagates.
+
+Progress is shown as results come back (a tqdm bar on a terminal, see ``progress.py``).
+"""
+
+import contextlib
+import uuid
+from dataclasses import dataclass, field
+
+from .errors import DeductiveFoldError
+from .progress import progress as progress_bar
+
+# The extra that brings Dask (pyproject.toml); named in the error when it is missing.
+EXTRA = "cluster"
+MAX_WORKERS = 256            # a local cluster is a process per worker; more is a typo
+CONNECT_TIMEOUT_S = 30       # how long to wait for a --scheduler before giving up
+
+
+class ClusterError(DeductiveFoldError):
+    """The cluster cannot be used as asked (Dask missing, scheduler unreachable)."""
+
+
+@dataclass(frozen=True)
+class Failure:
+    """A unit that failed: its index in the units, its name, and why (one line)."""
+
+    index: int
+    name: str
+    error: str
+    kind: str          # the exception's class name
+    exception: BaseException = field(default=None, compare=False, repr=False)
+
+    def to_dict(self):
+        return {"index": self.index, "name": self.name, "error": self.error, "kind": self.kind}
+
+    def __str__(self):
+        return f"{self.name}: {self.error}"
+
+
+@dataclass
+class UnitResults:
+    """``results[i]`` is ``fn(units[i])``, or None where unit i failed (see ``failures``,
+    in the order of the units)."""
+
+    results: list
+    failures: list
+
+    @property
+    def succeeded(self):
+        """Indices of the units that succeeded, in order."""
+        failed = {f.index for f in self.failures}
+        return [i for i in range(len(self.results)) if i not in failed]
+
+
+class _Failed:
+    """What a unit returns instead of raising an expected error, so the scheduler sees a
+    finished task (not an erred one) and the exception object stays whole."""
+
+    def __init__(self, exc):
+        self.exc = exc
+
+
+def _call(fn, unit, catch):
+    try:
+        return fn(unit)
+    except catch as exc:
+        return _Failed(exc)
+
+
+def _import_distributed():
+    try:
+        import distributed
+    except ImportError:
+        raise ClusterError("--workers and --scheduler need Dask: pip install "
+                           f"'deductive-fold[{EXTRA}]' (or 'dask[distributed]')") from None
+    return distributed
+
+
+def check_workers(workers, scheduler):
+    """The pair of options as given, or a ClusterError saying what is wrong."""
+    if workers is not None and scheduler is not None:
+        raise ClusterError("give --workers or --scheduler, not both")
+    if workers is not None and not 1 <= int(workers) <= MAX_WORKERS:
+        raise ClusterError(f"--workers must be 1 to {MAX_WORKERS}, not {workers}")
+    if scheduler is not None and not str(scheduler).strip():
+        raise ClusterError("--scheduler needs an address such as tcp://HOST:8786")
+    return workers, scheduler
+
+
+class Runner:
+    """Runs units where ``workers`` / ``scheduler`` say (see the module docstring). Use it
+    as a context manager to run several maps on one cluster; the cluster it started is
+    closed at the end of the block (a client of a running scheduler only disconnects)."""
+
+    def __init__(self, workers=None, scheduler=None, memory_limit="auto"):
+        self.workers, self.scheduler = check_workers(workers, scheduler)
+        self.memory_limit = memory_limit
+        self.client = None
+        self._stack = None
+
+    @property
+    def distributed(self):
+        return self.workers is not None or self.scheduler is not None
+
+    def describe(self):
+        if self.scheduler is not None:
+            return f"Dask scheduler {self.scheduler}"
+        if self.workers is not None:
+            return f"local Dask cluster of {self.workers} worker(s)"
+        return "in-process"
+
+    def __enter__(self):
+        if not self.distributed:
+            return self
+        distributed = _import_distributed()
+        import logging
+
+        self._stack = contextlib.ExitStack()
+        try:
+            if self.scheduler is not None:
+                try:
+                    self.client = self._stack.enter_context(distributed.Client(
+                        self.scheduler, timeout=CONNECT_TIMEOUT_S, set_as_default=False))
+                except (OSError, TimeoutError, ValueError) as exc:
+                    raise ClusterError(f"cannot reach the Dask scheduler at {self.scheduler}: "
+                                       f"{' '.join(str(exc).split()) or type(exc).__name__}"
+                                       ) from None
+            else:
+                cluster = self._stack.enter_context(distributed.LocalCluster(
+                    n_workers=int(self.workers), threads_per_worker=1, processes=True,
+                    dashboard_address=None, silence_logs=logging.ERROR,
+                    memory_limit=self.memory_limit))
+                self.client = self._stack.enter_context(
+                    distributed.Client(cluster, set_as_default=False))
+        except BaseException:
+            self._stack.close()
+            self._stack = None
+            raise
+        return self
+
+    def __exit__(self, *exc):
+        if self._stack is not None:
+            self._stack.close()
+            self._stack = None
+            self.client = None
+        return False
+
+    def map(self, fn, units, names=None, desc="units", unit="unit", progress=True,
+            strict=False, catch=(DeductiveFoldError,)):
+        """``fn`` over ``units`` here or on the cluster; a :class:`UnitResults`.
+
+        ``fn`` must be a module-level function (it is pickled by reference for the
+        workers) of one argument; ``names[i]`` names unit i in failures (default its
+        index). ``desc``/``unit`` label the progress bar; ``progress=False`` hides it."""
+        units = list(units)
+        names = [str(n) for n in names] if names is not None else [str(i) for i in
+                                                                    range(len(units))]
+        if len(names) != len(units):
+            raise ValueError(f"{len(names)} names for {len(units)} units")
+        catch = tuple(catch)
+        results, failures = [None] * len(units), []
+
+        def failed(i, exc):
+            if strict:
+                raise exc
+            failures.append(Failure(i, names[i], " ".join(str(exc).split()),
+                                    type(exc).__name__, exc))
+
+        with progress_bar(total=len(units), desc=desc, unit=unit,
+                          enabled=progress and len(units) > 1) as bar:
+            if self.client is None:
+                for i, u in enumerate(units):
+                    out = _call(fn, u, catch)
+                    if isinstance(out, _Failed):
+                        failed(i, out.exc)
+                    else:
+                        results[i] = out
+                    bar.update(1)
+            else:
+                self._map_on_cluster(fn, units, catch, results, failed, bar)
+        failures.sort(key=lambda f: f.index)
+        return UnitResults(results, failures)
+
+    def _map_on_cluster(self, fn, units, catch, results, failed, bar):
+        if self.client is None:
+            raise RuntimeError("Runner.map on a cluster outside its `with` block")
+        from distributed import as_completed
+        from distributed.scheduler import KilledWorker
+
+        run = uuid.uuid4().hex[:12]
+        futures = [self.client.submit(_call, fn, u, catch, pure=False,
+                                      key=f"{getattr(fn, '__name__', 'unit')}-{run}-{i}")
+                   for i, u in enumerate(units)]
+        index = {f.key: i for i, f in enumerate(futures)}
+        try:
+            for fut in as_completed(futures, loop=self.client.loop):
+                i = index[fut.key]
+                try:
+                    out = fut.result()
+                except KilledWorker as exc:
+                    out = _Failed(ClusterError(f"its worker died every time it ran it ({exc})"))
+                if isinstance(out, _Failed):
+                    failed(i, out.exc)
+                else:
+                    results[i] = out
+                fut.release()
+                bar.update(1)
+        finally:
+            self.client.cancel([f for f in futures if not f.done()])
+
+
+def map_units(fn, units, workers=None, scheduler=None, **kwargs):
+    """``Runner(workers, scheduler).map(fn, units, **kwargs)`` in one call (a local
+    cluster is started and closed for it)."""
+    with Runner(workers, scheduler) as runner:
+        return runner.map(fn, units, **kwargs)
+
+
+__all__ = ["ClusterError", "Failure", "Runner", "UnitResults", "check_workers", "map_units",
+           "EXTRA"]

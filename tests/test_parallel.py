@@ -1,0 +1,195 @@
+"""Units of work on a Dask cluster (issue 15): the same results in the same order as in
+this process, failures named while the others finish, a worker killed mid-run changes
+nothing, and the one-machine path never imports Dask.
+
+One LocalCluster of 2 single-threaded worker processes serves the module (the test that
+kills a worker runs last; its nanny starts a new one)."""
+
+import os
+import signal
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from deductive_fold.errors import DataError
+from deductive_fold.parallel import ClusterError, Runner, map_units
+from deductive_fold.perception.extract import (
+    assemble_table,
+    extract_table,
+    extract_video,
+    video_jobs,
+)
+from deductive_fold.world.batch import BATCH_NAME, TABLE_NAME, simulate_batch
+
+distributed = pytest.importorskip("distributed")
+
+
+@pytest.fixture(scope="module")
+def cluster():
+    import logging
+
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                  dashboard_address=None, silence_logs=logging.ERROR) as c:
+        yield c
+
+
+@pytest.fixture(scope="module")
+def corpus(tmp_path_factory):
+    """Four small simulated recordings (one frame per state), made in this process."""
+    root = tmp_path_factory.mktemp("corpus")
+    batch = simulate_batch(4, root / "batch", garment="towel", seed=2, still_frames=1,
+                           motion_frames=0, progress=False)
+    return batch, sorted((root / "batch").glob("demo_*"))
+
+
+def square_or_fail(x):
+    if x % 3 == 2:
+        raise DataError("cannot square this one", f"unit{x}")
+    return x * x
+
+
+def test_in_process_map_does_not_import_dask(corpus):
+    _, recs = corpus
+    code = ("import sys\n"
+            "from deductive_fold.parallel import map_units\n"
+            "from deductive_fold.perception.extract import extract_table\n"
+            "r = map_units(abs, [-1, 2, -3])\n"
+            "assert r.results == [1, 2, 3] and not r.failures\n"
+            f"extract_table([{str(recs[0])!r}], keyframes='all', progress=False)\n"
+            "print(sorted(m for m in sys.modules if m.split('.')[0] in "
+            "('dask', 'distributed')))\n")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True)
+    assert out.stdout.strip() == "[]"
+
+
+def test_cluster_results_in_unit_order_and_failures_named(cluster):
+    units = list(range(10))
+    names = [f"unit{i}" for i in units]
+    serial = map_units(square_or_fail, units, names=names, progress=False)
+    with Runner(scheduler=cluster.scheduler_address) as runner:
+        assert runner.distributed
+        on_cluster = runner.map(square_or_fail, units, names=names, progress=False)
+        with pytest.raises(DataError, match="unit2: cannot square"):
+            runner.map(square_or_fail, units, names=names, progress=False, strict=True)
+    assert on_cluster.results == serial.results
+    assert on_cluster.results == [None if i % 3 == 2 else i * i for i in units]
+    assert [f.name for f in on_cluster.failures] == ["unit2", "unit5", "unit8"]
+    assert on_cluster.failures == serial.failures
+    assert on_cluster.succeeded == [0, 1, 3, 4, 6, 7, 9]
+
+
+def test_options_checked():
+    with pytest.raises(ClusterError, match="not both"):
+        Runner(workers=2, scheduler="tcp://127.0.0.1:1")
+    with pytest.raises(ClusterError, match="--workers must be 1 to"):
+        Runner(workers=0)
+
+
+def test_unreachable_scheduler_is_one_line(monkeypatch):
+    import deductive_fold.parallel as parallel
+
+    monkeypatch.setattr(parallel, "CONNECT_TIMEOUT_S", 1)
+    with pytest.raises(ClusterError, match="cannot reach the Dask scheduler at "
+                                           "tcp://127.0.0.1:9") as err:
+        with Runner(scheduler="tcp://127.0.0.1:9"):
+            pass
+    assert "\n" not in str(err.value)
+
+
+def _same_tables(a, b):
+    assert a.fluent_names == b.fluent_names
+    assert np.array_equal(a.videos, b.videos) and np.array_equal(a.frames, b.frames)
+    assert np.array_equal(a.values, b.values)       # bit for bit, not approximately
+
+
+def test_extract_on_cluster_is_identical_to_serial(cluster, corpus, tmp_path):
+    batch, recs = corpus
+    bad = tmp_path / "no_intrinsics"
+    bad.mkdir()
+    (bad / "frame_000000_depth.png").write_bytes(b"not a png")
+    inputs = [recs[0], recs[1], bad, recs[2], recs[3]]
+    serial = extract_table(inputs, keyframes="all", progress=False, strict=False)
+    with Runner(scheduler=cluster.scheduler_address) as runner:
+        dist = extract_table(inputs, keyframes="all", progress=False, strict=False,
+                             runner=runner)
+        with pytest.raises(DataError, match="no_intrinsics"):
+            extract_table(inputs, keyframes="all", progress=False, runner=runner)
+    _same_tables(serial[0], dist[0])
+    assert serial[1] == dist[1]
+    assert [np.array_equal(a, b) for a, b in zip(serial[3], dist[3])] == [True] * len(serial[3])
+    failed = [e for e in dist[1] if "failed" in e]
+    assert [(e["video"], e["source"]) for e in failed] == [(3, str(bad))]
+    assert "intrinsics.json" in failed[0]["failed"]
+    assert sorted(set(dist[0].videos)) == [1, 2, 4, 5]
+    # the batch's own table measured the same key frames of the same recordings
+    good = extract_table(recs, keyframes="all", progress=False)[0]
+    _same_tables(good, batch.table)
+
+
+def test_simulate_batch_on_cluster_writes_the_same_folder(cluster, corpus, tmp_path):
+    with Runner(scheduler=cluster.scheduler_address) as runner:
+        simulate_batch(4, tmp_path / "b", garment="towel", seed=2, still_frames=1,
+                       motion_frames=0, progress=False, runner=runner)
+    serial_dir = corpus[1][0].parent
+    for name in (TABLE_NAME, BATCH_NAME, "demo_0003/simulation.json",
+                 "demo_0004/frame_000001_depth.png"):
+        assert (tmp_path / "b" / name).read_bytes() == (serial_dir / name).read_bytes(), name
+    assert not [p for p in tmp_path.iterdir() if p.name.endswith(".tmp")]
+
+
+def test_simulate_batch_failures(tmp_path):
+    # a line fold that misses the garment fails; every demonstration of the batch fails the
+    # same way, so the batch says so and writes nothing
+    with pytest.raises(DataError, match="no demonstration could be made: demo_0001"):
+        simulate_batch(2, tmp_path / "b", garment="towel", folds=["line:5,5,6,5"],
+                       still_frames=1, motion_frames=0, progress=False)
+    assert not (tmp_path / "b").exists()
+    assert not list(tmp_path.iterdir())
+
+
+# -- a worker lost mid-run ----------------------------------------------------------------
+def paused_extract(args):
+    """``extract_video`` that, the first time it runs video 2, says which process it is in
+    and waits for a go (the test kills that process instead); a re-run goes straight on."""
+    job, flags = args
+    started = Path(flags) / "started"
+    if job.video == 2 and not started.exists():
+        (Path(flags) / "pid").write_text(str(os.getpid()))
+        os.replace(Path(flags) / "pid", started)       # seen whole or not at all
+        deadline = time.monotonic() + 300
+        while not (Path(flags) / "go").exists() and time.monotonic() < deadline:
+            time.sleep(0.05)
+    return extract_video(job)
+
+
+def test_worker_killed_mid_run_gives_the_identical_table(cluster, corpus, tmp_path):
+    _, recs = corpus
+    jobs = video_jobs(recs, keyframes="all")
+    serial = assemble_table(jobs, map_units(extract_video, jobs, progress=False))
+    with Runner(scheduler=cluster.scheduler_address) as runner:
+        client = runner.client
+        before = set(client.run(os.getpid).values())
+        out = {}
+        t = threading.Thread(target=lambda: out.update(done=runner.map(
+            paused_extract, [(j, str(tmp_path)) for j in jobs], progress=False)))
+        t.start()
+        started = tmp_path / "started"
+        deadline = time.monotonic() + 300
+        while not started.exists() and time.monotonic() < deadline:
+            time.sleep(0.05)
+        pid = int(started.read_text())
+        assert pid in before and pid != os.getpid()
+        os.kill(pid, signal.SIGKILL)
+        (tmp_path / "go").write_text("")
+        t.join(300)
+        assert not t.is_alive()
+        assert pid not in set(client.run(os.getpid).values())
+    dist = assemble_table(jobs, out["done"])
+    _same_tables(serial[0], dist[0])
+    assert serial[1] == dist[1]
