@@ -60,7 +60,7 @@ def test_every_imported_distribution_is_declared():
                 owners.setdefault(parts[-2], []).append(dist.metadata["Name"])
     unknown = sorted(m for m in modules if m not in owners)
     assert not unknown, f"imported but not installed by any distribution: {unknown}"
-    declared = _declared()
+    declared = _declared() | _declared("cluster")     # Dask: imported only for --workers
     undeclared = sorted(f"{m} ({', '.join(owners[m])})" for m in modules
                         if not any(_canonical(d) in declared for d in owners[m]))
     assert not undeclared, f"add to [project] dependencies of pyproject.toml: {undeclared}"
@@ -71,7 +71,7 @@ def test_robot_libraries_and_dev_tools_are_declared():
     assert {"pytest", "ruff"} <= _declared("dev")
     pinned = {_canonical(line.split("==")[0])
               for line in (ROOT / "constraints.txt").read_text().splitlines() if "==" in line}
-    missing = sorted((_declared() | _declared("dev")) - pinned)
+    missing = sorted((_declared() | _declared("dev") | _declared("cluster")) - pinned)
     assert not missing, f"pin these in constraints.txt: {missing}"
 
 
