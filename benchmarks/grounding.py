@@ -17,10 +17,14 @@ import time
 import numpy as np
 
 from deductive_fold.errors import GroundingError
+from deductive_fold.execute import CameraObserver, ExecuteSettings, execute, lay_out
+from deductive_fold.execute.figures import agreement, gain_figure, step_gains
+from deductive_fold.execute.robot import RobotActuator
 from deductive_fold.robot.dynamics import fluent_dynamics
 from deductive_fold.robot.execution import Executor
 from deductive_fold.robot.faults import (
     FAULT_KINDS,
+    SHORTFALL_THRESHOLD,
     FaultInjector,
     calibrate_threshold,
     flagged,
@@ -31,7 +35,7 @@ from deductive_fold.robot.grounding import Grounder
 from deductive_fold.robot.ik import IKSolver
 from deductive_fold.robot.motion import MotionPlanner
 from deductive_fold.robot.observe import Observer
-from deductive_fold.robot.reach import reach_study
+from deductive_fold.robot.reach import reach_study, user_garments
 from deductive_fold.robot.scene import ARMS, RobotScene
 from deductive_fold.text import format_table
 from deductive_fold.world.demos import demonstrate, random_demonstrations
@@ -203,38 +207,233 @@ def dynamics_table(scene, utility, seed):
     return rows
 
 
+LOOP_KINDS = ("t-shirt", "long-sleeve-shirt", "shorts", "pants", "towel", "skirt",
+              "outline:apron", "outline:dress")
+
+
+def _garment(spec, tmp):
+    if spec.startswith("outline:"):
+        name = spec.split(":", 1)[1]
+        return next(g for g in user_garments(tmp) if g.kind == name)
+    return spec
+
+
+def robot_execution(scene, utility, operators, spec, seed, tmp, faults=None, threshold=None):
+    """One closed-loop execution on the robot (garment laid with jitter, seeded)."""
+    cloth, garment = lay_out(_garment(spec, tmp), seed, jitter=True)
+    garment["kind"] = spec.split(":", 1)[-1]
+    robot = RobotActuator(scene=scene, faults=faults, seed=seed, shortfall_threshold=threshold,
+                          keep_records=False)
+    return execute(utility, operators, cloth, garment=garment, actuator=robot,
+                   observer=CameraObserver(seed=seed),
+                   settings=ExecuteSettings(validate=False, fault_threshold=threshold))
+
+
+def _shortfalls(executions):
+    return [s["expected"]["gain"] - s["observed"]["gain"] for ex in executions for s in ex.done]
+
+
+def loop_benchmark(scene, utility, operators, n_seeds, n_faulty, seed, plot=None):
+    """Closed-loop executions on the robot: fault-free runs of every kind (half calibrate
+    the shortfall threshold, the other half count false alarms), then runs with injected
+    faults (rate 0.5) under that threshold: detection per fault kind, re-plans, Figure 5."""
+    import tempfile
+
+    kinds = list(LOOP_KINDS)
+    with tempfile.TemporaryDirectory() as tmp:
+        runs = [(k, seed + s) for s in range(n_seeds) for k in kinds]
+        calib, held, t_exec = [], [], []
+        for i, (k, s) in enumerate(runs):
+            t0 = time.perf_counter()
+            ex = robot_execution(scene, utility, operators, k, s, tmp)
+            t_exec.append((time.perf_counter() - t0, len(ex.done)))
+            (calib if i % 2 == 0 else held).append(ex)
+        threshold = calibrate_threshold(_shortfalls(calib))
+        false_alarms = [sf > threshold for sf in _shortfalls(held)]
+        inj = FaultInjector(rate=0.5, seed=seed + 100)
+        faulty = [robot_execution(scene, utility, operators, kinds[i % len(kinds)],
+                                  seed + 1000 + i, tmp, faults=inj, threshold=threshold)
+                  for i in range(n_faulty)]
+    by_kind = {k: {"steps": 0, "flagged": 0, "rejected": 0} for k in FAULT_KINDS}
+    clean_in_faulty, replanned_after_flag = [], []
+    for ex in faulty:
+        for st in ex.steps:
+            info = st.get("actuator") or {}
+            if st["status"] == "rejected":
+                kind = next((f["kind"] for f in ex.actuator["injected"]
+                             if f["step"] == st["index"]), None)
+                if kind:
+                    by_kind[kind]["rejected"] += 1
+                continue
+            f = info.get("fault_injected")
+            flag = st["detection"]["flagged"]
+            if f is None:
+                clean_in_faulty.append(flag)
+                continue
+            by_kind[f["kind"]]["steps"] += 1
+            by_kind[f["kind"]]["flagged"] += int(flag)
+            if flag:
+                replanned_after_flag.append(bool(st.get("replanned")) or st is ex.steps[-1])
+    clean = calib + held
+    fig5 = {a: agreement(step_gains(clean, a)) for a in ("plan", "one-step", "expected")}
+    per_kind = {}
+    for k in kinds:
+        name = k.split(":", 1)[-1]
+        per_kind[name] = agreement([g for g in step_gains(clean) if g.kind == name])
+    written = None
+    if plot:
+        written = str(gain_figure(step_gains(clean), plot, title=(
+            f"Robot, closed loop, fault-free: {fig5['plan']['n']} steps on {len(clean)} "
+            f"garments, r {fig5['plan']['pearson_r']:.2f}")))
+    per_step = [t / n for t, n in t_exec if n]
+    return {"threshold": threshold, "calibration_steps": len(_shortfalls(calib)),
+            "false_alarms": float(np.mean(false_alarms)) if false_alarms else float("nan"),
+            "held_out_steps": len(false_alarms),
+            "false_alarms_faulty_runs": float(np.mean(clean_in_faulty))
+            if clean_in_faulty else float("nan"),
+            "clean_steps_faulty_runs": len(clean_in_faulty),
+            "by_kind": by_kind, "replanned_after_flag": float(np.mean(replanned_after_flag))
+            if replanned_after_flag else float("nan"),
+            "figure5": fig5, "figure5_per_kind": per_kind, "plot": written,
+            "executions": len(clean) + len(faulty),
+            "median_execution_s": statistics.median(t for t, _ in t_exec),
+            "median_step_s": statistics.median(per_step) if per_step else float("nan"),
+            "final_utility_clean": statistics.median(ex.totals["utility_final"] for ex in clean),
+            "final_utility_faulty": statistics.median(ex.totals["utility_final"]
+                                                      for ex in faulty) if faulty else None}
+
+
+def end_to_end(utility, operators, seed):
+    """A t-shirt planned from what the camera sees, grounded and executed on the robot
+    step by step (closed loop, each plan checked by unified-planning), perceived, and the
+    execution narrated (``what``): wall seconds."""
+    from deductive_fold.narrator import what
+
+    t0 = time.perf_counter()
+    cloth, garment = lay_out("t-shirt", seed)
+    with RobotActuator(seed=seed) as robot:
+        ex = execute(utility, operators, cloth, garment=garment, actuator=robot,
+                     observer=CameraObserver(seed=seed))
+    t1 = time.perf_counter()
+    text = what(ex).text
+    t2 = time.perf_counter()
+    return {"seconds": t2 - t0, "narrate_seconds": t2 - t1, "steps": len(ex.done),
+            "sentences": len(text.splitlines())}
+
+
+def loop_rows(lp):
+    f5 = lp["figure5"]
+    rows = [["predicted vs actual gain per step, fault-free closed loop (plan)", "r >= 0.8",
+             f"r {_fmt(f5['plan']['pearson_r'])}, MAE {f5['plan']['mae']:.3f}, "
+             f"{f5['plan']['n']} steps"],
+            ["  ... one step from the observed state", "",
+             f"r {_fmt(f5['one-step']['pearson_r'])}, MAE {f5['one-step']['mae']:.3f}"],
+            ["  ... the fold as the robot planned it (expected)", "",
+             f"r {_fmt(f5['expected']['pearson_r'])}, MAE {f5['expected']['mae']:.4f}"],
+            ["false alarms, held-out fault-free runs", "<= 5%",
+             f"{100 * lp['false_alarms']:.1f}% of {lp['held_out_steps']} steps"],
+            ["false alarms, fault-free steps of faulty runs", "<= 5%",
+             f"{100 * lp['false_alarms_faulty_runs']:.1f}% of {lp['clean_steps_faulty_runs']}"]]
+    for kind, d in lp["by_kind"].items():
+        extra = f"; {d['rejected']} more not groundable (rejected)" if d["rejected"] else ""
+        share = f"{100 * d['flagged'] / d['steps']:.0f}%" if d["steps"] else "-"
+        rows.append([f"detected in the loop: {kind}", ">= 90%",
+                     f"{share} of {d['steps']}{extra}"])
+    rows.append(["flagged steps followed by a re-plan", "all",
+                 f"{100 * lp['replanned_after_flag']:.0f}%"])
+    return rows
+
+
+def _fmt(v):
+    return "-" if v is None else f"{v:.3f}"
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--quick", action="store_true", help="fewer samples (about a third)")
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--only", choices=("all", "motion", "loop"), default="all",
+                    help="motion: IK, OMPL, steps, reach, FoldAction faults, dynamics; loop: "
+                         "closed-loop executions on the robot (detection, Figure 5)")
+    ap.add_argument("--plot", metavar="FILE.png",
+                    help="draw Figure 5 of the fault-free closed-loop runs here")
     ap.add_argument("--json", action="store_true")
     args = ap.parse_args()
     q = args.quick
     from deductive_fold.domain.bundled import bundled_models
 
-    utility, _ = bundled_models()
+    utility, operators = bundled_models()
     load = os.getloadavg()[0]
     t_all = time.perf_counter()
+    out = {"load_average": load, "cores": os.cpu_count()}
     with RobotScene() as scene:
-        ik = ik_benchmark(scene, 100 if q else 300, args.seed)
-        grounder = Grounder(scene)
-        demos = random_demonstrations(2 if q else 4, "t-shirt", args.seed) \
-            + random_demonstrations(1 if q else 2, "towel", args.seed) \
-            + random_demonstrations(1 if q else 2, "pants", args.seed)
-        legs, steps = collect_legs(grounder, demos)
-        ompl = ompl_benchmark(scene, legs, args.seed)
-        step = step_benchmark(scene, steps)
-        reach = reach_study(grounder, n_demos=3 if q else 8, seed=args.seed)
-        faults = fault_benchmark(scene, utility, 10 if q else 30, 6 if q else 20, args.seed)
-        dyn = dynamics_table(scene, utility, args.seed)
-    out = {"load_average": load, "cores": os.cpu_count(), "ik": ik, "ompl": ompl,
-           "step": step, "reach": [r.to_dict() for r in reach], "faults": faults,
-           "dynamics": dyn, "seconds": time.perf_counter() - t_all}
+        if args.only in ("all", "motion"):
+            out["ik"] = ik_benchmark(scene, 100 if q else 300, args.seed)
+            grounder = Grounder(scene)
+            demos = random_demonstrations(2 if q else 4, "t-shirt", args.seed) \
+                + random_demonstrations(1 if q else 2, "towel", args.seed) \
+                + random_demonstrations(1 if q else 2, "pants", args.seed)
+            legs, steps = collect_legs(grounder, demos)
+            out["ompl"] = ompl_benchmark(scene, legs, args.seed)
+            out["step"] = step_benchmark(scene, steps)
+            out["reach"] = reach_study(grounder, n_demos=3 if q else 8, seed=args.seed)
+            out["faults"] = fault_benchmark(scene, utility, 10 if q else 30, 6 if q else 20,
+                                            args.seed)
+            out["dynamics"] = dynamics_table(scene, utility, args.seed)
+        if args.only in ("all", "loop"):
+            out["loop"] = loop_benchmark(scene, utility, operators, 1 if q else 2,
+                                         6 if q else 16, args.seed, args.plot)
+            out["end_to_end"] = end_to_end(utility, operators, args.seed)
+    out["seconds"] = time.perf_counter() - t_all
     if args.json:
+        if "reach" in out:
+            out["reach"] = [r.to_dict() for r in out["reach"]]
         print(json.dumps(out, indent=2))
         return
     print(f"{os.cpu_count()} cores, load average {load:.1f} at the start "
           f"(timings are wall-clock and shared with whatever else runs)\n")
+    rows = motion_rows(out) if "ik" in out else []
+    if "loop" in out:
+        e2e = out["end_to_end"]
+        rows.append(["a t-shirt end to end: plan, ground, execute, perceive, narrate",
+                     "<= 30 s", f"{e2e['seconds']:.1f} s wall ({e2e['steps']} steps; "
+                                f"narration {e2e['narrate_seconds']:.2f} s)"])
+        rows += loop_rows(out["loop"])
+    print(format_table(["measure", "target", "measured"], rows))
+    if "faults" in out:
+        print(f"\nshortfall threshold {out['faults']['threshold']:.3f} at the FoldAction level "
+              "(95% quantile of fault-free folds' predicted minus actual utility gain)")
+    if "loop" in out:
+        lp = out["loop"]
+        print(f"closed loop: shortfall threshold {lp['threshold']:.4f} calibrated on "
+              f"{lp['calibration_steps']} fault-free steps (robot.faults.SHORTFALL_THRESHOLD "
+              f"= {SHORTFALL_THRESHOLD:g}); {lp['executions']} executions, median "
+              f"{lp['median_execution_s']:.1f} s each ({lp['median_step_s']:.2f} s a step); "
+              f"median final utility {lp['final_utility_clean']:.2f} fault-free, "
+              f"{lp['final_utility_faulty']:.2f} with faults")
+        print(format_table(["kind", "steps", "r (plan vs actual)", "MAE"],
+                           [[k, d["n"], _fmt(d["pearson_r"]), f"{d['mae']:.3f}"]
+                            for k, d in lp["figure5_per_kind"].items() if d["n"]]))
+        if lp["plot"]:
+            print(f"Figure 5 -> {lp['plot']}")
+    if "reach" in out:
+        print("\nsteps grounded per garment kind (full IK, collisions, OMPL legs)")
+        print(format_table(["kind", "steps", "grounded", "share", "failures"],
+                           [[r.kind, r.steps, r.grounded, f"{100 * r.share:.1f}%",
+                             ", ".join(f"{k}: {v}" for k, v in r.failures.items()) or "-"]
+                            for r in out["reach"]]))
+    if "dynamics" in out:
+        print("\nFluent Dynamics, sleeves-half-third-half t-shirt: dV/da = dV/dF dF/du du/da")
+        print(format_table(["step", "arms", "|dV/da|", "most sensitive joint", "dV/dq",
+                            "costliest placement", "dV per cm"],
+                           [[d["step"], "+".join(d["arms"]), f"{d['norm_dV_da']:.3f}",
+                             d["joint"], f"{d['dV_dq']:+.3f}", d["placement"],
+                             f"{d['dV_per_cm']:+.4f}"] for d in out["dynamics"]]))
+    print(f"\n{out['seconds']:.0f} s in all")
+
+
+def motion_rows(out):
+    ik, ompl, step, reach, faults = (out[k] for k in ("ik", "ompl", "step", "reach", "faults"))
     o1, o2 = ompl[1], ompl[2]
     worst = min(reach, key=lambda r: r.share)
     rows = [
@@ -259,29 +458,15 @@ def main():
          f"r {faults['pearson_r']:.3f}, MAE {faults['mae']:.3f}"],
     ]
     fk = faults["by_kind"]
-    rows.append(["false alarms on fault-free folds", "<= 5%",
+    rows.append(["false alarms on fault-free folds (FoldAction level)", "<= 5%",
                  f"{100 * fk['none']['flagged']:.1f}% of {fk['none']['trials']}"])
     for kind in FAULT_KINDS:
         cannot = fk[kind]["not_grounded"]
-        rows.append([f"detected: {kind}", ">= 90%",
+        rows.append([f"detected (FoldAction level): {kind}", ">= 90%",
                      f"{100 * fk[kind]['flagged']:.0f}% of {fk[kind]['trials']} "
                      f"(median shortfall {fk[kind]['median_shortfall']:.2f}"
                      + (f"; {cannot} not groundable" if cannot else "") + ")"])
-    print(format_table(["measure", "target", "measured"], rows))
-    print(f"\nshortfall threshold {faults['threshold']:.3f} (95% quantile of fault-free "
-          "folds' predicted minus actual utility gain)")
-    print("\nsteps grounded per garment kind (full IK, collisions, OMPL legs)")
-    print(format_table(["kind", "steps", "grounded", "share", "failures"],
-                       [[r.kind, r.steps, r.grounded, f"{100 * r.share:.1f}%",
-                         ", ".join(f"{k}: {v}" for k, v in r.failures.items()) or "-"]
-                        for r in reach]))
-    print("\nFluent Dynamics, sleeves-half-third-half t-shirt: dV/da = dV/dF dF/du du/da")
-    print(format_table(["step", "arms", "|dV/da|", "most sensitive joint", "dV/dq",
-                        "costliest placement", "dV per cm"],
-                       [[d["step"], "+".join(d["arms"]), f"{d['norm_dV_da']:.3f}", d["joint"],
-                         f"{d['dV_dq']:+.3f}", d["placement"], f"{d['dV_per_cm']:+.4f}"]
-                        for d in dyn]))
-    print(f"\n{out['seconds']:.0f} s in all")
+    return rows
 
 
 if __name__ == "__main__":

@@ -22,11 +22,14 @@ SEED_STREAM = 1     # the folds' imprecision draws from (seed, 1, step), the cam
 @dataclass
 class ActResult:
     """The cloth after the fold, the FoldAction actually made, and what the actuator wants
-    recorded (a robot's trajectories, timings ...)."""
+    recorded (a robot's trajectories, timings ...). ``expected``: the cloth the fold should
+    have made, if the actuator knows it (a robot: its plan); the loop observes it beside
+    the actual cloth and flags a step whose gain falls short of it (fault detection)."""
 
     cloth: object
     action: object
     info: dict = field(default_factory=dict)
+    expected: object = None
 
 
 class ClothWorldActuator:

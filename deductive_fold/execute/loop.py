@@ -80,6 +80,9 @@ class _Loop:
         self.budget = budget
         self.plans, self.steps, self.faults = [], [], []
         self.n_seen = 0
+        self.threshold = settings.fault_threshold
+        if self.threshold is None:
+            self.threshold = getattr(actuator, "shortfall_threshold", None)
 
     # -- helpers ------------------------------------------------------------------------
     def U(self, x):
@@ -181,8 +184,18 @@ class _Loop:
                           observed={"fluents_before": self.fluents(x), "utility_before": u0})
             self.faults.append({"step": record["index"], "operator": name, "fault": msg})
             return record, cloth, None
+        seen = self.n_seen
         y = self.observe(result.cloth)
         one = np.asarray(self.operators.apply(x, name), float)
+        if result.expected is not None:
+            # what the fold should have made, seen with the same camera noise as what it made
+            e = self.operators.as_state(self.observer.observe(result.expected, seen).fluents)
+            short = (self.U(e) - u0) - (self.U(y) - u0)
+            record["expected"] = {"fluents_after": self.fluents(e), "utility_after": self.U(e),
+                                  "gain": self.U(e) - u0}
+            if self.threshold is not None:
+                record["detection"] = {"shortfall": short, "threshold": float(self.threshold),
+                                       "flagged": bool(short > self.threshold)}
         record.update(
             status="done", fault=None, primitive=choice.to_dict(),
             executed=result.action.to_dict(), actuator=result.info,
@@ -249,10 +262,16 @@ class _Loop:
             region = self.region(plan, k + 1, y, record["operator"])
             record["region"] = region
             x, k = y, k + 1
-            if closed and not region["inside"]:
+            det = record.get("detection") or {}
+            if closed and (not region["inside"] or det.get("flagged")):
                 record["replanned"] = True
+                why = [] if region["inside"] else [region["why"]]
+                if det.get("flagged"):
+                    why.insert(0, f"its actual gain fell {det['shortfall']:.3f} short of what "
+                                  f"its fold should have made (threshold "
+                                  f"{det['threshold']:.3f}): a fault is suspected")
                 try:
-                    plan = self.make_plan(x, record["index"], region["why"])
+                    plan = self.make_plan(x, record["index"], "; ".join(why))
                 except (NotApplicableError, NoOperatorsError) as exc:
                     end = ("no operator", " ".join(str(exc).split()))
                     break
@@ -294,6 +313,7 @@ def execute(utility, operators, cloth, plan=None, planner=None, settings=None, a
               "utility_final": loop.U([final[n] for n in loop.names]),
               "predicted_gain": float(sum(s["predicted"]["gain"] for s in done)),
               "actual_gain": float(sum(s["observed"]["gain"] for s in done)),
+              "flagged": sum(1 for s in done if (s.get("detection") or {}).get("flagged")),
               "final_cloth": last}
     return Execution(fluent_names=loop.names, mode="closed" if settings.closed_loop else "open",
                      garment=garment or {}, initial=initial, plans=loop.plans, steps=loop.steps,

@@ -15,9 +15,15 @@ which observed state, its operators and predicted utilities, UP's verdict), and 
 - ``observed``: the fluents the camera and the extractor measured before and after, their
   utility and the actual gain;
 - ``region``: whether the observation stayed in the predicted region, and why not;
+- ``expected`` (an actuator that knows what its fold should make: the robot): that cloth,
+  observed with the same camera noise, its utility and gain; ``detection``: the shortfall
+  of the actual gain from it, the threshold and whether the step was flagged as a fault;
+- ``actuator``: what the actuator recorded (the robot: per move the arms, carriages,
+  planned and actual pinch and release points, events, grounding and motion statistics);
 - ``fault``: the message of a rejected fold (null otherwise); ``cloth``: the stack after.
 
-``faults`` lists the rejected folds, ``totals`` sums up, ``end`` says why the loop stopped.
+``faults`` lists the rejected folds, ``totals`` sums up (``flagged``: the steps flagged as
+faults), ``end`` says why the loop stopped.
 The reader checks every field the benchmark, the report and the narrator read, and names
 the file and the field when one is wrong.
 """
@@ -184,3 +190,55 @@ def _check_step(s, i, names, n_plans, source):
     if not isinstance(region.get("inside"), bool):
         _fail(source, f"{w}.region.inside", f"expected true or false, got "
                                             f"{region.get('inside')!r}")
+    if "expected" in s:
+        _prediction(s["expected"], names, source, f"{w}.expected",
+                    ("fluents_after", "utility_after", "gain"))
+    if s.get("detection") is not None:
+        det = _object(s["detection"], source, f"{w}.detection")
+        for k in ("shortfall", "threshold"):
+            _number(det.get(k), source, f"{w}.detection.{k}")
+        if not isinstance(det.get("flagged"), bool):
+            _fail(source, f"{w}.detection.flagged", "expected true or false")
+    info = s.get("actuator")
+    if isinstance(info, dict) and info.get("kind") == "robot":
+        _check_robot_step(info, source, f"{w}.actuator")
+
+
+def _point(v, source, where):
+    if not (isinstance(v, list) and len(v) >= 2):
+        _fail(source, where, f"expected a point [x, y], got {v!r}")
+    for j, c in enumerate(v):
+        _number(c, source, f"{where}[{j}]")
+
+
+def _check_robot_step(info, source, w):
+    """What the narrator's ``what`` reads of a step the robot made."""
+    moves = info.get("moves")
+    if not isinstance(moves, list):
+        _fail(source, f"{w}.moves", "expected a list of moves")
+    for k, m in enumerate(moves):
+        mw = f"{w}.moves[{k}]"
+        _object(m, source, mw)
+        rails = _object(m.get("rails"), source, f"{mw}.rails")
+        hands = m.get("hands")
+        if not isinstance(hands, list) or not 1 <= len(hands) <= 2:
+            _fail(source, f"{mw}.hands", "expected one or two hands")
+        for j, h in enumerate(hands):
+            hw = f"{mw}.hands[{j}]"
+            _object(h, source, hw)
+            if h.get("arm") not in rails:
+                _fail(source, f"{hw}.arm", f"expected an arm with a carriage in {mw}.rails, "
+                                           f"got {h.get('arm')!r}")
+            _number(rails[h["arm"]], source, f"{mw}.rails.{h['arm']}")
+            for key in ("planned_point", "planned_place"):
+                _point(h.get(key), source, f"{hw}.{key}")
+            for key in ("travel_m", "lift_m"):
+                _number(h.get(key), source, f"{hw}.{key}")
+            for key in ("grasp_error_m", "place_error_m"):
+                if h.get(key) is not None:
+                    _number(h[key], source, f"{hw}.{key}")
+        if not isinstance(m.get("legs"), list):
+            _fail(source, f"{mw}.legs", "expected a list of legs")
+    st = _object(info.get("statistics"), source, f"{w}.statistics")
+    for key in ("motion_seconds", "ik_median_ms"):
+        _number(st.get(key), source, f"{w}.statistics.{key}")

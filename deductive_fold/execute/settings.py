@@ -19,6 +19,10 @@ class ExecuteSettings:
     max_steps: int = None         # folds attempted at most; None: the planner's max_depth
     max_faults: int = 8           # rejected folds before the loop gives up
     validate: bool = True         # check every plan (and re-plan) with unified-planning
+    # a step whose actual gain falls short of the one its fold should have made (the
+    # actuator's ``expected`` cloth) by more than this is flagged as a fault and, closed
+    # loop, planned again from; None: the actuator's own calibrated threshold, if it has one
+    fault_threshold: float = None
 
     def check(self):
         if not (isinstance(self.tolerance, (int, float)) and math.isfinite(self.tolerance)
@@ -27,6 +31,10 @@ class ExecuteSettings:
         if not (isinstance(self.min_spread, (int, float)) and math.isfinite(self.min_spread)
                 and self.min_spread >= 0):
             raise ModelError(f"min_spread must be a number >= 0, got {self.min_spread!r}")
+        t = self.fault_threshold
+        if t is not None and not (isinstance(t, (int, float)) and not isinstance(t, bool)
+                                  and math.isfinite(t) and t >= 0):
+            raise ModelError(f"fault_threshold must be a number >= 0, got {t!r}")
         for name in ("max_steps", "max_faults"):
             v = getattr(self, name)
             if v is not None and not (isinstance(v, (int, np.integer)) and v >= 0):

@@ -1,6 +1,7 @@
-"""The narrator: why / how / why-not sentences about a plan, in the words of the
-phrasebook (``deductive_fold/explain/*.json``), with every number taken from the plan and
-its models."""
+"""The narrator: why / how / why-not sentences about a plan and what about its motion, in
+the words of the phrasebook (``deductive_fold/explain/*.json``), with every number taken
+from the plan (or the grounded plan, the execution) and its models."""
 
 from .narrate import Narration, Sentence, how, why, why_not  # noqa: F401
 from .phrasebook import Phrasebook, packaged_phrasebook  # noqa: F401
+from .what import what  # noqa: F401

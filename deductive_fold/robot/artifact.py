@@ -5,6 +5,7 @@ Schema ``deductive-fold/grounded-plan``, version 1::
     {"schema": "deductive-fold/grounded-plan", "version": 1,
      "robot": {"urdf", "grasp_frame", "arms", "layout", "actuator_space", "union_space"},
      "settings": {...},                       # IK, motion and grounding parameters
+     "skipped": [{"index", "operator", "reason"}],   # plan steps not grounded (optional)
      "steps": [{"index", "primitive",         # the FoldAction (folds, grasps, two_hands)
                 "cloth_before",               # summary of the cloth it was planned on
                 "moves": [{"fold_index", "fold", "arms": {arm: hand task}, "idle",
@@ -51,8 +52,9 @@ def step_record(index, grounded, cloth, executed=None, dynamics=None):
     return doc
 
 
-def write_grounded_plan(path, steps, layout, settings=None, source=None):
-    """Write the records of ``steps`` (from ``step_record``) as one artifact."""
+def write_grounded_plan(path, steps, layout, settings=None, source=None, skipped=()):
+    """Write the records of ``steps`` (from ``step_record``) as one artifact; ``skipped``:
+    steps of the plan not grounded, each ``{"index", "operator", "reason"}``."""
     ik = [p["ik"] for s in steps for m in s["moves"] for p in m["poses"]]
     legs = [leg for s in steps for m in s["moves"] for leg in m["legs"]]
     payload = {
@@ -62,6 +64,7 @@ def write_grounded_plan(path, steps, layout, settings=None, source=None):
                   "union_space": list(UNION_NAMES)},
         "settings": dict(settings or {}),
         "steps": list(steps),
+        "skipped": list(skipped),
         "statistics": {"steps": len(steps), "moves": sum(len(s["moves"]) for s in steps),
                        "ik_solves": len(ik),
                        "ompl_legs": sum(1 for leg in legs if leg["kind"] == "ompl"),
@@ -178,6 +181,11 @@ def check_grounded_plan(doc, source="<grounded plan>"):
     if c.get(robot, "arms", "$.robot", list) != list(ARMS):
         c.fail("$.robot.arms", f"expected {list(ARMS)}")
     steps = c.get(doc, "steps", "$", list)
+    for i, sk in enumerate(doc.get("skipped") or []):
+        w = f"$.skipped[{i}]"
+        c.get(sk, "index", w, int)
+        c.get(sk, "operator", w, str)
+        c.get(sk, "reason", w, str)
     for i, step in enumerate(steps):
         w = f"$.steps[{i}]"
         prim = c.get(step, "primitive", w, dict)
