@@ -250,9 +250,10 @@ def loop_benchmark(scene, utility, operators, n_seeds, n_faulty, seed, plot=None
             (calib if i % 2 == 0 else held).append(ex)
         threshold = calibrate_threshold(_shortfalls(calib))
         false_alarms = [sf > threshold for sf in _shortfalls(held)]
-        inj = FaultInjector(rate=0.5, seed=seed + 100)
+        # each run its own fault seed: the faults are drawn per step number
         faulty = [robot_execution(scene, utility, operators, kinds[i % len(kinds)],
-                                  seed + 1000 + i, tmp, faults=inj, threshold=threshold)
+                                  seed + 1000 + i, tmp, threshold=threshold,
+                                  faults=FaultInjector(rate=0.5, seed=seed + 100 + i))
                   for i in range(n_faulty)]
     by_kind = {k: {"steps": 0, "flagged": 0, "rejected": 0} for k in FAULT_KINDS}
     clean_in_faulty, replanned_after_flag = [], []

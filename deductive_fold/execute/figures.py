@@ -103,7 +103,7 @@ def gain_figure(gains, path, against="plan", title=None, fmt=None, dpi=None):
             ax.scatter(x[flag], y[flag], marker=m, s=14, color=sc.get_facecolor()[0])
     allv = np.array([[g.predicted, g.actual] for g in gains])
     lo, hi = float(allv.min()), float(allv.max())
-    pad = 0.05 * (hi - lo or 1.0)
+    pad = 0.06 * (hi - lo or 1.0)
     ax.plot([lo - pad, hi + pad], [lo - pad, hi + pad], color="grey", lw=1, ls="--",
             label="y = x (a perfect prediction)")
     ax.set_xlim(lo - pad, hi + pad)
@@ -115,5 +115,6 @@ def gain_figure(gains, path, against="plan", title=None, fmt=None, dpi=None):
     ax.set_title(title or f"Predicted vs actual gain: {st['n']} steps, r "
                           f"{_r(st['pearson_r'])}, MAE {st['mae']:.2f}")
     ax.grid(alpha=0.3)
-    ax.legend(loc="upper left", fontsize=7, framealpha=0.85)
+    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.11), ncol=2, fontsize=7,
+              frameon=False)
     return save_figure(fig, path, fmt, dpi or DPI)

@@ -55,6 +55,12 @@ def step_record(index, grounded, cloth, executed=None, dynamics=None):
 def write_grounded_plan(path, steps, layout, settings=None, source=None, skipped=()):
     """Write the records of ``steps`` (from ``step_record``) as one artifact; ``skipped``:
     steps of the plan not grounded, each ``{"index", "operator", "reason"}``."""
+    return write_json(path, grounded_payload(steps, layout, settings, source, skipped),
+                      SCHEMA, VERSION)
+
+
+def grounded_payload(steps, layout, settings=None, source=None, skipped=()):
+    """The grounded-plan document of ``steps`` (without its schema and version)."""
     ik = [p["ik"] for s in steps for m in s["moves"] for p in m["poses"]]
     legs = [leg for s in steps for m in s["moves"] for leg in m["legs"]]
     payload = {
@@ -72,7 +78,7 @@ def write_grounded_plan(path, steps, layout, settings=None, source=None, skipped
                        "motion_seconds": round(sum(leg["trajectory"]["duration_s"]
                                                    for leg in legs), 3)},
     }
-    return write_json(path, payload, SCHEMA, VERSION)
+    return payload
 
 
 # -- reading -------------------------------------------------------------------------------
