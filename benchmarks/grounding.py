@@ -276,11 +276,28 @@ def loop_benchmark(scene, utility, operators, n_seeds, n_faulty, seed, plot=None
             if flag:
                 replanned_after_flag.append(bool(st.get("replanned")) or st is ex.steps[-1])
     clean = calib + held
+    # the same detector offline with the plan's (or the one-step) prediction instead of
+    # the robot's expected fold: why the loop compares with what the fold should have made
+    offline = {}
+    for against, part in (("plan", "predicted"), ("one-step", "one_step")):
+        def short(ex_list, part=part):
+            return [(s, s[part]["gain"] - s["observed"]["gain"]) for ex in ex_list
+                    for s in ex.done]
+        thr = calibrate_threshold([v for _, v in short(calib)])
+        fa = [v > thr for _, v in short(held)]
+        hit = [v > thr for s, v in short(faulty)
+               if (s.get("actuator") or {}).get("fault_injected")]
+        offline[against] = {"threshold": thr, "false_alarms": float(np.mean(fa)),
+                            "detected": float(np.mean(hit)) if hit else float("nan"),
+                            "faulty_steps": len(hit)}
     fig5 = {a: agreement(step_gains(clean, a)) for a in ("plan", "one-step", "expected")}
     per_kind = {}
     for k in kinds:
         name = k.split(":", 1)[-1]
         per_kind[name] = agreement([g for g in step_gains(clean) if g.kind == name])
+        mine = [ex for ex in clean if ex.garment["kind"] == name]
+        per_kind[name].update(runs=len(mine), no_steps=sum(1 for ex in mine if not ex.done),
+                              end=sorted({ex.end["reason"] for ex in mine if not ex.done}))
     written = None
     if plot:
         written = str(gain_figure(step_gains(clean), plot, title=(
@@ -296,6 +313,7 @@ def loop_benchmark(scene, utility, operators, n_seeds, n_faulty, seed, plot=None
             "by_kind": by_kind, "replanned_after_flag": float(np.mean(replanned_after_flag))
             if replanned_after_flag else float("nan"),
             "figure5": fig5, "figure5_per_kind": per_kind, "plot": written,
+            "offline": offline,
             "executions": len(clean) + len(faulty),
             "median_execution_s": statistics.median(t for t, _ in t_exec),
             "median_step_s": statistics.median(per_step) if per_step else float("nan"),
@@ -342,6 +360,11 @@ def loop_rows(lp):
                      f"{share} of {d['steps']}{extra}"])
     rows.append(["flagged steps followed by a re-plan", "all",
                  f"{100 * lp['replanned_after_flag']:.0f}%"])
+    for against, d in lp["offline"].items():
+        rows.append([f"  (offline: shortfall from the {against} prediction instead)", "",
+                     f"detects {100 * d['detected']:.0f}% of {d['faulty_steps']} faulty steps, "
+                     f"{100 * d['false_alarms']:.0f}% false alarms (threshold "
+                     f"{d['threshold']:.2f})"])
     return rows
 
 
@@ -412,9 +435,12 @@ def main():
               f"{lp['median_execution_s']:.1f} s each ({lp['median_step_s']:.2f} s a step); "
               f"median final utility {lp['final_utility_clean']:.2f} fault-free, "
               f"{lp['final_utility_faulty']:.2f} with faults")
-        print(format_table(["kind", "steps", "r (plan vs actual)", "MAE"],
-                           [[k, d["n"], _fmt(d["pearson_r"]), f"{d['mae']:.3f}"]
-                            for k, d in lp["figure5_per_kind"].items() if d["n"]]))
+        print(format_table(["kind", "runs", "runs without a step", "steps",
+                            "r (plan vs actual)", "MAE"],
+                           [[k, d["runs"], f"{d['no_steps']} ({', '.join(d['end'])})"
+                             if d["no_steps"] else "0", d["n"], _fmt(d["pearson_r"]),
+                             "-" if d["mae"] is None else f"{d['mae']:.3f}"]
+                            for k, d in lp["figure5_per_kind"].items()]))
         if lp["plot"]:
             print(f"Figure 5 -> {lp['plot']}")
     if "reach" in out:
