@@ -53,7 +53,9 @@ class ModelError(DeductiveFoldError):
 
 class GroundingError(DeductiveFoldError):
     """A plan step cannot be grounded on the robot. ``kind`` says why: one of
-    ``GroundingError.KINDS``; the message is one line, ``"<kind>: <what and where>"``."""
+    ``GroundingError.KINDS``; the message is one line, ``"<kind>: <what and where>"``.
+    No motion exists for the step (exit code 3), or, for a time-out, none was found in
+    time (4)."""
 
     KINDS = ("unreachable grasp", "IK failure", "no collision-free path", "time-out")
 
@@ -61,6 +63,7 @@ class GroundingError(DeductiveFoldError):
         if kind not in self.KINDS:
             raise ValueError(f"unknown grounding failure kind {kind!r}")
         self.kind = kind
+        self.exit_code = EXIT_TIMEOUT if kind == "time-out" else EXIT_NO_PLAN
         self.detail = " ".join(str(message).split())
         super().__init__(f"{kind}: {self.detail}")
 

@@ -14,7 +14,8 @@ from deductive_fold.cli.main import build_parser
 README = (Path(__file__).resolve().parents[1] / "README.md").read_text()
 KNOWN = {"learn", "utility", "evaluate", "evaluate-preferences", "plot", "operators learn",
          "operators show", "operators evaluate", "operators plot", "domain", "plan", "why",
-         "how", "why-not", "extract", "simulate", "garments", "demo", "execute", "report"}
+         "how", "why-not", "extract", "simulate", "garments", "demo", "execute", "report",
+         "ground", "what", "gains"}
 
 
 def verbs(parser=None, name=""):

@@ -51,6 +51,11 @@ VERBS = [
         ("how", "narrate", "how the plan: each step's precondition and effect"),
         ("why-not", "narrate", "why not another operator at a step: the contrast"),
         ("report", "report", "a plan or execution as one HTML page to open in a browser")]),
+    ("WHAT: the simulated two-arm robot", [
+        ("ground", "robot", "ground a plan's steps on the robot: IK, OMPL legs "
+                            "(grounded.json)"),
+        ("what", "robot", "what the robot does at each step: arms, grasps, motion, outcome"),
+        ("gains", "robot", "predicted vs actual utility gain per step (the paper's Fig. 5)")]),
 ]
 SHORT_HELP = {name: short for _, verbs in VERBS for name, _, short in verbs}
 

@@ -1,8 +1,10 @@
-"""``deductive-fold execute``: carry a plan out in the cloth world, closed loop.
+"""``deductive-fold execute``: carry a plan out in the cloth world (or with the two-arm
+robot, ``--robot``), closed loop.
 
     deductive-fold execute --garment t-shirt --seed 3 -o outputs/execution.json
     deductive-fold execute --garment towel --seed 1 --jitter --open-loop -o open.json
     deductive-fold execute --plan plan.json --garment t-shirt --seed 0 -o execution.json
+    deductive-fold execute --garment t-shirt --robot --faults 0.3 -o execution_robot.json
 """
 
 from ..errors import EXIT_NO_PLAN, DataError, ModelError
@@ -31,7 +33,10 @@ def register(sub):
                     "is set against the predicted one. When an observation leaves the "
                     "predicted region, or the world rejects a fold, the loop plans again "
                     "from what it saw (--open-loop: never). With --garment alone it plans "
-                    "from the garment's flat state as the camera sees it. Writes "
+                    "from the garment's flat state as the camera sees it. With --robot "
+                    "the two-arm robot makes each fold (grounded, executed in pybullet) and a "
+                    "step whose gain falls short of what its fold should have made is "
+                    "flagged as a fault and planned again from. Writes "
                     "execution.json. Exit codes: 0 done, 2 bad input, "
                     f"{EXIT_NO_PLAN} no plan exists from the observed state (execution.json "
                     "is still written).",
@@ -39,7 +44,11 @@ def register(sub):
          "deductive-fold execute --plan outputs/plan.json --garment t-shirt "
          "-o outputs/execution_31.json",
          "deductive-fold execute --garment towel --seed 1 --jitter --open-loop "
-         "-o outputs/open.json"])
+         "-o outputs/open.json",
+         "deductive-fold execute --garment t-shirt --robot --grounded outputs/grounded.json "
+         "-o outputs/execution_robot.json",
+         "deductive-fold execute --garment towel --robot --faults 0.5 --fault-seed 2 "
+         "-o outputs/execution_faults.json"])
     p.add_argument("--plan", metavar="PLAN.json",
                    help="a plan to carry out (deductive-fold plan); its own models are used")
     p.add_argument("--garment", metavar="KIND|OUTLINE.json",
@@ -80,8 +89,78 @@ def register(sub):
     p.add_argument("-o", "--out", metavar="FILE", type=output_file,
                    help=f"execution file to write (default: {EXECUTION_FILE}; replaced only "
                         "when named)")
+    add_robot_args(p)
     add_json_flag(p)
     p.set_defaults(func=cmd_execute)
+
+
+def add_robot_args(p):
+    """execute's --robot and its fault-injection options."""
+    from ..robot.faults import FAULT_KINDS, SHORTFALL_THRESHOLD
+
+    g = p.add_argument_group("the robot")
+    g.add_argument("--robot", action="store_true",
+                   help="make each fold with the simulated two-arm robot: grounded (arms, "
+                        "rails, IK, OMPL legs) and executed in pybullet, the cloth folding "
+                        "where the grippers went; a step whose actual gain falls short of "
+                        "what its fold should have made is flagged as a fault and, closed "
+                        "loop, planned again from")
+    g.add_argument("--faults", metavar="RATE", type=number(0, 1), default=0.0,
+                   help="with --robot: inject a fault into this share of the steps (default 0)")
+    g.add_argument("--fault-kinds", nargs="+", metavar="KIND", type=_fault_kind,
+                   help="with --faults: the kinds drawn from (default all: "
+                        f"{', '.join(k.replace(' ', '-') for k in FAULT_KINDS)})")
+    g.add_argument("--fault-seed", type=seed, default=0,
+                   help="seed of the injected faults (default 0)")
+    g.add_argument("--fault-threshold", type=number(0), default=None,
+                   help="with --robot: the shortfall of the actual gain that flags a step "
+                        f"(default {SHORTFALL_THRESHOLD:g}, calibrated on fault-free runs)")
+    g.add_argument("--grounded", metavar="FILE", type=output_file,
+                   help="with --robot: also write every step as grounded and executed "
+                        "(grounded.json: poses, trajectories, traces)")
+    g.add_argument("--pictures-dir", metavar="DIR",
+                   help="with --robot: a PNG of the robot at each grasp and place")
+
+
+def _fault_kind(text):
+    import argparse
+
+    from ..robot.faults import FAULT_KINDS
+
+    kind = str(text).strip().lower().replace("-", " ").replace("_", " ")
+    if kind not in FAULT_KINDS:
+        raise argparse.ArgumentTypeError(
+            f"unknown fault {text!r} (known: "
+            f"{', '.join(k.replace(' ', '-') for k in FAULT_KINDS)})")
+    return kind
+
+
+def check_robot_args(args):
+    """The --robot options make sense together (before anything is loaded)."""
+    used = [f for f, v in (("--faults", args.faults), ("--fault-kinds", args.fault_kinds),
+                           ("--fault-threshold", args.fault_threshold is not None),
+                           ("--grounded", args.grounded),
+                           ("--pictures-dir", args.pictures_dir)) if v]
+    if not args.robot and used:
+        raise DataError(f"{', '.join(used)} need --robot")
+    if args.fault_kinds and not args.faults:
+        raise DataError("--fault-kinds needs --faults RATE")
+
+
+def robot_actuator(args):
+    """The RobotActuator of execute's --robot options (None without --robot)."""
+    if not args.robot:
+        return None
+    from ..execute.robot import RobotActuator
+    from ..robot.faults import FAULT_KINDS, SHORTFALL_THRESHOLD, FaultInjector
+
+    faults = None
+    if args.faults > 0:
+        faults = FaultInjector(rate=args.faults, kinds=tuple(args.fault_kinds or FAULT_KINDS),
+                               seed=args.fault_seed)
+    threshold = SHORTFALL_THRESHOLD if args.fault_threshold is None else args.fault_threshold
+    return RobotActuator(faults=faults, seed=args.seed, pictures=args.pictures_dir,
+                         shortfall_threshold=threshold)
 
 
 def _models(args, table):
@@ -124,6 +203,17 @@ def execution_lines(ex, out=None):
                                   rows))
     for f in ex.faults:
         lines.append(f"step {f['step']}: {f['operator']} rejected: {f['fault']}")
+    for s in ex.done:
+        det, fault = s.get("detection"), (s.get("actuator") or {}).get("fault_injected")
+        if fault:
+            lines.append(f"step {s['index']}: fault injected: {fault['kind']}"
+                         + ("" if det is None else " (flagged)" if det["flagged"]
+                            else " (not flagged)"))
+        if det and det["flagged"] and not fault:
+            lines.append(f"step {s['index']}: flagged as a fault without one injected")
+        if det and det["flagged"]:
+            lines.append(f"step {s['index']}: its gain fell {det['shortfall']:.3f} short of "
+                         f"what its fold should have made (threshold {det['threshold']:.3f})")
     for p in ex.plans[1:]:
         lines.append(f"re-planned after step {p['at_step']} ({p['reason']}): "
                      f"{' '.join(p['operators']) or '(no steps)'}")
@@ -145,6 +235,7 @@ def cmd_execute(args):
         lay_out,
     )
 
+    check_robot_args(args)
     out = output_path(args.out, EXECUTION_FILE)
     table = load_data(args)
     plan, utility, operators, sources = _models(args, table)
@@ -161,21 +252,34 @@ def cmd_execute(args):
                                   allow=args.allow, forbid=args.forbid)
     if args.max_depth is not None:
         planner = replace(planner, max_depth=args.max_depth)
+    robot = robot_actuator(args)
     cloth, garment = lay_out(args.garment or "t-shirt", args.seed, args.jitter)
     videos = [v for v in utility.train_videos_ if v in set(table.video_ids())]
-    ex = execute(utility, operators, cloth, plan=plan, planner=planner, settings=settings,
-                 actuator=ClothWorldActuator(jitter=args.jitter, seed=args.seed),
-                 observer=CameraObserver(seed=args.seed),
-                 demonstrations=(table, videos) if videos else None, garment=garment,
-                 sources=sources)
-    path = ex.save(out)
+    actuator = robot or ClothWorldActuator(jitter=args.jitter, seed=args.seed)
+    try:
+        ex = execute(utility, operators, cloth, plan=plan, planner=planner, settings=settings,
+                     actuator=actuator, observer=CameraObserver(seed=args.seed),
+                     demonstrations=(table, videos) if videos else None, garment=garment,
+                     sources=sources)
+        path = ex.save(out)
+        grounded = robot.write_grounded(args.grounded, source=str(path)) \
+            if robot is not None and args.grounded else None
+    finally:
+        if robot is not None:
+            robot.close()
     data = {"execution": str(path), "mode": ex.mode, "totals": ex.totals, "end": ex.end,
             "plans": [p["operators"] for p in ex.plans],
             "steps": [{"operator": s["operator"], "status": s["status"],
                        "primitive": (s["primitive"] or {}).get("primitive"),
                        "predicted_gain": s["predicted"]["gain"],
                        "actual_gain": (s["observed"].get("gain"))} for s in ex.steps]}
-    emit(args, "\n".join(execution_lines(ex, path)), data)
+    if robot is not None:
+        data["flagged"] = [s["index"] for s in ex.done if s["detection"]["flagged"]]
+        data["grounded"] = None if grounded is None else str(grounded)
+    lines = execution_lines(ex, path)
+    if grounded is not None:
+        lines.append(f"-> {grounded}")
+    emit(args, "\n".join(lines), data)
     if ex.end["reason"] == "no plan":
         print(f"deductive-fold execute: no plan: {ex.end['detail']}", file=sys.stderr)
         return EXIT_NO_PLAN

@@ -21,6 +21,7 @@ from .phrasebook import packaged_phrasebook
 
 MM = 1000.0
 SHAPE_FLUENTS = ("width", "height", "x_symmetry", "y_symmetry", "thickness")
+SEEN_SPREADS = 0.1      # a shape fluent "changed" when it moved this many spreads of changes
 
 
 class _W(_Writer):
@@ -131,15 +132,19 @@ def _motion_sentence(w, i, stats, where, legs):
 
 
 def _changes(w, s, where, names, scales=None, n=3):
+    """The fluents the camera saw change most, in units of their spread of changes; the
+    extents, symmetries and thickness (what a person sees) before the shape moments."""
     pb = w.pb
     ob = s["observed"]
     delta = {f: ob["fluents_after"][f] - ob["fluents_before"][f] for f in names}
     dp = pb.precision["delta"]
-    # the extents, symmetries and thickness first: what a person sees change
-    seen = [f for f in SHAPE_FLUENTS if f in delta]
-    order = seen + sorted((f for f in delta if f not in seen),
-                          key=lambda f: -abs(delta[f]) / (scales or {}).get(f, 1.0))
-    top = [f for f in order if abs(delta[f]) >= 0.5 * 10 ** -dp][:n]
+    z = {f: abs(d) / (scales or {}).get(f, 1.0) for f, d in delta.items()
+         if abs(d) >= 0.5 * 10 ** -dp}
+    shape = sorted((f for f in z if f in SHAPE_FLUENTS and z[f] >= SEEN_SPREADS),
+                   key=lambda f: -z[f])
+    top = (shape or sorted(z, key=lambda f: -z[f]))[:n]
+    if not top:
+        return pb.word("no_visible_change")
     return pb.join(pb.sentence("change", name=pb.fluent_name(f),
                                verb=pb.word("rises" if delta[f] > 0 else "falls"),
                                amount=w.num(abs(delta[f]), "delta",
