@@ -16,19 +16,11 @@ from .common import (
     figure_kwargs,
     output_path,
 )
+from .narrate import _step
 from .options import output_file, seed
 
 GROUNDED_FILE = OUTPUTS / "grounded.json"
 FIGURE5_FILE = OUTPUTS / "figures" / "figure5.png"
-
-
-def _step(text):
-    if text is None:
-        return None
-    try:
-        return int(str(text).strip())
-    except ValueError:
-        raise DataError(f"--step: {text!r} is not a step number") from None
 
 
 def register(sub):

@@ -22,7 +22,13 @@ Each step:
    of the predicted value (a spread is the operator's own spread of effects, at least
    ``min_spread`` of the demonstrations' spread of changes), and the next planned operator
    must apply there. Outside it, the loop plans again from the observed state, with the
-   steps left of the budget (``max_steps``, default the planner's ``max_depth``).
+   steps left of the budget (``max_steps``, default the planner's ``max_depth``);
+6. an actuator that knows what its fold should have made (``ActResult.expected``: the
+   robot's planned fold) has that cloth observed too, with the same camera noise; a step
+   whose actual gain falls short of that expected gain by more than ``fault_threshold``
+   (default: the actuator's calibrated ``shortfall_threshold``) is flagged as a fault and,
+   closed loop, planned again from (a missed grasp that left the cloth as it was gets its
+   fold again).
 
 A plan given to ``execute`` is first checked the same way against the state observed before
 the first step. The loop ends when the plan has no steps left (and, closed loop, the last
