@@ -10,6 +10,7 @@ EXIT_FAILURE = 1      # an unexpected failure (a bug: the traceback is printed)
 EXIT_USAGE = 2        # usage or input error: a bad option, file or value (argparse's too)
 EXIT_NO_PLAN = 3      # no plan exists: unsolvable, goal unreachable, nothing applicable
 EXIT_TIMEOUT = 4      # a time limit ran out before an answer (the best so far is kept)
+EXIT_PARTIAL = 5      # done in part: some units (recordings, demonstrations) failed, listed
 EXIT_INTERRUPTED = 130  # interrupted (Ctrl-C; 128 + n for signal n); nothing half-written kept
 
 EXIT_CODES = {
@@ -19,6 +20,8 @@ EXIT_CODES = {
     EXIT_NO_PLAN: "no plan exists: the task is unsolvable, its goal unreachable or no "
                   "operator applies",
     EXIT_TIMEOUT: "a time limit ran out before an answer (the best result so far is written)",
+    EXIT_PARTIAL: "done in part: some recordings or demonstrations failed (each named); what "
+                  "succeeded is written (--strict: nothing is)",
     EXIT_INTERRUPTED: "interrupted by Ctrl-C (SIGTERM gives 143, SIGHUP 129: 128 + the "
                       "signal's number); nothing half-written is kept",
 }

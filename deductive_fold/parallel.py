@@ -30,7 +30,6 @@ import uuid
 from dataclasses import dataclass, field
 
 from .errors import DeductiveFoldError
-from .progress import progress as progress_bar
 
 # The extra that brings Dask (pyproject.toml); named in the error when it is missing.
 EXTRA = "cluster"
@@ -82,9 +81,18 @@ class _Failed:
         self.exc = exc
 
 
-def _call(fn, unit, catch):
+_NOTHING = object()
+
+
+def _call(fn, unit, catch, shared=None, with_shared=False):
+    # BLAS single-threaded: a unit's matrices are small (threads add overhead), and a
+    # threaded BLAS sums in an order that depends on its thread count, which would make a
+    # worker's last digits differ from this process's
+    from threadpoolctl import threadpool_limits
+
     try:
-        return fn(unit)
+        with threadpool_limits(1, user_api="blas"):
+            return fn(shared, unit) if with_shared else fn(unit)
     except catch as exc:
         return _Failed(exc)
 
@@ -150,7 +158,10 @@ class Runner:
             else:
                 cluster = self._stack.enter_context(distributed.LocalCluster(
                     n_workers=int(self.workers), threads_per_worker=1, processes=True,
-                    dashboard_address=None, silence_logs=logging.ERROR,
+                    # no dashboard; its HTTP server (always started) on a free local port
+                    dashboard_address=None, scheduler_kwargs={"dashboard_address":
+                                                              "127.0.0.1:0"},
+                    silence_logs=logging.ERROR,
                     memory_limit=self.memory_limit))
                 self.client = self._stack.enter_context(
                     distributed.Client(cluster, set_as_default=False))
@@ -168,12 +179,16 @@ class Runner:
         return False
 
     def map(self, fn, units, names=None, desc="units", unit="unit", progress=True,
-            strict=False, catch=(DeductiveFoldError,)):
+            strict=False, catch=(DeductiveFoldError,), shared=_NOTHING):
         """``fn`` over ``units`` here or on the cluster; a :class:`UnitResults`.
 
         ``fn`` must be a module-level function (it is pickled by reference for the
-        workers) of one argument; ``names[i]`` names unit i in failures (default its
-        index). ``desc``/``unit`` label the progress bar; ``progress=False`` hides it."""
+        workers) of one argument, or of two, ``fn(shared, unit)``, when ``shared`` is
+        given: an object all units read (a FluentTable), sent to each worker once.
+        ``names[i]`` names unit i in failures (default its index). ``desc``/``unit`` label
+        the progress bar; ``progress=False`` hides it."""
+        from .progress import progress as progress_bar
+
         units = list(units)
         names = [str(n) for n in names] if names is not None else [str(i) for i in
                                                                     range(len(units))]
@@ -192,25 +207,28 @@ class Runner:
                           enabled=progress and len(units) > 1) as bar:
             if self.client is None:
                 for i, u in enumerate(units):
-                    out = _call(fn, u, catch)
+                    out = _call(fn, u, catch, shared, shared is not _NOTHING)
                     if isinstance(out, _Failed):
                         failed(i, out.exc)
                     else:
                         results[i] = out
                     bar.update(1)
             else:
-                self._map_on_cluster(fn, units, catch, results, failed, bar)
+                self._map_on_cluster(fn, units, catch, shared, results, failed, bar)
         failures.sort(key=lambda f: f.index)
         return UnitResults(results, failures)
 
-    def _map_on_cluster(self, fn, units, catch, results, failed, bar):
+    def _map_on_cluster(self, fn, units, catch, shared, results, failed, bar):
         if self.client is None:
             raise RuntimeError("Runner.map on a cluster outside its `with` block")
         from distributed import as_completed
         from distributed.scheduler import KilledWorker
 
         run = uuid.uuid4().hex[:12]
-        futures = [self.client.submit(_call, fn, u, catch, pure=False,
+        with_shared = shared is not _NOTHING
+        shared = (self.client.scatter(shared, broadcast=True, hash=False) if with_shared
+                  else None)
+        futures = [self.client.submit(_call, fn, u, catch, shared, with_shared, pure=False,
                                       key=f"{getattr(fn, '__name__', 'unit')}-{run}-{i}")
                    for i, u in enumerate(units)]
         index = {f.key: i for i, f in enumerate(futures)}

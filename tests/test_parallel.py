@@ -153,6 +153,60 @@ def test_simulate_batch_failures(tmp_path):
     assert not list(tmp_path.iterdir())
 
 
+# -- the CLI ------------------------------------------------------------------------------
+def test_cli_extract_names_a_failed_recording_and_keeps_the_others(cluster, corpus, run_cli,
+                                                                   tmp_path):
+    _, recs = corpus
+    bad = tmp_path / "broken"
+    bad.mkdir()
+    (bad / "frame_000000_depth.png").write_bytes(b"not a png")
+    inputs = [recs[0], bad, recs[1]]
+    out = tmp_path / "t.dat"
+    rc, text, err = run_cli("extract", *inputs, "-o", out, "--keyframes", "all",
+                            "--scheduler", cluster.scheduler_address)
+    assert rc == 5, err
+    assert f"video 2 ({bad})" in text and "1 of 3 video(s) failed" in text
+    serial = tmp_path / "serial.dat"
+    assert run_cli("extract", recs[0], recs[1], "-o", serial, "--keyframes", "all",
+                   "--first-video", 1)[0] == 0
+    from deductive_fold.table import FluentTable
+
+    written, alone = FluentTable.read(out), FluentTable.read(serial)
+    # the rows of the good recordings alone, the second one numbered video 3
+    assert np.array_equal(written.values, alone.values)
+    assert sorted(set(written.videos)) == [1, 3]
+    strict = tmp_path / "strict.dat"
+    rc, text, err = run_cli("extract", *inputs, "-o", strict, "--keyframes", "all",
+                            "--scheduler", cluster.scheduler_address, "--strict")
+    assert rc == 2 and str(bad) in err and len(err.strip().splitlines()) == 1
+    assert not strict.exists()
+
+
+def test_cli_batch_and_kfold_on_cluster_match_serial(cluster, run_cli, tmp_path):
+    common = ("simulate", "--garment", "towel", "--folds", "fold_half_h_from_top",
+              "--jitter", "--batch", 3, "--still-frames", 1, "--motion-frames", 0, "--json")
+    rc, serial, err = run_cli(*common, "--out-dir", tmp_path / "a")
+    assert rc == 0, err
+    rc, dist, err = run_cli(*common, "--out-dir", tmp_path / "b", "--scheduler",
+                            cluster.scheduler_address)
+    assert rc == 0, err
+    assert (tmp_path / "a" / TABLE_NAME).read_bytes() == (tmp_path / "b" / TABLE_NAME).read_bytes()
+    assert len((tmp_path / "a" / TABLE_NAME).read_text().splitlines()) > 3
+    import json
+
+    assert json.loads(serial)["demonstrations"] == json.loads(dist)["demonstrations"]
+    model = tmp_path / "u.json"
+    assert run_cli("learn", "-o", model, "--no-progress")[0] == 0
+    kfold = ("evaluate", model, "--kfold", 3, "--json")
+    rc, a, err = run_cli(*kfold)
+    assert rc == 0, err
+    rc, b, err = run_cli(*kfold, "--scheduler", cluster.scheduler_address)
+    assert rc == 0, err
+    assert json.loads(a)["cross_validation"] == json.loads(b)["cross_validation"]
+    rc, _, err = run_cli("evaluate", model, "--scheduler", cluster.scheduler_address)
+    assert rc == 2 and "give --kfold too" in err
+
+
 # -- a worker lost mid-run ----------------------------------------------------------------
 def paused_extract(args):
     """``extract_video`` that, the first time it runs video 2, says which process it is in

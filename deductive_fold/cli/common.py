@@ -98,6 +98,32 @@ def add_json_flag(parser):
                         help="show no progress bars (they go to stderr; --json hides them too)")
 
 
+def add_cluster_flags(parser, units, strict=None):
+    """--workers N and --scheduler ADDRESS (where the verb's ``units`` run; README "Large
+    corpora"), and --strict with its help when the verb's units may fail one by one."""
+    from ..parallel import MAX_WORKERS
+    from .options import integer
+
+    g = parser.add_argument_group("Dask cluster (the optional extra deductive-fold[cluster])")
+    where = g.add_mutually_exclusive_group()
+    where.add_argument("--workers", type=integer(1, MAX_WORKERS), metavar="N",
+                       help=f"run the {units} on a local Dask cluster of N worker processes "
+                            "(default: one after the other in this process)")
+    where.add_argument("--scheduler", metavar="tcp://HOST:PORT",
+                       help=f"run the {units} on the workers of a running Dask scheduler "
+                            "(they need this package and the same paths)")
+    if strict:
+        g.add_argument("--strict", action="store_true", help=strict)
+
+
+def runner(args):
+    """The :class:`deductive_fold.parallel.Runner` of --workers / --scheduler (a context
+    manager: the local cluster it starts is closed at the end)."""
+    from ..parallel import Runner
+
+    return Runner(getattr(args, "workers", None), getattr(args, "scheduler", None))
+
+
 def progress(args):
     """True if the verb may show progress bars."""
     return not (getattr(args, "no_progress", False) or getattr(args, "json", False))

@@ -3,10 +3,10 @@
 import argparse
 from pathlib import Path
 
-from ..errors import DataError
+from ..errors import EXIT_PARTIAL, DataError
 from ..table import MAX_INDEX
 from ..text import format_table
-from .common import add_json_flag, add_verb, emit, progress
+from .common import add_cluster_flags, add_json_flag, add_verb, emit, progress, runner
 from .options import integer, number, output_dir, output_file, seed
 
 SHOWN = ["thickness", "width", "height", "x_symmetry", "y_symmetry", "hu1"]
@@ -60,13 +60,16 @@ def register(sub):
         "it to its principal axes, and measure the fluents of the real data (thickness, "
         "width, height, symmetries, Hu moments) or the larger dictionary. Each "
         "RECORDING_DIR is one video; loose files given together form one more video. The "
-        "output says which frames of each recording became key frames, and why.",
+        "output says which frames of each recording became key frames, and why. Many "
+        "recordings run on a Dask cluster with --workers or --scheduler; a recording that "
+        "fails is named and the others are kept (exit 5), or nothing is written (--strict).",
         ["deductive-fold extract deductive_fold/data/cloth_folding/kinect_cloth.pcd "
          "-o outputs/kinect.dat",
          "deductive-fold extract outputs/sim/tshirt -o outputs/sim/tshirt.dat "
          "--debug-dir outputs/debug",
          "deductive-fold extract outputs/sim/tshirt -o outputs/t.dat --keyframes every "
-         "--every 10"])
+         "--every 10",
+         "deductive-fold extract outputs/corpus/demo_* -o outputs/corpus.dat --workers 2"])
     p.add_argument("inputs", nargs="+", metavar="CLOUD|FRAME|RECORDING_DIR",
                    help=".pcd/.ply cloud, a frame's depth .png (colour and intrinsics.json "
                         "beside it), or a recording directory")
@@ -130,6 +133,8 @@ def register(sub):
     p.add_argument("--first-video", type=integer(0, MAX_INDEX), default=1, metavar="N",
                    help="video id (qid) of the first video (default 1)")
     p.add_argument("--seed", type=seed, default=0, help="seed of RANSAC and sampling")
+    add_cluster_flags(p, "recordings", strict="write nothing if any recording fails (default: "
+                      "the table of the others, the failures named, exit 5)")
     add_json_flag(p)
     p.set_defaults(func=cmd_extract)
 
@@ -147,10 +152,13 @@ def cmd_extract(args):
     mode = _keyframe_mode(args)
     detector = KeyframeDetector(threshold=args.change_threshold, min_still=args.settle_frames)
 
-    table, report, rows, masks = extract_table(
-        args.inputs, extractor, keyframes=mode, every=args.every, indices=args.indices,
-        detector=detector, intrinsics=args.intrinsics, first_video=args.first_video,
-        progress=progress(args), debug_dir=args.debug_dir)
+    with runner(args) as run:
+        table, report, rows, masks = extract_table(
+            args.inputs, extractor, keyframes=mode, every=args.every, indices=args.indices,
+            detector=detector, intrinsics=args.intrinsics, first_video=args.first_video,
+            progress=progress(args), debug_dir=args.debug_dir, runner=run,
+            strict=args.strict)
+    failures = [e for e in report if "failed" in e]
     debug_files = [f for entry in report for f in entry.get("debug_files", [])]
     if args.fit_mask_pca:
         model = MaskPCA(n_components=args.mask_pca_components, random_state=args.seed)
@@ -160,13 +168,15 @@ def cmd_extract(args):
 
     shown = [n for n in SHOWN if n in table.fluent_names]
     cols = [table.fluent_index(n) for n in shown]
-    lines = [f"wrote {args.out}: {len(table)} key frame(s) of {len(report)} video(s) x "
-             f"{table.n_fluents} fluents"]
+    lines = [f"wrote {args.out}: {len(table)} key frame(s) of {len(report) - len(failures)} "
+             f"video(s) x {table.n_fluents} fluents"]
     lines.append(format_table(["video", "frame", "source"] + shown,
                               [[int(v), int(f), Path(r.source).name, *map(float, vals[cols])]
                                for v, f, r, vals in zip(table.videos, table.frames, rows,
                                                         table.values)], floatfmt="{:.4f}"))
     for entry in report:
+        if "failed" in entry:
+            continue
         lines.append(kept_line(entry, args))
         if entry["skipped"]:
             lines.append(f"video {entry['video']}: {len(entry['skipped'])} of "
@@ -177,6 +187,10 @@ def cmd_extract(args):
                      "components")
     if debug_files:
         lines.append(f"wrote {len(debug_files)} debug PNGs to {args.debug_dir}")
+    if failures:
+        lines.append(f"{len(failures)} of {len(report)} video(s) failed and are not in the "
+                     "table (--strict: write nothing then):")
+        lines += [f"  video {e['video']} ({e['source']}): {e['failed']}" for e in failures]
     data = {
         "output": args.out,
         "fluent_names": table.fluent_names,
@@ -186,6 +200,9 @@ def cmd_extract(args):
                  for v, f, r, vals in zip(table.videos, table.frames, rows, table.values)],
         "mask_pca": args.fit_mask_pca or args.mask_pca,
         "debug_files": debug_files,
+        "failures": [{"video": e["video"], "source": e["source"], "error": e["failed"]}
+                     for e in failures],
+        "where": run.describe(),
     }
     emit(args, "\n".join(lines), data)
-    return 0
+    return EXIT_PARTIAL if failures else 0

@@ -1,8 +1,9 @@
 """Cloth-world verbs: simulate (render a fold sequence as a recording), garments."""
 
-from ..errors import DataError
+from ..errors import EXIT_PARTIAL, DataError
 from ..recording import MAX_RECORDING_FRAMES
 from ..text import format_table
+from ..world.batch import BATCH_NAME, MAX_BATCH, TABLE_NAME
 from ..world.camera import (
     KINECT_DISTANCE_M,
     KINECT_DISTANCE_RANGE_M,
@@ -11,7 +12,7 @@ from ..world.camera import (
     RECORDING_MOTION_FRAMES,
     RECORDING_STILL_FRAMES,
 )
-from .common import add_json_flag, add_verb, emit, progress
+from .common import add_cluster_flags, add_json_flag, add_verb, emit, progress, runner
 from .options import integer, number, output_dir, replaced_dir, seed
 
 
@@ -25,7 +26,9 @@ def register(sub):
          "fold_half_h_from_bottom --out-dir outputs/sim/tshirt",
          "deductive-fold simulate --random-recipe --seed 3 --out-dir outputs/sim/random",
          "deductive-fold simulate --garment examples/apron.json "
-         "--folds line:-0.3,0.1,0.3,0.1 --out-dir outputs/sim/apron"])
+         "--folds line:-0.3,0.1,0.3,0.1 --out-dir outputs/sim/apron",
+         "deductive-fold simulate --random-recipe --batch 40 --workers 2 "
+         "--out-dir outputs/corpus  # 40 recordings and fluents.dat"])
     p.add_argument("--garment", default="t-shirt", metavar="KIND|OUTLINE.json",
                    help="a garment kind (see `deductive-fold garments`) or a JSON outline "
                         "(default t-shirt)")
@@ -68,6 +71,14 @@ def register(sub):
                    help="also write PNGs of the garment before and after each fold")
     p.add_argument("--overwrite", action="store_true",
                    help="replace RECORDING_DIR if it exists and is not empty")
+    p.add_argument("--batch", type=integer(1, MAX_BATCH), metavar="N",
+                   help="N demonstrations, each from its own seed drawn from --seed: "
+                        "RECORDING_DIR becomes a corpus of recordings demo_0001 ... and "
+                        f"{TABLE_NAME}, the fluents of every state measured from them "
+                        f"(video i = demo i), and {BATCH_NAME} (seeds, recipes, failures)")
+    add_cluster_flags(p, "demonstrations of --batch",
+                      strict="with --batch: write nothing if any demonstration fails "
+                             "(default: the others, the failures named, exit 5)")
     add_json_flag(p)
     p.set_defaults(func=cmd_simulate)
 
@@ -102,16 +113,46 @@ def _camera(args):
     return VirtualCamera(pose=pose, noise=noise)
 
 
+def cmd_batch(args):
+    from ..world.batch import simulate_batch
+
+    if args.pictures_dir:
+        raise DataError("--pictures-dir draws one demonstration; it does not go with --batch")
+    folds = None if args.random_recipe else _fold_list(args.folds)
+    with runner(args) as run:
+        res = simulate_batch(args.batch, args.out_dir, args.garment, folds, args.seed,
+                             args.jitter, _camera(args), args.still_frames, args.motion_frames,
+                             overwrite=args.overwrite, runner=run, strict=args.strict,
+                             progress=progress(args))
+    rows = [[d["video"], d["recording"], d["seed"], d["garment"], len(d["keyframes"]),
+             " ".join(d["recipe"])] for d in res.demonstrations]
+    lines = [f"{len(res.demonstrations)} of {args.batch} demonstration(s) -> {res.directory} "
+             f"({TABLE_NAME}: {len(res.table)} states x {res.table.n_fluents} fluents; "
+             f"{BATCH_NAME}; {run.describe()})",
+             format_table(["video", "recording", "seed", "garment", "states", "recipe"], rows)]
+    if res.failures:
+        lines.append(f"{len(res.failures)} demonstration(s) failed (not written; --strict: "
+                     "write nothing then):")
+        lines += [f"  {f}" for f in res.failures]
+    emit(args, "\n".join(lines), {
+        "directory": str(res.directory), "table": str(res.directory / TABLE_NAME),
+        "batch": str(res.directory / BATCH_NAME), "demonstrations": res.demonstrations,
+        "failures": [f.to_dict() for f in res.failures], "where": run.describe()})
+    return EXIT_PARTIAL if res.failures else 0
+
+
 def cmd_simulate(args):
     from ..world.camera import read_simulation, write_recording
-    from ..world.demos import demonstrate, random_demonstration
-    from ..world.garments import garment_from_spec
 
-    garment = garment_from_spec(args.garment, seed=args.seed)
-    if args.random_recipe:
-        demo = random_demonstration(garment, seed=args.seed)
-    else:
-        demo = demonstrate(garment, _fold_list(args.folds), seed=args.seed, jitter=args.jitter)
+    if args.batch:
+        return cmd_batch(args)
+    if args.workers or args.scheduler or args.strict:
+        raise DataError("--workers, --scheduler and --strict go with --batch N (one "
+                        "demonstration is a single unit of work)")
+    from ..world.batch import demonstration_for
+
+    demo = demonstration_for(args.garment, None if args.random_recipe else
+                             _fold_list(args.folds), args.seed, args.jitter)
     camera = _camera(args)
     frames = demo.frames(args.still_frames, args.motion_frames)
     from ..progress import progress as progress_bar

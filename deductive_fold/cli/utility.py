@@ -13,6 +13,7 @@ from ..utility.params import DEFAULTS, KINDS, MAX_C, RANKINGS, SOLVERS
 from .common import (
     OUTPUTS,
     UTILITY_FILE,
+    add_cluster_flags,
     add_figure_args,
     add_json_flag,
     add_verb,
@@ -21,6 +22,7 @@ from .common import (
     figure_kwargs,
     output_path,
     progress,
+    runner,
 )
 from .data_args import add_data_args, held_out_videos, load_data, split_from_args
 from .options import integer, number, output_dir, output_file, seed
@@ -77,6 +79,7 @@ def register(sub):
     p.add_argument("-o", "--out", metavar="FILE", type=output_file,
                    help=f"model file to write (default: {UTILITY_FILE}, which `plan` and "
                         "`domain` read; replaced only when named)")
+    add_cluster_flags(p, "folds of --kfold")
     add_json_flag(p)
     p.set_defaults(func=cmd_learn)
 
@@ -109,6 +112,7 @@ def register(sub):
                    help="also k-fold cross-validation over the data's videos with the "
                         "model's hyper-parameters")
     p.add_argument("--seed", type=seed, default=0, help="seed of the k-fold split")
+    add_cluster_flags(p, "folds of --kfold")
     add_json_flag(p)
     p.set_defaults(func=cmd_evaluate)
 
@@ -136,6 +140,7 @@ def register(sub):
                    help=f"the figure --curve writes, .png, .pdf or .svg (default: {CURVE_FILE}; "
                         "replaced only when named)")
     add_figure_args(p)
+    add_cluster_flags(p, "refits of --curve")
     add_json_flag(p)
     p.set_defaults(func=cmd_preferences)
 
@@ -197,9 +202,10 @@ def cmd_learn(args):
                         f"{len(train)} of the table (leave some out)", table.source)
     if args.kfold:     # before anything is fitted or written
         kfold_videos(table.video_ids(), args.kfold, args.seed)
+    _cluster_needs(args, "kfold")
     model = learn_from_args(args, table, train)
     res = ev.evaluate(model, table, test) if test else None
-    cv_lines, cv = (cross_validation(model, table, args.kfold, args.seed, progress(args))
+    cv_lines, cv = (cross_validation(model, table, args.kfold, args.seed, args)
                     if args.kfold else ([], None))
     path = model.save(out)     # last: an interrupted run (fit or CV) leaves the old model
     lines = [f"learned a {model.kind} utility ({model.ranking} ranking) on {len(train)} videos "
@@ -256,6 +262,7 @@ def cmd_utility(args):
 def cmd_evaluate(args):
     from ..utility import evaluate as ev
     from ..utility import load_utility
+    _cluster_needs(args, "kfold")
     model = load_utility(args.model)
     table = load_data(args)
     test = held_out_videos(args, table, model.train_videos_)
@@ -266,15 +273,25 @@ def cmd_evaluate(args):
     data = {"held_out": res}
     if args.kfold:
         cv_lines, data["cross_validation"] = cross_validation(model, table, args.kfold, args.seed,
-                                                              progress(args))
+                                                              args)
         lines += cv_lines
     emit(args, "\n".join(lines), data)
 
 
-def cross_validation(model, table, k, seed, show_progress=False):
-    """k-fold cross-validation over all videos of ``table``: (printed lines, results)."""
+def _cluster_needs(args, option):
+    """--workers / --scheduler distribute the units of ``option``; alone they are a slip."""
+    if (args.workers is not None or args.scheduler is not None) and not getattr(args, option):
+        given = "--workers" if args.workers is not None else "--scheduler"
+        raise DataError(f"{given} runs the units of --{option} on a cluster; give --{option} "
+                        "too")
+
+
+def cross_validation(model, table, k, seed, args):
+    """k-fold cross-validation over all videos of ``table``, its folds where --workers /
+    --scheduler say: (printed lines, results)."""
     from ..utility import evaluate as ev
-    cv = ev.cross_validate(model, table, None, k, seed, progress=show_progress)
+    with runner(args) as run:
+        cv = ev.cross_validate(model, table, None, k, seed, progress=progress(args), runner=run)
     rows = [(f["fold"], f["n_videos"], f["first_last_violations"],
              100 * f["dense_pairwise_accuracy"], f["kendall_tau_mean"],
              ",".join(f["selected_fluents"][:4])) for f in cv["folds"]]
@@ -291,6 +308,7 @@ def cross_validation(model, table, k, seed, show_progress=False):
 def cmd_preferences(args):
     from ..utility import load_utility
     from ..utility import preferences as prefs
+    _cluster_needs(args, "curve")
     curve_out = output_path(args.out, CURVE_FILE) if args.curve else None
     model = load_utility(args.model)
     table = load_data(args)
@@ -306,7 +324,9 @@ def cmd_preferences(args):
              + (f" ({res['n_human_ties']} human ties)" if res["n_human_ties"] else "")]
     if args.curve:
         from ..utility.plots import plot_agreement_curve
-        curve = prefs.agreement_curve(model, table, decisions, args.curve, args.draws, args.seed)
+        with runner(args) as run:
+            curve = prefs.agreement_curve(model, table, decisions, args.curve, args.draws,
+                                          args.seed, progress=progress(args), runner=run)
         fig = plot_agreement_curve(curve, curve_out, **figure_kwargs(args))
         crow = [(r["n_videos"], *[f"{r[k]['median']:g} [{r[k]['min']}-{r[k]['max']}]"
                                   for k in curve["rankings"]]) for r in curve["curve"]]

@@ -19,7 +19,6 @@ from pathlib import Path
 
 import numpy as np
 from sklearn.base import BaseEstimator, clone
-from threadpoolctl import threadpool_limits
 
 from ..errors import DataError
 from ..fluents import PAPER_FLUENT_NAMES
@@ -300,16 +299,7 @@ class VideoResult:
 
 
 def extract_video(job: VideoJob) -> VideoResult:
-    """Measure one video (the unit of ``extract_table``; runs on a worker).
-
-    BLAS runs single-threaded here: a frame's matrices are small (threads only add
-    overhead, about 20% here), and a threaded BLAS sums in an order that depends on its
-    thread count, which would make a cluster's last digits differ from this machine's."""
-    with threadpool_limits(1, user_api="blas"):
-        return _extract_video(job)
-
-
-def _extract_video(job):
+    """Measure one video (the unit of ``extract_table``; runs on a worker)."""
     extractor = job.extractor
     names = extractor.fluent_names
     vid = video_input(job.video, job.source, job.paths, job.is_recording, job.intrinsics)

@@ -7,7 +7,6 @@ from scipy.stats import kendalltau
 from sklearn.base import clone
 
 from ..datasets import kfold_videos
-from ..progress import progress as progress_bar
 from .pairs import ranking_pairs
 
 
@@ -65,20 +64,31 @@ def evaluate(model, table, videos=None):
     }
 
 
-def cross_validate(model, table, videos=None, k=5, seed=0, progress=True):
+def _cv_fold(shared, unit):
+    """One fold of ``cross_validate`` (a unit of work: runs on a worker)."""
+    model, table = shared
+    i, train, test = unit
+    m = clone(model).fit(table, train)
+    r = evaluate(m, table, test)
+    r.pop("kendall_tau_per_video")
+    r["fold"] = i + 1
+    r["selected_fluents"] = list(m.selected_)
+    return r
+
+
+def cross_validate(model, table, videos=None, k=5, seed=0, progress=True, runner=None):
     """Refit a clone of ``model`` on k-1 folds of whole videos, evaluate on the held-out
-    fold (``progress``: a bar over the folds, on a terminal only)."""
+    fold (``progress``: a bar over the folds, on a terminal only). The folds run on
+    ``runner`` (a :class:`deductive_fold.parallel.Runner`; None: in this process), the
+    results in fold order either way."""
+    from ..parallel import Runner
+
     videos = table.video_ids() if videos is None else list(videos)
-    folds = []
-    for i, (train, test) in enumerate(progress_bar(kfold_videos(videos, k, seed),
-                                                   "cross-validation", k, "fold",
-                                                   enabled=progress)):
-        m = clone(model).fit(table, train)
-        r = evaluate(m, table, test)
-        r.pop("kendall_tau_per_video")
-        r["fold"] = i + 1
-        r["selected_fluents"] = list(m.selected_)
-        folds.append(r)
+    units = [(i, train, test) for i, (train, test) in enumerate(kfold_videos(videos, k, seed))]
+    folds = (runner or Runner()).map(_cv_fold, units, names=[f"fold {i + 1}" for i, _, _ in
+                                                             units],
+                                     desc="cross-validation", unit="fold", progress=progress,
+                                     strict=True, shared=(model, table)).results
     acc = [f["dense_pairwise_accuracy"] for f in folds]
     return {"k": k, "seed": seed, "folds": folds,
             "dense_pairwise_accuracy_mean": float(np.mean(acc)),

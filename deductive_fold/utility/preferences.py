@@ -30,7 +30,6 @@ from sklearn.base import clone
 
 from ..artifacts import read_text
 from ..errors import DataError
-from ..progress import progress
 from ..table import parse_state_ref
 
 HEADER = ["decision", "option_a", "option_b", "votes_a", "votes_b"]
@@ -240,11 +239,24 @@ def _score(u, option):
     return float(u[rows[0]] if not option.is_transition else u[rows[1]] - u[rows[0]])
 
 
+def _curve_fit(shared, unit):
+    """Agreements and model ties of one refit of ``agreement_curve`` (a unit of work)."""
+    model, table, decisions, M, human = shared
+    ranking, subset = unit
+    m = clone(model).set_params(ranking=ranking).fit(table, subset)
+    o = outcomes(*score_decisions(m, table, decisions, M), human)
+    return int(np.sum(o == "agree")), int(np.sum(o == "tie"))
+
+
 def agreement_curve(model, table, decisions, n_max, draws=10, seed=0,
-                    rankings=("sparse", "dense")):
+                    rankings=("sparse", "dense"), progress=True, runner=None):
     """Refit on ``draws`` random subsets of n of the model's training videos (n = 1..n_max;
     one subset when n is all of them) for each ranking; per n the agreements, model ties,
-    and their median, min and max."""
+    and their median, min and max. The refits run on ``runner`` (a
+    :class:`deductive_fold.parallel.Runner`; None: in this process), with the same subsets
+    and results either way."""
+    from ..parallel import Runner
+
     train = list(model.train_videos_)
     n_max = min(int(n_max), len(train))
     if n_max < 1:
@@ -254,19 +266,22 @@ def agreement_curve(model, table, decisions, n_max, draws=10, seed=0,
     rng = np.random.default_rng(seed)
     M = _signed_rows(decisions, len(table))
     human = np.array([(d.votes_a - d.votes_b) / (d.votes_a + d.votes_b) for d in decisions])
+    sizes = [(n, [train] if n == len(train) else
+              [sorted(rng.choice(train, n, replace=False).tolist()) for _ in range(draws)])
+             for n in range(1, n_max + 1)]
+    units = [(ranking, sub) for _, subsets in sizes for ranking in rankings
+             for sub in subsets]
+    names = [f"n={n} {ranking} subset {j + 1}" for n, subsets in sizes for ranking in rankings
+             for j in range(len(subsets))]
+    fits = iter((runner or Runner()).map(
+        _curve_fit, units, names=names, desc="agreement curve", unit="fit", progress=progress,
+        strict=True, shared=(model, table, decisions, M, human)).results)
     curve = []
-    for n in progress(range(1, n_max + 1), "agreement curve", unit="size"):
-        subsets = ([train] if n == len(train) else
-                   [sorted(rng.choice(train, n, replace=False).tolist()) for _ in range(draws)])
+    for n, subsets in sizes:
         row = {"n_videos": n, "subsets": subsets}
         for ranking in rankings:
-            agree, ties = [], []
-            for sub in subsets:
-                m = clone(model).set_params(ranking=ranking).fit(table, sub)
-                o = outcomes(*score_decisions(m, table, decisions, M), human)
-                agree.append(int(np.sum(o == "agree")))
-                ties.append(int(np.sum(o == "tie")))
-            row[ranking] = {"agree": agree, "model_ties": ties,
+            agree, ties = zip(*[next(fits) for _ in subsets])
+            row[ranking] = {"agree": list(agree), "model_ties": list(ties),
                             "median": float(np.median(agree)), "min": int(min(agree)),
                             "max": int(max(agree))}
         curve.append(row)

@@ -19,7 +19,6 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-from threadpoolctl import threadpool_limits
 
 from ..artifacts import atomic_directory, check_output_dir, write_json
 from ..errors import DataError
@@ -71,13 +70,7 @@ def demonstration_for(garment, folds, seed, jitter=False):
 
 def simulate_demo(job: DemoJob):
     """Render one demonstration to ``job.directory`` and measure its states' key frames;
-    ``(values, frames, summary)`` (runs on a worker; BLAS single-threaded, as in
-    ``perception.extract.extract_video``, so every machine gives the same digits)."""
-    with threadpool_limits(1, user_api="blas"):
-        return _simulate_demo(job)
-
-
-def _simulate_demo(job):
+    ``(values, frames, summary)`` (runs on a worker)."""
     from ..perception.extract import FluentExtractor, VideoJob, extract_video
     from .camera import VirtualCamera, read_simulation, write_recording
 
