@@ -50,12 +50,12 @@ def contributions_chart(plan):
     names = sorted({n for s in plan.steps for n, v in s["contributions"].items() if v != 0})
     fig, ax = plt.subplots(figsize=(6.4, 3.2))
     x = np.arange(1, len(plan.steps) + 1)
-    colours = plt.get_cmap("tab10")
+    colours = plt.get_cmap("tab20")      # 20 distinct colours: one per fluent (12 at most)
     up, down = np.zeros(len(x)), np.zeros(len(x))
     for k, n in enumerate(names):
         v = np.array([s["contributions"].get(n, 0.0) for s in plan.steps])
         base = np.where(v >= 0, up, down)
-        ax.bar(x, v, bottom=base, color=colours(k % 10), label=n, width=0.6)
+        ax.bar(x, v, bottom=base, color=colours(k % 20), label=n, width=0.6)
         up, down = up + np.maximum(v, 0), down + np.minimum(v, 0)
     gains = [s["gain"] for s in plan.steps]
     ax.plot(x, gains, "D", color="black", ms=5, label="net gain")
@@ -64,7 +64,8 @@ def contributions_chart(plan):
                   ha="right", fontsize=8)
     ax.set_ylabel("share of the utility gain", fontsize=9)
     ax.set_title("what each fluent contributes to each step's gain", fontsize=10)
-    ax.legend(fontsize=7, ncol=min(4, len(names) + 1), loc="best")
+    ax.legend(fontsize=7, ncol=1 if len(names) < 8 else 2, loc="upper left",
+              bbox_to_anchor=(1.01, 1.0), frameon=False)     # beside the bars, never on them
     ax.grid(axis="y", alpha=0.3)
     return data_uri(fig)
 
