@@ -143,8 +143,12 @@ def execution_sections(ex, pddl_dir, page_dir):
              f"{t['utility_final']:.2f}")
     facts = "".join([_fact(t["done"], "folds done"), _fact(t["rejected"], "folds rejected"),
                      _fact(t["replans"], "re-plans"),
+                     _fact(f"{sum(s['predicted']['gain'] for s in ex.steps if s['status'] == 'done'):+.2f}",
+                           "predicted gain of the folds done"),
                      _fact(f"{t['utility_final'] - t['utility_initial']:+.2f}",
                            "actual utility gain")])
+    end = ex.end
+    lead = f"Ended ({end['reason']})" + (f": {end['detail']}" if end.get("detail") else ".")
     rows = [(s["index"], s["operator"], (s.get("primitive") or {}).get("primitive", "-"),
              f"{s['predicted']['gain']:+.3f}",
              f"{s['observed']['gain']:+.3f}" if s["status"] == "done" else "-",
@@ -157,7 +161,7 @@ def execution_sections(ex, pddl_dir, page_dir):
                  f"src=\"{pic}\">" if pic else "")
                 + "".join(f'<p class="note">{_esc(n)}</p>' for n in notes))
     parts = [("summary", None, f"<h1>{_esc(title)}</h1><p class=\"lead\">"
-                               f"{_esc(ex.end['reason'])}</p><div class=\"facts\">{facts}</div>"),
+                               f"{_esc(lead)}</p><div class=\"facts\">{facts}</div>"),
              ("pictures", "The folds it made", pic_html),
              ("gains", "Predicted against actual gain",
               f"<img alt=\"predicted against actual gain\" src=\"{charts.gain_chart(ex.steps)}\">"
