@@ -56,9 +56,11 @@ def extract(run_cli, *args):
 def test_settled_key_frames_of_a_dense_recording(run_cli, dense, tmp_path):
     d, ranges, n = dense
     out = tmp_path / "t.dat"
-    extract(run_cli, d, "-o", out)
+    printed = extract(run_cli, d, "-o", out)
     table = FluentTable.read(out)
     assert table.fluent_names == PAPER_FLUENT_NAMES
+    header = next(line for line in printed.splitlines() if line.startswith("video"))
+    assert header.split()[3:] == PAPER_FLUENT_NAMES     # every fluent it wrote is printed
     assert list(table.videos) == [1, 1, 1]
     for frame, (a, b) in zip(table.frames, ranges):
         assert a <= frame <= b

@@ -9,9 +9,6 @@ from ..text import format_table
 from .common import add_cluster_flags, add_json_flag, add_verb, emit, progress, runner
 from .options import integer, number, output_dir, output_file, seed
 
-SHOWN = ["thickness", "width", "height", "x_symmetry", "y_symmetry", "hu1"]
-
-
 def _indices(text):
     parts = [t for t in str(text).replace(" ", "").split(",") if t]
     if not parts or not all(t.isdigit() and t.isascii() for t in parts):
@@ -166,14 +163,12 @@ def cmd_extract(args):
         model.save(args.fit_mask_pca)
     table.write(args.out)
 
-    shown = [n for n in SHOWN if n in table.fluent_names]
-    cols = [table.fluent_index(n) for n in shown]
     lines = [f"wrote {args.out}: {len(table)} key frame(s) of {len(report) - len(failures)} "
              f"video(s) x {table.n_fluents} fluents"]
-    lines.append(format_table(["video", "frame", "source"] + shown,
-                              [[int(v), int(f), Path(r.source).name, *map(float, vals[cols])]
+    lines.append(format_table(["video", "frame", "source"] + list(table.fluent_names),
+                              [[int(v), int(f), Path(r.source).name, *map(float, vals)]
                                for v, f, r, vals in zip(table.videos, table.frames, rows,
-                                                        table.values)], floatfmt="{:.4f}"))
+                                                        table.values)], floatfmt="{:.4g}"))
     for entry in report:
         if "failed" in entry:
             continue
