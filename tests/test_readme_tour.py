@@ -120,6 +120,8 @@ def test_tour_command_runs_as_written(workdir, command, monkeypatch, capsys):
     assert not stray, f"{command} left {stray} outside outputs/"
     if argv and argv[0] == "demo":
         check_demo_outputs(d / "outputs", out)
+    if argv and argv[:2] == ["report", "outputs/execution_faults.json"]:
+        assert "robot" in out.split("(", 1)[1].split(")")[0], out    # the robot's pictures
 
 
 def check_demo_outputs(out_dir, printed):

@@ -147,3 +147,20 @@ def test_an_execution_report_sets_predicted_against_actual_gain(run_cli, tmp_pat
     assert len(notes) == 1, notes
     assert notes[0].startswith(f"not pictured: replaying step {done[-1]['index']} ")
     assert 'alt="the folds it made"' not in (tmp_path / "bad.html").read_text()
+    # the robot's pictures of a fold, as an execution lists them (execute --robot
+    # --pictures-dir), are embedded; a listed picture that is gone is said, not drawn
+    done[-1]["cloth"]["bounds_m"][0] -= 0.05
+    from matplotlib.image import imsave
+    shot = tmp_path / "robot" / "step1_move0_grasp.png"
+    shot.parent.mkdir()
+    imsave(shot, [[0.0, 1.0], [1.0, 0.0]])
+    done[0].setdefault("actuator", {})["pictures"] = [str(shot), str(tmp_path / "gone.png")]
+    ex.write_text(json.dumps(doc))
+    rc, out, err = run_cli("report", ex, "-o", tmp_path / "robot.html", "--json")
+    assert rc == 0, err
+    res = json.loads(out)
+    assert "robot" in res["sections"]
+    assert len(res["notes"]) == 1 and "gone.png" in res["notes"][0], res["notes"]
+    page = (tmp_path / "robot.html").read_text()
+    assert f'alt="step {done[0]["index"]}: move 1: grasp" src="data:image/png;base64,' in page
+    assert f"{done[0]['operator']} → {done[0]['executed']['label']}" in page

@@ -9,6 +9,7 @@ from ..text import format_table
 from .common import add_cluster_flags, add_json_flag, add_verb, emit, progress, runner
 from .options import integer, number, output_dir, output_file, seed
 
+
 def _indices(text):
     parts = [t for t in str(text).replace(" ", "").split(",") if t]
     if not parts or not all(t.isdigit() and t.isascii() for t in parts):

@@ -13,8 +13,9 @@ def register(sub):
         "utility per step and each fluent's share of every step's gain as charts, the why "
         "and how of the narrator, the plan in PDDL with the domain and problem it validates "
         "in (also written beside the page, in REPORT_pddl/, for an external validator) and, "
-        "for an execution, the predicted against the actual gain of every step. Open it in "
-        "a browser.",
+        "for an execution, the predicted against the actual gain of every step and the "
+        "robot's pictures of each fold it made (execute --robot --pictures-dir). Open it "
+        "in a browser.",
         ["deductive-fold report outputs/plan.json -o outputs/report.html",
          "deductive-fold report outputs/execution.json -o outputs/execution.html"])
     p.add_argument("artifact", metavar="PLAN|EXECUTION",

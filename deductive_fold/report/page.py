@@ -29,6 +29,9 @@ pre{background:#f6f8fa;border:1px solid #e3e8ef;border-radius:6px;padding:10px;o
 font-size:.8em;max-height:360px}
 .narration p{margin:.35em 0}.note{color:#6b5b00;background:#fff8d6;padding:6px 10px;
 border-radius:6px;font-size:.9em}
+h3{font-size:1em;margin:1.1em 0 .2em}figure{margin:0}
+.shots{display:grid;grid-template-columns:1fr 1fr;gap:10px}
+figcaption{font-size:.85em;color:#4a5a6e}
 footer{margin-top:2em;font-size:.8em;color:#6a7685}
 """
 

@@ -5,6 +5,9 @@ of the cloth world on the garment as it lies (``execute.choose_fold``, the one m
 from operators to folds). An execution pictures the folds it made.
 """
 
+import base64
+from pathlib import Path
+
 import numpy as np
 
 from ..errors import DeductiveFoldError
@@ -93,3 +96,42 @@ def execution_pictures(ex):
         titles.append(f"after {s['index']}: {action.label.replace('fold_', '')}")
     actions.append(None)
     return _strip(cloths, actions, titles), []
+
+
+PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
+
+
+def _png_uri(path):
+    """A PNG file as a data URI, or None if it is missing or not a PNG."""
+    try:
+        data = path.read_bytes()
+    except OSError:
+        return None
+    if not data.startswith(PNG_SIGNATURE):
+        return None
+    return "data:image/png;base64," + base64.b64encode(data).decode("ascii")
+
+
+def robot_pictures(ex):
+    """([(step, operator, [(caption, picture URI)])], notes): the robot's own pictures of
+    each fold it made (``execute --robot --pictures-dir``), as the execution lists them
+    per step (paths as written, relative to where it ran); one that is missing or not a
+    PNG is said, not drawn."""
+    out, missing = [], []
+    for s in ex.done:
+        listed = (s.get("actuator") or {}).get("pictures") or []
+        shots = []
+        for p in listed:
+            path = Path(p)
+            uri = _png_uri(path)
+            if uri is None:
+                missing.append(p)
+            else:        # StepPictures names them step<i>_move<k>_<event>[_<n>].png
+                move, _, event = path.stem.partition("_")[2].partition("_")
+                k = move[4:]
+                shots.append((f"move {int(k) + 1 if k.isdigit() else move}: {event}", uri))
+        if shots:
+            out.append((s["index"], f"{s['operator']} → {s['executed']['label']}", shots))
+    notes = ([f"{len(missing)} robot picture(s) the execution lists could not be read (moved "
+              f"or deleted?), first: {missing[0]}"] if missing else [])
+    return out, notes

@@ -1,8 +1,8 @@
 """The sections of a report, each from what its artifact holds: a plan gives the summary,
 the pictures, the utility and contribution charts, the narrator's why and how, and the
-PDDL; an execution adds predicted against actual gain and pictures of the folds it made.
-What the artifacts cannot show (a robot's grounding, an execution's actual gains for a
-plan) is listed, not drawn."""
+PDDL; an execution adds predicted against actual gain, pictures of the folds it made and,
+when the robot made them, the robot's own pictures. What an artifact cannot show (a plan's
+actual gains, the robot's pictures of a run without them) is listed, not drawn."""
 
 import html
 
@@ -94,14 +94,43 @@ def pddl_section(plan, pddl_dir, page_dir):
     return ("pddl", "The plan in PDDL", inner), [str(p) for p in paths]
 
 
-def absent(kind):
-    """What this report cannot show, and which artifact would show it."""
-    items = ["<li>Robot pictures and trajectories: no grounded plan was given (they come "
-             "from the robot's grounding of each step, deductive_fold.robot).</li>"]
+def absent(kind, robot=None):
+    """What this report cannot show, and which artifact would show it (``robot``: how an
+    execution's folds were made, "robot" with pictures, "robot, no pictures" or None)."""
+    items = []
     if kind == "plan":
-        items.insert(0, "<li>Actual gains: a plan only predicts; the report of an "
-                        "execution.json sets predicted against actual gain per step.</li>")
+        items += ["<li>Actual gains: a plan only predicts; the report of an execution.json "
+                  "sets predicted against actual gain per step.</li>",
+                  "<li>Robot pictures: a plan is not executed; <code>deductive-fold execute "
+                  "--plan PLAN --robot --pictures-dir DIR</code> makes its folds with the "
+                  "two-arm robot, and that execution's report shows them.</li>"]
+    elif robot is None:
+        items.append("<li>Robot pictures: this execution folded in the cloth world alone; "
+                     "<code>execute --robot --pictures-dir DIR</code> makes each fold with "
+                     "the two-arm robot and pictures it.</li>")
+    elif robot == "robot, no pictures":
+        items.append("<li>Robot pictures: the robot made these folds but was given no "
+                     "<code>--pictures-dir</code>.</li>")
+    if not items:
+        return None
     return ("absent", "Not in this report", "<ul>" + "".join(items) + "</ul>")
+
+
+def robot_section(ex):
+    """The robot's pictures of each fold it made (None if it made none), and notes."""
+    shots, notes = pictures.robot_pictures(ex)
+    if not shots and not notes:
+        return None, notes
+    steps = "".join(
+        f"<h3>Step {i}: {_esc(op)}</h3><div class=\"shots\">"
+        + "".join(f"<figure><img alt=\"step {i}: {_esc(c)}\" src=\"{uri}\"><figcaption>"
+                  f"{_esc(c)}</figcaption></figure>" for c, uri in pics) + "</div>"
+        for i, op, pics in shots)
+    inner = ("<p>The two-arm robot at each pinch and put-down of the folds it made, seen "
+             "obliquely and from above (circles: where each hand pinched; crosses: where it "
+             "put the cloth down), as the execution recorded them.</p>" + steps
+             + "".join(f'<p class="note">{_esc(n)}</p>' for n in notes))
+    return ("robot", "The robot, fold by fold", inner), notes
 
 
 def plan_sections(plan, garment, seed, pddl_dir, page_dir):
@@ -141,10 +170,10 @@ def execution_sections(ex, pddl_dir, page_dir):
     t = ex.totals
     title = (f"Execution: {t['done']} folds done, utility {t['utility_initial']:.2f} → "
              f"{t['utility_final']:.2f}")
+    predicted = sum(s["predicted"]["gain"] for s in ex.done)
     facts = "".join([_fact(t["done"], "folds done"), _fact(t["rejected"], "folds rejected"),
                      _fact(t["replans"], "re-plans"),
-                     _fact(f"{sum(s['predicted']['gain'] for s in ex.steps if s['status'] == 'done'):+.2f}",
-                           "predicted gain of the folds done"),
+                     _fact(f"{predicted:+.2f}", "predicted gain of the folds done"),
                      _fact(f"{t['utility_final'] - t['utility_initial']:+.2f}",
                            "actual utility gain")])
     end = ex.end
@@ -167,5 +196,12 @@ def execution_sections(ex, pddl_dir, page_dir):
               f"<img alt=\"predicted against actual gain\" src=\"{charts.gain_chart(ex.steps)}\">"
               + _table(["step", "operator", "fold", "predicted gain", "actual gain", "status"],
                        rows)),
-             absent("execution")]
-    return title, parts, {"pddl": [], "notes": notes}
+             ]
+    robot, robot_notes = robot_section(ex)
+    if robot is not None:
+        parts.insert(2, robot)
+    kind = (ex.actuator or {}).get("kind")
+    gone = absent("execution", None if kind != "robot" else
+                  "robot" if robot is not None else "robot, no pictures")
+    parts += [gone] if gone else []
+    return title, parts, {"pddl": [], "notes": notes + robot_notes}
