@@ -49,7 +49,7 @@ def score(space, view, names):
         j = space.index(n)
         if not space.applicable(x[None])[0, j]:
             break
-        x = x + space.effects[j]
+        x = space.step(x, j)
         done += 1
     return float(view(space.to_float(x[None]))[0]), done == len(names), done
 

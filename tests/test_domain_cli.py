@@ -28,7 +28,7 @@ def test_domain_from_a_state_to_a_state(ops_file, run_cli, tmp_path, table):
     assert res["operators_source"] == str(ops_file) and res["initial"]["state"] == "40:0"
     assert len(res["goal"]["bounds"]) == 12
     p = read_pddl(out / "domain.pddl", out / "problem.pddl")
-    assert len(p.actions) == len(res["actions"]) and len(p.fluents) == 12
+    assert len(p.actions) == len(res["actions"]) and len(p.fluents) == 14  # + flat extents
 
 
 def test_domain_from_a_fluent_vector_to_given_bounds(ops_file, run_cli, tmp_path, table):

@@ -42,7 +42,7 @@ def test_problem_structure(model, task, table):
     p = task.problem
     assert [str(t) for t in p.user_types] == ["garment"]
     assert [o.name for o in p.all_objects] == ["shirt"]
-    assert [f.name for f in p.fluents] == model.fluent_names
+    assert [f.name for f in p.fluents] == model.fluent_names + ["flat_width", "flat_height"]
     assert all(f.type.is_real_type() and [str(s.type) for s in f.signature] == ["garment"]
                for f in p.fluents)
     assert [a.name for a in p.actions] == model.names
@@ -52,16 +52,23 @@ def test_problem_structure(model, task, table):
         assert task.operator_name(a.name) == op.name
         assert len(a.preconditions) == 2 * int(op.relevant.sum())
         lo, hi = op.region()
-        j = int(np.flatnonzero(op.relevant)[0])
         texts = [str(c) for c in a.preconditions]
-        n = model.fluent_names[j]
-        assert f"({exact(lo[j], 4, 'down')} <= {n}(g))" in texts
-        assert f"({n}(g) <= {exact(hi[j], 4, 'up')})" in texts
+        for j in np.flatnonzero(op.relevant):
+            n = model.fluent_names[j]
+            if n in ("width", "height"):          # relative to the flat extent
+                assert f"(({exact(lo[j], 4, 'down')} * flat_{n}(g)) <= {n}(g))" in texts
+            else:
+                assert f"({exact(lo[j], 4, 'down')} <= {n}(g))" in texts
+                assert f"({n}(g) <= {exact(hi[j], 4, 'up')})" in texts
+        eo = task.effects[op.name]
         for e in a.effects:
-            name = e.fluent.fluent().name
-            d = exact(op.effect_mean[model.fluent_names.index(name)])
-            assert (e.is_increase() and e.value.constant_value() == d) or \
-                   (e.is_decrease() and -e.value.constant_value() == d)
+            j = model.fluent_names.index(e.fluent.fluent().name)
+            if op.effect_slope[j]:
+                assert e.is_assignment() and eo.factor[j] == exact(1 + op.effect_slope[j])
+            elif model.fluent_names[j] not in ("width", "height"):
+                d = exact(op.effect_intercept[j])
+                assert (e.is_increase() and e.value.constant_value() == d) or \
+                       (e.is_decrease() and -e.value.constant_value() == d)
     for n, v in zip(model.fluent_names, x):
         assert task.initial[n] == exact(v)
         assert p.initial_value(task.fluent_of[n](task.garment)).constant_value() == exact(v)
@@ -69,10 +76,14 @@ def test_problem_structure(model, task, table):
 
 def test_every_number_is_an_exact_four_place_decimal(task):
     values = [v.constant_value() for v in task.problem.initial_values.values()]
+    def constants(e):
+        return [e.constant_value()] if e.is_constant() else [
+            v for x in e.args for v in constants(x)]
+
     for a in task.problem.actions:
-        values += [e.value.constant_value() for e in a.effects]
+        values += [v for e in a.effects for v in constants(e.value)]
         for c in a.preconditions:
-            values += [x.constant_value() for x in c.args if x.is_constant()]
+            values += constants(c)
     assert values and all(isinstance(v, Fraction) and 10000 % v.denominator == 0 for v in values)
 
 
@@ -96,8 +107,9 @@ def test_exact_simulation_follows_the_model(model, task, table):
     plan = [model.names[1], model.names[2]]
     states = task.simulate(plan)
     x = table.state("31:0")
+    flat = dict(zip(table.fluent_names, x))       # the task starts flat
     for op in plan:
-        x = model.operator(op).apply(x)
+        x = model.operator(op).apply(x, flat)
     assert len(states) == 3
     assert np.allclose([float(states[-1][n]) for n in model.fluent_names], x, atol=1e-3)
 
@@ -106,6 +118,7 @@ def test_pddl_round_trip(task, tmp_path):
     domain, problem = write_pddl(task.problem, tmp_path / "pddl")
     text = domain.read_text() + problem.read_text()
     assert "(:action fold_sleeve" in text and "(increase" in text and "(decrease" in text
+    assert "(assign (height ?g)" in text and "(flat_width shirt)" in text
     assert "e-" not in text.replace("garment", "")       # no scientific notation
     back = read_pddl(domain, problem)
     assert compare(task.problem, back) is None
@@ -151,15 +164,15 @@ def test_write_into_a_file_path_is_a_data_error(task, tmp_path):
         read_pddl(tmp_path / "d.pddl", tmp_path / "p.pddl")
 
 
-def test_state_bound_preconditions_by_hand():
-    from deductive_fold.domain.problem import state_bound_preconditions
+def test_exact_bounds_by_hand():
+    from deductive_fold.domain.problem import exact_bounds
 
-    effect = {"width": Fraction(-3, 100), "height": Fraction(1, 10), "thickness": Fraction(0)}
-    bounds = {"width": (0.0, math.inf), "height": (0.0, 0.5), "thickness": (0.0, 1.0)}
-    got = state_bound_preconditions(effect, bounds, digits=4)
-    # lowering width by 0.03 needs width >= 0.03; raising height by 0.1 needs height <= 0.4
-    assert got == {"width": (Fraction(3, 100), None), "height": (None, Fraction(4, 10))}
-    assert state_bound_preconditions(effect, {"width": (-math.inf, 1.0)}) == {}
+    got = exact_bounds(["thickness", "width", "height"], {"width": (0.00005, math.inf)},
+                       {"width": (0.12345, 1.5), "height": (0.1, 0.2)}, digits=4)
+    # state bounds round inwards in table units, support bounds inwards in model units
+    assert got == {"width": (Fraction(1, 10000), math.inf, Fraction(1235, 10000),
+                             Fraction(3, 2)),
+                   "height": (-math.inf, math.inf, Fraction(1, 10), Fraction(1, 5))}
 
 
 def test_the_planners_variant_of_the_problem(model, table):
@@ -174,9 +187,10 @@ def test_the_planners_variant_of_the_problem(model, table):
     assert list(fp.action_of) == names == list(fp.effects)
     assert [a.name for a in fp.problem.actions] == [pddl_name(n) for n in names]
     plain = build_problem(model, table.state("31:0"), goal)
-    for n in names:
+    j = model.fluent_names.index("width")
+    for n in names:     # a bound on the state an action makes, where it changes width
         extra = len(fp.action_of[n].preconditions) - len(plain.action_of[n].preconditions)
-        assert extra == (1 if fp.effects[n].get("width", 0) < 0 else 0)
+        assert extra == (1 if fp.effects[n].changes[j] else 0)
     cost = build_problem(model, table.state("31:0"), goal, applicability="cost", max_cost=3.0)
     assert all(len(a.preconditions) == 1 for a in cost.problem.actions)
     with pytest.raises(ModelError, match="no operator 'fold_nope'"):

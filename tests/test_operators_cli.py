@@ -42,10 +42,11 @@ def test_show_with_a_state(model_file, run_cli, table):
     res = json.loads(stdout)
     m = load_operators(model_file)
     x = table.state("31:0")
+    flat = dict(zip(table.fluent_names, x))      # 31:0 is the flat garment of video 31
     for op, r in zip(m, res["state"]["operators"]):
-        assert r["precondition_cost"] == pytest.approx(float(op.precondition_cost(x)))
-        assert r["in_region"] == bool(op.in_region(x))
-        assert r["next_state"]["width"] == pytest.approx(float(op.apply(x)[1]))
+        assert r["precondition_cost"] == pytest.approx(float(op.precondition_cost(x, flat)))
+        assert r["in_region"] == bool(op.in_region(x, flat=flat))
+        assert r["next_state"]["width"] == pytest.approx(float(op.apply(x, flat)[1]))
     rc, text, _ = run_cli("operators", "show", model_file, "--fluents",
                           *(repr(float(v)) for v in x))
     assert rc == 0 and "P(X = pg | u)" in text

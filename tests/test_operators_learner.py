@@ -84,12 +84,15 @@ def test_every_operator_is_sound(table, fitted):
     for op in m:
         assert op.example_ref in op.members
         a, _, b = op.example_ref.partition("-")
-        assert np.allclose(op.example, table.state(a))
-        assert op.precondition_cost(op.example) == 0
+        flat = lambda ref: dict(zip(table.fluent_names, table.state(  # noqa: E731
+            ref.split(":")[0] + ":0")))                # each real video starts flat
+        assert np.allclose(op.example * m.scales.divisor(flat(a)), table.state(a))
+        assert op.precondition_cost(table.state(a), flat(a)) == pytest.approx(0, abs=1e-12)
         assert op.relevant.any()
         assert np.array_equal(op.relevant, op.agree | op.change)
         for ref in op.members:                      # members' own starts are inside
-            assert op.in_region(table.state(ref.partition("-")[0]), epsilon=0.0)
+            start = ref.partition("-")[0]
+            assert op.in_region(table.state(start), epsilon=0.0, flat=flat(start))
     assert len(set(m.names)) == len(m)
     assert m.names[0].startswith("fold_sleeve")      # ordered as folds happen
 

@@ -23,14 +23,33 @@ def model(learner):
 def test_save_load_round_trip(model, tmp_path, table):
     path = model.save(tmp_path / "ops.json")
     doc = json.loads(path.read_text())
-    assert doc["schema"] == "deductive-fold/operator-model" and doc["version"] == 1
+    assert doc["schema"] == "deductive-fold/operator-model" and doc["version"] == 2
     back = load_operators(path)
     assert back.to_dict() == model.to_dict()
     x = table.state("40:0")
+    flat = dict(zip(table.fluent_names, x))
     for a, b in zip(model, back):
-        assert a.precondition_cost(x) == b.precondition_cost(x)
-        assert a.in_region(x) == b.in_region(x)
-        assert np.array_equal(a.apply(x), b.apply(x))
+        assert a.precondition_cost(x, flat) == b.precondition_cost(x, flat)
+        assert a.in_region(x, flat=flat) == b.in_region(x, flat=flat)
+        assert np.array_equal(a.apply(x, flat), b.apply(x, flat))
+
+
+def test_version_1_files_still_read(model, tmp_path, table):
+    """A version-1 file (mean effects, absolute fluents) reads as a model whose effect is
+    the mean change everywhere and that needs no flat extents."""
+    doc = json.loads(model.save(tmp_path / "v2.json").read_text())
+    doc["version"] = 1
+    del doc["scales"]["relative_fluents"]
+    for key in ("support_min", "support_max"):
+        del doc["demonstrations"][key]
+    for op in doc["operators"]:
+        op["effect"] = {k: op["effect"][k] for k in ("mean", "std")}
+    (tmp_path / "v1.json").write_text(json.dumps(doc))
+    old = load_operators(tmp_path / "v1.json")
+    x = table.state("40:0")
+    for op in old:
+        assert not op.linear.any() and np.allclose(op.apply(x) - x, op.effect_mean)
+        assert op.precondition_cost(x) >= 0
 
 
 def test_schema_errors_say_what_is_wrong(model, tmp_path):
@@ -71,41 +90,52 @@ def test_missing_or_short_feature_and_demonstration_fields(model, tmp_path):
         assert str(bad) in str(err.value)
 
 
+ONE = {"width": 1.0, "height": 1.0}     # a flat garment of unit extents: model units
+
+
 def test_precondition_cost_probability_and_region(model, table):
     op = model[0]
     pg_u = op.example
-    assert op.precondition_cost(pg_u) == 0 and op.precondition_probability(pg_u) == 1
+    assert op.precondition_cost(pg_u, ONE) == 0 and op.precondition_probability(pg_u, ONE) == 1
     far = pg_u.copy()
     j = int(np.flatnonzero(op.relevant)[0])
     far[j] += 3 * model.scales.start_std[j]
-    assert op.precondition_cost(far) == pytest.approx(3.0)
-    assert op.precondition_probability(far) == pytest.approx(np.exp(-4.5 / op.cost_scale ** 2))
+    assert op.precondition_cost(far, ONE) == pytest.approx(3.0)
+    assert op.precondition_probability(far, ONE) == pytest.approx(np.exp(-4.5 / op.cost_scale ** 2))
     irrelevant = [k for k in range(model.n_fluents) if not op.relevant[k]]
     if irrelevant:                       # changing a fluent outside W costs nothing
         y = pg_u.copy()
         y[irrelevant[0]] += 100
-        assert op.precondition_cost(y) == 0 and op.in_region(y)
+        assert op.precondition_cost(y, ONE) == 0 and op.in_region(y, flat=ONE)
     lo, hi = op.region()
     inside = np.where(op.relevant, hi, pg_u)
-    assert op.in_region(inside)
+    assert op.in_region(inside, flat=ONE)
     just_out = inside.copy()
     just_out[j] = hi[j] + 1e-9
-    assert not op.in_region(just_out)
-    assert op.in_region(just_out, epsilon=model.epsilon + 0.01)
+    assert not op.in_region(just_out, flat=ONE)
+    assert op.in_region(just_out, epsilon=model.epsilon + 0.01, flat=ONE)
     # the region is the members' box widened by epsilon x range
     pad = model.epsilon * model.scales.start_range[j]
     assert lo[j] == pytest.approx(op.start_min[j] - pad)
     # vectorised over states
     X = np.stack([pg_u, far])
-    assert op.precondition_cost(X).shape == (2,) and op.in_region(X).shape == (2,)
+    assert op.precondition_cost(X, ONE).shape == (2,) and op.in_region(X, flat=ONE).shape == (2,)
 
 
 def test_effect_and_apply(model, table):
     op = model.operator(model.names[1])
     x = table.state("31:0")
-    assert np.allclose(op.apply(x) - x, op.effect)
+    flat = dict(zip(table.fluent_names, x))
+    div = model.scales.divisor(flat)
+    # dF = (intercept + slope * F / flat) * flat, per fluent
+    assert np.allclose(op.apply(x, flat) - x,
+                       (op.effect_intercept + op.effect_slope * x / div) * div)
+    assert np.allclose(op.apply(x, ONE) - x, op.effect_intercept + op.effect_slope * x)
+    assert op.linear.any() and not op.linear.all()     # some changes depend on the state
     assert op.spread.shape == op.effect.shape and np.all(op.spread >= 0)
-    assert np.array_equal(model.apply(x, op.name), op.apply(x))
+    assert np.array_equal(model.apply(x, op.name, flat), op.apply(x, flat))
+    with pytest.raises(ModelError, match="relative to the garment's flat extents"):
+        op.apply(x)
     with pytest.raises(ModelError, match="no operator 'nope'"):
         model.operator("nope")
     with pytest.raises(DataError, match="12"):
@@ -120,10 +150,11 @@ def test_assignment_without_labels_matches_membership(model, learner):
 
 
 def test_applicable_operators(model, table):
-    flat = table.state("31:0")
-    names = [op.name for op in model.applicable(flat)]
-    assert names and all(model.operator(n).in_region(flat) for n in names)
-    assert len(model.precondition_costs(flat)) == len(model)
+    x = table.state("31:0")
+    flat = dict(zip(table.fluent_names, x))
+    names = [op.name for op in model.applicable(x, flat=flat)]
+    assert names and all(model.operator(n).in_region(x, flat=flat) for n in names)
+    assert len(model.precondition_costs(x, flat)) == len(model)
 
 
 def test_mirror_merged_labels():
@@ -176,7 +207,8 @@ def test_operators_share_the_models_scales_and_epsilon(model, tmp_path):
     doc = json.loads(model.save(tmp_path / "ops.json").read_text())
     assert doc["scales"] == {"start_std": sc.start_std.tolist(),
                              "start_range": sc.start_range.tolist(),
-                             "delta_std": sc.delta_std.tolist()}
+                             "delta_std": sc.delta_std.tolist(),
+                             "relative_fluents": ["width", "height"]}
     back = load_operators(tmp_path / "ops.json")
     assert all(op.scales is back.scales for op in back)
     other = FluentScales(fluent_names=sc.fluent_names, start_std=sc.start_std * 2,

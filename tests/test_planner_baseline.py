@@ -13,6 +13,8 @@ of its member nearest to the state:
 so the plan is push, push, push, and its last push changes b, not a.
 """
 
+from fractions import Fraction
+
 import numpy as np
 import pytest
 
@@ -23,18 +25,23 @@ from deductive_fold.planner.space import NO_HI, NO_LO, FluentSpace
 GOAL = np.array([2.0, 1.0])
 
 
+def _full(value):
+    a = np.empty((2, 2), dtype=object)
+    a.fill(value)
+    return a
+
+
 def _space(push_a_max=None):
-    """Units of 1/10; ``push_a_max``: push's precondition region a <= that."""
-    k, m = 2, 2
-    hi = np.full((k, m), NO_HI, np.int64)
+    """Exact states; push adds 1 to a, lift 2 to b; ``push_a_max``: push's precondition
+    region a <= that."""
+    hi = _full(NO_HI)
     if push_a_max is not None:
-        hi[0, 0] = int(round(push_a_max * 10))
+        hi[0, 0] = Fraction(push_a_max).limit_denominator(10)
+    offset = np.array([[Fraction(1), Fraction(0)], [Fraction(0), Fraction(2)]], dtype=object)
     return FluentSpace(fluent_names=["a", "b"], operator_names=["push", "lift"], scale=10,
-                       initial=np.array([0, 0], np.int64),
-                       effects=np.array([[10, 0], [0, 20]], np.int64),
-                       region_lo=np.full((k, m), NO_LO, np.int64), region_hi=hi,
-                       limit_lo=np.full((k, m), NO_LO, np.int64),
-                       limit_hi=np.full((k, m), NO_HI, np.int64))
+                       initial=np.array([Fraction(0), Fraction(0)], dtype=object),
+                       factor=_full(Fraction(1)), offset=offset, region_lo=_full(NO_LO),
+                       region_hi=hi, bound_lo=_full(NO_LO), bound_hi=_full(NO_HI))
 
 
 EXAMPLES = Examples(operator_names=["push", "lift"],

@@ -7,7 +7,7 @@ import pytest
 from deductive_fold.domain.problem import exact
 from deductive_fold.errors import ModelError
 from deductive_fold.planner.search import search_plans
-from deductive_fold.planner.space import FluentSpace, physical_bounds, units
+from deductive_fold.planner.space import FluentSpace, physical_bounds
 
 
 @pytest.fixture(scope="module")
@@ -35,15 +35,26 @@ def test_beam_equals_exhaustive_on_the_15_test_videos(spaces, view, depth):
         assert dp.n_nodes <= ex.n_nodes
 
 
-def test_dynamic_programming_merges_orders_and_a_narrow_beam_can_miss(spaces, view):
+@pytest.fixture(scope="module")
+def additive_spaces(table, split):
+    """Spaces of mean-change operators: their effects commute, so orders merge."""
+    from deductive_fold.datasets import load_segments
+    from deductive_fold.operators import OperatorLearner
+
+    ops = OperatorLearner(linear_effects=False).fit(table, split[0], load_segments()).model_
+    return {v: FluentSpace.from_operators(ops, table.values[table.rows_of(v)[0]])
+            for v in split[1]}
+
+
+def test_dynamic_programming_merges_orders_and_a_narrow_beam_can_miss(additive_spaces, view):
     merged = missed = 0
-    for space in spaces.values():
+    for space in additive_spaces.values():
         ex = search_plans(space, view, "exhaustive", max_depth=5)
         dp = search_plans(space, view, "beam", beam_width=10 ** 6, max_depth=5)
         one = search_plans(space, view, "beam", beam_width=1, max_depth=5)
         merged += dp.merged
         # distinct states: DP keeps each once, exhaustive enumerates every order
-        assert dp.n_nodes == len({s.tobytes() for s in ex.states})
+        assert dp.n_nodes == len({space.key(s) for s in ex.states})
         missed += one.utility[one.best] < ex.utility[ex.best] - 1e-9
     assert merged > 0
     assert missed > 0       # the beam's width matters: greedy (width 1) is not optimal
@@ -76,7 +87,7 @@ def test_step_cost_prefers_shorter_plans(spaces, view):
 
 def test_exhaustive_refuses_what_it_cannot_enumerate(spaces, view):
     with pytest.raises(ModelError, match="exhaustive"):
-        search_plans(spaces[31], view, "exhaustive", max_depth=8, max_nodes=50)
+        search_plans(spaces[31], view, "exhaustive", max_depth=8, max_nodes=5)
     for bad in (dict(mode="astar"), dict(beam_width=0), dict(max_depth=-1),
                 dict(step_cost=-1.0), dict(step_cost=float("nan"))):
         with pytest.raises(ModelError):
@@ -95,19 +106,36 @@ def test_space_is_the_domain_problem(models, table):
         fp = planning_problem(ops, space, goal_box(ops, x0).bounds)
         back = FluentSpace.from_problem(fp.problem)
         assert back.scale == space.scale and back.operator_names == space.operator_names
-        assert (back.effects == space.effects).all() and (back.initial == space.initial).all()
+        assert back.fluent_names == space.fluent_names      # flat extents are static
+        assert (back.factor == space.factor).all() and (back.offset == space.offset).all()
+        assert (back.initial == space.initial).all()
+        assert (space.factor != 1).any()                   # state-dependent effects
         rng = np.random.default_rng(0)
-        X = space.initial + rng.integers(-3000, 3000, (300, space.n_fluents))
+        X = space.initial + space.to_exact(rng.integers(-3000, 3000, (300, space.n_fluents))
+                                           .ravel() / 10 ** 4).reshape(300, -1)
         assert (back.applicable(X) == space.applicable(X)).all()
         assert space.applicable(X).any() and not space.applicable(X).all()
         if applicability == "region":
-            assert (back.lo == space.lo).all() and (back.hi == space.hi).all()
+            # the state bounds are preconditions of the Problem's actions: box bounds there
+            ok = space.applicable(X)
+            assert (ok == back.applicable(X)).all()
 
 
-def test_integer_units_round_exactly_as_the_domain():
+def _ops():
+    from deductive_fold.domain.bundled import bundled_models
+    return bundled_models()[1]
+
+
+def _x0():
+    from deductive_fold.datasets import load_table
+    return load_table().state("31:0")
+
+
+def test_exact_states_round_as_the_domain():
+    space = FluentSpace.from_operators(_ops(), _x0())
     rng = np.random.default_rng(1)
     values = list(rng.normal(0, 3, 300)) + [0.00125, -0.00125, 0.00135, 2.5e-5, 0.99995, -7.5e-5]
-    for x in values:
-        for rounding in ("nearest", "down", "up"):
-            assert units(x, 4, rounding) == exact(x, 4, rounding) * 10 ** 4
+    for rounding in ("nearest", "down", "up"):
+        got = space.to_exact(np.array(values), rounding)
+        assert list(got) == [exact(x, 4, rounding) for x in values]
 

@@ -197,19 +197,19 @@ def cmd_learn(args):
 
 
 def _state_from_args(args, model):
-    from ..domain.task import start_state
+    from ..domain.task import garment_of_start, start_state
 
     if args.start is None and args.fluents is None:
-        return None, None
+        return None, None, None
     table = load_data(args) if args.start is not None else None
     start = start_state(table, model, args.start, args.fluents, ("--from", "--fluents"))
-    return start.fluents, start.label
+    return start.fluents, start.label, garment_of_start(table, start)
 
 
 def cmd_show(args):
     from ..operators import load_operators
     model = load_operators(args.model)
-    x, label = _state_from_args(args, model)
+    x, label, garment = _state_from_args(args, model)
     lines = model_lines(model)
     data = {"model": args.model, "fluent_names": model.fluent_names, "epsilon": model.epsilon,
             "selection": model.selection, "notes": model.notes,
@@ -221,13 +221,16 @@ def cmd_show(args):
                            "notes": op.notes} for op in model]}
     if x is not None:
         rows, per = [], []
+        flat = garment if garment is not None else dict(zip(model.fluent_names, x.tolist()))
         for op in model:
-            c, p, ok = (float(op.precondition_cost(x)), float(op.precondition_probability(x)),
-                        bool(op.in_region(x)))
+            c, p, ok = (float(op.precondition_cost(x, flat)),
+                        float(op.precondition_probability(x, flat)),
+                        bool(op.in_region(x, flat=flat)))
             rows.append((op.name, c, p, "yes" if ok else "no"))
             per.append({"operator": op.name, "precondition_cost": c,
                         "precondition_probability": p, "in_region": ok,
-                        "next_state": dict(zip(model.fluent_names, op.apply(x).tolist()))})
+                        "next_state": dict(zip(model.fluent_names,
+                                               op.apply(x, flat).tolist()))})
         lines += [f"at {label}:", format_table(["operator", "precondition cost",
                                                 "P(X = pg | u)", "applicable"], rows)]
         data["state"] = {"label": label, "fluents": dict(zip(model.fluent_names, x.tolist())),

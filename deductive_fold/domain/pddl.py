@@ -22,8 +22,19 @@ class PDDLRoundTripError(ModelError):
     """The PDDL files do not read back to the problem they were written from."""
 
 
+def _canon(e):
+    """The text of an expression with the arguments of sums and products sorted (the
+    reader may order ``(+ (* k f) (* c g))`` either way)."""
+    if e.is_fluent_exp() or not e.args:
+        return str(e)
+    parts = [_canon(a) for a in e.args]
+    if e.is_plus() or e.is_times():
+        parts = sorted(parts)
+    return f"{e.node_type.name}({', '.join(parts)})"
+
+
 def _expr(e):
-    return str(e.environment.simplifier.simplify(e)) if hasattr(e, "environment") else str(e)
+    return _canon(e.environment.simplifier.simplify(e)) if hasattr(e, "environment") else str(e)
 
 
 def _conjuncts(e):
@@ -31,7 +42,7 @@ def _conjuncts(e):
     e = e.environment.simplifier.simplify(e)
     if e.is_and():
         return [x for a in e.args for x in _conjuncts(a)]
-    return [str(e)]
+    return [_canon(e)]
 
 
 def _value(v):

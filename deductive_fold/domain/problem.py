@@ -9,17 +9,23 @@ The problem has
 
 - a type ``garment`` and one object of it (``shirt``);
 - one real-valued fluent ``f(?g - garment)`` per fluent of the table;
+- static fluents ``flat_width(?g)``, ``flat_height(?g)``: the garment's flat extents (from
+  its facts, or its initial state), for the operator model's relative fluents;
 - one action per operator, ``(?g - garment)``, whose preconditions are its precondition
-  region (``lo <= f(?g) <= hi`` on each relevant fluent, widened by the model's epsilon) and
-  whose effects increase or decrease each fluent by the operator's mean change;
+  region (``lo <= f(?g) <= hi`` on each relevant fluent, widened by the model's epsilon;
+  ``lo * flat_f(?g) <= f(?g)`` for a relative fluent) and the bounds on the state it makes,
+  and whose effects are affine: ``(increase f c)`` for a change that does not depend on the
+  state, ``(assign f (+ (* k f) c))`` for one that does (``k`` = 1 + the learned slope; ``c``
+  times ``flat_f(?g)`` for a relative fluent);
 - the initial state (a fluent vector, e.g. ``table.state("V:F")``) and a goal box
   (``lo <= f(shirt) <= hi`` on some fluents).
 
 Numbers are exact: every constant is a ``fractions.Fraction`` with ``digits`` (default 4)
 decimal places, so the PDDL text holds exactly the numbers of the Problem and reads back to
 the same Problem. Region and goal bounds round outwards (the exact box contains the float
-box), effects and initial values to the nearest. Four places keep every non-zero constant
-at or above 1e-4 in size, which the PDDL writer prints as a plain decimal.
+box), effect coefficients and initial values to the nearest; ``ExactOperator`` holds an
+operator's rounded numbers, read by the planner's fluent space too. Four places keep
+every non-zero constant at or above 1e-4 in size, which the PDDL writer prints as a plain decimal.
 """
 
 import math
@@ -142,6 +148,87 @@ def goal_box(model, target, tolerance=GOAL_TOLERANCE, fluents="agreeing"):
                    f"+-{tolerance:g} std of the demonstrations' final states")
 
 
+@dataclass(frozen=True)
+class ExactOperator:
+    """An operator's numbers as the Problem holds them, in model coordinates (a relative
+    fluent in units of the garment's flat extent): ``f' = factor * f + offset * flat`` per
+    fluent, the region ``[lo * flat, hi * flat]`` on the relevant fluents (+-inf elsewhere).
+    ``factor`` (1 + slope) and ``offset`` are rounded to ``digits`` places to the nearest,
+    the region bounds outwards. The Problem and the planner's fluent space both read these
+    (``exact_operator``), so they hold the same numbers."""
+    name: str
+    factor: tuple        # Fractions
+    offset: tuple        # Fractions, model units
+    region_lo: tuple     # Fractions or -inf, model units
+    region_hi: tuple
+
+    @property
+    def changes(self):
+        """Per fluent: whether the action changes it."""
+        return tuple(k != 1 or c != 0 for k, c in zip(self.factor, self.offset))
+
+
+def exact_operator(op, epsilon, digits=4):
+    """The ExactOperator of ``op`` with its region widened by ``epsilon``; ModelError when
+    it changes no fluent at ``digits`` places."""
+    lo, hi = op.region(epsilon)
+    factor, offset, rlo, rhi = [], [], [], []
+    for j in range(len(op.fluent_names)):
+        k = exact(1.0 + op.effect_slope[j], digits) if op.effect_slope[j] else Fraction(1)
+        factor.append(k)
+        offset.append(exact(op.effect_intercept[j], digits))
+        rlo.append(exact(lo[j], digits, "down") if op.relevant[j] else -math.inf)
+        rhi.append(exact(hi[j], digits, "up") if op.relevant[j] else math.inf)
+    eo = ExactOperator(op.name, tuple(factor), tuple(offset), tuple(rlo), tuple(rhi))
+    if not any(eo.changes):
+        raise ModelError(f"operator {op.name!r} changes no fluent at {digits} decimal "
+                         "places; it cannot be an action")
+    return eo
+
+
+def exact_bounds(fluent_names, bounds=None, support=None, digits=4):
+    """{fluent: (lo, hi, lo_rel, hi_rel)}: the state bounds (table units, rounded inwards;
+    +-inf for an open side) and the support bounds (model units, rounded inwards) as exact
+    numbers, for the fluents that have either."""
+    out = {}
+    for n in fluent_names:
+        a, b = (bounds or {}).get(n, (-math.inf, math.inf))
+        c, d = (support or {}).get(n, (-math.inf, math.inf))
+        if all(math.isinf(v) for v in (a, b, c, d)):
+            continue
+        out[n] = (_bound(a, digits, "up"), _bound(b, digits, "down"),
+                  _bound(c, digits, "up"), _bound(d, digits, "down"))
+    return out
+
+
+def _bound(v, digits, rounding):
+    return float(v) if math.isinf(v) else exact(v, digits, rounding)
+
+
+def flat_extents(model, flat, initial, digits=4):
+    """{relative fluent: exact flat extent}: from ``flat`` (a GarmentFacts or {fluent:
+    value}), else from ``initial`` (the task starts with the garment flat); and a phrase
+    saying which."""
+    rel = model.scales.relative_fluents
+    if not rel:
+        return {}, "no relative fluents"
+    if flat is None:
+        x = dict(zip(model.fluent_names, model.as_state(initial).tolist()))
+        values, source = {n: x[n] for n in rel}, "the initial state (the garment taken as flat)"
+    else:
+        values = flat.flat if hasattr(flat, "flat") else dict(flat)
+        source = getattr(flat, "source", "") or "the given flat extents"
+    out = {}
+    for n in rel:
+        v = values.get(n)
+        if v is None or not (math.isfinite(v) and v > 0):
+            raise DataError(f"the garment's flat {n} must be a length > 0, got {v!r}")
+        out[n] = exact(v, digits)
+        if out[n] <= 0:
+            raise DataError(f"the garment's flat {n} {v!r} rounds to 0 at {digits} places")
+    return out, source
+
+
 @dataclass
 class FoldingProblem:
     """A UP Problem built from an OperatorModel, with the names that map back to it."""
@@ -154,7 +241,9 @@ class FoldingProblem:
     goal: GoalBox
     digits: int
     epsilon: float
-    effects: dict = field(default_factory=dict)   # operator name -> {fluent: Fraction}
+    effects: dict = field(default_factory=dict)   # operator name -> ExactOperator
+    flat: dict = field(default_factory=dict)      # relative fluent -> exact flat extent
+    flat_of: dict = field(default_factory=dict)   # relative fluent -> UP Fluent (static)
 
     def operator_name(self, action_name):
         """The operator an action (by its PDDL/UP name) stands for."""
@@ -173,31 +262,16 @@ class FoldingProblem:
         """The exact (Fraction) states after each step of a plan, initial state first."""
         state = dict(self.initial)
         out = [dict(state)]
+        names = list(self.fluent_of)
         for op in operator_names:
-            for n, d in self.effects[op].items():
-                state[n] += d
+            eo = self.effects[op]
+            state = {n: eo.factor[j] * state[n] + eo.offset[j] * self.flat.get(n, 1)
+                     for j, n in enumerate(names)}
             out.append(dict(state))
         return out
 
 
 APPLICABILITY = ("region", "cost")
-
-
-def state_bound_preconditions(effect, bounds, digits=4):
-    """The state bounds {fluent: (lo, hi)} as preconditions of an action whose effect adds
-    ``effect`` ({fluent: exact change}): an action may not push a fluent beyond a bound, so a
-    lowering effect d < 0 needs ``f >= lo - d`` and a raising one ``f <= hi - d`` (bounds
-    rounded inwards to ``digits`` places). Returns {fluent: (lowest, highest)} as exact
-    Fractions, None for a side with no precondition. The planner's fluent space reads the
-    same numbers (``FluentSpace.from_operators``)."""
-    out = {}
-    for n, (lo, hi) in bounds.items():
-        d = Fraction(effect.get(n, 0))
-        low = exact(lo, digits, "up") - d if d < 0 and math.isfinite(lo) else None
-        high = exact(hi, digits, "down") - d if d > 0 and math.isfinite(hi) else None
-        if low is not None or high is not None:
-            out[n] = (low, high)
-    return out
 
 
 def check_problem_options(digits=4, applicability="region", max_cost=None):
@@ -215,15 +289,19 @@ def check_problem_options(digits=4, applicability="region", max_cost=None):
 
 def build_problem(model, initial, goal, name="cloth_folding", garment="shirt", digits=4,
                   epsilon=None, operators=None, state_bounds=None, applicability="region",
-                  max_cost=None):
+                  max_cost=None, flat=None, support=None):
     """The UP Problem of reaching ``goal`` (a GoalBox) from ``initial`` (a fluent vector or
     {fluent: value}) with the operators of ``model``; see the module docstring.
 
+    ``flat`` (a GarmentFacts or {fluent: value}; default: ``initial``, the garment lying
+    flat) gives the garment's flat extents, static fluents ``flat_width``, ``flat_height``
+    of the Problem that relative regions and effects are multiplied by.
+
     The planner checks its plans in a variant: ``operators`` (names) makes actions of those
-    operators only, in that order; ``state_bounds`` {fluent: (lo, hi)} adds each bound an
-    action could break as its precondition (``state_bound_preconditions``);
-    ``applicability="cost"`` replaces each action's region by its precondition cost
-    ``sum_W ((f - pg_u) / s)^2 <= max_cost^2``."""
+    operators only, in that order; ``state_bounds`` {fluent: (lo, hi)} (table units) and
+    ``support`` {fluent: (lo, hi)} (model units) bound the state an action makes, on each
+    fluent it changes, as its preconditions; ``applicability="cost"`` replaces each action's
+    region by its precondition cost ``sum_W ((f / flat - pg_u) / s)^2 <= max_cost^2``."""
     from unified_planning.shortcuts import Object, Problem, UserType
 
     x = model.as_state(initial)
@@ -237,6 +315,7 @@ def build_problem(model, initial, goal, name="cloth_folding", garment="shirt", d
     for n in names:
         model.operator(n)                  # ModelError naming the unknown operator
     eps = model.epsilon if epsilon is None else float(epsilon)
+    flats, _ = flat_extents(model, flat, x, digits)
     taken = set()
     problem_name = pddl_name(name, taken)
     gtype = UserType("garment")
@@ -245,27 +324,33 @@ def build_problem(model, initial, goal, name="cloth_folding", garment="shirt", d
     problem = Problem(problem_name)
     problem.add_object(obj)
     fluents = _add_fluents(problem, model.fluent_names, gtype, taken)
+    flat_of = _add_fluents(problem, [f"flat_{n}" for n in flats], gtype, taken)
+    flat_of = {n: flat_of[f"flat_{n}"] for n in flats}
     initial = {}
     for n, v in zip(model.fluent_names, x):
         initial[n] = exact(v, digits)
         problem.set_initial_value(fluents[n](obj), initial[n])
+    for n, v in flats.items():
+        problem.set_initial_value(flat_of[n](obj), v)
+    limits = exact_bounds(model.fluent_names, state_bounds, support, digits)
     actions, effects = {}, {}
     for op in model:     # every operator reserves its PDDL name, in model order
         action_name = pddl_name(op.name, taken)
         taken.add(action_name)
         if op.name in names:
-            actions[op.name], effects[op.name] = _action(
-                op, action_name, gtype, fluents, digits, eps, state_bounds or {},
-                applicability, max_cost)
+            effects[op.name] = exact_operator(op, eps, digits)
+            actions[op.name] = _action(op, effects[op.name], action_name, gtype, fluents,
+                                       flat_of, limits, applicability, max_cost)
     for n in names:
         problem.add_action(actions[n])
     box = _add_goal(problem, goal, fluents, obj, digits)
     return FoldingProblem(problem, model, obj, fluents, {n: actions[n] for n in names},
-                          initial, box, int(digits), eps, {n: effects[n] for n in names})
+                          initial, box, int(digits), eps, {n: effects[n] for n in names},
+                          dict(flats), flat_of)
 
 
 def _add_fluents(problem, fluent_names, gtype, taken):
-    """One real fluent ``f(?g - garment)`` per table fluent: {table name: UP Fluent}."""
+    """One real fluent ``f(?g - garment)`` per name: {name: UP Fluent}."""
     from unified_planning.shortcuts import Fluent, RealType
 
     fluents = {}
@@ -277,51 +362,56 @@ def _add_fluents(problem, fluent_names, gtype, taken):
     return fluents
 
 
-def _action(op, action_name, gtype, fluents, digits, eps, state_bounds, applicability,
-            max_cost):
-    """The action of an operator and its exact effect {fluent: change}: the region (or the
-    cost condition) and the state bounds as preconditions, the mean change as effects."""
-    from unified_planning.shortcuts import GE, LE, InstantaneousAction, Minus, Plus, Times
+def _scaled(c, n, g, flat_of):
+    """The constant ``c`` of fluent ``n`` in table units: ``c * flat_n(?g)`` for a relative
+    fluent, ``c`` otherwise."""
+    from unified_planning.shortcuts import Times
+
+    return Times(c, flat_of[n](g)) if n in flat_of else c
+
+
+def _action(op, eo, action_name, gtype, fluents, flat_of, limits, applicability, max_cost):
+    """The action of an operator: the region (or the cost condition) and the bounds on the
+    state it makes as preconditions, its affine effect as increase/decrease (factor 1) or
+    assign effects."""
+    from unified_planning.shortcuts import GE, LE, Div, InstantaneousAction, Minus, Plus, Times
 
     a = InstantaneousAction(action_name, g=gtype)
     g = a.parameter("g")
     names = list(fluents)
     if applicability == "region":
-        lo, hi = op.region(eps)
         for j, n in enumerate(names):
             if op.relevant[j]:
-                a.add_precondition(GE(fluents[n](g), exact(lo[j], digits, "down")))
-                a.add_precondition(LE(fluents[n](g), exact(hi[j], digits, "up")))
+                a.add_precondition(GE(fluents[n](g), _scaled(eo.region_lo[j], n, g, flat_of)))
+                a.add_precondition(LE(fluents[n](g), _scaled(eo.region_hi[j], n, g, flat_of)))
     else:
         terms = []
         for j, n in enumerate(names):
             if op.relevant[j]:
-                d = Minus(fluents[n](g), Fraction(float(op.example[j])))
+                f = Div(fluents[n](g), flat_of[n](g)) if n in flat_of else fluents[n](g)
+                d = Minus(f, Fraction(float(op.example[j])))
                 terms.append(Times(d, d, 1 / Fraction(float(op.scales.s[j])) ** 2))
         if terms:
             bound = Fraction(float(max_cost)) ** 2
             a.add_precondition(LE(Plus(*terms) if len(terms) > 1 else terms[0], bound))
-    effect = {}
     for j, n in enumerate(names):
-        d = exact(op.effect_mean[j], digits)
-        if d != 0:
-            effect[n] = d
-    if not effect:
-        raise ModelError(f"operator {op.name!r} changes no fluent at {digits} decimal "
-                         "places; it cannot be an action")
-    limits = state_bound_preconditions(effect, state_bounds, digits)
-    for n in names:
-        low, high = limits.get(n, (None, None))
-        if low is not None:
-            a.add_precondition(GE(fluents[n](g), low))
-        if high is not None:
-            a.add_precondition(LE(fluents[n](g), high))
-    for n, d in effect.items():
-        if d > 0:
-            a.add_increase_effect(fluents[n](g), d)
+        if not eo.changes[j]:
+            continue
+        k, c = eo.factor[j], eo.offset[j]
+        f, off = fluents[n](g), _scaled(c, n, g, flat_of)
+        value = Plus(f, off) if k == 1 else off if k == 0 else Plus(Times(k, f), off)
+        lo, hi, lo_rel, hi_rel = limits.get(n, (-math.inf, math.inf, -math.inf, math.inf))
+        for bound, rel, test in ((lo, False, GE), (hi, False, LE), (lo_rel, True, GE),
+                                 (hi_rel, True, LE)):
+            if not math.isinf(bound):
+                a.add_precondition(test(value, _scaled(bound, n, g, flat_of) if rel else bound))
+        if k != 1:
+            a.add_effect(f, value)
+        elif c > 0:
+            a.add_increase_effect(f, off)
         else:
-            a.add_decrease_effect(fluents[n](g), -d)
-    return a, effect
+            a.add_decrease_effect(f, _scaled(-c, n, g, flat_of))
+    return a
 
 
 def _add_goal(problem, goal, fluents, obj, digits):

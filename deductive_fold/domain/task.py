@@ -166,3 +166,17 @@ def parse_goal(tokens, operators, table, start_ref=None, tolerance=GOAL_TOLERANC
             x[names.index(n)] = v
         bounds.update(goal_box(operators, x, tolerance, list(targets)).bounds)
     return GoalBox(bounds, note="given bounds"), "given bounds"
+
+
+def garment_of_start(table, start, sleeves=2):
+    """The GarmentFacts of a Start's garment: from the first key frame of its video (where
+    the garment lies flat) when it is a ``V:F`` of ``table``, else None (the planner then
+    takes the start itself as the flat garment)."""
+    from .garment import GarmentFacts
+
+    if start.ref is None or table is None:
+        return None
+    rows = table.rows_of(int(start.ref[0]))
+    first = dict(zip(table.fluent_names, table.values[rows[0]].tolist()))
+    return GarmentFacts.from_state(first, sleeves=sleeves,
+                                   source=f"first key frame of video {int(start.ref[0])}")

@@ -196,8 +196,8 @@ def _payoff(w, plan, i):
     """Why a step that does not raise utility is in the plan: what it makes possible."""
     space = plan.space()
     u_final = w.num(plan.totals["utility_final"], "utility", "totals.utility_final")
-    before = space.to_int(plan.state(i))
-    after = space.to_int(plan.state(i + 1))
+    before = plan.exact_state(i)
+    after = plan.exact_state(i + 1)
     for j in range(i + 1, len(plan.steps) + 1):
         k = space.index(plan.steps[j - 1]["operator"])
         if (space.applicable(after[None])[0, k] and not space.applicable(before[None])[0, k]):
@@ -340,7 +340,7 @@ def why_not(plan, step, instead, pb=None, max_reasons=3):
                        operators=pb.join(plan.operators_allowed))
         return Narration("why-not", [s], {**data, "outcome": "not available"})
     space = plan.space()
-    x = space.to_int(plan.state(step))
+    x = plan.exact_state(step)
     if not space.applicable(x[None])[0, space.index(instead)]:
         return _why_not_inapplicable(w, plan, step, x, instead, head, data, max_reasons)
     return _why_not_applicable(w, plan, step, x, instead, head, data)
@@ -378,7 +378,7 @@ def _why_not_applicable(w, plan, step, x, instead, head, data):
     pb, space = w.pb, plan.space()
     chosen = head["chosen"]
     utility_of = plan.utility_evaluator()
-    y = x + space.effects[space.index(instead)]
+    y = space.step(x, instead)
     u_alt = float(utility_of(space.to_float(y[None]))[0])
     s0 = plan.steps[step - 1]
     gain = u_alt - s0["utility_before"]
@@ -395,7 +395,8 @@ def _why_not_applicable(w, plan, step, x, instead, head, data):
     remaining = st.max_depth - step
     goal = plan.goal.get("box") if plan.goal.get("reached") else None
     res = search_plans(space.with_initial(y).with_goal(goal), utility_of, st.mode,
-                       st.beam_width, remaining, st.step_cost)
+                       st.beam_width, remaining, st.step_cost,
+                       min_gain=float(plan.settings.get("min_gain_value") or 0.0))
     # a plan made for a goal box is weighed against continuations that end in that box too
     best = res.best if goal is None else res.best_in_goal
     if best is None:

@@ -51,9 +51,13 @@ def evaluate(model, table, test_videos, segments=None):
     if len(test) == 0:
         raise DataError("the test videos have no transitions (one key frame each)")
     assigned = model.assign_transitions(test)
-    inside = np.array([model[k].in_region(s) for k, s in zip(assigned, test.start)])
-    predicted = np.array([model[k].effect_mean for k in assigned])
+    flats = flat_states(table, test)
+    inside = np.array([model[k].in_region(s, flat=f)
+                       for k, s, f in zip(assigned, test.start, flats)])
+    predicted = np.array([model[k].delta(s, f) for k, s, f in zip(assigned, test.start, flats)])
     err = np.abs(predicted - test.delta)
+    div = np.array([model.scales.divisor(f) for f in flats])
+    err_mean = np.abs(np.array([model[k].effect_mean for k in assigned]) * div - test.delta)
     train = Transitions.from_table(table, model.training["videos"], segments)
     baseline = np.abs(train.delta.mean(0) - test.delta)
     names = model.fluent_names
@@ -64,6 +68,7 @@ def evaluate(model, table, test_videos, segments=None):
         "precondition_recall": float(inside.mean()),
         "outside_region": [r for r, ok in zip(test.refs, inside) if not ok],
         "effect_error": dict(zip(names, err.mean(0).tolist())),
+        "effect_error_mean_change": dict(zip(names, err_mean.mean(0).tolist())),
         "effect_error_relative": dict(zip(names, (err.mean(0) / np.where(
             baseline.mean(0) > 0, baseline.mean(0), 1.0)).tolist())),
         "assigned_counts": dict(zip(model.names, counts.tolist())),
@@ -79,6 +84,13 @@ def evaluate(model, table, test_videos, segments=None):
         out["agreement_train"] = agreement(members, train.labels)
         out["agreement_test"] = agreement(assigned, test.labels)
     return out
+
+
+def flat_states(table, trans):
+    """Per transition, {fluent: value} of its video's first key frame (the flat garment)."""
+    first = {int(v): dict(zip(table.fluent_names, table.values[table.rows_of(int(v))[0]]))
+             for v in np.unique(trans.videos)}
+    return [first[int(v)] for v in trans.videos]
 
 
 def member_clusters(model, trans):

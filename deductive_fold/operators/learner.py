@@ -20,14 +20,18 @@ names the operators afterwards (by majority mirror-merged label) and records the
 labels for judging.
 
 Per operator: W (``relevance.py``), the medoid as example pg_u, the precondition box and its
-epsilon, the effect's mean and spread (``model.py``).
+epsilon, the effect's mean and spread (``model.py``) and its state-dependent law
+(``effects.py``). These are in model coordinates: each ``relative_fluents`` fluent
+(width and height by default) of a transition is divided by its value in the first key
+frame of its video, where the garment lies flat, so regions and effects carry across
+garment sizes. The clustering itself sees the fluents as measured.
 
 Epsilon. ``epsilon="auto"`` calibrates the widening of the precondition boxes without labels.
 It is the smallest epsilon on a grid (0 to 0.5 of each fluent's range, step 0.025) under
 which at least ``coverage`` (95%) of the training transitions pass two checks: (a) held out
 (5-fold cross-validation over the training videos, boxes from the other folds' members),
 the observed start state lies in the box of its operator; (b) replayed as a plan (each
-training video's operators' mean effects chained from its initial state), the *predicted*
+training video's operators' effects chained from its initial state), the *predicted*
 state satisfies each precondition. (b) is what a planner does with the model: a region that
 only held the states seen would reject the states a plan predicts.
 
@@ -40,6 +44,7 @@ in ``notes_`` (and the model's notes), so the CLI can say so.
 """
 
 import warnings
+from dataclasses import replace
 
 import numpy as np
 from sklearn.base import BaseEstimator
@@ -52,6 +57,7 @@ from threadpoolctl import threadpool_limits
 from ..checks import check_integer, check_number, check_seed
 from ..errors import DataError, ModelError
 from ..progress import progress
+from .effects import MIN_MEMBERS, fit_effects
 from .labels import majority, mirror_merged
 from .model import MAX_EPSILON, FluentScales, Operator, OperatorModel
 from .params import FLUENT_WEIGHTS, MAX_OPERATORS, MAX_START_WEIGHT, METHODS
@@ -96,13 +102,19 @@ class OperatorLearner(BaseEstimator):
     epsilon : widening of the precondition boxes as a share of each fluent's range, or
         "auto" (cross-validated to ``coverage``).
     coverage : target share of held-out transitions inside their box, for epsilon="auto".
+    relative_fluents : fluents measured relative to the garment's flat value (the first key
+        frame of each video) in the regions and effects; "auto": width and height, where
+        the table has them; () for absolute units.
+    linear_effects : fit state-dependent effects (``effects.py``); False keeps the mean.
+    min_effect_members : fewest members (and videos/2) for a state-dependent effect.
     n_init, seed : k-means restarts and seed.
     """
 
     def __init__(self, n_operators=None, k_min=2, k_max=12, criterion="silhouette",
                  method="kmeans", start_weight=0.5, fluent_weights="decorrelate",
-                 agree_tol=0.5, change_tol=1.0, epsilon="auto", coverage=0.95, n_init=20,
-                 seed=0):
+                 agree_tol=0.5, change_tol=1.0, epsilon="auto", coverage=0.95,
+                 relative_fluents="auto", linear_effects=True,
+                 min_effect_members=MIN_MEMBERS, n_init=20, seed=0):
         self.n_operators = n_operators
         self.k_min = k_min
         self.k_max = k_max
@@ -114,6 +126,9 @@ class OperatorLearner(BaseEstimator):
         self.change_tol = change_tol
         self.epsilon = epsilon
         self.coverage = coverage
+        self.relative_fluents = relative_fluents
+        self.linear_effects = linear_effects
+        self.min_effect_members = min_effect_members
         self.n_init = n_init
         self.seed = seed
 
@@ -142,6 +157,10 @@ class OperatorLearner(BaseEstimator):
         check_number(self.coverage, "coverage", 0, 1, lo_open=True, error=ModelError)
         check_integer(self.n_init, "n_init", 1, 1000, ModelError)
         check_seed(self.seed, "seed", ModelError)
+        if isinstance(self.relative_fluents, str) and self.relative_fluents != "auto":
+            raise ModelError("relative_fluents must be a list of fluent names, got the string "
+                             f"{self.relative_fluents!r}")
+        check_integer(self.min_effect_members, "min_effect_members", 2, error=ModelError)
 
     # -- fitting --------------------------------------------------------------------------
     def fit(self, table, videos=None, segments=None):
@@ -173,8 +192,35 @@ class OperatorLearner(BaseEstimator):
                                "transitions: unit scale, never relevant")
         with threadpool_limits(1):   # a few hundred points: threads only add overhead
             self.labels_, self.selection_ = self._cluster(Z)
+        self.relative_ = self._relative(trans.fluent_names)
+        unknown = [n for n in self.relative_ if n not in trans.fluent_names]
+        if unknown:
+            raise ModelError(f"relative_fluents: the table has no fluent(s) {unknown}")
         self.model_ = self._build_model(table, trans, Z, wd, ws, segments is not None)
         return self
+
+    def _relative(self, names):
+        if self.relative_fluents == "auto":
+            return [n for n in ("width", "height") if n in names]
+        return list(self.relative_fluents)
+
+    def _model_coordinates(self, table, trans):
+        """The transitions with each relative fluent divided by its video's flat value
+        (first key frame), and the relative mask."""
+        names = list(trans.fluent_names)
+        rel = np.array([n in set(self.relative_) for n in names])
+        if not rel.any():
+            return trans, rel
+        sub = table.select_fluents(names)
+        div = np.ones((len(trans), len(names)))
+        for v in np.unique(trans.videos):
+            first = sub.values[sub.rows_of(int(v))[0]]
+            bad = [n for n, r, x in zip(names, rel, first) if r and not x > 0]
+            if bad:
+                raise ModelError(f"video {int(v)}: the flat value of {bad} is not > 0; cannot "
+                                 "measure it relative to the flat garment")
+            div[trans.videos == v] = np.where(rel, first, 1.0)
+        return replace(trans, start=trans.start / div, end=trans.end / div), rel
 
     def _cluster_k(self, Z, k):
         if self.method == "ward":
@@ -228,12 +274,13 @@ class OperatorLearner(BaseEstimator):
         ids = np.unique(labels)
         return sorted(ids, key=lambda c: (pos[labels == c].mean(), -np.sum(labels == c), c))
 
-    def _build_model(self, table, trans, Z, wd, ws, labelled):
+    def _build_model(self, table, measured, Z, wd, ws, labelled):
+        trans, rel = self._model_coordinates(table, measured)
         start, delta = trans.start, trans.delta
         names = list(trans.fluent_names)
         scales = FluentScales(fluent_names=names, start_std=spread_scale(start),
                               start_range=start.max(axis=0) - start.min(axis=0),
-                              delta_std=spread_scale(delta))
+                              delta_std=spread_scale(delta), relative=rel)
         order = self._order_clusters(trans, self.labels_)
         relabel = {c: i for i, c in enumerate(order)}
         self.labels_ = np.array([relabel[c] for c in self.labels_])
@@ -258,14 +305,26 @@ class OperatorLearner(BaseEstimator):
                     "delta_weights": wd, "start_mean": self.start_scaler_.mean_,
                     "start_scale": self.start_scaler_.scale_, "start_weights": ws,
                     "centres": np.array(centres)}
+        model_states = self._states_in_model_coordinates(sub, rel)
         demos = {"final_mean": finals.mean(0), "final_std": final_std, "state_std": state_std,
-                 "goal_fluents": [n for n, g in zip(names, goal) if g]}
+                 "goal_fluents": [n for n, g in zip(names, goal) if g],
+                 "support_min": model_states.min(0), "support_max": model_states.max(0)}
         training = {"source": table.source, "videos": train_videos, "n_transitions": len(trans),
                     "labelled": bool(labelled), "epsilon": eps_info}
         return OperatorModel(units=list(table.units), scales=scales, epsilon=epsilon,
                              operators=ops, features=features, selection=self.selection_,
                              demonstrations=demos, training=training,
                              hyperparameters=self.get_params(), notes=self.notes_)
+
+    @staticmethod
+    def _states_in_model_coordinates(sub, rel):
+        """Every key frame of ``sub`` with its relative fluents divided by its video's
+        first key frame's."""
+        out = sub.values.copy()
+        for v in sub.video_ids():
+            rows = sub.rows_of(v)
+            out[rows] = out[rows] / np.where(rel, sub.values[rows[0]], 1.0)
+        return out
 
     def _operator_parts(self, trans, Z, idx, scales, labelled):
         """Everything an Operator of the members ``idx`` holds but its name, scales and
@@ -289,10 +348,18 @@ class OperatorLearner(BaseEstimator):
                          "tau_u = 1 (cost in units of the fluents' spread)")
             tau = 1.0
         refs = trans.refs
+        if self.linear_effects:
+            intercept, slope, selection = fit_effects(
+                S, D, trans.videos[idx], trans.fluent_names, self.min_effect_members,
+                max(2, self.min_effect_members // 2))
+        else:
+            intercept, slope, selection = D.mean(0), np.zeros(D.shape[1]), {
+                "rule": "mean change (linear_effects=False)"}
         return dict(members=[refs[j] for j in idx], relevant=W, agree=agree, change=change,
                     example=example.copy(), example_ref=refs[medoid], start_min=S.min(0),
                     start_max=S.max(0), effect_mean=D.mean(0), effect_std=D.std(0),
-                    cost_scale=tau,
+                    effect_intercept=intercept, effect_slope=slope,
+                    effect_selection=selection, cost_scale=tau,
                     member_labels=[trans.labels[j] for j in idx] if labelled else None,
                     notes=notes)
 
@@ -351,7 +418,7 @@ class OperatorLearner(BaseEstimator):
             for j in idx:
                 part = parts[self.labels_[j]]
                 replay.append(float(need(x, part, part["start_min"], part["start_max"])))
-                x = x + part["effect_mean"]
+                x = x + part["effect_intercept"] + part["effect_slope"] * x
         held, replay = np.array(held), np.array(replay)
         info = {"mode": "auto", "coverage_target": float(self.coverage), "folds": n_folds,
                 "grid": EPSILON_GRID.tolist(), "n_held_out": int(len(held)),

@@ -11,7 +11,17 @@ An operator u (paper section 4) is a cluster of demonstrated transitions. It car
 - a precondition region: the box of the members' start values on the relevant fluents,
   widened on each side by epsilon times the fluent's range over the training start states
   (``in_region``); fluents outside W are unconstrained;
-- the effect: mean dF of its members (``apply`` adds it to a state) and its spread (std).
+- the effect: per fluent, dF = intercept + slope * F_start (``effects.py`` fits the slope
+  by ridge regression with cross-validation over whole videos, and keeps the mean change,
+  slope 0, where the data do not support more), the members' mean dF and its spread (std).
+
+Model coordinates. The fluents named in ``FluentScales.relative`` (by default ``width``
+and ``height``) are measured relative to the garment's own flat extents (the value of the
+fluent in the garment's flat, unfolded state), so the same operator folds a small and a
+large garment: its region, example, effect and scales are in those units. Every method
+that takes a state takes it in the table's absolute units with ``flat`` (a GarmentFacts
+or {fluent: flat value}) and divides by it first; a model without relative fluents (all
+version-1 files) needs no ``flat``.
 
 The spreads of the fluents over the training transitions (``FluentScales``: start_std,
 start_range, delta_std, as the JSON names them) and epsilon belong to the model; each of its
@@ -31,13 +41,15 @@ from ..errors import DataError, ModelError
 from ..table import MAX_FLUENT_MAGNITUDE
 
 SCHEMA = "deductive-fold/operator-model"
-VERSION = 1
+VERSION = 2     # 2: linear effects (intercept, slope) and relative fluents; 1 still reads
 # per-fluent vectors of the model file's "features" (the clustering's StandardScaler
 # mean_/scale_ and weights of dF and F_start) and "demonstrations"
 FEATURE_VECTORS = ("delta_mean", "delta_scale", "delta_weights", "start_mean", "start_scale",
                    "start_weights")
 DEMONSTRATION_VECTORS = ("final_mean", "final_std", "state_std")
 MAX_EPSILON = 10.0   # widest region widening: 10 ranges either side already admits anything
+# version 2: the training key frames' range in model coordinates (the planner's support)
+SUPPORT_VECTORS = ("support_min", "support_max")
 
 
 @dataclass(frozen=True, eq=False)
@@ -48,11 +60,17 @@ class FluentScales:
     start_std: np.ndarray       # std of F_start: the precondition cost's s
     start_range: np.ndarray     # max - min of F_start: the unit of epsilon
     delta_std: np.ndarray       # std of dF: how far an operator moves a fluent, relatively
+    relative: np.ndarray = None  # bool (m,): fluent in units of the garment's flat value
     s: np.ndarray = field(init=False, repr=False)   # start_std, 1 where 0: the cost's divisor
 
     def __post_init__(self):
         object.__setattr__(self, "fluent_names", [str(n) for n in self.fluent_names])
         m = len(self.fluent_names)
+        rel = np.zeros(m, bool) if self.relative is None else np.asarray(self.relative, bool)
+        if rel.shape != (m,):
+            raise ValueError(f"scales.relative has shape {rel.shape}, expected ({m},)")
+        rel.setflags(write=False)
+        object.__setattr__(self, "relative", rel)
         for key in ("start_std", "start_range", "delta_std"):
             v = np.asarray(getattr(self, key), float)
             if v.shape != (m,):
@@ -67,8 +85,34 @@ class FluentScales:
         v = getattr(self, key)
         return np.where(v > 0, v, 1.0)
 
+    @property
+    def relative_fluents(self):
+        return [n for n, r in zip(self.fluent_names, self.relative) if r]
+
+    def divisor(self, flat):
+        """(m,) what a state is divided by into model coordinates: the garment's flat value
+        of each relative fluent (from ``flat``, a GarmentFacts or {fluent: value}), 1
+        elsewhere."""
+        d = np.ones(len(self.fluent_names))
+        if not self.relative.any():
+            return d
+        if flat is None:
+            raise ModelError("the operators measure " + ", ".join(self.relative_fluents) +
+                             " relative to the garment's flat extents; give the garment's "
+                             "facts (its kind, outline or flat state)")
+        values = flat.flat if hasattr(flat, "flat") else dict(flat)
+        for j in np.flatnonzero(self.relative):
+            n = self.fluent_names[j]
+            v = values.get(n)
+            if v is None or not (np.isfinite(v) and v > 0):
+                raise DataError(f"the garment's flat {n} must be a length > 0, got {v!r}")
+            d[j] = float(v)
+        return d
+
     def to_dict(self):
-        return {k: getattr(self, k).tolist() for k in ("start_std", "start_range", "delta_std")}
+        return {**{k: getattr(self, k).tolist() for k in ("start_std", "start_range",
+                                                           "delta_std")},
+                "relative_fluents": self.relative_fluents}
 
 
 @dataclass(kw_only=True, eq=False)
@@ -84,15 +128,36 @@ class Operator:
     start_max: np.ndarray         # members' largest start value per fluent
     effect_mean: np.ndarray       # mean dF
     effect_std: np.ndarray        # std of dF over the members (the spread)
+    effect_intercept: np.ndarray = None  # dF = intercept + slope * F_start (model units)
+    effect_slope: np.ndarray = None      # 0 where the mean change is kept
+    effect_selection: dict = field(default_factory=dict)  # how each fluent's effect was chosen
     cost_scale: float             # tau_u: RMS precondition cost of the members
     scales: FluentScales = field(repr=False)   # the model's (the cost's s, epsilon's unit)
     epsilon: float = field(repr=False)         # the model's widening of the region
     member_labels: list = None    # labels of the members when labels were given (judging only)
     notes: list = field(default_factory=list)   # degenerate cases and their fallbacks
 
+    def __post_init__(self):
+        m = len(self.example)
+        if self.effect_intercept is None:
+            self.effect_intercept = np.asarray(self.effect_mean, float).copy()
+        if self.effect_slope is None:
+            self.effect_slope = np.zeros(m)
+        self.effect_intercept = np.asarray(self.effect_intercept, float)
+        self.effect_slope = np.asarray(self.effect_slope, float)
+
     @property
     def fluent_names(self):
         return self.scales.fluent_names
+
+    @property
+    def linear(self):
+        """(m,) bool: fluents whose change depends on their start value."""
+        return self.effect_slope != 0
+
+    @property
+    def relative(self):
+        return self.scales.relative
 
     # -- what it needs --------------------------------------------------------------------
     @property
@@ -108,57 +173,75 @@ class Operator:
         """Fluents whose change defines the operator (part of W)."""
         return [n for n, w in zip(self.fluent_names, self.change) if w]
 
-    def _states(self, state):
+    def _states(self, state, flat=None):
+        """State(s) in model coordinates (divided by the garment's flat extents)."""
         x = np.asarray(state, float)
         if x.shape[-1] != len(self.example):
             raise DataError(f"a state has {x.shape[-1]} fluents; operator {self.name!r} "
                             f"expects {len(self.example)}")
-        return x
+        return x / self.scales.divisor(flat)
 
-    def precondition_cost(self, state):
+    def precondition_cost(self, state, flat=None):
         """||W (pg - pg_u) / s||_2: 0 at the example; a scalar per state."""
-        x = self._states(state)
+        x = self._states(state, flat)
         d = np.where(self.relevant, (x - self.example) / self.scales.s, 0.0)
         return np.sqrt(np.sum(d * d, axis=-1))
 
-    def precondition_probability(self, state):
+    def precondition_probability(self, state, flat=None):
         """P(X = pg | u) = exp(-cost^2 / (2 tau_u^2)), in (0, 1]."""
-        c = self.precondition_cost(state) / self.cost_scale
+        c = self.precondition_cost(state, flat) / self.cost_scale
         return np.exp(-0.5 * c * c)
 
     def region(self, epsilon=None):
-        """(lo, hi) of the precondition region over all fluents; -inf/inf outside W."""
+        """(lo, hi) of the precondition region over all fluents in model coordinates;
+        -inf/inf outside W."""
         eps = self.epsilon if epsilon is None else float(epsilon)
         pad = eps * self.scales.start_range
         lo = np.where(self.relevant, self.start_min - pad, -np.inf)
         hi = np.where(self.relevant, self.start_max + pad, np.inf)
         return lo, hi
 
-    def in_region(self, state, epsilon=None):
+    def in_region(self, state, epsilon=None, flat=None):
         """Whether a state lies in the (epsilon-widened) precondition region."""
-        x = self._states(state)
+        x = self._states(state, flat)
         lo, hi = self.region(epsilon)
         return np.all((x >= lo) & (x <= hi), axis=-1)
 
     # -- what it does ---------------------------------------------------------------------
     @property
     def effect(self):
-        """The predicted change dF (the members' mean)."""
+        """The members' mean change dF (model coordinates)."""
         return self.effect_mean
 
     @property
     def spread(self):
         return self.effect_std
 
-    def apply(self, state):
-        """The predicted next state: state + mean dF."""
-        return self._states(state) + self.effect_mean
+    def delta(self, state, flat=None):
+        """The predicted change dF at ``state`` (absolute units):
+        (intercept + slope * F) in model coordinates, times the flat extents."""
+        div = self.scales.divisor(flat)
+        z = self._states(state, flat)
+        return (self.effect_intercept + self.effect_slope * z) * div
+
+    def apply(self, state, flat=None):
+        """The predicted next state: state + dF(state)."""
+        return np.asarray(state, float) + self.delta(state, flat)
 
     def describe_effect(self, k=3):
-        """The k largest changes relative to their spread, e.g. ``width -0.231``."""
+        """The k largest mean changes relative to their spread, e.g. ``width -0.231``, and
+        for a state-dependent one its law, e.g. ``height -0.165 (dF = -0.41 F +0.12)``
+        (model coordinates: relative fluents in units of the flat garment's value)."""
         z = np.abs(self.effect_mean) / self.scales.nonzero("delta_std")
         order = [j for j in np.argsort(-z) if self.effect_mean[j] != 0][:k]
-        return ", ".join(f"{self.fluent_names[j]} {self.effect_mean[j]:+.3g}" for j in order)
+
+        def one(j):
+            text = f"{self.fluent_names[j]} {self.effect_mean[j]:+.3g}"
+            if self.effect_slope[j]:
+                text += (f" (dF = {self.effect_slope[j]:+.2f} F "
+                         f"{self.effect_intercept[j]:+.3g})")
+            return text
+        return ", ".join(one(j) for j in order)
 
     # -- persistence ----------------------------------------------------------------------
     def to_dict(self):
@@ -174,7 +257,10 @@ class Operator:
             "precondition": {"start_min": self.start_min.tolist(),
                              "start_max": self.start_max.tolist(),
                              "cost_scale": float(self.cost_scale)},
-            "effect": {"mean": self.effect_mean.tolist(), "std": self.effect_std.tolist()},
+            "effect": {"mean": self.effect_mean.tolist(), "std": self.effect_std.tolist(),
+                       "intercept": self.effect_intercept.tolist(),
+                       "slope": self.effect_slope.tolist(),
+                       "selection": self.effect_selection},
             "notes": list(self.notes),
         }
 
@@ -209,7 +295,14 @@ class Operator:
                                                          f"{len(members)} members")
             for i, x in enumerate(labels):
                 f.string(x, f"{where}.member_labels[{i}]", source, optional=True)
-        op = cls(name=name, members=members,
+        eff = f.obj(f.get(d, "effect", where, source), f"{where}.effect", source)
+        linear = {}
+        if "slope" in eff:        # version 2; version 1 has the mean effect only
+            linear = dict(effect_intercept=vec("effect", "intercept"),
+                          effect_slope=vec("effect", "slope"),
+                          effect_selection=dict(f.obj(eff.get("selection") or {},
+                                                      f"{where}.effect.selection", source)))
+        op = cls(**linear, name=name, members=members,
                  relevant=mask("relevant_fluents"), agree=mask("agreeing_fluents"),
                  change=mask("changing_fluents"), example=vec("example", "start"),
                  example_ref=f.string(f.get(ex, "transition", f"{where}.example", source),
@@ -315,17 +408,21 @@ class OperatorModel:
         return self.assign(trans.start, trans.delta)
 
     # -- for the planner ------------------------------------------------------------------
-    def applicable(self, state, epsilon=None):
+    @property
+    def relative_fluents(self):
+        return self.scales.relative_fluents
+
+    def applicable(self, state, epsilon=None, flat=None):
         """Operators whose precondition region holds the state."""
         x = self.as_state(state)
-        return [op for op in self.operators if op.in_region(x, epsilon)]
+        return [op for op in self.operators if op.in_region(x, epsilon, flat)]
 
-    def precondition_costs(self, state):
+    def precondition_costs(self, state, flat=None):
         x = self.as_state(state)
-        return np.array([op.precondition_cost(x) for op in self.operators])
+        return np.array([op.precondition_cost(x, flat) for op in self.operators])
 
-    def apply(self, state, name):
-        return self.operator(name).apply(self.as_state(state))
+    def apply(self, state, name, flat=None):
+        return self.operator(name).apply(self.as_state(state), flat)
 
     # -- persistence ----------------------------------------------------------------------
     def to_dict(self):
@@ -363,7 +460,9 @@ class OperatorModel:
         units = doc.get("units")
         units = [""] * m if units is None else f.strings(units, "units", source, m)
         sc = f.obj(f.get(doc, "scales", "", source), "scales", source)
-        scales = FluentScales(fluent_names=names, **{
+        rel = f.strings(sc.get("relative_fluents", []), "scales.relative_fluents", source,
+                        allowed=names)
+        scales = FluentScales(fluent_names=names, relative=[n in rel for n in names], **{
             k: f.numbers(f.get(sc, k, "scales", source), f"scales.{k}", source, m, 0,
                          MAX_FLUENT_MAGNITUDE) for k in ("start_std", "start_range", "delta_std")})
         epsilon = f.number(f.get(doc, "epsilon", "", source), "epsilon", source, 0, MAX_EPSILON)
@@ -389,6 +488,10 @@ class OperatorModel:
                                          f"demonstrations.{key}", source, m,
                                          -MAX_FLUENT_MAGNITUDE, MAX_FLUENT_MAGNITUDE)
                           for key in DEMONSTRATION_VECTORS}
+        for key in SUPPORT_VECTORS:       # version 2
+            if key in demo:
+                demonstrations[key] = f.numbers(demo[key], f"demonstrations.{key}", source, m,
+                                                -MAX_FLUENT_MAGNITUDE, MAX_FLUENT_MAGNITUDE)
         demonstrations["goal_fluents"] = f.strings(
             f.get(demo, "goal_fluents", "demonstrations", source),
             "demonstrations.goal_fluents", source, allowed=names)
@@ -437,5 +540,5 @@ def _training(tr, source):
 
 
 def load_operators(path) -> OperatorModel:
-    doc = read_json(path, SCHEMA, (VERSION,))
+    doc = read_json(path, SCHEMA, (1, VERSION))
     return OperatorModel.from_dict(doc, source=str(Path(path)))

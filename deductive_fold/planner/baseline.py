@@ -175,11 +175,11 @@ def _applicable(space, x, applicability):
     if applicability == "any":
         return np.ones(space.n_operators, bool)
     if space.applicability == "cost":     # the cost and the state bounds, no region
-        return space.applicable(np.round(x * space.scale).astype(np.int64)[None])[0]
-    ok = np.all((x >= space.lo / space.scale - 1e-12) & (x <= space.hi / space.scale + 1e-12),
+        return space.applicable(space.to_exact(x)[None])[0]
+    ok = np.all((x >= space.to_float(space.lo) - 1e-12) & (x <= space.to_float(space.hi) + 1e-12),
                 axis=1)
     if space.conditions:
-        ok &= space.applicable(np.round(x * space.scale).astype(np.int64)[None])[0]
+        ok &= space.applicable(space.to_exact(x)[None])[0]
     return ok
 
 

@@ -26,7 +26,8 @@ they were learned from, or its path; default: the bundled data), ``max_expansion
 goal there.
 
 Both accept problems of one garment with real fluents, actions whose preconditions are
-numeric comparisons and whose effects add constants (``ProblemKind`` below); anything else
+numeric comparisons and whose effects are affine in the fluent they change (``ProblemKind``
+below; static fluents such as the flat extents read as their initial values); anything else
 is UNSUPPORTED_PROBLEM with the reason in the log.
 
 Params are checked when the engine is made, as up-enhsp's engines take theirs: an unknown
@@ -71,6 +72,8 @@ def _kind():
     kind.set_problem_type("GENERAL_NUMERIC_PLANNING")
     kind.set_effects_kind("INCREASE_EFFECTS")
     kind.set_effects_kind("DECREASE_EFFECTS")
+    kind.set_effects_kind("FLUENTS_IN_NUMERIC_ASSIGNMENTS")
+    kind.set_effects_kind("STATIC_FLUENTS_IN_NUMERIC_ASSIGNMENTS")
     kind.set_conditions_kind("EQUALITIES")
     return kind
 
@@ -233,8 +236,8 @@ def _goal_of_space(space):
     for j, n in enumerate(space.fluent_names):
         has_lo, has_hi = space.goal_lo[j] > NO_LO, space.goal_hi[j] < NO_HI
         if has_lo or has_hi:
-            lo = space.goal_lo[j] / space.scale if has_lo else -np.inf
-            hi = space.goal_hi[j] / space.scale if has_hi else np.inf
+            lo = float(space.goal_lo[j]) if has_lo else -np.inf
+            hi = float(space.goal_hi[j]) if has_hi else np.inf
             goal[j] = (lo + hi) / 2 if has_lo and has_hi else (lo if has_lo else hi)
             weights[j] = 1.0
             box[n] = (lo, hi)

@@ -68,7 +68,7 @@ def reachable_candidates(result, space, mask=None):
     best = {}
     score = result.score()
     for i in idx:
-        key = result.states[i].tobytes()
+        key = space.key(result.states[i])
         j = best.get(key)
         if j is None or (score[i] > score[j] + TIE) or (
                 abs(score[i] - score[j]) <= TIE
@@ -112,9 +112,12 @@ class GoalIdentification:
 
 def identify_goal(result, space, demonstrated=(), box=None):
     """Rank the reachable states of ``result`` and the ``demonstrated`` candidates; see the
-    module docstring. ``box`` (floats) must be the goal box of ``space`` if given."""
+    module docstring. ``box`` (floats) must be the goal box of ``space`` if given. Scores
+    within the search's tolerance (its ``min_gain``) of each other are equally good: the
+    plan is the shortest among them that is not below the best demonstrated score (where
+    the best plan reaches it), and a demonstrated state outranks it only by more than the
+    tolerance."""
     reach_all = rank(reachable_candidates(result, space))
-    best_reachable = reach_all[0]
     demos = list(demonstrated)
     if box is not None:
         names = space.fluent_names
@@ -125,9 +128,18 @@ def identify_goal(result, space, demonstrated=(), box=None):
     else:
         reach = reach_all
     demos = rank(demos)
-    ranked = rank(reach + demos)
+    best_demo = demos[0] if demos else None
+    floor = None if best_demo is None else best_demo.score
+    picked = result.pick(result.in_goal if box is not None else None, floor)
+    by_node = {c.node: c for c in reach_all}
+    best_reachable = by_node.get(result.pick(None, floor), reach_all[0])
+    mine = by_node.get(picked) if picked is not None else None
+    if mine is not None:     # the picked plan heads the reachable ones
+        reach = [mine] + [c for c in reach if c is not mine]
+    tol = result.tolerance
+    reached = mine is not None and (best_demo is None or mine.score >= best_demo.score - tol)
+    ranked = (reach + demos) if reached else (demos + reach)
     target = ranked[0] if ranked else None
-    reached = target is not None and target.source == "reachable"
-    plan_node = target.node if reached else best_reachable.node
-    return GoalIdentification(ranked, target, plan_node, best_reachable,
-                              demos[0] if demos else None, reached, box, len(reach), len(demos))
+    plan_node = mine.node if reached else best_reachable.node
+    return GoalIdentification(ranked, target, plan_node, best_reachable, best_demo, reached,
+                              box, len(reach), len(demos))

@@ -45,6 +45,7 @@ from .search import (
 )
 from .select import select_operators
 from .space import APPLICABILITY, FluentSpace
+from .support import SUPPORT_MARGIN, min_step_gain, support_bounds
 
 SCHEMA = "deductive-fold/plan"
 VERSION = 1
@@ -65,6 +66,8 @@ class PlannerSettings:
     allow: list = None
     forbid: list = None
     timeout: float = None
+    support_margin: float = SUPPORT_MARGIN   # None: plans may leave the demonstrated support
+    min_gain: object = "auto"         # least gain of a step (and tie tolerance); "auto": data
 
     def check(self):
         if self.mode not in MODES:
@@ -89,6 +92,13 @@ class PlannerSettings:
             if v is not None and not (isinstance(v, (list, tuple))
                                       and all(isinstance(x, str) for x in v)):
                 raise ModelError(f"{name} must be a list of operator names, got {v!r}")
+        if self.support_margin is not None:
+            check_number(self.support_margin, "support_margin", 0, error=ModelError)
+        if not (isinstance(self.min_gain, str) and self.min_gain == "auto"):
+            if isinstance(self.min_gain, str):
+                raise ModelError(f"min_gain must be 'auto' or a number >= 0, got "
+                                 f"{self.min_gain!r}")
+            check_number(self.min_gain, "min_gain", 0, error=ModelError)
         return self
 
     def to_dict(self):
@@ -173,7 +183,10 @@ class Plan:
             ops = self.operator_model()
             x0 = [self.initial["fluents"][n] for n in self.fluent_names]
             sp = FluentSpace.from_operators(ops, x0, s.applicability, s.epsilon, s.max_cost,
-                                            s.bounds, s.digits)
+                                            s.bounds, s.digits,
+                                            flat=self.settings.get("flat") or None,
+                                            support=bounds_from_json(
+                                                self.settings.get("support") or {}))
             self._cache["space"] = sp.restrict(self.operators_allowed)
         return self._cache["space"]
 
@@ -199,6 +212,13 @@ class Plan:
         exact = lambda v: Fraction(v).limit_denominator(10 ** 9)   # noqa: E731
         box = {n: (exact(lo), exact(hi)) for n, (lo, hi) in goal.items()}
         return planning_problem(self.operator_model(), self.space(), box)
+
+    def exact_state(self, i):
+        """The exact state (as the Problem holds it) before step i (1-based), replayed from
+        the initial state in the plan's space."""
+        if "exact" not in self._cache:
+            self._cache["exact"] = self.space().replay(self.operators)[0]
+        return self._cache["exact"][i - 1]
 
     # -- persistence ----------------------------------------------------------------------
     def to_dict(self):
@@ -312,7 +332,8 @@ def _check_settings(settings, source):
         PlannerSettings.from_dict(settings).check()
     except (TypeError, ValueError, ModelError) as exc:
         _fail(source, "settings", f"malformed ({exc})")
-    missing = [k for k in PlannerSettings.__dataclass_fields__ if k not in settings]
+    missing = [k for k in PlannerSettings.__dataclass_fields__ if k not in settings
+               and k not in ("support_margin", "min_gain")]
     if missing:    # the narrator reads them as written (make_plan writes every one)
         _fail(source, "settings", f"missing {missing}")
 
@@ -378,7 +399,9 @@ def _initial_check(space, operators):
     if ok.any():
         return
     x = space.to_float(space.initial)
-    costs = {n: float(operators.operator(n).precondition_cost(x)) for n in space.operator_names}
+    flat = _flat(space)
+    costs = {n: float(operators.operator(n).precondition_cost(x, flat))
+             for n in space.operator_names}
     near = min(costs, key=costs.get)
     why = space.violations(space.initial, near)
     parts = []
@@ -396,6 +419,11 @@ def _initial_check(space, operators):
         f"fails because {'; '.join(parts) or 'its precondition does not hold'}")
 
 
+def _flat(space):
+    """The space's flat extents as floats ({} -> None: no relative fluents)."""
+    return {n: float(v) for n, v in (space.flat or {}).items()} or None
+
+
 def _step_records(space, utility_of, operators, names):
     states, ok = space.replay(names)
     if not all(ok):
@@ -405,6 +433,8 @@ def _step_records(space, utility_of, operators, names):
     C = utility_of.contributions(X)
     unames = utility_of.model_fluent_names
     fl = space.fluent_names
+    flat = _flat(space)
+    div = operators.scales.divisor(flat)
     steps = []
     for i, name in enumerate(names):
         op = operators.operator(name)
@@ -413,10 +443,11 @@ def _step_records(space, utility_of, operators, names):
         steps.append({
             "index": i + 1, "operator": name, "action": f"{name}(garment)",
             "precondition": {
-                "cost": float(op.precondition_cost(xb)),
-                "probability": float(op.precondition_probability(xb)),
+                "cost": float(op.precondition_cost(xb, flat)),
+                "probability": float(op.precondition_probability(xb, flat)),
                 "relevant_fluents": rel, "example": op.example_ref,
-                "example_fluents": {n: float(op.example[fl.index(n)]) for n in rel}},
+                "example_fluents": {n: float(op.example[fl.index(n)] * div[fl.index(n)])
+                                    for n in rel}},
             "fluents_before": dict(zip(fl, map(float, xb))),
             "fluents_after": dict(zip(fl, map(float, xa))),
             "utility_before": float(U[i]), "utility_after": float(U[i + 1]),
@@ -435,12 +466,13 @@ def planning_problem(operators, space, goal_bounds, name="cloth_folding"):
     return build_problem(operators, space.to_float(space.initial), GoalBox(dict(goal_bounds)),
                          name=name, digits=s["digits"], epsilon=s["epsilon"],
                          operators=space.operator_names, state_bounds=s["state_bounds"],
-                         applicability=space.applicability, max_cost=space.max_cost)
+                         applicability=space.applicability, max_cost=space.max_cost,
+                         flat=_flat(space), support=s.get("support") or None)
 
 
 def validate(fp, operator_names, expected):
     """Check a plan with UP: SequentialPlanValidator (applicability and goal) and the
-    SequentialSimulator's states against ``expected`` (int states / scale, exact)."""
+    SequentialSimulator's states against ``expected`` ({fluent: Fraction} per state, exact)."""
     from unified_planning.engines import SequentialPlanValidator
     from unified_planning.io import PDDLWriter
     from unified_planning.plans import ActionInstance, SequentialPlan
@@ -480,11 +512,26 @@ def _check_in_problem(operators, space, names, final, box):
     fl = space.fluent_names
     goal = box if box is not None else goal_box(operators, final, GOAL_TOLERANCE).bounds
     fp = planning_problem(operators, space, goal)
-    exact_states = [{n: Fraction(int(v), space.scale) for n, v in zip(fl, st)}
-                    for st in space.replay(names)[0]]
+    exact_states = [{n: Fraction(v) for n, v in zip(fl, st)} for st in space.replay(names)[0]]
     validation, pddl = validate(fp, names, exact_states)
     validation["goal_kind"] = "given box" if box is not None else "box around the final state"
     return validation, pddl
+
+
+def _support_limited(free, utility_of, s, result, min_gain):
+    """Whether the support limit kept the plan from a better score: the best plan in the
+    space ``free`` (the same without the support bounds), when it beats the plan's best
+    by more than the tolerance; None otherwise (or without support bounds)."""
+    if free is None:
+        return None
+    other = search_plans(free, utility_of, s.mode, s.beam_width, s.max_depth, s.step_cost,
+                         s.timeout, min_gain=min_gain)
+    mine, theirs = result.score(result.best), other.score(other.best)
+    if theirs <= mine + result.tolerance:
+        return None
+    return {"utility_without_support": float(other.utility[other.best]),
+            "plan_without_support": other.plan(other.best),
+            "utility_with_support": float(result.utility[result.best])}
 
 
 def _totals(U, steps, step_cost):
@@ -497,14 +544,17 @@ def _totals(U, steps, step_cost):
 
 def make_plan(utility, operators, initial, initial_label="given fluents", demonstrations=None,
               goal=None, goal_label=None, settings=None, validate_plan=True, sources=None,
-              **options):
+              garment=None, **options):
     """Plan from ``initial`` (a fluent vector or dict) with the utility and operators.
 
     ``demonstrations``: (table, videos) whose final states are goal candidates (default:
     none). ``goal``: an explicit goal box {fluent: (lo, hi)} or a ``GoalBox``; the plan
-    then maximises utility inside it. ``settings``: a PlannerSettings, or its fields as
-    keyword ``options``. Returns a Plan; when the goal cannot be reached the Plan says so
-    (``plan.goal["reached"]`` is False) and holds the best reachable plan."""
+    then maximises utility inside it. ``garment``: the garment's facts (a GarmentFacts or
+    {fluent: flat value}), whose flat extents the relative fluents are measured in
+    (default: the initial state, the garment lying flat). ``settings``: a PlannerSettings,
+    or its fields as keyword ``options``. Returns a Plan; when the goal cannot be reached
+    the Plan says so (``plan.goal["reached"]`` is False) and holds the best reachable
+    plan."""
     from ..domain.problem import GoalBox
 
     s = (settings or PlannerSettings(**options)).check()
@@ -513,8 +563,12 @@ def make_plan(utility, operators, initial, initial_label="given fluents", demons
     allowed = select_operators(operators.names, s.allow, s.forbid)
     x = operators.as_state(initial)
     utility_of = utility.evaluator(list(operators.fluent_names))
+    support = support_bounds(operators, s.support_margin)
     space = FluentSpace.from_operators(operators, x, s.applicability, s.epsilon, s.max_cost,
-                                       s.bounds, s.digits).restrict(allowed)
+                                       s.bounds, s.digits, flat=garment,
+                                       support=support).restrict(allowed)
+    min_gain = float(s.min_gain) if s.min_gain != "auto" else (
+        min_step_gain(utility_of, *demonstrations) if demonstrations is not None else 0.0)
     box = None
     if goal is not None:
         box = dict(goal.bounds if isinstance(goal, GoalBox) else goal)
@@ -523,7 +577,7 @@ def make_plan(utility, operators, initial, initial_label="given fluents", demons
         space = space.with_goal(box)
     _initial_check(space, operators)
     result = search_plans(space, utility_of, s.mode, s.beam_width, s.max_depth, s.step_cost,
-                          s.timeout)
+                          s.timeout, min_gain=min_gain)
     demos = []
     if demonstrations is not None:
         table, videos = demonstrations
@@ -540,11 +594,27 @@ def make_plan(utility, operators, initial, initial_label="given fluents", demons
                                              box if gi.reached else None)
     goal_doc = gi.to_dict(fl)
     goal_doc["label"] = goal_label
+    free = None
+    if support:
+        free = FluentSpace.from_operators(operators, x, s.applicability, s.epsilon,
+                                          s.max_cost, s.bounds, s.digits,
+                                          flat=garment).restrict(allowed)
+        free = free.with_goal(box) if box is not None else free
+    goal_doc["support_limited"] = _support_limited(free, utility_of, s, result, min_gain)
     goal_doc["max_depth"] = s.max_depth
     u0 = float(U[0])
     settings_doc = s.to_dict()
     settings_doc["epsilon"] = space.settings["epsilon"]
     settings_doc["state_bounds"] = bounds_to_json(space.settings["state_bounds"])
+    settings_doc["support"] = bounds_to_json(support)
+    settings_doc["flat"] = space.settings["flat"]
+    settings_doc["flat_source"] = space.settings["flat_source"]
+    settings_doc["min_gain_value"] = min_gain
+    settings_doc["min_gain_rule"] = (
+        "given" if s.min_gain != "auto" else "half the 5th percentile of the training "
+        "demonstrations' step gains" if demonstrations is not None else "no demonstrations: 0")
+    if garment is not None and hasattr(garment, "to_dict"):
+        settings_doc["garment"] = garment.to_dict()
     demo_doc = {}
     if demonstrations is not None:
         demo_doc = {"source": demonstrations[0].source,

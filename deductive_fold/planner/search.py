@@ -7,8 +7,10 @@
 
 The objective of a plan is its final state's utility minus ``step_cost`` per step; the
 best plan is the one of highest objective among all plans of at most ``max_depth`` steps
-(the empty plan included). Ties go to the shorter plan, then to the first in the order of
-the operators (lexicographic), so every mode picks the same plan among equals.
+(the empty plan included) whose every step gains at least ``min_gain``. Plans within
+``min_gain`` of the best objective are tied; ties go to the shorter plan, then to the
+higher objective, then to the first in the order of the operators (lexicographic), so
+every mode picks the same plan among equals.
 
 ``mode="beam"`` (paper section 4.2): breadth-first by depth; the children of the beam are
 merged by dynamic programming (a state reached by two sequences is one node, kept with the
@@ -44,8 +46,9 @@ class SearchResult:
     beam_width: int
     max_depth: int
     step_cost: float
+    min_gain: float = 0.0         # least utility gain of a step; also the tie tolerance
     # the nodes, filled in by the search (root first)
-    states: np.ndarray = None     # (N, m) int states of every node
+    states: np.ndarray = None     # (N, m) exact states of every node
     utility: np.ndarray = None    # (N,) utility of each node's state
     depth: np.ndarray = None      # (N,)
     parent: np.ndarray = None     # (N,) index of the parent node, -1 for the root
@@ -84,19 +87,36 @@ class SearchResult:
     def plan(self, i):
         return [self.operator_names[j] for j in self.path(i)]
 
-    def pick(self, mask=None):
-        """The best node among ``mask`` (all nodes by default), or None: highest objective,
-        then fewest steps, then first in operator order."""
+    @property
+    def tolerance(self):
+        """Objectives within this of each other are equally good (``min_gain``, at least
+        ``TIE``)."""
+        return max(float(self.min_gain), TIE)
+
+    def pick(self, mask=None, floor=None):
+        """The best node among ``mask`` (all nodes by default), or None: among those within
+        ``tolerance`` of the highest objective (and not below ``floor``, e.g. the best
+        demonstrated score, where the best reaches it), the fewest steps, then the highest
+        objective, then first in operator order."""
         idx = np.arange(self.n_nodes) if mask is None else np.flatnonzero(mask)
         if not len(idx):
             return None
-        s = self.score()[idx]
-        tied = idx[s >= s.max() - TIE]
+        score = self.score()
+        s = score[idx]
+        cut = s.max() - self.tolerance
+        if floor is not None:
+            cut = max(cut, min(float(floor), s.max()))
+        tied = idx[s >= cut - TIE]
+        fewest = int(min(self.depth[i] for i in tied))
+        tied = [i for i in tied if self.depth[i] == fewest]
+        top = max(score[i] for i in tied)
+        tied = [i for i in tied if score[i] >= top - TIE]
         return int(min(tied, key=lambda i: (int(self.depth[i]), self.path(i))))
 
     def summary(self):
         return {"mode": self.mode, "beam_width": self.beam_width, "max_depth": self.max_depth,
-                "step_cost": self.step_cost, "nodes": self.n_nodes, "expanded": self.expanded,
+                "step_cost": self.step_cost, "min_gain": self.min_gain, "nodes": self.n_nodes,
+                "expanded": self.expanded,
                 "generated": self.generated, "merged": self.merged, "pruned": self.pruned,
                 "depth_reached": self.depth_reached, "seconds": self.seconds,
                 "timed_out": self.timed_out}
@@ -112,16 +132,19 @@ def _check(mode, beam_width, max_depth, step_cost):
 
 
 def search_plans(space, utility, mode="beam", beam_width=BEAM_WIDTH, max_depth=MAX_DEPTH,
-                 step_cost=0.0, timeout=None, max_nodes=2_000_000):
+                 step_cost=0.0, timeout=None, max_nodes=2_000_000, min_gain=0.0):
     """Search ``space`` from its initial state (see the module docstring). ``utility`` maps
     float states (N, m) in the space's fluent order to utilities (the utility model's
-    ``evaluator(space.fluent_names)``)."""
+    ``evaluator(space.fluent_names)``). A step that gains less than ``min_gain`` utility is
+    not taken, and plans within ``min_gain`` of the best count as tied."""
     _check(mode, beam_width, max_depth, step_cost)
+    if not (np.isfinite(min_gain) and min_gain >= 0):
+        raise ModelError(f"min_gain must be a number >= 0, got {min_gain!r}")
     t0 = time.perf_counter()
     deadline = None if timeout is None else t0 + float(timeout)
     run = _exhaustive if mode == "exhaustive" else _beam
     res = run(space, utility, int(beam_width or 0), int(max_depth), float(step_cost),
-              deadline, int(max_nodes))
+              deadline, int(max_nodes), float(min_gain))
     res.in_goal = space.in_goal(res.states)
     res.best = res.pick()
     res.best_in_goal = res.pick(res.in_goal) if space.goal_lo is not None else res.best
@@ -147,15 +170,20 @@ def _assemble(res, states, utils, depth, parent, op):
     return res
 
 
-def _beam(space, utility, beam_width, max_depth, step_cost, deadline, max_nodes):
-    E = space.effects
+def _gaining(U, parent_U, min_gain):
+    """Which children gain at least ``min_gain`` over their parents (all if it is 0)."""
+    return np.ones(len(U), bool) if min_gain <= 0 else U - parent_U >= min_gain - TIE
+
+
+def _beam(space, utility, beam_width, max_depth, step_cost, deadline, max_nodes, min_gain):
     x0 = space.initial
     states, utils, depth, parent, op = _root(space, utility)
-    visited = {x0.tobytes()}
+    visited = {space.key(x0)}
     beam_ids, beam_X, beam_seq = np.array([0]), x0[None], [()]
     offset = 1
     res = SearchResult(operator_names=space.operator_names, mode="beam", beam_width=beam_width,
-                       max_depth=max_depth, step_cost=step_cost)
+                       max_depth=max_depth, step_cost=step_cost, min_gain=min_gain)
+    beam_U = utils[0]
     for d in range(1, max_depth + 1):
         if not len(beam_ids):
             break
@@ -168,9 +196,14 @@ def _beam(space, utility, beam_width, max_depth, step_cost, deadline, max_nodes)
         res.generated += len(b_idx)
         if not len(b_idx):
             break
-        Y = beam_X[b_idx] + E[j_idx]
+        Y = space.children(beam_X, b_idx, j_idx)
+        gain_ok = _gaining(utility(space.to_float(Y)), beam_U[b_idx], min_gain)
+        b_idx, j_idx, Y = b_idx[gain_ok], j_idx[gain_ok], Y[gain_ok]
+        if not len(b_idx):
+            break
         keep = {}                                # state -> (sequence, row)
-        for r, (key, b, j) in enumerate(zip(map(bytes, Y), b_idx.tolist(), j_idx.tolist())):
+        for r, (key, b, j) in enumerate(zip(map(space.key, Y), b_idx.tolist(),
+                                            j_idx.tolist())):
             if key in visited:
                 res.merged += 1
                 continue
@@ -206,16 +239,17 @@ def _beam(space, utility, beam_width, max_depth, step_cost, deadline, max_nodes)
         offset += n
         res.pruned += max(0, n - beam_width)
         beam_ids, beam_X, beam_seq = ids[:beam_width], Yk[:beam_width], seq_list[:beam_width]
+        beam_U = U[:beam_width]
     return _assemble(res, states, utils, depth, parent, op)
 
 
-def _exhaustive(space, utility, beam_width, max_depth, step_cost, deadline, max_nodes):
-    E = space.effects
+def _exhaustive(space, utility, beam_width, max_depth, step_cost, deadline, max_nodes,
+                min_gain):
     x0 = space.initial
     states, utils, depth, parent, op = _root(space, utility)
     res = SearchResult(operator_names=space.operator_names, mode="exhaustive", beam_width=0,
-                       max_depth=max_depth, step_cost=step_cost)
-    level, level_ids, offset = x0[None], np.array([0]), 1
+                       max_depth=max_depth, step_cost=step_cost, min_gain=min_gain)
+    level, level_ids, level_U, offset = x0[None], np.array([0]), utils[0], 1
     for d in range(1, max_depth + 1):
         if deadline is not None and time.perf_counter() > deadline:
             res.timed_out = True
@@ -230,13 +264,17 @@ def _exhaustive(space, utility, beam_width, max_depth, step_cost, deadline, max_
                              f"than {max_nodes} sequences; use the beam search or a smaller "
                              "depth")
         res.generated += len(b_idx)
-        Y = level[b_idx] + E[j_idx]
+        Y = space.children(level, b_idx, j_idx)
         U = utility(space.to_float(Y))
+        ok = _gaining(U, level_U[b_idx], min_gain)
+        b_idx, j_idx, Y, U = b_idx[ok], j_idx[ok], Y[ok], U[ok]
+        if not len(b_idx):
+            break
         ids = np.arange(offset, offset + len(Y))
         states.append(Y)
         utils.append(U)
         depth.append(np.full(len(Y), d))
         parent.append(level_ids[b_idx])
         op.append(j_idx)
-        level, level_ids, offset = Y, ids, offset + len(Y)
+        level, level_ids, level_U, offset = Y, ids, U, offset + len(Y)
     return _assemble(res, states, utils, depth, parent, op)

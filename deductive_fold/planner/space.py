@@ -1,12 +1,20 @@
-"""The fluent space the planners search: exact states, operators as boxes and effects.
+"""The fluent space the planners search: exact states, operators as boxes and affine effects.
 
-A state is a vector of integers in units of 10^-digits (``scale``), exactly the numbers of
-the unified-planning Problem the domain builds (``domain.build_problem`` rounds every
-constant to ``digits`` decimal places): initial values to the nearest, effects to the
-nearest, region bounds outwards. So an operator applies in the search exactly when its
-action applies in the Problem, and a plan found here validates there without rounding
-slips. Equal states reached by different orders of operators are equal integer vectors,
-which is what the dynamic programming of the beam search merges on.
+A state is a vector of exact rationals (``fractions.Fraction``, numpy object arrays), the
+numbers of the unified-planning Problem the domain builds (``domain.build_problem``): the
+initial values rounded to ``digits`` decimal places, and then whatever the actions make of
+them. An operator's effect on fluent j is affine, ``f_j' = factor_j * f_j + offset_j``
+(``factor`` 1 for a change that does not depend on the state), with ``factor`` and the
+relative ``offset`` rounded to ``digits`` places and the offset of a relative fluent (width,
+height) multiplied by the garment's flat extent (itself rounded to ``digits`` places), as
+the PDDL states it. Region bounds are rounded outwards in model coordinates and multiplied
+by the flat extent too. So an operator applies in the search exactly when its action
+applies in the Problem, a plan found here validates there, and UP's simulator reaches the
+same states to the last digit (a test checks it). Equal states reached by different
+orders of operators are equal vectors, which is what the dynamic programming of the beam
+search merges on. The denominators grow with the depth of a plan (10^digits per step of a
+state-dependent effect); a plan of ten steps keeps numbers of about 40 digits, which
+Python's integers hold exactly.
 
 An operator applies where
 
@@ -15,16 +23,19 @@ An operator applies where
 - ``applicability="cost"``: its precondition cost ``||W (pg - pg_u) / s||`` (the
   OperatorModel's) is at most ``max_cost``,
 
-and, in both cases, its effect keeps the state within the state bounds (``bounds``):
-"physical" (default) keeps every fluent measured in a length unit non-negative, "none"
-sets no bound, or a dict {fluent: (lo, hi)}. A bound only stops an operator from pushing a
-fluent beyond it (``lo - effect <= f`` when the effect lowers f), so it is a precondition
-of the action too, and the Problem built for validation carries it.
+and, in both cases, the state it makes stays within the state bounds on every fluent it
+changes: ``bounds`` ("physical", default: every fluent measured in a length unit stays
+non-negative; "none"; or a dict {fluent: (lo, hi)} in the table's units) and ``support``
+({fluent: (lo, hi)} in model coordinates: the demonstrated states' range widened by a
+margin, see ``planner.support``). Both are preconditions of the action too (``lo <=
+factor * f + offset <= hi``), and the Problem built for validation carries them.
 
 Two constructors give the same space: ``from_operators`` (fast, from an OperatorModel,
 used by the planners) and ``from_problem`` (from any unified-planning Problem of this form:
 one object, real fluents, actions with one parameter whose preconditions are conjunctions
-of numeric comparisons and whose effects add constants; used by the UP engines).
+of linear comparisons and whose effects are affine in the fluent they change, static
+fluents (changed by no action, e.g. the flat extents) read as their initial values; used
+by the UP engines).
 """
 
 import math
@@ -38,16 +49,20 @@ from ..domain.problem import (  # noqa: F401 (APPLICABILITY is re-exported)
     APPLICABILITY,
     check_problem_options,
     exact,
+    exact_bounds,
+    exact_operator,
+    flat_extents,
     quantize,
-    state_bound_preconditions,
 )
 from ..errors import DataError, ModelError
 from ..fluents import fluent_spec
 from .errors import UnsupportedProblem
 
-NO_LO = -(2 ** 60)   # "unconstrained" in integer units, far from any reachable state
-NO_HI = 2 ** 60
+NO_LO = -math.inf    # "unconstrained"
+NO_HI = math.inf
 _LENGTH_UNIT = re.compile(r"^(m|cm|mm)(\^?2|²|\^?3|³)?$")
+ONE = Fraction(1)
+ZERO = Fraction(0)
 
 
 def physical_bounds(fluent_names, units=None):
@@ -78,40 +93,43 @@ def resolve_bounds(bounds, fluent_names, units=None):
     raise DataError(f"state bounds must be 'physical', 'none' or a dict, got {bounds!r}")
 
 
-def units(x, digits, rounding="nearest"):
-    """``exact(x, digits, rounding) * 10**digits`` as an int, without the Fraction."""
-    return int(quantize(x, digits, rounding).scaleb(int(digits)))
+def as_exact(x):
+    """An object array of Fractions (exact) from ints, Fractions or an object array."""
+    a = np.asarray(x, dtype=object)
+    return np.vectorize(Fraction, otypes=[object])(a) if a.size else a
 
 
-def _int(fraction, scale, what):
-    v = Fraction(fraction) * scale
-    if v.denominator != 1:
-        raise UnsupportedProblem(f"{what} = {fraction} is not a multiple of 1/{scale}")
-    return int(v)
+def exact_bound(v, digits, rounding):
+    """A bound as an exact Fraction (rounded to ``digits`` places ``rounding``), or +-inf."""
+    return v if math.isinf(v) else exact(v, digits, rounding)
+
+
+def _obj(shape, value):
+    a = np.empty(shape, dtype=object)
+    a.fill(value)
+    return a
 
 
 @dataclass(kw_only=True)
 class FluentSpace:
     fluent_names: list
     operator_names: list
-    scale: int                      # states are integers in units of 1/scale
-    initial: np.ndarray             # (m,) int64
-    effects: np.ndarray             # (k, m) int64
-    region_lo: np.ndarray           # (k, m) int64, NO_LO where unconstrained
+    scale: int                      # 10^digits: the grid of initial values and bounds
+    initial: np.ndarray             # (m,) exact state (object array of Fractions)
+    factor: np.ndarray              # (k, m) f' = factor * f + offset (exact)
+    offset: np.ndarray              # (k, m) in table units (a relative offset times flat)
+    region_lo: np.ndarray           # (k, m) exact bound, or NO_LO where unconstrained
     region_hi: np.ndarray
-    limit_lo: np.ndarray            # (k, m) the state bounds as preconditions
-    limit_hi: np.ndarray
+    bound_lo: np.ndarray            # (k, m) bounds on the state an operator makes, on the
+    bound_hi: np.ndarray            #        fluents it changes (NO_LO/NO_HI elsewhere)
     applicability: str = "region"
     max_cost: float = None
     cost_model: object = None       # the OperatorModel, for precondition costs
+    flat: dict = None               # {relative fluent: exact flat extent}
     conditions: list = None         # per operator: compiled non-box conditions (from_problem)
-    goal_lo: np.ndarray = None      # (m,) int64 goal box, or None
+    goal_lo: np.ndarray = None      # (m,) exact goal box, or None
     goal_hi: np.ndarray = None
     settings: dict = field(default_factory=dict)
-
-    def __post_init__(self):
-        self._lo = np.maximum(self.region_lo, self.limit_lo)
-        self._hi = np.minimum(self.region_hi, self.limit_hi)
 
     # -- shape ------------------------------------------------------------------------
     @property
@@ -124,12 +142,17 @@ class FluentSpace:
 
     @property
     def lo(self):
-        """(k, m) lower bounds of the box preconditions (region and state bounds)."""
-        return self._lo
+        """(k, m) lower bounds of the region preconditions."""
+        return self.region_lo
 
     @property
     def hi(self):
-        return self._hi
+        return self.region_hi
+
+    @property
+    def changes(self):
+        """(k, m) bool: operator j changes fluent i."""
+        return (self.factor != 1) | (self.offset != 0)
 
     def index(self, operator_name):
         try:
@@ -139,38 +162,60 @@ class FluentSpace:
                              f"{', '.join(self.operator_names)})") from None
 
     def to_float(self, X):
-        return np.asarray(X, dtype=np.int64) / self.scale
+        return np.asarray(X, dtype=object).astype(float)
 
-    def to_int(self, x, rounding="nearest"):
-        """A float state in the space's integer units, rounded as build_problem rounds."""
+    def to_exact(self, x, rounding="nearest"):
+        """A float state on the space's grid (``digits`` places), as build_problem rounds
+        an initial state."""
         x = np.asarray(x, float)
         if not np.all(np.isfinite(x)):
             raise DataError("a fluent value is NaN or infinite")
         d = self._digits()
-        if 10 ** d != self.scale:
-            return np.array([_int(Fraction(v).limit_denominator(self.scale), self.scale,
-                                  "value") for v in np.atleast_1d(x)], dtype=np.int64)
-        return np.array([units(v, d, rounding) for v in np.atleast_1d(x)], dtype=np.int64)
+        return np.array([exact(v, d, rounding) if 10 ** d == self.scale
+                         else Fraction(v).limit_denominator(self.scale)
+                         for v in np.atleast_1d(x)], dtype=object)
 
     def _digits(self):
         return int(round(math.log10(self.scale)))
+
+    @staticmethod
+    def key(x):
+        """A hashable key of an exact state (dynamic programming merges on it)."""
+        return tuple(x)
+
+    # -- effects ----------------------------------------------------------------------
+    def step(self, x, operator):
+        """The exact state operator ``operator`` (index or name) makes from state x."""
+        j = operator if isinstance(operator, (int, np.integer)) else self.index(operator)
+        return np.asarray(x, dtype=object) * self.factor[j] + self.offset[j]
+
+    def children(self, X, b_idx, j_idx):
+        """The states operators ``j_idx`` make from states ``X[b_idx]``."""
+        return X[b_idx] * self.factor[j_idx] + self.offset[j_idx]
 
     # -- applicability ----------------------------------------------------------------
     def _cost_ok(self, X):
         """(N, k) whether each operator's precondition cost is within max_cost."""
         x = self.to_float(X)
+        flat = {n: float(v) for n, v in (self.flat or {}).items()}
         ops = [self.cost_model.operator(n) for n in self.operator_names]
-        return np.column_stack([op.precondition_cost(x) <= self.max_cost + 1e-12
+        return np.column_stack([op.precondition_cost(x, flat or None) <= self.max_cost + 1e-12
                                 for op in ops])
 
+    def _bounds_ok(self, X):
+        """(N, k) whether the state each operator makes stays within its bounds."""
+        Y = X[:, None, :] * self.factor[None] + self.offset[None]
+        return np.all((Y >= self.bound_lo[None]) & (Y <= self.bound_hi[None]),
+                      axis=2).astype(bool)
+
     def applicable(self, X):
-        """(N, k) bool: operator j applies to state i (X: (N, m) int states)."""
-        X = np.atleast_2d(np.asarray(X, dtype=np.int64))
+        """(N, k) bool: operator j applies to state i (X: (N, m) exact states)."""
+        X = np.atleast_2d(np.asarray(X, dtype=object))
+        ok = self._bounds_ok(X)
         if self.applicability == "cost":
-            ok = np.all((X[:, None, :] >= self.limit_lo[None]) &
-                        (X[:, None, :] <= self.limit_hi[None]), axis=2)
             return ok & self._cost_ok(X)
-        ok = np.all((X[:, None, :] >= self.lo[None]) & (X[:, None, :] <= self.hi[None]), axis=2)
+        ok &= np.all((X[:, None, :] >= self.lo[None]) & (X[:, None, :] <= self.hi[None]),
+                     axis=2).astype(bool)
         if self.conditions:
             x = self.to_float(X)
             for j, conds in enumerate(self.conditions):
@@ -179,42 +224,42 @@ class FluentSpace:
         return ok
 
     def in_goal(self, X):
-        X = np.atleast_2d(np.asarray(X, dtype=np.int64))
+        X = np.atleast_2d(np.asarray(X, dtype=object))
         if self.goal_lo is None:
             return np.ones(len(X), bool)
-        return np.all((X >= self.goal_lo) & (X <= self.goal_hi), axis=1)
+        return np.all((X >= self.goal_lo) & (X <= self.goal_hi), axis=1).astype(bool)
 
     def violations(self, x, operator_name):
-        """Why an operator does not apply to state x (int): a list of dicts with the fluent,
-        its value, the bound and its kind ("region", "state bound", "cost")."""
+        """Why an operator does not apply to state x (exact): a list of dicts with the
+        fluent, its value, the bound and its kind ("region", "state bound", "cost")."""
         j = self.index(operator_name)
-        x = np.asarray(x, dtype=np.int64)
+        x = np.asarray(x, dtype=object)
         out = []
         if self.applicability == "cost":
             op = self.cost_model.operator(operator_name)
-            c = float(op.precondition_cost(self.to_float(x)))
+            flat = {n: float(v) for n, v in (self.flat or {}).items()}
+            c = float(op.precondition_cost(self.to_float(x), flat or None))
             if c > self.max_cost + 1e-12:
                 out.append({"kind": "cost", "cost": c, "max_cost": float(self.max_cost)})
         else:
             for i, n in enumerate(self.fluent_names):
                 lo, hi = self.region_lo[j, i], self.region_hi[j, i]
                 if x[i] < lo or x[i] > hi:
-                    out.append({"kind": "region", "fluent": n, "value": x[i] / self.scale,
-                                "lo": lo / self.scale if lo > NO_LO else None,
-                                "hi": hi / self.scale if hi < NO_HI else None,
+                    out.append({"kind": "region", "fluent": n, "value": float(x[i]),
+                                "lo": float(lo) if lo > NO_LO else None,
+                                "hi": float(hi) if hi < NO_HI else None,
                                 "side": "below" if x[i] < lo else "above"})
             if self.conditions and self.conditions[j]:
                 xf = self.to_float(x[None])
                 if not all(c(xf)[0] for c in self.conditions[j]):
                     out.append({"kind": "condition"})
+        y = self.step(x, j)
         for i, n in enumerate(self.fluent_names):
-            lo, hi = self.limit_lo[j, i], self.limit_hi[j, i]
-            if x[i] < lo or x[i] > hi:
-                after = (x[i] + self.effects[j, i]) / self.scale
-                out.append({"kind": "state bound", "fluent": n, "value": x[i] / self.scale,
-                            "after": after, "side": "below" if x[i] < lo else "above",
-                            "bound": (lo + self.effects[j, i]) / self.scale if x[i] < lo
-                            else (hi + self.effects[j, i]) / self.scale})
+            lo, hi = self.bound_lo[j, i], self.bound_hi[j, i]
+            if y[i] < lo or y[i] > hi:
+                out.append({"kind": "state bound", "fluent": n, "value": float(x[i]),
+                            "after": float(y[i]), "side": "below" if y[i] < lo else "above",
+                            "bound": float(lo) if y[i] < lo else float(hi)})
         return out
 
     # -- variants ---------------------------------------------------------------------
@@ -222,84 +267,89 @@ class FluentSpace:
         """The same space with only these operators (in the given order)."""
         idx = [self.index(n) for n in operator_names]
         return replace(self, operator_names=[self.operator_names[i] for i in idx],
-                       effects=self.effects[idx], region_lo=self.region_lo[idx],
-                       region_hi=self.region_hi[idx], limit_lo=self.limit_lo[idx],
-                       limit_hi=self.limit_hi[idx],
+                       factor=self.factor[idx], offset=self.offset[idx],
+                       region_lo=self.region_lo[idx], region_hi=self.region_hi[idx],
+                       bound_lo=self.bound_lo[idx], bound_hi=self.bound_hi[idx],
                        conditions=None if self.conditions is None
                        else [self.conditions[i] for i in idx])
 
-    def with_initial(self, x_int):
-        return replace(self, initial=np.asarray(x_int, dtype=np.int64).copy())
+    def with_initial(self, x):
+        """The space from another exact initial state."""
+        return replace(self, initial=as_exact(x).copy())
 
     def with_goal(self, bounds):
         """The space with a goal box {fluent: (lo, hi)} (floats, rounded outwards), or
         None for no goal."""
         if bounds is None:
             return replace(self, goal_lo=None, goal_hi=None)
-        lo = np.full(self.n_fluents, NO_LO, dtype=np.int64)
-        hi = np.full(self.n_fluents, NO_HI, dtype=np.int64)
+        lo, hi = _obj(self.n_fluents, NO_LO), _obj(self.n_fluents, NO_HI)
         d = self._digits()
         for n, (a, b) in bounds.items():
             if n not in self.fluent_names:
                 raise DataError(f"goal: unknown fluent {n!r}")
             i = self.fluent_names.index(n)
-            lo[i] = units(a, d, "down") if 10 ** d == self.scale else \
-                _int(exact(a, d, "down"), self.scale, "goal bound")
-            hi[i] = units(b, d, "up") if 10 ** d == self.scale else \
-                _int(exact(b, d, "up"), self.scale, "goal bound")
+            lo[i], hi[i] = exact(a, d, "down"), exact(b, d, "up")
         return replace(self, goal_lo=lo, goal_hi=hi)
 
     def replay(self, operator_names, x0=None):
-        """The int states along a sequence of operators (initial first) and, per step,
+        """The exact states along a sequence of operators (initial first) and, per step,
         whether it applied."""
-        x = self.initial.copy() if x0 is None else np.asarray(x0, dtype=np.int64).copy()
+        x = (self.initial if x0 is None else as_exact(x0)).copy()
         states, ok = [x.copy()], []
         for name in operator_names:
             j = self.index(name)
             ok.append(bool(self.applicable(x[None])[0, j]))
-            x = x + self.effects[j]
+            x = self.step(x, j)
             states.append(x.copy())
-        return np.array(states), ok
+        return np.array(states, dtype=object), ok
 
     # -- constructors -----------------------------------------------------------------
     @classmethod
     def from_operators(cls, model, initial, applicability="region", epsilon=None,
-                       max_cost=3.0, bounds="physical", digits=4, goal=None):
+                       max_cost=3.0, bounds="physical", digits=4, goal=None, flat=None,
+                       support=None):
         """The space of an OperatorModel from ``initial`` (a fluent vector or dict), with the
-        numbers ``domain.build_problem`` would put in the Problem."""
+        numbers ``domain.build_problem`` would put in the Problem: ``flat`` the garment's
+        flat extents (a GarmentFacts or {fluent: value}; default: the initial state),
+        ``support`` {fluent: (lo, hi)} model-unit bounds on the states operators make."""
         check_problem_options(digits, applicability, max_cost)
         eps = model.epsilon if epsilon is None else float(epsilon)
         if not (math.isfinite(eps) and eps >= 0):
             raise ModelError(f"epsilon must be a number >= 0, got {epsilon!r}")
         names = list(model.fluent_names)
-        scale = 10 ** int(digits)
         x = model.as_state(initial)
-        q = lambda v, r="nearest": units(v, digits, r)  # noqa: E731
-        x0 = np.array([q(v) for v in x], dtype=np.int64)
+        flats, flat_source = flat_extents(model, flat, x, digits)
+        fl = np.array([flats.get(n, ONE) for n in names], dtype=object)
+        x0 = np.array([exact(v, digits) for v in x], dtype=object)
         k, m = len(model.operators), len(names)
-        E = np.zeros((k, m), np.int64)
-        RL = np.full((k, m), NO_LO, np.int64)
-        RH = np.full((k, m), NO_HI, np.int64)
-        for i, op in enumerate(model.operators):
-            E[i] = [q(v) for v in op.effect_mean]
-            if not E[i].any():
-                raise ModelError(f"operator {op.name!r} changes no fluent at {digits} decimal "
-                                 "places; it cannot be an action")
-            lo, hi = op.region(eps)
-            for j in np.flatnonzero(op.relevant):
-                RL[i, j], RH[i, j] = q(lo[j], "down"), q(hi[j], "up")
+        K, C = _obj((k, m), ONE), _obj((k, m), ZERO)
+        RL, RH = _obj((k, m), NO_LO), _obj((k, m), NO_HI)
+        BL, BH = _obj((k, m), NO_LO), _obj((k, m), NO_HI)
         b = resolve_bounds(bounds, names, getattr(model, "units", None))
-        LL, LH = _limits(E, b, names, digits, scale)
-        space = cls(fluent_names=names, operator_names=list(model.names), scale=scale,
-                    initial=x0, effects=E, region_lo=RL, region_hi=RH, limit_lo=LL,
-                    limit_hi=LH, applicability=applicability,
+        limits = exact_bounds(names, b, support, digits)
+        for i, op in enumerate(model.operators):
+            eo = exact_operator(op, eps, digits)
+            for j, n in enumerate(names):
+                K[i, j], C[i, j] = eo.factor[j], eo.offset[j] * fl[j]
+                if op.relevant[j]:
+                    RL[i, j], RH[i, j] = eo.region_lo[j] * fl[j], eo.region_hi[j] * fl[j]
+                if eo.changes[j] and n in limits:
+                    lo, hi, lo_rel, hi_rel = limits[n]
+                    BL[i, j] = max(lo, lo_rel * fl[j] if math.isfinite(lo_rel) else lo_rel)
+                    BH[i, j] = min(hi, hi_rel * fl[j] if math.isfinite(hi_rel) else hi_rel)
+        space = cls(fluent_names=names, operator_names=list(model.names), scale=10 ** digits,
+                    initial=x0, factor=K, offset=C, region_lo=RL, region_hi=RH, bound_lo=BL,
+                    bound_hi=BH, applicability=applicability,
                     max_cost=float(max_cost) if applicability == "cost" else None,
-                    cost_model=model,
+                    cost_model=model, flat=flats,
                     settings={"applicability": applicability, "epsilon": eps,
                               "max_cost": float(max_cost) if applicability == "cost" else None,
                               "bounds": bounds if isinstance(bounds, str) or bounds is None
                               else dict(b),
                               "state_bounds": dict(b),
+                              "support": dict(support or {}),
+                              "flat": {n: float(v) for n, v in flats.items()},
+                              "flat_source": flat_source,
                               "digits": int(digits)})
         return space.with_goal(goal) if goal is not None else space
 
@@ -309,39 +359,42 @@ class FluentSpace:
         UnsupportedProblem with the reason otherwise. ``fluent_names`` maps UP fluent names
         to the names the state vector uses (default: the UP names).
 
-        The integer grid is the coarsest that holds every box bound, effect, goal and
-        initial value exactly; other conditions (e.g. a precondition cost) are compiled to
-        numpy and evaluated on float states."""
+        Static fluents (changed by no action, e.g. the garment's flat extents) are read as
+        their initial values and are not part of the state. Linear comparisons of one
+        fluent become box bounds; other conditions (e.g. a precondition cost) are compiled
+        to numpy and evaluated on float states."""
         obj, ups = _garment_and_fluents(problem)
-        col = {f.name: i for i, f in enumerate(ups)}
         init = _initial_values(problem, ups)
-        scale = _grid(problem, col, init)
+        changed = {e.fluent.fluent().name for a in problem.actions for e in a.effects}
+        static = {f.name: init[f.name] for f in ups if f.name not in changed
+                  and f.name.startswith("flat_")}
+        ups = [f for f in ups if f.name not in static]
+        col = {f.name: i for i, f in enumerate(ups)}
         k, m = len(problem.actions), len(ups)
-        E = np.zeros((k, m), np.int64)
-        RL = np.full((k, m), NO_LO, np.int64)
-        RH = np.full((k, m), NO_HI, np.int64)
+        K, C = _obj((k, m), ONE), _obj((k, m), ZERO)
+        RL, RH = _obj((k, m), NO_LO), _obj((k, m), NO_HI)
         conditions = [[] for _ in range(k)]
         for i, a in enumerate(problem.actions):
-            E[i] = _action_effects(a, col, scale)
+            K[i], C[i] = _action_effects(a, col, static)
             for atom in (x for c in a.preconditions for x in _conjuncts(c)):
-                box = _box_atom(atom, col, scale)
+                box = _box_atom(atom, col, static)
                 if box is None:
-                    conditions[i].append(_compile(atom, col))
+                    conditions[i].append(_compile(atom, col, static))
                 else:
                     j, lo, hi = box
                     RL[i, j], RH[i, j] = max(RL[i, j], lo), min(RH[i, j], hi)
-        goal_lo, goal_hi = _goal_box(problem, col, scale, m)
+        goal_lo, goal_hi = _goal_box(problem, col, static, m)
         mapping = dict(fluent_names or {})
+        x0 = np.array([init[f.name] for f in ups], dtype=object)
         return cls(fluent_names=[mapping.get(f.name, f.name) for f in ups],
-                   operator_names=[a.name for a in problem.actions], scale=scale,
-                   initial=np.array([_int(init[f.name], scale, f"initial {f.name}")
-                                     for f in ups], np.int64),
-                   effects=E, region_lo=RL, region_hi=RH,
-                   limit_lo=np.full((k, m), NO_LO, np.int64),
-                   limit_hi=np.full((k, m), NO_HI, np.int64),
-                   cost_model=cost_model, conditions=conditions if any(conditions) else None,
+                   operator_names=[a.name for a in problem.actions],
+                   scale=_grid(problem, init), initial=x0, factor=K, offset=C,
+                   region_lo=RL, region_hi=RH, bound_lo=_obj((k, m), NO_LO),
+                   bound_hi=_obj((k, m), NO_HI), cost_model=cost_model,
+                   conditions=conditions if any(conditions) else None,
                    goal_lo=goal_lo, goal_hi=goal_hi,
-                   settings={"applicability": "problem", "object": obj.name})
+                   settings={"applicability": "problem", "object": obj.name,
+                             "static": {n: float(v) for n, v in static.items()}})
 
 
 def _garment_and_fluents(problem):
@@ -369,91 +422,97 @@ def _initial_values(problem, ups):
     return init
 
 
-def _grid(problem, col, init):
-    """The integer units of the space: the smallest power of ten (else the least common
-    denominator itself) that makes every box bound, effect, goal and initial value an
-    integer."""
-    consts = []
-    for a in problem.actions:
-        for c in a.preconditions:
-            for atom in _conjuncts(c):
-                if _box_atom(atom, col, 1, probe=True) is not None:
-                    consts += _constants(atom)
-        for e in a.effects:
-            consts += _constants(e.value)
-    for g in problem.goals:
-        consts += _constants(g)
-    consts += list(init.values())
+def _grid(problem, init):
+    """The grid of the initial values: the smallest power of ten (at most 10^9) that makes
+    each an integer; 10^4 when none does."""
     den = 1
-    for c in consts:
-        den = math.lcm(den, Fraction(c).denominator)
-        if den > 10 ** 9:
-            raise UnsupportedProblem("the problem's constants need a finer grid than "
-                                     "1e-9; round them (build_problem's digits)")
-    return next((10 ** p for p in range(10) if (10 ** p) % den == 0), den)
+    for v in init.values():
+        den = math.lcm(den, v.denominator)
+    return next((10 ** p for p in range(10) if (10 ** p) % den == 0), 10 ** 4)
 
 
-def _action_effects(action, col, scale):
-    """The constant change (int units) an action adds to each fluent."""
+def _affine(e, col, static):
+    """({column: coefficient}, constant) of a linear UP expression over the state's fluents
+    (static fluents read as their values); UnsupportedProblem if it is not linear."""
+    if e.is_int_constant() or e.is_real_constant():
+        return {}, Fraction(e.constant_value())
+    if e.is_fluent_exp():
+        n = e.fluent().name
+        if n in static:
+            return {}, static[n]
+        return {col[n]: ONE}, ZERO
+    parts = [_affine(a, col, static) for a in e.args]
+    if e.is_plus() or e.is_minus():
+        coef, const = dict(parts[0][0]), parts[0][1]
+        sign = -1 if e.is_minus() else 1
+        for c, k in parts[1:]:
+            for j, v in c.items():
+                coef[j] = coef.get(j, ZERO) + sign * v
+            const += sign * k
+        return {j: v for j, v in coef.items() if v != 0}, const
+    if e.is_times():
+        coef, const = {}, ONE
+        for c, k in parts:
+            if c and coef:
+                raise UnsupportedProblem(f"{e} is not linear in the fluents")
+            if c:
+                coef = {j: v * const for j, v in c.items()}
+                const = const * k
+            else:
+                coef = {j: v * k for j, v in coef.items()}
+                const = const * k
+        return {j: v for j, v in coef.items() if v != 0}, const
+    if e.is_div() and not parts[1][0] and parts[1][1] != 0:
+        c, k = parts[0]
+        d = parts[1][1]
+        return {j: v / d for j, v in c.items()}, k / d
+    raise UnsupportedProblem(f"{e} is not a linear expression of the fluents")
+
+
+def _action_effects(action, col, static):
+    """(factor, offset) rows of an action: each effect must be unconditional and affine in
+    the fluent it changes alone."""
     if len(action.parameters) != 1:
         raise UnsupportedProblem(f"action {action.name!r} has {len(action.parameters)} "
                                  "parameters; expected one garment")
-    out = np.zeros(len(col), np.int64)
+    K, C = _obj(len(col), ONE), _obj(len(col), ZERO)
     for e in action.effects:
-        if e.is_conditional() or not (e.is_increase() or e.is_decrease()):
+        n = e.fluent.fluent().name
+        if e.is_conditional() or n not in col:
+            raise UnsupportedProblem(f"action {action.name!r}: effect {e} is conditional or "
+                                     "changes a static fluent")
+        j = col[n]
+        coef, const = _affine(e.value, col, static)
+        if e.is_increase() or e.is_decrease():
+            if coef:
+                raise UnsupportedProblem(f"action {action.name!r}: effect {e} does not add a "
+                                         "constant")
+            C[j] += const if e.is_increase() else -const
+        elif e.is_assignment():
+            if set(coef) - {j}:
+                raise UnsupportedProblem(f"action {action.name!r}: effect {e} depends on "
+                                         "another fluent")
+            K[j], C[j] = coef.get(j, ZERO), const
+        else:
             raise UnsupportedProblem(f"action {action.name!r}: effect {e} is not an "
-                                     "unconditional increase/decrease")
-        if not e.value.is_constant():
-            raise UnsupportedProblem(f"action {action.name!r}: effect {e} does not add a "
-                                     "constant")
-        d = _int(e.value.constant_value(), scale, f"effect {e}")
-        out[col[e.fluent.fluent().name]] += d if e.is_increase() else -d
-    return out
+                                     "increase, decrease or assignment")
+    return K, C
 
 
-def _goal_box(problem, col, scale, m):
-    """(goal_lo, goal_hi) int vectors of the Problem's goals (bounds on single fluents), or
-    (None, None) when it has no goals."""
+def _goal_box(problem, col, static, m):
+    """(goal_lo, goal_hi) exact vectors of the Problem's goals (bounds on single fluents),
+    or (None, None) when it has no goals."""
     if not problem.goals:
         return None, None
-    lo = np.full(m, NO_LO, np.int64)
-    hi = np.full(m, NO_HI, np.int64)
+    lo, hi = _obj(m, NO_LO), _obj(m, NO_HI)
     for g in problem.goals:
         for atom in _conjuncts(g):
-            box = _box_atom(atom, col, scale)
+            box = _box_atom(atom, col, static)
             if box is None:
                 raise UnsupportedProblem(f"goal {atom} is not a bound on one fluent")
             j, a, b = box
             lo[j], hi[j] = max(lo[j], a), min(hi[j], b)
     return lo, hi
-
-
-def _limits(E, bounds, names, digits, scale):
-    """State bounds as preconditions: an operator may not push a fluent beyond them (the
-    domain's ``state_bound_preconditions``, in integer units)."""
-    k, m = E.shape
-    LL = np.full((k, m), NO_LO, np.int64)
-    LH = np.full((k, m), NO_HI, np.int64)
-    for i in range(k):
-        effect = {n: Fraction(int(E[i, j]), scale) for j, n in enumerate(names) if E[i, j]}
-        for n, (low, high) in state_bound_preconditions(effect, bounds, digits).items():
-            j = names.index(n)
-            if low is not None:
-                LL[i, j] = _int(low, scale, "state bound")
-            if high is not None:
-                LH[i, j] = _int(high, scale, "state bound")
-    return LL, LH
-
-
-def _constants(e):
-    out = []
-    stack = [e]
-    while stack:
-        x = stack.pop()
-        if x.is_int_constant() or x.is_real_constant():
-            out.append(Fraction(x.constant_value()))
-        stack.extend(x.args)
-    return out
 
 
 def _conjuncts(e):
@@ -462,32 +521,38 @@ def _conjuncts(e):
     return [e]
 
 
-def _box_atom(atom, col, scale, probe=False):
-    """(fluent index, lo, hi) of ``c <= f``, ``f <= c``, ``c < f``, ``f < c`` (ints), or None.
-    With ``probe``, only whether the atom is of that form."""
+def _box_atom(atom, col, static):
+    """(fluent index, lo, hi) of a linear comparison of one fluent (``a <= b``, ``a < b``;
+    a strict bound is kept as the non-strict one, the Problem's numbers being exact), or
+    None. A comparison of constants alone is a bound that always or never holds."""
     if not (atom.is_le() or atom.is_lt()):
         return None
-    a, b = atom.args
-    if probe:
-        ok = ((a.is_constant() and b.is_fluent_exp() and b.fluent().name in col)
-              or (b.is_constant() and a.is_fluent_exp() and a.fluent().name in col))
-        return True if ok else None
-    strict = 1 if atom.is_lt() else 0
-    if a.is_constant() and b.is_fluent_exp() and b.fluent().name in col:
-        v = Fraction(a.constant_value()) * scale
-        lo = math.floor(v) + 1 if strict and v.denominator == 1 else math.ceil(v)
-        return col[b.fluent().name], lo, NO_HI
-    if b.is_constant() and a.is_fluent_exp() and a.fluent().name in col:
-        v = Fraction(b.constant_value()) * scale
-        hi = math.ceil(v) - 1 if strict and v.denominator == 1 else math.floor(v)
-        return col[a.fluent().name], NO_LO, hi
-    return None
+    try:
+        ca, ka = _affine(atom.args[0], col, static)
+        cb, kb = _affine(atom.args[1], col, static)
+    except UnsupportedProblem:
+        return None
+    coef = {j: cb.get(j, ZERO) - ca.get(j, ZERO) for j in set(ca) | set(cb)}
+    coef = {j: v for j, v in coef.items() if v != 0}
+    const = kb - ka                       # sum coef * f + const >= 0 (> 0 if strict)
+    if len(coef) > 1:
+        return None
+    if not coef:
+        holds = const > 0 if atom.is_lt() else const >= 0
+        return 0, (NO_LO if holds else NO_HI), NO_HI
+    (j, c), = coef.items()
+    v = -const / c
+    return (j, v, NO_HI) if c > 0 else (j, NO_LO, v)
 
 
-def _compile(e, col):
+def _compile(e, col, static):
     """A numpy function of float states (N, m) for a numeric/boolean UP expression."""
     if e.is_fluent_exp():
-        j = col[e.fluent().name]
+        n = e.fluent().name
+        if n in static:
+            v = float(static[n])
+            return lambda x: np.full(len(x), v)
+        j = col[n]
         return lambda x: x[:, j]
     if e.is_int_constant() or e.is_real_constant():
         v = float(e.constant_value())
@@ -495,7 +560,7 @@ def _compile(e, col):
     if e.is_bool_constant():
         v = bool(e.constant_value())
         return lambda x: np.full(len(x), v)
-    args = [_compile(a, col) for a in e.args]
+    args = [_compile(a, col, static) for a in e.args]
     ops = {"is_plus": lambda v: np.sum(v, axis=0), "is_times": lambda v: np.prod(v, axis=0),
            "is_minus": lambda v: v[0] - v[1], "is_div": lambda v: v[0] / v[1],
            "is_le": lambda v: v[0] <= v[1] + 1e-12, "is_lt": lambda v: v[0] < v[1],

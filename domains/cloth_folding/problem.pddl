@@ -16,6 +16,8 @@
               (= (hu5 shirt) -24.1517)
               (= (hu6 shirt) -16.7879)
               (= (hu7 shirt) -24.1482)
+              (= (flat_width shirt) 0.6758)
+              (= (flat_height shirt) 0.6376)
  )
  (:goal (and 
            (<= 0.2508 (width shirt))

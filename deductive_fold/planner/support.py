@@ -1,0 +1,64 @@
+"""Plans stay where people fold: the support of the demonstrated states and the smallest
+gain a step must make.
+
+Support. The operators are learned from demonstrated states; beyond them the effects are
+extrapolations and the utility is flat (each lambda is constant past its training range),
+so a plan that folds a 0.66 m wide cloth to 2 mm, or stacks a hundred layers, looks free.
+``support_bounds`` keeps every state a plan makes within the range of the training key
+frames on the length fluents (thickness, width, height; width and height relative to the
+garment's flat extents, as the operators measure them), widened on each side by
+``margin`` (``SUPPORT_MARGIN``, 10%) of that range. The planner's ``support_margin=None``
+lifts the limit, for a user who asks.
+
+Minimum gain. Each demonstrated step gains utility; ``min_step_gain`` is half the 5th
+percentile of the training demonstrations' step gains (``GAIN_QUANTILE``, ``GAIN_SHARE``):
+a planned step must gain at least that, and plans whose scores are within it of the best
+count as equally good, so the shorter one wins.
+"""
+
+import numpy as np
+
+from .space import physical_bounds
+
+SUPPORT_MARGIN = 0.1
+GAIN_QUANTILE = 0.05
+GAIN_SHARE = 0.5
+
+
+def support_bounds(operators, margin=SUPPORT_MARGIN):
+    """{fluent: (lo, hi)} in the operators' model coordinates: the demonstrated key frames'
+    range on the length fluents, widened by ``margin`` of it; {} if ``margin`` is None or
+    the model does not record its demonstrations' support (version-1 files)."""
+    demo = operators.demonstrations
+    if margin is None or "support_min" not in demo:
+        return {}
+    if not (np.isfinite(margin) and margin >= 0):
+        from ..errors import ModelError
+        raise ModelError(f"support_margin must be a number >= 0 or None, got {margin!r}")
+    lo, hi = np.asarray(demo["support_min"], float), np.asarray(demo["support_max"], float)
+    names = list(operators.fluent_names)
+    out = {}
+    for n in physical_bounds(names, getattr(operators, "units", None)):
+        j = names.index(n)
+        pad = margin * (hi[j] - lo[j])
+        out[n] = (float(max(lo[j] - pad, 0.0)), float(hi[j] + pad))
+    return out
+
+
+def step_gains(utility_of, table, videos):
+    """The utility gain of every step of the ``videos`` of ``table``."""
+    sub = table.select_fluents(utility_of.fluent_names)
+    gains = []
+    for v in videos:
+        U = utility_of(sub.values[sub.rows_of(int(v))])
+        gains.extend(np.diff(U).tolist())
+    return np.array(gains)
+
+
+def min_step_gain(utility_of, table, videos):
+    """``GAIN_SHARE`` x the ``GAIN_QUANTILE`` quantile of the demonstrated step gains (0 if
+    the demonstrations have no steps or that quantile is not positive)."""
+    g = step_gains(utility_of, table, videos)
+    if not len(g):
+        return 0.0
+    return float(max(GAIN_SHARE * np.quantile(g, GAIN_QUANTILE), 0.0))
