@@ -39,8 +39,11 @@ def stage(ctx):
         records.append({"video": int(v), "plan": str(path), "demonstrated_utility": demo_u,
                         "plan_utility": t["utility_final"], "plan_length": t["length"],
                         "demonstrated_length": len(r) - 1, "valid": bool(ok),
-                        "goal_reached": bool(plan.goal["reached"]), "operators": plan.operators})
+                        "goal_reached": bool(plan.goal["reached"]), "operators": plan.operators,
+                        "support_limited": plan.goal.get("support_limited") is not None})
     beats = sum(x["plan_utility"] >= x["demonstrated_utility"] - 1e-3 for x in records)
+    limited = sum(x["plan_utility"] < x["demonstrated_utility"] - 1e-3 and x["support_limited"]
+                  for x in records)
     first = plans[test[0]]
     why_text, how_text = why(first).text, how(first).text
     atomic_write_text(plans_dir / f"plan_{test[0]}_why.txt", why_text + "\n")
@@ -48,7 +51,8 @@ def stage(ctx):
     s = first.settings
     lines = [f"PLAN {s['mode']} search (width {s['beam_width']}, at most {s['max_depth']} "
              f"steps) from each test video's initial state -> {plans_dir}",
-             f"     plan's utility >= the demonstration's on {beats} of {len(records)}; every "
+             f"     plan's utility >= the demonstration's on {beats} of {len(records)} "
+             f"({limited} short of it because the demonstrated support limits the plan); every "
              f"plan checked with UP's SequentialPlanValidator and simulator: "
              f"{sum(x['valid'] for x in records)} valid"]
     lines += indent([format_table(
@@ -62,7 +66,8 @@ def stage(ctx):
         r = sub.rows_of(v)
         try:
             plan = make_plan(utility, operators, sub.values[r[0]], f"{v}:{int(sub.frames[r[0]])}",
-                             demonstrations=(table, train), forbid=["sleeve"], sources=sources)
+                             demonstrations=(table, train), forbid=["sleeve"], sources=sources,
+                             applicability="cost", max_cost=5.0)
         except NotApplicableError:
             continue
         path = plan.save(plans_dir / "plan_no_sleeves.json")
@@ -74,5 +79,6 @@ def stage(ctx):
         break
     if no_sleeve is None:
         lines.append("     no sleeve folds: no test video's initial state admits another fold")
-    return lines, {"plans": records, "beats_demonstration": beats, "no_sleeve_folds": no_sleeve,
+    return lines, {"plans": records, "beats_demonstration": beats, "support_limited": limited,
+                   "no_sleeve_folds": no_sleeve,
                    "why": why_text, "how": how_text}
