@@ -3,7 +3,17 @@ one-line description. Perception registers its larger dictionary here too; the n
 takes the words for each fluent from the phrasebook in ``explain/``.
 """
 
+import re
 from dataclasses import dataclass
+
+_LENGTH_UNIT = re.compile(r"^(m|cm|mm)(\^?2|²|\^?3|³)?$")
+
+
+def is_length_unit(unit):
+    """Whether ``unit`` is a length, area or volume (m, cm, mm, m^2, m³ ...): a fluent in
+    such a unit is a size of the cloth, which cannot be negative and which carries across
+    garments when measured against the garment's own flat size."""
+    return bool(_LENGTH_UNIT.match(str(unit or "").strip()))
 
 
 @dataclass(frozen=True)

@@ -5,6 +5,7 @@ ask them what they would do with one state.
 """
 
 from deductive_fold.datasets import load_segments, load_table, paper_split
+from deductive_fold.domain import GarmentFacts
 from deductive_fold.operators import OperatorLearner
 
 table = load_table()
@@ -17,10 +18,12 @@ for op in model:
     print(f"  {'':<14} effect: {op.describe_effect()}")
 
 state = table.state(f"{test[0]}:0")          # a flat shirt the operators never saw
+# width and height are measured against the garment's flat extents: this shirt lies flat
+shirt = GarmentFacts.from_state(dict(zip(table.fluent_names, state)), kind="t-shirt")
 print(f"\nat {test[0]}:0 (width {state[1]:.3f} m, height {state[2]:.3f} m):")
 for op in model:
-    nxt = op.apply(state)
-    print(f"  {op.name:<14} cost {op.precondition_cost(state):5.2f}  "
-          f"P(X=pg|u) {op.precondition_probability(state):.3f}  "
-          f"{'applicable' if op.in_region(state) else 'not applicable':<14}  -> width "
+    nxt = op.apply(state, shirt)
+    print(f"  {op.name:<14} cost {op.precondition_cost(state, shirt):5.2f}  "
+          f"P(X=pg|u) {op.precondition_probability(state, shirt):.3f}  "
+          f"{'applicable' if op.in_region(state, flat=shirt) else 'not applicable':<14}  -> width "
           f"{nxt[1]:.3f}, height {nxt[2]:.3f}")

@@ -9,6 +9,7 @@ from unified_planning.shortcuts import OneshotPlanner, get_environment
 from deductive_fold.datasets import load_table, paper_split
 from deductive_fold.domain import build_problem, goal_box
 from deductive_fold.domain.bundled import bundled_models
+from deductive_fold.domain.enhsp import ENHSP_PARAMS  # ENHSP without its AIBR preprocessing
 from deductive_fold.planner.engine import register_engines
 
 get_environment().credits_stream = None
@@ -21,7 +22,7 @@ task = build_problem(operators, table.values[rows[0]],            # the domain's
                      goal_box(operators, table.values[rows[-1]]))  # reach the video's box
 
 engines = [("deductive-fold-beam", {"utility": utility}),
-           ("deductive-fold-greedy", {"operators": operators}), ("enhsp", {})]
+           ("deductive-fold-greedy", {"operators": operators}), ("enhsp", {"params": ENHSP_PARAMS["enhsp"]})]
 for name, params in engines:
     try:
         with OneshotPlanner(name=name, params=params) as planner:

@@ -14,7 +14,7 @@ def test_demo_stage(table, split, tmp_path, models):
            "out": tmp_path, "seed": 0, "utility": utility, "operators": operators}
     lines, data = demo_stage(ctx)
     assert lines[0].startswith("PLAN")
-    assert data["beats_demonstration"] + data["support_limited"] == 15
+    assert data["beats_demonstration"] + data["support_limited"] + data["shorter_tied"] == 15
     assert data["beats_demonstration"] >= 14 and all(p["valid"] for p in data["plans"])
     for p in data["plans"]:
         doc = json.loads(open(p["plan"]).read())

@@ -28,7 +28,8 @@ def test_domain_from_a_state_to_a_state(ops_file, run_cli, tmp_path, table):
     assert res["operators_source"] == str(ops_file) and res["initial"]["state"] == "40:0"
     assert len(res["goal"]["bounds"]) == 12
     p = read_pddl(out / "domain.pddl", out / "problem.pddl")
-    assert len(p.actions) == len(res["actions"]) and len(p.fluents) == 14  # + flat extents
+    assert len(p.actions) == len(res["actions"]) and len(p.fluents) == 20  # + flat extents,
+    # the sleeves' predicate and one occurrence count per operator
 
 
 def test_domain_from_a_fluent_vector_to_given_bounds(ops_file, run_cli, tmp_path, table):

@@ -33,21 +33,24 @@ def test_enhsp_folds_a_test_video(model, table, video):
     assert all(p in model.names for p in res.plan)
     final = res.states[-1]
     assert all(lo <= final[n] <= hi for n, (lo, hi) in fp.goal.bounds.items())
-    # every step's precondition holds on the exact state before it
-    for state, op in zip(res.states, res.plan):
-        a = fp.action_of[op]
-        for c in a.preconditions:
-            lhs, rhs = c.args
-            def value(e, state=state):
-                return (e.constant_value() if e.is_constant()
-                        else state[fp.fluent_name(e.fluent().name)])
-            assert value(lhs) <= value(rhs)
+    # every step applies in UP's simulator, which reaches the exact states solve reports
+    from fractions import Fraction
+
+    from unified_planning.shortcuts import SequentialSimulator
+    with SequentialSimulator(problem=fp.problem, name="sequential_simulator") as sim:
+        state = sim.get_initial_state()
+        for k, ai in enumerate(fp.action_instances(res.plan), 1):
+            assert sim.is_applicable(state, ai), (k, ai)
+            state = sim.apply(state, ai)
+            for n, f in fp.fluent_of.items():
+                assert Fraction(state.get_value(f(fp.garment)).constant_value()) == \
+                    res.states[k][n]
     # and unified-planning's own validator agrees
     from unified_planning.shortcuts import get_environment
     get_environment().credits_stream = None
     with PlanValidator(name="sequential_plan_validator") as v:
-        from unified_planning.plans import ActionInstance, SequentialPlan
-        plan = SequentialPlan([ActionInstance(fp.action_of[op], [fp.garment]) for op in res.plan])
+        from unified_planning.plans import SequentialPlan
+        plan = SequentialPlan(fp.action_instances(res.plan))
         assert v.validate(fp.problem, plan).status.name == "VALID"
 
 

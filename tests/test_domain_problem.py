@@ -40,20 +40,31 @@ def test_pddl_names():
 
 def test_problem_structure(model, task, table):
     p = task.problem
-    assert [str(t) for t in p.user_types] == ["garment"]
-    assert [o.name for o in p.all_objects] == ["shirt"]
-    assert [f.name for f in p.fluents] == model.fluent_names + ["flat_width", "flat_height"]
+    assert [str(t) for t in p.user_types] == ["garment", "sleeve"]
+    assert [o.name for o in p.all_objects] == ["shirt", "left_sleeve", "right_sleeve"]
+    counts = [f"folds_{n}" for n in model.names]
+    numeric = [f for f in p.fluents if not f.type.is_bool_type()]
+    assert [f.name for f in numeric] == model.fluent_names + ["flat_width", "flat_height"] + counts
     assert all(f.type.is_real_type() and [str(s.type) for s in f.signature] == ["garment"]
-               for f in p.fluents)
+               for f in numeric)
+    out, = [f for f in p.fluents if f.type.is_bool_type()]
+    assert out.name == "sleeve_out" and [str(s.type) for s in out.signature] == ["sleeve"]
     assert [a.name for a in p.actions] == model.names
+    limits = model.occurrence_limits()
     x = table.state("31:0")
     for op in model:
         a = task.action_of[op.name]
         assert task.operator_name(a.name) == op.name
-        assert len(a.preconditions) == 2 * int(op.relevant.sum())
-        lo, hi = op.region()
+        sleeve = "sleeve" in op.name
+        # the region's bounds, the sleeve it takes, the limit of its uses
+        assert [str(q.type) for q in a.parameters] == ["garment"] + ["sleeve"] * sleeve
+        assert len(a.preconditions) == 2 * int(op.region_mask.sum()) + sleeve + 1
         texts = [str(c) for c in a.preconditions]
-        for j in np.flatnonzero(op.relevant):
+        assert f"(folds_{op.name}(g) <= {limits[op.name] - 1})" in texts
+        assert ("sleeve_out(s)" in texts) == sleeve
+        assert any(str(e) == "sleeve_out(s) := false" for e in a.effects) == sleeve
+        lo, hi = op.region()
+        for j in np.flatnonzero(op.region_mask):
             n = model.fluent_names[j]
             if n in ("width", "height"):          # relative to the flat extent
                 assert f"(({exact(lo[j], 4, 'down')} * flat_{n}(g)) <= {n}(g))" in texts
@@ -62,6 +73,8 @@ def test_problem_structure(model, task, table):
                 assert f"({n}(g) <= {exact(hi[j], 4, 'up')})" in texts
         eo = task.effects[op.name]
         for e in a.effects:
+            if e.fluent.fluent().name not in model.fluent_names:
+                continue
             j = model.fluent_names.index(e.fluent.fluent().name)
             if op.effect_slope[j]:
                 assert e.is_assignment() and eo.factor[j] == exact(1 + op.effect_slope[j])
@@ -81,10 +94,13 @@ def test_every_number_is_an_exact_four_place_decimal(task):
             v for x in e.args for v in constants(x)]
 
     for a in task.problem.actions:
-        values += [v for e in a.effects for v in constants(e.value)]
+        values += [v for e in a.effects for v in constants(e.value)
+                   if not e.value.is_bool_constant()]
         for c in a.preconditions:
             values += constants(c)
-    assert values and all(isinstance(v, Fraction) and 10000 % v.denominator == 0 for v in values)
+    values = [v for v in values if not isinstance(v, bool)]     # the sleeves' predicate
+    assert values and all(isinstance(v, (int, Fraction)) and 10000 % Fraction(v).denominator == 0
+                          for v in values)     # the counts are whole numbers
 
 
 def test_goal_box_defaults_to_agreeing_fluents(model, table):
@@ -196,8 +212,10 @@ def test_the_planners_variant_of_the_problem(model, table):
     for n in names:     # a bound on the state an action makes, where it changes width
         extra = len(fp.action_of[n].preconditions) - len(plain.action_of[n].preconditions)
         assert extra == (1 if fp.effects[n].changes[j] else 0)
-    cost = build_problem(model, table.state("31:0"), goal, applicability="cost", max_cost=3.0)
-    assert all(len(a.preconditions) == 1 for a in cost.problem.actions)
+    cost = build_problem(model, table.state("31:0"), goal, applicability="cost", max_cost=3.0,
+                         occurrences=False)
+    # the cost condition, and a sleeve fold's sleeve
+    assert all(len(a.preconditions) == 1 + ("sleeve" in a.name) for a in cost.problem.actions)
     with pytest.raises(ModelError, match="no operator 'fold_nope'"):
         build_problem(model, table.state("31:0"), goal, operators=["fold_nope"])
     with pytest.raises(ModelError, match="max_cost"):

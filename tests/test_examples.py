@@ -95,11 +95,10 @@ def check_no_sleeve_folds(tmp_path):
     plans = dict(re.findall(r"^(\d+:0, [^:]+): (.*)$", out, re.M))
     assert set(plans) == {f"{s}, {o}" for s in ("36:0", "31:0")
                           for o in ("all operators", "forbid sleeve", "allow half")}
-    assert "sleeve" in plans["36:0, all operators"]
-    for case in ("36:0, forbid sleeve", "36:0, allow half"):
+    # the regions bound sizes, so a flat shirt can be folded in half with its sleeves out
+    for case in ("36:0, forbid sleeve", "36:0, allow half", "31:0, forbid sleeve",
+                 "31:0, allow half"):
         assert plans[case] and "sleeve" not in plans[case], case
-    assert "none of the available operators" in plans["31:0, forbid sleeve"]
-    assert "cannot be reached" in out                  # says when the best is out of reach
 
 
 def check_plan_and_explain(tmp_path):

@@ -5,6 +5,7 @@ import json
 
 import pytest
 
+from deductive_fold.domain.garment import GarmentFacts
 from deductive_fold.errors import SchemaError
 from deductive_fold.execute import (
     ClothWorldActuator,
@@ -39,6 +40,10 @@ def test_a_closed_loop_execution_records_prediction_and_observation(towel_run, m
     names = list(ops.fluent_names)
     view = utility.evaluator(names)
     prev = ex.initial["fluents"]
+    # every prediction is made for the garment as first seen, flat, with no sleeves
+    facts = GarmentFacts.from_dict(ex.initial["garment_facts"])
+    assert facts.sleeves == 0 and facts.flat == pytest.approx(
+        {n: ex.initial["fluents"][n] for n in ("width", "height")})
     for s in ex.done:
         obs = s["observed"]
         # each step starts where the camera last saw the cloth, and its utilities and gain
@@ -51,7 +56,7 @@ def test_a_closed_loop_execution_records_prediction_and_observation(towel_run, m
         # the plan's prediction is the plan's, the one-step one the operator's at the state
         plan = ex.plans[s["plan"]]
         assert s["predicted"]["gain"] == pytest.approx(plan["predicted_gains"][s["plan_step"] - 1])
-        one = ops.apply([obs["fluents_before"][n] for n in names], s["operator"])
+        one = ops.apply([obs["fluents_before"][n] for n in names], s["operator"], facts)
         assert [s["one_step"]["fluents_after"][n] for n in names] == pytest.approx(list(one))
         assert s["primitive"]["operator"] == s["operator"]
         assert s["primitive"]["primitive"].startswith("fold_half_")     # a towel: no sleeves
@@ -102,7 +107,8 @@ def test_the_world_rejects_a_sleeve_fold_on_a_towel_without_a_crash(models, tabl
     """A plan for a t-shirt carried out open loop on a towel: its sleeve folds are
     rejected and reported, the rest is made."""
     utility, ops = models
-    plan = make_plan(utility, ops, table.state("31:0"), "31:0", validate_plan=False)
+    plan = make_plan(utility, ops, table.state("31:0"), "31:0", validate_plan=False,
+                     allow=["sleeve", "fold_half_v"])
     assert any(op.startswith("fold_sleeve") for op in plan.operators)
     cloth, garment = lay_out("towel", seed=1)
     ex = execute(utility, ops, cloth, plan=plan, garment=garment,

@@ -5,6 +5,7 @@ sleeve operator has no primitive where no sleeve is left."""
 import numpy as np
 import pytest
 
+from deductive_fold.domain.garment import GarmentFacts
 from deductive_fold.execute.mapping import (
     FAMILY_LABELS,
     NoFoldPrimitive,
@@ -39,6 +40,11 @@ def test_sleeves_left_are_read_from_the_cloth():
     assert sleeves_left(laid("towel")) == 0
 
 
+def facts(kind, seed=1):
+    """The garment's facts, its flat extents as measured on it lying flat."""
+    return GarmentFacts.from_state(cloth_fluents(laid(kind, seed=seed)), kind=kind)
+
+
 def test_the_default_operators_each_have_a_family(operators):
     fams = {n: operator_family(n) for n in operators.names}
     assert set(fams.values()) <= set(FAMILY_LABELS)
@@ -51,21 +57,23 @@ def test_the_default_operators_each_have_a_family(operators):
 
 def test_on_a_t_shirt_each_operator_maps_to_its_kind(operators):
     flat = laid("t-shirt")
+    shirt = facts("t-shirt")
     x = state_of(flat, operators)
     for name in operators.names:
-        choice = choose_fold(operators, name, x, flat)
+        choice = choose_fold(operators, name, x, flat, shirt)
         assert family_of_label(choice.label) == operator_family(name), (name, choice.label)
         assert choice.action.label == choice.label
         assert {c["label"] for c in choice.candidates} == set(FAMILY_LABELS[
             operator_family(name)])
     # a sleeve operator folds a sleeve that is out; once both are in there is none
     one = laid("t-shirt", "fold_left_sleeve")
-    assert choose_fold(operators, "fold_sleeve", state_of(one, operators), one).label \
+    assert choose_fold(operators, "fold_sleeve", state_of(one, operators), one,
+                       shirt).label \
         == "fold_right_sleeve"
     both = laid("t-shirt", "fold_sleeves")
     with pytest.raises(NoFoldPrimitive, match="no sleeve fold .* fold_sleeve .* t-shirt.*"
                                               "already folded"):
-        choose_fold(operators, "fold_sleeve", state_of(both, operators), both)
+        choose_fold(operators, "fold_sleeve", state_of(both, operators), both, shirt)
 
 
 @pytest.mark.parametrize("kind", ["t-shirt", "towel", "skirt"])
@@ -77,10 +85,10 @@ def test_a_half_fold_shortens_the_axis_its_effect_shortens(operators, kind):
     cloth = laid(kind, *(["fold_sleeves"] if kind == "t-shirt" else []))
     u0, v0, u1, v1 = cloth.frame_bounds()
     long_axis_is_y = (v1 - v0) > (u1 - u0)
-    x = state_of(cloth, operators)
+    x, f = state_of(cloth, operators), facts(kind)
     for name in ("fold_half_v", "fold_half_h"):
-        fam = fold_family(operators, name, x)
-        choice = choose_fold(operators, name, x, cloth)
+        fam = fold_family(operators, name, x, f)
+        choice = choose_fold(operators, name, x, cloth, f)
         assert choice.label.startswith("fold_half_")
         # the fold line runs across the axis to shorten: v (a vertical line) halves x
         halves_garment_y = "_h_" in choice.label
@@ -98,14 +106,14 @@ def test_a_half_fold_shortens_the_axis_its_effect_shortens(operators, kind):
 @pytest.mark.parametrize("kind", ["towel", "skirt", "pants"])
 def test_no_sleeve_operator_maps_on_a_garment_without_sleeves(operators, kind):
     cloth = laid(kind)
-    x = state_of(cloth, operators)
+    x, f = state_of(cloth, operators), facts(kind)
     for name in operators.names:
         if operator_family(name) == "sleeve":
             with pytest.raises(NoFoldPrimitive, match=f"no sleeve fold .* {kind} .*no left "
                                                       "sleeve"):
-                choose_fold(operators, name, x, cloth)
+                choose_fold(operators, name, x, cloth, f)
         else:
-            choice = choose_fold(operators, name, x, cloth)
+            choice = choose_fold(operators, name, x, cloth, f)
             assert family_of_label(choice.label) == operator_family(name)
 
 
@@ -115,7 +123,7 @@ def test_the_garment_frame_decides_the_side_not_the_table(operators):
     for angle in (0.0, 30.0):
         cloth = laid("towel", angle=angle)
         x = state_of(cloth, operators) if x is None else x
-        choice = choose_fold(operators, "fold_half_v", x, cloth)
+        choice = choose_fold(operators, "fold_half_v", x, cloth, facts("towel"))
         assert choice.label == "fold_half_h_from_bottom"
         (nx, ny) = choice.action.folds[0].normal
         ex, ey = cloth.axes()
@@ -134,8 +142,8 @@ class _Proportional:
     def as_state(self, x):
         return self.ops.as_state(x)
 
-    def apply(self, x, name):
-        y = np.array(self.ops.apply(x, name), float)
+    def apply(self, x, name, flat=None):
+        y = np.array(self.ops.apply(x, name, flat), float)
         if name == "fold_half_v":
             j, k = self.fluent_names.index("width"), self.fluent_names.index("height")
             y[j], y[k] = (x[j] * 0.5, x[k]) if x[j] > 0.5 else (x[j], x[k] * 0.5)
@@ -149,12 +157,13 @@ def test_the_effect_is_read_at_the_state(operators):
     ops = _Proportional(operators)
     x = state_of(cloth, operators)
     assert x[list(operators.fluent_names).index("width")] > 0.5
-    wide = choose_fold(ops, "fold_half_v", x, cloth)
-    assert fold_family(ops, "fold_half_v", x).shortens == "width"
+    f = facts("towel")
+    wide = choose_fold(ops, "fold_half_v", x, cloth, f)
+    assert fold_family(ops, "fold_half_v", x, f).shortens == "width"
     assert wide.label.startswith("fold_half_v_")        # the towel's x is its long side
     x2 = x.copy()
     x2[list(operators.fluent_names).index("width")] = 0.45
-    narrow = choose_fold(ops, "fold_half_v", x2, cloth)
-    assert fold_family(ops, "fold_half_v", x2).shortens == "height"
+    narrow = choose_fold(ops, "fold_half_v", x2, cloth, f)
+    assert fold_family(ops, "fold_half_v", x2, f).shortens == "height"
     assert narrow.label.startswith("fold_half_h_")
     assert narrow.predicted_change["height"] == pytest.approx(-0.5 * x2[2])

@@ -42,9 +42,9 @@ def plans(models, table, split):
     mk = lambda u, ref, **kw: make_plan(u, ops, table.state(ref), ref,  # noqa: E731
                                         demonstrations=(table, train), **kw)
     return {"default": mk(utility, "31:0"), "no sleeves": mk(utility, "36:0", forbid=["sleeve"]),
-            "unreached": mk(utility, "34:0", forbid=["half"]),   # demonstrations outrank
+            "unreached": mk(utility, "34:0", max_depth=1),
             "cost": mk(utility, "31:0", applicability="cost", max_cost=3.0),
-            "lowering": mk(longer, "31:0", goal={"width": (0.0, 0.3)}),
+            "lowering": mk(longer, "31:0", goal={"width": (0.0, 0.3), "height": (0.0, 0.2)}),
             "empty": mk(larger, "31:0")}
 
 
@@ -68,8 +68,8 @@ def _expected(ref, plan, table, ctx):
         op = ops.operator(plan.steps[i - 1]["operator"])
         simple = {"utility_before": U(b), "utility_after": U(a), "gain": U(a) - U(b),
                   "loss": U(b) - U(a), "abs_gain": abs(U(a) - U(b)),
-                  "precondition.cost": float(op.precondition_cost(b)),
-                  "precondition.probability": float(op.precondition_probability(b))}
+                  "precondition.cost": float(op.precondition_cost(b, plan.flat)),
+                  "precondition.probability": float(op.precondition_probability(b, plan.flat))}
         if what in simple:
             return simple[what]
         kind, _, n = what.partition(".")
@@ -78,7 +78,8 @@ def _expected(ref, plan, table, ctx):
             k = utility.fluent_names_.index(n)
             return float(utility.contributions(a)[k] - utility.contributions(b)[k])
         if kind == "delta":     # the operator's effect in the Problem (build_problem)
-            return abs(space.effects[space.index(op.name), j] / space.scale)
+            x = plan.exact_state(i)
+            return abs(float(space.step(x, op.name)[j] - x[j]))
         if kind == "fluents_before":
             return b[j]
         if kind == "fluents_after":
@@ -98,9 +99,8 @@ def _expected(ref, plan, table, ctx):
         return plan.goal["box"][m.group(1)][0 if m.group(2) == "lo" else 1]
     m = re.fullmatch(r"region\.(\w+)\.(\w+)\.(lo|hi)", ref)
     if m:
-        lo, hi = ops.operator(m.group(1)).region(ops.epsilon)
-        j = names.index(m.group(2))
-        return (lo if m.group(3) == "lo" else hi)[j]
+        k, j = space.index(m.group(1)), names.index(m.group(2))   # in table units
+        return float((space.region_lo if m.group(3) == "lo" else space.region_hi)[k, j])
     m = re.fullmatch(r"settings\.state_bounds\.(\w+)", ref)
     if m:
         return 0.0                        # the physical bound of a length
@@ -108,19 +108,25 @@ def _expected(ref, plan, table, ctx):
         i, alt = ctx
         b = state(i, "before")
         k = space.index(alt)
-        a = b + space.effects[k] / space.scale
+        a = space.to_float(space.step(plan.exact_state(i), k))
         what = ref[len("alternative."):]
         if what == "utility_after":
             return U(a)
         if what == "abs_gain":
             return abs(U(a) - U(b))
         if what == "cost":
-            return float(ops.operator(alt).precondition_cost(b))
+            return float(ops.operator(alt).precondition_cost(b, plan.flat))
         if what.startswith("fluents_after."):
             return a[names.index(what.split(".")[1])]
         if what == "replan_utility":       # exhaustive search: independent of the beam
-            res = search_plans(space.with_initial(space.to_int(a)), utility.evaluator(names),
-                               "exhaustive", max_depth=plan.settings["max_depth"] - i)
+            box = plan.goal["box"] if plan.goal["kind"] == "box" else None
+            res = search_plans(space.with_goal(box).with_initial(
+                                   space.step(plan.exact_state(i), k)),
+                               utility.evaluator(names),
+                               "exhaustive", max_depth=plan.settings["max_depth"] - i,
+                               min_gain=plan.search["min_gain"])     # the plan's minimum gain
+            if box is not None:          # the best that ends in the plan's goal box
+                return float(res.utility[res.in_goal].max())
             return float(res.utility[res.best])
     raise AssertionError(f"the test does not know the quantity {ref!r}")
 
@@ -148,7 +154,8 @@ def test_why_numbers_are_the_models(plans, table):
             total += _check(why(plan, step=i), plan, table)
     assert total > 100
     text = why(plans["lowering"]).text
-    assert "lowers utility" in text and "It is worth it" in text
+    assert "lowers utility" in text and ("It is worth it" in text
+                                         or "The plan accepts it" in text)
     assert len(plans["empty"]) == 0 and why(plans["empty"]).text.startswith("The plan is empty")
     assert how(plans["empty"]).text.startswith("The plan has no steps")
 
@@ -198,7 +205,7 @@ def test_each_step_names_the_fold_its_effect_makes_there(plans):
         text = why(plan).text
         for i, step in enumerate(plan.steps, 1):
             x = plan.state(i)
-            d = ops.apply(x, step["operator"]) - x
+            d = ops.apply(x, step["operator"], plan.flat) - x
             axis = "width" if d[j] / x[j] <= d[k] / x[k] else "height"
             kind = next(g for g in ("sleeve", "half", "third") if g in step["operator"])
             doing = pb.doing(step["operator"], f"{kind}:{axis}")
@@ -235,9 +242,9 @@ def test_why_not_weighs_alternatives_inside_the_plans_goal_box(models, table, sp
             if n.data["replan"] is None:
                 assert "ends in the goal box" in n.text and n.data["verdict"] == "worse"
                 continue
-            y = space.to_int(plan.state(i)) + space.effects[space.index(alt)]
+            y = space.step(plan.exact_state(i), alt)
             for op in n.data["replan"]:
-                y = y + space.effects[space.index(op)]
+                y = space.step(y, op)
             width = space.to_float(y[None])[0, j]
             assert width >= 0.5 - 1e-9, (i, alt, n.data["replan"])
     assert cases > 0   # some alternative was applicable and weighed

@@ -67,7 +67,6 @@ def test_plan_text_and_no_sleeve_folds(run_cli, tmp_path):
                             tmp_path / "p.json")
     assert rc == 0
     assert "fold_half_h" in stdout and "fold_sleeve " not in stdout
-    assert "cannot be reached; this is the best reachable plan" in stdout
     assert "VALID" in stdout
     rc, stdout, _ = run_cli("why", tmp_path / "p.json")
     assert rc == 0 and "Folding in half end to end raises utility" in stdout
@@ -99,7 +98,7 @@ def test_unreachable_goal_says_so_and_keeps_the_best_plan(run_cli, tmp_path):
 @pytest.mark.parametrize("argv, words", [
     (["--allow", "third"], "no operators left"),
     (["--forbid", "sleeve", "half"], "no operators left"),
-    (["--from", "31:0", "--forbid", "sleeve"], "none of the available operators"),
+    (["--from", "31:0", "--allow", "fold_half_h_2"], "none of the available operators"),
 ])
 def test_no_plan_is_exit_3_in_one_line(run_cli, tmp_path, argv, words):
     out = tmp_path / "out" / "plan.json"

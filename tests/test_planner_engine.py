@@ -162,7 +162,7 @@ def test_unsupported_problems_are_refused(task):
     two.add_object(Object("towel", UserType("garment")))
     with OneshotPlanner(name=BEAM_NAME, params={"utility": utility}) as planner:
         res = planner.solve(two)
-    assert res.status == S.UNSUPPORTED_PROBLEM and "objects" in res.log_messages[0].message
+    assert res.status == S.UNSUPPORTED_PROBLEM and "2 garments" in res.log_messages[0].message
     boolean = Problem("b")
     boolean.add_fluent(Fluent("folded", BoolType()), default_initial_value=False)
     with OneshotPlanner(name=BEAM_NAME, params={"utility": utility}) as planner:
@@ -178,7 +178,8 @@ def test_enhsp_on_the_same_problem(task):
     except PlannerUnavailable as exc:
         pytest.skip(str(exc))
     utility, _, fp = task
-    with OneshotPlanner(name="enhsp") as planner:
+    from deductive_fold.domain.enhsp import ENHSP_PARAMS
+    with OneshotPlanner(name="enhsp", params={"params": ENHSP_PARAMS["enhsp"]}) as planner:
         enhsp = planner.solve(fp.problem, timeout=30)
     with OneshotPlanner(name=BEAM_NAME, params={"utility": utility}) as planner:
         beam = planner.solve(fp.problem)

@@ -36,11 +36,15 @@ def test_every_test_video_plan_beats_its_demonstration(plans, models, table):
     utility, _ = models
     for v, plan in plans.items():
         demo = float(utility.utility(table.values[table.rows_of(v)[-1]]))
-        limited = plan.goal["support_limited"]
-        # at or above the demonstration, or the plan says the support kept it from getting
-        # there (video 39: only a fold to 7 mm wide cloth beats its demonstration)
+        limited, tied = plan.goal["support_limited"], plan.goal["shorter_tied"]
+        # at or above the demonstration, or the plan says why not: the support kept it
+        # from getting there, or a longer plan that does is within the minimum step gain of
+        # it, so the shorter one wins (video 39, 0.09 below a demonstration that is 0.03
+        # below the utility's maximum)
         assert plan.totals["utility_final"] >= demo - EPS or (
-            limited and limited["utility_without_support"] >= demo - EPS), v
+            limited and limited["utility_without_support"] >= demo - EPS) or (
+            tied and tied["utility_best"] >= demo - EPS
+            and tied["utility_best"] - plan.totals["utility_final"] <= tied["tolerance"]), v
         # the recorded utilities are the model's
         assert plan.totals["utility_final"] == pytest.approx(
             float(utility.utility(plan.state(len(plan) + 1))), abs=1e-12)
@@ -103,16 +107,33 @@ def test_plan_is_validated_by_unified_planning(models, table, split, tmp_path):
 def test_no_sleeve_folds_and_only_half_folds(models, table, split):
     utility, ops = models
     for opts in (dict(forbid=["sleeve"]), dict(allow=["half"])):
-        # people always folded the sleeves first: from a flat shirt only the precondition
-        # cost lets a half fold apply
-        with pytest.raises(NotApplicableError):
-            make_plan(utility, ops, table.state("36:0"), "36:0",
-                      demonstrations=(table, split[0]), **opts)
-        plan = make_plan(utility, ops, table.state("36:0"), "36:0", applicability="cost",
-                         max_cost=5.0, demonstrations=(table, split[0]), **opts)
-        assert plan.steps and not any("sleeve" in s["operator"] for s in plan.steps)
-        assert plan.validation["valid"] and plan.validation["states_match"]
-        assert plan.totals["utility_final"] > plan.totals["utility_initial"]
+        # the regions bound the sizes: a half fold applies to a flat shirt, sleeves out
+        for extra in ({}, dict(applicability="cost", max_cost=5.0)):
+            plan = make_plan(utility, ops, table.state("36:0"), "36:0",
+                             demonstrations=(table, split[0]), **opts, **extra)
+            assert plan.steps and not any("sleeve" in s["operator"] for s in plan.steps)
+            assert plan.validation["valid"] and plan.validation["states_match"]
+            assert plan.totals["utility_final"] > plan.totals["utility_initial"]
+
+
+def test_a_garment_without_sleeves_has_none_to_fold(models, table, split):
+    """The same flat state as a garment without sleeves: no sleeve fold applies, and a plan
+    that may use every operator uses none of them; with two sleeves each is folded once."""
+    from deductive_fold.domain import GarmentFacts
+
+    utility, ops = models
+    x = table.state("36:0")
+    bare = GarmentFacts.from_state(dict(zip(ops.fluent_names, x)), sleeves=0, kind="towel")
+    with pytest.raises(NotApplicableError, match="sleeve_out"):
+        make_plan(utility, ops, x, "36:0", allow=["sleeve"], garment=bare)
+    plan = make_plan(utility, ops, x, "36:0", demonstrations=(table, split[0]), garment=bare)
+    assert plan.steps and not any("sleeve" in op for op in plan.operators)
+    assert plan.settings["sleeves"] == 0 and plan.space().sleeve_objects == []
+    both = make_plan(utility, ops, x, "36:0", allow=["sleeve"], validate_plan=True)
+    assert sorted(both.operators) == ["fold_sleeve", "fold_sleeve_2"]     # once each
+    assert [s["action"] for s in both.steps] == [
+        f"{both.operators[0]}(shirt, left_sleeve)", f"{both.operators[1]}(shirt, right_sleeve)"]
+    assert both.validation["valid"] and both.validation["states_match"]
 
 
 def test_empty_and_impossible_operator_sets(models, table):
@@ -122,7 +143,7 @@ def test_empty_and_impossible_operator_sets(models, table):
     with pytest.raises(NoOperatorsError):
         make_plan(utility, ops, table.state("31:0"), forbid=["sleeve", "half"])
     with pytest.raises(NotApplicableError, match="none of the available operators"):
-        make_plan(utility, ops, table.state("31:0"), forbid=["sleeve"])
+        make_plan(utility, ops, table.state("31:0"), allow=["fold_half_h_2"])
 
 
 def test_explicit_goal_box(models, table, split):

@@ -42,7 +42,9 @@ def additive_spaces(table, split):
     from deductive_fold.operators import OperatorLearner
 
     ops = OperatorLearner(linear_effects=False).fit(table, split[0], load_segments()).model_
-    return {v: FluentSpace.from_operators(ops, table.values[table.rows_of(v)[0]])
+    # without the data's limits on repeating a fold, which leave a narrow beam little to miss
+    return {v: FluentSpace.from_operators(ops, table.values[table.rows_of(v)[0]],
+                                          occurrences=False)
             for v in split[1]}
 
 
@@ -111,8 +113,13 @@ def test_space_is_the_domain_problem(models, table):
         assert (back.initial == space.initial).all()
         assert (space.factor != 1).any()                   # state-dependent effects
         rng = np.random.default_rng(0)
-        X = space.initial + space.to_exact(rng.integers(-3000, 3000, (300, space.n_fluents))
-                                           .ravel() / 10 ** 4).reshape(300, -1)
+        dx = space.to_exact(rng.integers(-3000, 3000, (300, space.n_fluents)).ravel()
+                            / 10 ** 4).reshape(300, -1)
+        # the counters too: sleeves out 0 to 2, each operator used 0 to 3 times
+        dc = rng.integers(-2, 2, (300, len(space.counter_names))).astype(object)
+        X = space.initial + np.hstack([dx, dc])
+        assert back.counter_names == space.counter_names
+        assert space.counter_names[0] == "sleeve_out" and space.initial[space.n_fluents] == 2
         assert (back.applicable(X) == space.applicable(X)).all()
         assert space.applicable(X).any() and not space.applicable(X).all()
         if applicability == "region":

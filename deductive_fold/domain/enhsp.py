@@ -19,6 +19,11 @@ JAVA_HINT = ("install a Java 17 runtime (Debian/Ubuntu: apt-get install openjdk-
              "`make setup` does it)")
 ENHSP_HINT = "install ENHSP for unified-planning: pip install up-enhsp (in the project's .venv)"
 ENGINES = ("enhsp", "enhsp-opt")
+# ENHSP's own defaults (greedy best-first on h_add) without its AIBR preprocessing: the
+# interval relaxation declares the domain's state-dependent assign effects
+# ``(assign f (+ c (* k f)))`` unsolvable before searching (checked on every test video),
+# and the search itself handles them exactly.
+ENHSP_PARAMS = {"enhsp": "-dap -h hadd -s gbfs"}
 
 
 class PlannerUnavailable(DeductiveFoldError):
@@ -95,7 +100,8 @@ def solve(folding_problem, timeout=10.0, engine="enhsp"):
     env.credits_stream = None      # no engine banner on stdout
     problem = folding_problem.problem
     t0 = time.perf_counter()
-    with OneshotPlanner(name=engine) as planner:
+    params = {"params": ENHSP_PARAMS[engine]} if engine in ENHSP_PARAMS else {}
+    with OneshotPlanner(name=engine, params=params) as planner:
         res = planner.solve(problem, timeout=float(timeout))
     seconds = time.perf_counter() - t0
     status = {S.SOLVED_SATISFICING: "solved", S.SOLVED_OPTIMALLY: "solved",

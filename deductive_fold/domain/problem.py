@@ -18,7 +18,18 @@ The problem has
   state, ``(assign f (+ (* k f) c))`` for one that does (``k`` = 1 + the learned slope; ``c``
   times ``flat_f(?g)`` for a relative fluent);
 - the initial state (a fluent vector, e.g. ``table.state("V:F")``) and a goal box
-  (``lo <= f(shirt) <= hi`` on some fluents).
+  (``lo <= f(shirt) <= hi`` on some fluents);
+- what a fold uses up, which the fluents cannot see (``resources``):
+
+  - a type ``sleeve``, one object per sleeve the garment has (``left_sleeve``,
+    ``right_sleeve``; none for a towel or pants) and a predicate ``(sleeve_out ?s -
+    sleeve)``, true at the start; each sleeve operator (group ``sleeve``) takes the sleeve
+    it folds, ``(?g - garment ?s - sleeve)``, needs ``(sleeve_out ?s)`` and makes it false.
+    So a plan never folds a sleeve that is not there, nor one already folded;
+  - per operator a numeric fluent ``folds_<operator>(?g)`` (a whole number), 0 at the start, that each of
+    its actions increases by one and may not take past the most times the operator occurs
+    in one training demonstration (``OperatorModel.occurrence_limits``; ``occurrences=False``
+    lifts it): ``(<= (folds_fold_half_v ?g) 1)`` for a fold people make at most twice.
 
 Numbers are exact: every constant is a ``fractions.Fraction`` with ``digits`` (default 4)
 decimal places, so the PDDL text holds exactly the numbers of the Problem and reads back to
@@ -43,7 +54,7 @@ PDDL_RESERVED = {
     "either", "number", "action", "parameters", "precondition", "effect", "and", "forall",
     "or", "not", "imply", "exists", "increase", "decrease", "derived", "objects", "init",
     "goal", "when", "metric", "minimize", "maximize", "total-time", "time", "at", "over",
-    "start", "end", "all", "duration", "condition", "object", "garment",
+    "start", "end", "all", "duration", "condition", "object", "garment", "sleeve",
 }
 # Half-width of a goal box around a target state, in standard deviations of the training
 # demonstrations' final states: about the band that holds 95% of them. The one default of
@@ -177,8 +188,8 @@ def exact_operator(op, epsilon, digits=4):
         k = exact(1.0 + op.effect_slope[j], digits) if op.effect_slope[j] else Fraction(1)
         factor.append(k)
         offset.append(exact(op.effect_intercept[j], digits))
-        rlo.append(exact(lo[j], digits, "down") if op.relevant[j] else -math.inf)
-        rhi.append(exact(hi[j], digits, "up") if op.relevant[j] else math.inf)
+        rlo.append(exact(lo[j], digits, "down") if op.region_mask[j] else -math.inf)
+        rhi.append(exact(hi[j], digits, "up") if op.region_mask[j] else math.inf)
     eo = ExactOperator(op.name, tuple(factor), tuple(offset), tuple(rlo), tuple(rhi))
     if not any(eo.changes):
         raise ModelError(f"operator {op.name!r} changes no fluent at {digits} decimal "
@@ -244,6 +255,29 @@ class FoldingProblem:
     effects: dict = field(default_factory=dict)   # operator name -> ExactOperator
     flat: dict = field(default_factory=dict)      # relative fluent -> exact flat extent
     flat_of: dict = field(default_factory=dict)   # relative fluent -> UP Fluent (static)
+    resources: list = field(default_factory=list)  # Resources (sleeves, occurrence counts)
+    counted: dict = field(default_factory=dict)   # resource name -> UP Fluent (and objects)
+
+    @property
+    def sleeves(self):
+        """The UP objects of the garment's sleeves (none without sleeve operators)."""
+        return list(self.counted.get(SLEEVE_PREDICATE, (None, []))[1])
+
+    def action_instances(self, operator_names):
+        """UP ActionInstances of a plan: each sleeve fold takes the first sleeve still out
+        (the sleeves are alike: which one is folded first does not change the fluents)."""
+        from unified_planning.plans import ActionInstance
+
+        out, sleeves = [], list(self.sleeves)
+        for n in operator_names:
+            args = (self.garment,)
+            if uses_sleeve(n) and n in self.action_of and len(
+                    self.action_of[n].parameters) == 2:
+                if not sleeves:
+                    raise ModelError(f"{n} folds a sleeve, and the garment has none left")
+                args += (sleeves.pop(0),)
+            out.append(ActionInstance(self.action_of[n], args))
+        return out
 
     def operator_name(self, action_name):
         """The operator an action (by its PDDL/UP name) stands for."""
@@ -272,6 +306,63 @@ class FoldingProblem:
 
 
 APPLICABILITY = ("region", "cost")
+SLEEVE_GROUP = "sleeve"                         # operators.groups: the folds that use a sleeve
+SLEEVE_OBJECTS = ("left_sleeve", "right_sleeve")
+SLEEVE_PREDICATE = "sleeve_out"
+DEFAULT_SLEEVES = 2      # a garment known only by its extents: the demonstrations' t-shirts
+COUNT_PREFIX = "folds_"  # an occurrence count's fluent: folds_<operator>
+
+
+@dataclass(frozen=True)
+class Resource:
+    """Something a fold uses up, counted: the sleeves still out, or how often an operator
+    was used. ``change`` {operator: +-1}; a state an operator makes keeps the count within
+    [lo, hi]. The Problem states a sleeve count as sleeve objects and a predicate, an
+    occurrence count as an integer fluent; the planner's fluent space as a counter column."""
+    name: str
+    initial: int
+    change: dict
+    lo: float = -math.inf
+    hi: float = math.inf
+    objects: tuple = ()           # the sleeve objects of a sleeve count
+
+    @property
+    def is_sleeves(self):
+        return self.name == SLEEVE_PREDICATE
+
+
+def uses_sleeve(operator_name):
+    """Whether the operator folds a sleeve (its group is ``sleeve``)."""
+    from ..operators.groups import in_group
+
+    return in_group(operator_name, SLEEVE_GROUP)
+
+
+def garment_sleeves(garment):
+    """How many sleeves the garment has: its facts' (a GarmentFacts), else
+    ``DEFAULT_SLEEVES``."""
+    n = getattr(garment, "sleeves", None)
+    return DEFAULT_SLEEVES if n is None else int(n)
+
+
+def resources(model, operators, garment=None, occurrences=True, sleeves=None):
+    """The Resources of a task with the operators ``operators`` (names) of ``model`` on
+    ``garment`` (see the module docstring): the sleeves out (when an operator folds one;
+    ``sleeves``, else the garment's), then one occurrence count per operator
+    (``occurrences``)."""
+    out = []
+    sleeve_ops = [n for n in operators if uses_sleeve(n)]
+    if sleeve_ops:
+        n = garment_sleeves(garment) if sleeves is None else int(sleeves)
+        if not 0 <= n <= len(SLEEVE_OBJECTS):
+            raise DataError(f"a garment has 0 to {len(SLEEVE_OBJECTS)} sleeves, got {n}")
+        out.append(Resource(SLEEVE_PREDICATE, n, {o: -1 for o in sleeve_ops}, lo=0,
+                            objects=SLEEVE_OBJECTS[:n]))
+    if occurrences:
+        limits = model.occurrence_limits()
+        for o in operators:
+            out.append(Resource(f"{COUNT_PREFIX}{o}", 0, {o: 1}, hi=limits[o]))
+    return out
 
 
 def check_problem_options(digits=4, applicability="region", max_cost=None):
@@ -289,13 +380,15 @@ def check_problem_options(digits=4, applicability="region", max_cost=None):
 
 def build_problem(model, initial, goal, name="cloth_folding", garment="shirt", digits=4,
                   epsilon=None, operators=None, state_bounds=None, applicability="region",
-                  max_cost=None, flat=None, support=None):
+                  max_cost=None, flat=None, support=None, occurrences=True, sleeves=None):
     """The UP Problem of reaching ``goal`` (a GoalBox) from ``initial`` (a fluent vector or
     {fluent: value}) with the operators of ``model``; see the module docstring.
 
     ``flat`` (a GarmentFacts or {fluent: value}; default: ``initial``, the garment lying
     flat) gives the garment's flat extents, static fluents ``flat_width``, ``flat_height``
-    of the Problem that relative regions and effects are multiplied by.
+    of the Problem that relative regions and effects are multiplied by, and (GarmentFacts)
+    its sleeves (default ``DEFAULT_SLEEVES``; ``sleeves`` overrides). ``occurrences``: bound
+    each operator's uses by the data (``resources``).
 
     The planner checks its plans in a variant: ``operators`` (names) makes actions of those
     operators only, in that order; ``state_bounds`` {fluent: (lo, hi)} (table units) and
@@ -323,6 +416,7 @@ def build_problem(model, initial, goal, name="cloth_folding", garment="shirt", d
     taken |= {problem_name, obj.name, "garment"}
     problem = Problem(problem_name)
     problem.add_object(obj)
+    res = resources(model, names, flat, occurrences, sleeves)
     fluents = _add_fluents(problem, model.fluent_names, gtype, taken)
     flat_of = _add_fluents(problem, [f"flat_{n}" for n in flats], gtype, taken)
     flat_of = {n: flat_of[f"flat_{n}"] for n in flats}
@@ -333,20 +427,78 @@ def build_problem(model, initial, goal, name="cloth_folding", garment="shirt", d
     for n, v in flats.items():
         problem.set_initial_value(flat_of[n](obj), v)
     limits = exact_bounds(model.fluent_names, state_bounds, support, digits)
+    counted = _add_resources(problem, res, obj, gtype, taken)
     actions, effects = {}, {}
     for op in model:     # every operator reserves its PDDL name, in model order
         action_name = pddl_name(op.name, taken)
         taken.add(action_name)
         if op.name in names:
             effects[op.name] = exact_operator(op, eps, digits)
+            sleeve = counted[SLEEVE_PREDICATE][2] if (
+                SLEEVE_PREDICATE in counted and uses_sleeve(op.name)) else None
             actions[op.name] = _action(op, effects[op.name], action_name, gtype, fluents,
-                                       flat_of, limits, applicability, max_cost)
+                                       flat_of, limits, applicability, max_cost, sleeve)
+            _use_resources(actions[op.name], op.name, res, counted)
     for n in names:
         problem.add_action(actions[n])
     box = _add_goal(problem, goal, fluents, obj, digits)
     return FoldingProblem(problem, model, obj, fluents, {n: actions[n] for n in names},
                           initial, box, int(digits), eps, {n: effects[n] for n in names},
-                          dict(flats), flat_of)
+                          dict(flats), flat_of, res, counted)
+
+
+def _add_resources(problem, res, obj, gtype, taken):
+    """The sleeve type, objects and predicate, and the occurrence-count fluents, with their
+    initial values: {resource name: (UP fluent, [objects])}."""
+    from unified_planning.shortcuts import BoolType, Fluent, Object, RealType, UserType
+
+    taken.add("sleeve")
+
+    out = {}
+    for r in res:
+        if r.is_sleeves:
+            stype = UserType("sleeve")
+            objs = []
+            for o in r.objects:
+                objs.append(Object(pddl_name(o, taken), stype))
+                taken.add(objs[-1].name)
+            p = Fluent(pddl_name(r.name, taken), BoolType(), s=stype)
+            taken.add(p.name)
+            problem.add_fluent(p, default_initial_value=False)
+            for o in objs:
+                problem.add_object(o)
+                problem.set_initial_value(p(o), True)
+            out[r.name] = (p, objs, stype)
+        else:
+            # a count is a whole number; PDDL's numeric fluents are all "number" (real), so
+            # the fluent is real and stays integral (it starts at 0 and goes up by 1)
+            f = Fluent(pddl_name(r.name, taken), RealType(), g=gtype)
+            taken.add(f.name)
+            problem.add_fluent(f)
+            problem.set_initial_value(f(obj), Fraction(r.initial))
+            out[r.name] = (f, [], None)
+    return out
+
+
+def _use_resources(action, name, res, counted):
+    """Add to ``action`` (of operator ``name``) what it uses up: the sleeve it folds (a
+    parameter ``?s - sleeve``, ``(sleeve_out ?s)`` before, not after) and its occurrence
+    count (at most the limit after its increase)."""
+    from unified_planning.shortcuts import LE
+
+    g = action.parameter("g")
+    for r in res:
+        if name not in r.change:
+            continue
+        f, _, stype = counted[r.name]
+        if r.is_sleeves:
+            s = action.parameter("s")
+            action.add_precondition(f(s))
+            action.add_effect(f(s), False)
+        else:
+            if math.isfinite(r.hi):
+                action.add_precondition(LE(f(g), Fraction(int(r.hi) - r.change[name])))
+            action.add_increase_effect(f(g), Fraction(r.change[name]))
 
 
 def _add_fluents(problem, fluent_names, gtype, taken):
@@ -370,18 +522,20 @@ def _scaled(c, n, g, flat_of):
     return Times(c, flat_of[n](g)) if n in flat_of else c
 
 
-def _action(op, eo, action_name, gtype, fluents, flat_of, limits, applicability, max_cost):
+def _action(op, eo, action_name, gtype, fluents, flat_of, limits, applicability, max_cost,
+            sleeve_type=None):
     """The action of an operator: the region (or the cost condition) and the bounds on the
     state it makes as preconditions, its affine effect as increase/decrease (factor 1) or
     assign effects."""
     from unified_planning.shortcuts import GE, LE, Div, InstantaneousAction, Minus, Plus, Times
 
-    a = InstantaneousAction(action_name, g=gtype)
+    a = (InstantaneousAction(action_name, g=gtype) if sleeve_type is None
+         else InstantaneousAction(action_name, g=gtype, s=sleeve_type))
     g = a.parameter("g")
     names = list(fluents)
     if applicability == "region":
         for j, n in enumerate(names):
-            if op.relevant[j]:
+            if op.region_mask[j]:
                 a.add_precondition(GE(fluents[n](g), _scaled(eo.region_lo[j], n, g, flat_of)))
                 a.add_precondition(LE(fluents[n](g), _scaled(eo.region_hi[j], n, g, flat_of)))
     else:

@@ -30,6 +30,12 @@ Each step:
    closed loop, planned again from (a missed grasp that left the cloth as it was gets its
    fold again).
 
+The garment's facts (``domain.GarmentFacts``: kind, sleeves, flat extents) are what every
+plan, re-plan and prediction of the loop measures width and height against: a given
+plan's own (``Plan.flat``), else those of the state first observed (the garment lies flat
+then), with the sleeves the cloth world's garment has. A re-plan after a fold keeps them:
+the cloth folded is still that garment.
+
 A plan given to ``execute`` is first checked the same way against the state observed before
 the first step. The loop ends when the plan has no steps left (and, closed loop, the last
 observation lay in its region), when no operator applies to the observed state, when the
@@ -84,6 +90,7 @@ class _Loop:
         self.watched = sorted(set(utility.selected_) & set(self.names),
                               key=self.names.index)
         self.budget = budget
+        self.facts = None            # GarmentFacts (or {fluent: flat}), set by run()
         self.plans, self.steps, self.faults = [], [], []
         self.n_seen = 0
         self.threshold = settings.fault_threshold
@@ -114,7 +121,7 @@ class _Loop:
         plan = make_plan(self.utility, self.operators, x,
                          "observed flat state" if at_step == 0 else f"observed after step "
                          f"{at_step}", demonstrations=self.demonstrations, goal=self.goal,
-                         settings=s, validate_plan=self.settings.validate)
+                         settings=s, validate_plan=self.settings.validate, garment=self.facts)
         self.add_plan(plan, at_step, reason)
         return plan
 
@@ -155,7 +162,7 @@ class _Loop:
         applies = None
         if nxt is not None:
             sp = plan.space()
-            applies = bool(sp.applicable(sp.to_int(x)[None])[0, sp.index(nxt)])
+            applies = bool(sp.applicable(sp.to_exact(x)[None])[0, sp.index(nxt)])
         inside = not outside and applies is not False
         why = []
         if outside:
@@ -182,7 +189,7 @@ class _Loop:
                   "plan_step": k + 1, "predicted": self.predicted(step)}
         u0 = self.U(x)
         try:
-            choice = choose_fold(self.operators, name, x, cloth)
+            choice = choose_fold(self.operators, name, x, cloth, self.facts)
             result = self.actuator.act(cloth, choice, record["index"])
         except FoldError as exc:
             msg = " ".join(str(exc).split())
@@ -192,7 +199,7 @@ class _Loop:
             return record, cloth, None
         seen = self.n_seen
         y = self.observe(result.cloth)
-        one = np.asarray(self.operators.apply(x, name), float)
+        one = np.asarray(self.operators.apply(x, name, self.facts), float)
         if result.expected is not None:
             # what the fold should have made, seen with the same camera noise as what it made
             e = self.operators.as_state(self.observer.observe(result.expected, seen).fluents)
@@ -222,8 +229,7 @@ class _Loop:
         initial = {"fluents": self.fluents(x), "utility": self.U(x), "cloth": cloth.summary()}
         # what the task knows of the garment that the fluents cannot see: its kind, the
         # sleeves still out, its flat extents (as the camera saw it lying flat)
-        self.facts = GarmentFacts.from_state(initial["fluents"], sleeves_left(cloth),
-                                             cloth.garment.kind, "observed flat state")
+        self.facts = self.garment_facts(cloth, x, plan)
         initial["garment_facts"] = self.facts.to_dict()
         end = None
         try:
@@ -283,6 +289,17 @@ class _Loop:
                     break
                 k = 0
         return initial, {"reason": end[0], "detail": end[1]}
+
+    def garment_facts(self, cloth, x, plan):
+        """The facts every plan of the loop is made for: a given plan's, else the first
+        observation's flat extents, with the sleeves still out on the cloth."""
+        if plan is not None and plan.garment_facts() is not None:
+            return plan.garment_facts()
+        if plan is not None and plan.flat:
+            return GarmentFacts.from_state(plan.flat, sleeves_left(cloth), cloth.garment.kind,
+                                           "the plan's flat extents")
+        return GarmentFacts.from_state(self.fluents(x), sleeves_left(cloth),
+                                       cloth.garment.kind, "observed flat state")
 
     def finish(self, reason, exc):
         return {"reason": reason, "detail": " ".join(str(exc).split())}

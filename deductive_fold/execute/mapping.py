@@ -4,7 +4,7 @@ fold primitive (``world.primitives``) an operator is, on a given cloth.
 An operator is a cluster of demonstrated fluent changes; the cloth world folds along lines
 in the garment's own frame (sleeves, halves and thirds, from a side). Two levels:
 
-``fold_family(operators, name, state)`` -- no cloth needed, so the narrator can say it of
+``fold_family(operators, name, state, flat)`` -- no cloth needed, so the narrator can say it of
     any plan. The kind of fold is the operator's group (``operators.groups``: ``sleeve``,
     ``half``, ``third``; None for an operator named by its fluent changes). Which way it
     folds is read from its effect *at that state* (``operators.apply``, so a state-dependent
@@ -12,7 +12,7 @@ in the garment's own frame (sleeves, halves and thirds, from a side). Two levels
     proportion -- ``width`` (the cloth's long axis: it folds end to end) or ``height`` (its
     short axis: it folds side to side).
 
-``choose_fold(operators, name, state, cloth)`` -- the concrete primitive on a cloth. Every
+``choose_fold(operators, name, state, cloth, flat)`` -- the concrete primitive on a cloth. Every
     primitive of the operator's kind (all kinds for an ungrouped operator) is tried on the
     cloth: a sleeve primitive only where that sleeve is still out (the primitive says so),
     an edge fold along either garment axis from either side. Each candidate's real change
@@ -23,6 +23,10 @@ in the garment's own frame (sleeves, halves and thirds, from a side). Two levels
     it are taken in the order of ``world.primitives.ACTION_LABELS`` (left before right,
     bottom -- the hem, nearest the robot -- before top). No candidate:
     ``NoFoldPrimitive`` (e.g. a sleeve fold on a skirt, or a third sleeve).
+
+``flat`` (a GarmentFacts or {fluent: flat value}) is the garment's flat extents, which an
+operator model with relative fluents measures width and height in (``Plan.flat``); None for
+a model without relative fluents.
 
 The primitives keep their fixed fractions (a half is 0.5, a third 1/3): the mapping picks
 the demonstrated fold nearest to what the model predicts, it does not bend a fold line to
@@ -94,21 +98,22 @@ class FoldFamily:
         return f"{self.family}:{self.shortens}" if self.family else None
 
 
-def _predicted_change(operators, name, state):
+def _predicted_change(operators, name, state, flat):
     x = operators.as_state(state)
-    after = np.asarray(operators.apply(x, name), float)
+    after = np.asarray(operators.apply(x, name, flat), float)
     return x, dict(zip(operators.fluent_names, map(float, after - x)))
 
 
-def fold_family(operators, name, state):
+def fold_family(operators, name, state, flat=None):
     """The FoldFamily of operator ``name`` at ``state`` (a fluent vector or dict in the
-    operators' fluents). Needs the width and height fluents."""
+    operators' fluents) of a garment whose flat extents are ``flat``. Needs the width and
+    height fluents."""
     names = list(operators.fluent_names)
     missing = [n for n in AXIS_FLUENTS if n not in names]
     if missing:
         raise ModelError(f"the fold mapping reads the principal-axis extents {missing}, "
                          "which the operator model does not have")
-    x, change = _predicted_change(operators, name, state)
+    x, change = _predicted_change(operators, name, state, flat)
     rel = {}
     for n in AXIS_FLUENTS:
         before = float(x[names.index(n)])
@@ -152,11 +157,12 @@ def _candidate_labels(family):
     return list(FAMILY_LABELS[family])
 
 
-def choose_fold(operators, name, state, cloth, measure=cloth_fluents):
+def choose_fold(operators, name, state, cloth, flat=None, measure=cloth_fluents):
     """The FoldChoice for operator ``name`` at the fluent ``state`` on ``cloth`` (see the
-    module docstring); ``NoFoldPrimitive`` when no primitive of its kind can be made.
-    ``measure``: the cloth's fluents (default: measured on its geometry)."""
-    fam = fold_family(operators, name, state)
+    module docstring), ``flat`` the garment's flat extents; ``NoFoldPrimitive`` when no
+    primitive of its kind can be made. ``measure``: the cloth's fluents (default: measured
+    on its geometry)."""
+    fam = fold_family(operators, name, state, flat)
     names = list(operators.fluent_names)
     used = [n for n in PRINCIPAL_FLUENTS if n in names]
     spread = dict(zip(names, operators.scales.nonzero("delta_std")))

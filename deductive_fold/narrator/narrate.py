@@ -84,7 +84,7 @@ def _fold_key(plan, operator, i):
     from ..execute.mapping import fold_family
 
     try:
-        return fold_family(plan.operator_model(), operator, plan.state(i)).key
+        return fold_family(plan.operator_model(), operator, plan.state(i), plan.flat).key
     except ModelError:       # no width and height to read an axis from
         return None
 
@@ -302,6 +302,8 @@ def _violation_text(w, plan, op, v, i):
                            max_cost=w.num(v["max_cost"], "cost", "settings.max_cost"))
     if v["kind"] == "condition":
         return pb.sentence("violation_condition")
+    if v["kind"] == "used up":
+        return pb.sentence("violation_used_up", what=v["counter"])
     n = v["fluent"]
     unit = pb.unit(n)
     if v["kind"] == "state bound":
@@ -309,11 +311,10 @@ def _violation_text(w, plan, op, v, i):
                            after=w.num(v["after"], "fluent", f"alternative.fluents_after.{n}"),
                            bound=w.num(v["bound"], "bound", f"settings.state_bounds.{n}"))
     value = w.num(v["value"], "fluent", f"steps[{i}].fluents_before.{n}")
-    eps = plan.settings["epsilon"]
-    lo, hi = op.region(eps)
-    j = plan.fluent_names.index(n)
-    lo_t = w.num(lo[j], "bound", f"region.{op.name}.{n}.lo")
-    hi_t = w.num(hi[j], "bound", f"region.{op.name}.{n}.hi")
+    space = plan.space()     # the region in table units (a relative one times the flat size)
+    k, j = space.index(op.name), plan.fluent_names.index(n)
+    lo_t = w.num(float(space.region_lo[k, j]), "bound", f"region.{op.name}.{n}.lo")
+    hi_t = w.num(float(space.region_hi[k, j]), "bound", f"region.{op.name}.{n}.hi")
     return pb.sentence("violation_region", name=pb.fluent_name(n), value=value, unit=unit,
                        side=pb.word(v["side"]), lo=lo_t, hi=hi_t)
 

@@ -26,6 +26,16 @@ epsilon, the effect's mean and spread (``model.py``) and its state-dependent law
 frame of its video, where the garment lies flat, so regions and effects carry across
 garment sizes. The clustering itself sees the fluents as measured.
 
+Regions. The precondition cost reads all of W; the region box (the planner's default
+applicability) bounds only the fluents ``region_fluents`` names: "sizes" (default) the
+fluents of W measured in a length unit (thickness; width and height relative to the flat
+garment), "relevant" all of W. The shape fluents (symmetries, Hu moments) of W agree
+across the members only because people fold one kind of garment in one order -- a half
+fold came after the sleeves -- and a towel or a pair of pants lies outside every such box
+although nothing stops folding it in half; sizes carry across garments, and what the sizes
+cannot say (a sleeve still there to fold) the domain says with the garment's facts. An
+operator whose W holds no size keeps W.
+
 Epsilon. ``epsilon="auto"`` calibrates the widening of the precondition boxes without labels.
 It is the smallest epsilon on a grid (0 to 0.5 of each fluent's range, step 0.025) under
 which at least ``coverage`` (95%) of the training transitions pass two checks: (a) held out
@@ -56,11 +66,12 @@ from threadpoolctl import threadpool_limits
 
 from ..checks import check_integer, check_number, check_seed
 from ..errors import DataError, ModelError
+from ..fluents import is_length_unit
 from ..progress import progress
 from .effects import MIN_MEMBERS, fit_effects
 from .labels import majority, mirror_merged
 from .model import MAX_EPSILON, FluentScales, Operator, OperatorModel
-from .params import FLUENT_WEIGHTS, MAX_OPERATORS, MAX_START_WEIGHT, METHODS
+from .params import FLUENT_WEIGHTS, MAX_OPERATORS, MAX_START_WEIGHT, METHODS, REGION_FLUENTS
 from .relevance import agreeing, relevance_mask, spread_scale
 from .transitions import Transitions
 
@@ -102,6 +113,8 @@ class OperatorLearner(BaseEstimator):
     epsilon : widening of the precondition boxes as a share of each fluent's range, or
         "auto" (cross-validated to ``coverage``).
     coverage : target share of held-out transitions inside their box, for epsilon="auto".
+    region_fluents : "sizes" (the length fluents of W, default) or "relevant" (all of W):
+        what the precondition region bounds (see Regions above).
     relative_fluents : fluents measured relative to the garment's flat value (the first key
         frame of each video) in the regions and effects; "auto": width and height, where
         the table has them; () for absolute units.
@@ -113,7 +126,7 @@ class OperatorLearner(BaseEstimator):
     def __init__(self, n_operators=None, k_min=2, k_max=12, criterion="silhouette",
                  method="kmeans", start_weight=0.5, fluent_weights="decorrelate",
                  agree_tol=0.5, change_tol=1.0, epsilon="auto", coverage=0.95,
-                 relative_fluents="auto", linear_effects=True,
+                 relative_fluents="auto", region_fluents="sizes", linear_effects=True,
                  min_effect_members=MIN_MEMBERS, n_init=20, seed=0):
         self.n_operators = n_operators
         self.k_min = k_min
@@ -127,6 +140,7 @@ class OperatorLearner(BaseEstimator):
         self.epsilon = epsilon
         self.coverage = coverage
         self.relative_fluents = relative_fluents
+        self.region_fluents = region_fluents
         self.linear_effects = linear_effects
         self.min_effect_members = min_effect_members
         self.n_init = n_init
@@ -157,6 +171,9 @@ class OperatorLearner(BaseEstimator):
         check_number(self.coverage, "coverage", 0, 1, lo_open=True, error=ModelError)
         check_integer(self.n_init, "n_init", 1, 1000, ModelError)
         check_seed(self.seed, "seed", ModelError)
+        if self.region_fluents not in REGION_FLUENTS:
+            raise ModelError(f"region_fluents must be one of {REGION_FLUENTS}, got "
+                             f"{self.region_fluents!r}")
         if isinstance(self.relative_fluents, str) and self.relative_fluents != "auto":
             raise ModelError("relative_fluents must be a list of fluent names, got the string "
                              f"{self.relative_fluents!r}")
@@ -284,8 +301,9 @@ class OperatorLearner(BaseEstimator):
         order = self._order_clusters(trans, self.labels_)
         relabel = {c: i for i, c in enumerate(order)}
         self.labels_ = np.array([relabel[c] for c in self.labels_])
+        sizes = np.array([is_length_unit(u) for u in table.units])
         parts = [self._operator_parts(trans, Z, np.flatnonzero(self.labels_ == i), scales,
-                                      labelled) for i in range(len(order))]
+                                      labelled, sizes) for i in range(len(order))]
         centres = [Z[self.labels_ == i].mean(0) for i in range(len(order))]
         op_names = self._name_operators(parts, names, scales.delta_std)
         self.notes_ += [f"operator {n}: {note}" for n, part in zip(op_names, parts)
@@ -326,7 +344,7 @@ class OperatorLearner(BaseEstimator):
             out[rows] = out[rows] / np.where(rel, sub.values[rows[0]], 1.0)
         return out
 
-    def _operator_parts(self, trans, Z, idx, scales, labelled):
+    def _operator_parts(self, trans, Z, idx, scales, labelled, sizes):
         """Everything an Operator of the members ``idx`` holds but its name, scales and
         epsilon (which need all the operators): W, the medoid as pg_u, the box, the effect,
         tau_u and notes of degenerate cases."""
@@ -334,6 +352,9 @@ class OperatorLearner(BaseEstimator):
         S, D, z = start[idx], delta[idx], Z[idx]
         W, agree, change = relevance_mask(S, D, scales.start_std, scales.delta_std,
                                           self.agree_tol, self.change_tol)
+        region = W.copy()
+        if self.region_fluents == "sizes":
+            region = W & sizes if (W & sizes).any() else W
         dist = np.sqrt(((z[:, None, :] - z[None, :, :]) ** 2).sum(-1)).sum(1)
         medoid = idx[int(np.argmin(dist))]
         example = start[medoid]
@@ -355,7 +376,8 @@ class OperatorLearner(BaseEstimator):
         else:
             intercept, slope, selection = D.mean(0), np.zeros(D.shape[1]), {
                 "rule": "mean change (linear_effects=False)"}
-        return dict(members=[refs[j] for j in idx], relevant=W, agree=agree, change=change,
+        return dict(members=[refs[j] for j in idx], relevant=W, region_fluents=region,
+                    agree=agree, change=change,
                     example=example.copy(), example_ref=refs[medoid], start_min=S.min(0),
                     start_max=S.max(0), effect_mean=D.mean(0), effect_std=D.std(0),
                     effect_intercept=intercept, effect_slope=slope,
@@ -390,7 +412,7 @@ class OperatorLearner(BaseEstimator):
 
         def need(x, part, lo, hi):
             """Smallest epsilon that puts state(s) x inside the box [lo, hi] on W."""
-            w = part["relevant"]
+            w = part["region_fluents"]
             d = np.maximum(lo[w] - x[..., w], x[..., w] - hi[w]) / scale[w]
             return np.max(np.maximum(d, 0.0), axis=-1, initial=0.0)
 

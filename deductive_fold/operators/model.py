@@ -8,9 +8,10 @@ An operator u (paper section 4) is a cluster of demonstrated transitions. It car
   fluent over the training start states, so every fluent counts in its own spread;
 - the precondition probability ``P(X = pg | u) = exp(-cost^2 / (2 tau_u^2))``, tau_u the
   root-mean-square cost of u's own members (1 at pg_u, e^-1/2 at a typical member);
-- a precondition region: the box of the members' start values on the relevant fluents,
-  widened on each side by epsilon times the fluent's range over the training start states
-  (``in_region``); fluents outside W are unconstrained;
+- a precondition region: the box of the members' start values on the region's fluents
+  (``region_fluents``, a part of W: by default its sizes, see ``OperatorLearner``), widened
+  on each side by epsilon times the fluent's range over the training start states
+  (``in_region``); other fluents are unconstrained;
 - the effect: per fluent, dF = intercept + slope * F_start (``effects.py`` fits the slope
   by ridge regression with cross-validation over whole videos, and keeps the mean change,
   slope 0, where the data do not support more), the members' mean dF and its spread (std).
@@ -136,6 +137,7 @@ class Operator:
     epsilon: float = field(repr=False)         # the model's widening of the region
     member_labels: list = None    # labels of the members when labels were given (judging only)
     notes: list = field(default_factory=list)   # degenerate cases and their fallbacks
+    region_fluents: np.ndarray = None   # bool (m,): the part of W the region bounds (None: W)
 
     def __post_init__(self):
         m = len(self.example)
@@ -145,6 +147,9 @@ class Operator:
             self.effect_slope = np.zeros(m)
         self.effect_intercept = np.asarray(self.effect_intercept, float)
         self.effect_slope = np.asarray(self.effect_slope, float)
+        self.region_fluents = (np.asarray(self.relevant, bool).copy()
+                               if self.region_fluents is None
+                               else np.asarray(self.region_fluents, bool) & self.relevant)
 
     @property
     def fluent_names(self):
@@ -167,6 +172,21 @@ class Operator:
     @property
     def relevant_fluents(self):
         return [n for n, w in zip(self.fluent_names, self.relevant) if w]
+
+    @property
+    def max_occurrences(self):
+        """The most times the operator occurs in one demonstration: the largest number of
+        its members that come from one video (members are "V:F-V:F")."""
+        counts = {}
+        for m in self.members:
+            v = str(m).split(":", 1)[0]
+            counts[v] = counts.get(v, 0) + 1
+        return max(counts.values(), default=0)
+
+    @property
+    def region_mask(self):
+        """(m,) bool: the fluents the precondition region bounds (a part of W)."""
+        return self.region_fluents
 
     @property
     def changed_fluents(self):
@@ -197,8 +217,8 @@ class Operator:
         -inf/inf outside W."""
         eps = self.epsilon if epsilon is None else float(epsilon)
         pad = eps * self.scales.start_range
-        lo = np.where(self.relevant, self.start_min - pad, -np.inf)
-        hi = np.where(self.relevant, self.start_max + pad, np.inf)
+        lo = np.where(self.region_mask, self.start_min - pad, -np.inf)
+        hi = np.where(self.region_mask, self.start_max + pad, np.inf)
         return lo, hi
 
     def in_region(self, state, epsilon=None, flat=None):
@@ -251,6 +271,7 @@ class Operator:
             "members": list(self.members),
             "member_labels": None if self.member_labels is None else list(self.member_labels),
             "relevant_fluents": [n for n, w in zip(names, self.relevant) if w],
+            "region_fluents": [n for n, w in zip(names, self.region_mask) if w],
             "agreeing_fluents": [n for n, w in zip(names, self.agree) if w],
             "changing_fluents": [n for n, w in zip(names, self.change) if w],
             "example": {"transition": self.example_ref, "start": self.example.tolist()},
@@ -304,6 +325,7 @@ class Operator:
                                                       f"{where}.effect.selection", source)))
         op = cls(**linear, name=name, members=members,
                  relevant=mask("relevant_fluents"), agree=mask("agreeing_fluents"),
+                 region_fluents=mask("region_fluents") if "region_fluents" in d else None,
                  change=mask("changing_fluents"), example=vec("example", "start"),
                  example_ref=f.string(f.get(ex, "transition", f"{where}.example", source),
                                       f"{where}.example.transition", source),
@@ -423,6 +445,11 @@ class OperatorModel:
 
     def apply(self, state, name, flat=None):
         return self.operator(name).apply(self.as_state(state), flat)
+
+    def occurrence_limits(self):
+        """{operator: the most times it occurs in one training demonstration}: what the
+        data support of repeating a fold (``Operator.max_occurrences``)."""
+        return {op.name: op.max_occurrences for op in self.operators}
 
     # -- persistence ----------------------------------------------------------------------
     def to_dict(self):

@@ -132,8 +132,10 @@ class _FluentSpaceEngine(Engine, OneshotPlannerMixin):
                                         else LogLevel.INFO, message)])
 
     def _plan(self, problem, space, names):
-        obj = next(iter(problem.all_objects))
-        return SequentialPlan([ActionInstance(problem.action(n), (obj,)) for n in names])
+        """The plan's action instances: the garment, and a sleeve fold's sleeve."""
+        return SequentialPlan([ActionInstance(problem.action(n),
+                                              tuple(problem.object(o) for o in args))
+                               for n, args in zip(names, space.arguments(names))])
 
     def _warn_ignored(self, heuristic, output_stream, warm_start_plan, extra):
         ignored = ([f"heuristic (it orders its search by {self._ordered_by})"]

@@ -68,6 +68,7 @@ class PlannerSettings:
     timeout: float = None
     support_margin: float = SUPPORT_MARGIN   # None: plans may leave the demonstrated support
     min_gain: object = "auto"         # least gain of a step (and tie tolerance); "auto": data
+    occurrences: bool = True          # no operator more often than in any one demonstration
 
     def check(self):
         if self.mode not in MODES:
@@ -186,9 +187,24 @@ class Plan:
                                             s.bounds, s.digits,
                                             flat=self.settings.get("flat") or None,
                                             support=bounds_from_json(
-                                                self.settings.get("support") or {}))
+                                                self.settings.get("support") or {}),
+                                            occurrences=s.occurrences,
+                                            sleeves=self.settings.get("sleeves"))
             self._cache["space"] = sp.restrict(self.operators_allowed)
         return self._cache["space"]
+
+    @property
+    def flat(self):
+        """The garment's flat extents the plan was made with ({relative fluent: value}, the
+        space's rounded numbers), or None when the operator model has no relative fluents."""
+        return dict(self.settings.get("flat") or {}) or None
+
+    def garment_facts(self):
+        """The GarmentFacts the plan was made for, if it names them, else None."""
+        from ..domain.garment import GarmentFacts
+
+        doc = self.settings.get("garment")
+        return GarmentFacts.from_dict(doc, self.sources.get("plan", "<plan>")) if doc else None
 
     def utility_evaluator(self):
         """The utility model's fast U on states in the plan's fluent order."""
@@ -413,6 +429,8 @@ def _initial_check(space, operators):
             parts.append(f"precondition cost {v['cost']:.2f} > {v['max_cost']:.2f}")
         elif v["kind"] == "state bound":
             parts.append(f"{v['fluent']} would leave its bound ({v['after']:.4g})")
+        elif v["kind"] == "used up":
+            parts.append(f"{v['counter']} is {v['value']}: used up")
     raise NotApplicableError(
         f"none of the available operators ({', '.join(space.operator_names)}) applies to "
         f"the initial state; the closest, {near} (precondition cost {costs[near]:.2f}), "
@@ -435,13 +453,14 @@ def _step_records(space, utility_of, operators, names):
     fl = space.fluent_names
     flat = _flat(space)
     div = operators.scales.divisor(flat)
-    steps = []
+    steps, args = [], space.arguments(names)
     for i, name in enumerate(names):
         op = operators.operator(name)
         xb, xa = X[i], X[i + 1]
         rel = op.relevant_fluents
         steps.append({
-            "index": i + 1, "operator": name, "action": f"{name}(garment)",
+            "index": i + 1, "operator": name,
+            "action": f"{name}({', '.join(args[i])})",
             "precondition": {
                 "cost": float(op.precondition_cost(xb, flat)),
                 "probability": float(op.precondition_probability(xb, flat)),
@@ -467,7 +486,8 @@ def planning_problem(operators, space, goal_bounds, name="cloth_folding"):
                          name=name, digits=s["digits"], epsilon=s["epsilon"],
                          operators=space.operator_names, state_bounds=s["state_bounds"],
                          applicability=space.applicability, max_cost=space.max_cost,
-                         flat=_flat(space), support=s.get("support") or None)
+                         flat=_flat(space), support=s.get("support") or None,
+                         occurrences=s.get("occurrences", True), sleeves=s.get("sleeves"))
 
 
 def validate(fp, operator_names, expected):
@@ -475,11 +495,10 @@ def validate(fp, operator_names, expected):
     SequentialSimulator's states against ``expected`` ({fluent: Fraction} per state, exact)."""
     from unified_planning.engines import SequentialPlanValidator
     from unified_planning.io import PDDLWriter
-    from unified_planning.plans import ActionInstance, SequentialPlan
+    from unified_planning.plans import SequentialPlan
     from unified_planning.shortcuts import SequentialSimulator
 
-    plan = SequentialPlan([ActionInstance(fp.action_of[n], (fp.garment,))
-                           for n in operator_names])
+    plan = SequentialPlan(fp.action_instances(operator_names))
     res = SequentialPlanValidator().validate(fp.problem, plan)
     errors = []
     with SequentialSimulator(problem=fp.problem, name="sequential_simulator") as sim:
@@ -534,6 +553,20 @@ def _support_limited(free, utility_of, s, result, min_gain):
             "utility_with_support": float(result.utility[result.best])}
 
 
+def _shorter_tied(result, node, in_box):
+    """When the plan is shorter than the best-scoring one and within the tolerance of it
+    (the minimum step gain), so chosen: that plan and its utility; else None."""
+    idx = np.flatnonzero(result.in_goal) if in_box else np.arange(result.n_nodes)
+    score = result.score()
+    best = int(idx[np.argmax(score[idx])]) if len(idx) else node
+    if score[best] <= score[node] + 1e-9:
+        return None
+    return {"utility_best": float(result.utility[best]), "plan_best": result.plan(best),
+            "tolerance": float(result.tolerance),
+            "rule": "plans within the tolerance (the minimum step gain) of the best are "
+                    "equally good; the shorter wins"}
+
+
 def _totals(U, steps, step_cost):
     u0, u1 = float(U[0]), float(U[-1])
     return {"length": len(steps), "utility_initial": u0, "utility_final": u1,
@@ -565,8 +598,8 @@ def make_plan(utility, operators, initial, initial_label="given fluents", demons
     utility_of = utility.evaluator(list(operators.fluent_names))
     support = support_bounds(operators, s.support_margin)
     space = FluentSpace.from_operators(operators, x, s.applicability, s.epsilon, s.max_cost,
-                                       s.bounds, s.digits, flat=garment,
-                                       support=support).restrict(allowed)
+                                       s.bounds, s.digits, flat=garment, support=support,
+                                       occurrences=s.occurrences).restrict(allowed)
     min_gain = float(s.min_gain) if s.min_gain != "auto" else (
         min_step_gain(utility_of, *demonstrations) if demonstrations is not None else 0.0)
     box = None
@@ -597,10 +630,11 @@ def make_plan(utility, operators, initial, initial_label="given fluents", demons
     free = None
     if support:
         free = FluentSpace.from_operators(operators, x, s.applicability, s.epsilon,
-                                          s.max_cost, s.bounds, s.digits,
-                                          flat=garment).restrict(allowed)
+                                          s.max_cost, s.bounds, s.digits, flat=garment,
+                                          occurrences=s.occurrences).restrict(allowed)
         free = free.with_goal(box) if box is not None else free
     goal_doc["support_limited"] = _support_limited(free, utility_of, s, result, min_gain)
+    goal_doc["shorter_tied"] = _shorter_tied(result, node, box is not None)
     goal_doc["max_depth"] = s.max_depth
     u0 = float(U[0])
     settings_doc = s.to_dict()
@@ -609,6 +643,8 @@ def make_plan(utility, operators, initial, initial_label="given fluents", demons
     settings_doc["support"] = bounds_to_json(support)
     settings_doc["flat"] = space.settings["flat"]
     settings_doc["flat_source"] = space.settings["flat_source"]
+    settings_doc["sleeves"] = space.settings["sleeves"]
+    settings_doc["occurrence_limits"] = space.settings["occurrence_limits"]
     settings_doc["min_gain_value"] = min_gain
     settings_doc["min_gain_rule"] = (
         "given" if s.min_gain != "auto" else "half the 5th percentile of the training "

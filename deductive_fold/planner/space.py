@@ -30,12 +30,21 @@ non-negative; "none"; or a dict {fluent: (lo, hi)} in the table's units) and ``s
 margin, see ``planner.support``). Both are preconditions of the action too (``lo <=
 factor * f + offset <= hi``), and the Problem built for validation carries them.
 
+What a fold uses up (``domain.problem.resources``: the sleeves still out, how often each
+operator was used) is counted in columns after the fluents (``counter_names``): an exact
+state is the m fluents followed by the counters, a sleeve fold takes one from
+``sleeve_out`` and may not take it below 0, an operator's use adds one to its
+``folds_<operator>`` and may not take it past its limit. The Problem states the same with
+sleeve objects, a predicate and integer fluents. ``to_float`` gives the fluents alone, the
+states the utility reads; ``to_exact`` of a fluent vector appends the initial counters.
+
 Two constructors give the same space: ``from_operators`` (fast, from an OperatorModel,
 used by the planners) and ``from_problem`` (from any unified-planning Problem of this form:
-one object, real fluents, actions with one parameter whose preconditions are conjunctions
-of linear comparisons and whose effects are affine in the fluent they change, static
-fluents (changed by no action, e.g. the flat extents) read as their initial values; used
-by the UP engines).
+one garment object, real fluents, actions with the garment as parameter whose
+preconditions are conjunctions of linear comparisons and whose effects are affine in the
+fluent they change, static fluents (changed by no action, e.g. the flat extents) read as
+their initial values; integer fluents and the sleeve predicate as counters, a second
+parameter of type sleeve as the sleeve folded; used by the UP engines).
 """
 
 import math
@@ -53,14 +62,15 @@ from ..domain.problem import (  # noqa: F401 (APPLICABILITY is re-exported)
     exact_operator,
     flat_extents,
     quantize,
+    resources,
 )
+from ..domain.problem import COUNT_PREFIX
 from ..errors import DataError, ModelError
-from ..fluents import fluent_spec
+from ..fluents import fluent_spec, is_length_unit
 from .errors import UnsupportedProblem
 
 NO_LO = -math.inf    # "unconstrained"
 NO_HI = math.inf
-_LENGTH_UNIT = re.compile(r"^(m|cm|mm)(\^?2|²|\^?3|³)?$")
 ONE = Fraction(1)
 ZERO = Fraction(0)
 
@@ -70,7 +80,7 @@ def physical_bounds(fluent_names, units=None):
     size cannot be negative. Units come from ``units`` or the fluent registry."""
     units = units or [fluent_spec(n).unit for n in fluent_names]
     return {n: (0.0, math.inf) for n, u in zip(fluent_names, units)
-            if _LENGTH_UNIT.match(str(u or "").strip())}
+            if is_length_unit(u)}
 
 
 def resolve_bounds(bounds, fluent_names, units=None):
@@ -127,9 +137,13 @@ class FluentSpace:
     cost_model: object = None       # the OperatorModel, for precondition costs
     flat: dict = None               # {relative fluent: exact flat extent}
     conditions: list = None         # per operator: compiled non-box conditions (from_problem)
-    goal_lo: np.ndarray = None      # (m,) exact goal box, or None
+    goal_lo: np.ndarray = None      # (m + c,) exact goal box, or None
     goal_hi: np.ndarray = None
     settings: dict = field(default_factory=dict)
+    counter_names: list = field(default_factory=list)   # c counters after the m fluents
+    garment_object: str = "shirt"   # the Problem's objects, for a plan's action instances
+    sleeve_objects: list = field(default_factory=list)
+    sleeve_operators: list = field(default_factory=list)  # operators taking a sleeve
 
     # -- shape ------------------------------------------------------------------------
     @property
@@ -139,6 +153,29 @@ class FluentSpace:
     @property
     def n_fluents(self):
         return len(self.fluent_names)
+
+    @property
+    def width(self):
+        """Columns of a state: the fluents and the counters."""
+        return len(self.fluent_names) + len(self.counter_names)
+
+    def counters(self, x):
+        """{counter: int} of an exact state."""
+        m = self.n_fluents
+        return {n: int(v) for n, v in zip(self.counter_names, np.asarray(x)[m:])}
+
+    def arguments(self, operator_names):
+        """The objects of each step's action: the garment, and for a sleeve fold the first
+        sleeve still out (they are alike)."""
+        out, left = [], list(self.sleeve_objects)
+        for n in operator_names:
+            args = (self.garment_object,)
+            if n in self.sleeve_operators:
+                if not left:
+                    raise ModelError(f"{n} folds a sleeve, and the garment has none left")
+                args += (left.pop(0),)
+            out.append(args)
+        return out
 
     @property
     def lo(self):
@@ -162,18 +199,26 @@ class FluentSpace:
                              f"{', '.join(self.operator_names)})") from None
 
     def to_float(self, X):
-        return np.asarray(X, dtype=object).astype(float)
+        """The fluents of exact state(s) as floats (the counters left out)."""
+        return np.asarray(X, dtype=object)[..., :self.n_fluents].astype(float)
 
-    def to_exact(self, x, rounding="nearest"):
-        """A float state on the space's grid (``digits`` places), as build_problem rounds
-        an initial state."""
+    def to_exact(self, x, rounding="nearest", counters=None):
+        """A float fluent vector on the space's grid (``digits`` places), as build_problem
+        rounds an initial state; a vector of the m fluents is followed by ``counters`` (an
+        exact state's, or a list; default: the initial ones). Any other length is rounded
+        value by value."""
         x = np.asarray(x, float)
         if not np.all(np.isfinite(x)):
             raise DataError("a fluent value is NaN or infinite")
+        x = np.atleast_1d(x)
         d = self._digits()
-        return np.array([exact(v, d, rounding) if 10 ** d == self.scale
-                         else Fraction(v).limit_denominator(self.scale)
-                         for v in np.atleast_1d(x)], dtype=object)
+        out = [exact(v, d, rounding) if 10 ** d == self.scale
+               else Fraction(v).limit_denominator(self.scale) for v in x]
+        tail = [] if len(x) != self.n_fluents else (
+            self.initial[self.n_fluents:] if counters is None else
+            np.asarray(counters, dtype=object)[-len(self.counter_names):]
+            if self.counter_names else [])
+        return np.array(out + [Fraction(v) for v in tail], dtype=object)
 
     def _digits(self):
         return int(round(math.log10(self.scale)))
@@ -254,6 +299,11 @@ class FluentSpace:
                 if not all(c(xf)[0] for c in self.conditions[j]):
                     out.append({"kind": "condition"})
         y = self.step(x, j)
+        m = self.n_fluents
+        for i, n in enumerate(self.counter_names, m):
+            if not (self.region_lo[j, i] <= x[i] <= self.region_hi[j, i]
+                    and self.bound_lo[j, i] <= y[i] <= self.bound_hi[j, i]):
+                out.append({"kind": "used up", "counter": n, "value": int(x[i])})
         for i, n in enumerate(self.fluent_names):
             lo, hi = self.bound_lo[j, i], self.bound_hi[j, i]
             if y[i] < lo or y[i] > hi:
@@ -274,15 +324,19 @@ class FluentSpace:
                        else [self.conditions[i] for i in idx])
 
     def with_initial(self, x):
-        """The space from another exact initial state."""
-        return replace(self, initial=as_exact(x).copy())
+        """The space from another exact initial state (fluents alone: the counters of the
+        current initial state follow)."""
+        x = as_exact(x)
+        if len(x) == self.n_fluents and self.counter_names:
+            x = np.concatenate([x, self.initial[self.n_fluents:]])
+        return replace(self, initial=x.copy())
 
     def with_goal(self, bounds):
         """The space with a goal box {fluent: (lo, hi)} (floats, rounded outwards), or
         None for no goal."""
         if bounds is None:
             return replace(self, goal_lo=None, goal_hi=None)
-        lo, hi = _obj(self.n_fluents, NO_LO), _obj(self.n_fluents, NO_HI)
+        lo, hi = _obj(self.width, NO_LO), _obj(self.width, NO_HI)
         d = self._digits()
         for n, (a, b) in bounds.items():
             if n not in self.fluent_names:
@@ -294,7 +348,7 @@ class FluentSpace:
     def replay(self, operator_names, x0=None):
         """The exact states along a sequence of operators (initial first) and, per step,
         whether it applied."""
-        x = (self.initial if x0 is None else as_exact(x0)).copy()
+        x = (self.initial if x0 is None else self.with_initial(x0).initial).copy()
         states, ok = [x.copy()], []
         for name in operator_names:
             j = self.index(name)
@@ -307,11 +361,13 @@ class FluentSpace:
     @classmethod
     def from_operators(cls, model, initial, applicability="region", epsilon=None,
                        max_cost=3.0, bounds="physical", digits=4, goal=None, flat=None,
-                       support=None):
+                       support=None, occurrences=True, sleeves=None):
         """The space of an OperatorModel from ``initial`` (a fluent vector or dict), with the
         numbers ``domain.build_problem`` would put in the Problem: ``flat`` the garment's
-        flat extents (a GarmentFacts or {fluent: value}; default: the initial state),
-        ``support`` {fluent: (lo, hi)} model-unit bounds on the states operators make."""
+        facts (a GarmentFacts, or {fluent: value} of its flat extents; default: the initial
+        state, two sleeves), ``support`` {fluent: (lo, hi)} model-unit bounds on the states
+        operators make, ``occurrences`` the data's limits on each operator's uses, ``sleeves``
+        how many sleeves it has (default: ``flat``'s, else two)."""
         check_problem_options(digits, applicability, max_cost)
         eps = model.epsilon if epsilon is None else float(epsilon)
         if not (math.isfinite(eps) and eps >= 0):
@@ -321,22 +377,31 @@ class FluentSpace:
         flats, flat_source = flat_extents(model, flat, x, digits)
         fl = np.array([flats.get(n, ONE) for n in names], dtype=object)
         x0 = np.array([exact(v, digits) for v in x], dtype=object)
+        res = resources(model, list(model.names), flat, occurrences, sleeves)
         k, m = len(model.operators), len(names)
-        K, C = _obj((k, m), ONE), _obj((k, m), ZERO)
-        RL, RH = _obj((k, m), NO_LO), _obj((k, m), NO_HI)
-        BL, BH = _obj((k, m), NO_LO), _obj((k, m), NO_HI)
+        w = m + len(res)
+        K, C = _obj((k, w), ONE), _obj((k, w), ZERO)
+        RL, RH = _obj((k, w), NO_LO), _obj((k, w), NO_HI)
+        BL, BH = _obj((k, w), NO_LO), _obj((k, w), NO_HI)
         b = resolve_bounds(bounds, names, getattr(model, "units", None))
         limits = exact_bounds(names, b, support, digits)
         for i, op in enumerate(model.operators):
             eo = exact_operator(op, eps, digits)
             for j, n in enumerate(names):
                 K[i, j], C[i, j] = eo.factor[j], eo.offset[j] * fl[j]
-                if op.relevant[j]:
+                if op.region_mask[j]:
                     RL[i, j], RH[i, j] = eo.region_lo[j] * fl[j], eo.region_hi[j] * fl[j]
                 if eo.changes[j] and n in limits:
                     lo, hi, lo_rel, hi_rel = limits[n]
                     BL[i, j] = max(lo, lo_rel * fl[j] if math.isfinite(lo_rel) else lo_rel)
                     BH[i, j] = min(hi, hi_rel * fl[j] if math.isfinite(hi_rel) else hi_rel)
+            for j, r in enumerate(res, m):
+                if op.name in r.change:
+                    C[i, j] = Fraction(r.change[op.name])
+                    BL[i, j] = r.lo if math.isinf(r.lo) else Fraction(r.lo)
+                    BH[i, j] = r.hi if math.isinf(r.hi) else Fraction(r.hi)
+        x0 = np.concatenate([x0, np.array([Fraction(r.initial) for r in res], dtype=object)])
+        sleeves = next((r for r in res if r.is_sleeves), None)
         space = cls(fluent_names=names, operator_names=list(model.names), scale=10 ** digits,
                     initial=x0, factor=K, offset=C, region_lo=RL, region_hi=RH, bound_lo=BL,
                     bound_hi=BH, applicability=applicability,
@@ -350,7 +415,13 @@ class FluentSpace:
                               "support": dict(support or {}),
                               "flat": {n: float(v) for n, v in flats.items()},
                               "flat_source": flat_source,
-                              "digits": int(digits)})
+                              "digits": int(digits), "occurrences": bool(occurrences),
+                              "sleeves": None if sleeves is None else sleeves.initial,
+                              "occurrence_limits": {r.name[len("folds_"):]: int(r.hi)
+                                                    for r in res if not r.is_sleeves}},
+                    counter_names=[r.name for r in res],
+                    sleeve_objects=[] if sleeves is None else list(sleeves.objects),
+                    sleeve_operators=[] if sleeves is None else list(sleeves.change))
         return space.with_goal(goal) if goal is not None else space
 
     @classmethod
@@ -363,52 +434,90 @@ class FluentSpace:
         their initial values and are not part of the state. Linear comparisons of one
         fluent become box bounds; other conditions (e.g. a precondition cost) are compiled
         to numpy and evaluated on float states."""
-        obj, ups = _garment_and_fluents(problem)
+        obj, ups, pred, sleeves = _garment_and_fluents(problem)
         init = _initial_values(problem, ups)
         changed = {e.fluent.fluent().name for a in problem.actions for e in a.effects}
         static = {f.name: init[f.name] for f in ups if f.name not in changed
                   and f.name.startswith("flat_")}
         ups = [f for f in ups if f.name not in static]
-        col = {f.name: i for i, f in enumerate(ups)}
-        k, m = len(problem.actions), len(ups)
-        K, C = _obj((k, m), ONE), _obj((k, m), ZERO)
-        RL, RH = _obj((k, m), NO_LO), _obj((k, m), NO_HI)
+        counts = [f for f in ups if f.name.startswith(COUNT_PREFIX)]
+        ups = [f for f in ups if not f.name.startswith(COUNT_PREFIX)]
+        columns = [f.name for f in ups] + ([pred.name] if pred is not None else []) + [
+            f.name for f in counts]
+        col = {n: i for i, n in enumerate(columns)}
+        k, m, w = len(problem.actions), len(ups), len(columns)
+        K, C = _obj((k, w), ONE), _obj((k, w), ZERO)
+        RL, RH = _obj((k, w), NO_LO), _obj((k, w), NO_HI)
         conditions = [[] for _ in range(k)]
+        takes = []
         for i, a in enumerate(problem.actions):
-            K[i], C[i] = _action_effects(a, col, static)
+            K[i], C[i] = _action_effects(a, col, static, pred)
+            if len(a.parameters) == 2:
+                takes.append(a.name)
             for atom in (x for c in a.preconditions for x in _conjuncts(c)):
+                if pred is not None and _is_sleeve_atom(atom, pred):
+                    RL[i, col[pred.name]] = max(RL[i, col[pred.name]], ONE)
+                    continue
                 box = _box_atom(atom, col, static)
                 if box is None:
                     conditions[i].append(_compile(atom, col, static))
                 else:
                     j, lo, hi = box
                     RL[i, j], RH[i, j] = max(RL[i, j], lo), min(RH[i, j], hi)
-        goal_lo, goal_hi = _goal_box(problem, col, static, m)
+        goal_lo, goal_hi = _goal_box(problem, col, static, w)
         mapping = dict(fluent_names or {})
-        x0 = np.array([init[f.name] for f in ups], dtype=object)
+        x0 = np.array([init[f.name] for f in ups] + (
+            [Fraction(len(sleeves))] if pred is not None else []) + [
+            init[f.name] for f in counts], dtype=object)
         return cls(fluent_names=[mapping.get(f.name, f.name) for f in ups],
                    operator_names=[a.name for a in problem.actions],
                    scale=_grid(problem, init), initial=x0, factor=K, offset=C,
-                   region_lo=RL, region_hi=RH, bound_lo=_obj((k, m), NO_LO),
-                   bound_hi=_obj((k, m), NO_HI), cost_model=cost_model,
+                   region_lo=RL, region_hi=RH, bound_lo=_obj((k, w), NO_LO),
+                   bound_hi=_obj((k, w), NO_HI), cost_model=cost_model,
                    conditions=conditions if any(conditions) else None,
                    goal_lo=goal_lo, goal_hi=goal_hi,
+                   counter_names=columns[m:], garment_object=obj.name,
+                   sleeve_objects=[o.name for o in sleeves], sleeve_operators=takes,
                    settings={"applicability": "problem", "object": obj.name,
                              "static": {n: float(v) for n, v in static.items()}})
 
 
 def _garment_and_fluents(problem):
-    """The Problem's one object and its numeric fluents of one parameter."""
-    objs = list(problem.all_objects)
-    if len(objs) != 1:
-        raise UnsupportedProblem(f"the problem has {len(objs)} objects; the fluent-space "
-                                 "planners handle one garment")
-    ups = list(problem.fluents)
+    """The Problem's garment, its numeric fluents of one parameter, the sleeve predicate
+    (a boolean fluent of one object of another type, or None) and the sleeves it holds of
+    at the start."""
+    ups = [f for f in problem.fluents if not f.type.is_bool_type()]
+    bools = [f for f in problem.fluents if f.type.is_bool_type()]
     for f in ups:
         if not (f.type.is_real_type() or f.type.is_int_type()) or len(f.signature) != 1:
             raise UnsupportedProblem(f"fluent {f.name!r} is not a numeric fluent of the "
                                      "garment")
-    return objs[0], ups
+    if len(bools) > 1 or any(len(f.signature) != 1 for f in bools):
+        raise UnsupportedProblem("the fluent-space planners handle one predicate, of the "
+                                 "sleeves")
+    gtypes = {f.signature[0].type for f in ups}
+    garments = [o for o in problem.all_objects if o.type in gtypes]
+    if len(gtypes) != 1 or len(garments) != 1:
+        raise UnsupportedProblem(f"the problem has {len(garments)} garments; the "
+                                 "fluent-space planners handle one")
+    pred = bools[0] if bools else None
+    others = [o for o in problem.all_objects if o not in garments]
+    if others and (pred is None or any(o.type != pred.signature[0].type for o in others)):
+        raise UnsupportedProblem(f"objects {[o.name for o in others]} are neither the garment "
+                                 "nor sleeves")
+    sleeves = []
+    if pred is not None:
+        for o in problem.objects(pred.signature[0].type):
+            v = problem.initial_value(pred(o))
+            if v.bool_constant_value():
+                sleeves.append(o)
+    return garments[0], ups, pred, sleeves
+
+
+def _is_sleeve_atom(atom, pred):
+    """Whether ``atom`` is ``(pred ?s)`` of the action's sleeve parameter."""
+    return (atom.is_fluent_exp() and atom.fluent() == pred
+            and atom.args[0].is_parameter_exp())
 
 
 def _initial_values(problem, ups):
@@ -469,14 +578,32 @@ def _affine(e, col, static):
     raise UnsupportedProblem(f"{e} is not a linear expression of the fluents")
 
 
-def _action_effects(action, col, static):
+def _action_effects(action, col, static, pred=None):
     """(factor, offset) rows of an action: each effect must be unconditional and affine in
-    the fluent it changes alone."""
-    if len(action.parameters) != 1:
-        raise UnsupportedProblem(f"action {action.name!r} has {len(action.parameters)} "
-                                 "parameters; expected one garment")
+    the fluent it changes alone; a second parameter is a sleeve the action folds (it needs
+    ``(pred ?s)`` and makes it false: one sleeve fewer out)."""
+    n_par = len(action.parameters)
+    sleeve = n_par == 2 and pred is not None and action.parameters[1].type == \
+        pred.signature[0].type
+    if n_par != 1 and not sleeve:
+        raise UnsupportedProblem(f"action {action.name!r} has {n_par} parameters; expected "
+                                 "the garment (and a sleeve)")
     K, C = _obj(len(col), ONE), _obj(len(col), ZERO)
+    if sleeve:
+        needs = [x for c in action.preconditions for x in _conjuncts(c)
+                 if _is_sleeve_atom(x, pred)]
+        folds = [e for e in action.effects if e.fluent.fluent() == pred]
+        if not (needs and len(folds) == 1 and folds[0].value.is_false()
+                and not folds[0].is_conditional()):
+            raise UnsupportedProblem(f"action {action.name!r} takes a sleeve but does not "
+                                     f"need ({pred.name} ?s) and make it false")
+        C[col[pred.name]] = -ONE
     for e in action.effects:
+        if pred is not None and e.fluent.fluent() == pred:
+            if not sleeve:
+                raise UnsupportedProblem(f"action {action.name!r} changes {pred.name} "
+                                         "without taking a sleeve")
+            continue
         n = e.fluent.fluent().name
         if e.is_conditional() or n not in col:
             raise UnsupportedProblem(f"action {action.name!r}: effect {e} is conditional or "

@@ -2,6 +2,7 @@
  (:domain cloth_folding-domain)
  (:objects
    shirt - garment
+   left_sleeve right_sleeve - sleeve
  )
  (:init
               (= (thickness shirt) 0.0188)
@@ -18,6 +19,13 @@
               (= (hu7 shirt) -24.1482)
               (= (flat_width shirt) 0.6758)
               (= (flat_height shirt) 0.6376)
+              (sleeve_out left_sleeve)
+              (sleeve_out right_sleeve)
+              (= (folds_fold_sleeve shirt) 0)
+              (= (folds_fold_sleeve_2 shirt) 0)
+              (= (folds_fold_half_v shirt) 0)
+              (= (folds_fold_half_h shirt) 0)
+              (= (folds_fold_half_h_2 shirt) 0)
  )
  (:goal (and 
            (<= 0.2508 (width shirt))
