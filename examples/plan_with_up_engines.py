@@ -22,7 +22,8 @@ task = build_problem(operators, table.values[rows[0]],            # the domain's
                      goal_box(operators, table.values[rows[-1]]))  # reach the video's box
 
 engines = [("deductive-fold-beam", {"utility": utility}),
-           ("deductive-fold-greedy", {"operators": operators}), ("enhsp", {"params": ENHSP_PARAMS["enhsp"]})]
+           ("deductive-fold-greedy", {"operators": operators}),
+           ("enhsp", {"params": ENHSP_PARAMS["enhsp"]})]
 for name, params in engines:
     try:
         with OneshotPlanner(name=name, params=params) as planner:

@@ -75,6 +75,11 @@ def narrow_operators(operators):
     doc = json.loads(json.dumps(operators.to_dict()))
     for op in doc["operators"]:
         op["relevant_fluents"] = [n for n in op["relevant_fluents"] if n in ("width", "height")]
+        # and effects that depend on width and height alone (the mean change elsewhere)
+        keep = [n in ("width", "height") for n in doc["fluent_names"]]
+        e = op["effect"]
+        e["slope"] = [s if k else 0.0 for s, k in zip(e["slope"], keep)]
+        e["intercept"] = [c if k else m for c, m, k in zip(e["intercept"], e["mean"], keep)]
     return OperatorModel.from_dict(doc)
 
 

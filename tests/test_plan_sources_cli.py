@@ -38,6 +38,11 @@ def test_plan_from_the_fluents_the_models_read(run_cli, tmp_path, operators):
                                  **operators.to_dict()}))
     for op in doc["operators"]:
         op["relevant_fluents"] = [n for n in op["relevant_fluents"] if n in ("width", "height")]
+        # and effects that depend on width and height alone (the mean change elsewhere)
+        keep = [n in ("width", "height") for n in doc["fluent_names"]]
+        e = op["effect"]
+        e["slope"] = [s if k else 0.0 for s, k in zip(e["slope"], keep)]
+        e["intercept"] = [c if k else m for c, m, k in zip(e["intercept"], e["mean"], keep)]
     narrow = tmp_path / "ops.json"
     narrow.write_text(json.dumps(doc))
     # a utility of width and height only (the default one has a lambda for every fluent)

@@ -26,10 +26,11 @@ The problem has
     sleeve)``, true at the start; each sleeve operator (group ``sleeve``) takes the sleeve
     it folds, ``(?g - garment ?s - sleeve)``, needs ``(sleeve_out ?s)`` and makes it false.
     So a plan never folds a sleeve that is not there, nor one already folded;
-  - per operator a numeric fluent ``folds_<operator>(?g)`` (a whole number), 0 at the start, that each of
-    its actions increases by one and may not take past the most times the operator occurs
-    in one training demonstration (``OperatorModel.occurrence_limits``; ``occurrences=False``
-    lifts it): ``(<= (folds_fold_half_v ?g) 1)`` for a fold people make at most twice.
+  - per operator a numeric fluent ``folds_<operator>(?g)`` (a whole number), 0 at the
+    start, that each of its actions increases by one and may not take past the most times
+    the operator occurs in one training demonstration (``OperatorModel.occurrence_limits``;
+    ``occurrences=False`` lifts it): ``(<= (folds_fold_half_v ?g) 1)`` for a fold people
+    make at most twice.
 
 Numbers are exact: every constant is a ``fractions.Fraction`` with ``digits`` (default 4)
 decimal places, so the PDDL text holds exactly the numbers of the Problem and reads back to

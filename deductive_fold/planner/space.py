@@ -48,7 +48,6 @@ parameter of type sleeve as the sleeve folded; used by the UP engines).
 """
 
 import math
-import re
 from dataclasses import dataclass, field, replace
 from fractions import Fraction
 
@@ -56,6 +55,7 @@ import numpy as np
 
 from ..domain.problem import (  # noqa: F401 (APPLICABILITY is re-exported)
     APPLICABILITY,
+    COUNT_PREFIX,
     check_problem_options,
     exact,
     exact_bounds,
@@ -64,7 +64,6 @@ from ..domain.problem import (  # noqa: F401 (APPLICABILITY is re-exported)
     quantize,
     resources,
 )
-from ..domain.problem import COUNT_PREFIX
 from ..errors import DataError, ModelError
 from ..fluents import fluent_spec, is_length_unit
 from .errors import UnsupportedProblem
