@@ -29,7 +29,12 @@ def test_plan_default_and_from_files(run_cli, tmp_path, model_files):
     assert res["written"] == [str(out)] + [str(pddl / n) for n in
                                            ("domain.pddl", "problem.pddl", "plan.pddl")]
     assert (pddl / "plan.pddl").read_text() == doc["pddl"]
-    assert doc["pddl"].splitlines()[0] == f"({res['operators'][0]} shirt)"
+    # the garment object, and a sleeve fold's sleeve: the step's action, in PDDL
+    first = doc["steps"][0]
+    name, args = first["action"].rstrip(")").split("(")
+    assert doc["pddl"].splitlines()[0] == f"({' '.join([name, *args.split(', ')])})"
+    assert args.split(", ")[0] == "shirt"
+    assert ("sleeve" in name) == (args.split(", ")[1:] == ["left_sleeve"])
     u, o = model_files
     rc, stdout2, _ = run_cli("plan", "--from", "31:0", "--utility", u, "--operators", o,
                              "-o", tmp_path / "files.json", "--json")

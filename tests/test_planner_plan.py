@@ -34,21 +34,35 @@ def plans(models, table, split):
 
 def test_every_test_video_plan_beats_its_demonstration(plans, models, table):
     utility, _ = models
+    beyond = []
     for v, plan in plans.items():
         demo = float(utility.utility(table.values[table.rows_of(v)[-1]]))
         limited, tied = plan.goal["support_limited"], plan.goal["shorter_tied"]
+        best_reachable = max(c["utility"] for c in plan.goal["ranked"]
+                             if c["source"] == "reachable")
         # at or above the demonstration, or the plan says why not: the support kept it
         # from getting there, or a longer plan that does is within the minimum step gain of
-        # it, so the shorter one wins (video 39, 0.09 below a demonstration that is 0.03
-        # below the utility's maximum)
-        assert plan.totals["utility_final"] >= demo - EPS or (
+        # it, so the shorter one wins
+        ok = plan.totals["utility_final"] >= demo - EPS or (
             limited and limited["utility_without_support"] >= demo - EPS) or (
             tied and tied["utility_best"] >= demo - EPS
-            and tied["utility_best"] - plan.totals["utility_final"] <= tied["tolerance"]), v
+            and tied["utility_best"] - plan.totals["utility_final"] <= tied["tolerance"])
+        if not ok:
+            # a demonstration above every state the operators reach and every training
+            # demonstration (video 39 under the every-fluent utility: 1.49, against 1.32
+            # reachable and 0.98 demonstrated): the plan beats every training
+            # demonstration and is within the tolerance of the best reachable state
+            best_demo = plan.goal["best_demonstrated"]["utility"]
+            assert demo > best_reachable + EPS and demo > best_demo, v
+            assert plan.goal["reached"] and plan.totals["utility_final"] >= best_demo, v
+            assert best_reachable - plan.totals["utility_final"] <= (
+                plan.settings["min_gain_value"] + 1e-9), v
+            beyond.append(v)
         # the recorded utilities are the model's
         assert plan.totals["utility_final"] == pytest.approx(
             float(utility.utility(plan.state(len(plan) + 1))), abs=1e-12)
         assert 0 < len(plan) <= 10
+    assert len(beyond) <= 1, beyond
 
 
 def test_goal_ranking(plans, models, table, split):

@@ -6,7 +6,7 @@ import pytest
 
 from deductive_fold.domain.problem import exact
 from deductive_fold.errors import ModelError
-from deductive_fold.planner.search import search_plans
+from deductive_fold.planner.search import BEAM_WIDTH, search_plans
 from deductive_fold.planner.space import FluentSpace, physical_bounds
 
 
@@ -27,7 +27,7 @@ def view(models, spaces):
 def test_beam_equals_exhaustive_on_the_15_test_videos(spaces, view, depth):
     for v, space in spaces.items():
         ex = search_plans(space, view, "exhaustive", max_depth=depth)
-        beam = search_plans(space, view, "beam", beam_width=16, max_depth=depth)
+        beam = search_plans(space, view, "beam", beam_width=BEAM_WIDTH, max_depth=depth)
         assert beam.utility[beam.best] == pytest.approx(ex.utility[ex.best], abs=1e-9), v
         # an unlimited beam is exact dynamic programming: the same plan, tie-breaks included
         dp = search_plans(space, view, "beam", beam_width=10 ** 6, max_depth=depth)
@@ -48,18 +48,28 @@ def additive_spaces(table, split):
             for v in split[1]}
 
 
-def test_dynamic_programming_merges_orders_and_a_narrow_beam_can_miss(additive_spaces, view):
-    merged = missed = 0
+def test_dynamic_programming_merges_orders(additive_spaces, view):
+    merged = 0
     for space in additive_spaces.values():
         ex = search_plans(space, view, "exhaustive", max_depth=5)
         dp = search_plans(space, view, "beam", beam_width=10 ** 6, max_depth=5)
-        one = search_plans(space, view, "beam", beam_width=1, max_depth=5)
         merged += dp.merged
         # distinct states: DP keeps each once, exhaustive enumerates every order
         assert dp.n_nodes == len({space.key(s) for s in ex.states})
-        missed += one.utility[one.best] < ex.utility[ex.best] - 1e-9
     assert merged > 0
-    assert missed > 0       # the beam's width matters: greedy (width 1) is not optimal
+
+
+def test_a_narrow_beam_misses_and_the_default_does_not(spaces, view):
+    """The beam's width matters: 16 (the old default) loses the best 6-step plan on most
+    test videos, the default width finds it on all."""
+    missed = 0
+    for space in spaces.values():
+        ex = search_plans(space, view, "exhaustive", max_depth=6)
+        narrow = search_plans(space, view, "beam", beam_width=16, max_depth=6)
+        wide = search_plans(space, view, "beam", max_depth=6)
+        missed += narrow.utility[narrow.best] < ex.utility[ex.best] - 1e-9
+        assert wide.plan(wide.best) == ex.plan(ex.best)
+    assert missed > 0
 
 
 def test_best_plan_replays_and_respects_the_physical_bounds(spaces, view, models):

@@ -31,7 +31,8 @@ from ..checks import check_integer, check_number
 from ..errors import ModelError
 
 MODES = ("beam", "exhaustive")
-BEAM_WIDTH = 16    # the defaults of every planner entry point (settings, engine, CLI)
+BEAM_WIDTH = 128   # the defaults of every planner entry point (settings, engine, CLI); 16
+                   # lost the best 6-step plan on 11 of the 15 test videos, 32 on none
 MAX_DEPTH = 10     # longest plan searched, in steps
 # Deepest search: a level costs at most beam_width x operators expansions (a beam wider
 # than the distinct states is exact and costs no more), the exhaustive mode has max_nodes.
