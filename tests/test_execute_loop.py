@@ -61,6 +61,14 @@ def test_a_closed_loop_execution_records_prediction_and_observation(towel_run, m
         assert s["primitive"]["operator"] == s["operator"]
         assert s["primitive"]["primitive"].startswith("fold_half_")     # a towel: no sleeves
         assert isinstance(s["region"]["inside"], bool)
+        # the region's deviation is in spreads of metres: the width's spread (relative to
+        # the flat width in the model) times the flat width
+        w = names.index("width")
+        spread = max(0.25 * ops.scales.nonzero("delta_std")[w],
+                     ops.operator(s["operator"]).spread[w]) * facts.flat["width"]
+        assert s["region"]["deviation"]["width"] == pytest.approx(
+            (obs["fluents_after"]["width"] - s["predicted"]["fluents_after"]["width"])
+            / spread, abs=1e-3)
         prev = obs["fluents_after"]
     # a re-plan happens exactly after the steps whose observation left the region
     replanned = [s["index"] for s in ex.done if not s["region"]["inside"]]

@@ -167,3 +167,19 @@ def test_the_effect_is_read_at_the_state(operators):
     assert fold_family(ops, "fold_half_v", x2, f).shortens == "height"
     assert narrow.label.startswith("fold_half_h_")
     assert narrow.predicted_change["height"] == pytest.approx(-0.5 * x2[2])
+
+
+def test_the_mismatch_is_in_spreads_of_metres(operators):
+    """The changes are in metres; a relative fluent's spread (per flat extent) is scaled
+    by the garment's flat extent before it divides them."""
+    cloth = laid("t-shirt")
+    shirt = facts("t-shirt")
+    x = state_of(cloth, operators)
+    choice = choose_fold(operators, "fold_half_h", x, cloth, shirt)
+    names = list(operators.fluent_names)
+    spread = operators.scales.nonzero("delta_std") * operators.scales.divisor(shirt)
+    assert operators.scales.divisor(shirt)[names.index("width")] == pytest.approx(
+        shirt.flat["width"])
+    z = [(choice.primitive_change[n] - choice.predicted_change[n]) / spread[names.index(n)]
+         for n in choice.predicted_change]
+    assert choice.mismatch == pytest.approx(float(np.sqrt(np.mean(np.square(z)))), rel=1e-6)

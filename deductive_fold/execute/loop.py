@@ -155,6 +155,8 @@ class _Loop:
             spread = np.maximum(spread, self.operators.operator(name).spread)
         else:
             spread = np.maximum(spread, self.spread)
+        # the spreads are in model coordinates (relative fluents per flat extent); x is not
+        spread = spread * self.operators.scales.divisor(self.facts)
         z = {n: float((x[j] - pred[j]) / spread[j]) for j, n in enumerate(self.names)
              if n in watched}
         outside = sorted((n for n, v in z.items() if abs(v) > self.settings.tolerance),

@@ -19,9 +19,10 @@ in the garment's own frame (sleeves, halves and thirds, from a side). Two levels
     of the principal-axis fluents (width, height, x and y symmetry), measured on the folded
     geometry (``world.measure``), is set against the operator's predicted change at
     ``state``, each fluent in units of its spread over the demonstrations' changes
-    (``FluentScales.delta_std``). The nearest candidate wins; candidates within ``TIE`` of
-    it are taken in the order of ``world.primitives.ACTION_LABELS`` (left before right,
-    bottom -- the hem, nearest the robot -- before top). No candidate:
+    (``FluentScales.delta_std``, times the flat extent for a relative fluent). The nearest
+    candidate wins; candidates within ``TIE`` of it are taken in the order of
+    ``world.primitives.ACTION_LABELS`` (left before right, bottom -- the hem, nearest the
+    robot -- before top). No candidate:
     ``NoFoldPrimitive`` (e.g. a sleeve fold on a skirt, or a third sleeve).
 
 ``flat`` (a GarmentFacts or {fluent: flat value}) is the garment's flat extents, which an
@@ -165,7 +166,9 @@ def choose_fold(operators, name, state, cloth, flat=None, measure=cloth_fluents)
     fam = fold_family(operators, name, state, flat)
     names = list(operators.fluent_names)
     used = [n for n in PRINCIPAL_FLUENTS if n in names]
-    spread = dict(zip(names, operators.scales.nonzero("delta_std")))
+    # the spreads in table units: relative fluents' are per flat extent
+    spread = dict(zip(names, operators.scales.nonzero("delta_std")
+                      * operators.scales.divisor(flat)))
     before = measure(cloth)
     missing = [n for n in used if n not in before]
     if missing:
