@@ -197,6 +197,7 @@ def json_artifacts(models, table, work):
     from deductive_fold.execute.record import load_execution
     from deductive_fold.narrator import how
     from deductive_fold.operators import load_operators
+    from deductive_fold.operators.model import VERSION as OPERATORS_VERSION
     from deductive_fold.planner import load_plan, make_plan
     from deductive_fold.robot.artifact import read_grounded_plan, step_record, write_grounded_plan
     from deductive_fold.robot.execution import Executor
@@ -222,8 +223,9 @@ def json_artifacts(models, table, work):
         assert np.all(np.isfinite(model.utility(x)))
 
     def use_operators(model):
-        model.applicable(x[0])
-        assert model.precondition_costs(x[0]).shape == (len(model),)
+        flat = dict(zip(model.fluent_names, x[0]))      # the garment of the first key frame
+        model.applicable(x[0], flat=flat)
+        assert model.precondition_costs(x[0], flat=flat).shape == (len(model),)
         assert model.assign(x[0], x[0]).shape == (1,)
 
     def use_plan(plan):
@@ -251,7 +253,8 @@ def json_artifacts(models, table, work):
         "utility": (load_utility, {"schema": "deductive-fold/utility-model", "version": 1,
                                    **models[0].to_dict()}, use_utility),
         "operators": (load_operators, {"schema": "deductive-fold/operator-model",
-                                       "version": 1, **models[1].to_dict()}, use_operators),
+                                       "version": OPERATORS_VERSION, **models[1].to_dict()},
+                      use_operators),
         "plan": (load_plan, {"schema": "deductive-fold/plan", "version": 1,
                              **plan.to_dict()}, use_plan),
         "outline": (load_outline, {"schema": OUTLINE_SCHEMA, "version": 1,
