@@ -37,30 +37,35 @@ def test_every_test_video_plan_beats_its_demonstration(plans, models, table):
     beyond = []
     for v, plan in plans.items():
         demo = float(utility.utility(table.values[table.rows_of(v)[-1]]))
+        u = plan.totals["utility_final"]
         limited, tied = plan.goal["support_limited"], plan.goal["shorter_tied"]
+        tolerance = plan.settings["min_gain_value"] + 1e-9
         best_reachable = max(c["utility"] for c in plan.goal["ranked"]
                              if c["source"] == "reachable")
         # at or above the demonstration, or the plan says why not: the support kept it
-        # from getting there, or a longer plan that does is within the minimum step gain of
-        # it, so the shorter one wins
-        ok = plan.totals["utility_final"] >= demo - EPS or (
+        # from getting there (video 37: the floor on the height forbids its last fold, 1.01
+        # against 1.23 without and 1.08 demonstrated), or a longer plan that does is within
+        # the minimum step gain of it, so the shorter one wins
+        ok = u >= demo - EPS or (
             limited and limited["utility_without_support"] >= demo - EPS) or (
             tied and tied["utility_best"] >= demo - EPS
-            and tied["utility_best"] - plan.totals["utility_final"] <= tied["tolerance"])
+            and tied["utility_best"] - u <= tied["tolerance"])
         if not ok:
-            # a demonstration above every state the operators reach and every training
-            # demonstration (video 39 under the every-fluent utility: 1.49, against 1.32
-            # reachable and 0.98 demonstrated): the plan beats every training
-            # demonstration and is within the tolerance of the best reachable state
+            # a demonstration above every state the operators reach, within the support or
+            # not, and above every training demonstration (video 39 under the every-fluent
+            # utility: 1.49, against 1.13 reachable without the support, 0.87 within it
+            # and 0.98 demonstrated): the plan, or the one without the support, beats every
+            # training demonstration, and the plan is within the tolerance of both it and
+            # the best reachable state
             best_demo = plan.goal["best_demonstrated"]["utility"]
-            assert demo > best_reachable + EPS and demo > best_demo, v
-            assert plan.goal["reached"] and plan.totals["utility_final"] >= best_demo, v
-            assert best_reachable - plan.totals["utility_final"] <= (
-                plan.settings["min_gain_value"] + 1e-9), v
+            free = limited["utility_without_support"] if limited else best_reachable
+            assert demo > max(best_reachable, free) + EPS and demo > best_demo, v
+            assert plan.goal["reached"] and max(u, free) >= best_demo, v
+            assert max(best_reachable, free) - u <= tolerance, v
             beyond.append(v)
         # the recorded utilities are the model's
-        assert plan.totals["utility_final"] == pytest.approx(
-            float(utility.utility(plan.state(len(plan) + 1))), abs=1e-12)
+        assert u == pytest.approx(float(utility.utility(plan.state(len(plan) + 1))),
+                                  abs=1e-12)
         assert 0 < len(plan) <= 10
     assert len(beyond) <= 1, beyond
 
@@ -74,10 +79,10 @@ def test_goal_ranking(plans, models, table, split):
     reached = [v for v, p in plans.items() if p.goal["reached"]]
     unreached = [v for v, p in plans.items() if not p.goal["reached"]]
     assert reached
-    for v in reached:
-        g = plans[v].goal
+    for v in reached:       # not below the best demonstration by more than the tolerance
+        g, tol = plans[v].goal, plans[v].settings["min_gain_value"]
         assert g["target"]["source"] == "reachable"
-        assert g["target"]["utility"] >= g["best_demonstrated"]["utility"] - 1e-9
+        assert g["target"]["score"] >= g["best_demonstrated"]["score"] - tol - 1e-9
     for v in unreached:     # a demonstration outranks every reachable state: said, with the
         g = plans[v].goal   # best reachable plan and its utility
         assert g["target"]["source"] == "demonstrated"
@@ -187,6 +192,43 @@ def test_cost_applicability(models, table):
     assert all(s["precondition"]["cost"] <= 3.0 for s in plan.steps)
 
 
+def test_plans_keep_above_the_narrowest_demonstrated_cloth(models, table, split, tmp_path):
+    """The support's floor: a small garment (video 31's shirt at half its size) folds no
+    narrower than any training key frame shows, in metres, in the search and in the
+    Problem UP checks; plan.json states the floor; without the support limit it does fold
+    narrower."""
+    utility, ops = models
+    names = list(ops.fluent_names)
+    x = np.array(ops.as_state(table.state("31:0")), float)
+    for n in ("width", "height"):
+        x[names.index(n)] *= 0.5
+    lowest = {n: float(table.values[np.isin(table.videos, split[0])][:, names.index(n)].min())
+              for n in ("width", "height")}
+
+    def narrowest(plan):
+        return {n: min(plan.state(i)[names.index(n)] for i in range(1, len(plan) + 2))
+                for n in lowest}
+
+    plan = make_plan(utility, ops, x, demonstrations=(table, split[0]))
+    assert plan.validation["valid"] and plan.validation["states_match"]
+    floor = plan.settings["support_floor"]["bounds"]
+    assert floor == pytest.approx(lowest, abs=1e-9)
+    assert all(narrowest(plan)[n] >= lowest[n] - 1e-4 for n in lowest)
+    assert plan.settings["state_bounds"]["width"][0] == pytest.approx(lowest["width"])
+    plan.save(tmp_path / "plan.json")
+    again = load_plan(tmp_path / "plan.json")
+    space = again.space()                                # rebuilt with the floor
+    assert space.settings["state_bounds"]["height"][0] == pytest.approx(lowest["height"])
+    assert all(space.replay(again.operators)[1])
+    free = make_plan(utility, ops, x, demonstrations=(table, split[0]), validate_plan=False,
+                     support_margin=None)
+    assert free.settings["support_floor"]["bounds"] == {}
+    assert any(narrowest(free)[n] < lowest[n] - 0.01 for n in lowest)
+    limited = plan.goal["support_limited"]       # and the plan says what the floor cost
+    assert limited["utility_without_support"] == pytest.approx(free.totals["utility_final"])
+    assert limited["utility_with_support"] < limited["utility_without_support"]
+
+
 def test_select_operators():
     names = ["fold_sleeve", "fold_sleeve_2", "fold_half_v", "fold_half_h"]
     assert select_operators(names, forbid=["sleeve"]) == ["fold_half_v", "fold_half_h"]
@@ -230,6 +272,8 @@ def saved(plans, tmp_path_factory):
     (lambda d: d["steps"][0]["precondition"].pop("relevant_fluents"),
      "steps[0].precondition.relevant_fluents"),
     (lambda d: d["steps"][0]["precondition"].update(example=3), "steps[0].precondition.example"),
+    (lambda d: d["settings"]["state_bounds"].update(width=[0.1]), "settings.state_bounds.width"),
+    (lambda d: d["settings"].update(support="wide"), "settings.support"),
     (lambda d: d.update(schema="deductive-fold/utility-model"), "expected schema"),
 ])
 def test_malformed_plan_files(saved, tmp_path, edit, words):

@@ -326,7 +326,8 @@ class OperatorLearner(BaseEstimator):
         model_states = self._states_in_model_coordinates(sub, rel)
         demos = {"final_mean": finals.mean(0), "final_std": final_std, "state_std": state_std,
                  "goal_fluents": [n for n, g in zip(names, goal) if g],
-                 "support_min": model_states.min(0), "support_max": model_states.max(0)}
+                 "support_min": model_states.min(0), "support_max": model_states.max(0),
+                 "extent_min": states.min(0)}
         training = {"source": table.source, "videos": train_videos, "n_transitions": len(trans),
                     "labelled": bool(labelled), "epsilon": eps_info}
         return OperatorModel(units=list(table.units), scales=scales, epsilon=epsilon,

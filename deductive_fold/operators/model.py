@@ -50,7 +50,8 @@ FEATURE_VECTORS = ("delta_mean", "delta_scale", "delta_weights", "start_mean", "
 DEMONSTRATION_VECTORS = ("final_mean", "final_std", "state_std")
 MAX_EPSILON = 10.0   # widest region widening: 10 ranges either side already admits anything
 # version 2: the training key frames' range in model coordinates (the planner's support)
-SUPPORT_VECTORS = ("support_min", "support_max")
+# and their smallest values in the table's units (the planner's floor on the extents)
+SUPPORT_VECTORS = ("support_min", "support_max", "extent_min")
 
 
 @dataclass(frozen=True, eq=False)

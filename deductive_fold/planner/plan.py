@@ -44,8 +44,8 @@ from .search import (
     search_plans,
 )
 from .select import select_operators
-from .space import APPLICABILITY, FluentSpace
-from .support import SUPPORT_MARGIN, min_step_gain, support_bounds
+from .space import APPLICABILITY, FluentSpace, resolve_bounds
+from .support import SUPPORT_MARGIN, min_step_gain, support_bounds, support_floor, with_floor
 
 SCHEMA = "deductive-fold/plan"
 VERSION = 1
@@ -183,8 +183,10 @@ class Plan:
             s = self.planner_settings()
             ops = self.operator_model()
             x0 = [self.initial["fluents"][n] for n in self.fluent_names]
+            bounds = self.settings.get("state_bounds")     # with the support floor
+            bounds = s.bounds if bounds is None else bounds_from_json(bounds)
             sp = FluentSpace.from_operators(ops, x0, s.applicability, s.epsilon, s.max_cost,
-                                            s.bounds, s.digits,
+                                            bounds, s.digits,
                                             flat=self.settings.get("flat") or None,
                                             support=bounds_from_json(
                                                 self.settings.get("support") or {}),
@@ -352,6 +354,15 @@ def _check_settings(settings, source):
                and k not in ("support_margin", "min_gain")]
     if missing:    # the narrator reads them as written (make_plan writes every one)
         _fail(source, "settings", f"missing {missing}")
+    for key in ("state_bounds", "support"):     # what Plan.space() rebuilds the space with
+        if settings.get(key) is None:
+            continue
+        for n, pair in fields.obj(settings[key], f"settings.{key}", source).items():
+            where = f"settings.{key}.{n}"
+            if len(fields.array(pair, where, source)) != 2:
+                _fail(source, where, "expected [lo, hi]")
+            for v in pair:
+                fields.number(v, where, source, optional=True)
 
 
 def _check_steps(steps, names, allowed, initial, source):
@@ -539,18 +550,20 @@ def _check_in_problem(operators, space, names, final, box):
 
 def _support_limited(free, utility_of, s, result, min_gain):
     """Whether the support limit kept the plan from a better score: the best plan in the
-    space ``free`` (the same without the support bounds), when it beats the plan's best
-    by more than the tolerance; None otherwise (or without support bounds)."""
+    space ``free`` (the same without the support bounds and floor), when it beats the
+    plan's best at all, and whether by more than the tolerance (the minimum step gain,
+    within which plans count as equally good); None otherwise (or without support)."""
     if free is None:
         return None
     other = search_plans(free, utility_of, s.mode, s.beam_width, s.max_depth, s.step_cost,
                          s.timeout, min_gain=min_gain)
     mine, theirs = result.score(result.best), other.score(other.best)
-    if theirs <= mine + result.tolerance:
+    if theirs <= mine + 1e-9:
         return None
     return {"utility_without_support": float(other.utility[other.best]),
             "plan_without_support": other.plan(other.best),
-            "utility_with_support": float(result.utility[result.best])}
+            "utility_with_support": float(result.utility[result.best]),
+            "beyond_tolerance": bool(theirs > mine + result.tolerance)}
 
 
 def _shorter_tied(result, node, in_box):
@@ -597,8 +610,11 @@ def make_plan(utility, operators, initial, initial_label="given fluents", demons
     x = operators.as_state(initial)
     utility_of = utility.evaluator(list(operators.fluent_names))
     support = support_bounds(operators, s.support_margin)
+    floor = support_floor(operators, s.support_margin)
+    bounds = with_floor(resolve_bounds(s.bounds, list(operators.fluent_names),
+                                       getattr(operators, "units", None)), floor)
     space = FluentSpace.from_operators(operators, x, s.applicability, s.epsilon, s.max_cost,
-                                       s.bounds, s.digits, flat=garment, support=support,
+                                       bounds, s.digits, flat=garment, support=support,
                                        occurrences=s.occurrences).restrict(allowed)
     min_gain = float(s.min_gain) if s.min_gain != "auto" else (
         min_step_gain(utility_of, *demonstrations) if demonstrations is not None else 0.0)
@@ -628,7 +644,7 @@ def make_plan(utility, operators, initial, initial_label="given fluents", demons
     goal_doc = gi.to_dict(fl)
     goal_doc["label"] = goal_label
     free = None
-    if support:
+    if support or floor:
         free = FluentSpace.from_operators(operators, x, s.applicability, s.epsilon,
                                           s.max_cost, s.bounds, s.digits, flat=garment,
                                           occurrences=s.occurrences).restrict(allowed)
@@ -641,6 +657,10 @@ def make_plan(utility, operators, initial, initial_label="given fluents", demons
     settings_doc["epsilon"] = space.settings["epsilon"]
     settings_doc["state_bounds"] = bounds_to_json(space.settings["state_bounds"])
     settings_doc["support"] = bounds_to_json(support)
+    settings_doc["support_floor"] = {
+        "bounds": floor, "rule": "the smallest value of each extent over the training key "
+        "frames, in the table's units" if floor else "none (no support limit, or a model "
+        "without the demonstrations' extents)"}
     settings_doc["flat"] = space.settings["flat"]
     settings_doc["flat_source"] = space.settings["flat_source"]
     settings_doc["sleeves"] = space.settings["sleeves"]

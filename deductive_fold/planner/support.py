@@ -10,6 +10,14 @@ garment's flat extents, as the operators measure them), widened on each side by
 ``margin`` (``SUPPORT_MARGIN``, 10%) of that range. The planner's ``support_margin=None``
 lifts the limit, for a user who asks.
 
+Floor. Relative bounds alone let a large garment's cloth shrink to what is a sliver in
+metres (the Kinect cloth, 0.66 m wide, folded in half three times), and a small one's
+never reach what people make. ``support_floor`` adds an absolute floor on the extents (the
+relative fluents, width and height): the smallest value any training key frame shows, in
+the table's units (0.146 m wide, 0.121 m high on the bundled data). No margin widens it:
+it is the narrowest cloth people folded to. The planner merges it into the state bounds;
+``support_margin=None`` lifts it with the support.
+
 Minimum gain. Each demonstrated step gains utility; ``min_step_gain`` is half the 5th
 percentile of the training demonstrations' step gains (``GAIN_QUANTILE``, ``GAIN_SHARE``):
 a planned step must gain at least that, and plans whose scores are within it of the best
@@ -42,6 +50,27 @@ def support_bounds(operators, margin=SUPPORT_MARGIN):
         j = names.index(n)
         pad = margin * (hi[j] - lo[j])
         out[n] = (float(max(lo[j] - pad, 0.0)), float(hi[j] + pad))
+    return out
+
+
+def support_floor(operators, margin=SUPPORT_MARGIN):
+    """{fluent: lo} in the table's units: the smallest value of each relative fluent (the
+    garment's extents) over the training key frames; {} if ``margin`` is None (no support
+    limit) or the model does not record them (version-1 files, or before ``extent_min``)."""
+    demo = operators.demonstrations
+    if margin is None or "extent_min" not in demo:
+        return {}
+    names = list(operators.fluent_names)
+    return {n: float(demo["extent_min"][names.index(n)])
+            for n in operators.scales.relative_fluents}
+
+
+def with_floor(bounds, floor):
+    """The state bounds {fluent: (lo, hi)} with each ``floor`` {fluent: lo} raising its lo."""
+    out = dict(bounds)
+    for n, lo in floor.items():
+        a, b = out.get(n, (-np.inf, np.inf))
+        out[n] = (max(float(a), float(lo)), float(b))
     return out
 
 
