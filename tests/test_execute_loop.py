@@ -129,6 +129,25 @@ def test_the_world_rejects_a_sleeve_fold_on_a_towel_without_a_crash(models, tabl
     assert [s["operator"] for s in ex.steps] == plan.operators
 
 
+def test_a_replan_never_folds_a_sleeve_already_folded(models, table):
+    """Closed loop on a t-shirt, re-planning after every fold (a tolerance no observation
+    meets): each re-plan is made for the garment as it is then, with the sleeves still
+    out, so it plans no more sleeve folds than those, and the world rejects none."""
+    utility, ops = models
+    cloth, garment = lay_out("t-shirt", seed=1)
+    ex = execute(utility, ops, cloth, demonstrations=(table, utility.train_videos_),
+                 garment=garment, settings=ExecuteSettings(validate=False, tolerance=1e-9))
+    sleeve = [op for op in ops.names if op.startswith("fold_sleeve")]
+    assert len(ex.plans) > 2
+    assert sum(s["operator"] in sleeve for s in ex.steps if s["status"] == "done") >= 1
+    for p in ex.plans:
+        folded = sum(s["operator"] in sleeve for s in ex.steps
+                     if s["status"] == "done" and s["index"] <= p["at_step"])
+        assert p["sleeves"] == 2 - folded, p
+        assert sum(op in sleeve for op in p["operators"]) <= 2 - folded, p
+    assert not any("sleeve" in f["fault"] for f in ex.faults)
+
+
 def test_no_plan_is_an_end_not_a_crash(models, table):
     utility, ops = models
     cloth, garment = lay_out("long-sleeve-shirt", seed=0)

@@ -47,6 +47,7 @@ from dataclasses import asdict, replace
 import numpy as np
 
 from ..domain.garment import GarmentFacts
+from ..domain.problem import uses_sleeve
 from ..world.folding import Cloth, FoldError
 from ..world.garments import Garment, garment_from_spec
 from .actuator import ClothWorldActuator
@@ -110,6 +111,8 @@ class _Loop:
         return self.operators.as_state(seen.fluents)
 
     def make_plan(self, x, at_step, reason, forbid=()):
+        """A plan from ``x`` for the garment as it is now: the sleeves the loop has folded
+        are no longer there to fold."""
         from ..planner.plan import make_plan
 
         s = self.planner
@@ -121,9 +124,16 @@ class _Loop:
         plan = make_plan(self.utility, self.operators, x,
                          "observed flat state" if at_step == 0 else f"observed after step "
                          f"{at_step}", demonstrations=self.demonstrations, goal=self.goal,
-                         settings=s, validate_plan=self.settings.validate, garment=self.facts)
+                         settings=s, validate_plan=self.settings.validate,
+                         garment=replace(self.facts, sleeves=self.sleeves_out()))
         self.add_plan(plan, at_step, reason)
         return plan
+
+    def sleeves_out(self):
+        """The garment's sleeves less the sleeve folds made (what the loop itself did: the
+        cloth world's sleeve landmarks are no guide once a half fold has moved them)."""
+        made = sum(s["status"] == "done" and uses_sleeve(s["operator"]) for s in self.steps)
+        return max(self.facts.sleeves - made, 0)
 
     def add_plan(self, plan, at_step, reason):
         v = plan.validation
@@ -135,6 +145,7 @@ class _Loop:
                            "goal": {"kind": plan.goal.get("kind"),
                                     "reached": plan.goal.get("reached")},
                            "forbid": plan.settings.get("forbid"),
+                           "sleeves": plan.settings.get("sleeves"),
                            "max_depth": plan.settings.get("max_depth"),
                            "validation": {"status": v.get("status"), "valid": v.get("valid"),
                                           "states_match": v.get("states_match")}})
