@@ -48,10 +48,11 @@ def plan_pictures(plan, garment="t-shirt", seed=0):
     notes = []
     cloths, actions, titles, chosen = [cloth], [], [f"{g.kind}, laid flat"], []
     ops = plan.operator_model()
+    flat = plan.garment_facts() or plan.flat     # what relative widths and heights are of
     for i, step in enumerate(plan.steps, start=1):
         state = plan.state(i)
         try:
-            choice = choose_fold(ops, step["operator"], state, cloths[-1])
+            choice = choose_fold(ops, step["operator"], state, cloths[-1], flat)
         except FoldError as exc:         # no primitive of its kind fits this cloth
             notes.append(f"step {i} ({step['operator']}) cannot be made on the "
                          f"{g.kind} as it lies: {' '.join(str(exc).split())}")
