@@ -77,6 +77,32 @@ def test_plan_text_and_no_sleeve_folds(run_cli, tmp_path):
     assert rc == 0 and "Folding in half end to end raises utility" in stdout
 
 
+def test_plan_for_a_named_garment(run_cli, tmp_path, table):
+    """--garment: the garment's facts go into the plan (pants have no sleeves to fold) and,
+    without --from, the plan starts from it lying flat as the camera sees it; a V:F start
+    takes its video's first key frame as the flat garment, not the folded state it is."""
+    out = tmp_path / "pants.json"
+    rc, stdout, stderr = run_cli("plan", "--garment", "pants", "--seed", "2", "-o", out,
+                                 "--json")
+    assert rc == 0, stderr
+    doc = json.loads(out.read_text())
+    assert doc["settings"]["garment"]["kind"] == "pants" and doc["settings"]["sleeves"] == 0
+    assert doc["steps"] and not any("sleeve" in s["operator"] for s in doc["steps"])
+    assert doc["initial"]["label"] == "flat pants (seed 2) as the camera sees it"
+    assert doc["validation"]["valid"] and doc["validation"]["states_match"]
+    flat = doc["settings"]["flat"]
+    assert flat["width"] >= flat["height"] > 0.3     # the outline's extents, not a fold's
+    out = tmp_path / "mid.json"
+    rc, _, stderr = run_cli("plan", "--from", "31:14", "-o", out)
+    assert rc == 0, stderr
+    s = json.loads(out.read_text())["settings"]
+    first = table.state("31:0")
+    names = list(table.fluent_names)
+    assert s["flat_source"] == "first key frame of video 31"
+    assert s["flat"]["width"] == pytest.approx(first[names.index("width")], abs=1e-4)
+    assert s["flat"]["height"] == pytest.approx(first[names.index("height")], abs=1e-4)
+
+
 def test_plan_exhaustive_cost_and_goal(run_cli, tmp_path):
     rc, stdout, _ = run_cli("plan", "--from", "36:0", "--allow", "half", "--exhaustive",
                             "--max-depth", 5, "-o", tmp_path / "e.json", "--json")
@@ -130,6 +156,8 @@ def test_no_plan_is_exit_3_in_one_line(run_cli, tmp_path, argv, words):
     (["--step-cost", "nan"], "--step-cost"),
     (["--goal", "width=0.3:0.1"], "exceeds"),
     (["--goal", "wings=0.1:0.3"], "unknown fluent"),
+    (["--garment", "poncho"], "unknown garment kind 'poncho'"),
+    (["--garment", "{tmp}/bad.json"], "bad.json"),
 ])
 def test_bad_input_is_one_line_and_writes_nothing(run_cli, tmp_path, argv, words):
     (tmp_path / "bad.json").write_text("{ not json")

@@ -40,7 +40,8 @@ def register(sub):
         ["deductive-fold plan --from 31:0 -o outputs/plan.json",
          "deductive-fold plan --from 36:0 --forbid sleeve -o outputs/no_sleeves.json",
          "deductive-fold plan --from 31:0 --allow half --applicability cost --max-cost 5 "
-         "-o outputs/halves.json"])
+         "-o outputs/halves.json",
+         "deductive-fold plan --garment pants --seed 2 -o outputs/pants.json"])
     p.add_argument("--from", dest="start", metavar="SOURCE",
                    help="initial state: V:F of the data, TABLE.dat:V:F of another table, a "
                         "recording directory (its first frame) or a point cloud (.pcd, .ply), "
@@ -49,6 +50,13 @@ def register(sub):
     p.add_argument("--fluents", nargs="+", metavar="X",
                    help="initial state as a fluent vector: values in order, or NAME=VALUE "
                         "for (at least) the fluents the models read; a missing one is named")
+    p.add_argument("--garment", metavar="KIND|OUTLINE.json",
+                   help="the garment the task folds: a cloth-world kind (deductive-fold "
+                        "garments) or a garment outline JSON; its sleeves and flat extents "
+                        "are facts the plan keeps (no sleeve folds for pants). Without "
+                        "--from/--fluents the plan starts from it lying flat, as the virtual "
+                        "camera sees it (default: a V:F start's video's first key frame is "
+                        "the flat garment, with two sleeves)")
     p.add_argument("--goal", nargs="+", metavar="GOAL",
                    help="an explicit goal: a state V:F (a box around it), or NAME=LO:HI "
                         "bounds and NAME=VALUE targets; default: the highest utility")
@@ -91,7 +99,8 @@ def register(sub):
                         "%(default)s)")
     p.add_argument("--timeout", type=number(0, lo_open=True), default=d.timeout,
                    help="search time limit, s")
-    p.add_argument("--seed", type=seed, default=0, help="seed of the learned models")
+    p.add_argument("--seed", type=seed, default=0,
+                   help="seed of the learned models and of a --garment kind's sizes")
     p.add_argument("--no-validate", action="store_true",
                    help="skip the check with unified-planning's validator")
     p.add_argument("-o", "--out", metavar="FILE", type=output_file,
@@ -142,6 +151,28 @@ def plan_lines(plan, out=None):
     return lines
 
 
+def _start_and_garment(args, table, operators, utility):
+    """The Start and the GarmentFacts of the task: ``--garment``'s facts (and, without
+    ``--from``/``--fluents``, its flat state as the camera sees it), else a V:F start's
+    video's first key frame as the flat garment, else None (the start is the flat
+    garment)."""
+    from ..domain.garment import GarmentFacts
+    from ..domain.task import Start, garment_of_start
+
+    if args.garment is None:
+        start = start_from_args(args, table, operators, utility)
+        return start, garment_of_start(start.table or table, start)
+    facts = GarmentFacts.from_description(args.garment, seed=args.seed)
+    if args.start is not None or args.fluents is not None:
+        return start_from_args(args, table, operators, utility), facts
+    from ..execute import CameraObserver, lay_out
+
+    cloth, _ = lay_out(args.garment, args.seed)
+    seen = CameraObserver(seed=args.seed).observe(cloth, 0)
+    return Start(operators.as_state(seen.fluents),
+                 f"flat {facts.kind} (seed {args.seed}) as the camera sees it"), facts
+
+
 def cmd_plan(args):
     from ..planner.errors import GoalUnreachable
     from ..planner.plan import make_plan
@@ -150,7 +181,7 @@ def cmd_plan(args):
     table = load_data(args)
     utility, operators, sources = models_from_args(args, table, labels_from_args(args),
                                                    args.seed)
-    start = start_from_args(args, table, operators, utility)
+    start, garment = _start_and_garment(args, table, operators, utility)
     x0, label = start.fluents, start.label
     goal, goal_label = None, None
     if args.goal:
@@ -166,7 +197,7 @@ def cmd_plan(args):
         allow=args.allow, forbid=args.forbid, timeout=args.timeout)
     plan = make_plan(utility, operators, x0, label, demonstrations=(table, demo_videos),
                      goal=goal, goal_label=goal_label, settings=settings,
-                     validate_plan=not args.no_validate, sources=sources)
+                     validate_plan=not args.no_validate, sources=sources, garment=garment)
     path = plan.save(out)
     if plan.validation.get("valid") is False or plan.validation.get("states_match") is False:
         raise CheckFailed(f"the plan did not validate against the problem "
