@@ -21,6 +21,10 @@ Problem it was checked in.
     python benchmarks/faithfulness.py --applicability cost --json results.json
     python benchmarks/faithfulness.py --quick --plot gains.png   # predicted vs actual gain
 
+After each fold of the open loop, the benchmark also says whether the plan's next operator
+still applies to the observed state (drift) and whether a plan made from that state would
+start with it (re-planning agreement).
+
 Seeded: the same arguments print the same table.
 """
 
@@ -104,7 +108,12 @@ def run_garment(job):
             extent = min(s["cloth"]["extent_m"])
             steps.append((s["predicted"]["gain"], s["one_step"]["gain"],
                           s["observed"]["gain"]))
+        agree = replan_agreement(utility, ops, ex, planner, demos) if mode == "open" else []
         out[mode] = {"planned": bool(first and first["operators"]),
+                     "next_applies": [s["region"]["next_applies"] for s in ex.steps
+                                      if s["status"] == "done"
+                                      and s["region"]["next_applies"] is not None],
+                     "replan_agrees": agree,
                      "first_plan": first["operators"] if first else [],
                      "steps": steps, "done": ex.totals["done"],
                      "rejected": ex.totals["rejected"], "replans": ex.totals["replans"],
@@ -114,6 +123,37 @@ def run_garment(job):
                      "end": ex.end["reason"]}
     u, layers, made, missed = recipe(kind, seed, jitter)
     out["recipe"] = {"utility_final": u, "layers": layers, "made": made, "rejected": missed}
+    return out
+
+
+def replan_agreement(utility, ops, ex, planner, demos):
+    """After each fold of an open-loop run that the plan follows with another: would a plan
+    made from the observed state start with the same operator? True, False, or None when
+    nothing applies there (for the garment as it then is: its sleeves less those folded,
+    and the folds left of the budget)."""
+    from dataclasses import replace
+
+    from deductive_fold.domain.garment import GarmentFacts
+    from deductive_fold.domain.problem import uses_sleeve
+    from deductive_fold.planner.errors import NoOperatorsError, NotApplicableError
+
+    facts = GarmentFacts.from_dict(ex.initial["garment_facts"])
+    out, made = [], []
+    for s in ex.steps:
+        if s["status"] != "done":
+            continue
+        made.append(s["operator"])
+        nxt = s["region"]["next_operator"]
+        if nxt is None:
+            continue
+        here = replace(facts, sleeves=max(facts.sleeves - sum(map(uses_sleeve, made)), 0))
+        try:
+            p = make_plan(utility, ops, s["observed"]["fluents_after"], demonstrations=demos,
+                          settings=replace(planner, max_depth=planner.max_depth - len(made)),
+                          validate_plan=False, garment=here)
+            out.append(p.operators[0] == nxt if p.operators else None)
+        except (NotApplicableError, NoOperatorsError):
+            out.append(None)
     return out
 
 
@@ -169,7 +209,9 @@ def summarise(results, mode):
             "beat_recipe": len(beat),
             "median_layers": float(np.median([r[mode]["layers"] for r in results])),
             "recipe_layers": float(np.median([r["recipe"]["layers"] for r in results])),
-            "narrow": sum(r[mode]["narrow"] for r in results)}
+            "narrow": sum(r[mode]["narrow"] for r in results),
+            "next_applies": [a for r in results for a in r[mode]["next_applies"]],
+            "replan_agrees": [a for r in results for a in r[mode]["replan_agrees"]]}
 
 
 def targets_table(closed, open_, videos):
@@ -200,6 +242,13 @@ def targets_table(closed, open_, videos):
          f"{open_['median_layers']:.0f} vs {open_['recipe_layers']:.0f}"),
         (f"folds on cloth under {NARROW_M} m across", "none",
          f"{closed['narrow']} of {closed['steps']}", f"{open_['narrow']} of {open_['steps']}"),
+        ("after a fold, the plan's next operator still applies (open-loop drift)", "",
+         pct(sum(closed["next_applies"]), len(closed["next_applies"])),
+         pct(sum(open_["next_applies"]), len(open_["next_applies"]))),
+        ("re-planning from the observed state picks the plan's next operator", "", "-",
+         pct(sum(a is True for a in open_["replan_agrees"]), len(open_["replan_agrees"]))),
+        ("  ... or finds nothing applicable", "", "-",
+         pct(sum(a is None for a in open_["replan_agrees"]), len(open_["replan_agrees"]))),
         (f"the {n} real test videos: plan >= demonstrated U / valid in UP / ENHSP solves",
          "all", f"{ge}/{n}, {valid}/{n}, {solved}/{n}", "(same plans)"),
     ]
