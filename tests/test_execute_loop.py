@@ -129,7 +129,7 @@ def test_the_world_rejects_a_sleeve_fold_on_a_towel_without_a_crash(models, tabl
     assert [s["operator"] for s in ex.steps] == plan.operators
 
 
-def test_a_replan_never_folds_a_sleeve_already_folded(models, table):
+def test_a_replan_never_folds_a_sleeve_already_folded_nor_exceeds_the_limits(models, table):
     """Closed loop on a t-shirt, re-planning after every fold (a tolerance no observation
     meets): each re-plan is made for the garment as it is then, with the sleeves still
     out, so it plans no more sleeve folds than those, and the world rejects none."""
@@ -144,6 +144,12 @@ def test_a_replan_never_folds_a_sleeve_already_folded(models, table):
         folded = sum(s["operator"] in sleeve for s in ex.steps
                      if s["status"] == "done" and s["index"] <= p["at_step"])
         assert p["sleeves"] == 2 - folded, p
+        made = [s["operator"] for s in ex.steps if s["status"] == "done"
+                and s["index"] <= p["at_step"]]
+        if made:    # the folds made count against the data's limit on each operator's uses
+            assert p["occurrences"] == {o: made.count(o) for o in set(made)}, p
+        for o in ops.names:
+            assert made.count(o) + p["operators"].count(o) <= ops.occurrence_limits()[o], p
         assert sum(op in sleeve for op in p["operators"]) <= 2 - folded, p
     assert not any("sleeve" in f["fault"] for f in ex.faults)
 

@@ -6,7 +6,7 @@ import json
 import numpy as np
 import pytest
 
-from deductive_fold.errors import DataError, SchemaError
+from deductive_fold.errors import DataError, ModelError, SchemaError
 from deductive_fold.planner import (
     NoOperatorsError,
     NotApplicableError,
@@ -227,6 +227,24 @@ def test_plans_keep_above_the_narrowest_demonstrated_cloth(models, table, split,
     limited = plan.goal["support_limited"]       # and the plan says what the floor cost
     assert limited["utility_without_support"] == pytest.approx(free.totals["utility_final"])
     assert limited["utility_with_support"] < limited["utility_without_support"]
+
+
+def test_uses_already_made_count_against_the_limits(models, table, split):
+    """occurrences={operator: uses made}: a task that continues a folding starts each
+    count there, in the search and in the Problem UP checks."""
+    utility, ops = models
+    limits = ops.occurrence_limits()
+    used = {"fold_half_h": limits["fold_half_h"], "fold_sleeve": 1}
+    plan = make_plan(utility, ops, table.state("31:0"), demonstrations=(table, split[0]),
+                     occurrences=used)
+    assert plan.validation["valid"] and plan.validation["states_match"]
+    assert plan.settings["occurrences"] == used
+    assert "fold_half_h" not in plan.operators and "fold_sleeve" not in plan.operators
+    assert "fold_half_h" in make_plan(utility, ops, table.state("31:0"),
+                                      validate_plan=False).operators
+    for bad in ({"fold_half_h": -1}, {"fold_half_h": 1.5}, "twice"):
+        with pytest.raises(ModelError, match="occurrences"):
+            PlannerSettings(occurrences=bad).check()
 
 
 def test_select_operators():

@@ -30,7 +30,8 @@ The problem has
     start, that each of its actions increases by one and may not take past the most times
     the operator occurs in one training demonstration (``OperatorModel.occurrence_limits``;
     ``occurrences=False`` lifts it): ``(<= (folds_fold_half_v ?g) 1)`` for a fold people
-    make at most twice.
+    make at most twice. A task that continues a folding starts each count at the uses
+    already made (``occurrences={operator: uses}``).
 
 Numbers are exact: every constant is a ``fractions.Fraction`` with ``digits`` (default 4)
 decimal places, so the PDDL text holds exactly the numbers of the Problem and reads back to
@@ -350,7 +351,7 @@ def resources(model, operators, garment=None, occurrences=True, sleeves=None):
     """The Resources of a task with the operators ``operators`` (names) of ``model`` on
     ``garment`` (see the module docstring): the sleeves out (when an operator folds one;
     ``sleeves``, else the garment's), then one occurrence count per operator
-    (``occurrences``)."""
+    (``occurrences``: True, False, or {operator: uses already made}, the counts' start)."""
     out = []
     sleeve_ops = [n for n in operators if uses_sleeve(n)]
     if sleeve_ops:
@@ -360,9 +361,11 @@ def resources(model, operators, garment=None, occurrences=True, sleeves=None):
         out.append(Resource(SLEEVE_PREDICATE, n, {o: -1 for o in sleeve_ops}, lo=0,
                             objects=SLEEVE_OBJECTS[:n]))
     if occurrences:
+        used = occurrences if isinstance(occurrences, dict) else {}
         limits = model.occurrence_limits()
         for o in operators:
-            out.append(Resource(f"{COUNT_PREFIX}{o}", 0, {o: 1}, hi=limits[o]))
+            out.append(Resource(f"{COUNT_PREFIX}{o}", int(used.get(o, 0)), {o: 1},
+                                hi=limits[o]))
     return out
 
 

@@ -112,7 +112,8 @@ class _Loop:
 
     def make_plan(self, x, at_step, reason, forbid=()):
         """A plan from ``x`` for the garment as it is now: the sleeves the loop has folded
-        are no longer there to fold."""
+        are no longer there to fold, and the folds it made count against how often each
+        operator may be used."""
         from ..planner.plan import make_plan
 
         s = self.planner
@@ -121,6 +122,12 @@ class _Loop:
         s = replace(s, max_depth=max(0, budget),
                     forbid=list(s.forbid or []) + [f for f in forbid if f not in (s.forbid or [])]
                     or None)
+        if s.occurrences is not False:       # the folds made count against the data's limits
+            used = dict(s.occurrences) if isinstance(s.occurrences, dict) else {}
+            for st in self.steps:
+                if st["status"] == "done":
+                    used[st["operator"]] = used.get(st["operator"], 0) + 1
+            s = replace(s, occurrences=used or True)
         plan = make_plan(self.utility, self.operators, x,
                          "observed flat state" if at_step == 0 else f"observed after step "
                          f"{at_step}", demonstrations=self.demonstrations, goal=self.goal,
@@ -146,6 +153,7 @@ class _Loop:
                                     "reached": plan.goal.get("reached")},
                            "forbid": plan.settings.get("forbid"),
                            "sleeves": plan.settings.get("sleeves"),
+                           "occurrences": plan.settings.get("occurrences"),
                            "max_depth": plan.settings.get("max_depth"),
                            "validation": {"status": v.get("status"), "valid": v.get("valid"),
                                           "states_match": v.get("states_match")}})

@@ -68,7 +68,8 @@ class PlannerSettings:
     timeout: float = None
     support_margin: float = SUPPORT_MARGIN   # None: plans may leave the demonstrated support
     min_gain: object = "auto"         # least gain of a step (and tie tolerance); "auto": data
-    occurrences: bool = True          # no operator more often than in any one demonstration
+    occurrences: object = True        # no operator more often than in any one demonstration
+    #                                   (or {operator: uses already made}, when continuing)
 
     def check(self):
         if self.mode not in MODES:
@@ -95,6 +96,13 @@ class PlannerSettings:
                 raise ModelError(f"{name} must be a list of operator names, got {v!r}")
         if self.support_margin is not None:
             check_number(self.support_margin, "support_margin", 0, error=ModelError)
+        if not isinstance(self.occurrences, bool):
+            if not (isinstance(self.occurrences, dict) and all(
+                    isinstance(k, str) for k in self.occurrences)):
+                raise ModelError(f"occurrences must be true, false or {{operator: uses}}, got "
+                                 f"{self.occurrences!r}")
+            for k, v in self.occurrences.items():
+                check_integer(v, f"occurrences[{k!r}]", 0, MAX_SEARCH_DEPTH, ModelError)
         if not (isinstance(self.min_gain, str) and self.min_gain == "auto"):
             if isinstance(self.min_gain, str):
                 raise ModelError(f"min_gain must be 'auto' or a number >= 0, got "

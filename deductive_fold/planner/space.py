@@ -414,7 +414,8 @@ class FluentSpace:
                               "support": dict(support or {}),
                               "flat": {n: float(v) for n, v in flats.items()},
                               "flat_source": flat_source,
-                              "digits": int(digits), "occurrences": bool(occurrences),
+                              "digits": int(digits), "occurrences": dict(occurrences)
+                              if isinstance(occurrences, dict) else bool(occurrences),
                               "sleeves": None if sleeves is None else sleeves.initial,
                               "occurrence_limits": {r.name[len("folds_"):]: int(r.hi)
                                                     for r in res if not r.is_sleeves}},
