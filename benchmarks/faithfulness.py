@@ -129,8 +129,9 @@ def run_garment(job):
 def replan_agreement(utility, ops, ex, planner, demos):
     """After each fold of an open-loop run that the plan follows with another: would a plan
     made from the observed state start with the same operator? True, False, or None when
-    nothing applies there (for the garment as it then is: its sleeves less those folded,
-    and the folds left of the budget)."""
+    nothing applies there (for the garment as it then is, as the closed loop re-plans: its
+    sleeves less those folded, the folds made counted against each operator's limit, and
+    the folds left of the budget)."""
     from dataclasses import replace
 
     from deductive_fold.domain.garment import GarmentFacts
@@ -149,7 +150,8 @@ def replan_agreement(utility, ops, ex, planner, demos):
         here = replace(facts, sleeves=max(facts.sleeves - sum(map(uses_sleeve, made)), 0))
         try:
             p = make_plan(utility, ops, s["observed"]["fluents_after"], demonstrations=demos,
-                          settings=replace(planner, max_depth=planner.max_depth - len(made)),
+                          settings=replace(planner, max_depth=planner.max_depth - len(made),
+                                           occurrences={o: made.count(o) for o in made}),
                           validate_plan=False, garment=here)
             out.append(p.operators[0] == nxt if p.operators else None)
         except (NotApplicableError, NoOperatorsError):
