@@ -190,6 +190,7 @@ def ground_plan(plan, cloth, scene=None, seed=0, execute=False, pictures=None):
     from ..robot import Executor, Grounder, RobotScene
 
     operators = plan.operator_model()
+    flat = plan.garment_facts() or plan.flat     # what relative widths and heights are of
     own = scene is None
     scene = scene if scene is not None else RobotScene()
     try:
@@ -199,7 +200,8 @@ def ground_plan(plan, cloth, scene=None, seed=0, execute=False, pictures=None):
         for k, st in enumerate(plan.steps):
             name = st["operator"]
             try:
-                choice = choose_fold(operators, name, np.asarray(plan.state(k), float), cloth)
+                choice = choose_fold(operators, name, np.asarray(plan.state(k + 1), float),
+                                     cloth, flat)
             except FoldError as exc:
                 skipped.append({"index": k + 1, "operator": name,
                                 "reason": " ".join(str(exc).split())})
