@@ -1,8 +1,8 @@
 """Segmentation (paper section 5, steps 1-2): the table plane, then the cloth on it.
 
 Scene input (table and cloth)
-    1. The table is the dominant plane, found by RANSAC with open3d's ``segment_plane``
-       on a fixed-size subsample of the points (the cost of RANSAC grows with the points
+    1. The table is the dominant plane, found by seeded RANSAC (``_ransac``: open3d's
+       ``segment_plane`` is not reproducible on ties) on a fixed-size subsample of the points (the cost of RANSAC grows with the points
        scored, not with the answer), then refined by least squares on every point within
        the threshold.
     2. Cloth candidates are the points more than ``height_threshold`` above the table
@@ -156,14 +156,35 @@ def _lsq_plane(points, like):
     return Plane(n, float(-n @ c))
 
 
+def _ransac(sample, threshold, iterations, rng):
+    """The plane (a, b, c, d) through 3 of ``sample`` with the most points within
+    ``threshold``, over ``iterations`` seeded draws; the first best on a tie. open3d's
+    ``segment_plane`` is not used: it draws its candidates in parallel and, on a tie,
+    returns a different plane from run to run whatever its seed (measured: a simulated
+    frame measured 12 times in one process gave two planes and two sets of fluents)."""
+    idx = rng.integers(0, len(sample), (int(iterations), 3))
+    a, b, c = sample[idx[:, 0]], sample[idx[:, 1]], sample[idx[:, 2]]
+    normals = np.cross(b - a, c - a)
+    norm = np.linalg.norm(normals, axis=1)
+    ok = norm > 1e-12
+    if not ok.any():
+        return None
+    normals[ok] /= norm[ok, None]
+    d = -np.einsum("ij,ij->i", normals, a)
+    counts = (np.abs(sample @ normals.T + d) < threshold).sum(axis=0)
+    counts[~ok] = -1
+    best = int(np.argmax(counts))
+    return np.r_[normals[best], d[best]]
+
+
 def ransac_plane(points, threshold, iterations=100, max_points=500, seed=0, source=None,
                  min_inlier_fraction=0.1):
-    """Dominant plane of ``points`` by open3d RANSAC on a subsample, refined by least squares.
+    """Dominant plane of ``points`` by seeded RANSAC on a subsample, refined by least
+    squares.
 
     Returns (plane, inlier mask over ``points``). Raises DataError when no plane holds at
     least ``min_inlier_fraction`` of the points.
     """
-    o3d = _o3d()
     points = np.asarray(points, float)
     if len(points) < 3:
         raise DataError(f"no plane found: only {len(points)} point(s)", source)
@@ -172,14 +193,8 @@ def ransac_plane(points, threshold, iterations=100, max_points=500, seed=0, sour
         sample = points[np.sort(rng.integers(0, len(points), max_points))]
     else:
         sample = points
-    pc = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(sample))
-    o3d.utility.random.seed(int(seed))
-    try:
-        model, inliers = pc.segment_plane(float(threshold), 3, int(iterations))
-    except RuntimeError as exc:
-        raise DataError(f"no plane found ({' '.join(str(exc).split())[:120]})", source) from None
-    model = np.asarray(model, float)
-    if not np.all(np.isfinite(model)) or np.linalg.norm(model[:3]) == 0:
+    model = _ransac(sample, float(threshold), iterations, rng)
+    if model is None or not np.all(np.isfinite(model)) or np.linalg.norm(model[:3]) == 0:
         raise DataError("no plane found (RANSAC returned a degenerate model)", source)
     plane = _orient(model[:3], model[3])
     # refine by least squares on the points near the plane (among at most REFINE_POINTS
