@@ -33,7 +33,6 @@ import json
 import os
 import sys
 import time
-from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
 from tqdm.auto import tqdm
@@ -47,6 +46,7 @@ from deductive_fold.execute import (
     execute,
     lay_out,
 )
+from deductive_fold.parallel import Runner
 from deductive_fold.planner.plan import PlannerSettings, make_plan
 from deductive_fold.text import format_table
 
@@ -292,7 +292,9 @@ def main():
     ap.add_argument("--max-cost", type=float, default=PlannerSettings().max_cost,
                     help="precondition-cost threshold of --applicability cost")
     ap.add_argument("--jobs", type=int, default=min(2, os.cpu_count() or 1),
-                    help="processes (default: 2)")
+                    help="local Dask workers (default: 2; 1: in this process)")
+    ap.add_argument("--scheduler", metavar="tcp://HOST:PORT",
+                    help="run the garments on a running Dask cluster instead")
     ap.add_argument("--no-enhsp", action="store_true", help="skip ENHSP on the real videos")
     ap.add_argument("--json", metavar="FILE", help="also write every number as JSON")
     ap.add_argument("--plot", metavar="FILE.png", help="also draw predicted vs actual gain")
@@ -311,13 +313,13 @@ def main():
             print(f"ENHSP skipped: {exc}", file=sys.stderr)
             enhsp = False
     t0 = time.perf_counter()
-    bar = dict(total=len(jobs), desc="garments", unit="garment", leave=False,
-               disable=True if args.no_progress else None)
-    if args.jobs > 1:
-        with ProcessPoolExecutor(args.jobs) as pool:
-            results = list(tqdm(pool.map(run_garment, jobs), **bar))
-    else:
-        results = [run_garment(j) for j in tqdm(jobs, **bar)]
+    # the garments are units of deductive_fold.parallel: a local Dask cluster of --jobs
+    # workers, a running one (--scheduler), or this process (--jobs 1)
+    with Runner(workers=None if args.scheduler or args.jobs < 2 else args.jobs,
+                scheduler=args.scheduler) as run:
+        results = run.map(run_garment, jobs, names=[f"{k} seed {s}" for k, s, _, _ in jobs],
+                          desc="garments", unit="garment", progress=not args.no_progress,
+                          strict=True).results
     t_garments = time.perf_counter() - t0
     videos = real_videos(args.quick, planner, enhsp, not args.no_progress)
     elapsed = time.perf_counter() - t0
