@@ -2,9 +2,9 @@
 
 Scene input (table and cloth)
     1. The table is the dominant plane, found by seeded RANSAC (``_ransac``: open3d's
-       ``segment_plane`` is not reproducible on ties) on a fixed-size subsample of the points (the cost of RANSAC grows with the points
-       scored, not with the answer), then refined by least squares on every point within
-       the threshold.
+       ``segment_plane`` is not reproducible on ties) on a fixed-size subsample of the
+       points (the cost of RANSAC grows with the points scored, not with the answer),
+       then refined by least squares on every point within the threshold.
     2. Cloth candidates are the points more than ``height_threshold`` above the table
        (default 5 mm for a cloud, 3 mm on a frame's median-filtered heights; and less
        than ``max_height``, which drops arms and the rest of the room). With
