@@ -248,14 +248,16 @@ def loop_benchmark(scene, utility, operators, n_seeds, n_faulty, seed, plot=None
             ex = robot_execution(scene, utility, operators, k, s, tmp)
             t_exec.append((time.perf_counter() - t0, len(ex.done)))
             (calib if i % 2 == 0 else held).append(ex)
-        threshold = calibrate_threshold(_shortfalls(calib))
-        false_alarms = [sf > threshold for sf in _shortfalls(held)]
+        # the loop flags a step off its expected gain either way (execute/loop.py)
+        threshold = calibrate_threshold(np.abs(_shortfalls(calib)))
+        false_alarms = [abs(sf) > threshold for sf in _shortfalls(held)]
+        short_only = [sf > threshold for sf in _shortfalls(held)]
         # each run its own fault seed: the faults are drawn per step number
         faulty = [robot_execution(scene, utility, operators, kinds[i % len(kinds)],
                                   seed + 1000 + i, tmp, threshold=threshold,
                                   faults=FaultInjector(rate=0.5, seed=seed + 100 + i))
                   for i in range(n_faulty)]
-    by_kind = {k: {"steps": 0, "flagged": 0, "rejected": 0} for k in FAULT_KINDS}
+    by_kind = {k: {"steps": 0, "flagged": 0, "short": 0, "rejected": 0} for k in FAULT_KINDS}
     clean_in_faulty, replanned_after_flag = [], []
     for ex in faulty:
         for st in ex.steps:
@@ -273,6 +275,7 @@ def loop_benchmark(scene, utility, operators, n_seeds, n_faulty, seed, plot=None
                 continue
             by_kind[f["kind"]]["steps"] += 1
             by_kind[f["kind"]]["flagged"] += int(flag)
+            by_kind[f["kind"]]["short"] += int(st["detection"]["shortfall"] > threshold)
             if flag:
                 replanned_after_flag.append(bool(st.get("replanned")) or st is ex.steps[-1])
     clean = calib + held
@@ -307,6 +310,7 @@ def loop_benchmark(scene, utility, operators, n_seeds, n_faulty, seed, plot=None
     return {"threshold": threshold, "calibration_steps": len(_shortfalls(calib)),
             "false_alarms": float(np.mean(false_alarms)) if false_alarms else float("nan"),
             "held_out_steps": len(false_alarms),
+            "false_alarms_short_only": float(np.mean(short_only)) if short_only else float("nan"),
             "false_alarms_faulty_runs": float(np.mean(clean_in_faulty))
             if clean_in_faulty else float("nan"),
             "clean_steps_faulty_runs": len(clean_in_faulty),
@@ -357,7 +361,7 @@ def loop_rows(lp):
         extra = f"; {d['rejected']} more not groundable (rejected)" if d["rejected"] else ""
         share = f"{100 * d['flagged'] / d['steps']:.0f}%" if d["steps"] else "-"
         rows.append([f"detected in the loop: {kind}", ">= 90%",
-                     f"{share} of {d['steps']}{extra}"])
+                     f"{share} of {d['steps']}{extra} ({d['short']} by a shortfall alone)"])
     rows.append(["flagged steps followed by a re-plan", "all",
                  f"{100 * lp['replanned_after_flag']:.0f}%"])
     for against, d in lp["offline"].items():

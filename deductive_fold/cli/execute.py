@@ -35,8 +35,8 @@ def register(sub):
                     "from what it saw (--open-loop: never). With --garment alone it plans "
                     "from the garment's flat state as the camera sees it. With --robot "
                     "the two-arm robot makes each fold (grounded, executed in pybullet) and a "
-                    "step whose gain falls short of what its fold should have made is "
-                    "flagged as a fault and planned again from. Writes "
+                    "step whose gain is off what its fold should have made is flagged as a "
+                    "fault and planned again from. Writes "
                     "execution.json. Exit codes: 0 done, 2 bad input, "
                     f"{EXIT_NO_PLAN} no plan exists from the observed state (execution.json "
                     "is still written).",
@@ -102,8 +102,8 @@ def add_robot_args(p):
     g.add_argument("--robot", action="store_true",
                    help="make each fold with the simulated two-arm robot: grounded (arms, "
                         "rails, IK, OMPL legs) and executed in pybullet, the cloth folding "
-                        "where the grippers went; a step whose actual gain falls short of "
-                        "what its fold should have made is flagged as a fault and, closed "
+                        "where the grippers went; a step whose actual gain is off what its "
+                        "fold should have made (either way) is flagged as a fault and, closed "
                         "loop, planned again from")
     g.add_argument("--faults", metavar="RATE", type=number(0, 1), default=0.0,
                    help="with --robot: inject a fault into this share of the steps (default 0)")
@@ -113,7 +113,8 @@ def add_robot_args(p):
     g.add_argument("--fault-seed", type=seed, default=0,
                    help="seed of the injected faults (default 0)")
     g.add_argument("--fault-threshold", type=number(0), default=None,
-                   help="with --robot: the shortfall of the actual gain that flags a step "
+                   help="with --robot: how far the actual gain may be off the expected one "
+                        "before the step is flagged "
                         f"(default {SHORTFALL_THRESHOLD:g}, calibrated on fault-free runs)")
     g.add_argument("--grounded", metavar="FILE", type=output_file,
                    help="with --robot: also write every step as grounded and executed "
@@ -212,8 +213,10 @@ def execution_lines(ex, out=None):
         if det and det["flagged"] and not fault:
             lines.append(f"step {s['index']}: flagged as a fault without one injected")
         if det and det["flagged"]:
-            lines.append(f"step {s['index']}: its gain fell {det['shortfall']:.3f} short of "
-                         f"what its fold should have made (threshold {det['threshold']:.3f})")
+            off = det["shortfall"]
+            lines.append(f"step {s['index']}: its gain was {abs(off):.3f} "
+                         f"{'below' if off > 0 else 'above'} what its fold should have made "
+                         f"(threshold {det['threshold']:.3f})")
     for p in ex.plans[1:]:
         lines.append(f"re-planned after step {p['at_step']} ({p['reason']}): "
                      f"{' '.join(p['operators']) or '(no steps)'}")

@@ -24,7 +24,7 @@ class ActResult:
     """The cloth after the fold, the FoldAction actually made, and what the actuator wants
     recorded (a robot's trajectories, timings ...). ``expected``: the cloth the fold should
     have made, if the actuator knows it (a robot: its plan); the loop observes it beside
-    the actual cloth and flags a step whose gain falls short of it (fault detection)."""
+    the actual cloth and flags a step whose gain is off it (fault detection)."""
 
     cloth: object
     action: object

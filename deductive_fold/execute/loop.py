@@ -25,7 +25,8 @@ Each step:
    steps left of the budget (``max_steps``, default the planner's ``max_depth``);
 6. an actuator that knows what its fold should have made (``ActResult.expected``: the
    robot's planned fold) has that cloth observed too, with the same camera noise; a step
-   whose actual gain falls short of that expected gain by more than ``fault_threshold``
+   whose actual gain is off that expected gain (short of it, or above it) by more than
+   ``fault_threshold``
    (default: the actuator's calibrated ``shortfall_threshold``) is flagged as a fault and,
    closed loop, planned again from (a missed grasp that left the cloth as it was gets its
    fold again).
@@ -228,8 +229,10 @@ class _Loop:
             record["expected"] = {"fluents_after": self.fluents(e), "utility_after": self.U(e),
                                   "gain": self.U(e) - u0}
             if self.threshold is not None:
+                # either way: a fold that went wrong may also land where the utility likes
+                # it better (a slipped sleeve), and it is still not the fold that was made
                 record["detection"] = {"shortfall": short, "threshold": float(self.threshold),
-                                       "flagged": bool(short > self.threshold)}
+                                       "flagged": bool(abs(short) > self.threshold)}
         record.update(
             status="done", fault=None, primitive=choice.to_dict(),
             executed=result.action.to_dict(), actuator=result.info,
@@ -300,9 +303,11 @@ class _Loop:
                 record["replanned"] = True
                 why = [] if region["inside"] else [region["why"]]
                 if det.get("flagged"):
-                    why.insert(0, f"its actual gain fell {det['shortfall']:.3f} short of what "
-                                  f"its fold should have made (threshold "
-                                  f"{det['threshold']:.3f}): a fault is suspected")
+                    off = det["shortfall"]
+                    why.insert(0, f"its actual gain was {abs(off):.3f} "
+                                  f"{'below' if off > 0 else 'above'} what its fold should "
+                                  f"have made (threshold {det['threshold']:.3f}): a fault is "
+                                  f"suspected")
                 try:
                     plan = self.make_plan(x, record["index"], "; ".join(why))
                 except (NotApplicableError, NoOperatorsError) as exc:

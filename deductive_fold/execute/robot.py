@@ -13,7 +13,7 @@ and let go) and hands the loop the cloth it left, the FoldAction it actually mad
 fold lines from the hands, its grasps the actual pinch and release points) and, as
 ``expected``, the cloth the fold should have made (the FoldAction applied as planned): the
 loop observes both with the same camera noise and flags the step when the actual utility
-gain falls short of the expected one by more than ``shortfall_threshold``
+gain is off the expected one (short of it, or above it) by more than ``shortfall_threshold``
 (``robot.faults.SHORTFALL_THRESHOLD``, calibrated on fault-free runs by
 ``benchmarks/grounding.py``). A step the robot cannot ground raises ``NotGroundable`` (a
 ``FoldError``: the loop records a rejected fold and plans again without that operator).

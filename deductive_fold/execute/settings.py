@@ -19,9 +19,9 @@ class ExecuteSettings:
     max_steps: int = None         # folds attempted at most; None: the planner's max_depth
     max_faults: int = 8           # rejected folds before the loop gives up
     validate: bool = True         # check every plan (and re-plan) with unified-planning
-    # a step whose actual gain falls short of the one its fold should have made (the
-    # actuator's ``expected`` cloth) by more than this is flagged as a fault and, closed
-    # loop, planned again from; None: the actuator's own calibrated threshold, if it has one
+    # a step whose actual gain is off the one its fold should have made (the actuator's
+    # ``expected`` cloth), short of it or above, by more than this is flagged as a fault
+    # and, closed loop, planned again from; None: the actuator's own calibrated threshold
     fault_threshold: float = None
 
     def check(self):

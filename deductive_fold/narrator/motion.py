@@ -231,11 +231,13 @@ def _execution(ex, step, pb):
             out.append(w.sentence("what_changed", step=i, **fields))
         det = s.get("detection")
         if det and det.get("flagged"):
-            out.append(w.sentence("what_flagged", step=i,
-                                  short=w.num(det["shortfall"], "gain", f"{where}.detection."
-                                              "shortfall"),
-                                  thr=w.num(det["threshold"], "gain",
-                                            f"{where}.detection.threshold")))
+            thr = w.num(det["threshold"], "gain", f"{where}.detection.threshold")
+            if det["shortfall"] > 0:
+                out.append(w.sentence("what_flagged", step=i, thr=thr, short=w.num(
+                    det["shortfall"], "gain", f"{where}.detection.shortfall")))
+            else:
+                out.append(w.sentence("what_flagged_over", step=i, thr=thr, over=w.num(
+                    -det["shortfall"], "gain", f"|{where}.detection.shortfall|")))
     return Narration("what", out, {"source": "execution", "step": step})
 
 

@@ -27,9 +27,10 @@ from ..errors import GroundingError
 from .scene import ARMS
 
 FAULT_KINDS = ("grasp miss", "slip", "place off", "blocked path", "hand lost")
-# A step is flagged when its actual utility gain falls short of the gain its fold should
-# have made by more than this: the 95% quantile of the shortfalls of fault-free steps of
-# closed-loop robot executions (benchmarks/grounding.py calibrates it and prints both).
+# A step of the closed loop is flagged when its actual utility gain is off the gain its
+# fold should have made, either way, by more than this: the 95% quantile of the absolute
+# shortfalls of fault-free steps of closed-loop robot executions (benchmarks/grounding.py
+# calibrates it and prints both).
 SHORTFALL_THRESHOLD = 0.05
 TWO_HAND_ONLY = ("hand lost",)
 OBSTACLE_HALF_M = 0.05
