@@ -31,7 +31,7 @@ FAULT_KINDS = ("grasp miss", "slip", "place off", "blocked path", "hand lost")
 # fold should have made, either way, by more than this: the 95% quantile of the absolute
 # shortfalls of fault-free steps of closed-loop robot executions (benchmarks/grounding.py
 # calibrates it and prints both).
-SHORTFALL_THRESHOLD = 0.05
+SHORTFALL_THRESHOLD = 0.085
 TWO_HAND_ONLY = ("hand lost",)
 OBSTACLE_HALF_M = 0.05
 
