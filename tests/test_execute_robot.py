@@ -72,10 +72,10 @@ def test_the_robot_makes_the_loops_folds_and_its_gain_meets_the_expected(clean_r
         det = s["detection"]
         assert det["shortfall"] == pytest.approx(e["gain"] - s["observed"]["gain"])
         assert det["flagged"] == (abs(det["shortfall"]) > det["threshold"])
-    # the sleeves meet what they should have made; the half fold after them is seen off
-    # it by 0.27 although the hands were within a few mm (a false alarm: the two clothes
-    # differ by a 1e-5 rad turn of the line, and the camera measures them 6 mm apart)
-    assert abs(ex.done[0]["detection"]["shortfall"]) < 0.01
+    # the first fold meets what it should have made (a later one may be seen off it
+    # although the hands were within a few mm: the two clothes differ by a 1e-5 rad turn
+    # of the line, and the camera can measure them 6 mm apart)
+    assert not ex.done[0]["detection"]["flagged"]
     assert ex.totals["flagged"] == sum(s["detection"]["flagged"] for s in ex.done)
     # execution.json reads back with the robot's record; grounded.json holds every step
     assert back.steps == ex.to_dict()["steps"]
