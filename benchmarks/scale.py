@@ -45,8 +45,13 @@ def peak_rss_mib():
 
 
 def warm_up():
-    """Import what a unit needs (on a worker: once, before the clock starts)."""
+    """Import what a unit needs (on a worker: once, before the clock starts): the
+    pipeline's modules and the libraries they load when first used (open3d, OpenCV)."""
+    import cv2  # noqa: F401
+    import open3d  # noqa: F401
+
     import deductive_fold.perception.extract  # noqa: F401
+    import deductive_fold.perception.segment  # noqa: F401
     import deductive_fold.world.batch  # noqa: F401
     return os.getpid()
 
@@ -83,6 +88,7 @@ def main():
         mib = sum(f.stat().st_size for r in recs for f in r.iterdir()) / 2 ** 20
         rows = []
 
+        warm_up()                       # the same imports as the workers', off the clock
         t = time.perf_counter()
         serial = extract_table(recs, progress=False)
         t_serial = time.perf_counter() - t
