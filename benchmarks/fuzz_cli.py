@@ -648,6 +648,8 @@ def run_case(case, base, python, env, timeout):
                    "import main\nsys.exit(main(sys.argv[1:]))", *case.argv]
 
         def pre():
+            # a background job inherits SIGINT ignored; the SIGINT cases need Ctrl-C's default
+            signal.signal(signal.SIGINT, signal.SIG_DFL)
             if case.umask is not None:
                 os.umask(case.umask)
         t0 = time.monotonic()

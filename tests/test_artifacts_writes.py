@@ -159,9 +159,16 @@ def test_a_signal_at_the_rename_is_handled_after_it(tmp_path, monkeypatch):
 
 
 # -- signals, in a subprocess ------------------------------------------------------------
+def _default_sigint():
+    # A job started in the background (`make test &`, some CI runners) inherits SIGINT
+    # ignored, and Python then keeps ignoring it: give the child Ctrl-C's usual disposition.
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def _cli(*args, cwd):
     return subprocess.Popen([sys.executable, "-m", "deductive_fold", *map(str, args)], cwd=cwd,
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            preexec_fn=_default_sigint)
 
 
 def _wait_for_temp(proc, folder, prefix, limit=120):
