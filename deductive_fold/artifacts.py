@@ -2,7 +2,7 @@
 
 Writers check the target first (a regular file or a new path in a folder one can write
 in; never a directory, symlink, FIFO or device), write a temporary file beside it named
-``.NAME.PID.XXXXXXXX.tmp`` and rename it into place with SIGINT/SIGTERM held back for that
+``.NAME.PID.RANDOM.tmp`` and rename it into place with SIGINT/SIGTERM held back for that
 moment, so a crash or an interrupt never leaves half an artifact. A folder artifact (a
 recording) is built in a temporary folder of the same naming and exchanged with the old one
 in one step. A new file gets the umask's mode, a replaced one keeps its mode. Temporary
@@ -183,7 +183,7 @@ def _remove(p):
 
 def sweep_stale(path):
     """Remove the temporary files and folders of ``path``'s writes that no live process
-    owns (``.NAME.PID.XXXXXXXX.tmp`` of a dead PID; without a PID, or ``.NAME.old``, when
+    owns (``.NAME.PID.RANDOM.tmp`` of a dead PID; without a PID, or ``.NAME.old``, when
     older than STALE_TEMP_AGE_S). Returns the names removed."""
     path = Path(path)
     name = re.escape(path.name)
@@ -283,7 +283,7 @@ def _exchange(a, b):
 
 
 def temp_dir_for(path):
-    """A new temporary folder beside ``path`` (``.NAME.PID.XXXXXXXX.tmp``, the mode
+    """A new temporary folder beside ``path`` (``.NAME.PID.RANDOM.tmp``, the mode
     ``path`` has or the umask gives), after sweeping ``path``'s stale ones."""
     path = Path(path)
     try:

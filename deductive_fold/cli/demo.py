@@ -13,7 +13,7 @@ def register(sub):
         "plan, narrate and write a report; every artifact and figure goes under --out-dir "
         "and the printed summary into summary.json.",
         ["deductive-fold demo --out-dir outputs",
-         "deductive-fold demo --out-dir /tmp/run2 --seed 1 --json"])
+         "deductive-fold demo --out-dir outputs/seed1 --seed 1 --json"])
     p.add_argument("--out-dir", metavar="DIR", type=output_dir,
                    help=f"folder of every output (default: {OUTPUTS}; an earlier run's files "
                         "there are replaced only when it is named)")
