@@ -99,7 +99,7 @@ def run_garment(job):
                      actuator=ClothWorldActuator(jitter=jitter, seed=seed),
                      observer=CameraObserver(seed=seed))
         first = ex.plans[0] if ex.plans else None
-        steps, narrow = [], 0
+        steps, errors, narrow = [], [], 0
         extent = min(ex.initial["cloth"]["extent_m"])
         for s in ex.steps:
             if s["status"] != "done":
@@ -108,6 +108,7 @@ def run_garment(job):
             extent = min(s["cloth"]["extent_m"])
             steps.append((s["predicted"]["gain"], s["one_step"]["gain"],
                           s["observed"]["gain"]))
+            errors.append(gain_error(utility, s))
         agree = replan_agreement(utility, ops, ex, planner, demos) if mode == "open" else []
         out[mode] = {"planned": bool(first and first["operators"]),
                      "next_applies": [s["region"]["next_applies"] for s in ex.steps
@@ -115,7 +116,7 @@ def run_garment(job):
                                       and s["region"]["next_applies"] is not None],
                      "replan_agrees": agree,
                      "first_plan": first["operators"] if first else [],
-                     "steps": steps, "done": ex.totals["done"],
+                     "steps": steps, "errors": errors, "done": ex.totals["done"],
                      "rejected": ex.totals["rejected"], "replans": ex.totals["replans"],
                      "utility_initial": ex.totals["utility_initial"],
                      "utility_final": ex.totals["utility_final"],
@@ -124,6 +125,109 @@ def run_garment(job):
     u, layers, made, missed = recipe(kind, seed, jitter)
     out["recipe"] = {"utility_final": u, "layers": layers, "made": made, "rejected": missed}
     return out
+
+
+def gain_error(utility, step):
+    """One fold's error of predicted gain, fluent by fluent: the utility is a sum of one
+    function per fluent, so predicted minus actual gain is the sum over the fluents of
+    (u_f(after) - u_f(before)) predicted minus the same observed. For the plan's prediction
+    (from the state it predicted before the step) and the one-step one (from the state
+    observed before it: u_f(one-step after) - u_f(observed after))."""
+    def c(fl):
+        return utility.contributions(np.array([fl[n] for n in utility.fluent_names_]))
+
+    p, o, a = step["predicted"], step["one_step"], step["observed"]
+    act = c(a["fluents_after"]) - c(a["fluents_before"])
+    return {"operator": step["operator"],
+            "plan": (c(p["fluents_after"]) - c(p["fluents_before"]) - act).tolist(),
+            "one_step": (c(o["fluents_after"]) - c(a["fluents_after"])).tolist()}
+
+
+def attribution(results, mode, key, names):
+    """Per fluent and per operator: where the error of predicted gain comes from. A
+    fluent's share is sum_steps e_f * e / sum_steps e^2 (e the step's error, e_f its
+    fluent's part): the shares add up to 1 and a fluent whose errors cancel others' has a
+    negative one."""
+    errs = [e for r in results for e in r[mode]["errors"]]
+    if not errs:
+        return [], []
+    E = np.array([e[key] for e in errs])
+    ops = np.array([e["operator"] for e in errs])
+    tot = E.sum(1)
+    ss = float(tot @ tot) or 1.0
+    fluents = [(n, float(np.abs(E[:, j]).mean()), float(E[:, j].mean()),
+                float(E[:, j] @ tot) / ss) for j, n in enumerate(names)]
+    per_op = []
+    for o in sorted(set(ops)):
+        m = ops == o
+        t = tot[m]
+        share = (E[m] * t[:, None]).sum(0) / (float(t @ t) or 1.0)
+        top = np.argsort(-np.abs(share))[:3]
+        per_op.append((o, int(m.sum()), float(np.abs(t).mean()), float(t.mean()),
+                       float(t @ t) / ss,
+                       ", ".join(f"{names[j]} {share[j]:+.2f}" for j in top)))
+    return fluents, per_op
+
+
+NOISE_GARMENTS = (("t-shirt", 900, False), ("t-shirt", 901, True), ("pants", 900, False),
+                  ("towel", 900, False))
+
+
+def noise_floor(n_views=6):
+    """How well can any model predict a gain here? Each of a few garments is laid flat and
+    folded by the recipe; every state is seen by the camera ``n_views`` times with
+    different noise seeds (wrinkles, sensor), and each fold of a jittered garment is made
+    again ``n_views`` times with other draws of the hands' imprecision (measured on the
+    cloth's geometry, without a camera). Returns the pooled std of the perceived utility
+    of one state, of a gain (two independent views), and of a gain from the hands alone."""
+    from deductive_fold.world.folding import FoldError
+    from deductive_fold.world.measure import cloth_fluents
+
+    utility, ops = bundled_models()
+    view = utility.evaluator(list(ops.fluent_names))
+
+    def U(fl):
+        return float(view(ops.as_state(fl)[None])[0])
+
+    u_var, g_var, hand_var = [], [], []
+    for kind, seed, jitter in NOISE_GARMENTS:
+        cloth, _ = lay_out(kind, seed, jitter)
+        labels = RECIPE if cloth.garment.has_sleeves else RECIPE[1:]
+        states = [cloth]
+        for i, label in enumerate(labels, 1):
+            try:
+                before = states[-1]
+                states.append(ClothWorldActuator(jitter=jitter, seed=seed).make(before, label,
+                                                                                i).cloth)
+            except FoldError:
+                continue
+            if jitter:
+                g = [U(cloth_fluents(ClothWorldActuator(jitter=True, seed=seed + 1 + k)
+                                     .make(before, label, i).cloth)) for k in range(n_views)]
+                hand_var.append(np.var(g, ddof=1))
+        us = np.array([[U(CameraObserver(seed=10_000 + v).observe(c, k).fluents)
+                        for v in range(n_views)] for k, c in enumerate(states)])
+        u_var += list(us.var(1, ddof=1))
+        g_var += list((us[1:] - us[:-1]).var(1, ddof=1))
+    return {"states": len(u_var), "views": n_views, "u_std": float(np.sqrt(np.mean(u_var))),
+            "gain_std": float(np.sqrt(np.mean(g_var))),
+            "hand_gain_std": float(np.sqrt(np.mean(hand_var))) if hand_var else float("nan")}
+
+
+def ceilings(noise, actual, jittered):
+    """The best r and MAE a model without error could reach against the gains observed.
+    A one-step prediction starts from the state observed before the fold, as the actual
+    gain does, so that view's noise cancels in their difference (but for what the fold
+    carries of it) and the error of a perfect model is the noise of the view after the
+    fold: s^2 = the camera's variance of U, plus the hands' variance of a gain on the
+    fraction ``jittered`` of the folds made with a person's imprecision. Then r <= sqrt(1
+    - s^2 / var(actual)) and MAE >= s sqrt(2 / pi)."""
+    hand = noise["hand_gain_std"] if np.isfinite(noise["hand_gain_std"]) else 0.0
+    s2 = noise["u_std"] ** 2 + jittered * hand ** 2
+    v = float(np.var(actual)) if len(actual) > 1 else float("nan")
+    return {"gain_noise": float(np.sqrt(s2)),
+            "r_max": float(np.sqrt(max(0.0, 1 - s2 / v))) if v > 0 else float("nan"),
+            "mae_min": float(np.sqrt(s2) * np.sqrt(2 / np.pi))}
 
 
 def replan_agreement(utility, ops, ex, planner, demos):
@@ -296,6 +400,8 @@ def main():
     ap.add_argument("--scheduler", metavar="tcp://HOST:PORT",
                     help="run the garments on a running Dask cluster instead")
     ap.add_argument("--no-enhsp", action="store_true", help="skip ENHSP on the real videos")
+    ap.add_argument("--no-noise", action="store_true",
+                    help="skip the noise floor (repeated views of the same cloth)")
     ap.add_argument("--json", metavar="FILE", help="also write every number as JSON")
     ap.add_argument("--plot", metavar="FILE.png", help="also draw predicted vs actual gain")
     ap.add_argument("--no-progress", action="store_true",
@@ -351,6 +457,43 @@ def main():
     print(f"\nTargets (issue 10); closed loop: {closed['steps']} folds, {closed['replans']} "
           f"re-plans; open loop: {open_['steps']} folds")
     print(targets_table(closed, open_, videos))
+    names = list(utility.fluent_names_)
+    for mode, summary in (("closed", closed), ("open", open_)):
+        fl, per_op = attribution(results, mode, "one_step", names)
+        _, per_op_plan = attribution(results, mode, "plan", names)
+        summary["attribution"] = {"fluents": fl, "operators": per_op,
+                                  "operators_plan": per_op_plan}
+    fl = closed["attribution"]["fluents"]
+    fl_plan = attribution(results, "closed", "plan", names)[0]
+    print("\nWhere the closed loop's error of predicted gain comes from, fluent by fluent "
+          "(the utility is a sum over fluents): mean |error| of the fluent's part, its mean "
+          "(bias), its share of the squared error; one step from the observed state, and "
+          "the plan's")
+    print(format_table(["fluent", "|e| one-step", "bias", "share", "|e| plan", "bias",
+                        "share"],
+                       [(a[0], a[1], a[2], a[3], b[1], b[2], b[3]) for a, b in zip(fl, fl_plan)],
+                       "{:+.3f}"))
+    print("\n... and operator by operator (one step): folds, MAE, bias, share of the squared "
+          "error, the fluents that carry it")
+    print(format_table(["operator", "folds", "MAE", "bias", "share", "fluents (share)"],
+                       closed["attribution"]["operators"], "{:+.3f}"))
+    if not args.no_noise:
+        noise = noise_floor()
+        act = [s[2] for r in results for s in r["closed"]["steps"]]
+        jit = [r["jitter"] for r in results for _ in r["closed"]["steps"]]
+        ceil = ceilings(noise, act, float(np.mean(jit)) if jit else 0.0)
+        noise.update(ceil)
+        closed["noise_floor"] = noise
+        print(f"\nNoise floor: {noise['states']} cloth-world states seen {noise['views']} times "
+              f"each with other camera noise: std of the perceived U {noise['u_std']:.3f}, of "
+              f"a gain {noise['gain_std']:.3f}; a jittered fold made again with other hand "
+              f"draws: std of its gain {noise['hand_gain_std']:.3f}. Against the closed "
+              f"loop's actual gains (std {np.std(act):.2f}) a model without error reaches at "
+              f"best r {ceil['r_max']:.2f} and MAE {ceil['mae_min']:.2f} (gain noise "
+              f"{ceil['gain_noise']:.3f} per fold)."
+              + (" The targets r >= 0.8 and MAE <= 0.2 lie within what the noise allows."
+                 if ceil["r_max"] >= 0.8 and ceil["mae_min"] <= 0.2 else
+                 " The noise alone puts the targets r >= 0.8 and MAE <= 0.2 out of reach."))
     if args.plot:
         print(f"predicted vs actual gain -> {plot_gains(results, args.plot)}")
     if args.json:
