@@ -37,6 +37,17 @@ MAX_WORKERS = 256            # a local cluster is a process per worker; more is 
 CONNECT_TIMEOUT_S = 30       # how long to wait for a --scheduler before giving up
 
 
+# What a local cluster's worker processes are started with, on top of Dask's defaults.
+# Dask's nanny sets MALLOC_TRIM_THRESHOLD_=65536 in a worker's environment (so that freed
+# memory goes back to the system at once); setting it switches off glibc's adaptive mmap
+# threshold, so every array over 128 KiB (a 640x480 depth frame, its cloud) is a fresh
+# mmap whose pages fault in zeroed: on extract that is ~9x the page faults, 4x the system
+# time and ~50% more CPU per recording than the same code in this process
+# (benchmarks/scale.py prints the CPU per recording both ways). None unsets it (Dask's
+# documented way). OMP_NUM_THREADS=1 etc. stay: a worker is one thread.
+WORKER_ENVIRON = {"distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None}
+
+
 class ClusterError(DeductiveFoldError):
     """The cluster cannot be used as asked (Dask missing, scheduler unreachable)."""
 
@@ -156,6 +167,10 @@ class Runner:
                                        f"{' '.join(str(exc).split()) or type(exc).__name__}"
                                        ) from None
             else:
+                import dask
+
+                # the workers keep glibc's own malloc tuning (see WORKER_ENVIRON)
+                self._stack.enter_context(dask.config.set(WORKER_ENVIRON))
                 cluster = self._stack.enter_context(distributed.LocalCluster(
                     n_workers=int(self.workers), threads_per_worker=1, processes=True,
                     # no dashboard; its HTTP server (always started) on a free local port
@@ -257,4 +272,4 @@ def map_units(fn, units, workers=None, scheduler=None, **kwargs):
 
 
 __all__ = ["ClusterError", "Failure", "Runner", "UnitResults", "check_workers", "map_units",
-           "EXTRA"]
+           "EXTRA", "WORKER_ENVIRON"]

@@ -31,11 +31,14 @@ distributed = pytest.importorskip("distributed")
 
 @pytest.fixture(scope="module")
 def cluster():
-    import logging
+    """The address of the local cluster ``--workers 2`` starts (a task that killed its
+    worker twice is given up: allowed-failures 1, so the test of a unit that kills its
+    worker every time takes two worker restarts, not four)."""
+    import dask
 
-    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
-                                  dashboard_address=None, silence_logs=logging.ERROR) as c:
-        yield c
+    with dask.config.set({"distributed.scheduler.allowed-failures": 1}), \
+            Runner(workers=2) as runner:
+        yield runner.client.scheduler.address
 
 
 @pytest.fixture(scope="module")
@@ -72,7 +75,7 @@ def test_cluster_results_in_unit_order_and_failures_named(cluster):
     units = list(range(10))
     names = [f"unit{i}" for i in units]
     serial = map_units(square_or_fail, units, names=names, progress=False)
-    with Runner(scheduler=cluster.scheduler_address) as runner:
+    with Runner(scheduler=cluster) as runner:
         assert runner.distributed
         on_cluster = runner.map(square_or_fail, units, names=names, progress=False)
         with pytest.raises(DataError, match="unit2: cannot square"):
@@ -82,6 +85,35 @@ def test_cluster_results_in_unit_order_and_failures_named(cluster):
     assert [f.name for f in on_cluster.failures] == ["unit2", "unit5", "unit8"]
     assert on_cluster.failures == serial.failures
     assert on_cluster.succeeded == [0, 1, 3, 4, 6, 7, 9]
+
+
+def test_local_workers_keep_glibc_malloc_tuning(cluster):
+    # Dask's nanny would set MALLOC_TRIM_THRESHOLD_, which makes every large array a
+    # fresh mmap (~50% more CPU per recording on a worker than in this process)
+    client = distributed.Client(cluster, set_as_default=False)
+    try:
+        env = client.run(lambda: (os.environ.get("MALLOC_TRIM_THRESHOLD_"),
+                                  os.environ.get("OMP_NUM_THREADS")))
+    finally:
+        client.close()
+    assert list(env.values()) == [(None, "1")] * 2
+
+
+def exit_on_two(x):
+    if x == 2:
+        os._exit(3)              # the worker process dies, every time it runs this unit
+    return x + 10
+
+
+def test_unit_that_kills_its_worker_every_time_is_a_named_failure(cluster):
+    with Runner(scheduler=cluster) as runner:
+        done = runner.map(exit_on_two, range(5), names=[f"u{i}" for i in range(5)],
+                          progress=False)
+        assert done.results == [10, 11, None, 13, 14]
+        assert [(f.name, f.kind) for f in done.failures] == [("u2", "ClusterError")]
+        assert "its worker died every time it ran it" in done.failures[0].error
+        with pytest.raises(ClusterError, match="worker died every time"):
+            runner.map(exit_on_two, range(5), progress=False, strict=True)
 
 
 def test_options_checked():
@@ -115,7 +147,7 @@ def test_extract_on_cluster_is_identical_to_serial(cluster, corpus, tmp_path):
     (bad / "frame_000000_depth.png").write_bytes(b"not a png")
     inputs = [recs[0], recs[1], bad, recs[2], recs[3]]
     serial = extract_table(inputs, keyframes="all", progress=False, strict=False)
-    with Runner(scheduler=cluster.scheduler_address) as runner:
+    with Runner(scheduler=cluster) as runner:
         dist = extract_table(inputs, keyframes="all", progress=False, strict=False,
                              runner=runner)
         with pytest.raises(DataError, match="no_intrinsics"):
@@ -133,7 +165,7 @@ def test_extract_on_cluster_is_identical_to_serial(cluster, corpus, tmp_path):
 
 
 def test_simulate_batch_on_cluster_writes_the_same_folder(cluster, corpus, tmp_path):
-    with Runner(scheduler=cluster.scheduler_address) as runner:
+    with Runner(scheduler=cluster) as runner:
         simulate_batch(4, tmp_path / "b", garment="towel", seed=2, still_frames=1,
                        motion_frames=0, progress=False, runner=runner)
     serial_dir = corpus[1][0].parent
@@ -163,7 +195,7 @@ def test_cli_extract_names_a_failed_recording_and_keeps_the_others(cluster, corp
     inputs = [recs[0], bad, recs[1]]
     out = tmp_path / "t.dat"
     rc, text, err = run_cli("extract", *inputs, "-o", out, "--keyframes", "all",
-                            "--scheduler", cluster.scheduler_address)
+                            "--scheduler", cluster)
     assert rc == 5, err
     assert f"video 2 ({bad})" in text and "1 of 3 video(s) failed" in text
     serial = tmp_path / "serial.dat"
@@ -177,7 +209,7 @@ def test_cli_extract_names_a_failed_recording_and_keeps_the_others(cluster, corp
     assert sorted(set(written.videos)) == [1, 3]
     strict = tmp_path / "strict.dat"
     rc, text, err = run_cli("extract", *inputs, "-o", strict, "--keyframes", "all",
-                            "--scheduler", cluster.scheduler_address, "--strict")
+                            "--scheduler", cluster, "--strict")
     assert rc == 2 and str(bad) in err and len(err.strip().splitlines()) == 1
     assert not strict.exists()
 
@@ -188,7 +220,7 @@ def test_cli_batch_and_kfold_on_cluster_match_serial(cluster, run_cli, tmp_path)
     rc, serial, err = run_cli(*common, "--out-dir", tmp_path / "a")
     assert rc == 0, err
     rc, dist, err = run_cli(*common, "--out-dir", tmp_path / "b", "--scheduler",
-                            cluster.scheduler_address)
+                            cluster)
     assert rc == 0, err
     assert (tmp_path / "a" / TABLE_NAME).read_bytes() == (tmp_path / "b" / TABLE_NAME).read_bytes()
     assert len((tmp_path / "a" / TABLE_NAME).read_text().splitlines()) > 3
@@ -200,10 +232,10 @@ def test_cli_batch_and_kfold_on_cluster_match_serial(cluster, run_cli, tmp_path)
     kfold = ("evaluate", model, "--kfold", 3, "--json")
     rc, a, err = run_cli(*kfold)
     assert rc == 0, err
-    rc, b, err = run_cli(*kfold, "--scheduler", cluster.scheduler_address)
+    rc, b, err = run_cli(*kfold, "--scheduler", cluster)
     assert rc == 0, err
     assert json.loads(a)["cross_validation"] == json.loads(b)["cross_validation"]
-    rc, _, err = run_cli("evaluate", model, "--scheduler", cluster.scheduler_address)
+    rc, _, err = run_cli("evaluate", model, "--scheduler", cluster)
     assert rc == 2 and "give --kfold too" in err
 
 
@@ -226,7 +258,7 @@ def test_worker_killed_mid_run_gives_the_identical_table(cluster, corpus, tmp_pa
     _, recs = corpus
     jobs = video_jobs(recs, keyframes="all")
     serial = assemble_table(jobs, map_units(extract_video, jobs, progress=False))
-    with Runner(scheduler=cluster.scheduler_address) as runner:
+    with Runner(scheduler=cluster) as runner:
         client = runner.client
         before = set(client.run(os.getpid).values())
         out = {}
