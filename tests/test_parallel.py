@@ -116,6 +116,26 @@ def test_unit_that_kills_its_worker_every_time_is_a_named_failure(cluster):
             runner.map(exit_on_two, range(5), progress=False, strict=True)
 
 
+def test_cloud_dbscan_on_a_worker_is_the_same_as_here(cluster):
+    # open3d's cluster_dbscan (unorganised clouds) searches neighbours on OpenMP threads; a
+    # worker runs it on one (OMP_NUM_THREADS=1), this process on its default: touching
+    # noisy blobs (many border points) must give the same largest cluster bit for bit
+    from deductive_fold.perception.segment import largest_cluster
+
+    rng = np.random.default_rng(0)
+    centres = rng.uniform(0, 0.3, (12, 3)) * [1, 1, 0.05]
+    pts = np.vstack([c + rng.normal(0, 0.012, (300, 3)) for c in centres])
+    here = [largest_cluster(pts, eps, 3, "dbscan") for eps in (0.01, 0.02)]
+    client = distributed.Client(cluster, set_as_default=False)
+    try:
+        there = client.gather([client.submit(largest_cluster, pts, eps, 3, "dbscan",
+                                             pure=False) for eps in (0.01, 0.02)])
+    finally:
+        client.close()
+    assert 0 < here[0].sum() < here[1].sum() < len(pts)     # two different clusters
+    assert all(np.array_equal(a, b) for a, b in zip(here, there))
+
+
 def test_options_checked():
     with pytest.raises(ClusterError, match="not both"):
         Runner(workers=2, scheduler="tcp://127.0.0.1:1")
