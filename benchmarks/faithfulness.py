@@ -395,7 +395,7 @@ def main():
                     help="operator applicability of every plan (default region)")
     ap.add_argument("--max-cost", type=float, default=PlannerSettings().max_cost,
                     help="precondition-cost threshold of --applicability cost")
-    ap.add_argument("--jobs", type=int, default=min(2, os.cpu_count() or 1),
+    ap.add_argument("--jobs", "--workers", type=int, default=min(2, os.cpu_count() or 1),
                     help="local Dask workers (default: 2; 1: in this process)")
     ap.add_argument("--scheduler", metavar="tcp://HOST:PORT",
                     help="run the garments on a running Dask cluster instead")

@@ -16,8 +16,10 @@ What a wall-clock ratio means depends on what else runs on the machine, so the b
 also prints the CPU time (user + system, ``getrusage``) of the serial process and of each
 worker over the same work: CPU / wall of the serial run says how many cores it used (1.0:
 one; the serial path is not itself parallel), the CPU per unit says whether a worker
-does more work per unit than the serial run, and "CPU-bound speed-up" = serial CPU /
-the busiest worker's CPU is the speed-up when each worker has a core to itself. Minor
+does more work per unit than the serial run, and "CPU speed-up" = serial CPU / (the
+workers' CPU / the number of workers) is the speed-up when each worker has a core to
+itself, but for the wait on the last unit (on a shared machine a starved worker does fewer
+units and the other more; on free cores they spread evenly). Minor
 page faults per unit show allocation costs (see ``parallel.WORKER_ENVIRON``). Memory:
 the peak resident set (``ru_maxrss``) of the serial process and of each worker, and what
 the results weigh on the way back (frames never travel: a worker reads its recordings).
@@ -166,11 +168,11 @@ def main():
             if key not in dist:
                 continue
             (s, ts), (d, td) = serial[key], dist[key]
-            busiest = max(c for c, _, _ in d.workers)
             work_cpu = sum(c for c, _, _ in d.workers)
             n = args.n if key == "simulate" else len(recs)
-            rows.append([names[key], f"{s.wall:.1f}", f"{d.wall:.1f}", f"{s.wall / d.wall:.2f}x",
-                         f"{s.cpu / busiest:.2f}x", "yes" if same(ts, td) else "NO"])
+            rows.append([names[key], f"{s.wall:.1f}", f"{d.wall:.1f}",
+                         f"{s.wall / d.wall:.2f}x", f"{s.cpu * len(d.workers) / work_cpu:.2f}x",
+                         "yes" if same(ts, td) else "NO"])
             cpu_rows.append([key, f"{s.cpu:.1f}", f"{s.cpu / s.wall:.2f}",
                              " + ".join(f"{c:.1f}" for c, _, _ in d.workers),
                              f"{d.cpu:.1f}", f"{s.cpu / n:.2f}", f"{work_cpu / n:.2f}",
@@ -180,7 +182,7 @@ def main():
               f"{', '.join(map(str, pids.values()))}): started in {t_start:.1f} s, pipeline "
               f"imported in {t_warm:.1f} s (not in the times below)")
         print(format_table(["work", "serial s", f"{args.workers} workers s", "speed-up",
-                            "CPU-bound speed-up", "identical"], rows))
+                            "CPU speed-up", "identical"], rows))
         print("\nCPU time (user + system), s; page faults (minor) per unit")
         print(format_table(["work", "serial CPU", "serial CPU/wall", "worker CPU (each)",
                             "this process (scheduler)", "CPU/unit serial",
@@ -197,7 +199,7 @@ def main():
         print(f"\nload average before {load0[0]:.2f} {load0[1]:.2f} {load0[2]:.2f}, after "
               f"{load1[0]:.2f} {load1[1]:.2f} {load1[2]:.2f} on {os.cpu_count()} cores "
               f"(target: >= 1.7x on 2 cores for >= 20 recordings; a load above ~0.5 "
-              f"before the run means other work shares the cores: read the CPU-bound column)")
+              f"before the run means other work shares the cores: read the CPU speed-up)")
         if not all(r[-1] == "yes" for r in rows):
             print("the tables differ", file=sys.stderr)
             return 1
