@@ -21,6 +21,15 @@ Problem it was checked in.
     python benchmarks/faithfulness.py --applicability cost --json results.json
     python benchmarks/faithfulness.py --quick --plot gains.png   # predicted vs actual gain
 
+    python benchmarks/faithfulness.py --effects both --save-refined refined.json
+        # also the operator model whose effects are refined on the cloth world's own folds
+        # of 35 training garments (seeds 1000+, disjoint from these), side by side
+
+For each model, the error of every predicted gain is split fluent by fluent (the utility
+is a sum of one function per fluent) and operator by operator; and the noise floor -- a few
+cloth-world states seen again with other camera seeds, a jittered fold made again -- says
+how close any model could come (``--no-noise`` skips it).
+
 After each fold of the open loop, the benchmark also says whether the plan's next operator
 still applies to the observed state (drift) and whether a plan made from that state would
 start with it (re-planning agreement).
@@ -66,7 +75,7 @@ def garments(quick):
 def recipe(kind, seed, jitter):
     """The fixed recipe made on the garment: (final utility observed, final max layers,
     folds made, folds rejected)."""
-    utility, ops = bundled_models()
+    utility, ops = bundled_models()        # the fluents it reads only, whatever the effects
     cloth, _ = lay_out(kind, seed, jitter)
     hands = ClothWorldActuator(jitter=jitter, seed=seed)
     labels = RECIPE if cloth.garment.has_sleeves else RECIPE[1:]
@@ -86,8 +95,9 @@ def recipe(kind, seed, jitter):
 
 def run_garment(job):
     """Closed loop, open loop and the recipe on one garment: plain numbers."""
-    kind, seed, jitter, planner = job
+    kind, seed, jitter, planner, refined = job
     utility, ops = bundled_models()
+    ops = refined or ops
     table = load_table()
     demos = (table, utility.train_videos_)
     out = {"kind": kind, "seed": seed, "jitter": jitter}
@@ -361,28 +371,32 @@ def targets_table(closed, open_, videos):
     return format_table(["measure", "target", "closed loop", "open loop"], rows)
 
 
-def plot_gains(results, path):
+def plot_gains(runs, path):
     """Predicted against actual gain of every fold, closed and open loop (the paper's
-    Figure 5 as a scatter): the plan's prediction and the one-step one from the observed
-    state, with the diagonal of a perfect prediction."""
+    Figure 5 as a scatter), one row per operator model: the plan's prediction and the
+    one-step one from the observed state, with the diagonal of a perfect prediction."""
     from deductive_fold.plotting import plt, save_png
 
-    fig, axes = plt.subplots(1, 2, figsize=(10, 4.6), sharex=True, sharey=True)
-    for ax, mode in zip(axes, ("closed", "open")):
-        steps = np.array([s for r in results for s in r[mode]["steps"]]).reshape(-1, 3)
-        s = summarise(results, mode)
-        ax.scatter(steps[:, 0], steps[:, 2], s=14, alpha=0.7, label=f"plan's prediction "
-                   f"(r {s['r']:.2f}, MAE {s['mae']:.2f})")
-        ax.scatter(steps[:, 1], steps[:, 2], s=14, alpha=0.5, marker="x",
-                   label=f"one step from the observed state (r {s['r_one_step']:.2f}, MAE "
-                         f"{s['mae_one_step']:.2f})")
-        lo = float(np.nanmin(steps)) if len(steps) else 0.0
-        hi = float(np.nanmax(steps)) if len(steps) else 1.0
-        ax.plot([lo, hi], [lo, hi], color="grey", lw=1)
-        ax.set_title(f"{mode} loop: {len(steps)} folds on {len(results)} garments")
+    fig, axes = plt.subplots(len(runs), 2, figsize=(10, 4.6 * len(runs)), sharex=True,
+                             sharey=True, squeeze=False)
+    for row, (key, results) in zip(axes, runs.items()):
+        for ax, mode in zip(row, ("closed", "open")):
+            steps = np.array([s for r in results for s in r[mode]["steps"]]).reshape(-1, 3)
+            s = summarise(results, mode)
+            ax.scatter(steps[:, 0], steps[:, 2], s=14, alpha=0.7, label=f"plan's prediction "
+                       f"(r {s['r']:.2f}, MAE {s['mae']:.2f})")
+            ax.scatter(steps[:, 1], steps[:, 2], s=14, alpha=0.5, marker="x",
+                       label=f"one step from the observed state (r {s['r_one_step']:.2f}, "
+                             f"MAE {s['mae_one_step']:.2f})")
+            lo = float(np.nanmin(steps)) if len(steps) else 0.0
+            hi = float(np.nanmax(steps)) if len(steps) else 1.0
+            ax.plot([lo, hi], [lo, hi], color="grey", lw=1)
+            ax.set_title(f"{key} effects, {mode} loop: {len(steps)} folds on "
+                         f"{len(results)} garments", fontsize=10)
+            ax.legend(loc="upper left", fontsize=8)
+        row[0].set_ylabel("actual utility gain (camera + perception)")
+    for ax in axes[-1]:
         ax.set_xlabel("predicted utility gain")
-        ax.legend(loc="upper left", fontsize=8)
-    axes[0].set_ylabel("actual utility gain (camera + perception)")
     return save_png(fig, path)
 
 
@@ -402,6 +416,15 @@ def main():
     ap.add_argument("--no-enhsp", action="store_true", help="skip ENHSP on the real videos")
     ap.add_argument("--no-noise", action="store_true",
                     help="skip the noise floor (repeated views of the same cloth)")
+    ap.add_argument("--effects", choices=["videos", "experience", "both"], default="videos",
+                    help="the operators' effects: learned from the videos (default), refined "
+                         "on the cloth world's own folds of training garments, or both side "
+                         "by side")
+    ap.add_argument("--refined-model", metavar="FILE",
+                    help="the experience-refined operator model to use (default: gather the "
+                         "experience and refine now, a few minutes)")
+    ap.add_argument("--save-refined", metavar="FILE",
+                    help="write the experience-refined operator model there")
     ap.add_argument("--json", metavar="FILE", help="also write every number as JSON")
     ap.add_argument("--plot", metavar="FILE.png", help="also draw predicted vs actual gain")
     ap.add_argument("--no-progress", action="store_true",
@@ -409,7 +432,6 @@ def main():
     args = ap.parse_args()
 
     planner = PlannerSettings(applicability=args.applicability, max_cost=args.max_cost)
-    jobs = [(k, s, j, planner) for k, s, j in garments(args.quick)]
     enhsp = not args.no_enhsp
     if enhsp:
         from deductive_fold.domain.enhsp import PlannerUnavailable, check_enhsp
@@ -419,23 +441,92 @@ def main():
             print(f"ENHSP skipped: {exc}", file=sys.stderr)
             enhsp = False
     t0 = time.perf_counter()
+    utility, ops = bundled_models()
+    models = {}
+    if args.effects in ("videos", "both"):
+        models["videos"] = None
+    if args.effects in ("experience", "both"):
+        models["experience"] = experience_model(args, utility, ops, planner)
+    gs = garments(args.quick)
+    runs = {}
     # the garments are units of deductive_fold.parallel: a local Dask cluster of --jobs
     # workers, a running one (--scheduler), or this process (--jobs 1)
     with Runner(workers=None if args.scheduler or args.jobs < 2 else args.jobs,
                 scheduler=args.scheduler) as run:
-        results = run.map(run_garment, jobs, names=[f"{k} seed {s}" for k, s, _, _ in jobs],
-                          desc="garments", unit="garment", progress=not args.no_progress,
-                          strict=True).results
+        for key, model in models.items():
+            jobs = [(k, s, j, planner, model) for k, s, j in gs]
+            runs[key] = run.map(run_garment, jobs, names=[f"{k} seed {s}" for k, s, _ in gs],
+                                desc=f"garments ({key})", unit="garment",
+                                progress=not args.no_progress, strict=True).results
     t_garments = time.perf_counter() - t0
     videos = real_videos(args.quick, planner, enhsp, not args.no_progress)
     elapsed = time.perf_counter() - t0
 
-    utility, ops = bundled_models()
-    print(f"{len(results)} garments ({sum(r['kind'] == 't-shirt' for r in results)} t-shirts, "
-          f"{sum(r['jitter'] for r in results)} with jitter), {args.applicability} "
+    n = len(gs)
+    print(f"{n} garments ({sum(k == 't-shirt' for k, _, _ in gs)} t-shirts, "
+          f"{sum(j for _, _, j in gs)} with jitter), {args.applicability} "
           f"preconditions; default models: utility on {', '.join(utility.selected_)}, "
           f"{len(ops)} operators ({', '.join(ops.names)}); {t_garments:.0f} s for the "
-          f"garments, {elapsed:.0f} s in all\n")
+          f"garments, {elapsed:.0f} s in all")
+    print("\nThe 15 real test videos (or --quick's 3): plan from the first key frame with the "
+          "videos-only model")
+    print(format_table(["video", "demonstrated U", "plan U", "steps", "valid in UP", "ENHSP"],
+                       videos, "{:.3f}"))
+    out = {"videos": videos, "seconds": elapsed}
+    for key, results in runs.items():
+        out[key] = report(key, results, videos, list(utility.fluent_names_), models[key])
+    if not args.no_noise:
+        results = next(iter(runs.values()))
+        noise = noise_floor()
+        act = [s[2] for r in results for s in r["closed"]["steps"]]
+        jit = [r["jitter"] for r in results for _ in r["closed"]["steps"]]
+        ceil = ceilings(noise, act, float(np.mean(jit)) if jit else 0.0)
+        noise.update(ceil)
+        out["noise_floor"] = noise
+        print(f"\nNoise floor: {noise['states']} cloth-world states seen {noise['views']} times "
+              f"each with other camera noise: std of the perceived U {noise['u_std']:.3f}, of "
+              f"a gain {noise['gain_std']:.3f}; a jittered fold made again with other hand "
+              f"draws: std of its gain {noise['hand_gain_std']:.3f}. Against the closed "
+              f"loop's actual gains (std {np.std(act):.2f}) a model without error reaches at "
+              f"best r {ceil['r_max']:.2f} and MAE {ceil['mae_min']:.2f} (gain noise "
+              f"{ceil['gain_noise']:.3f} per fold)."
+              + (" The targets r >= 0.8 and MAE <= 0.2 lie within what the noise allows."
+                 if ceil["r_max"] >= 0.8 and ceil["mae_min"] <= 0.2 else
+                 " The noise alone puts the targets r >= 0.8 and MAE <= 0.2 out of reach."))
+    if args.plot:
+        print(f"predicted vs actual gain -> {plot_gains(runs, args.plot)}")
+    if args.json:
+        with open(args.json, "w") as fh:
+            json.dump(out, fh, indent=1, default=str)
+
+
+def experience_model(args, utility, ops, planner):
+    """The operator model with effects refined on the cloth world's own folds: read from
+    --refined-model, else gathered by the closed loop of the videos-only model on the
+    training garments (seeds 1000 and up, disjoint from the benchmark's)."""
+    from deductive_fold.execute.experience import TRAINING_GARMENTS, from_executions, gather
+    from deductive_fold.operators import load_operators
+    from deductive_fold.operators.refine import refine_effects
+
+    if args.refined_model:
+        return load_operators(args.refined_model)
+    executions = gather(utility, ops, TRAINING_GARMENTS, planner,
+                        (load_table(), utility.train_videos_), not args.no_progress)
+    refined = refine_effects(ops, from_executions(executions, ops),
+                             source=f"the closed loop on {len(TRAINING_GARMENTS)} training "
+                                    "garments (seeds 1000+)")
+    if args.save_refined:
+        refined.save(args.save_refined)
+    return refined
+
+
+def report(key, results, videos, names, model):
+    """Print the tables of one operator model's runs; their summary numbers."""
+    label = ("videos-only operator model (the default)" if model is None else
+             "operator model with effects refined on cloth-world experience (" +
+             model.training["effects"]["source"] + "; refined: " +
+             ", ".join(model.training["effects"]["refined"]) + ")")
+    print(f"\n=== {label} ===")
     rows = []
     for r in results:
         c, o, rc = r["closed"], r["open"], r["recipe"]
@@ -450,56 +541,29 @@ def main():
     print(format_table(["garment", "seed", "jitter", "first plan", "made", "rej", "replans",
                         "U", "made", "rej", "U", "recipe U", "layers", "open", "recipe"],
                        rows, "{:.2f}"))
-    print("\nThe 15 real test videos (or --quick's 3): plan from the first key frame")
-    print(format_table(["video", "demonstrated U", "plan U", "steps", "valid in UP", "ENHSP"],
-                       videos, "{:.3f}"))
     closed, open_ = summarise(results, "closed"), summarise(results, "open")
-    print(f"\nTargets (issue 10); closed loop: {closed['steps']} folds, {closed['replans']} "
-          f"re-plans; open loop: {open_['steps']} folds")
+    print(f"\nTargets (issue 10), {key} model; closed loop: {closed['steps']} folds, "
+          f"{closed['replans']} re-plans; open loop: {open_['steps']} folds")
     print(targets_table(closed, open_, videos))
-    names = list(utility.fluent_names_)
     for mode, summary in (("closed", closed), ("open", open_)):
         fl, per_op = attribution(results, mode, "one_step", names)
-        _, per_op_plan = attribution(results, mode, "plan", names)
-        summary["attribution"] = {"fluents": fl, "operators": per_op,
+        fl_plan, per_op_plan = attribution(results, mode, "plan", names)
+        summary["attribution"] = {"fluents": fl, "fluents_plan": fl_plan, "operators": per_op,
                                   "operators_plan": per_op_plan}
-    fl = closed["attribution"]["fluents"]
-    fl_plan = attribution(results, "closed", "plan", names)[0]
+    a = closed["attribution"]
     print("\nWhere the closed loop's error of predicted gain comes from, fluent by fluent "
           "(the utility is a sum over fluents): mean |error| of the fluent's part, its mean "
           "(bias), its share of the squared error; one step from the observed state, and "
           "the plan's")
     print(format_table(["fluent", "|e| one-step", "bias", "share", "|e| plan", "bias",
                         "share"],
-                       [(a[0], a[1], a[2], a[3], b[1], b[2], b[3]) for a, b in zip(fl, fl_plan)],
-                       "{:+.3f}"))
+                       [(x[0], x[1], x[2], x[3], y[1], y[2], y[3])
+                        for x, y in zip(a["fluents"], a["fluents_plan"])], "{:+.3f}"))
     print("\n... and operator by operator (one step): folds, MAE, bias, share of the squared "
           "error, the fluents that carry it")
     print(format_table(["operator", "folds", "MAE", "bias", "share", "fluents (share)"],
-                       closed["attribution"]["operators"], "{:+.3f}"))
-    if not args.no_noise:
-        noise = noise_floor()
-        act = [s[2] for r in results for s in r["closed"]["steps"]]
-        jit = [r["jitter"] for r in results for _ in r["closed"]["steps"]]
-        ceil = ceilings(noise, act, float(np.mean(jit)) if jit else 0.0)
-        noise.update(ceil)
-        closed["noise_floor"] = noise
-        print(f"\nNoise floor: {noise['states']} cloth-world states seen {noise['views']} times "
-              f"each with other camera noise: std of the perceived U {noise['u_std']:.3f}, of "
-              f"a gain {noise['gain_std']:.3f}; a jittered fold made again with other hand "
-              f"draws: std of its gain {noise['hand_gain_std']:.3f}. Against the closed "
-              f"loop's actual gains (std {np.std(act):.2f}) a model without error reaches at "
-              f"best r {ceil['r_max']:.2f} and MAE {ceil['mae_min']:.2f} (gain noise "
-              f"{ceil['gain_noise']:.3f} per fold)."
-              + (" The targets r >= 0.8 and MAE <= 0.2 lie within what the noise allows."
-                 if ceil["r_max"] >= 0.8 and ceil["mae_min"] <= 0.2 else
-                 " The noise alone puts the targets r >= 0.8 and MAE <= 0.2 out of reach."))
-    if args.plot:
-        print(f"predicted vs actual gain -> {plot_gains(results, args.plot)}")
-    if args.json:
-        with open(args.json, "w") as fh:
-            json.dump({"garments": results, "videos": videos, "closed": closed,
-                       "open": open_, "seconds": elapsed}, fh, indent=1, default=str)
+                       a["operators"], "{:+.3f}"))
+    return {"garments": results, "closed": closed, "open": open_}
 
 
 if __name__ == "__main__":

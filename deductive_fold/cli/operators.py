@@ -24,7 +24,14 @@ from .common import (
     figure_kwargs,
     output_path,
 )
-from .data_args import add_data_args, held_out_videos, load_data, split_from_args
+from .data_args import (
+    add_data_args,
+    add_model_args,
+    held_out_videos,
+    load_data,
+    models_from_args,
+    split_from_args,
+)
 from .options import integer, number, output_file, seed
 
 
@@ -56,6 +63,7 @@ def labels_from_args(args):
     return load_segments()
 
 
+REFINED_FILE = OUTPUTS / "operators_refined.json"
 MODEL_HELP = f"an operator model (deductive-fold operators learn; usually {OPERATORS_FILE})"
 FIGURE_FILE = OUTPUTS / "figures" / "operators.png"
 
@@ -149,6 +157,41 @@ def register(sub):
                    help="videos to evaluate on (default: those the model was not trained on)")
     add_json_flag(q)
     q.set_defaults(func=cmd_evaluate)
+
+    q = add_verb(verbs, "refine",
+                 "An extension of the paper's model, labelled as such: refit each operator's "
+                 "effect (dF = intercept + slope * F per fluent, ridge with cross-validation "
+                 "over whole garments) on the folds the robot made itself in the cloth world "
+                 "-- the done steps of execution files, or of the closed loop run now on 35 "
+                 "training garments (seeds 1000 and up: not those the benchmarks judge on). "
+                 "Operators, members, precondition regions and limits stay the videos'; an "
+                 "operator with too few folds keeps the videos' effect. The default models "
+                 "stay the videos-only ones.",
+                 ["deductive-fold operators refine --executions outputs/execution*.json "
+                  "-o outputs/operators_refined.json",
+                  "deductive-fold operators refine --gather --operators bundled "
+                  "--utility bundled -o outputs/operators_refined.json"],
+                 short="refit the effects on the robot's own folds (an explicit extension)")
+    src = q.add_mutually_exclusive_group(required=True)
+    src.add_argument("--executions", nargs="+", metavar="EXECUTION.json",
+                     help="execution files (deductive-fold execute -o) whose folds to learn "
+                          "from; use garments other than those you judge the model on")
+    src.add_argument("--gather", action="store_true",
+                     help="run the closed loop with the models on the 35 training garments "
+                          "now (a few minutes) and learn from its folds")
+    add_model_args(q)
+    add_data_args(q)
+    add_label_args(q)
+    q.add_argument("--min-transitions", type=integer(2, 10_000), default=8,
+                   help="fewest folds of an operator to refit its effect (default "
+                        "%(default)s)")
+    q.add_argument("--min-garments", type=integer(2, 10_000), default=4,
+                   help="fewest garments those folds come from (default %(default)s)")
+    q.add_argument("-o", "--out", metavar="FILE", type=output_file,
+                   help=f"model file to write (default: {REFINED_FILE}; replaced only when "
+                        "named)")
+    add_json_flag(q)
+    q.set_defaults(func=cmd_refine)
 
     q = add_verb(verbs, "plot",
                  "Draw the paper's Figure 4: for each operator, the start fluents and the "
@@ -256,3 +299,34 @@ def cmd_plot(args):
     model = load_operators(args.model)
     fig = plot_operators(model, load_data(args), out, **figure_kwargs(args))
     emit(args, f"Figure 4 (operators' F_start and dF) -> {fig}", {"figure": str(fig)})
+
+
+def cmd_refine(args):
+    from ..execute.experience import TRAINING_GARMENTS, from_executions, gather
+    from ..execute.record import load_execution
+    from ..operators.refine import refine_effects
+
+    out = output_path(args.out, REFINED_FILE)
+    table = load_data(args)
+    utility, ops, _ = models_from_args(args, table, labels_from_args(args),
+                                       utility=bool(args.gather))
+    if args.gather:
+        docs = gather(utility, ops, TRAINING_GARMENTS, demonstrations=(
+            table, getattr(utility, "train_videos_", None) or []),
+            progress=not getattr(args, "no_progress", False))
+        source = (f"the closed loop on {len(TRAINING_GARMENTS)} training garments (seeds "
+                  "1000+)")
+    else:
+        docs = [load_execution(p).to_dict() for p in args.executions]
+        source = f"{len(docs)} execution file(s)"
+    exp = from_executions(docs, ops)
+    refined = refine_effects(ops, exp, args.min_transitions, args.min_garments, source)
+    path = refined.save(out)
+    eff = refined.training["effects"]
+    lines = [f"refined the effects of {', '.join(eff['refined']) or 'no operator'} on "
+             f"{eff['transitions']} folds of {eff['garments']} garments ({source}) -> {path}"]
+    if eff["kept_from_videos"]:
+        lines.append("kept the videos' effect: " + ", ".join(eff["kept_from_videos"]))
+    lines += [f"  {op.name}: {op.describe_effect()}" for op in refined
+              if op.name in eff["refined"]]
+    emit(args, "\n".join(lines), {"model": str(path), **eff})

@@ -1,0 +1,101 @@
+"""Operator effects refined by the robot's own experience: an explicit extension.
+
+The default operator model learns everything from the people's videos. In the cloth world
+its folds do not do exactly what the videos' folds did (a sleeve fold there shortens the
+garment more than a person's did; a fold in half halves more exactly), so the gains it
+predicts are off by a bias the robot can measure on its own folds. ``refine_effects`` keeps
+the model as the videos made it -- its operators, their members, precondition regions,
+masks, occurrence limits and scales -- and refits only each operator's effect, per fluent
+``dF = intercept + slope * F`` in model coordinates, from the transitions the robot made
+itself (``Experience``: the operator it planned, the fluents observed before and after, the
+garment's flat extents), with the same cross-validated ridge as the videos' effects
+(``effects.fit_effects``, whole garments held out instead of whole videos).
+
+(Keeping the videos' law per fluent where its held-out error of the fluent's change is the
+smaller one was tried: it made the predicted gains worse, as errors that are small one
+fluent at a time add up in the gain.)
+
+An operator with fewer than ``min_members`` experienced transitions, or from fewer than
+``min_garments`` garments, keeps the videos' effect. The refined model says so in its
+``training["effects"]`` and in each refined operator's notes; the experience must come from
+garments (kinds, seeds) other than those it is then judged on.
+
+    exp = execute.experience.from_executions(executions, operators)   # an Experience
+    refined = refine_effects(operators, exp)
+"""
+
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from ..errors import DataError
+from .effects import MIN_MEMBERS, fit_effects
+from .model import OperatorModel
+
+MIN_GARMENTS = 4
+
+
+@dataclass
+class Experience:
+    """Transitions the robot made: per transition its operator, the state before and the
+    change (table units, (n, m)), the divisor into model coordinates (the garment's flat
+    extents of relative fluents, 1 elsewhere, (n, m)) and the garment it was made on."""
+    fluent_names: list
+    operators: list
+    start: np.ndarray
+    delta: np.ndarray
+    divisor: np.ndarray
+    garments: list
+
+    def __len__(self):
+        return len(self.operators)
+
+    def summary(self):
+        return {"transitions": len(self), "garments": len(set(self.garments)),
+                "per_operator": {o: self.operators.count(o) for o in sorted(set(self.operators))}}
+
+
+def refine_effects(model, experience, min_members=MIN_MEMBERS, min_garments=MIN_GARMENTS,
+                   source="cloth-world experience"):
+    """A copy of ``model`` whose operators' effects are refitted on ``experience`` (see the
+    module docstring); ``source`` says where the experience comes from."""
+    if list(experience.fluent_names) != list(model.fluent_names):
+        raise DataError("the experience's fluents are not the operator model's")
+    ops = np.asarray(experience.operators)
+    unknown = sorted(set(ops) - set(model.names))
+    if unknown:
+        raise DataError(f"the experience has transitions of operators the model does not "
+                        f"know: {', '.join(unknown)}")
+    refined, kept, operators = [], [], []
+    for op in model.operators:
+        idx = np.flatnonzero(ops == op.name)
+        groups = np.asarray(experience.garments)[idx]
+        n_g = len(set(groups))
+        if len(idx) < min_members or n_g < min_garments:
+            kept.append(f"{op.name} ({len(idx)} transitions on {n_g} garments)")
+            operators.append(op)
+            continue
+        S = experience.start[idx] / experience.divisor[idx]
+        D = experience.delta[idx] / experience.divisor[idx]
+        intercept, slope, selection = fit_effects(S, D, groups, model.fluent_names,
+                                                  min_members, min_garments)
+        selection = {**selection, "source": source, "transitions": int(len(idx)),
+                     "garments": n_g}
+        operators.append(replace(op, effect_intercept=intercept, effect_slope=slope,
+                                 effect_mean=D.mean(0), effect_std=D.std(0),
+                                 effect_selection=selection,
+                                 notes=list(op.notes) + [f"effect refitted on {len(idx)} "
+                                                         f"transitions of {n_g} garments "
+                                                         f"({source})"]))
+        refined.append(op.name)
+    doc = model.to_dict()
+    training = dict(model.training)
+    training["effects"] = {"source": source, "refined": refined, "kept_from_videos": kept,
+                           **experience.summary(), "min_members": int(min_members),
+                           "min_garments": int(min_garments)}
+    return OperatorModel(units=model.units, scales=model.scales, epsilon=model.epsilon,
+                         operators=operators, features=model.features,
+                         selection=model.selection, demonstrations=model.demonstrations,
+                         training=training, hyperparameters=model.hyperparameters,
+                         notes=list(doc["notes"]) + [f"effects refined on {source}: "
+                                                     + (", ".join(refined) or "none")])

@@ -1,0 +1,132 @@
+"""Operator effects refined on the robot's own experience (operators/refine.py) and the
+experience read from executions (execute/experience.py)."""
+
+import numpy as np
+import pytest
+
+from deductive_fold.errors import DataError
+from deductive_fold.execute.experience import TRAINING_GARMENTS, from_executions
+from deductive_fold.operators import load_operators
+from deductive_fold.operators.refine import Experience, refine_effects
+
+FLAT = {"width": 0.7, "height": 0.6}
+
+
+def synthetic(ops, name, n=24, garments=6, seed=0):
+    """Transitions of ``name`` whose height (relative to the flat height) halves exactly
+    and whose width drops by 0.05 flat widths, from varied start states."""
+    rng = np.random.default_rng(seed)
+    names = list(ops.fluent_names)
+    div = ops.scales.divisor(FLAT)
+    op = ops.operator(name)
+    start = np.tile(op.example * div, (n, 1))
+    h, w = names.index("height"), names.index("width")
+    start[:, h] = rng.uniform(0.3, 1.0, n) * FLAT["height"]
+    start[:, w] = rng.uniform(0.4, 1.0, n) * FLAT["width"]
+    delta = np.zeros_like(start)
+    delta[:, h] = -0.5 * start[:, h]
+    delta[:, w] = -0.05 * FLAT["width"]
+    return Experience(names, [name] * n, start, delta, np.tile(div, (n, 1)),
+                      [f"g{i % garments}" for i in range(n)])
+
+
+def test_refined_effect_recovers_the_experienced_law_and_keeps_the_rest(operators):
+    refined = refine_effects(operators, synthetic(operators, "fold_half_v"))
+    names = list(operators.fluent_names)
+    h, w = names.index("height"), names.index("width")
+    new, old = refined.operator("fold_half_v"), operators.operator("fold_half_v")
+    assert new.effect_slope[h] == pytest.approx(-0.5, abs=0.02)
+    assert new.effect_intercept[h] == pytest.approx(0.0, abs=0.02)
+    assert new.effect_mean[w] == pytest.approx(-0.05)
+    x = new.example * operators.scales.divisor(FLAT)
+    assert new.apply(x, FLAT)[h] == pytest.approx(0.5 * x[h], rel=0.05)
+    # the precondition region, mask and members are still the videos'
+    assert np.array_equal(new.start_min, old.start_min) and new.members == old.members
+    assert np.array_equal(new.relevant, old.relevant)
+    # the operators without experience keep the videos' effect
+    other = refined.operator("fold_half_h")
+    assert np.array_equal(other.effect_slope, operators.operator("fold_half_h").effect_slope)
+    eff = refined.training["effects"]
+    assert eff["refined"] == ["fold_half_v"] and eff["transitions"] == 24
+    assert any(k.startswith("fold_half_h ") for k in eff["kept_from_videos"])
+    # the default model is untouched
+    assert not np.allclose(old.effect_slope[h], -0.5, atol=0.02)
+
+
+def test_too_little_experience_keeps_the_videos_effect(operators):
+    few = synthetic(operators, "fold_half_v", n=24, garments=2)
+    refined = refine_effects(operators, few)
+    assert refined.training["effects"]["refined"] == []
+    assert np.array_equal(refined.operator("fold_half_v").effect_intercept,
+                          operators.operator("fold_half_v").effect_intercept)
+
+
+def test_refined_model_round_trips_through_its_file(operators, tmp_path):
+    refined = refine_effects(operators, synthetic(operators, "fold_half_v"))
+    back = load_operators(refined.save(tmp_path / "refined.json"))
+    assert back.training["effects"]["refined"] == ["fold_half_v"]
+    assert np.allclose(back.operator("fold_half_v").effect_slope,
+                       refined.operator("fold_half_v").effect_slope)
+
+
+def test_experience_of_unknown_operators_or_other_fluents_is_refused(operators):
+    exp = synthetic(operators, "fold_half_v")
+    exp.operators[0] = "fold_twice"
+    with pytest.raises(DataError, match="fold_twice"):
+        refine_effects(operators, exp)
+    exp = synthetic(operators, "fold_half_v")
+    exp.fluent_names = exp.fluent_names[::-1]
+    with pytest.raises(DataError, match="fluents"):
+        refine_effects(operators, exp)
+
+
+def test_experience_from_an_execution(models, table):
+    from deductive_fold.execute import ExecuteSettings, execute, lay_out
+
+    utility, ops = models
+    cloth, garment = lay_out("towel", seed=1001)
+    ex = execute(utility, ops, cloth, demonstrations=(table, utility.train_videos_),
+                 garment=garment, settings=ExecuteSettings(validate=False, max_steps=2))
+    exp = from_executions([ex.to_dict()], ops)
+    done = ex.done
+    assert len(exp) == len(done) >= 1
+    assert exp.operators == [s["operator"] for s in done]
+    names = list(ops.fluent_names)
+    after = np.array([done[0]["observed"]["fluents_after"][n] for n in names])
+    assert np.allclose(exp.start[0] + exp.delta[0], after)
+    f = ex.initial["garment_facts"]
+    assert exp.divisor[0][names.index("width")] == pytest.approx(f["flat_width"])
+    with pytest.raises(DataError, match="garment facts"):
+        from_executions([{"steps": ex.to_dict()["steps"]}], ops)
+
+
+def test_training_garments_are_not_the_benchmarks():
+    seeds = {s for _, s, _ in TRAINING_GARMENTS}
+    assert min(seeds) >= 1000 and len(TRAINING_GARMENTS) == 35
+
+
+def test_operators_refine_cli_learns_from_execution_files(models, table, tmp_path, run_cli):
+    import json
+
+    from deductive_fold.execute import ExecuteSettings, execute, lay_out
+
+    utility, ops = models
+    files = []
+    for seed in (1001, 1002):
+        cloth, garment = lay_out("towel", seed=seed)
+        ex = execute(utility, ops, cloth, demonstrations=(table, utility.train_videos_),
+                     garment=garment, settings=ExecuteSettings(validate=False, max_steps=2))
+        files.append(str(ex.save(tmp_path / f"ex{seed}.json")))
+    out = tmp_path / "refined.json"
+    code, text, _ = run_cli("operators", "refine", "--executions", *files, "--operators",
+                            "bundled", "--min-transitions", "2", "--min-garments", "2",
+                            "-o", str(out), "--json")
+    assert code == 0
+    data = json.loads(text)
+    assert data["transitions"] == 4 and data["garments"] == 2
+    assert data["refined"] and set(data["refined"]) <= set(ops.names)
+    back = load_operators(out)
+    assert back.training["effects"]["refined"] == data["refined"]
+    code, _, err = run_cli("operators", "refine", "--executions", str(tmp_path / "none.json"),
+                           "--operators", "bundled", "-o", str(tmp_path / "x.json"))
+    assert code == 2 and "none.json" in err and not (tmp_path / "x.json").exists()
