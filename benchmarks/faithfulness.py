@@ -118,9 +118,10 @@ def run_garment(job):
             extent = min(s["cloth"]["extent_m"])
             steps.append((s["predicted"]["gain"], s["one_step"]["gain"],
                           s["observed"]["gain"]))
-            errors.append(gain_error(utility, s))
+            errors.append(gain_error(utility, s, ops.fluent_names))
         agree = replan_agreement(utility, ops, ex, planner, demos) if mode == "open" else []
         out[mode] = {"planned": bool(first and first["operators"]),
+                     "garment_facts": ex.initial["garment_facts"],
                      "next_applies": [s["region"]["next_applies"] for s in ex.steps
                                       if s["status"] == "done"
                                       and s["region"]["next_applies"] is not None],
@@ -137,7 +138,7 @@ def run_garment(job):
     return out
 
 
-def gain_error(utility, step):
+def gain_error(utility, step, names):
     """One fold's error of predicted gain, fluent by fluent: the utility is a sum of one
     function per fluent, so predicted minus actual gain is the sum over the fluents of
     (u_f(after) - u_f(before)) predicted minus the same observed. For the plan's prediction
@@ -149,6 +150,8 @@ def gain_error(utility, step):
     p, o, a = step["predicted"], step["one_step"], step["observed"]
     act = c(a["fluents_after"]) - c(a["fluents_before"])
     return {"operator": step["operator"],
+            "observed_before": [a["fluents_before"][n] for n in names],
+            "observed_after": [a["fluents_after"][n] for n in names],
             "plan": (c(p["fluents_after"]) - c(p["fluents_before"]) - act).tolist(),
             "one_step": (c(o["fluents_after"]) - c(a["fluents_after"])).tolist()}
 
@@ -442,11 +445,11 @@ def main():
             enhsp = False
     t0 = time.perf_counter()
     utility, ops = bundled_models()
-    models = {}
+    models, experience = {}, None
     if args.effects in ("videos", "both"):
         models["videos"] = None
     if args.effects in ("experience", "both"):
-        models["experience"] = experience_model(args, utility, ops, planner)
+        models["experience"], experience = experience_model(args, utility, ops, planner)
     gs = garments(args.quick)
     runs = {}
     # the garments are units of deductive_fold.parallel: a local Dask cluster of --jobs
@@ -475,6 +478,15 @@ def main():
     out = {"videos": videos, "seconds": elapsed}
     for key, results in runs.items():
         out[key] = report(key, results, videos, list(utility.fluent_names_), models[key])
+    if experience is not None:
+        first = next(iter(runs))
+        bound = learnability(experience, runs[first], utility, ops)
+        out["learnability"] = bound
+        print(f"\nWhat the fluents determine: gradient boosting on all {ops.n_fluents} "
+              f"fluents, one regressor per operator, fitted on the {len(experience)} folds of "
+              f"the training garments to their actual gains, predicts the {bound['folds']} "
+              f"closed-loop folds of the {first} run from the state observed before each "
+              f"with r {bound['r']:.2f}, MAE {bound['mae']:.2f}.")
     if not args.no_noise:
         results = next(iter(runs.values()))
         noise = noise_floor()
@@ -501,23 +513,56 @@ def main():
 
 
 def experience_model(args, utility, ops, planner):
-    """The operator model with effects refined on the cloth world's own folds: read from
-    --refined-model, else gathered by the closed loop of the videos-only model on the
-    training garments (seeds 1000 and up, disjoint from the benchmark's)."""
+    """(the operator model with effects refined on the cloth world's own folds, the
+    Experience or None): read from --refined-model, else gathered by the closed loop of
+    the videos-only model on the training garments (seeds 1000 and up, disjoint from the
+    benchmark's)."""
     from deductive_fold.execute.experience import TRAINING_GARMENTS, from_executions, gather
     from deductive_fold.operators import load_operators
     from deductive_fold.operators.refine import refine_effects
 
     if args.refined_model:
-        return load_operators(args.refined_model)
+        return load_operators(args.refined_model), None
     executions = gather(utility, ops, TRAINING_GARMENTS, planner,
                         (load_table(), utility.train_videos_), not args.no_progress)
-    refined = refine_effects(ops, from_executions(executions, ops),
+    experience = from_executions(executions, ops)
+    refined = refine_effects(ops, experience,
                              source=f"the closed loop on {len(TRAINING_GARMENTS)} training "
                                     "garments (seeds 1000+)")
     if args.save_refined:
         refined.save(args.save_refined)
-    return refined
+    return refined, experience
+
+
+def learnability(experience, results, utility, ops):
+    """How well could any model of the fluent state predict these gains? A flexible
+    regressor -- scikit-learn's gradient boosting on all the fluents (model coordinates),
+    one per operator -- fitted on the experience's folds (the training garments) to their
+    actual gains, then asked for the gain of every closed-loop fold of ``results`` from the
+    state observed before it. Not a model option: a bound on what the fluents determine."""
+    from sklearn.ensemble import GradientBoostingRegressor
+
+    from deductive_fold.domain.garment import GarmentFacts
+
+    names = list(ops.fluent_names)
+    view = utility.evaluator(names)
+    ex_ops = np.asarray(experience.operators)
+    z_tr = experience.start / experience.divisor
+    g_tr = view(experience.start + experience.delta) - view(experience.start)
+    pred, act = [], []
+    for r in results:
+        div = ops.scales.divisor(GarmentFacts.from_dict(r["closed"]["garment_facts"]))
+        for e in r["closed"]["errors"]:
+            m = ex_ops == e["operator"]
+            if m.sum() < 8:
+                continue
+            gbm = GradientBoostingRegressor(n_estimators=150, max_depth=2, learning_rate=0.05,
+                                            random_state=0).fit(z_tr[m], g_tr[m])
+            b, a = np.array(e["observed_before"]), np.array(e["observed_after"])
+            pred.append(float(gbm.predict((b / div)[None])[0]))
+            act.append(float(view(a[None])[0] - view(b[None])[0]))
+    return {"folds": len(act), "r": pearson(pred, act),
+            "mae": float(np.mean(np.abs(np.subtract(pred, act)))) if act else float("nan")}
 
 
 def report(key, results, videos, names, model):
