@@ -156,3 +156,40 @@ def test_exact_states_round_as_the_domain():
         got = space.to_exact(np.array(values), rounding)
         assert list(got) == [exact(x, 4, rounding) for x in values]
 
+
+
+# pants of the cloth world, 1.07 m wide flat, after two half folds: wider than any cloth
+# the utility was trained on (its width term is flat above 0.80 m)
+WIDE = dict(thickness=0.0322, width=1.0598, height=0.1335, x_symmetry=0.4368,
+            y_symmetry=0.473, hu1=3.1854, hu2=9.1046, hu3=12.4852, hu4=15.0274, hu5=-29.9734,
+            hu6=-20.0992, hu7=-28.7846)
+
+
+@pytest.mark.parametrize("mode", ["beam", "exhaustive"])
+def test_a_step_that_gains_little_is_taken_when_the_next_makes_up_for_it(models, mode):
+    utility, ops = models
+    x = ops.as_state(WIDE)
+    space = FluentSpace.from_operators(ops, x, flat={"width": 1.0661, "height": 0.5197})
+    view = utility.evaluator(space.fluent_names)
+    g = 0.5
+    res = search_plans(space, view, mode, max_depth=3, min_gain=g)
+    path = res.plan(res.best)
+    assert path[:2] == ["fold_half_h", "fold_half_h"]
+    # the first fold gains less than the minimum (0.31), the two together more than twice it
+    U = [float(res.utility[0])]
+    node, chain = res.best, []
+    while node > 0:
+        chain.append(float(res.utility[node]))
+        node = int(res.parent[node])
+    U += chain[::-1]
+    gains = np.diff(U)
+    assert 0 <= gains[0] < g and gains[0] + gains[1] >= 2 * g
+    # every step of the plan gains the minimum or makes up for the one before
+    for k, gk in enumerate(gains):
+        assert gk >= g - 1e-9 or (gk >= 0 and k + 1 < len(gains)
+                                  and gk + gains[k + 1] >= 2 * g - 1e-9)
+    # nodes that owe gain end no plan, and there are some
+    assert res.owed.any() and not res.owed[res.best]
+    # the short first fold alone is no plan
+    one = search_plans(space, view, mode, max_depth=1, min_gain=g)
+    assert one.plan(one.best) == []

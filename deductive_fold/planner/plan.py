@@ -577,7 +577,7 @@ def _support_limited(free, utility_of, s, result, min_gain):
 def _shorter_tied(result, node, in_box):
     """When the plan is shorter than the best-scoring one and within the tolerance of it
     (the minimum step gain), so chosen: that plan and its utility; else None."""
-    idx = np.flatnonzero(result.in_goal) if in_box else np.arange(result.n_nodes)
+    idx = np.flatnonzero((result.in_goal if in_box else True) & ~result.owed)
     score = result.score()
     best = int(idx[np.argmax(score[idx])]) if len(idx) else node
     if score[best] <= score[node] + 1e-9:
@@ -677,6 +677,10 @@ def make_plan(utility, operators, initial, initial_label="given fluents", demons
     settings_doc["min_gain_rule"] = (
         "given" if s.min_gain != "auto" else "half the 5th percentile of the training "
         "demonstrations' step gains" if demonstrations is not None else "no demonstrations: 0")
+    settings_doc["min_gain_steps"] = (
+        "every step gains at least min_gain_value, or loses nothing and with the next step "
+        "gains at least twice it (the utility is flat beyond the demonstrated range); no "
+        "plan ends on such a step")
     if garment is not None and hasattr(garment, "to_dict"):
         settings_doc["garment"] = garment.to_dict()
     demo_doc = {}

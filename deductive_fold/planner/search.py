@@ -7,7 +7,12 @@
 
 The objective of a plan is its final state's utility minus ``step_cost`` per step; the
 best plan is the one of highest objective among all plans of at most ``max_depth`` steps
-(the empty plan included) whose every step gains at least ``min_gain``. Plans within
+(the empty plan included) whose every step gains at least ``min_gain`` -- or, for a step
+that gains less without losing utility, whose next step makes the two gain at least twice
+``min_gain`` (a plan never ends on such a step). The utility is flat beyond the
+demonstrated range, so the first fold of a garment wider than any demonstrated one gains
+little by itself (pants 1.07 m wide: the half fold to 0.69 m gains 0.31) although the
+fold after it gains much (to 0.40 m: 1.7); without the pair rule no plan could start. Plans within
 ``min_gain`` of the best objective are tied; ties go to the shorter plan, then to the
 higher objective, then to the first in the order of the operators (lexicographic), so
 every mode picks the same plan among equals.
@@ -55,6 +60,8 @@ class SearchResult:
     parent: np.ndarray = None     # (N,) index of the parent node, -1 for the root
     op: np.ndarray = None         # (N,) operator index that made the node, -1 for the root
     in_goal: np.ndarray = None    # (N,) bool: the node's state is in the space's goal box
+    owed: np.ndarray = None       # (N,) bool: reached by a step that gained less than
+    #                               min_gain; the next step must make up for it
     expanded: int = 0
     generated: int = 0
     merged: int = 0               # children merged into an equal state (dynamic programming)
@@ -99,7 +106,10 @@ class SearchResult:
         ``tolerance`` of the highest objective (and not below ``floor``, e.g. the best
         demonstrated score, where the best reaches it), the fewest steps, then the highest
         objective, then first in operator order."""
-        idx = np.arange(self.n_nodes) if mask is None else np.flatnonzero(mask)
+        mask = np.ones(self.n_nodes, bool) if mask is None else np.asarray(mask, bool)
+        if self.owed is not None:
+            mask = mask & ~self.owed          # no plan ends on a step that owes gain
+        idx = np.flatnonzero(mask)
         if not len(idx):
             return None
         score = self.score()
@@ -154,37 +164,47 @@ def search_plans(space, utility, mode="beam", beam_width=BEAM_WIDTH, max_depth=M
 
 
 def _root(space, utility):
-    """The per-level node lists (states, utilities, depths, parents, operators) holding the
-    root: the initial state at depth 0."""
+    """The per-level node lists (states, utilities, depths, parents, operators, owed)
+    holding the root: the initial state at depth 0."""
     x0 = space.initial[None]
     return [x0], [utility(space.to_float(x0))], [np.zeros(1, int)], [np.full(1, -1)], \
-        [np.full(1, -1)]
+        [np.full(1, -1)], [np.zeros(1, bool)]
 
 
-def _assemble(res, states, utils, depth, parent, op):
+def _assemble(res, states, utils, depth, parent, op, owed):
     """Fill ``res`` with the nodes of every level, root first."""
     res.states = np.vstack(states)
     res.utility = np.concatenate(utils)
     res.depth = np.concatenate(depth)
     res.parent = np.concatenate(parent).astype(int)
     res.op = np.concatenate(op).astype(int)
+    res.owed = np.concatenate(owed).astype(bool)
     return res
 
 
-def _gaining(U, parent_U, min_gain):
-    """Which children gain at least ``min_gain`` over their parents (all if it is 0)."""
-    return np.ones(len(U), bool) if min_gain <= 0 else U - parent_U >= min_gain - TIE
+def _gaining(U, parent_U, min_gain, parent_owed, grand_U, last):
+    """(which children may be taken, which of those owe gain): a child gains at least
+    ``min_gain`` over its parent (all do if it is 0); or it gains less but loses nothing,
+    and it owes (never at the ``last`` depth, where nothing could make up for it); the
+    child of a parent that owes must make the two steps gain at least 2 ``min_gain``."""
+    if min_gain <= 0:
+        return np.ones(len(U), bool), np.zeros(len(U), bool)
+    gain = U - parent_U
+    full = gain >= min_gain - TIE
+    owes = ~parent_owed & ~full & (gain >= -TIE) & (not last)
+    ok = np.where(parent_owed, U - grand_U >= 2 * min_gain - TIE, full | owes)
+    return ok, owes & ok
 
 
 def _beam(space, utility, beam_width, max_depth, step_cost, deadline, max_nodes, min_gain):
     x0 = space.initial
-    states, utils, depth, parent, op = _root(space, utility)
+    states, utils, depth, parent, op, owed = _root(space, utility)
     visited = {space.key(x0)}
     beam_ids, beam_X, beam_seq = np.array([0]), x0[None], [()]
     offset = 1
     res = SearchResult(operator_names=space.operator_names, mode="beam", beam_width=beam_width,
                        max_depth=max_depth, step_cost=step_cost, min_gain=min_gain)
-    beam_U = utils[0]
+    beam_U, beam_owed, beam_grand_U = utils[0], owed[0], utils[0]
     for d in range(1, max_depth + 1):
         if not len(beam_ids):
             break
@@ -198,27 +218,31 @@ def _beam(space, utility, beam_width, max_depth, step_cost, deadline, max_nodes,
         if not len(b_idx):
             break
         Y = space.children(beam_X, b_idx, j_idx)
-        gain_ok = _gaining(utility(space.to_float(Y)), beam_U[b_idx], min_gain)
-        b_idx, j_idx, Y = b_idx[gain_ok], j_idx[gain_ok], Y[gain_ok]
+        gain_ok, owes = _gaining(utility(space.to_float(Y)), beam_U[b_idx], min_gain,
+                                 beam_owed[b_idx], beam_grand_U[b_idx], d == max_depth)
+        b_idx, j_idx, Y, owes = b_idx[gain_ok], j_idx[gain_ok], Y[gain_ok], owes[gain_ok]
         if not len(b_idx):
             break
-        keep = {}                                # state -> (sequence, row)
-        for r, (key, b, j) in enumerate(zip(map(space.key, Y), b_idx.tolist(),
-                                            j_idx.tolist())):
+        # state (and whether it owes gain) -> (sequence, row): a state that owes is a node
+        # of its own, and never marks its state visited (reached later without owing, it
+        # may end a plan)
+        keep = {}
+        for r, (key, b, j, w) in enumerate(zip(map(space.key, Y), b_idx.tolist(),
+                                               j_idx.tolist(), owes.tolist())):
             if key in visited:
                 res.merged += 1
                 continue
             seq = beam_seq[b] + (j,)
-            old = keep.get(key)
+            old = keep.get((key, w))
             if old is None:
-                keep[key] = (seq, r)
+                keep[(key, w)] = (seq, r)
             else:
                 res.merged += 1
                 if seq < old[0]:
-                    keep[key] = (seq, r)
+                    keep[(key, w)] = (seq, r)
         if not keep:
             break
-        visited.update(keep)
+        visited.update(key for key, w in keep if not w)
         seq_list = [s for s, _ in keep.values()]
         rows = np.array([r for _, r in keep.values()])
         U = utility(space.to_float(Y[rows]))
@@ -237,20 +261,24 @@ def _beam(space, utility, beam_width, max_depth, step_cost, deadline, max_nodes,
         depth.append(np.full(n, d))
         parent.append(beam_ids[b_idx[rows]])
         op.append(j_idx[rows])
+        owed.append(owes[rows])
         offset += n
         res.pruned += max(0, n - beam_width)
+        grand = beam_U[b_idx[rows]]
         beam_ids, beam_X, beam_seq = ids[:beam_width], Yk[:beam_width], seq_list[:beam_width]
-        beam_U = U[:beam_width]
-    return _assemble(res, states, utils, depth, parent, op)
+        beam_U, beam_owed, beam_grand_U = U[:beam_width], owes[rows][:beam_width], \
+            grand[:beam_width]
+    return _assemble(res, states, utils, depth, parent, op, owed)
 
 
 def _exhaustive(space, utility, beam_width, max_depth, step_cost, deadline, max_nodes,
                 min_gain):
     x0 = space.initial
-    states, utils, depth, parent, op = _root(space, utility)
+    states, utils, depth, parent, op, owed = _root(space, utility)
     res = SearchResult(operator_names=space.operator_names, mode="exhaustive", beam_width=0,
                        max_depth=max_depth, step_cost=step_cost, min_gain=min_gain)
     level, level_ids, level_U, offset = x0[None], np.array([0]), utils[0], 1
+    level_owed, level_grand_U = owed[0], utils[0]
     for d in range(1, max_depth + 1):
         if deadline is not None and time.perf_counter() > deadline:
             res.timed_out = True
@@ -267,8 +295,9 @@ def _exhaustive(space, utility, beam_width, max_depth, step_cost, deadline, max_
         res.generated += len(b_idx)
         Y = space.children(level, b_idx, j_idx)
         U = utility(space.to_float(Y))
-        ok = _gaining(U, level_U[b_idx], min_gain)
-        b_idx, j_idx, Y, U = b_idx[ok], j_idx[ok], Y[ok], U[ok]
+        ok, owes = _gaining(U, level_U[b_idx], min_gain, level_owed[b_idx],
+                            level_grand_U[b_idx], d == max_depth)
+        b_idx, j_idx, Y, U, owes = b_idx[ok], j_idx[ok], Y[ok], U[ok], owes[ok]
         if not len(b_idx):
             break
         ids = np.arange(offset, offset + len(Y))
@@ -277,5 +306,7 @@ def _exhaustive(space, utility, beam_width, max_depth, step_cost, deadline, max_
         depth.append(np.full(len(Y), d))
         parent.append(level_ids[b_idx])
         op.append(j_idx)
-        level, level_ids, level_U, offset = Y, ids, U, offset + len(Y)
-    return _assemble(res, states, utils, depth, parent, op)
+        owed.append(owes)
+        level_grand_U = level_U[b_idx]
+        level, level_ids, level_U, level_owed, offset = Y, ids, U, owes, offset + len(Y)
+    return _assemble(res, states, utils, depth, parent, op, owed)
