@@ -130,3 +130,12 @@ def test_operators_refine_cli_learns_from_execution_files(models, table, tmp_pat
     code, _, err = run_cli("operators", "refine", "--executions", str(tmp_path / "none.json"),
                            "--operators", "bundled", "-o", str(tmp_path / "x.json"))
     assert code == 2 and "none.json" in err and not (tmp_path / "x.json").exists()
+
+
+def test_a_refined_spread_is_what_the_law_leaves_unexplained(operators):
+    refined = refine_effects(operators, synthetic(operators, "fold_half_v"))
+    h = list(operators.fluent_names).index("height")
+    op = refined.operator("fold_half_v")
+    # the height change is exactly -0.5 F: the law explains all of it
+    assert op.effect_std[h] == pytest.approx(0.0, abs=0.01)
+    assert op.effect_selection["std"].startswith("of the residuals")

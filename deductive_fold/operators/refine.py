@@ -17,7 +17,9 @@ fluent at a time add up in the gain.)
 
 An operator with fewer than ``min_members`` experienced transitions, or from fewer than
 ``min_garments`` garments, keeps the videos' effect. The refined model says so in its
-``training["effects"]`` and in each refined operator's notes; the experience must come from
+``training["effects"]`` and in each refined operator's notes; a refined operator's spread
+(``effect_std``) is that of the residuals of its refitted law, what the law leaves
+unexplained and the closed loop tolerates of an observation; the experience must come from
 garments (kinds, seeds) other than those it is then judged on.
 
     exp = execute.experience.from_executions(executions, operators)   # an Experience
@@ -80,9 +82,12 @@ def refine_effects(model, experience, min_members=MIN_MEMBERS, min_garments=MIN_
         intercept, slope, selection = fit_effects(S, D, groups, model.fluent_names,
                                                   min_members, min_garments)
         selection = {**selection, "source": source, "transitions": int(len(idx)),
-                     "garments": n_g}
+                     "garments": n_g, "std": "of the residuals of the refitted law"}
+        # the spread is what the law leaves unexplained (the closed loop's tolerance of an
+        # observation): of the residuals, not of the changes, which the law partly explains
+        residual = D - (intercept + slope * S)
         operators.append(replace(op, effect_intercept=intercept, effect_slope=slope,
-                                 effect_mean=D.mean(0), effect_std=D.std(0),
+                                 effect_mean=D.mean(0), effect_std=residual.std(0),
                                  effect_selection=selection,
                                  notes=list(op.notes) + [f"effect refitted on {len(idx)} "
                                                          f"transitions of {n_g} garments "
