@@ -118,6 +118,29 @@ def test_a_fold_too_long_for_one_arm_is_handed_over(robot, tmp_path):
     assert read_grounded_plan(path)["steps"][0]["moves"][0]["handover"]["to"] == taker
 
 
+def test_a_narrow_end_is_handed_over_with_the_hands_either_side_of_its_point(robot,
+                                                                            tmp_path):
+    scene, grounder, executor = robot
+    scarf = next(g for g in user_garments(tmp_path) if g.kind == "scarf")
+    flat = Cloth.lay_flat(scarf)
+    cloth = primitive("fold_half_h_from_top").plan(flat).apply(flat)    # 0.12 m wide now
+    action = primitive("fold_half_v_from_left").plan(cloth)
+    point = np.asarray(action.grasps[0].point)
+    step = grounder.ground(cloth, action)
+    move = step.moves[0]
+    assert move.handover is not None       # no room for a second hand beside the point ...
+    a, b = (np.asarray(move.assignment[arm].point)
+            for arm in (move.handover["from"], move.handover["to"]))
+    fold = action.folds[0]
+    # ... so both pinch off it, on either side along the fold line's direction
+    along = np.asarray(fold.direction)
+    assert (a - point) @ along * ((b - point) @ along) < 0
+    assert abs(fold.signed_distance(a) - fold.signed_distance(point)) < 1e-9
+    done = executor.execute(step, cloth)
+    want = action.apply(cloth).outline
+    assert shapely.intersection(want, done.after.outline).area / want.area > 0.99
+
+
 def test_a_fold_out_of_every_arms_reach_is_an_unreachable_grasp(robot, tmp_path):
     _, grounder, _ = robot
     sheet = tmp_path / "sheet.json"        # a bed sheet: its corners lie beyond the rails'

@@ -31,20 +31,22 @@ from .scene import ARMS
 
 RELAY_OFFSET_M = (0.12, 0.10, 0.085)   # B's pinch beside A's, along the edge, in turn
 RELAY_TURNS_DEG = (0.0, 15.0, -15.0, 30.0, -30.0)   # ... off the fold line's direction
+RELAY_INWARD_M = (0.02, 0.04)      # ... or pulled toward the fold line
 RELAY_APPROACH_M = 0.08            # B comes in from the side, along the edge
 RELAY_SHARES = (0.5, 0.4, 0.6, 0.3, 0.7)    # where along the way the hand-over is tried
 A_PHASES = ("pre-grasp", "grasp", "lift", "hand-over", "release")
 B_PHASES = ("pre-take", "take", "pre-place", "place", "retreat")
 
 
-def _targets(task, fold, offset, share, approach):
+def _targets(task, fold, shift, offset, share, approach):
     """(A's targets, B's targets, A's and B's HandTasks) for a hand-over at ``share`` of
-    the way, B pinching the cloth ``offset`` (a vector, metres) from A's point."""
-    g = np.asarray(task.point, float)
-    gb = g + np.asarray(offset, float)
+    the way, A pinching the cloth ``shift`` and B ``offset`` (vectors, metres) from the
+    task's point."""
+    g = np.asarray(task.point, float) + shift
+    gb = np.asarray(task.point, float) + offset
     pb = np.asarray(fold.reflect(gb))
     carry = task.grasp_z + task.lift
-    h = g + share * (np.asarray(task.place) - g)
+    h = g + share * (np.asarray(task.place) + shift - g)
     hb = h + (gb - g)
     a = {"pre-grasp": np.array([*g, task.grasp_z + approach]),
          "grasp": np.array([*g, task.grasp_z]),
@@ -57,24 +59,39 @@ def _targets(task, fold, offset, share, approach):
          "pre-place": np.array([*pb, max(carry, task.place_z + approach)]),
          "place": np.array([*pb, task.place_z]),
          "retreat": np.array([*pb, task.place_z + approach])}
-    task_a = HandTask(task.hand, task.point, (float(h[0]), float(h[1])), task.grasp_z,
-                      float(carry), task.lift)          # A lets go in the air, at H
+    task_a = HandTask(task.hand, (float(g[0]), float(g[1])), (float(h[0]), float(h[1])),
+                      task.grasp_z, float(carry), task.lift)    # A lets go in the air, at H
     task_b = HandTask(task.hand, (float(gb[0]), float(gb[1])), (float(pb[0]), float(pb[1])),
                       task.grasp_z, task.place_z, task.lift)
     return a, b, task_a, task_b
 
 
 def _offsets(fold):
-    """Where B may pinch relative to A's point: along the fold line either way, then
-    turned a little toward either side (a slanted line leaves the edge beside A's point
-    off the line's direction)."""
+    """(A's shift, B's offset) from the task's point, in turn: A at the point and B
+    beside it along the fold line either way, turned a little toward either side (a
+    slanted line leaves the edge beside A's point off the line's direction); or both
+    hands moved apart about the point (a narrow end, a scarf folded lengthwise first, has
+    no room beside the point but has it either side: along a straight end any point
+    folds by the same line); then all of these with the moved pinches pulled toward the
+    fold line (an end laid askew, or a ragged one)."""
     t = np.asarray(fold.direction, float)
-    for d in RELAY_OFFSET_M:
-        for turn in RELAY_TURNS_DEG:
-            for sign in (1.0, -1.0):
-                a = np.radians(turn)
-                r = np.array([[np.cos(a), -np.sin(a)], [np.sin(a), np.cos(a)]])
-                yield sign * d * (r @ t)
+    n = np.asarray(fold.normal, float)
+    zero = np.zeros(2)
+
+    def beside():
+        for d in RELAY_OFFSET_M:
+            for turn in RELAY_TURNS_DEG:
+                for sign in (1.0, -1.0):
+                    a = np.radians(turn)
+                    r = np.array([[np.cos(a), -np.sin(a)], [np.sin(a), np.cos(a)]])
+                    yield sign * d * (r @ t)
+
+    for inward in (0.0, *RELAY_INWARD_M):
+        pull = inward * n
+        for v in beside():
+            yield zero, v - pull
+        for v in beside():
+            yield -0.5 * v - pull, 0.5 * v - pull
 
 
 def ground_relay(grounder, cloth, action, index, fold, task):
@@ -82,13 +99,14 @@ def ground_relay(grounder, cloth, action, index, fold, task):
     (None, why not)."""
     inner = cloth.outline.buffer(-0.005)       # the grasp itself lies 1 cm inside the edge
     room = False
-    for offset in _offsets(fold):
-        gb = np.asarray(task.point) + offset
-        if not inner.contains(shapely.Point(*gb)):
-            continue          # B's pinch would miss the edge
+    for shift, offset in _offsets(fold):
+        ga, gb = np.asarray(task.point) + shift, np.asarray(task.point) + offset
+        if not (inner.contains(shapely.Point(*gb)) and inner.contains(shapely.Point(*ga))):
+            continue          # a pinch would miss the edge
         room = True
         for share in RELAY_SHARES:
-            ta, tb, task_a, task_b = _targets(task, fold, offset, share, grounder.approach)
+            ta, tb, task_a, task_b = _targets(task, fold, shift, offset, share,
+                                              grounder.approach)
             for arms in (ARMS, ARMS[::-1]):
                 move = _try(grounder, action, index, fold, task_a, task_b, ta, tb, arms)
                 if move is not None:
@@ -96,7 +114,7 @@ def ground_relay(grounder, cloth, action, index, fold, task):
     if not room:
         return None, (f"no hand-over either: the cloth's edge has no room for a second "
                       f"hand {min(RELAY_OFFSET_M):.3f}-{max(RELAY_OFFSET_M):.2f} m beside "
-                      "the grasp")
+                      "the first")
     return None, "no hand-over either: no collision-free poses and legs for one"
 
 
