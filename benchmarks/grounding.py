@@ -12,6 +12,7 @@ import argparse
 import json
 import os
 import statistics
+import sys
 import time
 
 import numpy as np
@@ -208,7 +209,8 @@ def dynamics_table(scene, utility, seed):
 
 
 LOOP_KINDS = ("t-shirt", "long-sleeve-shirt", "shorts", "pants", "towel", "skirt",
-              "outline:apron", "outline:dress")
+              "outline:apron", "outline:dress", "outline:scarf", "outline:pillowcase")
+CALIBRATION_FALSE_ALARM = 0.01
 
 
 def _garment(spec, tmp):
@@ -229,101 +231,137 @@ def robot_execution(scene, utility, operators, spec, seed, tmp, faults=None, thr
                    settings=ExecuteSettings(validate=False, fault_threshold=threshold))
 
 
-def _shortfalls(executions):
-    return [s["expected"]["gain"] - s["observed"]["gain"] for ex in executions for s in ex.done]
+def _shortfall(step):
+    """The loop's: the median over its camera frames of the expected minus actual gain."""
+    return float(np.median(step["expected"]["shortfall_frames"]))
 
 
-def loop_benchmark(scene, utility, operators, n_seeds, n_faulty, seed, plot=None):
-    """Closed-loop executions on the robot: fault-free runs of every kind (half calibrate
-    the shortfall threshold, the other half count false alarms), then runs with injected
-    faults (rate 0.5) under that threshold: detection per fault kind, re-plans, Figure 5."""
+def _sensed(step):
+    """Did the robot sense a fault of its own hands in this step (no camera needed)?"""
+    return (step.get("detection") or {}).get("sensed") is not None
+
+
+def _rate(hits):
+    return {"n": len(hits), "hits": int(sum(hits)),
+            "rate": float(np.mean(hits)) if hits else float("nan")}
+
+
+def loop_benchmark(scene, utility, operators, n_calib, n_eval, n_fault_runs, seed, plot=None,
+                   progress=print):
+    """Closed-loop executions on the robot, every kind of LOOP_KINDS each seed:
+    fault-free runs on ``n_calib`` seeds calibrate the shortfall threshold (the 95%
+    quantile of the absolute shortfalls), fault-free runs on ``n_eval`` other seeds count
+    its false alarms; then per fault kind ``n_fault_runs`` runs (yet other seeds) with
+    that fault injected at rate 0.5 under the calibrated threshold: detection per fault
+    kind by the utility shortfall, by the robot's own sensing, and by either; Figure 5 of
+    the fault-free runs."""
     import tempfile
 
     kinds = list(LOOP_KINDS)
+    t_exec = []
+
+    def run(k, s, **kw):
+        t0 = time.perf_counter()
+        ex = robot_execution(scene, utility, operators, k, s, tmp, **kw)
+        t_exec.append((time.perf_counter() - t0, len(ex.done)))
+        if progress:
+            progress(f"  {k} seed {s}: {len(ex.done)} steps, {ex.end['reason']} "
+                     f"({t_exec[-1][0]:.1f} s)", flush=True)
+        return ex
+
     with tempfile.TemporaryDirectory() as tmp:
-        runs = [(k, seed + s) for s in range(n_seeds) for k in kinds]
-        calib, held, t_exec = [], [], []
-        for i, (k, s) in enumerate(runs):
-            t0 = time.perf_counter()
-            ex = robot_execution(scene, utility, operators, k, s, tmp)
-            t_exec.append((time.perf_counter() - t0, len(ex.done)))
-            (calib if i % 2 == 0 else held).append(ex)
-        # the loop flags a step off its expected gain either way (execute/loop.py)
-        threshold = calibrate_threshold(np.abs(_shortfalls(calib)))
-        false_alarms = [abs(sf) > threshold for sf in _shortfalls(held)]
-        short_only = [sf > threshold for sf in _shortfalls(held)]
-        # each run its own fault seed: the faults are drawn per step number
-        faulty = [robot_execution(scene, utility, operators, kinds[i % len(kinds)],
-                                  seed + 1000 + i, tmp, threshold=threshold,
-                                  faults=FaultInjector(rate=0.5, seed=seed + 100 + i))
-                  for i in range(n_faulty)]
-    by_kind = {k: {"steps": 0, "flagged": 0, "short": 0, "rejected": 0} for k in FAULT_KINDS}
-    clean_in_faulty, replanned_after_flag = [], []
-    for ex in faulty:
-        for st in ex.steps:
-            info = st.get("actuator") or {}
-            if st["status"] == "rejected":
-                kind = next((f["kind"] for f in ex.actuator["injected"]
-                             if f["step"] == st["index"]), None)
-                if kind:
-                    by_kind[kind]["rejected"] += 1
-                continue
-            f = info.get("fault_injected")
-            flag = st["detection"]["flagged"]
-            if f is None:
-                clean_in_faulty.append(flag)
-                continue
-            by_kind[f["kind"]]["steps"] += 1
-            by_kind[f["kind"]]["flagged"] += int(flag)
-            by_kind[f["kind"]]["short"] += int(st["detection"]["shortfall"] > threshold)
-            if flag:
-                replanned_after_flag.append(bool(st.get("replanned")) or st is ex.steps[-1])
+        calib = [run(k, seed + s) for s in range(n_calib) for k in kinds]
+        # the loop flags a step off its expected gain either way (execute/loop.py);
+        # the 99% quantile: the 95% one would give 5% false alarms on other runs only on
+        # average, and a hundred-odd calibration steps leave its estimate +-2% off
+        threshold = calibrate_threshold([abs(_shortfall(st)) for ex in calib for st in ex.done],
+                                        false_alarm=CALIBRATION_FALSE_ALARM)
+        held = [run(k, seed + 100 + s, threshold=threshold) for s in range(n_eval)
+                for k in kinds]
+        faulty = {fk: [run(kinds[j % len(kinds)], seed + 1000 + 100 * f + j,
+                           threshold=threshold,
+                           faults=FaultInjector(rate=0.5, kinds=(fk,),
+                                                seed=seed + 7 * f + 100 * j))
+                       for j in range(n_fault_runs)]
+                  for f, fk in enumerate(FAULT_KINDS)}
+    held_steps = [st for ex in held for st in ex.done]
+    false_alarms = {"utility": _rate([abs(_shortfall(st)) > threshold for st in held_steps]),
+                    "sensed": _rate([_sensed(st) for st in held_steps])}
+    false_alarms["either"] = _rate([abs(_shortfall(st)) > threshold or _sensed(st)
+                                    for st in held_steps])
+    by_kind, clean_in_faulty, replanned_after_flag = {}, [], []
+    for fk, runs in faulty.items():
+        util, sensed, either, rejected, short, loop_flag = [], [], [], 0, [], []
+        iou_missed, iou_hit = [], []
+        for ex in runs:
+            injected = {f["step"]: f for f in ex.actuator["injected"]}
+            for st in ex.steps:
+                f = injected.get(st["index"])
+                if st["status"] == "rejected":
+                    rejected += f is not None
+                    continue
+                if f is None:
+                    clean_in_faulty.append(abs(_shortfall(st)) > threshold)
+                    continue
+                u, sn = abs(_shortfall(st)) > threshold, _sensed(st)
+                util.append(u)
+                sensed.append(sn)
+                either.append(u or sn)
+                short.append(abs(_shortfall(st)))
+                iou = st["actuator"].get("outline_iou_expected")
+                (iou_hit if u or sn else iou_missed).append(iou)
+                flag = st["detection"]["flagged"]
+                loop_flag.append(flag)
+                if flag:
+                    replanned_after_flag.append(bool(st.get("replanned")) or st is ex.steps[-1])
+        by_kind[fk] = {"utility": _rate(util), "sensed": _rate(sensed), "either": _rate(either),
+                       "loop_flagged": _rate(loop_flag), "rejected": rejected,
+                       "median_abs_shortfall": float(np.median(short)) if short
+                       else float("nan"),
+                       # the cloth world's overlap of the fold made with the fold planned
+                       "iou_missed": sorted(iou_missed), "iou_detected": sorted(iou_hit)}
     clean = calib + held
-    # the same detector offline with the plan's (or the one-step) prediction instead of
-    # the robot's expected fold: why the loop compares with what the fold should have made
-    offline = {}
-    for against, part in (("plan", "predicted"), ("one-step", "one_step")):
-        def short(ex_list, part=part):
-            return [(s, s[part]["gain"] - s["observed"]["gain"]) for ex in ex_list
-                    for s in ex.done]
-        thr = calibrate_threshold([v for _, v in short(calib)])
-        fa = [v > thr for _, v in short(held)]
-        hit = [v > thr for s, v in short(faulty)
-               if (s.get("actuator") or {}).get("fault_injected")]
-        offline[against] = {"threshold": thr, "false_alarms": float(np.mean(fa)),
-                            "detected": float(np.mean(hit)) if hit else float("nan"),
-                            "faulty_steps": len(hit)}
+    clean_iou = [st["actuator"]["outline_iou_expected"] for ex in clean for st in ex.done]
     fig5 = {a: agreement(step_gains(clean, a)) for a in ("plan", "one-step", "expected")}
     per_kind = {}
     for k in kinds:
         name = k.split(":", 1)[-1]
-        per_kind[name] = agreement([g for g in step_gains(clean) if g.kind == name])
         mine = [ex for ex in clean if ex.garment["kind"] == name]
+        per_kind[name] = agreement([g for g in step_gains(mine)])
+        per_kind[name]["expected_r"] = agreement(step_gains(mine, "expected"))["pearson_r"]
+        fa = [abs(_shortfall(st)) > threshold for ex in held if ex.garment["kind"] == name
+              for st in ex.done]
         per_kind[name].update(runs=len(mine), no_steps=sum(1 for ex in mine if not ex.done),
-                              end=sorted({ex.end["reason"] for ex in mine if not ex.done}))
+                              end=sorted({ex.end["reason"] for ex in mine if not ex.done}),
+                              false_alarms=_rate(fa))
+    # per execution: the sum of its steps' predicted gains against the sum of actual ones
+    pp = np.array([(sum(st["predicted"]["gain"] for st in ex.done),
+                    sum(st["observed"]["gain"] for st in ex.done))
+                   for ex in clean if ex.done]).reshape(-1, 2)
     written = None
     if plot:
         written = str(gain_figure(step_gains(clean), plot, title=(
             f"Robot, closed loop, fault-free: {fig5['plan']['n']} steps on {len(clean)} "
-            f"garments, r {fig5['plan']['pearson_r']:.2f}")))
+            f"executions, r {_fmt(fig5['plan']['pearson_r'])}")))
     per_step = [t / n for t, n in t_exec if n]
-    return {"threshold": threshold, "calibration_steps": len(_shortfalls(calib)),
-            "false_alarms": float(np.mean(false_alarms)) if false_alarms else float("nan"),
-            "held_out_steps": len(false_alarms),
-            "false_alarms_short_only": float(np.mean(short_only)) if short_only else float("nan"),
-            "false_alarms_faulty_runs": float(np.mean(clean_in_faulty))
-            if clean_in_faulty else float("nan"),
-            "clean_steps_faulty_runs": len(clean_in_faulty),
+    all_faulty = [ex for runs in faulty.values() for ex in runs]
+    return {"threshold": threshold, "min_iou_fault_free": min(clean_iou) if clean_iou else None,
+            "calibration_steps": sum(len(ex.done) for ex in calib),
+            "false_alarms": false_alarms, "held_out_steps": len(held_steps),
+            "false_alarms_faulty_runs": _rate(clean_in_faulty),
             "by_kind": by_kind, "replanned_after_flag": float(np.mean(replanned_after_flag))
             if replanned_after_flag else float("nan"),
             "figure5": fig5, "figure5_per_kind": per_kind, "plot": written,
-            "offline": offline,
-            "executions": len(clean) + len(faulty),
+            "per_plan": {"n": len(pp), "pearson_r": float(np.corrcoef(pp.T)[0, 1])
+                         if len(pp) > 2 else None,
+                         "mae": float(np.mean(np.abs(pp[:, 0] - pp[:, 1]))) if len(pp) else None},
+            "executions": len(clean) + len(all_faulty),
             "median_execution_s": statistics.median(t for t, _ in t_exec),
             "median_step_s": statistics.median(per_step) if per_step else float("nan"),
             "final_utility_clean": statistics.median(ex.totals["utility_final"] for ex in clean),
             "final_utility_faulty": statistics.median(ex.totals["utility_final"]
-                                                      for ex in faulty) if faulty else None}
+                                                      for ex in all_faulty)
+            if all_faulty else None}
 
 
 def end_to_end(utility, operators, seed):
@@ -346,6 +384,12 @@ def end_to_end(utility, operators, seed):
 
 def loop_rows(lp):
     f5 = lp["figure5"]
+    pp = lp["per_plan"]
+
+    def pct(d):
+        return f"{100 * d['rate']:.1f}% ({d['hits']}/{d['n']})" if d["n"] else "- (0 steps)"
+
+    fa = lp["false_alarms"]
     rows = [["predicted vs actual gain per step, fault-free closed loop (plan)", "r >= 0.8",
              f"r {_fmt(f5['plan']['pearson_r'])}, MAE {f5['plan']['mae']:.3f}, "
              f"{f5['plan']['n']} steps"],
@@ -353,27 +397,25 @@ def loop_rows(lp):
              f"r {_fmt(f5['one-step']['pearson_r'])}, MAE {f5['one-step']['mae']:.3f}"],
             ["  ... the fold as the robot planned it (expected)", "",
              f"r {_fmt(f5['expected']['pearson_r'])}, MAE {f5['expected']['mae']:.4f}"],
-            ["false alarms, held-out fault-free runs", "<= 5%",
-             f"{100 * lp['false_alarms']:.1f}% of {lp['held_out_steps']} steps"],
-            ["false alarms, fault-free steps of faulty runs", "<= 5%",
-             f"{100 * lp['false_alarms_faulty_runs']:.1f}% of {lp['clean_steps_faulty_runs']}"]]
+            ["  ... per execution (sum of its steps, plan vs actual)", "",
+             f"r {_fmt(pp['pearson_r'])}, MAE {_fmt(pp['mae'])}, {pp['n']} executions"],
+            ["false alarms, held-out fault-free runs (utility shortfall)", "<= 5%",
+             pct(fa["utility"])],
+            ["  ... (robot's own sensing; either)", "<= 5%",
+             f"{pct(fa['sensed'])}; {pct(fa['either'])}"],
+            ["false alarms, fault-free steps of faulty runs (utility)", "<= 5%",
+             pct(lp["false_alarms_faulty_runs"])]]
     for kind, d in lp["by_kind"].items():
-        extra = f"; {d['rejected']} more not groundable (rejected)" if d["rejected"] else ""
-        share = f"{100 * d['flagged'] / d['steps']:.0f}%" if d["steps"] else "-"
-        rows.append([f"detected in the loop: {kind}", ">= 90%",
-                     f"{share} of {d['steps']}{extra} ({d['short']} by a shortfall alone)"])
+        extra = f"; {d['rejected']} more not groundable" if d["rejected"] else ""
+        rows.append([f"detected: {kind} (utility | sensed | either)", ">= 90%",
+                     f"{pct(d['utility'])} | {pct(d['sensed'])} | {pct(d['either'])}{extra}"])
     rows.append(["flagged steps followed by a re-plan", "all",
                  f"{100 * lp['replanned_after_flag']:.0f}%"])
-    for against, d in lp["offline"].items():
-        rows.append([f"  (offline: shortfall from the {against} prediction instead)", "",
-                     f"detects {100 * d['detected']:.0f}% of {d['faulty_steps']} faulty steps, "
-                     f"{100 * d['false_alarms']:.0f}% false alarms (threshold "
-                     f"{d['threshold']:.2f})"])
     return rows
 
 
 def _fmt(v):
-    return "-" if v is None else f"{v:.3f}"
+    return "-" if v is None or v != v else f"{v:.3f}"
 
 
 def main():
@@ -385,6 +427,15 @@ def main():
                          "closed-loop executions on the robot (detection, Figure 5)")
     ap.add_argument("--plot", metavar="FILE.png",
                     help="draw Figure 5 of the fault-free closed-loop runs here")
+    ap.add_argument("--calib-seeds", type=int, metavar="N",
+                    help="loop: fault-free seeds (every kind) calibrating the threshold "
+                         "(default 3, --quick 1)")
+    ap.add_argument("--eval-seeds", type=int, metavar="N",
+                    help="loop: other fault-free seeds counting false alarms (default 3, "
+                         "--quick 1)")
+    ap.add_argument("--fault-runs", type=int, metavar="N",
+                    help="loop: runs per fault kind, the fault at rate 0.5 (default 8, "
+                         "--quick 2)")
     ap.add_argument("--json", action="store_true")
     args = ap.parse_args()
     q = args.quick
@@ -409,8 +460,13 @@ def main():
                                             args.seed)
             out["dynamics"] = dynamics_table(scene, utility, args.seed)
         if args.only in ("all", "loop"):
-            out["loop"] = loop_benchmark(scene, utility, operators, 1 if q else 2,
-                                         6 if q else 16, args.seed, args.plot)
+            def pick(v, quick, full):
+                return v if v is not None else quick if q else full
+
+            out["loop"] = loop_benchmark(
+                scene, utility, operators, pick(args.calib_seeds, 1, 3),
+                pick(args.eval_seeds, 1, 3), pick(args.fault_runs, 2, 8), args.seed,
+                args.plot, progress=lambda *a, **k: print(*a, file=sys.stderr, **k))
             out["end_to_end"] = end_to_end(utility, operators, args.seed)
     out["seconds"] = time.perf_counter() - t_all
     if args.json:
@@ -440,11 +496,28 @@ def main():
               f"median final utility {lp['final_utility_clean']:.2f} fault-free, "
               f"{lp['final_utility_faulty']:.2f} with faults")
         print(format_table(["kind", "runs", "runs without a step", "steps",
-                            "r (plan vs actual)", "MAE"],
+                            "r (plan vs actual)", "MAE", "r (expected vs actual)",
+                            "false alarms (held out)"],
                            [[k, d["runs"], f"{d['no_steps']} ({', '.join(d['end'])})"
                              if d["no_steps"] else "0", d["n"], _fmt(d["pearson_r"]),
-                             "-" if d["mae"] is None else f"{d['mae']:.3f}"]
+                             _fmt(d["mae"]), _fmt(d["expected_r"]),
+                             f"{d['false_alarms']['hits']}/{d['false_alarms']['n']}"]
                             for k, d in lp["figure5_per_kind"].items()]))
+        print("fault kind: injected steps detected by the utility shortfall | by the robot's "
+              "own sensing | by either; the loop's flag; median |shortfall|; the cloth "
+              "world's overlap of each missed step's fold with the planned one")
+        print(format_table(["fault", "utility", "sensed", "either", "loop flagged",
+                            "not groundable", "median |shortfall|",
+                            "missed: outline IoU with the planned fold"],
+                           [[fk, f"{d['utility']['hits']}/{d['utility']['n']}",
+                             f"{d['sensed']['hits']}/{d['sensed']['n']}",
+                             f"{d['either']['hits']}/{d['either']['n']}",
+                             f"{d['loop_flagged']['hits']}/{d['loop_flagged']['n']}",
+                             d["rejected"], f"{d['median_abs_shortfall']:.3f}",
+                             " ".join(f"{v:.2f}" for v in d["iou_missed"]) or "-"]
+                            for fk, d in lp["by_kind"].items()]))
+        print(f"(fault-free steps: outline IoU with the planned fold >= "
+              f"{_fmt(lp['min_iou_fault_free'])})")
         if lp["plot"]:
             print(f"Figure 5 -> {lp['plot']}")
     if "reach" in out:

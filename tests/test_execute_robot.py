@@ -70,7 +70,12 @@ def test_the_robot_makes_the_loops_folds_and_its_gain_meets_the_expected(clean_r
         u = float(view([[e["fluents_after"][n] for n in ops.fluent_names]])[0])
         assert e["utility_after"] == pytest.approx(u)
         det = s["detection"]
-        assert det["shortfall"] == pytest.approx(e["gain"] - s["observed"]["gain"])
+        # the test is on the median over three camera frames of both clothes, the first
+        # the loop's own observation
+        frames = e["shortfall_frames"]
+        assert len(frames) == 3 and frames[0] == pytest.approx(e["gain"] - s["observed"]["gain"])
+        assert det["shortfall"] == pytest.approx(float(np.median(frames)))
+        assert det["sensed"] is None            # nothing the grippers or the arms felt
         assert det["flagged"] == (abs(det["shortfall"]) > det["threshold"])
     # the first fold meets what it should have made (a later one may be seen off it
     # although the hands were within a few mm: the two clothes differ by a 1e-5 rad turn
@@ -89,10 +94,13 @@ def test_a_slip_is_flagged_and_the_loop_plans_again(slip_run):
     assert first["actuator"]["fault_injected"]["kind"] == "slip"
     assert any(h["event"] == "slip" for m in first["actuator"]["moves"] for h in m["hands"])
     det = first["detection"]
+    # seen by the camera (the fold fell short) and felt by the gripper that lost the cloth
     assert det["flagged"] and det["shortfall"] > det["threshold"]
+    assert "gripper lost the cloth before its place" in det["sensed"]
     assert first.get("replanned") is True
     replan = ex.plans[1]
     assert replan["at_step"] == 1 and "a fault is suspected" in replan["reason"]
+    assert "the actuator sensed a fault: the " in replan["reason"]
     assert ex.totals["flagged"] >= 1
 
 
@@ -209,3 +217,12 @@ def test_a_plan_grounded_step_by_step(scene, models, clean_run, tmp_path):
     if len(records) > 1:
         assert records[1]["cloth_before"]["max_layers"] > records[0]["cloth_before"]["max_layers"]
     assert np.isfinite(doc["statistics"]["motion_seconds"])
+
+
+@pytest.mark.parametrize("frames", [0, 17, 2.5, True])
+def test_the_fault_checks_frames_are_a_small_whole_number(frames):
+    from deductive_fold.errors import ModelError
+
+    with pytest.raises(ModelError, match="detection_frames must be an integer from 1 to 16"):
+        ExecuteSettings(detection_frames=frames).check()
+    assert ExecuteSettings(detection_frames=16).check().detection_frames == 16

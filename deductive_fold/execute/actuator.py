@@ -24,12 +24,15 @@ class ActResult:
     """The cloth after the fold, the FoldAction actually made, and what the actuator wants
     recorded (a robot's trajectories, timings ...). ``expected``: the cloth the fold should
     have made, if the actuator knows it (a robot: its plan); the loop observes it beside
-    the actual cloth and flags a step whose gain is off it (fault detection)."""
+    the actual cloth and flags a step whose gain is off it (fault detection). ``sensed``:
+    what the actuator felt go wrong itself, in words (a robot: a gripper that closed on
+    nothing, a hand that let go early, a protective stop), or None; the loop flags it too."""
 
     cloth: object
     action: object
     info: dict = field(default_factory=dict)
     expected: object = None
+    sensed: str = None
 
 
 class ClothWorldActuator:

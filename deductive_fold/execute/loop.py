@@ -25,11 +25,11 @@ Each step:
    steps left of the budget (``max_steps``, default the planner's ``max_depth``);
 6. an actuator that knows what its fold should have made (``ActResult.expected``: the
    robot's planned fold) has that cloth observed too, with the same camera noise; a step
-   whose actual gain is off that expected gain (short of it, or above it) by more than
-   ``fault_threshold``
-   (default: the actuator's calibrated ``shortfall_threshold``) is flagged as a fault and,
-   closed loop, planned again from (a missed grasp that left the cloth as it was gets its
-   fold again).
+   whose actual gain is off that expected gain (short of it, or above it; the median over
+   ``detection_frames`` camera frames of both) by more than ``fault_threshold``
+   (default: the actuator's calibrated ``shortfall_threshold``), or whose actuator sensed
+   a fault itself (``ActResult.sensed``), is flagged as a fault and, closed loop, planned
+   again from (a missed grasp that left the cloth as it was gets its fold again).
 
 The garment's facts (``domain.GarmentFacts``: kind, sleeves, flat extents) are what every
 plan, re-plan and prediction of the loop measures width and height against: a given
@@ -55,8 +55,11 @@ from .actuator import ClothWorldActuator
 from .mapping import choose_fold, sleeves_left
 from .record import Execution
 from .sensing import CameraObserver
-from .settings import ExecuteSettings
+from .settings import MAX_DETECTION_FRAMES, ExecuteSettings
 
+# the camera frames a fault check looks again in are numbered from here, apart from the
+# loop's own observations (0, 1, 2 ...)
+DETECTION_FRAME_BASE = 1 << 24
 PLACEMENT_STREAM = 0    # lay_out draws the placement from (seed, 0)
 
 
@@ -223,16 +226,28 @@ class _Loop:
         y = self.observe(result.cloth)
         one = np.asarray(self.operators.apply(x, name, self.facts), float)
         if result.expected is not None:
-            # what the fold should have made, seen with the same camera noise as what it made
+            # what the fold should have made, seen with the same camera noise as what it
+            # made; and both again in more frames of the camera: the fluents of a small
+            # stack can jump under one frame's noise (a height 1.4 cm off, Hu moments by 5)
+            # and the median shortfall over a few frames does not
             e = self.operators.as_state(self.observer.observe(result.expected, seen).fluents)
-            short = (self.U(e) - u0) - (self.U(y) - u0)
+            shorts = [self.U(e) - self.U(y)]
+            for j in range(1, self.settings.detection_frames):
+                frame = DETECTION_FRAME_BASE + MAX_DETECTION_FRAMES * seen + j
+                ej, yj = (self.operators.as_state(self.observer.observe(c, frame).fluents)
+                          for c in (result.expected, result.cloth))
+                shorts.append(self.U(ej) - self.U(yj))
+            short = float(np.median(shorts))
             record["expected"] = {"fluents_after": self.fluents(e), "utility_after": self.U(e),
-                                  "gain": self.U(e) - u0}
+                                  "gain": self.U(e) - u0, "shortfall_frames": shorts}
             if self.threshold is not None:
                 # either way: a fold that went wrong may also land where the utility likes
-                # it better (a slipped sleeve), and it is still not the fold that was made
+                # it better (a slipped sleeve), and it is still not the fold that was made;
+                # and whatever the camera sees, a fault the actuator sensed itself
                 record["detection"] = {"shortfall": short, "threshold": float(self.threshold),
-                                       "flagged": bool(abs(short) > self.threshold)}
+                                       "sensed": result.sensed,
+                                       "flagged": bool(abs(short) > self.threshold
+                                                       or result.sensed is not None)}
         record.update(
             status="done", fault=None, primitive=choice.to_dict(),
             executed=result.action.to_dict(), actuator=result.info,
@@ -304,10 +319,13 @@ class _Loop:
                 why = [] if region["inside"] else [region["why"]]
                 if det.get("flagged"):
                     off = det["shortfall"]
-                    why.insert(0, f"its actual gain was {abs(off):.3f} "
-                                  f"{'below' if off > 0 else 'above'} what its fold should "
-                                  f"have made (threshold {det['threshold']:.3f}): a fault is "
-                                  f"suspected")
+                    if abs(off) > det["threshold"]:
+                        why.insert(0, f"its actual gain was {abs(off):.3f} "
+                                      f"{'below' if off > 0 else 'above'} what its fold should "
+                                      f"have made (threshold {det['threshold']:.3f}): a fault "
+                                      f"is suspected")
+                    if det.get("sensed"):
+                        why.insert(0, f"the actuator sensed a fault: {det['sensed']}")
                 try:
                     plan = self.make_plan(x, record["index"], "; ".join(why))
                 except (NotApplicableError, NoOperatorsError) as exc:

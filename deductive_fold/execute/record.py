@@ -17,7 +17,8 @@ which observed state, its operators and predicted utilities, UP's verdict), and 
 - ``region``: whether the observation stayed in the predicted region, and why not;
 - ``expected`` (an actuator that knows what its fold should make: the robot): that cloth,
   observed with the same camera noise, its utility and gain; ``detection``: the shortfall
-  of the actual gain from it, the threshold and whether the step was flagged as a fault;
+  of the actual gain from it, the threshold, what the actuator sensed go wrong itself (or
+  null) and whether the step was flagged as a fault;
 - ``actuator``: what the actuator recorded (the robot: per move the arms, carriages,
   planned and actual pinch and release points, events, grounding and motion statistics);
 - ``fault``: the message of a rejected fold (null otherwise); ``cloth``: the stack after.
@@ -199,6 +200,8 @@ def _check_step(s, i, names, n_plans, source):
             _number(det.get(k), source, f"{w}.detection.{k}")
         if not isinstance(det.get("flagged"), bool):
             _fail(source, f"{w}.detection.flagged", "expected true or false")
+        if not isinstance(det.get("sensed"), (str, type(None))):
+            _fail(source, f"{w}.detection.sensed", "expected a sentence or null")
     info = s.get("actuator")
     if isinstance(info, dict) and info.get("kind") == "robot":
         _check_robot_step(info, source, f"{w}.actuator")

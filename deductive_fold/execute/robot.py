@@ -15,8 +15,10 @@ fold lines from the hands, its grasps the actual pinch and release points) and, 
 loop observes both with the same camera noise and flags the step when the actual utility
 gain is off the expected one (short of it, or above it) by more than ``shortfall_threshold``
 (``robot.faults.SHORTFALL_THRESHOLD``, calibrated on fault-free runs by
-``benchmarks/grounding.py``). A step the robot cannot ground raises ``NotGroundable`` (a
-``FoldError``: the loop records a rejected fold and plans again without that operator).
+``benchmarks/grounding.py``), or when the robot felt a fault itself (``sensed_faults``: a
+gripper closed on nothing or lost the cloth, a protective stop). A step the robot cannot
+ground raises ``NotGroundable`` (a ``FoldError``: the loop records a rejected fold and
+plans again without that operator).
 
 ``faults`` (a ``robot.faults.FaultInjector``) injects faults drawn from its seed and the
 step's number: a grasp that misses, a slip, a place off, a blocked path, a lost hand.
@@ -60,6 +62,28 @@ def executed_action(done, label):
     two = any(len(em.hands) == 2 for em in done.moves)
     return FoldAction(label, tuple(folds), tuple(grasps), two,
                       {"executed_by": "robot", "completed": done.completed})
+
+
+SENSED = {"miss": "the {arm} gripper closed on nothing at its grasp",
+          "slip": "the {arm} gripper lost the cloth before its place"}
+
+
+def sensed_faults(done):
+    """What the robot felt go wrong in ``done`` (an ``ExecutedStep``) without the camera,
+    in one sentence, or None: a gripper that closed on nothing (its fingers shut), one
+    that lost the cloth on the way (its fingers closed further), a protective stop (a
+    contact the arm felt). Where the cloth then lay it cannot feel."""
+    said = []
+    for em in done.moves:
+        if em.stopped:
+            said.append(em.stopped)
+        said += [SENSED[h.event].format(arm=h.arm) for h in em.hands if h.event in SENSED]
+    return "; ".join(dict.fromkeys(said)) or None
+
+
+def _iou(a, b):
+    union = a.union(b).area
+    return float(a.intersection(b).area / union) if union > 0 else 1.0
 
 
 def step_summary(grounded, done):
@@ -140,12 +164,16 @@ class RobotActuator:
             self.injected.append({"step": int(index), **fault.to_dict(), "effect": "executed"})
         if self.keep_records:
             self.records.append(step_record(index, grounded, cloth, done))
+        expected = action.apply(cloth)
         info = {"kind": "robot", "fault_injected": None if fault is None else fault.to_dict(),
-                **step_summary(grounded, done)}
+                **step_summary(grounded, done),
+                # the cloth world's own truth, which no camera gives: how far the fold
+                # made is from the fold planned (for benchmarks of the fault detection)
+                "outline_iou_expected": round(_iou(done.after.outline, expected.outline), 6)}
         if hook is not None:
             info["pictures"] = [str(p) for p in hook.written]
         return ActResult(done.after, executed_action(done, action.label), info,
-                         expected=action.apply(cloth))
+                         expected=expected, sensed=sensed_faults(done))
 
     def write_grounded(self, path, source=None):
         """Write every step grounded so far as grounded.json."""

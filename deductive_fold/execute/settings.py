@@ -8,6 +8,8 @@ import numpy as np
 
 from ..errors import ModelError
 
+MAX_DETECTION_FRAMES = 16
+
 
 @dataclass
 class ExecuteSettings:
@@ -23,6 +25,8 @@ class ExecuteSettings:
     # ``expected`` cloth), short of it or above, by more than this is flagged as a fault
     # and, closed loop, planned again from; None: the actuator's own calibrated threshold
     fault_threshold: float = None
+    # camera frames of the made and of the expected cloth whose median shortfall is tested
+    detection_frames: int = 3
 
     def check(self):
         if not (isinstance(self.tolerance, (int, float)) and math.isfinite(self.tolerance)
@@ -35,6 +39,11 @@ class ExecuteSettings:
         if t is not None and not (isinstance(t, (int, float)) and not isinstance(t, bool)
                                   and math.isfinite(t) and t >= 0):
             raise ModelError(f"fault_threshold must be a number >= 0, got {t!r}")
+        k = self.detection_frames
+        if not (isinstance(k, (int, np.integer)) and not isinstance(k, bool)
+                and 1 <= k <= MAX_DETECTION_FRAMES):
+            raise ModelError(f"detection_frames must be an integer from 1 to "
+                             f"{MAX_DETECTION_FRAMES}, got {k!r}")
         for name in ("max_steps", "max_faults"):
             v = getattr(self, name)
             if v is not None and not (isinstance(v, (int, np.integer)) and v >= 0):
