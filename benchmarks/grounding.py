@@ -1,8 +1,15 @@
-"""Grounding fold steps on the two-arm robot: IK, OMPL legs, a whole step, reach per
-garment kind, fault detection at the FoldAction level, and Fluent Dynamics of a t-shirt.
-Prints the table of issue 12's targets that can be measured without a planner in the loop.
+"""Grounding fold steps on the two-arm robot and the robot in the closed loop: the targets
+of issue 12.
 
-    python benchmarks/grounding.py [--quick] [--seed 0] [--json]
+``--only motion``: IK, OMPL legs, a whole step, reach per garment kind, fault detection at
+the FoldAction level, Fluent Dynamics of a t-shirt. ``--only loop``: closed-loop
+executions on the robot, every garment kind and the user outlines: predicted against
+actual gain (Fig. 5, ``--plot``), the fault threshold calibrated on fault-free runs and
+its false alarms on runs of other seeds, detection per injected fault kind (by the
+utility shortfall, by the robot's own sensing, by either), a t-shirt end to end.
+
+    python benchmarks/grounding.py [--quick] [--only motion|loop] [--seed 0] [--plot F.png]
+    python benchmarks/grounding.py --only loop --json > run.json; ... --report run.json
 
 Timings are wall-clock on this machine (a step also in CPU seconds); when other work
 shares its cores (the load average is printed) wall-clock times are inflated accordingly.
@@ -14,6 +21,7 @@ import os
 import statistics
 import sys
 import time
+from types import SimpleNamespace
 
 import numpy as np
 
@@ -437,7 +445,13 @@ def main():
                     help="loop: runs per fault kind, the fault at rate 0.5 (default 8, "
                          "--quick 2)")
     ap.add_argument("--json", action="store_true")
+    ap.add_argument("--report", metavar="RUN.json",
+                    help="print the tables of a run saved with --json, and nothing else")
     args = ap.parse_args()
+    if args.report:
+        with open(args.report) as f:
+            report(json.load(f))
+        return
     q = args.quick
     from deductive_fold.domain.bundled import bundled_models
 
@@ -474,7 +488,14 @@ def main():
             out["reach"] = [r.to_dict() for r in out["reach"]]
         print(json.dumps(out, indent=2))
         return
-    print(f"{os.cpu_count()} cores, load average {load:.1f} at the start "
+    report(out)
+
+
+def report(out):
+    """Print the tables of a run (``out`` as ``main`` makes it, or read back from --json)."""
+    if out.get("reach") and isinstance(out["reach"][0], dict):
+        out = {**out, "reach": [SimpleNamespace(**r) for r in out["reach"]]}
+    print(f"{out['cores']} cores, load average {out['load_average']:.1f} at the start "
           f"(timings are wall-clock and shared with whatever else runs)\n")
     rows = motion_rows(out) if "ik" in out else []
     if "loop" in out:

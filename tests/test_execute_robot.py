@@ -3,6 +3,7 @@ two-arm robot, an injected fault detected from the gain shortfall and planned ag
 a step the robot cannot ground rejected, Figure 5, ``what`` (its numbers recomputed from
 the file) and a plan grounded step by step into grounded.json."""
 
+import copy
 import re
 
 import numpy as np
@@ -171,7 +172,14 @@ def test_what_narrates_the_motion_and_its_numbers_are_the_files(clean_run, slip_
     assert one.text.startswith("Step 2:") and "Step 1:" not in one.text
     slipped = what(slip_run, step=1)
     assert "slipped" in slipped.text and "a fault is suspected" in slipped.text
+    assert "The robot felt a fault itself: the " in slipped.text
     assert _check_numbers(slipped, slip_run.to_dict(), prec) > 5
+    # felt but not seen: the narration does not call the shortfall above the threshold
+    felt = copy.deepcopy(slip_run)
+    felt.steps[0]["detection"]["shortfall"] = 0.0
+    told = what(felt, step=1).text
+    assert "The robot felt a fault itself" in told and "yet a fault is suspected" in told
+    assert "short of what the fold should have made" not in told
     g = what(grounded)
     assert g.text.startswith("2 steps grounded on the two-arm robot")
     assert _check_numbers(g, grounded, prec) > 20

@@ -231,8 +231,12 @@ def _execution(ex, step, pb):
             out.append(w.sentence("what_changed", step=i, **fields))
         det = s.get("detection")
         if det and det.get("flagged"):
+            if det.get("sensed"):
+                out.append(w.sentence("what_sensed", step=i, sensed=det["sensed"]))
             thr = w.num(det["threshold"], "gain", f"{where}.detection.threshold")
-            if det["shortfall"] > 0:
+            if abs(det["shortfall"]) <= det["threshold"]:
+                out.append(w.sentence("what_flagged_sensed", step=i, thr=thr))
+            elif det["shortfall"] > 0:
                 out.append(w.sentence("what_flagged", step=i, thr=thr, short=w.num(
                     det["shortfall"], "gain", f"{where}.detection.shortfall")))
             else:
