@@ -19,7 +19,8 @@ recording, a fold that cannot be made) is a :class:`Failure` named after the uni
 other units still finish; with ``strict`` the first failure is raised instead and the
 rest is cancelled. A worker lost mid-run is Dask's business: its tasks are run again on
 another worker, so the results are the same; a unit that kills a worker every time it runs
-(Dask gives up after ``distributed.scheduler.allowed-failures`` tries) is a Failure too.
+(Dask gives up after ``distributed.scheduler.allowed-failures`` tries, and it is run once
+more alone, since Dask also blames the bystanders on a dying worker) is a Failure too.
 Any other exception is a bug and propagates.
 
 Progress is shown as results come back (a tqdm bar on a terminal, see ``progress.py``).
@@ -247,9 +248,30 @@ class Runner:
                                       key=f"{getattr(fn, '__name__', 'unit')}-{run}-{i}")
                    for i, u in enumerate(units)]
         index = {f.key: i for i, f in enumerate(futures)}
+        suspects = []            # units whose worker died while they ran: killers or bystanders
         try:
             for fut in as_completed(futures, loop=self.client.loop):
                 i = index[fut.key]
+                try:
+                    out = fut.result()
+                except KilledWorker:
+                    suspects.append(i)
+                    fut.release()
+                    continue
+                if isinstance(out, _Failed):
+                    failed(i, out.exc)
+                else:
+                    results[i] = out
+                fut.release()
+                bar.update(1)
+            # Dask blames every task that was on a dying worker, so a bystander of a unit
+            # that kills its worker can reach allowed-failures too. Run each suspect again
+            # alone: only a unit that kills its worker on its own is a failure
+            for i in sorted(suspects):
+                fut = self.client.submit(_call, fn, units[i], catch, shared, with_shared,
+                                         pure=False, key=f"{getattr(fn, '__name__', 'unit')}"
+                                                         f"-{run}-{i}-alone")
+                futures.append(fut)
                 try:
                     out = fut.result()
                 except KilledWorker as exc:

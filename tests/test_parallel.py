@@ -116,6 +116,26 @@ def test_unit_that_kills_its_worker_every_time_is_a_named_failure(cluster):
             runner.map(exit_on_two, range(5), progress=False, strict=True)
 
 
+def exit_on_first_two_runs(marker):
+    runs = len(marker.read_text()) if marker.exists() else 0
+    marker.write_text("x" * (runs + 1))
+    if runs < 2:
+        os._exit(3)              # kills its worker twice, as a bystander can be blamed twice
+    return runs
+
+
+def test_unit_blamed_for_its_workers_death_is_run_again_alone(cluster, tmp_path):
+    # Dask gives up on a task after its worker died twice while it was there (allowed-
+    # failures 1 here); a bystander of a killer can be so blamed. Run alone once more,
+    # it succeeds: a result, not a failure
+    marker = tmp_path / "runs"
+    with Runner(scheduler=cluster) as runner:
+        done = runner.map(exit_on_first_two_runs, [marker], progress=False)
+    assert done.failures == []
+    assert done.results == [2]
+    assert marker.read_text() == "xxx"
+
+
 def test_cloud_dbscan_on_a_worker_is_the_same_as_here(cluster):
     # open3d's cluster_dbscan (unorganised clouds) searches neighbours on OpenMP threads; a
     # worker runs it on one (OMP_NUM_THREADS=1), this process on its default: touching
