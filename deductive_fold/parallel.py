@@ -27,6 +27,7 @@ Progress is shown as results come back (a tqdm bar on a terminal, see ``progress
 """
 
 import contextlib
+import time
 import uuid
 from dataclasses import dataclass, field
 
@@ -36,6 +37,9 @@ from .errors import DeductiveFoldError
 EXTRA = "cluster"
 MAX_WORKERS = 256            # a local cluster is a process per worker; more is a typo
 CONNECT_TIMEOUT_S = 30       # how long to wait for a --scheduler before giving up
+NO_WORKER_TIMEOUT_S = 120    # how long a map waits on a cluster without any worker
+POLL_S = 0.02                # how often a map waiting for results looks for them
+WORKERS_POLL_S = 2           # and how often at the cluster's workers
 
 
 # What a local cluster's worker processes are started with, on top of Dask's defaults.
@@ -134,9 +138,11 @@ class Runner:
     as a context manager to run several maps on one cluster; the cluster it started is
     closed at the end of the block (a client of a running scheduler only disconnects)."""
 
-    def __init__(self, workers=None, scheduler=None, memory_limit="auto"):
+    def __init__(self, workers=None, scheduler=None, memory_limit="auto",
+                 no_worker_timeout=NO_WORKER_TIMEOUT_S):
         self.workers, self.scheduler = check_workers(workers, scheduler)
         self.memory_limit = memory_limit
+        self.no_worker_timeout = float(no_worker_timeout)
         self.client = None
         self._stack = None
 
@@ -234,10 +240,38 @@ class Runner:
         failures.sort(key=lambda f: f.index)
         return UnitResults(results, failures)
 
+    def _wait_all(self, futures, collect):
+        """``collect(f)`` for each future as it finishes. A ClusterError when the cluster
+        has had no worker for ``no_worker_timeout`` seconds: a nanny that failed to
+        restart its worker (it can, on a loaded machine) would leave the tasks waiting
+        for ever."""
+        from distributed import as_completed
+
+        ready = as_completed(futures, loop=self.client.loop)
+        workerless_since, looked = None, time.monotonic()
+        while not ready.is_empty():
+            done = ready.next_batch(block=False)
+            for fut in sorted(done, key=lambda f: str(f.key)):
+                collect(fut)
+            if not done:
+                time.sleep(POLL_S)
+            if time.monotonic() - looked < WORKERS_POLL_S:
+                continue
+            looked = time.monotonic()
+            pending = sum(not f.done() for f in futures)
+            if pending == 0 or self.client.nthreads():
+                workerless_since = None
+            elif workerless_since is None:
+                workerless_since = time.monotonic()
+            elif time.monotonic() - workerless_since > self.no_worker_timeout:
+                raise ClusterError(
+                    f"the Dask cluster has had no worker for {self.no_worker_timeout:g} s with "
+                    f"{pending} unit(s) unfinished (its workers died and were not "
+                    "restarted, or none joined)")
+
     def _map_on_cluster(self, fn, units, catch, shared, results, failed, bar):
         if self.client is None:
             raise RuntimeError("Runner.map on a cluster outside its `with` block")
-        from distributed import as_completed
         from distributed.scheduler import KilledWorker
 
         run = uuid.uuid4().hex[:12]
@@ -249,21 +283,26 @@ class Runner:
                    for i, u in enumerate(units)]
         index = {f.key: i for i, f in enumerate(futures)}
         suspects = []            # units whose worker died while they ran: killers or bystanders
-        try:
-            for fut in as_completed(futures, loop=self.client.loop):
-                i = index[fut.key]
-                try:
-                    out = fut.result()
-                except KilledWorker:
+
+        def collect(fut, last_try=False):
+            i = index[fut.key]
+            try:
+                out = fut.result()
+            except KilledWorker as exc:
+                if not last_try:
                     suspects.append(i)
                     fut.release()
-                    continue
-                if isinstance(out, _Failed):
-                    failed(i, out.exc)
-                else:
-                    results[i] = out
-                fut.release()
-                bar.update(1)
+                    return
+                out = _Failed(ClusterError(f"its worker died every time it ran it ({exc})"))
+            if isinstance(out, _Failed):
+                failed(i, out.exc)
+            else:
+                results[i] = out
+            fut.release()
+            bar.update(1)
+
+        try:
+            self._wait_all(futures, collect)
             # Dask blames every task that was on a dying worker, so a bystander of a unit
             # that kills its worker can reach allowed-failures too. Run each suspect again
             # alone: only a unit that kills its worker on its own is a failure
@@ -272,16 +311,8 @@ class Runner:
                                          pure=False, key=f"{getattr(fn, '__name__', 'unit')}"
                                                          f"-{run}-{i}-alone")
                 futures.append(fut)
-                try:
-                    out = fut.result()
-                except KilledWorker as exc:
-                    out = _Failed(ClusterError(f"its worker died every time it ran it ({exc})"))
-                if isinstance(out, _Failed):
-                    failed(i, out.exc)
-                else:
-                    results[i] = out
-                fut.release()
-                bar.update(1)
+                index[fut.key] = i
+                self._wait_all([fut], lambda f: collect(f, last_try=True))
         finally:
             self.client.cancel([f for f in futures if not f.done()])
 

@@ -41,6 +41,18 @@ def cluster():
         yield runner.client.scheduler.address
 
 
+@pytest.fixture
+def dying_cluster():
+    """A cluster of its own for a test that kills workers: every death is a nanny
+    restarting its worker, and the fewer restarts one cluster sees, the less a loaded
+    machine can make one fail."""
+    import dask
+
+    with dask.config.set({"distributed.scheduler.allowed-failures": 1}), \
+            Runner(workers=2) as runner:
+        yield runner.client.scheduler.address
+
+
 @pytest.fixture(scope="module")
 def corpus(tmp_path_factory):
     """Four small simulated recordings (one frame per state), made in this process."""
@@ -105,8 +117,8 @@ def exit_on_two(x):
     return x + 10
 
 
-def test_unit_that_kills_its_worker_every_time_is_a_named_failure(cluster):
-    with Runner(scheduler=cluster) as runner:
+def test_unit_that_kills_its_worker_every_time_is_a_named_failure(dying_cluster):
+    with Runner(scheduler=dying_cluster) as runner:
         done = runner.map(exit_on_two, range(5), names=[f"u{i}" for i in range(5)],
                           progress=False)
         assert done.results == [10, 11, None, 13, 14]
@@ -124,16 +136,24 @@ def exit_on_first_two_runs(marker):
     return runs
 
 
-def test_unit_blamed_for_its_workers_death_is_run_again_alone(cluster, tmp_path):
+def test_unit_blamed_for_its_workers_death_is_run_again_alone(dying_cluster, tmp_path):
     # Dask gives up on a task after its worker died twice while it was there (allowed-
     # failures 1 here); a bystander of a killer can be so blamed. Run alone once more,
     # it succeeds: a result, not a failure
     marker = tmp_path / "runs"
-    with Runner(scheduler=cluster) as runner:
+    with Runner(scheduler=dying_cluster) as runner:
         done = runner.map(exit_on_first_two_runs, [marker], progress=False)
     assert done.failures == []
     assert done.results == [2]
     assert marker.read_text() == "xxx"
+
+
+def test_a_cluster_without_workers_is_an_error_not_a_wait_for_ever():
+    with distributed.LocalCluster(n_workers=0, dashboard_address=None,
+                                  scheduler_kwargs={"dashboard_address": "127.0.0.1:0"}) as lc, \
+            Runner(scheduler=lc.scheduler_address, no_worker_timeout=1) as runner:
+        with pytest.raises(ClusterError, match=r"no worker for 1 s with 3 unit\(s\) unfinished"):
+            runner.map(exit_on_two, [0, 1, 3], progress=False)
 
 
 def test_cloud_dbscan_on_a_worker_is_the_same_as_here(cluster):
