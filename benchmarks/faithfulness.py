@@ -182,6 +182,35 @@ def attribution(results, mode, key, names):
     return fluents, per_op
 
 
+FLUENT_GROUPS = (("thickness", ("thickness",)), ("width, height", ("width", "height")),
+                 ("symmetries", ("x_symmetry", "y_symmetry")),
+                 ("Hu moments", tuple(f"hu{i}" for i in range(1, 8))),
+                 ("width, height, symmetries", ("width", "height", "x_symmetry",
+                                                "y_symmetry")))
+
+
+def exact_fluents(results, mode, names):
+    """What predicting some fluents exactly would give: the utility is a sum over fluents,
+    so a one-step prediction whose error on a group of fluents is taken away is the
+    prediction of a model that gets those fluents' changes right and keeps its errors on
+    the others. Per group of ``FLUENT_GROUPS`` (those in ``names``): (group, r, MAE) of
+    that prediction against the actual gains."""
+    steps = [s for r in results for s in r[mode]["steps"]]
+    errs = [e for r in results for e in r[mode]["errors"]]
+    if len(steps) < 2:
+        return []
+    one, act = np.array([s[1] for s in steps]), np.array([s[2] for s in steps])
+    E = np.array([e["one_step"] for e in errs])
+    out = [("none (the model as it is)", pearson(one, act), float(np.mean(np.abs(one - act))))]
+    for label, group in FLUENT_GROUPS:
+        cols = [names.index(n) for n in group if n in names]
+        if not cols:
+            continue
+        fixed = one - E[:, cols].sum(1)
+        out.append((label, pearson(fixed, act), float(np.mean(np.abs(fixed - act)))))
+    return out
+
+
 NOISE_GARMENTS = (("t-shirt", 900, False), ("t-shirt", 901, True), ("pants", 900, False),
                   ("towel", 900, False))
 
@@ -333,7 +362,19 @@ def summarise(results, mode):
             "replan_agrees": [a for r in results for a in r[mode]["replan_agrees"]]}
 
 
-def targets_table(closed, open_, videos):
+def demonstrated_narrow(table, videos):
+    """(folds that start on cloth under NARROW_M across, folds, the narrowest start) over the
+    demonstrations ``videos``, as the camera measured them: the shorter of width and height
+    at each key frame a fold starts from. People fold a strip lengthwise: the narrowest
+    cloth they folded is the planner's floor (``planner.support.support_floor``)."""
+    names = list(table.fluent_names)
+    w, h = names.index("width"), names.index("height")
+    starts = np.concatenate([np.minimum(X[:-1, w], X[:-1, h]) for X in
+                             (table.values[table.rows_of(int(v))] for v in videos)])
+    return int((starts < NARROW_M).sum()), len(starts), float(starts.min())
+
+
+def targets_table(closed, open_, videos, demo_narrow=None):
     def pct(k, n):
         return f"{k}/{n} ({100 * k / n:.0f}%)" if n else "-"
 
@@ -361,6 +402,9 @@ def targets_table(closed, open_, videos):
          f"{open_['median_layers']:.0f} vs {open_['recipe_layers']:.0f}"),
         (f"folds on cloth under {NARROW_M} m across", "none",
          f"{closed['narrow']} of {closed['steps']}", f"{open_['narrow']} of {open_['steps']}"),
+        ("  ... and in the training demonstrations (key frames a fold starts from)", "",
+         "-" if demo_narrow is None else
+         f"{demo_narrow[0]} of {demo_narrow[1]}, narrowest {demo_narrow[2]:.3f} m", ""),
         ("after a fold, the plan's next operator still applies (open-loop drift)", "",
          pct(sum(closed["next_applies"]), len(closed["next_applies"])),
          pct(sum(open_["next_applies"]), len(open_["next_applies"]))),
@@ -476,8 +520,11 @@ def main():
     print(format_table(["video", "demonstrated U", "plan U", "steps", "valid in UP", "ENHSP"],
                        videos, "{:.3f}"))
     out = {"videos": videos, "seconds": elapsed}
+    demo_narrow = demonstrated_narrow(load_table(), utility.train_videos_)
+    out["demonstrated_narrow"] = demo_narrow
     for key, results in runs.items():
-        out[key] = report(key, results, videos, list(utility.fluent_names_), models[key])
+        out[key] = report(key, results, videos, list(utility.fluent_names_), models[key],
+                          demo_narrow)
     if experience is not None:
         first = next(iter(runs))
         bound = learnability(experience, runs[first], utility, ops)
@@ -565,7 +612,7 @@ def learnability(experience, results, utility, ops):
             "mae": float(np.mean(np.abs(np.subtract(pred, act)))) if act else float("nan")}
 
 
-def report(key, results, videos, names, model):
+def report(key, results, videos, names, model, demo_narrow=None):
     """Print the tables of one operator model's runs; their summary numbers."""
     label = ("videos-only operator model (the default)" if model is None else
              "operator model with effects refined on cloth-world experience (" +
@@ -589,7 +636,7 @@ def report(key, results, videos, names, model):
     closed, open_ = summarise(results, "closed"), summarise(results, "open")
     print(f"\nTargets (issue 10), {key} model; closed loop: {closed['steps']} folds, "
           f"{closed['replans']} re-plans; open loop: {open_['steps']} folds")
-    print(targets_table(closed, open_, videos))
+    print(targets_table(closed, open_, videos, demo_narrow))
     for mode, summary in (("closed", closed), ("open", open_)):
         fl, per_op = attribution(results, mode, "one_step", names)
         fl_plan, per_op_plan = attribution(results, mode, "plan", names)
@@ -608,6 +655,11 @@ def report(key, results, videos, names, model):
           "error, the fluents that carry it")
     print(format_table(["operator", "folds", "MAE", "bias", "share", "fluents (share)"],
                        a["operators"], "{:+.3f}"))
+    exact = exact_fluents(results, "closed", names)
+    closed["exact_fluents"] = exact
+    print("\n... and what a model that predicted some fluents' changes exactly (and kept its "
+          "errors on the others) would reach, one step, closed loop")
+    print(format_table(["fluents predicted exactly", "r", "MAE"], exact, "{:.2f}"))
     return {"garments": results, "closed": closed, "open": open_}
 
 
