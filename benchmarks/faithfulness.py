@@ -23,7 +23,8 @@ Problem it was checked in.
 
     python benchmarks/faithfulness.py --effects both --save-refined refined.json
         # also the operator model whose effects are refined on the cloth world's own folds
-        # of 35 training garments (seeds 1000+, disjoint from these), side by side
+        # of 35 training garments (seeds 1000+, disjoint from these), side by side: two
+        # rounds (--refine-rounds), the videos-only model's folds, then the refined one's
 
 For each model, the error of every predicted gain is split fluent by fluent (the utility
 is a sum of one function per fluent) and operator by operator; and the noise floor -- a few
@@ -470,6 +471,9 @@ def main():
     ap.add_argument("--refined-model", metavar="FILE",
                     help="the experience-refined operator model to use (default: gather the "
                          "experience and refine now, a few minutes)")
+    ap.add_argument("--refine-rounds", type=int, default=2, metavar="N",
+                    help="rounds of experience for the refined model (default 2: the "
+                         "videos-only model's folds, then the refined model's, pooled)")
     ap.add_argument("--save-refined", metavar="FILE",
                     help="write the experience-refined operator model there")
     ap.add_argument("--json", metavar="FILE", help="also write every number as JSON")
@@ -561,21 +565,19 @@ def main():
 
 def experience_model(args, utility, ops, planner):
     """(the operator model with effects refined on the cloth world's own folds, the
-    Experience or None): read from --refined-model, else gathered by the closed loop of
-    the videos-only model on the training garments (seeds 1000 and up, disjoint from the
-    benchmark's)."""
-    from deductive_fold.execute.experience import TRAINING_GARMENTS, from_executions, gather
+    Experience or None): read from --refined-model, else gathered by the closed loop on
+    the training garments (seeds 1000 and up, disjoint from the benchmark's) in
+    --refine-rounds rounds, the first with the videos-only model, each later one with the
+    round before's refined model, refitted on the folds of all rounds."""
+    from deductive_fold.execute.experience import refine_by_experience
     from deductive_fold.operators import load_operators
-    from deductive_fold.operators.refine import refine_effects
 
     if args.refined_model:
         return load_operators(args.refined_model), None
-    executions = gather(utility, ops, TRAINING_GARMENTS, planner,
-                        (load_table(), utility.train_videos_), not args.no_progress)
-    experience = from_executions(executions, ops)
-    refined = refine_effects(ops, experience,
-                             source=f"the closed loop on {len(TRAINING_GARMENTS)} training "
-                                    "garments (seeds 1000+)")
+    refined, experience, _ = refine_by_experience(
+        utility, ops, args.refine_rounds, planner=planner,
+        demonstrations=(load_table(), utility.train_videos_),
+        progress=not args.no_progress)
     if args.save_refined:
         refined.save(args.save_refined)
     return refined, experience

@@ -139,3 +139,31 @@ def test_a_refined_spread_is_what_the_law_leaves_unexplained(operators):
     # the height change is exactly -0.5 F: the law explains all of it
     assert op.effect_std[h] == pytest.approx(0.0, abs=0.01)
     assert op.effect_selection["std"].startswith("of the residuals")
+
+
+def test_refining_in_rounds_pools_each_rounds_folds_of_the_same_garments(models, table):
+    """Round 2 runs the closed loop with round 1's refined model on the same garments and
+    refits on the folds of both rounds; a garment is one group in both."""
+    from deductive_fold.execute.experience import refine_by_experience
+
+    utility, ops = models
+    garments = (("towel", 1001, False), ("towel", 1002, False), ("shorts", 1001, False))
+    refined, pooled, executions = refine_by_experience(
+        utility, ops, rounds=2, garments=garments,
+        demonstrations=(table, utility.train_videos_), min_members=2, min_garments=2)
+    assert [len(docs) for docs in executions] == [3, 3]
+    # round 1 plans with the videos' model, round 2 with round 1's refined one
+    first = [d["models"]["operators"]["training"].get("effects") for d in executions[0]]
+    second = [d["models"]["operators"]["training"]["effects"] for d in executions[1]]
+    assert first == [ops.training.get("effects")] * 3
+    assert all(e["rounds"] == 1 and e["refined"] for e in second)
+    done = [s for docs in executions for d in docs for s in d["steps"]
+            if s["status"] == "done" and not (s.get("detection") or {}).get("flagged")]
+    assert len(pooled) == len(done) and len(done) > len(
+        [s for d in executions[0] for s in d["steps"] if s["status"] == "done"])
+    assert sorted(set(pooled.garments)) == ["shorts:1001", "towel:1001", "towel:1002"]
+    eff = refined.training["effects"]
+    assert eff["rounds"] == 2 and eff["transitions"] == len(done) and eff["garments"] == 3
+    assert "2 rounds" in eff["source"]
+    with pytest.raises(DataError, match="rounds must be an integer >= 1, got 0"):
+        refine_by_experience(utility, ops, rounds=0, garments=garments)

@@ -178,7 +178,11 @@ def register(sub):
                           "from; use garments other than those you judge the model on")
     src.add_argument("--gather", action="store_true",
                      help="run the closed loop with the models on the 35 training garments "
-                          "now (a few minutes) and learn from its folds")
+                          "now (a few minutes per round) and learn from its folds")
+    q.add_argument("--rounds", type=integer(1, 10), default=2,
+                   help="with --gather: rounds of the closed loop, the first with the given "
+                        "models, each later one with the round before's refined model, "
+                        "refitted on the folds of all rounds (default %(default)s)")
     add_model_args(q)
     add_data_args(q)
     add_label_args(q)
@@ -302,7 +306,7 @@ def cmd_plot(args):
 
 
 def cmd_refine(args):
-    from ..execute.experience import TRAINING_GARMENTS, from_executions, gather
+    from ..execute.experience import from_executions, refine_by_experience
     from ..execute.record import load_execution
     from ..operators.refine import refine_effects
 
@@ -311,16 +315,17 @@ def cmd_refine(args):
     utility, ops, _ = models_from_args(args, table, labels_from_args(args),
                                        utility=bool(args.gather))
     if args.gather:
-        docs = gather(utility, ops, TRAINING_GARMENTS, demonstrations=(
-            table, getattr(utility, "train_videos_", None) or []),
-            progress=not getattr(args, "no_progress", False))
-        source = (f"the closed loop on {len(TRAINING_GARMENTS)} training garments (seeds "
-                  "1000+)")
+        refined, _, _ = refine_by_experience(
+            utility, ops, args.rounds,
+            demonstrations=(table, getattr(utility, "train_videos_", None) or []),
+            progress=not getattr(args, "no_progress", False),
+            min_members=args.min_transitions, min_garments=args.min_garments)
+        source = refined.training["effects"]["source"]
     else:
         docs = [load_execution(p).to_dict() for p in args.executions]
         source = f"{len(docs)} execution file(s)"
-    exp = from_executions(docs, ops)
-    refined = refine_effects(ops, exp, args.min_transitions, args.min_garments, source)
+        refined = refine_effects(ops, from_executions(docs, ops), args.min_transitions,
+                                 args.min_garments, source)
     path = refined.save(out)
     eff = refined.training["effects"]
     lines = [f"refined the effects of {', '.join(eff['refined']) or 'no operator'} on "

@@ -10,6 +10,19 @@ examples' -- and ``from_executions`` turns executions into an ``operators.refine
     executions = gather(utility, operators)
     refined = refine_effects(operators, from_executions(executions, operators))
 
+``refine_by_experience`` does it in rounds, aggregating (as DAgger does): round 1 gathers
+with the videos' model and refits; each later round gathers again on the same training
+garments with the model the round before refined, and refits on the folds of every round
+so far. The refitted laws are then learned on the states the refined model itself leads
+the cloth to, not only on those the videos' model does. On the faithfulness benchmark's
+closed loop, the second round took the per-step r of predicted against actual gain from
+0.60 to 0.69 (MAE 0.50 to 0.46; one step from the observed state, 0.68 to 0.77 and 0.45 to
+0.40). The folds of every round are kept, not only the last's: the law fitted on the last
+round's alone predicted the round-1 model's folds better still but the videos' model's
+worse (r 0.58 against 0.59 pooled).
+
+    refined, experience, executions = refine_by_experience(utility, operators, rounds=2)
+
 The experience-refined model is an extension of the paper's, labelled as such; the models
 learned from the videos alone stay the default.
 """
@@ -86,3 +99,56 @@ def from_executions(executions, model, skip_flagged=True):
     m = len(names)
     return Experience(names, ops, np.reshape(start, (-1, m)), np.reshape(delta, (-1, m)),
                       np.reshape(div, (-1, m)), garments)
+
+
+ROUNDS = 2
+
+
+def refine_by_experience(utility, operators, rounds=ROUNDS, garments=TRAINING_GARMENTS,
+                         planner=None, demonstrations=None, progress=False,
+                         min_members=None, min_garments=None, source=None):
+    """(refined OperatorModel, the pooled Experience, every round's execution documents):
+    ``rounds`` rounds of ``gather`` on ``garments``, the first with ``operators``, each later
+    one with the model the round before refined, each refit on the folds of all rounds so
+    far (see the module docstring). A garment is one group of the refit's cross-validation
+    in every round (``kind:seed``), so no garment is ever both fitted and held out.
+    ``min_members``/``min_garments``: as ``operators.refine.refine_effects`` (None: its
+    defaults)."""
+    from ..operators.effects import MIN_MEMBERS
+    from ..operators.refine import MIN_GARMENTS, refine_effects
+
+    if not (isinstance(rounds, (int, np.integer)) and not isinstance(rounds, bool)
+            and rounds >= 1):
+        raise DataError(f"rounds must be an integer >= 1, got {rounds!r}")
+    where = source or (f"the closed loop on {len(garments)} training garments (seeds "
+                       f"{min(s for _, s, _ in garments)}+)")
+    model, parts, executions = operators, [], []
+    for k in range(1, int(rounds) + 1):
+        docs = gather(utility, model, garments, planner, demonstrations, progress)
+        executions.append(docs)
+        exp = from_executions(docs, operators)
+        parts.append(_by_garment(exp, docs))
+        pooled = _pool(parts)
+        how = where if k == 1 else (f"{where}, {k} rounds: the videos' model's folds, then "
+                                    "those of each round's refined model, pooled")
+        model = refine_effects(operators, pooled, min_members or MIN_MEMBERS,
+                               min_garments or MIN_GARMENTS, how)
+        model.training["effects"]["rounds"] = k
+    return model, pooled, executions
+
+
+def _by_garment(exp, docs):
+    """``exp`` with each transition's garment named ``kind:seed`` (the same in every
+    round) instead of ``from_executions``'s ``kind:seed:index``."""
+    return Experience(exp.fluent_names, list(exp.operators), exp.start, exp.delta,
+                      exp.divisor, [g.rsplit(":", 1)[0] for g in exp.garments])
+
+
+def _pool(parts):
+    """One Experience of the transitions of all ``parts``."""
+    m = len(parts[0].fluent_names)
+    return Experience(parts[0].fluent_names, [o for p in parts for o in p.operators],
+                      np.vstack([p.start.reshape(-1, m) for p in parts]),
+                      np.vstack([p.delta.reshape(-1, m) for p in parts]),
+                      np.vstack([p.divisor.reshape(-1, m) for p in parts]),
+                      [g for p in parts for g in p.garments])
