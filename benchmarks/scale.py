@@ -20,7 +20,8 @@ does more work per unit than the serial run, and "CPU speed-up" = serial CPU / (
 workers' CPU / the number of workers) is the speed-up when each worker has a core to
 itself, but for the wait on the last unit (on a shared machine a starved worker does fewer
 units and the other more; on free cores they spread evenly). Minor
-page faults per unit show allocation costs (see ``parallel.WORKER_ENVIRON``). Memory:
+page faults per unit show allocation costs (see ``parallel.WORKER_ENVIRON``; the
+workers are configured by ``parallel.LOCAL_CLUSTER_CONFIG``). Memory:
 the peak resident set (``ru_maxrss``) of the serial process and of each worker, and what
 the results weigh on the way back (frames never travel: a worker reads its recordings).
 

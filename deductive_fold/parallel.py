@@ -52,6 +52,24 @@ WORKERS_POLL_S = 2           # and how often at the cluster's workers
 # documented way). OMP_NUM_THREADS=1 etc. stay: a worker is one thread.
 WORKER_ENVIRON = {"distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None}
 
+# The worker's event loop wakes 100 times a second to sample the running task's stack
+# (the statistical profiler, shown only on the dashboard, which a local cluster of ours
+# has not) and 50 times a second to measure its own latency (tick); each wake-up takes the
+# GIL from the unit. On extract of 20 recordings on 2 workers that was 2-4 s of CPU
+# outside the units (~10% of theirs) and ~4x the involuntary context switches; with these
+# (the values Dask's own test clusters use) ~0.9 s. A tick of 500 ms still reports an event
+# loop blocked for over distributed.admin.tick.limit (3 s).
+WORKER_QUIET = {"distributed.worker.profile.enabled": False,
+                "distributed.admin.tick.interval": "500ms"}
+
+# The scheduler sends a worker a new unit only when its thread is free (Dask's default,
+# 1.1, sends a single-threaded worker two: the second can wait behind a long unit while
+# the other worker has nothing left), so units are handed out largest first
+# (``cost``) and the cluster finishes as one would by hand.
+SCHEDULER_CONFIG = {"distributed.scheduler.worker-saturation": 1.0}
+
+LOCAL_CLUSTER_CONFIG = {**WORKER_ENVIRON, **WORKER_QUIET, **SCHEDULER_CONFIG}
+
 
 class ClusterError(DeductiveFoldError):
     """The cluster cannot be used as asked (Dask missing, scheduler unreachable)."""
@@ -176,8 +194,8 @@ class Runner:
             else:
                 import dask
 
-                # the workers keep glibc's own malloc tuning (see WORKER_ENVIRON)
-                self._stack.enter_context(dask.config.set(WORKER_ENVIRON))
+                # glibc's own malloc tuning, quiet event loops, a unit per free worker
+                self._stack.enter_context(dask.config.set(LOCAL_CLUSTER_CONFIG))
                 cluster = self._stack.enter_context(distributed.LocalCluster(
                     n_workers=int(self.workers), threads_per_worker=1, processes=True,
                     # no dashboard; its HTTP server (always started) on a free local port
@@ -201,14 +219,17 @@ class Runner:
         return False
 
     def map(self, fn, units, names=None, desc="units", unit="unit", progress=True,
-            strict=False, catch=(DeductiveFoldError,), shared=_NOTHING):
+            strict=False, catch=(DeductiveFoldError,), shared=_NOTHING, cost=None):
         """``fn`` over ``units`` here or on the cluster; a :class:`UnitResults`.
 
         ``fn`` must be a module-level function (it is pickled by reference for the
         workers) of one argument, or of two, ``fn(shared, unit)``, when ``shared`` is
         given: an object all units read (a FluentTable), sent to each worker once.
         ``names[i]`` names unit i in failures (default its index). ``desc``/``unit`` label
-        the progress bar; ``progress=False`` hides it."""
+        the progress bar; ``progress=False`` hides it. ``cost[i]`` estimates unit i's work
+        (the frames of a recording): a cluster starts the largest first, so that no worker
+        is left with a long unit when the others are done; the results keep the order of
+        the units either way (in this process the order of the work is theirs too)."""
         from .progress import progress as progress_bar
 
         units = list(units)
@@ -216,6 +237,8 @@ class Runner:
                                                                     range(len(units))]
         if len(names) != len(units):
             raise ValueError(f"{len(names)} names for {len(units)} units")
+        if cost is not None and len(cost) != len(units):
+            raise ValueError(f"{len(cost)} costs for {len(units)} units")
         catch = tuple(catch)
         results, failures = [None] * len(units), []
 
@@ -236,7 +259,7 @@ class Runner:
                         results[i] = out
                     bar.update(1)
             else:
-                self._map_on_cluster(fn, units, catch, shared, results, failed, bar)
+                self._map_on_cluster(fn, units, catch, shared, results, failed, bar, cost)
         failures.sort(key=lambda f: f.index)
         return UnitResults(results, failures)
 
@@ -269,7 +292,7 @@ class Runner:
                     f"{pending} unit(s) unfinished (its workers died and were not "
                     "restarted, or none joined)")
 
-    def _map_on_cluster(self, fn, units, catch, shared, results, failed, bar):
+    def _map_on_cluster(self, fn, units, catch, shared, results, failed, bar, cost=None):
         if self.client is None:
             raise RuntimeError("Runner.map on a cluster outside its `with` block")
         from distributed.scheduler import KilledWorker
@@ -278,10 +301,17 @@ class Runner:
         with_shared = shared is not _NOTHING
         shared = (self.client.scatter(shared, broadcast=True, hash=False) if with_shared
                   else None)
-        futures = [self.client.submit(_call, fn, u, catch, shared, with_shared, pure=False,
-                                      key=f"{getattr(fn, '__name__', 'unit')}-{run}-{i}")
-                   for i, u in enumerate(units)]
-        index = {f.key: i for i, f in enumerate(futures)}
+        # largest first (a stable sort: equal costs, or none, keep the units' order); Dask
+        # runs the higher priority first, and the earlier submitted among equals
+        order = (sorted(range(len(units)), key=lambda i: -cost[i]) if cost is not None
+                 else range(len(units)))
+        futures, index = [], {}
+        for rank, i in enumerate(order):
+            fut = self.client.submit(_call, fn, units[i], catch, shared, with_shared,
+                                     pure=False, priority=len(units) - rank,
+                                     key=f"{getattr(fn, '__name__', 'unit')}-{run}-{i}")
+            futures.append(fut)
+            index[fut.key] = i
         suspects = []            # units whose worker died while they ran: killers or bystanders
 
         def collect(fut, last_try=False):
@@ -325,4 +355,4 @@ def map_units(fn, units, workers=None, scheduler=None, **kwargs):
 
 
 __all__ = ["ClusterError", "Failure", "Runner", "UnitResults", "check_workers", "map_units",
-           "EXTRA", "WORKER_ENVIRON"]
+           "EXTRA", "LOCAL_CLUSTER_CONFIG", "WORKER_ENVIRON", "WORKER_QUIET"]

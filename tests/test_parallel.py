@@ -106,9 +106,39 @@ def test_local_workers_keep_glibc_malloc_tuning(cluster):
     try:
         env = client.run(lambda: (os.environ.get("MALLOC_TRIM_THRESHOLD_"),
                                   os.environ.get("OMP_NUM_THREADS")))
+        # nor do they wake 150 times a second to profile the unit and time their loop
+        loops = client.run(lambda dask_worker: (sorted(dask_worker.periodic_callbacks),
+                                                dask_worker._tick_interval))
+        saturation = client.run_on_scheduler(
+            lambda dask_scheduler: dask_scheduler.WORKER_SATURATION)
     finally:
         client.close()
     assert list(env.values()) == [(None, "1")] * 2
+    for names, tick in loops.values():
+        assert "heartbeat" in names and "profile" not in names and tick == 0.5
+    assert saturation == 1.0
+
+
+def sleep_and_log(log, x):
+    with open(log, "a") as f:          # one short line per unit as it starts
+        f.write(f"{x}\n")
+    time.sleep(0.3)
+    return -x
+
+
+def test_cluster_starts_the_largest_units_first(cluster, tmp_path):
+    # a long unit started last keeps one worker busy while the others have finished
+    log = tmp_path / "started"
+    units = [1, 5, 2, 6, 3, 4]
+    with Runner(scheduler=cluster) as runner:
+        done = runner.map(sleep_and_log, units, shared=str(log), cost=units,
+                          progress=False)
+    assert done.results == [-x for x in units]          # in the order of the units
+    started = [int(line) for line in log.read_text().split()]
+    assert sorted(started) == sorted(units)
+    assert set(started[:2]) == {6, 5} and started[-1] == 1, started
+    with pytest.raises(ValueError, match="2 costs for 6 units"):
+        runner.map(sleep_and_log, units, shared=str(log), cost=[1, 2])
 
 
 def exit_on_two(x):

@@ -12,6 +12,7 @@ FluentTable the utility and operator learners read:
   otherwise positions 0, 1, 2, ...).
 """
 
+import os
 import re
 import time
 from dataclasses import dataclass, field
@@ -401,6 +402,19 @@ def assemble_table(jobs, done):
     return table, report, rows, row_masks
 
 
+def job_cost(job):
+    """How much work a :class:`VideoJob` is, roughly: the files of its recording (or its
+    loose files), counted without reading them; 0 for a folder that cannot be listed (the
+    worker reports it). A cluster starts the largest first (``Runner.map``'s ``cost``)."""
+    if not job.is_recording:
+        return len(job.paths)
+    try:
+        with os.scandir(job.paths[0]) as entries:
+            return sum(1 for _ in entries)
+    except OSError:
+        return 0
+
+
 def extract_table(inputs, extractor=None, keyframes="settled", every=None, indices=None,
                   detector=None, intrinsics=None, first_video=1, progress=True,
                   debug_dir=None, runner=None, strict=True):
@@ -421,12 +435,15 @@ def extract_table(inputs, extractor=None, keyframes="settled", every=None, indic
     runner = runner or Runner()
     jobs = video_jobs(inputs, extractor, keyframes, every, indices, detector, intrinsics,
                       first_video, progress and not runner.distributed, debug_dir)
+    # the listing only matters to a cluster (which unit to start first)
+    cost = [job_cost(j) for j in jobs] if runner.distributed else None
     done = runner.map(extract_video, jobs, names=[j.source for j in jobs], desc="extract",
-                      unit="video", progress=progress, strict=strict)
+                      unit="video", progress=progress, strict=strict, cost=cost)
     return assemble_table(jobs, done)
 
 
-__all__ = ["FluentExtractor", "ClothState", "extract_table", "extract_video", "plan_inputs",
+__all__ = ["FluentExtractor", "ClothState", "extract_table", "extract_video", "job_cost",
+           "plan_inputs",
            "group_inputs", "video_input", "video_jobs", "assemble_table", "VideoJob",
            "VideoResult",
            "recording_frames", "FLUENT_SETS", "KEYFRAME_MODES"]
