@@ -134,3 +134,15 @@ def test_simulate_cli_bad_options_exit_2(tmp_path, run_cli, argv, message):
     lines = stderr.strip().splitlines()       # a usage error adds a hint
     assert lines[1:] in ([], ["hint: deductive-fold simulate --help"])
     assert not (tmp_path / "rec").exists()
+
+
+def test_first_random_recipe_is_the_one_a_demonstration_makes():
+    # a cluster starts the longest demonstrations of a batch first by this estimate
+    from deductive_fold.world.batch import DemoJob, batch_seeds, demo_cost, demonstration_for
+    from deductive_fold.world.demos import first_random_recipe
+
+    for seed in batch_seeds(3, seed=5):
+        demo = demonstration_for("t-shirt", None, seed)
+        garment = demo.garment
+        assert first_random_recipe(garment, seed=seed) == demo.labels
+        assert demo_cost(DemoJob(1, seed, "unused")) == len(demo.labels) + 1

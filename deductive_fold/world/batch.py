@@ -68,6 +68,19 @@ def demonstration_for(garment, folds, seed, jitter=False):
     return demonstrate(g, folds, seed=seed, jitter=jitter)
 
 
+def demo_cost(job: DemoJob):
+    """How long demonstration ``job`` is, roughly: the states of its recipe (the one its
+    seed draws first), known in milliseconds without making it. A cluster starts the
+    longest first (``Runner.map``'s ``cost``)."""
+    if job.folds is not None:
+        return len(job.folds) + 1
+    from .demos import first_random_recipe
+    from .garments import garment_from_spec
+
+    return len(first_random_recipe(garment_from_spec(job.garment, seed=job.seed),
+                                   seed=job.seed)) + 1
+
+
 def simulate_demo(job: DemoJob):
     """Render one demonstration to ``job.directory`` and measure its states' key frames;
     ``(values, frames, summary)`` (runs on a worker)."""
@@ -122,8 +135,11 @@ def simulate_batch(n, out_dir, garment="t-shirt", folds=None, seed=0, jitter=Fal
         jobs = [DemoJob(i + 1, s, str(tmp / name), str(garment), folds, jitter, camera,
                         still_frames, motion_frames, extractor)
                 for i, (s, name) in enumerate(zip(seeds, names))]
+        # only a cluster needs to know which demonstrations are long (to start them first)
+        cost = ([demo_cost(j) for j in jobs] if runner.distributed and folds is None
+                else None)
         done = runner.map(simulate_demo, jobs, names=names, desc="simulate", unit="demo",
-                          progress=progress, strict=strict)
+                          progress=progress, strict=strict, cost=cost)
         if not done.succeeded:
             raise done.failures[0].exception if n == 1 else DataError(
                 f"no demonstration could be made: {done.failures[0]}"
@@ -145,6 +161,6 @@ def simulate_batch(n, out_dir, garment="t-shirt", folds=None, seed=0, jitter=Fal
     return BatchResult(table, summaries, done.failures, out_dir)
 
 
-__all__ = ["simulate_batch", "simulate_demo", "DemoJob", "BatchResult", "batch_seeds",
+__all__ = ["simulate_batch", "simulate_demo", "demo_cost", "DemoJob", "BatchResult", "batch_seeds",
            "demonstration_for", "demo_name", "BATCH_SCHEMA", "TABLE_NAME", "BATCH_NAME",
            "MAX_BATCH"]

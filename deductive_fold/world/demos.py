@@ -211,13 +211,27 @@ def demonstrate(garment, folds, seed=0, jitter=False, placement=None, recentre=N
     return Demonstration(garment, actions, states, seed, placement, slides)
 
 
-def random_demonstration(garment="t-shirt", seed=0, model=None, attempts=20):
-    """A demonstration with a random recipe from ``model`` (default: counted from the real
-    data), a seeded garment of that kind and human imprecision."""
+def _random_start(garment, seed, model):
+    """(garment, the generator of its recipes, model) of ``random_demonstration``."""
     model = model or RecipeModel.bundled()
     rng = np.random.default_rng(seed)
     if not isinstance(garment, Garment):
         garment = garment_from_spec(garment, seed=int(rng.integers(2**31)))
+    return garment, rng, model
+
+
+def first_random_recipe(garment="t-shirt", seed=0, model=None):
+    """The recipe ``random_demonstration(garment, seed, model)`` tries first (it draws
+    another if the garment cannot take this one): how long the demonstration will be,
+    known without making it."""
+    garment, rng, model = _random_start(garment, seed, model)
+    return model.sample(rng, sleeves=garment.has_sleeves)
+
+
+def random_demonstration(garment="t-shirt", seed=0, model=None, attempts=20):
+    """A demonstration with a random recipe from ``model`` (default: counted from the real
+    data), a seeded garment of that kind and human imprecision."""
+    garment, rng, model = _random_start(garment, seed, model)
     last = None
     for _ in range(attempts):
         recipe = model.sample(rng, sleeves=garment.has_sleeves)
