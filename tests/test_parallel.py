@@ -329,6 +329,30 @@ def test_cli_batch_and_kfold_on_cluster_match_serial(cluster, run_cli, tmp_path)
     assert rc == 2 and "give --kfold too" in err
 
 
+def test_agreement_curve_on_cluster_is_identical_to_serial(cluster, table, split, tmp_path):
+    # the refits of evaluate-preferences --curve: the model and table are shared (sent to
+    # each worker once), the subsets drawn here; the same agreements in the same places
+    import csv
+
+    from deductive_fold.utility import UtilityModel
+    from deductive_fold.utility import preferences as prefs
+
+    path = tmp_path / "d.csv"
+    with open(path, "w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(prefs.HEADER)
+        w.writerows([["d1", "31:27", "31:0", 9, 1], ["d2", "35:0", "35:27", 1, 9],
+                     ["d3", "32:0", "32:26", 3, 7]])
+    decisions = prefs.read_decisions(path, table)
+    model = UtilityModel(pursuit=True).fit(table, split[0])
+    serial = prefs.agreement_curve(model, table, decisions, 2, draws=2, progress=False)
+    with Runner(scheduler=cluster) as runner:
+        dist = prefs.agreement_curve(model, table, decisions, 2, draws=2, progress=False,
+                                     runner=runner)
+    assert dist == serial
+    assert [len(r["sparse"]["agree"]) for r in dist["curve"]] == [2, 2]
+
+
 # -- a worker lost mid-run ----------------------------------------------------------------
 def paused_extract(args):
     """``extract_video`` that, the first time it runs video 2, says which process it is in
