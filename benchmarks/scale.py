@@ -19,7 +19,10 @@ one; the serial path is not itself parallel), the CPU per unit says whether a wo
 does more work per unit than the serial run, and "CPU speed-up" = serial CPU / (the
 workers' CPU / the number of workers) is the speed-up when each worker has a core to
 itself, but for the wait on the last unit (on a shared machine a starved worker does fewer
-units and the other more; on free cores they spread evenly). Minor
+units and the other more; on free cores they spread evenly). On a machine with exactly
+one core per worker the scheduler (this process) takes its CPU from the workers' cores:
+"with scheduler's CPU" counts it in, serial CPU / ((workers' + this process's CPU) / the
+number of workers), the speed-up to expect there. Minor
 page faults per unit show allocation costs (see ``parallel.WORKER_ENVIRON``; the
 workers are configured by ``parallel.LOCAL_CLUSTER_CONFIG``). Memory:
 the peak resident set (``ru_maxrss``) of the serial process and of each worker, and what
@@ -31,7 +34,12 @@ the results weigh on the way back (frames never travel: a worker reads its recor
                                                       # (add --no-simulate to skip simulate)
 
 Target: >= 1.7x on 2 cores for >= 20 recordings. The load average is printed: other
-processes on the machine take cores from both runs, and more from the parallel one.
+processes on the machine take cores from both runs, and more from the parallel one. Where
+the kernel groups CPU shares by session (``sched_autogroup``, on by default on many Linux
+desktops and VMs), a busy other session leaves this one the same share whether it runs one
+process or three: the serial run and the workers together then get the same CPU per second
+(serial CPU/wall against the workers' sum / wall shows it) and the wall ratio is ~1 whatever
+the cluster does; the CPU speed-up still says what the cluster does with its cores.
 """
 
 import argparse
@@ -56,6 +64,14 @@ def usage():
     """(CPU s = user + system, minor page faults, peak RSS MiB) of the calling process."""
     r = resource.getrusage(resource.RUSAGE_SELF)
     return r.ru_utime + r.ru_stime, r.ru_minflt, r.ru_maxrss / 1024.0
+
+
+def autogroup():
+    """Whether Linux groups the CPU share by session (``sched_autogroup``)."""
+    try:
+        return Path("/proc/sys/kernel/sched_autogroup_enabled").read_text().strip() == "1"
+    except OSError:
+        return False
 
 
 def warm_up():
@@ -173,6 +189,7 @@ def main():
             n = args.n if key == "simulate" else len(recs)
             rows.append([names[key], f"{s.wall:.1f}", f"{d.wall:.1f}",
                          f"{s.wall / d.wall:.2f}x", f"{s.cpu * len(d.workers) / work_cpu:.2f}x",
+                         f"{s.cpu * len(d.workers) / (work_cpu + d.cpu):.2f}x",
                          "yes" if same(ts, td) else "NO"])
             cpu_rows.append([key, f"{s.cpu:.1f}", f"{s.cpu / s.wall:.2f}",
                              " + ".join(f"{c:.1f}" for c, _, _ in d.workers),
@@ -183,7 +200,7 @@ def main():
               f"{', '.join(map(str, pids.values()))}): started in {t_start:.1f} s, pipeline "
               f"imported in {t_warm:.1f} s (not in the times below)")
         print(format_table(["work", "serial s", f"{args.workers} workers s", "speed-up",
-                            "CPU speed-up", "identical"], rows))
+                            "CPU speed-up", "with scheduler's CPU", "identical"], rows))
         print("\nCPU time (user + system), s; page faults (minor) per unit")
         print(format_table(["work", "serial CPU", "serial CPU/wall", "worker CPU (each)",
                             "this process (scheduler)", "CPU/unit serial",
@@ -201,6 +218,11 @@ def main():
               f"{load1[0]:.2f} {load1[1]:.2f} {load1[2]:.2f} on {os.cpu_count()} cores "
               f"(target: >= 1.7x on 2 cores for >= 20 recordings; a load above ~0.5 "
               f"before the run means other work shares the cores: read the CPU speed-up)")
+        if autogroup() and load0[0] > 0.5:
+            print("the kernel shares the CPU between sessions (sched_autogroup), not between "
+                  "processes: while other sessions are busy, this session's serial process "
+                  "and its workers together get one session's share, and the wall ratio says "
+                  "little of the cluster (compare serial CPU/wall with the workers' sum)")
         if not all(r[-1] == "yes" for r in rows):
             print("the tables differ", file=sys.stderr)
             return 1
