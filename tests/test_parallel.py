@@ -136,7 +136,8 @@ def test_cluster_starts_the_largest_units_first(cluster, tmp_path):
     assert done.results == [-x for x in units]          # in the order of the units
     started = [int(line) for line in log.read_text().split()]
     assert sorted(started) == sorted(units)
-    assert set(started[:2]) == {6, 5} and started[-1] == 1, started
+    # (the last two in either order: Dask hands the first few units out before it queues)
+    assert set(started[:2]) == {6, 5} and set(started[-2:]) == {1, 2}, started
     with pytest.raises(ValueError, match="2 costs for 6 units"):
         runner.map(sleep_and_log, units, shared=str(log), cost=[1, 2])
 
