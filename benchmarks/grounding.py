@@ -240,8 +240,11 @@ def robot_execution(scene, utility, operators, spec, seed, tmp, faults=None, thr
 
 
 def _shortfall(step):
-    """The loop's: the median over its camera frames of the expected minus actual gain."""
-    return float(np.median(step["expected"]["shortfall_frames"]))
+    """The loop's (execute/detection.py): per fluent the median over the camera frames of
+    the expected minus the actual contribution, summed; of the looks made, the one of
+    smallest magnitude (a step is flagged under threshold t exactly when it is beyond t;
+    without a threshold every look is made)."""
+    return float(step["expected"]["doubt_shortfall"])
 
 
 def _sensed(step):
@@ -255,23 +258,31 @@ def _rate(hits):
 
 
 def loop_benchmark(scene, utility, operators, n_calib, n_eval, n_fault_runs, seed, plot=None,
-                   progress=print):
+                   progress=print, save=None):
     """Closed-loop executions on the robot, every kind of LOOP_KINDS each seed:
     fault-free runs on ``n_calib`` seeds calibrate the shortfall threshold (the 95%
     quantile of the absolute shortfalls), fault-free runs on ``n_eval`` other seeds count
     its false alarms; then per fault kind ``n_fault_runs`` runs (yet other seeds) with
     that fault injected at rate 0.5 under the calibrated threshold: detection per fault
     kind by the utility shortfall, by the robot's own sensing, and by either; Figure 5 of
-    the fault-free runs."""
+    the fault-free runs. ``save``: a folder to write every execution to (clean_KIND_seedS.json,
+    fault_FAULT_KIND_seedS.json), for ``deductive-fold gains``."""
     import tempfile
+    from pathlib import Path
 
     kinds = list(LOOP_KINDS)
     t_exec = []
+    if save:
+        Path(save).mkdir(parents=True, exist_ok=True)
 
     def run(k, s, **kw):
         t0 = time.perf_counter()
         ex = robot_execution(scene, utility, operators, k, s, tmp, **kw)
         t_exec.append((time.perf_counter() - t0, len(ex.done)))
+        if save:
+            f = kw.get("faults")
+            tag = "clean" if f is None else "fault_" + f.kinds[0].replace(" ", "-")
+            ex.save(Path(save) / f"{tag}_{k.split(':', 1)[-1]}_seed{s}.json")
         if progress:
             progress(f"  {k} seed {s}: {len(ex.done)} steps, {ex.end['reason']} "
                      f"({t_exec[-1][0]:.1f} s)", flush=True)
@@ -444,6 +455,9 @@ def main():
     ap.add_argument("--fault-runs", type=int, metavar="N",
                     help="loop: runs per fault kind, the fault at rate 0.5 (default 8, "
                          "--quick 2)")
+    ap.add_argument("--executions", metavar="DIR",
+                    help="loop: write every execution here (deductive-fold gains "
+                         "DIR/clean_*.json draws Figure 5 of the fault-free ones)")
     ap.add_argument("--json", action="store_true")
     ap.add_argument("--report", metavar="RUN.json",
                     help="print the tables of a run saved with --json, and nothing else")
@@ -480,7 +494,8 @@ def main():
             out["loop"] = loop_benchmark(
                 scene, utility, operators, pick(args.calib_seeds, 1, 3),
                 pick(args.eval_seeds, 1, 3), pick(args.fault_runs, 2, 8), args.seed,
-                args.plot, progress=lambda *a, **k: print(*a, file=sys.stderr, **k))
+                args.plot, progress=lambda *a, **k: print(*a, file=sys.stderr, **k),
+                save=args.executions)
             out["end_to_end"] = end_to_end(utility, operators, args.seed)
     out["seconds"] = time.perf_counter() - t_all
     if args.json:

@@ -50,6 +50,13 @@ def slip_run(scene, models):
                    settings=ExecuteSettings(**SETTINGS))
 
 
+def _recomputed_shortfall(view, frames):
+    """Sum over fluents of the median over frames of lambda(expected) - lambda(made)."""
+    ce = view.contributions(np.array([f["expected"] for f in frames]))
+    cm = view.contributions(np.array([f["made"] for f in frames]))
+    return float(np.median(ce - cm, axis=0).sum())
+
+
 def test_the_robot_makes_the_loops_folds_and_its_gain_meets_the_expected(clean_run, models):
     ex, back, grounded = clean_run
     assert ex.actuator["kind"] == "robot" and ex.totals["done"] == 2
@@ -71,11 +78,19 @@ def test_the_robot_makes_the_loops_folds_and_its_gain_meets_the_expected(clean_r
         u = float(view([[e["fluents_after"][n] for n in ops.fluent_names]])[0])
         assert e["utility_after"] == pytest.approx(u)
         det = s["detection"]
-        # the test is on the median over three camera frames of both clothes, the first
-        # the loop's own observation
+        # the test is on three camera frames of both clothes (five when the first three
+        # are in doubt), the first the loop's own observation; per fluent the median
+        # shortfall over the frames, recomputed here from the recorded frames' fluents
         frames = e["shortfall_frames"]
-        assert len(frames) == 3 and frames[0] == pytest.approx(e["gain"] - s["observed"]["gain"])
-        assert det["shortfall"] == pytest.approx(float(np.median(frames)))
+        assert len(frames) == det["frames"] == len(e["frames"])
+        assert det["frames"] in (3, 5) and (det["frames"] == 3) == (abs(
+            _recomputed_shortfall(view, e["frames"][:3])) <= det["threshold"])
+        assert frames[0] == pytest.approx(e["gain"] - s["observed"]["gain"])
+        assert e["frames"][0]["made"] == pytest.approx(
+            [s["observed"]["fluents_after"][n] for n in ops.fluent_names], abs=1e-6)
+        assert det["shortfall"] == pytest.approx(_recomputed_shortfall(view, e["frames"]),
+                                                 abs=1e-5)
+        assert abs(e["doubt_shortfall"]) <= abs(det["shortfall"]) + 1e-12
         assert det["sensed"] is None            # nothing the grippers or the arms felt
         assert det["flagged"] == (abs(det["shortfall"]) > det["threshold"])
     # the first fold meets what it should have made (a later one may be seen off it
@@ -233,4 +248,14 @@ def test_the_fault_checks_frames_are_a_small_whole_number(frames):
 
     with pytest.raises(ModelError, match="detection_frames must be an integer from 1 to 16"):
         ExecuteSettings(detection_frames=frames).check()
-    assert ExecuteSettings(detection_frames=16).check().detection_frames == 16
+    assert ExecuteSettings(detection_frames=16, detection_frames_max=16).check() \
+        .detection_frames == 16
+
+
+@pytest.mark.parametrize("most", [2, 17, 4.0, None])
+def test_the_fault_checks_second_look_is_no_fewer_frames_than_its_first(most):
+    from deductive_fold.errors import ModelError
+
+    with pytest.raises(ModelError, match=r"detection_frames_max must be an integer from "
+                                         r"detection_frames \(3\) to 16"):
+        ExecuteSettings(detection_frames_max=most).check()

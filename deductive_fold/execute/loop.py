@@ -52,6 +52,7 @@ from ..domain.problem import uses_sleeve
 from ..world.folding import Cloth, FoldError
 from ..world.garments import Garment, garment_from_spec
 from .actuator import ClothWorldActuator
+from .detection import sequential_shortfall
 from .mapping import choose_fold, sleeves_left
 from .record import Execution
 from .sensing import CameraObserver
@@ -80,6 +81,10 @@ def lay_out(garment, seed=0, jitter=False):
                    "outline": garment.to_dict()}
 
 
+def _rounded(x):
+    return [round(float(v), 7) for v in x]
+
+
 class _Loop:
     """One execution's state: the models, the current plan, the record."""
 
@@ -105,6 +110,9 @@ class _Loop:
     # -- helpers ------------------------------------------------------------------------
     def U(self, x):
         return float(self.view(np.asarray(x, float)[None])[0])
+
+    def contributions(self, x):
+        return self.view.contributions(np.asarray(x, float)[None])[0]
 
     def fluents(self, x):
         return dict(zip(self.names, map(float, x)))
@@ -227,25 +235,40 @@ class _Loop:
         one = np.asarray(self.operators.apply(x, name, self.facts), float)
         if result.expected is not None:
             # what the fold should have made, seen with the same camera noise as what it
-            # made; and both again in more frames of the camera: the fluents of a small
-            # stack can jump under one frame's noise (a height 1.4 cm off, Hu moments by 5)
-            # and the median shortfall over a few frames does not
+            # made, and both again in more frames of the camera while in doubt: a fluent
+            # can jump under one frame's noise (a symmetry by 0.05, a Hu moment by a
+            # unit), so the shortfall is per fluent the median over frames
+            # (execute/detection.py)
             e = self.operators.as_state(self.observer.observe(result.expected, seen).fluents)
-            shorts = [self.U(e) - self.U(y)]
-            for j in range(1, self.settings.detection_frames):
-                frame = DETECTION_FRAME_BASE + MAX_DETECTION_FRAMES * seen + j
-                ej, yj = (self.operators.as_state(self.observer.observe(c, frame).fluents)
-                          for c in (result.expected, result.cloth))
+            frames, shorts = [], []
+
+            def frame(j):
+                if j == 0:
+                    ej, yj = e, y
+                else:
+                    f = DETECTION_FRAME_BASE + MAX_DETECTION_FRAMES * seen + j
+                    ej, yj = (self.operators.as_state(self.observer.observe(c, f).fluents)
+                              for c in (result.expected, result.cloth))
                 shorts.append(self.U(ej) - self.U(yj))
-            short = float(np.median(shorts))
+                # every frame's fluents (in fluent_names' order): another test can be
+                # calibrated on the very frames this one saw
+                frames.append({"expected": _rounded(ej), "made": _rounded(yj)})
+                return self.contributions(ej), self.contributions(yj)
+
+            st = self.settings
+            short, doubt, _, _ = sequential_shortfall(frame, self.threshold,
+                                                      st.detection_frames,
+                                                      st.detection_frames_max)
             record["expected"] = {"fluents_after": self.fluents(e), "utility_after": self.U(e),
-                                  "gain": self.U(e) - u0, "shortfall_frames": shorts}
+                                  "gain": self.U(e) - u0, "shortfall_frames": shorts,
+                                  "frames": frames, "shortfall": short,
+                                  "doubt_shortfall": doubt}
             if self.threshold is not None:
                 # either way: a fold that went wrong may also land where the utility likes
                 # it better (a slipped sleeve), and it is still not the fold that was made;
                 # and whatever the camera sees, a fault the actuator sensed itself
                 record["detection"] = {"shortfall": short, "threshold": float(self.threshold),
-                                       "sensed": result.sensed,
+                                       "frames": len(frames), "sensed": result.sensed,
                                        "flagged": bool(abs(short) > self.threshold
                                                        or result.sensed is not None)}
         record.update(

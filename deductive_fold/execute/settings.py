@@ -25,8 +25,11 @@ class ExecuteSettings:
     # ``expected`` cloth), short of it or above, by more than this is flagged as a fault
     # and, closed loop, planned again from; None: the actuator's own calibrated threshold
     fault_threshold: float = None
-    # camera frames of the made and of the expected cloth whose median shortfall is tested
+    # camera frames of the made and of the expected cloth whose shortfall (per fluent the
+    # median over frames) is tested; while it is beyond the threshold, two more frames at
+    # a time up to detection_frames_max, flagged only if it stays beyond (detection.py)
     detection_frames: int = 3
+    detection_frames_max: int = 5
 
     def check(self):
         if not (isinstance(self.tolerance, (int, float)) and math.isfinite(self.tolerance)
@@ -44,6 +47,11 @@ class ExecuteSettings:
                 and 1 <= k <= MAX_DETECTION_FRAMES):
             raise ModelError(f"detection_frames must be an integer from 1 to "
                              f"{MAX_DETECTION_FRAMES}, got {k!r}")
+        m = self.detection_frames_max
+        if not (isinstance(m, (int, np.integer)) and not isinstance(m, bool)
+                and k <= m <= MAX_DETECTION_FRAMES):
+            raise ModelError(f"detection_frames_max must be an integer from detection_frames "
+                             f"({k}) to {MAX_DETECTION_FRAMES}, got {m!r}")
         for name in ("max_steps", "max_faults"):
             v = getattr(self, name)
             if v is not None and not (isinstance(v, (int, np.integer)) and v >= 0):

@@ -1,0 +1,84 @@
+"""The loop's fault test (execute/detection.py): per fluent the median shortfall over
+camera frames, summed; and a second look while in doubt."""
+
+import numpy as np
+import pytest
+
+from deductive_fold.execute.detection import (
+    doubt_statistic,
+    looks,
+    sequential_shortfall,
+    shortfall,
+)
+
+
+def _frames(n, fluents=4, noise=0.002, seed=0):
+    rng = np.random.default_rng(seed)
+    e = rng.normal(0.0, 1.0, (n, fluents))
+    return e, e + rng.normal(0.0, noise, (n, fluents))
+
+
+def test_one_frames_jump_in_one_fluent_does_not_move_the_shortfall():
+    e, m = _frames(3)
+    calm = shortfall(e, m)
+    m2 = m.copy()
+    m2[1, 2] -= 0.5            # a symmetry that jumped in one frame
+    m2[2, 0] -= 0.4            # another fluent in another frame
+    assert abs(shortfall(e, m2) - calm) < 0.01
+    # the median of the per-frame totals is moved by them (two of three frames jumped)
+    per_frame = (e - m2).sum(axis=1)
+    assert abs(float(np.median(per_frame)) - calm) > 0.3
+
+
+def test_a_fold_that_went_wrong_moves_the_same_fluents_in_every_frame():
+    e, m = _frames(5)
+    m2 = m.copy()
+    m2[:, 1] -= 0.3            # made 0.3 less of one fluent's utility, seen in every frame
+    assert shortfall(e, m2) == pytest.approx(shortfall(e, m) + 0.3, abs=0.01)
+
+
+def test_looks_are_two_frames_apart():
+    assert looks(3, 5) == [3, 5]
+    assert looks(3, 7) == [3, 5, 7]
+    assert looks(3, 3) == [3]
+    assert looks(1, 4) == [1, 3]
+
+
+def _counting(e, m):
+    seen = []
+
+    def frame(i):
+        seen.append(i)
+        return e[i], m[i]
+    return frame, seen
+
+
+def test_a_step_within_the_threshold_is_looked_at_once():
+    e, m = _frames(7)
+    frame, seen = _counting(e, m)
+    short, doubt, n, (ce, cm) = sequential_shortfall(frame, 0.05, 3, 7)
+    assert n == 3 and seen == [0, 1, 2] and ce.shape == (3, 4)
+    assert short == doubt == pytest.approx(shortfall(e[:3], m[:3]))
+
+
+def test_a_step_in_doubt_is_looked_at_again_and_flagged_only_if_it_stays_beyond():
+    e, m = _frames(7)
+    m2 = m.copy()
+    m2[:2, 0] -= 0.5           # frames 0 and 1 jumped together: three frames are in doubt
+    frame, seen = _counting(e, m2)
+    short, doubt, n, _ = sequential_shortfall(frame, 0.05, 3, 7)
+    assert abs(shortfall(e[:3], m2[:3])) > 0.05          # the first look was in doubt
+    assert n == 5 and seen == list(range(5))              # one more look settled it
+    assert abs(short) <= 0.05
+    # the flag under any threshold is the doubt statistic's (computed on all frames)
+    d = doubt_statistic(np.array(e), np.array(m2), 3, 7)
+    for t in (0.01, 0.05, 0.2, 0.6):
+        s, _, _, _ = sequential_shortfall(_counting(e, m2)[0], t, 3, 7)
+        assert (abs(s) > t) == (abs(d) > t)
+
+
+def test_without_a_threshold_every_look_is_made():
+    e, m = _frames(7)
+    frame, seen = _counting(e, m)
+    _, doubt, n, _ = sequential_shortfall(frame, None, 3, 7)
+    assert n == 7 and doubt == pytest.approx(doubt_statistic(e, m, 3, 7))
