@@ -148,6 +148,24 @@ def test_figure_5_from_executions(clean_run, slip_run, tmp_path):
         step_gains([ex], "psychic")
 
 
+def test_figure_5_names_a_users_outline_as_one(monkeypatch, tmp_path):
+    import matplotlib.axes
+
+    from deductive_fold.execute.figures import StepGain, kind_label
+
+    assert kind_label("t-shirt") == "t-shirt"
+    assert kind_label("apron") == "apron (user outline)"
+    labels = []
+    scatter = matplotlib.axes.Axes.scatter
+    monkeypatch.setattr(matplotlib.axes.Axes, "scatter", lambda self, *a, **k: (
+        labels.append(k.get("label")), scatter(self, *a, **k))[1])
+    gains = [StepGain(kind, f"{kind} seed 0", i, "op", 0.5 * i, 0.4 * i + 0.1, False)
+             for kind in ("t-shirt", "apron") for i in (1, 2, 3)]
+    gain_figure(gains, tmp_path / "f.png")
+    assert [lb.split(" (")[0] + (" (user outline)" if "user outline" in lb else "")
+            for lb in labels] == ["t-shirt", "apron (user outline)"]
+
+
 def _resolve(doc, ref):
     """The value at a narration number's ``ref``: a path (``a.b[2].c``), ``x - y`` or
     ``|x|``."""

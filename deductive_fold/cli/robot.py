@@ -180,7 +180,7 @@ def cmd_what(args):
 
 def cmd_gains(args):
     from ..execute import load_execution
-    from ..execute.figures import agreement, gain_figure, step_gains
+    from ..execute.figures import agreement, gain_figure, kind_label, step_gains
     from ..text import format_table
 
     out = output_path(args.out, FIGURE5_FILE)
@@ -193,7 +193,8 @@ def cmd_gains(args):
 
     def r(v):
         return "-" if v is None else f"{v:.3f}"
-    rows = [[k, s["n"], r(s["pearson_r"]), r(s["mae"])] for k, s in stats.items()]
+    rows = [[k if k == "all" else kind_label(k), s["n"], r(s["pearson_r"]), r(s["mae"])]
+            for k, s in stats.items()]
     text = format_table(["garment", "steps", "Pearson r", "MAE"], rows) + f"\n-> {path}"
     emit(args, text, {"figure": str(path), "against": args.against, "agreement": stats,
                       "steps": [g.to_dict() for g in gains]})

@@ -6,9 +6,10 @@
 Each made step of each execution gives a point: x the plan's predicted gain (or
 ``against="expected"``: the gain its fold should have made, as the robot planned it, or
 ``"one-step"``: the operator's effect from the observed state), y the actual gain
-(executed, then seen by the camera and measured). One marker per garment kind, the
-diagonal y = x of a perfect prediction, steps flagged as faults drawn hollow in red, and
-per kind and over all the Pearson r and the mean absolute error in the legend.
+(executed, then seen by the camera and measured). One marker per garment kind (a
+garment of a user's outline is named so), the diagonal y = x of a perfect prediction,
+steps flagged as faults drawn hollow in red, and per kind and over all the Pearson r and
+the mean absolute error in the legend.
 """
 
 from dataclasses import dataclass
@@ -72,6 +73,13 @@ def agreement(gains):
             "mae": float(np.mean(np.abs(p - a))) if len(p) else None}
 
 
+def kind_label(kind):
+    """A garment kind as a legend names it: a user's outline says so."""
+    from ..world.garments import KINDS
+
+    return kind if kind in KINDS else f"{kind} (user outline)"
+
+
 def _r(v):
     return "-" if v is None else f"{v:.2f}"
 
@@ -93,7 +101,7 @@ def gain_figure(gains, path, against="plan", title=None, fmt=None, dpi=None):
         flag = np.array([g.flagged for g in pts])
         m = MARKERS[i % len(MARKERS)]
         sc = ax.scatter(x[~flag], y[~flag], marker=m, s=36, alpha=0.8,
-                        label=f"{kind} ({st['n']} steps, r {_r(st['pearson_r'])}, "
+                        label=f"{kind_label(kind)} ({st['n']} steps, r {_r(st['pearson_r'])}, "
                               f"MAE {st['mae']:.2f})")
         if flag.any():
             ax.scatter(x[flag], y[flag], marker=m, s=60, facecolors="none",
