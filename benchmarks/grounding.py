@@ -25,6 +25,7 @@ from types import SimpleNamespace
 
 import numpy as np
 
+from deductive_fold.artifacts import write_json
 from deductive_fold.errors import GroundingError
 from deductive_fold.execute import CameraObserver, ExecuteSettings, execute, lay_out
 from deductive_fold.execute.figures import agreement, gain_figure, step_gains
@@ -271,7 +272,7 @@ def loop_benchmark(scene, utility, operators, n_calib, n_eval, n_fault_runs, see
     from pathlib import Path
 
     kinds = list(LOOP_KINDS)
-    t_exec = []
+    t_exec, timings = [], {}
     if save:
         Path(save).mkdir(parents=True, exist_ok=True)
 
@@ -282,7 +283,10 @@ def loop_benchmark(scene, utility, operators, n_calib, n_eval, n_fault_runs, see
         if save:
             f = kw.get("faults")
             tag = "clean" if f is None else "fault_" + f.kinds[0].replace(" ", "-")
-            ex.save(Path(save) / f"{tag}_{k.split(':', 1)[-1]}_seed{s}.json")
+            name = f"{tag}_{k.split(':', 1)[-1]}_seed{s}.json"
+            ex.save(Path(save) / name)
+            timings[name] = t_exec[-1][0]
+            write_json(Path(save) / TIMINGS, timings, "deductive-fold/benchmark-timings", 1)
         if progress:
             progress(f"  {k} seed {s}: {len(ex.done)} steps, {ex.end['reason']} "
                      f"({t_exec[-1][0]:.1f} s)", flush=True)
@@ -303,7 +307,62 @@ def loop_benchmark(scene, utility, operators, n_calib, n_eval, n_fault_runs, see
                                                 seed=seed + 7 * f + 100 * j))
                        for j in range(n_fault_runs)]
                   for f, fk in enumerate(FAULT_KINDS)}
-    held_steps = [st for ex in held for st in ex.done]
+    return loop_analysis(calib, held, faulty, threshold, t_exec, plot)
+
+
+TIMINGS = "timings.json"
+
+
+def saved_executions(folder):
+    """The executions a ``--executions DIR`` run wrote, as ``loop_analysis`` takes them:
+    (calibration runs, held-out runs, {fault kind: runs}, [(seconds, steps)])."""
+    from pathlib import Path
+
+    from deductive_fold.artifacts import read_json
+    from deductive_fold.execute import load_execution
+
+    folder = Path(folder)
+    times = read_json(folder / TIMINGS, "deductive-fold/benchmark-timings", (1,)) \
+        if (folder / TIMINGS).exists() else {}
+    order = {k.split(":", 1)[-1]: i for i, k in enumerate(LOOP_KINDS)}
+
+    def load(pattern):
+        paths = list(folder.glob(pattern))
+        exs = [load_execution(p) for p in paths]
+        keyed = sorted(zip(paths, exs), key=lambda pe: (pe[1].garment["seed"],
+                                                        order.get(pe[1].garment["kind"], 99)))
+        return [e for _, e in keyed], [p.name for p, _ in keyed]
+
+    clean, names = load("clean_*.json")
+    calib = [e for e in clean if e.garment["seed"] % 1000 < 100]
+    held = [e for e in clean if e.garment["seed"] % 1000 >= 100]
+    faulty, used = {}, list(names)
+    for fk in FAULT_KINDS:
+        faulty[fk], n = load(f"fault_{fk.replace(' ', '-')}_*.json")
+        used += n
+    t_exec = [(times[n], None) for n in used if n in times]
+    return calib, held, faulty, t_exec
+
+
+def loop_analysis(calib, held, faulty, threshold, t_exec, plot=None):
+    """The loop benchmark's figures from its executions (see ``loop_benchmark``);
+    ``threshold`` None: calibrated on ``calib``; ``t_exec``: (seconds, steps made) of each
+    execution (steps None: the count of the saved execution's)."""
+    kinds = list(LOOP_KINDS)
+    if threshold is None:
+        threshold = calibrate_threshold([abs(_shortfall(st)) for ex in calib for st in ex.done],
+                                        false_alarm=CALIBRATION_FALSE_ALARM)
+    # a fault-free run's step that the robot did not complete (a protective stop: an arm
+    # touched the other on the way, no fault injected) is a real fault, not a false alarm
+    # when flagged; such steps are counted apart
+    held_all = [st for ex in held for st in ex.done]
+    held_steps = [st for st in held_all if st["actuator"]["completed"]]
+    real_faults = [{"kind": ex.garment["kind"], "seed": ex.garment["seed"], "step": st["index"],
+                    "sensed": (st.get("detection") or {}).get("sensed"),
+                    "shortfall": _shortfall(st),
+                    "flagged": bool((st.get("detection") or {}).get("flagged")),
+                    "outline_iou_expected": st["actuator"]["outline_iou_expected"]}
+                   for ex in held for st in ex.done if not st["actuator"]["completed"]]
     false_alarms = {"utility": _rate([abs(_shortfall(st)) > threshold for st in held_steps]),
                     "sensed": _rate([_sensed(st) for st in held_steps])}
     false_alarms["either"] = _rate([abs(_shortfall(st)) > threshold or _sensed(st)
@@ -320,7 +379,8 @@ def loop_benchmark(scene, utility, operators, n_calib, n_eval, n_fault_runs, see
                     rejected += f is not None
                     continue
                 if f is None:
-                    clean_in_faulty.append(abs(_shortfall(st)) > threshold)
+                    if st["actuator"]["completed"]:
+                        clean_in_faulty.append(abs(_shortfall(st)) > threshold)
                     continue
                 u, sn = abs(_shortfall(st)) > threshold, _sensed(st)
                 util.append(u)
@@ -349,7 +409,7 @@ def loop_benchmark(scene, utility, operators, n_calib, n_eval, n_fault_runs, see
         per_kind[name] = agreement([g for g in step_gains(mine)])
         per_kind[name]["expected_r"] = agreement(step_gains(mine, "expected"))["pearson_r"]
         fa = [abs(_shortfall(st)) > threshold for ex in held if ex.garment["kind"] == name
-              for st in ex.done]
+              for st in ex.done if st["actuator"]["completed"]]
         per_kind[name].update(runs=len(mine), no_steps=sum(1 for ex in mine if not ex.done),
                               end=sorted({ex.end["reason"] for ex in mine if not ex.done}),
                               false_alarms=_rate(fa))
@@ -363,10 +423,12 @@ def loop_benchmark(scene, utility, operators, n_calib, n_eval, n_fault_runs, see
             f"Robot, closed loop, fault-free: {fig5['plan']['n']} steps on {len(clean)} "
             f"executions, r {_fmt(fig5['plan']['pearson_r'])}")))
     per_step = [t / n for t, n in t_exec if n]
+    t_exec = t_exec or [(float("nan"), None)]
     all_faulty = [ex for runs in faulty.values() for ex in runs]
     return {"threshold": threshold, "min_iou_fault_free": min(clean_iou) if clean_iou else None,
             "calibration_steps": sum(len(ex.done) for ex in calib),
             "false_alarms": false_alarms, "held_out_steps": len(held_steps),
+            "held_out_not_completed": real_faults,
             "false_alarms_faulty_runs": _rate(clean_in_faulty),
             "by_kind": by_kind, "replanned_after_flag": float(np.mean(replanned_after_flag))
             if replanned_after_flag else float("nan"),
@@ -424,6 +486,11 @@ def loop_rows(lp):
              f"{pct(fa['sensed'])}; {pct(fa['either'])}"],
             ["false alarms, fault-free steps of faulty runs (utility)", "<= 5%",
              pct(lp["false_alarms_faulty_runs"])]]
+    for rf in lp.get("held_out_not_completed", []):
+        rows.append([f"  (not counted: {rf['kind']} seed {rf['seed']} step {rf['step']}, no "
+                     "fault injected, not completed)", "flagged",
+                     f"{'flagged' if rf['flagged'] else 'NOT flagged'}: {rf['sensed'] or '-'}; "
+                     f"shortfall {rf['shortfall']:.2f}, IoU {rf['outline_iou_expected']:.2f}"])
     for kind, d in lp["by_kind"].items():
         extra = f"; {d['rejected']} more not groundable" if d["rejected"] else ""
         rows.append([f"detected: {kind} (utility | sensed | either)", ">= 90%",
@@ -458,6 +525,9 @@ def main():
     ap.add_argument("--executions", metavar="DIR",
                     help="loop: write every execution here (deductive-fold gains "
                          "DIR/clean_*.json draws Figure 5 of the fault-free ones)")
+    ap.add_argument("--from-executions", metavar="DIR",
+                    help="loop: the figures of the executions a run with --executions DIR "
+                         "wrote (the threshold calibrated on them again), running nothing")
     ap.add_argument("--json", action="store_true")
     ap.add_argument("--report", metavar="RUN.json",
                     help="print the tables of a run saved with --json, and nothing else")
@@ -467,6 +537,12 @@ def main():
             report(json.load(f))
         return
     q = args.quick
+    if args.from_executions:
+        calib, held, faulty, t_exec = saved_executions(args.from_executions)
+        out = {"load_average": os.getloadavg()[0], "cores": os.cpu_count(), "seconds": 0.0,
+               "loop": loop_analysis(calib, held, faulty, None, t_exec, args.plot)}
+        print(json.dumps(out, indent=2)) if args.json else report(out)
+        return
     from deductive_fold.domain.bundled import bundled_models
 
     utility, operators = bundled_models()
@@ -514,10 +590,11 @@ def report(out):
           f"(timings are wall-clock and shared with whatever else runs)\n")
     rows = motion_rows(out) if "ik" in out else []
     if "loop" in out:
-        e2e = out["end_to_end"]
-        rows.append(["a t-shirt end to end: plan, ground, execute, perceive, narrate",
-                     "<= 30 s", f"{e2e['seconds']:.1f} s wall ({e2e['steps']} steps; "
-                                f"narration {e2e['narrate_seconds']:.2f} s)"])
+        e2e = out.get("end_to_end")
+        if e2e is not None:
+            rows.append(["a t-shirt end to end: plan, ground, execute, perceive, narrate",
+                         "<= 30 s", f"{e2e['seconds']:.1f} s wall ({e2e['steps']} steps; "
+                                    f"narration {e2e['narrate_seconds']:.2f} s)"])
         rows += loop_rows(out["loop"])
     print(format_table(["measure", "target", "measured"], rows))
     if "faults" in out:
