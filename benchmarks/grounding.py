@@ -6,7 +6,7 @@ the FoldAction level, Fluent Dynamics of a t-shirt. ``--only loop``: closed-loop
 executions on the robot, every garment kind and the user outlines: predicted against
 actual gain (Fig. 5, ``--plot``), the fault threshold calibrated on fault-free runs and
 its false alarms on runs of other seeds, detection per injected fault kind (by the
-utility shortfall, by the robot's own sensing, by either), a t-shirt end to end.
+utility deviation, by the robot's own sensing, by either), a t-shirt end to end.
 
     python benchmarks/grounding.py [--quick] [--only motion|loop] [--seed 0] [--plot F.png]
     python benchmarks/grounding.py --only loop --json > run.json; ... --report run.json
@@ -240,12 +240,12 @@ def robot_execution(scene, utility, operators, spec, seed, tmp, faults=None, thr
                    settings=ExecuteSettings(validate=False, fault_threshold=threshold))
 
 
-def _shortfall(step):
-    """The loop's (execute/detection.py): per fluent the median over the camera frames of
-    the expected minus the actual contribution, summed; of the looks made, the one of
-    smallest magnitude (a step is flagged under threshold t exactly when it is beyond t;
-    without a threshold every look is made)."""
-    return float(step["expected"]["doubt_shortfall"])
+def _deviation(step):
+    """The loop's test statistic (execute/detection.py): per fluent the median over the
+    camera frames of the expected minus the actual utility term, the magnitudes summed;
+    of the looks made, the smallest (a step is flagged under threshold t exactly when it
+    is beyond t; without a threshold every look is made)."""
+    return float(step["expected"]["doubt_deviation"])
 
 
 def _sensed(step):
@@ -261,11 +261,11 @@ def _rate(hits):
 def loop_benchmark(scene, utility, operators, n_calib, n_eval, n_fault_runs, seed, plot=None,
                    progress=print, save=None):
     """Closed-loop executions on the robot, every kind of LOOP_KINDS each seed:
-    fault-free runs on ``n_calib`` seeds calibrate the shortfall threshold (the 95%
-    quantile of the absolute shortfalls), fault-free runs on ``n_eval`` other seeds count
+    fault-free runs on ``n_calib`` seeds calibrate the deviation threshold (the 99%
+    quantile of their deviations), fault-free runs on ``n_eval`` other seeds count
     its false alarms; then per fault kind ``n_fault_runs`` runs (yet other seeds) with
     that fault injected at rate 0.5 under the calibrated threshold: detection per fault
-    kind by the utility shortfall, by the robot's own sensing, and by either; Figure 5 of
+    kind by the utility deviation, by the robot's own sensing, and by either; Figure 5 of
     the fault-free runs. ``save``: a folder to write every execution to (clean_KIND_seedS.json,
     fault_FAULT_KIND_seedS.json), for ``deductive-fold gains``."""
     import tempfile
@@ -297,7 +297,7 @@ def loop_benchmark(scene, utility, operators, n_calib, n_eval, n_fault_runs, see
         # the loop flags a step off its expected gain either way (execute/loop.py);
         # the 99% quantile: the 95% one would give 5% false alarms on other runs only on
         # average, and a hundred-odd calibration steps leave its estimate +-2% off
-        threshold = calibrate_threshold([abs(_shortfall(st)) for ex in calib for st in ex.done],
+        threshold = calibrate_threshold([_deviation(st) for ex in calib for st in ex.done],
                                         false_alarm=CALIBRATION_FALSE_ALARM)
         held = [run(k, seed + 100 + s, threshold=threshold) for s in range(n_eval)
                 for k in kinds]
@@ -350,7 +350,7 @@ def loop_analysis(calib, held, faulty, threshold, t_exec, plot=None):
     execution (steps None: the count of the saved execution's)."""
     kinds = list(LOOP_KINDS)
     if threshold is None:
-        threshold = calibrate_threshold([abs(_shortfall(st)) for ex in calib for st in ex.done],
+        threshold = calibrate_threshold([_deviation(st) for ex in calib for st in ex.done],
                                         false_alarm=CALIBRATION_FALSE_ALARM)
     # a fault-free run's step that the robot did not complete (a protective stop: an arm
     # touched the other on the way, no fault injected) is a real fault, not a false alarm
@@ -359,13 +359,13 @@ def loop_analysis(calib, held, faulty, threshold, t_exec, plot=None):
     held_steps = [st for st in held_all if st["actuator"]["completed"]]
     real_faults = [{"kind": ex.garment["kind"], "seed": ex.garment["seed"], "step": st["index"],
                     "sensed": (st.get("detection") or {}).get("sensed"),
-                    "shortfall": _shortfall(st),
+                    "deviation": _deviation(st),
                     "flagged": bool((st.get("detection") or {}).get("flagged")),
                     "outline_iou_expected": st["actuator"]["outline_iou_expected"]}
                    for ex in held for st in ex.done if not st["actuator"]["completed"]]
-    false_alarms = {"utility": _rate([abs(_shortfall(st)) > threshold for st in held_steps]),
+    false_alarms = {"utility": _rate([_deviation(st) > threshold for st in held_steps]),
                     "sensed": _rate([_sensed(st) for st in held_steps])}
-    false_alarms["either"] = _rate([abs(_shortfall(st)) > threshold or _sensed(st)
+    false_alarms["either"] = _rate([_deviation(st) > threshold or _sensed(st)
                                     for st in held_steps])
     by_kind, clean_in_faulty, replanned_after_flag = {}, [], []
     for fk, runs in faulty.items():
@@ -380,13 +380,13 @@ def loop_analysis(calib, held, faulty, threshold, t_exec, plot=None):
                     continue
                 if f is None:
                     if st["actuator"]["completed"]:
-                        clean_in_faulty.append(abs(_shortfall(st)) > threshold)
+                        clean_in_faulty.append(_deviation(st) > threshold)
                     continue
-                u, sn = abs(_shortfall(st)) > threshold, _sensed(st)
+                u, sn = _deviation(st) > threshold, _sensed(st)
                 util.append(u)
                 sensed.append(sn)
                 either.append(u or sn)
-                short.append(abs(_shortfall(st)))
+                short.append(_deviation(st))
                 iou = st["actuator"].get("outline_iou_expected")
                 (iou_hit if u or sn else iou_missed).append(iou)
                 flag = st["detection"]["flagged"]
@@ -395,7 +395,7 @@ def loop_analysis(calib, held, faulty, threshold, t_exec, plot=None):
                     replanned_after_flag.append(bool(st.get("replanned")) or st is ex.steps[-1])
         by_kind[fk] = {"utility": _rate(util), "sensed": _rate(sensed), "either": _rate(either),
                        "loop_flagged": _rate(loop_flag), "rejected": rejected,
-                       "median_abs_shortfall": float(np.median(short)) if short
+                       "median_deviation": float(np.median(short)) if short
                        else float("nan"),
                        # the cloth world's overlap of the fold made with the fold planned
                        "iou_missed": sorted(iou_missed), "iou_detected": sorted(iou_hit)}
@@ -408,7 +408,7 @@ def loop_analysis(calib, held, faulty, threshold, t_exec, plot=None):
         mine = [ex for ex in clean if ex.garment["kind"] == name]
         per_kind[name] = agreement([g for g in step_gains(mine)])
         per_kind[name]["expected_r"] = agreement(step_gains(mine, "expected"))["pearson_r"]
-        fa = [abs(_shortfall(st)) > threshold for ex in held if ex.garment["kind"] == name
+        fa = [_deviation(st) > threshold for ex in held if ex.garment["kind"] == name
               for st in ex.done if st["actuator"]["completed"]]
         per_kind[name].update(runs=len(mine), no_steps=sum(1 for ex in mine if not ex.done),
                               end=sorted({ex.end["reason"] for ex in mine if not ex.done}),
@@ -480,7 +480,7 @@ def loop_rows(lp):
              f"r {_fmt(f5['expected']['pearson_r'])}, MAE {f5['expected']['mae']:.4f}"],
             ["  ... per execution (sum of its steps, plan vs actual)", "",
              f"r {_fmt(pp['pearson_r'])}, MAE {_fmt(pp['mae'])}, {pp['n']} executions"],
-            ["false alarms, held-out fault-free runs (utility shortfall)", "<= 5%",
+            ["false alarms, held-out fault-free runs (utility deviation)", "<= 5%",
              pct(fa["utility"])],
             ["  ... (robot's own sensing; either)", "<= 5%",
              f"{pct(fa['sensed'])}; {pct(fa['either'])}"],
@@ -490,7 +490,7 @@ def loop_rows(lp):
         rows.append([f"  (not counted: {rf['kind']} seed {rf['seed']} step {rf['step']}, no "
                      "fault injected, not completed)", "flagged",
                      f"{'flagged' if rf['flagged'] else 'NOT flagged'}: {rf['sensed'] or '-'}; "
-                     f"shortfall {rf['shortfall']:.2f}, IoU {rf['outline_iou_expected']:.2f}"])
+                     f"deviation {rf['deviation']:.2f}, IoU {rf['outline_iou_expected']:.2f}"])
     for kind, d in lp["by_kind"].items():
         extra = f"; {d['rejected']} more not groundable" if d["rejected"] else ""
         rows.append([f"detected: {kind} (utility | sensed | either)", ">= 90%",
@@ -602,7 +602,7 @@ def report(out):
               "(95% quantile of fault-free folds' predicted minus actual utility gain)")
     if "loop" in out:
         lp = out["loop"]
-        print(f"closed loop: shortfall threshold {lp['threshold']:.4f} calibrated on "
+        print(f"closed loop: deviation threshold {lp['threshold']:.4f} calibrated on "
               f"{lp['calibration_steps']} fault-free steps (robot.faults.SHORTFALL_THRESHOLD "
               f"= {SHORTFALL_THRESHOLD:g}); {lp['executions']} executions, median "
               f"{lp['median_execution_s']:.1f} s each ({lp['median_step_s']:.2f} s a step); "
@@ -616,17 +616,17 @@ def report(out):
                              _fmt(d["mae"]), _fmt(d["expected_r"]),
                              f"{d['false_alarms']['hits']}/{d['false_alarms']['n']}"]
                             for k, d in lp["figure5_per_kind"].items()]))
-        print("fault kind: injected steps detected by the utility shortfall | by the robot's "
-              "own sensing | by either; the loop's flag; median |shortfall|; the cloth "
+        print("fault kind: injected steps detected by the utility deviation | by the robot's "
+              "own sensing | by either; the loop's flag; median deviation; the cloth "
               "world's overlap of each missed step's fold with the planned one")
         print(format_table(["fault", "utility", "sensed", "either", "loop flagged",
-                            "not groundable", "median |shortfall|",
+                            "not groundable", "median deviation",
                             "missed: outline IoU with the planned fold"],
                            [[fk, f"{d['utility']['hits']}/{d['utility']['n']}",
                              f"{d['sensed']['hits']}/{d['sensed']['n']}",
                              f"{d['either']['hits']}/{d['either']['n']}",
                              f"{d['loop_flagged']['hits']}/{d['loop_flagged']['n']}",
-                             d["rejected"], f"{d['median_abs_shortfall']:.3f}",
+                             d["rejected"], f"{d['median_deviation']:.3f}",
                              " ".join(f"{v:.2f}" for v in d["iou_missed"]) or "-"]
                             for fk, d in lp["by_kind"].items()]))
         print(f"(fault-free steps: outline IoU with the planned fold >= "

@@ -50,11 +50,13 @@ def slip_run(scene, models):
                    settings=ExecuteSettings(**SETTINGS))
 
 
-def _recomputed_shortfall(view, frames):
-    """Sum over fluents of the median over frames of lambda(expected) - lambda(made)."""
+def _recomputed(view, frames):
+    """Per fluent the median over frames of lambda(expected) - lambda(made): their sum
+    (the shortfall) and the sum of their magnitudes (the deviation)."""
     ce = view.contributions(np.array([f["expected"] for f in frames]))
     cm = view.contributions(np.array([f["made"] for f in frames]))
-    return float(np.median(ce - cm, axis=0).sum())
+    med = np.median(ce - cm, axis=0)
+    return float(med.sum()), float(np.abs(med).sum())
 
 
 def test_the_robot_makes_the_loops_folds_and_its_gain_meets_the_expected(clean_run, models):
@@ -83,16 +85,17 @@ def test_the_robot_makes_the_loops_folds_and_its_gain_meets_the_expected(clean_r
         # shortfall over the frames, recomputed here from the recorded frames' fluents
         frames = e["shortfall_frames"]
         assert len(frames) == det["frames"] == len(e["frames"])
-        assert det["frames"] in (3, 5) and (det["frames"] == 3) == (abs(
-            _recomputed_shortfall(view, e["frames"][:3])) <= det["threshold"])
+        assert det["frames"] in (3, 5) and (det["frames"] == 3) == (
+            _recomputed(view, e["frames"][:3])[1] <= det["threshold"])
         assert frames[0] == pytest.approx(e["gain"] - s["observed"]["gain"])
         assert e["frames"][0]["made"] == pytest.approx(
             [s["observed"]["fluents_after"][n] for n in ops.fluent_names], abs=1e-6)
-        assert det["shortfall"] == pytest.approx(_recomputed_shortfall(view, e["frames"]),
-                                                 abs=1e-5)
-        assert abs(e["doubt_shortfall"]) <= abs(det["shortfall"]) + 1e-12
+        short, dev = _recomputed(view, e["frames"])
+        assert det["shortfall"] == pytest.approx(short, abs=1e-5)
+        assert det["deviation"] == pytest.approx(dev, abs=1e-5) and dev >= abs(short)
+        assert e["doubt_deviation"] <= det["deviation"] + 1e-12
         assert det["sensed"] is None            # nothing the grippers or the arms felt
-        assert det["flagged"] == (abs(det["shortfall"]) > det["threshold"])
+        assert det["flagged"] == (det["deviation"] > det["threshold"])
     # the first fold meets what it should have made (a later one may be seen off it
     # although the hands were within a few mm: the two clothes differ by a 1e-5 rad turn
     # of the line, and the camera can measure them 6 mm apart)
@@ -209,10 +212,18 @@ def test_what_narrates_the_motion_and_its_numbers_are_the_files(clean_run, slip_
     assert _check_numbers(slipped, slip_run.to_dict(), prec) > 5
     # felt but not seen: the narration does not call the shortfall above the threshold
     felt = copy.deepcopy(slip_run)
-    felt.steps[0]["detection"]["shortfall"] = 0.0
+    felt.steps[0]["detection"].update(shortfall=0.0, deviation=0.0)
     told = what(felt, step=1).text
     assert "The robot felt a fault itself" in told and "yet a fault is suspected" in told
     assert "short of what the fold should have made" not in told
+    # seen fluent by fluent although the gains and losses cancel (a place off)
+    traded = copy.deepcopy(slip_run)
+    det = traded.steps[0]["detection"]
+    det.update(shortfall=0.5 * det["threshold"], deviation=3.0 * det["threshold"], sensed=None)
+    told = what(traded, step=1)
+    assert "Fluent by fluent its utility is" in told.text and "short of" not in told.text
+    assert "felt a fault" not in told.text
+    assert _check_numbers(told, traded.to_dict(), prec) > 5
     g = what(grounded)
     assert g.text.startswith("2 steps grounded on the two-arm robot")
     assert _check_numbers(g, grounded, prec) > 20

@@ -113,8 +113,8 @@ def add_robot_args(p):
     g.add_argument("--fault-seed", type=seed, default=0,
                    help="seed of the injected faults (default 0)")
     g.add_argument("--fault-threshold", type=number(0), default=None,
-                   help="with --robot: how far the actual gain may be off the expected one "
-                        "before the step is flagged "
+                   help="with --robot: how far the utility may be off the expected one, "
+                        "fluent by fluent, before the step is flagged "
                         f"(default {SHORTFALL_THRESHOLD:g}, calibrated on fault-free runs)")
     g.add_argument("--grounded", metavar="FILE", type=output_file,
                    help="with --robot: also write every step as grounded and executed "
@@ -215,7 +215,8 @@ def execution_lines(ex, out=None):
         if det and det["flagged"]:
             off = det["shortfall"]
             lines.append(f"step {s['index']}: its gain was {abs(off):.3f} "
-                         f"{'below' if off > 0 else 'above'} what its fold should have made "
+                         f"{'below' if off > 0 else 'above'} what its fold should have made, "
+                         f"fluent by fluent {det.get('deviation', abs(off)):.3f} off "
                          f"(threshold {det['threshold']:.3f})")
     for p in ex.plans[1:]:
         lines.append(f"re-planned after step {p['at_step']} ({p['reason']}): "

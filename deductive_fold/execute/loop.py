@@ -25,11 +25,12 @@ Each step:
    steps left of the budget (``max_steps``, default the planner's ``max_depth``);
 6. an actuator that knows what its fold should have made (``ActResult.expected``: the
    robot's planned fold) has that cloth observed too, with the same camera noise; a step
-   whose actual gain is off that expected gain (short of it, or above it; the median over
-   ``detection_frames`` camera frames of both) by more than ``fault_threshold``
-   (default: the actuator's calibrated ``shortfall_threshold``), or whose actuator sensed
-   a fault itself (``ActResult.sensed``), is flagged as a fault and, closed loop, planned
-   again from (a missed grasp that left the cloth as it was gets its fold again).
+   whose utility is off that expected one, fluent by fluent (per fluent the median over
+   ``detection_frames`` camera frames of both, more while in doubt; the magnitudes
+   summed: ``detection.py``), by more than ``fault_threshold`` (default: the actuator's
+   calibrated ``shortfall_threshold``), or whose actuator sensed a fault itself
+   (``ActResult.sensed``), is flagged as a fault and, closed loop, planned again from (a
+   missed grasp that left the cloth as it was gets its fold again).
 
 The garment's facts (``domain.GarmentFacts``: kind, sleeves, flat extents) are what every
 plan, re-plan and prediction of the loop measures width and height against: a given
@@ -52,7 +53,7 @@ from ..domain.problem import uses_sleeve
 from ..world.folding import Cloth, FoldError
 from ..world.garments import Garment, garment_from_spec
 from .actuator import ClothWorldActuator
-from .detection import sequential_shortfall
+from .detection import sequential_test
 from .mapping import choose_fold, sleeves_left
 from .record import Execution
 from .sensing import CameraObserver
@@ -237,7 +238,7 @@ class _Loop:
             # what the fold should have made, seen with the same camera noise as what it
             # made, and both again in more frames of the camera while in doubt: a fluent
             # can jump under one frame's noise (a symmetry by 0.05, a Hu moment by a
-            # unit), so the shortfall is per fluent the median over frames
+            # unit), so the test takes per fluent the median over frames
             # (execute/detection.py)
             e = self.operators.as_state(self.observer.observe(result.expected, seen).fluents)
             frames, shorts = [], []
@@ -256,20 +257,23 @@ class _Loop:
                 return self.contributions(ej), self.contributions(yj)
 
             st = self.settings
-            short, doubt, _, _ = sequential_shortfall(frame, self.threshold,
-                                                      st.detection_frames,
-                                                      st.detection_frames_max)
+            test = sequential_test(frame, self.threshold, st.detection_frames,
+                                   st.detection_frames_max)
             record["expected"] = {"fluents_after": self.fluents(e), "utility_after": self.U(e),
                                   "gain": self.U(e) - u0, "shortfall_frames": shorts,
-                                  "frames": frames, "shortfall": short,
-                                  "doubt_shortfall": doubt}
+                                  "frames": frames, "shortfall": test["shortfall"],
+                                  "deviation": test["deviation"],
+                                  "doubt_deviation": test["doubt"]}
             if self.threshold is not None:
-                # either way: a fold that went wrong may also land where the utility likes
-                # it better (a slipped sleeve), and it is still not the fold that was made;
-                # and whatever the camera sees, a fault the actuator sensed itself
-                record["detection"] = {"shortfall": short, "threshold": float(self.threshold),
-                                       "frames": len(frames), "sensed": result.sensed,
-                                       "flagged": bool(abs(short) > self.threshold
+                # fluent by fluent, either way: a fold that went wrong may also land where
+                # the utility likes it better (a slipped sleeve), or trade one fluent for
+                # another (a place off), and it is still not the fold that was made; and
+                # whatever the camera sees, a fault the actuator sensed itself
+                record["detection"] = {"shortfall": test["shortfall"],
+                                       "deviation": test["deviation"],
+                                       "threshold": float(self.threshold),
+                                       "frames": test["frames"], "sensed": result.sensed,
+                                       "flagged": bool(test["deviation"] > self.threshold
                                                        or result.sensed is not None)}
         record.update(
             status="done", fault=None, primitive=choice.to_dict(),
@@ -341,12 +345,16 @@ class _Loop:
                 record["replanned"] = True
                 why = [] if region["inside"] else [region["why"]]
                 if det.get("flagged"):
-                    off = det["shortfall"]
+                    off, dev = det["shortfall"], det.get("deviation", abs(det["shortfall"]))
                     if abs(off) > det["threshold"]:
                         why.insert(0, f"its actual gain was {abs(off):.3f} "
                                       f"{'below' if off > 0 else 'above'} what its fold should "
                                       f"have made (threshold {det['threshold']:.3f}): a fault "
                                       f"is suspected")
+                    elif dev > det["threshold"]:
+                        why.insert(0, f"fluent by fluent its utility was {dev:.3f} off what "
+                                      f"its fold should have made (threshold "
+                                      f"{det['threshold']:.3f}): a fault is suspected")
                     if det.get("sensed"):
                         why.insert(0, f"the actuator sensed a fault: {det['sensed']}")
                 try:

@@ -13,7 +13,7 @@ and let go) and hands the loop the cloth it left, the FoldAction it actually mad
 fold lines from the hands, its grasps the actual pinch and release points) and, as
 ``expected``, the cloth the fold should have made (the FoldAction applied as planned): the
 loop observes both with the same camera noise and flags the step when the actual utility
-gain is off the expected one (short of it, or above it) by more than ``shortfall_threshold``
+is off the expected one, fluent by fluent, by more than ``shortfall_threshold``
 (``robot.faults.SHORTFALL_THRESHOLD``, calibrated on fault-free runs by
 ``benchmarks/grounding.py``), or when the robot felt a fault itself (``sensed_faults``: a
 gripper closed on nothing or lost the cloth, a protective stop). A step the robot cannot

@@ -25,7 +25,7 @@ class ExecuteSettings:
     # ``expected`` cloth), short of it or above, by more than this is flagged as a fault
     # and, closed loop, planned again from; None: the actuator's own calibrated threshold
     fault_threshold: float = None
-    # camera frames of the made and of the expected cloth whose shortfall (per fluent the
+    # camera frames of the made and of the expected cloth whose deviation (per fluent the
     # median over frames) is tested; while it is beyond the threshold, two more frames at
     # a time up to detection_frames_max, flagged only if it stays beyond (detection.py)
     detection_frames: int = 3

@@ -234,8 +234,14 @@ def _execution(ex, step, pb):
             if det.get("sensed"):
                 out.append(w.sentence("what_sensed", step=i, sensed=det["sensed"]))
             thr = w.num(det["threshold"], "gain", f"{where}.detection.threshold")
-            if abs(det["shortfall"]) <= det["threshold"]:
+            dev = det.get("deviation", abs(det["shortfall"]))
+            if dev <= det["threshold"]:
                 out.append(w.sentence("what_flagged_sensed", step=i, thr=thr))
+            elif abs(det["shortfall"]) <= det["threshold"]:
+                # the gains and losses of its fluents nearly cancel: not the planned fold
+                out.append(w.sentence("what_flagged_fluents", step=i, thr=thr, dev=w.num(
+                    dev, "gain", f"{where}.detection.deviation"), net=w.num(
+                    det["shortfall"], "gain", f"{where}.detection.shortfall", signed=True)))
             elif det["shortfall"] > 0:
                 out.append(w.sentence("what_flagged", step=i, thr=thr, short=w.num(
                     det["shortfall"], "gain", f"{where}.detection.shortfall")))

@@ -15,7 +15,8 @@ Five faults, each drawn with a seed:
 
 Detection compares the utility gain the fold should have made (the ideal fold of the
 primitive, observed) with the gain it made (the executed fold, observed): a step whose
-shortfall exceeds a threshold calibrated on fault-free steps is flagged.
+shortfall exceeds a threshold calibrated on fault-free steps is flagged (``fold_trial``,
+one frame; the closed loop tests its deviation over several, ``execute/detection.py``).
 """
 
 from dataclasses import dataclass, replace
@@ -27,11 +28,11 @@ from ..errors import GroundingError
 from .scene import ARMS
 
 FAULT_KINDS = ("grasp miss", "slip", "place off", "blocked path", "hand lost")
-# A step of the closed loop is flagged when its actual utility gain is off the gain its
-# fold should have made, either way, by more than this: the 95% quantile of the absolute
-# shortfalls of fault-free steps of closed-loop robot executions (benchmarks/grounding.py
-# calibrates it and prints both).
-SHORTFALL_THRESHOLD = 0.085
+# A step of the closed loop is flagged when its utility is off the one its fold should
+# have made, fluent by fluent, by more than this (execute/detection.py's deviation): the
+# 99% quantile of the deviations of 110 fault-free steps of closed-loop robot executions,
+# 10 garment kinds x 3 seeds (benchmarks/grounding.py calibrates it and prints both).
+SHORTFALL_THRESHOLD = 0.099
 TWO_HAND_ONLY = ("hand lost",)
 OBSTACLE_HALF_M = 0.05
 
