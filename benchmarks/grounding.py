@@ -259,7 +259,7 @@ def _rate(hits):
 
 
 def loop_benchmark(scene, utility, operators, n_calib, n_eval, n_fault_runs, seed, plot=None,
-                   progress=print, save=None):
+                   progress=print, save=None, threshold=None):
     """Closed-loop executions on the robot, every kind of LOOP_KINDS each seed:
     fault-free runs on ``n_calib`` seeds calibrate the deviation threshold (the 99%
     quantile of their deviations), fault-free runs on ``n_eval`` other seeds count
@@ -293,20 +293,23 @@ def loop_benchmark(scene, utility, operators, n_calib, n_eval, n_fault_runs, see
         return ex
 
     with tempfile.TemporaryDirectory() as tmp:
-        calib = [run(k, seed + s) for s in range(n_calib) for k in kinds]
-        # the loop flags a step off its expected gain either way (execute/loop.py);
+        calib = [] if threshold is not None else \
+            [run(k, seed + s) for s in range(n_calib) for k in kinds]
         # the 99% quantile: the 95% one would give 5% false alarms on other runs only on
         # average, and a hundred-odd calibration steps leave its estimate +-2% off
-        threshold = calibrate_threshold([_deviation(st) for ex in calib for st in ex.done],
-                                        false_alarm=CALIBRATION_FALSE_ALARM)
+        if threshold is None:
+            threshold = calibrate_threshold([_deviation(st) for ex in calib for st in ex.done],
+                                            false_alarm=CALIBRATION_FALSE_ALARM)
         held = [run(k, seed + 100 + s, threshold=threshold) for s in range(n_eval)
                 for k in kinds]
-        faulty = {fk: [run(kinds[j % len(kinds)], seed + 1000 + 100 * f + j,
-                           threshold=threshold,
-                           faults=FaultInjector(rate=0.5, kinds=(fk,),
-                                                seed=seed + 7 * f + 100 * j))
-                       for j in range(n_fault_runs)]
-                  for f, fk in enumerate(FAULT_KINDS)}
+        # the fault kinds in turn, run by run: a run cut short has seen every kind
+        faulty = {fk: [] for fk in FAULT_KINDS}
+        for j in range(n_fault_runs):
+            for f, fk in enumerate(FAULT_KINDS):
+                faulty[fk].append(run(kinds[j % len(kinds)], seed + 1000 + 100 * f + j,
+                                      threshold=threshold,
+                                      faults=FaultInjector(rate=0.5, kinds=(fk,),
+                                                           seed=seed + 7 * f + 100 * j)))
     return loop_analysis(calib, held, faulty, threshold, t_exec, plot)
 
 
@@ -525,6 +528,9 @@ def main():
     ap.add_argument("--executions", metavar="DIR",
                     help="loop: write every execution here (deductive-fold gains "
                          "DIR/clean_*.json draws Figure 5 of the fault-free ones)")
+    ap.add_argument("--threshold", type=float, metavar="T",
+                    help="loop: flag under this threshold, calibrated on other runs "
+                         "(e.g. robot.faults.SHORTFALL_THRESHOLD), and make no calibration runs")
     ap.add_argument("--from-executions", metavar="DIR",
                     help="loop: the figures of the executions a run with --executions DIR "
                          "wrote (the threshold calibrated on them again), running nothing")
@@ -540,7 +546,7 @@ def main():
     if args.from_executions:
         calib, held, faulty, t_exec = saved_executions(args.from_executions)
         out = {"load_average": os.getloadavg()[0], "cores": os.cpu_count(), "seconds": 0.0,
-               "loop": loop_analysis(calib, held, faulty, None, t_exec, args.plot)}
+               "loop": loop_analysis(calib, held, faulty, args.threshold, t_exec, args.plot)}
         print(json.dumps(out, indent=2)) if args.json else report(out)
         return
     from deductive_fold.domain.bundled import bundled_models
@@ -571,7 +577,7 @@ def main():
                 scene, utility, operators, pick(args.calib_seeds, 1, 3),
                 pick(args.eval_seeds, 1, 3), pick(args.fault_runs, 2, 8), args.seed,
                 args.plot, progress=lambda *a, **k: print(*a, file=sys.stderr, **k),
-                save=args.executions)
+                save=args.executions, threshold=args.threshold)
             out["end_to_end"] = end_to_end(utility, operators, args.seed)
     out["seconds"] = time.perf_counter() - t_all
     if args.json:
@@ -602,8 +608,10 @@ def report(out):
               "(95% quantile of fault-free folds' predicted minus actual utility gain)")
     if "loop" in out:
         lp = out["loop"]
-        print(f"closed loop: deviation threshold {lp['threshold']:.4f} calibrated on "
-              f"{lp['calibration_steps']} fault-free steps (robot.faults.SHORTFALL_THRESHOLD "
+        cal = (f"calibrated on {lp['calibration_steps']} fault-free steps"
+               if lp["calibration_steps"] else "given (--threshold)")
+        print(f"closed loop: deviation threshold {lp['threshold']:.4f} {cal} "
+              f"(robot.faults.SHORTFALL_THRESHOLD "
               f"= {SHORTFALL_THRESHOLD:g}); {lp['executions']} executions, median "
               f"{lp['median_execution_s']:.1f} s each ({lp['median_step_s']:.2f} s a step); "
               f"median final utility {lp['final_utility_clean']:.2f} fault-free, "
