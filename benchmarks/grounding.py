@@ -339,18 +339,18 @@ def saved_executions(folder):
     clean, names = load("clean_*.json")
     calib = [e for e in clean if e.garment["seed"] % 1000 < 100]
     held = [e for e in clean if e.garment["seed"] % 1000 >= 100]
-    faulty, used = {}, list(names)
+    faulty, steps = {}, {n: len(e.done) for n, e in zip(names, clean)}
     for fk in FAULT_KINDS:
         faulty[fk], n = load(f"fault_{fk.replace(' ', '-')}_*.json")
-        used += n
-    t_exec = [(times[n], None) for n in used if n in times]
+        steps.update({name: len(e.done) for name, e in zip(n, faulty[fk])})
+    t_exec = [(times[n], k) for n, k in steps.items() if n in times]
     return calib, held, faulty, t_exec
 
 
 def loop_analysis(calib, held, faulty, threshold, t_exec, plot=None):
     """The loop benchmark's figures from its executions (see ``loop_benchmark``);
     ``threshold`` None: calibrated on ``calib``; ``t_exec``: (seconds, steps made) of each
-    execution (steps None: the count of the saved execution's)."""
+    execution."""
     kinds = list(LOOP_KINDS)
     if threshold is None:
         threshold = calibrate_threshold([_deviation(st) for ex in calib for st in ex.done],
