@@ -155,12 +155,17 @@ def test_a_replan_never_folds_a_sleeve_already_folded_nor_exceeds_the_limits(mod
 
 
 def test_no_plan_is_an_end_not_a_crash(models, table):
+    # a towel has no sleeves, and only the sleeve folds are allowed: nothing applies
+    from deductive_fold.planner.plan import PlannerSettings
+
     utility, ops = models
-    cloth, garment = lay_out("long-sleeve-shirt", seed=0)
+    sleeves = [n for n in ops.names if "sleeve" in n]
+    assert sleeves
+    cloth, garment = lay_out("towel", seed=0)
     ex = execute(utility, ops, cloth, demonstrations=(table, utility.train_videos_),
-                 garment=garment, settings=ExecuteSettings(validate=False))
-    if ex.end["reason"] != "no plan":
-        pytest.skip("the default models now plan for a long-sleeve shirt")
+                 garment=garment, planner=PlannerSettings(allow=sleeves),
+                 settings=ExecuteSettings(validate=False))
+    assert ex.end["reason"] == "no plan"
     assert ex.steps == [] and ex.plans == [] and "applies" in ex.end["detail"]
 
 
