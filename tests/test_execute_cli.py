@@ -46,12 +46,13 @@ def _without_notes(err):
     return "".join(line + "\n" for line in err.splitlines() if ": note: " not in line)
 
 
-def test_no_plan_exits_with_its_own_code(run_cli, tmp_path):
-    out = tmp_path / "ls.json"
-    rc, text, err = run_cli("execute", "--garment", "long-sleeve-shirt", "--no-validate",
-                            "-o", out)
-    if rc == 0:
-        pytest.skip("the default models now plan for a long-sleeve shirt")
+def test_no_plan_exits_with_its_own_code(run_cli, models, tmp_path):
+    # a towel has no sleeves, and only the sleeve folds are allowed: nothing applies
+    sleeves = [n for n in models[1].names if "sleeve" in n]
+    assert sleeves
+    out = tmp_path / "towel.json"
+    rc, text, err = run_cli("execute", "--garment", "towel", "--allow", *sleeves,
+                            "--no-validate", "-o", out)
     assert rc == EXIT_NO_PLAN == 3
     err = _without_notes(err)
     assert err.startswith("deductive-fold execute: no plan: ") and err.count("\n") == 1
