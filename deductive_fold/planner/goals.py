@@ -65,10 +65,7 @@ def demonstrated_candidates(table, videos, utility_of, fluent_names, step_cost=0
 def reachable_candidates(result, space, mask=None):
     """One candidate per distinct reachable state (its best plan), from a SearchResult; a
     node reached by a step that owes gain (``SearchResult.owed``) ends no plan."""
-    mask = np.ones(result.n_nodes, bool) if mask is None else np.asarray(mask, bool)
-    if getattr(result, "owed", None) is not None:
-        mask = mask & ~result.owed
-    idx = np.flatnonzero(mask)
+    idx = np.flatnonzero(result.ends(mask))
     best = {}
     score = result.score()
     for i in idx:

@@ -577,7 +577,7 @@ def _support_limited(free, utility_of, s, result, min_gain):
 def _shorter_tied(result, node, in_box):
     """When the plan is shorter than the best-scoring one and within the tolerance of it
     (the minimum step gain), so chosen: that plan and its utility; else None."""
-    idx = np.flatnonzero((result.in_goal if in_box else True) & ~result.owed)
+    idx = np.flatnonzero(result.ends(result.in_goal if in_box else None))
     score = result.score()
     best = int(idx[np.argmax(score[idx])]) if len(idx) else node
     if score[best] <= score[node] + 1e-9:

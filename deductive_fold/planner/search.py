@@ -101,15 +101,18 @@ class SearchResult:
         ``TIE``)."""
         return max(float(self.min_gain), TIE)
 
+    def ends(self, mask=None):
+        """Which nodes among ``mask`` (all by default) a plan may end on, as a bool array:
+        not one reached by a step that owes gain (``owed``)."""
+        mask = np.ones(self.n_nodes, bool) if mask is None else np.asarray(mask, bool)
+        return mask if self.owed is None else mask & ~self.owed
+
     def pick(self, mask=None, floor=None):
         """The best node among ``mask`` (all nodes by default), or None: among those within
         ``tolerance`` of the highest objective (and not below ``floor``, e.g. the best
         demonstrated score, where the best reaches it), the fewest steps, then the highest
         objective, then first in operator order."""
-        mask = np.ones(self.n_nodes, bool) if mask is None else np.asarray(mask, bool)
-        if self.owed is not None:
-            mask = mask & ~self.owed          # no plan ends on a step that owes gain
-        idx = np.flatnonzero(mask)
+        idx = np.flatnonzero(self.ends(mask))
         if not len(idx):
             return None
         score = self.score()
