@@ -416,7 +416,7 @@ NUMERIC = [
     (["operators", "learn"], ["-k", "--k-min", "--k-max", "--start-weight", "--agree-tol",
                               "--change-tol", "--epsilon", "--coverage", "--seed"]),
     (["plan"], ["--beam-width", "--max-depth", "--step-cost", "--max-cost", "--epsilon",
-                "--tolerance", "--timeout", "--seed"]),
+                "--tolerance", "--timeout", "--seed", "--min-extent"]),
     (["evaluate", "m.json"], ["--kfold", "--seed"]),
     (["evaluate-preferences", "m.json", "d.csv"], ["--curve", "--draws", "--seed", "--dpi"]),
     (["plot", "m.json"], ["--seed", "--dpi"]),
@@ -430,7 +430,7 @@ NUMERIC = [
     (["domain", "--out-dir", "d"], ["--tolerance", "--timeout"]),
     (["demo"], ["--seed"]),
     (["execute", "--garment", "towel"], ["--seed", "--tolerance", "--max-steps", "--max-depth",
-                                         "--max-cost"]),
+                                         "--max-cost", "--min-extent"]),
 ]
 OPTIONS = [(verb, opt) for verb, opts in NUMERIC for opt in opts]
 numeric_text = (st.sampled_from(NASTY_TEXT) | st.text(max_size=10)
@@ -465,6 +465,8 @@ def test_numeric_options(tmp_path, monkeypatch):
         assert math.isfinite(value), value
         if "seed" in opt:
             assert 0 <= value < 2 ** 32
+        if opt == "--min-extent":           # a floor in metres: never negative
+            assert value >= 0
     check()
 
 

@@ -17,6 +17,7 @@ from .common import OUTPUTS, add_json_flag, add_verb, emit, output_path
 from .data_args import add_data_args, add_model_args, load_data, models_from_args
 from .operators import add_label_args, labels_from_args
 from .options import integer, number, output_file, seed
+from .plan import MIN_EXTENT_HELP
 
 EXECUTION_FILE = OUTPUTS / "execution.json"
 
@@ -76,6 +77,9 @@ def register(sub):
                         f"{d.max_depth})")
     p.add_argument("--applicability", choices=list(APPLICABILITY), default=d.applicability,
                    help="operator applicability of the plans made here (default %(default)s)")
+    p.add_argument("--min-extent", type=number(0), default=None, metavar="METRES",
+                   help=MIN_EXTENT_HELP + "; of every plan made here (default: the plan's, "
+                        "else none)")
     p.add_argument("--max-cost", type=number(0), default=d.max_cost,
                    help="precondition-cost threshold of --applicability cost (default "
                         "%(default)g)")
@@ -256,6 +260,8 @@ def cmd_execute(args):
                                   allow=args.allow, forbid=args.forbid)
     if args.max_depth is not None:
         planner = replace(planner, max_depth=args.max_depth)
+    if args.min_extent is not None:
+        planner = replace(planner, min_extent=args.min_extent)
     robot = robot_actuator(args)
     cloth, garment = lay_out(args.garment or "t-shirt", args.seed, args.jitter)
     videos = [v for v in utility.train_videos_ if v in set(table.video_ids())]

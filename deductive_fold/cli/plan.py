@@ -23,6 +23,10 @@ from .operators import add_label_args, labels_from_args
 from .options import integer, number, output_file, seed
 
 PLAN_FILE = OUTPUTS / "plan.json"
+MIN_EXTENT_HELP = ("no state of a plan narrower or shorter than this, in metres (a floor "
+                   "on width and height, above the data's: the narrowest training key "
+                   "frame, 0.146 m wide, 0.121 m high; plan.json's settings.support_floor "
+                   "says whose floor holds, goal.min_extent_limited what it cost)")
 
 
 def register(sub):
@@ -97,6 +101,8 @@ def register(sub):
     p.add_argument("--bounds", choices=["physical", "none"], default=d.bounds,
                    help="state bounds: physical (sizes stay >= 0) or none (default "
                         "%(default)s)")
+    p.add_argument("--min-extent", type=number(0), default=d.min_extent, metavar="METRES",
+                   help=MIN_EXTENT_HELP)
     p.add_argument("--timeout", type=number(0, lo_open=True), default=d.timeout,
                    help="search time limit, s")
     p.add_argument("--seed", type=seed, default=0,
@@ -141,6 +147,11 @@ def plan_lines(plan, out=None):
                 "reachable plan")
     lines.append(f"final utility {t['utility_final']:.3f} (gain {t['gain']:+.3f}); {goal} "
                  f"({demo})")
+    floor = g.get("min_extent_limited")
+    if floor:
+        lines.append(f"the floor of {s['min_extent']:g} m on width and height (--min-extent) "
+                     f"kept the plan from utility {floor['utility_without_min_extent']:.3f} "
+                     f"({' '.join(floor['plan_without_min_extent'])})")
     v = plan.validation
     if v.get("status") != "SKIPPED":
         lines.append(f"checked with unified-planning ({v['validator']} on problem "
@@ -194,7 +205,8 @@ def cmd_plan(args):
         mode="exhaustive" if args.exhaustive else "beam", beam_width=args.beam_width,
         max_depth=args.max_depth, step_cost=args.step_cost, applicability=args.applicability,
         max_cost=args.max_cost, epsilon=args.epsilon, bounds=args.bounds,
-        allow=args.allow, forbid=args.forbid, timeout=args.timeout)
+        allow=args.allow, forbid=args.forbid, timeout=args.timeout,
+        min_extent=args.min_extent)
     plan = make_plan(utility, operators, x0, label, demonstrations=(table, demo_videos),
                      goal=goal, goal_label=goal_label, settings=settings,
                      validate_plan=not args.no_validate, sources=sources, garment=garment)

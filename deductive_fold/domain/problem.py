@@ -384,7 +384,8 @@ def check_problem_options(digits=4, applicability="region", max_cost=None):
 
 def build_problem(model, initial, goal, name="cloth_folding", garment="shirt", digits=4,
                   epsilon=None, operators=None, state_bounds=None, applicability="region",
-                  max_cost=None, flat=None, support=None, occurrences=True, sleeves=None):
+                  max_cost=None, flat=None, support=None, occurrences=True, sleeves=None,
+                  floor=None):
     """The UP Problem of reaching ``goal`` (a GoalBox) from ``initial`` (a fluent vector or
     {fluent: value}) with the operators of ``model``; see the module docstring.
 
@@ -398,7 +399,9 @@ def build_problem(model, initial, goal, name="cloth_folding", garment="shirt", d
     operators only, in that order; ``state_bounds`` {fluent: (lo, hi)} (table units) and
     ``support`` {fluent: (lo, hi)} (model units) bound the state an action makes, on each
     fluent it changes, as its preconditions; ``applicability="cost"`` replaces each action's
-    region by its precondition cost ``sum_W ((f / flat - pg_u) / s)^2 <= max_cost^2``."""
+    region by its precondition cost ``sum_W ((f / flat - pg_u) / s)^2 <= max_cost^2``;
+    ``floor`` {fluent: lo} (table units, rounded up) is a precondition ``lo <= f(?g)`` of
+    every action: no fold starts on cloth narrower than the planner's floor."""
     from unified_planning.shortcuts import Object, Problem, UserType
 
     x = model.as_state(initial)
@@ -442,6 +445,7 @@ def build_problem(model, initial, goal, name="cloth_folding", garment="shirt", d
                 SLEEVE_PREDICATE in counted and uses_sleeve(op.name)) else None
             actions[op.name] = _action(op, effects[op.name], action_name, gtype, fluents,
                                        flat_of, limits, applicability, max_cost, sleeve)
+            _add_floor(actions[op.name], fluents, floor, digits)
             _use_resources(actions[op.name], op.name, res, counted)
     for n in names:
         problem.add_action(actions[n])
@@ -570,6 +574,17 @@ def _action(op, eo, action_name, gtype, fluents, flat_of, limits, applicability,
         else:
             a.add_decrease_effect(f, _scaled(-c, n, g, flat_of))
     return a
+
+
+def _add_floor(action, fluents, floor, digits):
+    """``lo <= f(?g)`` for each {fluent: lo} of ``floor`` (the planner's; rounded up)."""
+    from unified_planning.shortcuts import GE
+
+    g = action.parameter("g")
+    for n, lo in (floor or {}).items():
+        if n not in fluents:
+            raise DataError(f"floor: unknown fluent {n!r}")
+        action.add_precondition(GE(fluents[n](g), exact(float(lo), digits, "up")))
 
 
 def _add_goal(problem, goal, fluents, obj, digits):

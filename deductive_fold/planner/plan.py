@@ -15,11 +15,13 @@ utility and operator models the plan was made with are embedded, so the narrator
 it with exactly the numbers it was made with.
 
 The Problem checked against is the domain's (``domain.build_problem``: one action per
-allowed operator, regions as preconditions) with the planner's state bounds added to each
-action's preconditions; with ``applicability="cost"`` the region preconditions are replaced
-by the precondition-cost condition ``sum_W ((f - pg_u) / s)^2 <= max_cost^2``. Its goal is
-the explicit goal box if one was given, else the box (``domain.goal_box``, +-
-``GOAL_TOLERANCE`` std of the demonstrations' final states) around the plan's final state.
+allowed operator, regions as preconditions) with the planner's state bounds and its floor
+on the extents (``planner.support``: no fold makes narrower cloth, and with a user's floor
+none starts on it) added to each action's preconditions; with ``applicability="cost"`` the
+region preconditions are replaced by the precondition-cost condition ``sum_W ((f - pg_u) /
+s)^2 <= max_cost^2``. Its goal is the explicit goal box if one was given, else the box
+(``domain.goal_box``, +- ``GOAL_TOLERANCE`` std of the demonstrations' final states) around
+the plan's final state.
 """
 
 import math
@@ -45,7 +47,15 @@ from .search import (
 )
 from .select import select_operators
 from .space import APPLICABILITY, FluentSpace, resolve_bounds
-from .support import SUPPORT_MARGIN, min_step_gain, support_bounds, support_floor, with_floor
+from .support import (
+    SUPPORT_MARGIN,
+    extent_floor,
+    min_step_gain,
+    start_floor,
+    support_bounds,
+    support_floor,
+    with_floor,
+)
 
 SCHEMA = "deductive-fold/plan"
 VERSION = 1
@@ -67,6 +77,7 @@ class PlannerSettings:
     forbid: list = None
     timeout: float = None
     support_margin: float = SUPPORT_MARGIN   # None: plans may leave the demonstrated support
+    min_extent: float = None          # user's floor on width and height (m), above the data's
     min_gain: object = "auto"         # least gain of a step (and tie tolerance); "auto": data
     occurrences: object = True        # no operator more often than in any one demonstration
     #                                   (or {operator: uses already made}, when continuing)
@@ -96,6 +107,8 @@ class PlannerSettings:
                 raise ModelError(f"{name} must be a list of operator names, got {v!r}")
         if self.support_margin is not None:
             check_number(self.support_margin, "support_margin", 0, error=ModelError)
+        if self.min_extent is not None:
+            check_number(self.min_extent, "min_extent (metres)", 0, error=ModelError)
         if not isinstance(self.occurrences, bool):
             if not (isinstance(self.occurrences, dict) and all(
                     isinstance(k, str) for k in self.occurrences)):
@@ -199,7 +212,8 @@ class Plan:
                                             support=bounds_from_json(
                                                 self.settings.get("support") or {}),
                                             occurrences=s.occurrences,
-                                            sleeves=self.settings.get("sleeves"))
+                                            sleeves=self.settings.get("sleeves"),
+                                            floor=self.settings.get("start_floor") or None)
             self._cache["space"] = sp.restrict(self.operators_allowed)
         return self._cache["space"]
 
@@ -359,7 +373,7 @@ def _check_settings(settings, source):
     except (TypeError, ValueError, ModelError) as exc:
         _fail(source, "settings", f"malformed ({exc})")
     missing = [k for k in PlannerSettings.__dataclass_fields__ if k not in settings
-               and k not in ("support_margin", "min_gain")]
+               and k not in ("support_margin", "min_gain", "min_extent")]
     if missing:    # the narrator reads them as written (make_plan writes every one)
         _fail(source, "settings", f"missing {missing}")
     for key in ("state_bounds", "support"):     # what Plan.space() rebuilds the space with
@@ -456,6 +470,15 @@ def _initial_check(space, operators):
         f"fails because {'; '.join(parts) or 'its precondition does not hold'}")
 
 
+def _check_metres(operators, floor_source):
+    """A user's floor is in metres: the extents it bounds must be measured in metres."""
+    units = dict(zip(operators.fluent_names, getattr(operators, "units", None) or []))
+    wrong = [f"{n} ({units[n]})" for n, src in floor_source.items()
+             if src == "user" and units.get(n) not in (None, "m")]
+    if wrong:
+        raise ModelError(f"min_extent is in metres; the operators measure {', '.join(wrong)}")
+
+
 def _flat(space):
     """The space's flat extents as floats ({} -> None: no relative fluents)."""
     return {n: float(v) for n, v in (space.flat or {}).items()} or None
@@ -506,6 +529,7 @@ def planning_problem(operators, space, goal_bounds, name="cloth_folding"):
                          operators=space.operator_names, state_bounds=s["state_bounds"],
                          applicability=space.applicability, max_cost=space.max_cost,
                          flat=_flat(space), support=s.get("support") or None,
+                         floor=s.get("floor") or None,
                          occurrences=s.get("occurrences", True), sleeves=s.get("sleeves"))
 
 
@@ -556,11 +580,12 @@ def _check_in_problem(operators, space, names, final, box):
     return validation, pddl
 
 
-def _support_limited(free, utility_of, s, result, min_gain):
-    """Whether the support limit kept the plan from a better score: the best plan in the
-    space ``free`` (the same without the support bounds and floor), when it beats the
-    plan's best at all, and whether by more than the tolerance (the minimum step gain,
-    within which plans count as equally good); None otherwise (or without support)."""
+def _support_limited(free, utility_of, s, result, min_gain, limit="support"):
+    """Whether a limit (``limit``: "support", the data's; "min_extent", the user's floor)
+    kept the plan from a better score: the best plan in the space ``free`` (the same
+    without that limit), when it beats the plan's best at all, and whether by more than
+    the tolerance (the minimum step gain, within which plans count as equally good); None
+    otherwise (or without the limit)."""
     if free is None:
         return None
     other = search_plans(free, utility_of, s.mode, s.beam_width, s.max_depth, s.step_cost,
@@ -568,9 +593,9 @@ def _support_limited(free, utility_of, s, result, min_gain):
     mine, theirs = result.score(result.best), other.score(other.best)
     if theirs <= mine + 1e-9:
         return None
-    return {"utility_without_support": float(other.utility[other.best]),
-            "plan_without_support": other.plan(other.best),
-            "utility_with_support": float(result.utility[result.best]),
+    return {f"utility_without_{limit}": float(other.utility[other.best]),
+            f"plan_without_{limit}": other.plan(other.best),
+            f"utility_with_{limit}": float(result.utility[result.best]),
             "beyond_tolerance": bool(theirs > mine + result.tolerance)}
 
 
@@ -618,12 +643,17 @@ def make_plan(utility, operators, initial, initial_label="given fluents", demons
     x = operators.as_state(initial)
     utility_of = utility.evaluator(list(operators.fluent_names))
     support = support_bounds(operators, s.support_margin)
-    floor = support_floor(operators, s.support_margin)
-    bounds = with_floor(resolve_bounds(s.bounds, list(operators.fluent_names),
-                                       getattr(operators, "units", None)), floor)
+    data_floor = support_floor(operators, s.support_margin)
+    floor, floor_source = extent_floor(operators, s.support_margin, s.min_extent)
+    starts = start_floor(operators, s.min_extent)
+    _check_metres(operators, floor_source)
+    given = resolve_bounds(s.bounds, list(operators.fluent_names),
+                           getattr(operators, "units", None))
+    bounds = with_floor(given, floor)
     space = FluentSpace.from_operators(operators, x, s.applicability, s.epsilon, s.max_cost,
                                        bounds, s.digits, flat=garment, support=support,
-                                       occurrences=s.occurrences).restrict(allowed)
+                                       occurrences=s.occurrences,
+                                       floor=starts).restrict(allowed)
     min_gain = float(s.min_gain) if s.min_gain != "auto" else (
         min_step_gain(utility_of, *demonstrations) if demonstrations is not None else 0.0)
     box = None
@@ -651,13 +681,22 @@ def make_plan(utility, operators, initial, initial_label="given fluents", demons
                                              box if gi.reached else None)
     goal_doc = gi.to_dict(fl)
     goal_doc["label"] = goal_label
-    free = None
-    if support or floor:
-        free = FluentSpace.from_operators(operators, x, s.applicability, s.epsilon,
-                                          s.max_cost, s.bounds, s.digits, flat=garment,
-                                          occurrences=s.occurrences).restrict(allowed)
-        free = free.with_goal(box) if box is not None else free
+    user = {n: v for n, v in floor.items() if floor_source[n] == "user"}
+
+    def without(floor, support=None, starts=None):
+        sp = FluentSpace.from_operators(operators, x, s.applicability, s.epsilon, s.max_cost,
+                                        with_floor(given, floor), s.digits, flat=garment,
+                                        support=support, occurrences=s.occurrences,
+                                        floor=starts).restrict(allowed)
+        return sp.with_goal(box) if box is not None else sp
+
+    # the data's limits lifted (a user's floor kept: the user asked for it); and, with a
+    # user's floor, that floor lifted (the data's kept)
+    free = without(user, None, starts) if support or data_floor else None
     goal_doc["support_limited"] = _support_limited(free, utility_of, s, result, min_gain)
+    goal_doc["min_extent_limited"] = _support_limited(
+        without(data_floor, support) if starts else None, utility_of, s, result, min_gain,
+        "min_extent")
     goal_doc["shorter_tied"] = _shorter_tied(result, node, box is not None)
     goal_doc["max_depth"] = s.max_depth
     u0 = float(U[0])
@@ -666,9 +705,15 @@ def make_plan(utility, operators, initial, initial_label="given fluents", demons
     settings_doc["state_bounds"] = bounds_to_json(space.settings["state_bounds"])
     settings_doc["support"] = bounds_to_json(support)
     settings_doc["support_floor"] = {
-        "bounds": floor, "rule": "the smallest value of each extent over the training key "
-        "frames, in the table's units" if floor else "none (no support limit, or a model "
-        "without the demonstrations' extents)"}
+        "bounds": floor, "source": floor_source, "demonstrations": data_floor,
+        "user": None if s.min_extent is None else float(s.min_extent),
+        "rule": "per extent the higher of the smallest value over the training key frames "
+        "(source 'demonstrations') and the user's min_extent (source 'user'), in metres; no "
+        "fold makes narrower cloth; with a user's floor, none starts on narrower cloth either "
+        "(start_floor)"
+        if floor else "none (no support limit, or a model without the demonstrations' "
+        "extents)"}
+    settings_doc["start_floor"] = space.settings["floor"]   # what Plan.space() rebuilds
     settings_doc["flat"] = space.settings["flat"]
     settings_doc["flat_source"] = space.settings["flat_source"]
     settings_doc["sleeves"] = space.settings["sleeves"]

@@ -131,6 +131,8 @@ class FluentSpace:
     region_hi: np.ndarray
     bound_lo: np.ndarray            # (k, m) bounds on the state an operator makes, on the
     bound_hi: np.ndarray            #        fluents it changes (NO_LO/NO_HI elsewhere)
+    floor_lo: np.ndarray = None     # (m + c,) exact floor every fold starts at or above
+    #                                 (NO_LO where none); also in region_lo
     applicability: str = "region"
     max_cost: float = None
     cost_model: object = None       # the OperatorModel, for precondition costs
@@ -257,7 +259,10 @@ class FluentSpace:
         X = np.atleast_2d(np.asarray(X, dtype=object))
         ok = self._bounds_ok(X)
         if self.applicability == "cost":
-            return ok & self._cost_ok(X)
+            ok &= self._cost_ok(X)
+            if self.floor_lo is not None:       # the region (which holds it) is not read
+                ok &= np.all(X >= self.floor_lo[None], axis=1)[:, None]
+            return ok
         ok &= np.all((X[:, None, :] >= self.lo[None]) & (X[:, None, :] <= self.hi[None]),
                      axis=2).astype(bool)
         if self.conditions:
@@ -285,6 +290,11 @@ class FluentSpace:
             c = float(op.precondition_cost(self.to_float(x), flat or None))
             if c > self.max_cost + 1e-12:
                 out.append({"kind": "cost", "cost": c, "max_cost": float(self.max_cost)})
+            for i, n in enumerate(self.fluent_names):
+                lo = NO_LO if self.floor_lo is None else self.floor_lo[i]
+                if x[i] < lo:
+                    out.append({"kind": "region", "fluent": n, "value": float(x[i]),
+                                "lo": float(lo), "hi": None, "side": "below"})
         else:
             for i, n in enumerate(self.fluent_names):
                 lo, hi = self.region_lo[j, i], self.region_hi[j, i]
@@ -360,9 +370,11 @@ class FluentSpace:
     @classmethod
     def from_operators(cls, model, initial, applicability="region", epsilon=None,
                        max_cost=3.0, bounds="physical", digits=4, goal=None, flat=None,
-                       support=None, occurrences=True, sleeves=None):
+                       support=None, occurrences=True, sleeves=None, floor=None):
         """The space of an OperatorModel from ``initial`` (a fluent vector or dict), with the
-        numbers ``domain.build_problem`` would put in the Problem: ``flat`` the garment's
+        numbers ``domain.build_problem`` would put in the Problem: ``floor`` {fluent: lo}
+        (table units) the least value of each of those fluents a fold may start at (every
+        operator's precondition, beside its region; ``planner.support``), ``flat`` the garment's
         facts (a GarmentFacts, or {fluent: value} of its flat extents; default: the initial
         state, two sleeves), ``support`` {fluent: (lo, hi)} model-unit bounds on the states
         operators make, ``occurrences`` the data's limits on each operator's uses, ``sleeves``
@@ -400,10 +412,20 @@ class FluentSpace:
                     BL[i, j] = r.lo if math.isinf(r.lo) else Fraction(r.lo)
                     BH[i, j] = r.hi if math.isinf(r.hi) else Fraction(r.hi)
         x0 = np.concatenate([x0, np.array([Fraction(r.initial) for r in res], dtype=object)])
+        floor_lo = None
+        if floor:
+            floor_lo = _obj(w, NO_LO)
+            for n, v in floor.items():
+                if n not in names:
+                    raise DataError(f"floor: unknown fluent {n!r}")
+                j = names.index(n)
+                floor_lo[j] = exact(float(v), digits, "up")      # as build_problem rounds it
+                for i in range(k):
+                    RL[i, j] = max(RL[i, j], floor_lo[j])
         sleeves = next((r for r in res if r.is_sleeves), None)
         space = cls(fluent_names=names, operator_names=list(model.names), scale=10 ** digits,
                     initial=x0, factor=K, offset=C, region_lo=RL, region_hi=RH, bound_lo=BL,
-                    bound_hi=BH, applicability=applicability,
+                    bound_hi=BH, applicability=applicability, floor_lo=floor_lo,
                     max_cost=float(max_cost) if applicability == "cost" else None,
                     cost_model=model, flat=flats,
                     settings={"applicability": applicability, "epsilon": eps,
@@ -412,6 +434,7 @@ class FluentSpace:
                               else dict(b),
                               "state_bounds": dict(b),
                               "support": dict(support or {}),
+                              "floor": {n: float(v) for n, v in (floor or {}).items()},
                               "flat": {n: float(v) for n, v in flats.items()},
                               "flat_source": flat_source,
                               "digits": int(digits), "occurrences": dict(occurrences)

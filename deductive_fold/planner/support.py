@@ -15,8 +15,21 @@ metres (the Kinect cloth, 0.66 m wide, folded in half three times), and a small 
 never reach what people make. ``support_floor`` adds an absolute floor on the extents (the
 relative fluents, width and height): the smallest value any training key frame shows, in
 the table's units (0.146 m wide, 0.121 m high on the bundled data). No margin widens it:
-it is the narrowest cloth people folded to. The planner merges it into the state bounds;
-``support_margin=None`` lifts it with the support.
+it is the narrowest cloth people folded to. The planner merges it into the state bounds
+(no fold makes an extent narrower); ``support_margin=None`` lifts it with the support.
+
+User floor. The data's floor is what people did (they start 13 of 152 training folds on
+cloth under 0.15 m across); a user may ask for more. ``extent_floor`` merges a user's
+``min_extent`` (metres, on every extent) into the data's floor: per extent the higher of
+the two holds, and it says whose it is ("user" or "demonstrations"). A user's floor is
+also a precondition of every fold on the state it starts from (``start_floor``): no fold
+on cloth narrower than asked, even where the camera saw a fold fall short of the
+prediction, or where an operator's predicted effect leaves that extent as it is or widens
+it. (The data's floor is not: the closed loop's last folds start, a few times in 150, on
+cloth the camera sees under it, and stopping there costs more utility than the fold
+does.) A user floor holds even when the support is lifted (``support_margin=None``): the
+user asked for it. It never lowers the data's floor; to fold below that, lift the
+support.
 
 Minimum gain. Each demonstrated step gains utility; ``min_step_gain`` is half the 5th
 percentile of the training demonstrations' step gains (``GAIN_QUANTILE``, ``GAIN_SHARE``):
@@ -26,6 +39,8 @@ count as equally good, so the shorter one wins.
 
 import numpy as np
 
+from ..checks import check_number
+from ..errors import ModelError
 from .space import physical_bounds
 
 SUPPORT_MARGIN = 0.1
@@ -41,7 +56,6 @@ def support_bounds(operators, margin=SUPPORT_MARGIN):
     if margin is None or "support_min" not in demo:
         return {}
     if not (np.isfinite(margin) and margin >= 0):
-        from ..errors import ModelError
         raise ModelError(f"support_margin must be a number >= 0 or None, got {margin!r}")
     lo, hi = np.asarray(demo["support_min"], float), np.asarray(demo["support_max"], float)
     names = list(operators.fluent_names)
@@ -63,6 +77,34 @@ def support_floor(operators, margin=SUPPORT_MARGIN):
     names = list(operators.fluent_names)
     return {n: float(demo["extent_min"][names.index(n)])
             for n in operators.scales.relative_fluents}
+
+
+def extent_floor(operators, margin=SUPPORT_MARGIN, min_extent=None):
+    """(floor {fluent: lo}, sources {fluent: "user" | "demonstrations"}): the data's floor
+    (``support_floor``) raised to ``min_extent`` (metres, None: no user floor) on every
+    extent (relative fluent), each labelled with whose value holds (a tie is the
+    user's: it holds whatever the data say)."""
+    data = support_floor(operators, margin)
+    if min_extent is None:
+        return data, {n: "demonstrations" for n in data}
+    min_extent = check_number(min_extent, "min_extent (metres)", 0, error=ModelError)
+    floor, source = {}, {}
+    for n in operators.scales.relative_fluents:
+        d = data.get(n)
+        if d is not None and d > float(min_extent):
+            floor[n], source[n] = d, "demonstrations"
+        else:
+            floor[n], source[n] = float(min_extent), "user"
+    return floor, source
+
+
+def start_floor(operators, min_extent=None):
+    """{fluent: min_extent} on every extent (relative fluent): the least value a fold may
+    start at, the user's floor; {} without one."""
+    if min_extent is None:
+        return {}
+    min_extent = check_number(min_extent, "min_extent (metres)", 0, error=ModelError)
+    return {n: min_extent for n in operators.scales.relative_fluents}
 
 
 def with_floor(bounds, floor):
