@@ -31,6 +31,11 @@ is a sum of one function per fluent) and operator by operator; and the noise flo
 cloth-world states seen again with other camera seeds, a jittered fold made again -- says
 how close any model could come (``--no-noise`` skips it).
 
+The closed loop runs once more with a user's floor on the extents (``--min-extent``,
+default 0.15 m, the plan option of that name): the narrow folds under it against those
+under the data's own floor (the narrowest training key frame, 0.121 m), and what the
+stricter floor costs in utility and against the recipe.
+
 After each fold of the open loop, the benchmark also says whether the plan's next operator
 still applies to the observed state (drift) and whether a plan made from that state would
 start with it (re-planning agreement).
@@ -43,6 +48,7 @@ import json
 import os
 import sys
 import time
+from dataclasses import replace
 
 import numpy as np
 from tqdm.auto import tqdm
@@ -95,27 +101,33 @@ def recipe(kind, seed, jitter):
 
 
 def run_garment(job):
-    """Closed loop, open loop and the recipe on one garment: plain numbers."""
-    kind, seed, jitter, planner, refined = job
+    """Closed loop, open loop and the recipe on one garment: plain numbers; with a user's
+    floor on the extents (``job[5]``, metres), the closed loop again under it
+    ("closed_floor")."""
+    kind, seed, jitter, planner, refined, *rest = job
+    floor = rest[0] if rest else None
     utility, ops = bundled_models()
     ops = refined or ops
     table = load_table()
     demos = (table, utility.train_videos_)
     out = {"kind": kind, "seed": seed, "jitter": jitter}
-    for mode in ("closed", "open"):
+    for mode in ("closed", "open") + (("closed_floor",) if floor is not None else ()):
         cloth, garment = lay_out(kind, seed, jitter)
-        ex = execute(utility, ops, cloth, planner=planner, demonstrations=demos,
+        ex = execute(utility, ops, cloth, planner=planner if mode != "closed_floor" else
+                     replace(planner, min_extent=floor), demonstrations=demos,
                      garment=garment,
-                     settings=ExecuteSettings(closed_loop=mode == "closed", validate=False),
+                     settings=ExecuteSettings(closed_loop=mode != "open", validate=False),
                      actuator=ClothWorldActuator(jitter=jitter, seed=seed),
                      observer=CameraObserver(seed=seed))
         first = ex.plans[0] if ex.plans else None
-        steps, errors, narrow = [], [], 0
+        steps, errors, narrow, seen_narrow = [], [], 0, 0
         extent = min(ex.initial["cloth"]["extent_m"])
         for s in ex.steps:
             if s["status"] != "done":
                 continue
             narrow += extent < NARROW_M
+            seen = s["observed"]["fluents_before"]     # what the planner's floor reads
+            seen_narrow += min(seen["width"], seen["height"]) < NARROW_M
             extent = min(s["cloth"]["extent_m"])
             steps.append((s["predicted"]["gain"], s["one_step"]["gain"],
                           s["observed"]["gain"]))
@@ -133,6 +145,8 @@ def run_garment(job):
                      "utility_initial": ex.totals["utility_initial"],
                      "utility_final": ex.totals["utility_final"],
                      "layers": ex.totals["final_cloth"]["max_layers"], "narrow": narrow,
+                     "narrow_seen": seen_narrow,
+                     "min_extent": floor if mode == "closed_floor" else None,
                      "end": ex.end["reason"]}
     u, layers, made, missed = recipe(kind, seed, jitter)
     out["recipe"] = {"utility_final": u, "layers": layers, "made": made, "rejected": missed}
@@ -359,6 +373,8 @@ def summarise(results, mode):
             "median_layers": float(np.median([r[mode]["layers"] for r in results])),
             "recipe_layers": float(np.median([r["recipe"]["layers"] for r in results])),
             "narrow": sum(r[mode]["narrow"] for r in results),
+            "narrow_seen": sum(r[mode].get("narrow_seen", 0) for r in results),
+            "mean_utility": float(np.mean([r[mode]["utility_final"] for r in results])),
             "next_applies": [a for r in results for a in r[mode]["next_applies"]],
             "replan_agrees": [a for r in results for a in r[mode]["replan_agrees"]]}
 
@@ -373,6 +389,34 @@ def demonstrated_narrow(table, videos):
     starts = np.concatenate([np.minimum(X[:-1, w], X[:-1, h]) for X in
                              (table.values[table.rows_of(int(v))] for v in videos)])
     return int((starts < NARROW_M).sum()), len(starts), float(starts.min())
+
+
+def floor_table(closed, floored, floor, data_floor):
+    """The closed loop under the data's floor on the extents (the narrowest training key
+    frame) and again under a user's ``floor`` (metres): the narrow folds and what the
+    stricter floor costs."""
+    def pct(k, n):
+        return f"{k}/{n} ({100 * k / n:.0f}%)" if n else "-"
+
+    def narrow(s):
+        return (f"{s['narrow']} of {s['steps']} (as the camera saw the cloth: "
+                f"{s['narrow_seen']})")
+
+    lo = ", ".join(f"{n} {v:.3f}" for n, v in data_floor.items()) or "none"
+    rows = [
+        (f"folds on cloth under {NARROW_M} m across", "none", narrow(closed), narrow(floored)),
+        ("final actual utility >= the recipe's", ">= 90%", pct(closed["beat_recipe"], closed["n"]),
+         pct(floored["beat_recipe"], floored["n"])),
+        ("mean final actual utility", "", f"{closed['mean_utility']:.3f}",
+         f"{floored['mean_utility']:.3f}"),
+        ("median stack depth (layers) vs the recipe's", "<= 1.25x",
+         f"{closed['median_layers']:.0f} vs {closed['recipe_layers']:.0f}",
+         f"{floored['median_layers']:.0f} vs {floored['recipe_layers']:.0f}"),
+        ("garments that get a plan", "100%", pct(closed["planned"], closed["n"]),
+         pct(floored["planned"], floored["n"])),
+    ]
+    return format_table(["measure", "target", f"closed loop, the data's floor ({lo} m)",
+                         f"closed loop, user floor {floor:g} m"], rows)
 
 
 def targets_table(closed, open_, videos, demo_narrow=None):
@@ -476,6 +520,10 @@ def main():
                          "videos-only model's folds, then the refined model's, pooled)")
     ap.add_argument("--save-refined", metavar="FILE",
                     help="write the experience-refined operator model there")
+    ap.add_argument("--min-extent", type=min_extent, default=NARROW_M, metavar="METRES",
+                    help="also run the closed loop with this user's floor on width and height "
+                         "(plan --min-extent), beside the data's floor (default %(default)g; "
+                         "'none': not)")
     ap.add_argument("--json", metavar="FILE", help="also write every number as JSON")
     ap.add_argument("--plot", metavar="FILE.png", help="also draw predicted vs actual gain")
     ap.add_argument("--no-progress", action="store_true",
@@ -505,7 +553,7 @@ def main():
     with Runner(workers=None if args.scheduler or args.jobs < 2 else args.jobs,
                 scheduler=args.scheduler) as run:
         for key, model in models.items():
-            jobs = [(k, s, j, planner, model) for k, s, j in gs]
+            jobs = [(k, s, j, planner, model, args.min_extent) for k, s, j in gs]
             runs[key] = run.map(run_garment, jobs, names=[f"{k} seed {s}" for k, s, _ in gs],
                                 desc=f"garments ({key})", unit="garment",
                                 progress=not args.no_progress, strict=True).results
@@ -561,6 +609,20 @@ def main():
     if args.json:
         with open(args.json, "w") as fh:
             json.dump(out, fh, indent=1, default=str)
+
+
+def min_extent(text):
+    """--min-extent: metres >= 0 (finite), or 'none'."""
+    from deductive_fold.checks import check_number
+    from deductive_fold.errors import DataError
+
+    if text.strip().lower() == "none":
+        return None
+    try:
+        return check_number(float(text), "--min-extent", 0)
+    except (ValueError, DataError) as exc:
+        raise argparse.ArgumentTypeError(f"{text!r}: {exc}" if isinstance(exc, DataError)
+                                         else f"{text!r} is not a number of metres") from None
 
 
 def experience_model(args, utility, ops, planner):
@@ -639,6 +701,16 @@ def report(key, results, videos, names, model, demo_narrow=None):
     print(f"\nTargets (issue 10), {key} model; closed loop: {closed['steps']} folds, "
           f"{closed['replans']} re-plans; open loop: {open_['steps']} folds")
     print(targets_table(closed, open_, videos, demo_narrow))
+    out = {"garments": results, "closed": closed, "open": open_}
+    if results and "closed_floor" in results[0]:
+        floored = summarise(results, "closed_floor")
+        floor = results[0]["closed_floor"]["min_extent"]
+        from deductive_fold.planner.support import support_floor
+        print(f"\nThe closed loop again with a user's floor on the extents "
+              f"(--min-extent {floor:g}: no plan makes width or height narrower), against the "
+              f"data's floor (the narrowest training key frame)")
+        print(floor_table(closed, floored, floor, support_floor(model or bundled_models()[1])))
+        out["closed_floor"] = floored
     for mode, summary in (("closed", closed), ("open", open_)):
         fl, per_op = attribution(results, mode, "one_step", names)
         fl_plan, per_op_plan = attribution(results, mode, "plan", names)
@@ -662,7 +734,7 @@ def report(key, results, videos, names, model, demo_narrow=None):
     print("\n... and what a model that predicted some fluents' changes exactly (and kept its "
           "errors on the others) would reach, one step, closed loop")
     print(format_table(["fluents predicted exactly", "r", "MAE"], exact, "{:.2f}"))
-    return {"garments": results, "closed": closed, "open": open_}
+    return out
 
 
 if __name__ == "__main__":
