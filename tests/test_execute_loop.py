@@ -218,3 +218,33 @@ def test_the_reader_rejects_what_is_not_json(tmp_path):
         load_execution(bad)
     with pytest.raises(SchemaError, match="not found"):
         load_execution(tmp_path / "missing.json")
+
+
+def test_model_predictive_control_predicts_every_step_from_the_state_seen_before_it(
+        models, table):
+    """replan="every": after each fold the loop plans again from what it saw, so each step
+    is made by a plan made from the observation just before it and its prediction is the
+    operator's effect from that observation (the one-step one, to the plan's 4 places);
+    each plan says when it was made and why."""
+    utility, ops = models
+    cloth, garment = lay_out("t-shirt", seed=1, jitter=True)
+    ex = execute(utility, ops, cloth, demonstrations=(table, utility.train_videos_),
+                 garment=garment, settings=ExecuteSettings(validate=False, replan="every"),
+                 actuator=ClothWorldActuator(jitter=True, seed=1))
+    assert ex.totals["done"] >= 3
+    for s in ex.done:
+        plan = ex.plans[s["plan"]]
+        assert plan["at_step"] == s["index"] - 1 and s["plan_step"] == 1
+        assert s["predicted"]["fluents_before"] == pytest.approx(
+            s["observed"]["fluents_before"], abs=1e-4)
+        assert s["predicted"]["gain"] == pytest.approx(s["one_step"]["gain"], abs=2e-3)
+    assert all(p["reason"] for p in ex.plans)
+    assert any("every observation" in p["reason"] for p in ex.plans[1:]) or all(
+        not s["region"]["inside"] for s in ex.done[:-1])
+
+
+def test_the_loop_settings_reject_an_unknown_replan_mode():
+    from deductive_fold.errors import ModelError
+
+    with pytest.raises(ModelError, match="replan must be one of region, every"):
+        ExecuteSettings(replan="sometimes").check()

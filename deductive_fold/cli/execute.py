@@ -23,7 +23,7 @@ EXECUTION_FILE = OUTPUTS / "execution.json"
 
 
 def register(sub):
-    from ..execute.settings import ExecuteSettings
+    from ..execute.settings import REPLAN, ExecuteSettings
 
     d, e = PlannerSettings(), ExecuteSettings()
     p = add_verb(
@@ -64,6 +64,10 @@ def register(sub):
                         "imprecision")
     p.add_argument("--open-loop", action="store_true",
                    help="carry the first plan out as it is: never plan again")
+    p.add_argument("--replan", choices=list(REPLAN), default=e.replan,
+                   help="closed loop: plan again when an observation leaves the predicted "
+                        "region (region), or from every observation, as model-predictive "
+                        "control does (every) (default %(default)s)")
     p.add_argument("--tolerance", type=number(0, lo_open=True), default=e.tolerance,
                    help="half-width of the predicted region, in spreads of the operator's "
                         "effects (default %(default)g)")
@@ -248,6 +252,7 @@ def cmd_execute(args):
     table = load_data(args)
     plan, utility, operators, sources = _models(args, table)
     settings = ExecuteSettings(closed_loop=not args.open_loop, tolerance=args.tolerance,
+                               replan=args.replan,
                                max_steps=args.max_steps, validate=not args.no_validate)
     try:
         settings.check()

@@ -22,7 +22,11 @@ Each step:
    of the predicted value (a spread is the operator's own spread of effects, at least
    ``min_spread`` of the demonstrations' spread of changes), and the next planned operator
    must apply there. Outside it, the loop plans again from the observed state, with the
-   steps left of the budget (``max_steps``, default the planner's ``max_depth``);
+   steps left of the budget (``max_steps``, default the planner's ``max_depth``). With
+   ``replan="every"`` it plans again from every observation, inside the region or not (as
+   model-predictive control does): each step is then made and predicted by a plan made
+   from the state seen just before it (the step's ``plan`` names the plan, the plan's
+   ``at_step`` when it was made);
 6. an actuator that knows what its fold should have made (``ActResult.expected``: the
    robot's planned fold) has that cloth observed too, with the same camera noise; a step
    whose utility is off that expected one, fluent by fluent (per fluent the median over
@@ -341,9 +345,16 @@ class _Loop:
             record["region"] = region
             x, k = y, k + 1
             det = record.get("detection") or {}
-            if closed and (not region["inside"] or det.get("flagged")):
+            # model-predictive control plans again from every observation, except after
+            # the plan's last step when the observation lies where it said: the loop ends
+            # there as it does without (the plan is complete)
+            every = self.settings.replan == "every" and k < len(plan.steps)
+            if closed and (every or not region["inside"] or det.get("flagged")):
                 record["replanned"] = True
                 why = [] if region["inside"] else [region["why"]]
+                if every and not why:
+                    why.append("planned again from every observation (model-predictive "
+                               "control)")
                 if det.get("flagged"):
                     off, dev = det["shortfall"], det.get("deviation", abs(det["shortfall"]))
                     if abs(off) > det["threshold"]:
@@ -360,6 +371,11 @@ class _Loop:
                 try:
                     plan = self.make_plan(x, record["index"], "; ".join(why))
                 except (NotApplicableError, NoOperatorsError) as exc:
+                    if every and region["inside"] and not det.get("flagged"):
+                        # the observation is where the plan said and a plan from it finds
+                        # nothing: go on with the plan as it was (complete if it is done)
+                        record["replanned"] = False
+                        continue
                     end = ("no operator", " ".join(str(exc).split()))
                     break
                 k = 0

@@ -9,6 +9,10 @@ import numpy as np
 from ..errors import ModelError
 
 MAX_DETECTION_FRAMES = 16
+# when the closed loop plans again: "region" when an observation leaves the predicted
+# region (or a fault is flagged); "every" from every observation, as model-predictive
+# control does, so each step is predicted from the state seen just before it
+REPLAN = ("region", "every")
 
 
 @dataclass
@@ -16,6 +20,7 @@ class ExecuteSettings:
     """How the loop runs (see the module docstring)."""
 
     closed_loop: bool = True
+    replan: str = "region"        # closed loop: when to plan again (REPLAN)
     tolerance: float = 2.0        # half-width of the predicted region, in spreads
     min_spread: float = 0.25      # floor of a spread, in the demonstrations' spread of changes
     max_steps: int = None         # folds attempted at most; None: the planner's max_depth
@@ -32,6 +37,8 @@ class ExecuteSettings:
     detection_frames_max: int = 5
 
     def check(self):
+        if self.replan not in REPLAN:
+            raise ModelError(f"replan must be one of {', '.join(REPLAN)}, got {self.replan!r}")
         if not (isinstance(self.tolerance, (int, float)) and math.isfinite(self.tolerance)
                 and self.tolerance > 0):
             raise ModelError(f"tolerance must be a number > 0, got {self.tolerance!r}")
