@@ -6,7 +6,7 @@ import json
 import pytest
 
 from deductive_fold.domain.garment import GarmentFacts
-from deductive_fold.errors import SchemaError
+from deductive_fold.errors import ModelError, SchemaError
 from deductive_fold.execute import (
     ClothWorldActuator,
     ExecuteSettings,
@@ -53,11 +53,18 @@ def test_a_closed_loop_execution_records_prediction_and_observation(towel_run, m
                   for k in ("fluents_before", "fluents_after"))
         assert obs["utility_before"] == pytest.approx(u0)
         assert obs["gain"] == pytest.approx(u1 - u0)
-        # the plan's prediction is the plan's, the one-step one the operator's at the state
+        # the plan's prediction is the plan's, the one-step one the operator's at the state;
+        # closed loop, the step's prediction is the one made from the state seen before it
         plan = ex.plans[s["plan"]]
-        assert s["predicted"]["gain"] == pytest.approx(plan["predicted_gains"][s["plan_step"] - 1])
+        assert s["plan_prediction"]["gain"] == pytest.approx(
+            plan["predicted_gains"][s["plan_step"] - 1])
+        assert s["plan_prediction"]["made_from"] == "plan"
         one = ops.apply([obs["fluents_before"][n] for n in names], s["operator"], facts)
         assert [s["one_step"]["fluents_after"][n] for n in names] == pytest.approx(list(one))
+        assert s["predicted"]["made_from"] == "observed"
+        assert s["predicted"]["fluents_before"] == obs["fluents_before"]
+        assert [s["predicted"]["fluents_after"][n] for n in names] == pytest.approx(list(one))
+        assert s["predicted"]["gain"] == pytest.approx(s["one_step"]["gain"])
         assert s["primitive"]["operator"] == s["operator"]
         assert s["primitive"]["primitive"].startswith("fold_half_")     # a towel: no sleeves
         assert isinstance(s["region"]["inside"], bool)
@@ -67,7 +74,7 @@ def test_a_closed_loop_execution_records_prediction_and_observation(towel_run, m
         spread = max(0.25 * ops.scales.nonzero("delta_std")[w],
                      ops.operator(s["operator"]).spread[w]) * facts.flat["width"]
         assert s["region"]["deviation"]["width"] == pytest.approx(
-            (obs["fluents_after"]["width"] - s["predicted"]["fluents_after"]["width"])
+            (obs["fluents_after"]["width"] - s["plan_prediction"]["fluents_after"]["width"])
             / spread, abs=1e-3)
         prev = obs["fluents_after"]
     # a re-plan happens exactly after the steps whose observation left the region
@@ -241,10 +248,31 @@ def test_model_predictive_control_predicts_every_step_from_the_state_seen_before
     assert all(p["reason"] for p in ex.plans)
     assert any("every observation" in p["reason"] for p in ex.plans[1:]) or all(
         not s["region"]["inside"] for s in ex.done[:-1])
+    # ... and the plan's own prediction is then the one from that observation too
+    for s in ex.done:
+        assert s["plan_prediction"]["gain"] == pytest.approx(s["one_step"]["gain"], abs=2e-3)
+
+
+def test_open_loop_steps_are_predicted_by_the_plan_and_closed_loop_ones_can_be(models, table):
+    """Open loop, a step's prediction stays the first plan's; closed loop with
+    predict="plan", the plan's made at the last re-plan."""
+    utility, ops = models
+    for settings in (ExecuteSettings(closed_loop=False, validate=False),
+                     ExecuteSettings(predict="plan", validate=False)):
+        cloth, garment = lay_out("towel", seed=0)
+        ex = execute(utility, ops, cloth, demonstrations=(table, utility.train_videos_),
+                     garment=garment, settings=settings)
+        assert ex.done
+        for s in ex.done:
+            plan = ex.plans[s["plan"]]
+            assert s["predicted"] == s["plan_prediction"]
+            assert s["predicted"]["made_from"] == "plan"
+            assert s["predicted"]["gain"] == pytest.approx(
+                plan["predicted_gains"][s["plan_step"] - 1])
+    with pytest.raises(ModelError, match="predict must be one of observed, plan"):
+        ExecuteSettings(predict="guess").check()
 
 
 def test_the_loop_settings_reject_an_unknown_replan_mode():
-    from deductive_fold.errors import ModelError
-
     with pytest.raises(ModelError, match="replan must be one of region, every"):
         ExecuteSettings(replan="sometimes").check()

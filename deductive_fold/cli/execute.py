@@ -23,7 +23,7 @@ EXECUTION_FILE = OUTPUTS / "execution.json"
 
 
 def register(sub):
-    from ..execute.settings import REPLAN, ExecuteSettings
+    from ..execute.settings import PREDICT, REPLAN, ExecuteSettings
 
     d, e = PlannerSettings(), ExecuteSettings()
     p = add_verb(
@@ -68,6 +68,10 @@ def register(sub):
                    help="closed loop: plan again when an observation leaves the predicted "
                         "region (region), or from every observation, as model-predictive "
                         "control does (every) (default %(default)s)")
+    p.add_argument("--predict", choices=list(PREDICT), default=e.predict,
+                   help="closed loop: predict each step from the state the camera saw just "
+                        "before it (observed), or take the prediction of the plan made at "
+                        "the last re-plan (plan) (default %(default)s)")
     p.add_argument("--tolerance", type=number(0, lo_open=True), default=e.tolerance,
                    help="half-width of the predicted region, in spreads of the operator's "
                         "effects (default %(default)g)")
@@ -252,7 +256,7 @@ def cmd_execute(args):
     table = load_data(args)
     plan, utility, operators, sources = _models(args, table)
     settings = ExecuteSettings(closed_loop=not args.open_loop, tolerance=args.tolerance,
-                               replan=args.replan,
+                               replan=args.replan, predict=args.predict,
                                max_steps=args.max_steps, validate=not args.no_validate)
     try:
         settings.check()

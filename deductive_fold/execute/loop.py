@@ -15,8 +15,12 @@ Each step:
    as a fault and, closed loop, the plan is made again without that operator until a fold
    succeeds;
 3. the observer renders the cloth and measures its fluents (``sensing.CameraObserver``);
-4. the step is recorded with the plan's prediction, the operator's effect from the
-   observed state (``one_step``) and the observation, each with its utility and gain;
+4. the step is recorded with its prediction (``predicted``: closed loop, by default
+   ``predict="observed"``, the operator's effect from the state the camera saw just
+   before the fold, made before it, as model-predictive control predicts; open loop, or
+   ``predict="plan"``, the plan's, made at the last (re-)plan: ``made_from`` says which),
+   the plan's prediction (``plan_prediction``), the operator's effect from the observed
+   state (``one_step``) and the observation, each with its utility and gain;
 5. closed loop, the observation is checked against the predicted region: every fluent the
    utility or the next operator's precondition reads must lie within ``tolerance`` spreads
    of the predicted value (a spread is the operator's own spread of effects, at least
@@ -216,16 +220,24 @@ class _Loop:
     def predicted(self, step):
         return {"fluents_before": step["fluents_before"], "fluents_after": step["fluents_after"],
                 "utility_before": step["utility_before"], "utility_after": step["utility_after"],
-                "gain": step["gain"]}
+                "gain": step["gain"], "made_from": "plan"}
 
     def attempt(self, cloth, x, plan, k):
         """Map and make step k of ``plan`` on ``cloth`` (observed as ``x``): (record,
         cloth after, fluents observed after or None if the fold was rejected)."""
         step = plan.steps[k]
         name = step["operator"]
-        record = {"index": len(self.steps) + 1, "operator": name, "plan": len(self.plans) - 1,
-                  "plan_step": k + 1, "predicted": self.predicted(step)}
         u0 = self.U(x)
+        # the prediction of the step from the state just seen, made before the fold
+        one = np.asarray(self.operators.apply(x, name, self.facts), float)
+        from_plan = self.predicted(step)
+        predicted = from_plan
+        if self.settings.closed_loop and self.settings.predict == "observed":
+            predicted = {"fluents_before": self.fluents(x), "fluents_after": self.fluents(one),
+                         "utility_before": u0, "utility_after": self.U(one),
+                         "gain": self.U(one) - u0, "made_from": "observed"}
+        record = {"index": len(self.steps) + 1, "operator": name, "plan": len(self.plans) - 1,
+                  "plan_step": k + 1, "predicted": predicted, "plan_prediction": from_plan}
         try:
             choice = choose_fold(self.operators, name, x, cloth, self.facts)
             result = self.actuator.act(cloth, choice, record["index"])
@@ -237,7 +249,6 @@ class _Loop:
             return record, cloth, None
         seen = self.n_seen
         y = self.observe(result.cloth)
-        one = np.asarray(self.operators.apply(x, name, self.facts), float)
         if result.expected is not None:
             # what the fold should have made, seen with the same camera noise as what it
             # made, and both again in more frames of the camera while in doubt: a fluent
@@ -426,6 +437,7 @@ def execute(utility, operators, cloth, plan=None, planner=None, settings=None, a
               "replans": max(0, len(loop.plans) - 1), "utility_initial": initial["utility"],
               "utility_final": loop.U([final[n] for n in loop.names]),
               "predicted_gain": float(sum(s["predicted"]["gain"] for s in done)),
+              "plan_predicted_gain": float(sum(s["plan_prediction"]["gain"] for s in done)),
               "actual_gain": float(sum(s["observed"]["gain"] for s in done)),
               "flagged": sum(1 for s in done if (s.get("detection") or {}).get("flagged")),
               "final_cloth": last}

@@ -10,7 +10,11 @@ which observed state, its operators and predicted utilities, UP's verdict), and 
 - ``operator``, the plan and plan step it came from, ``status`` ("done" or "rejected");
 - ``primitive``: the mapping's choice (``FoldChoice.to_dict``) and ``executed``: the
   FoldAction the actuator made (with jitter it differs from the chosen one);
-- ``predicted``: the plan's fluents and utility before and after the step, and its gain;
+- ``predicted``: the prediction of the step, fluents and utility before and after, and its
+  gain; ``made_from`` "observed" (closed loop: the operator's effect from the state seen
+  just before the fold) or "plan" (the plan's, made at the last (re-)plan);
+- ``plan_prediction``: the plan's prediction of the step (the same as ``predicted`` when
+  that is made from the plan);
 - ``one_step``: the operator's effect from the state observed before the step;
 - ``observed``: the fluents the camera and the extractor measured before and after, their
   utility and the actual gain;

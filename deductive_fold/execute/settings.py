@@ -13,6 +13,10 @@ MAX_DETECTION_FRAMES = 16
 # region (or a fault is flagged); "every" from every observation, as model-predictive
 # control does, so each step is predicted from the state seen just before it
 REPLAN = ("region", "every")
+# what a closed-loop step's ``predicted`` is: "observed", the operator's effect from the
+# state the camera saw just before the fold (made before the fold, as model-predictive
+# control predicts), or "plan", the prediction of the plan made at the last (re-)plan
+PREDICT = ("observed", "plan")
 
 
 @dataclass
@@ -21,6 +25,7 @@ class ExecuteSettings:
 
     closed_loop: bool = True
     replan: str = "region"        # closed loop: when to plan again (REPLAN)
+    predict: str = "observed"     # closed loop: what a step's prediction is made from
     tolerance: float = 2.0        # half-width of the predicted region, in spreads
     min_spread: float = 0.25      # floor of a spread, in the demonstrations' spread of changes
     max_steps: int = None         # folds attempted at most; None: the planner's max_depth
@@ -37,6 +42,9 @@ class ExecuteSettings:
     detection_frames_max: int = 5
 
     def check(self):
+        if self.predict not in PREDICT:
+            raise ModelError(f"predict must be one of {', '.join(PREDICT)}, got "
+                             f"{self.predict!r}")
         if self.replan not in REPLAN:
             raise ModelError(f"replan must be one of {', '.join(REPLAN)}, got {self.replan!r}")
         if not (isinstance(self.tolerance, (int, float)) and math.isfinite(self.tolerance)
