@@ -103,9 +103,10 @@ def recipe(kind, seed, jitter):
 def run_garment(job):
     """Closed loop, open loop and the recipe on one garment: plain numbers; with a user's
     floor on the extents (``job[5]``, metres), the closed loop again under it
-    ("closed_floor")."""
+    ("closed_floor"); ``job[6]``: when the closed loop plans again (ExecuteSettings.replan)."""
     kind, seed, jitter, planner, refined, *rest = job
     floor = rest[0] if rest else None
+    replan = rest[1] if len(rest) > 1 else ExecuteSettings().replan
     utility, ops = bundled_models()
     ops = refined or ops
     table = load_table()
@@ -116,7 +117,8 @@ def run_garment(job):
         ex = execute(utility, ops, cloth, planner=planner if mode != "closed_floor" else
                      replace(planner, min_extent=floor), demonstrations=demos,
                      garment=garment,
-                     settings=ExecuteSettings(closed_loop=mode != "open", validate=False),
+                     settings=ExecuteSettings(closed_loop=mode != "open", validate=False,
+                                              replan=replan),
                      actuator=ClothWorldActuator(jitter=jitter, seed=seed),
                      observer=CameraObserver(seed=seed))
         first = ex.plans[0] if ex.plans else None
@@ -130,7 +132,8 @@ def run_garment(job):
             seen_narrow += min(seen["width"], seen["height"]) < NARROW_M
             extent = min(s["cloth"]["extent_m"])
             steps.append((s["predicted"]["gain"], s["one_step"]["gain"],
-                          s["observed"]["gain"]))
+                          s["observed"]["gain"],
+                          s.get("plan_prediction", s["predicted"])["gain"]))
             errors.append(gain_error(utility, s, ops.fluent_names))
         agree = replan_agreement(utility, ops, ex, planner, demos) if mode == "open" else []
         out[mode] = {"planned": bool(first and first["operators"]),
@@ -366,6 +369,11 @@ def summarise(results, mode):
             "r": pearson(pred, act), "mae": float(np.mean(np.abs(pred - act))) if steps else
             float("nan"), "r_one_step": pearson(one, act),
             "mae_one_step": float(np.mean(np.abs(one - act))) if steps else float("nan"),
+            # the plan's prediction, made at the last (re-)plan (a closed-loop step's own
+            # is made from the state seen just before it: ExecuteSettings.predict)
+            "r_plan": pearson([s[-1] for s in steps], act),
+            "mae_plan": float(np.mean(np.abs(np.array([s[-1] for s in steps]) - act)))
+            if steps else float("nan"),
             "planned": len(planned), "executed_fully": len(full),
             "rejected": sum(r[mode]["rejected"] for r in results),
             "replans": sum(r[mode]["replans"] for r in results),
@@ -435,6 +443,9 @@ def targets_table(closed, open_, videos, demo_narrow=None):
         ("  the same, predicted one step from the observed state", "",
          f"r {closed['r_one_step']:.2f}, MAE {closed['mae_one_step']:.2f}",
          f"r {open_['r_one_step']:.2f}, MAE {open_['mae_one_step']:.2f}"),
+        ("  the same, the plan's prediction (made at the last re-plan)", "",
+         f"r {closed['r_plan']:.2f}, MAE {closed['mae_plan']:.2f}",
+         f"r {open_['r_plan']:.2f}, MAE {open_['mae_plan']:.2f}"),
         ("garments that get a plan", "100%", pct(closed["planned"], closed["n"]),
          pct(open_["planned"], open_["n"])),
         ("planned steps the world can execute (plans without a rejected fold)", "100%",
@@ -473,7 +484,7 @@ def plot_gains(runs, path):
                              sharey=True, squeeze=False)
     for row, (key, results) in zip(axes, runs.items()):
         for ax, mode in zip(row, ("closed", "open")):
-            steps = np.array([s for r in results for s in r[mode]["steps"]]).reshape(-1, 3)
+            steps = np.array([s[:3] for r in results for s in r[mode]["steps"]]).reshape(-1, 3)
             s = summarise(results, mode)
             ax.scatter(steps[:, 0], steps[:, 2], s=14, alpha=0.7, label=f"plan's prediction "
                        f"(r {s['r']:.2f}, MAE {s['mae']:.2f})")
@@ -518,12 +529,21 @@ def main():
     ap.add_argument("--refine-rounds", type=int, default=2, metavar="N",
                     help="rounds of experience for the refined model (default 2: the "
                          "videos-only model's folds, then the refined model's, pooled)")
+    ap.add_argument("--training-scale", type=int, default=1, metavar="K",
+                    help="gather the refined model's experience on K times the 35 training "
+                         "garments (default 1)")
+    ap.add_argument("--regimes", action="store_true",
+                    help="the refined model may split an operator's effect in regimes "
+                         "(operators refine --regimes)")
     ap.add_argument("--save-refined", metavar="FILE",
                     help="write the experience-refined operator model there")
     ap.add_argument("--min-extent", type=min_extent, default=NARROW_M, metavar="METRES",
                     help="also run the closed loop with this user's floor on width and height "
                          "(plan --min-extent), beside the data's floor (default %(default)g; "
                          "'none': not)")
+    ap.add_argument("--replan", choices=["region", "every"], default=ExecuteSettings().replan,
+                    help="when the closed loop plans again: when an observation leaves the "
+                         "predicted region, or from every observation (default %(default)s)")
     ap.add_argument("--json", metavar="FILE", help="also write every number as JSON")
     ap.add_argument("--plot", metavar="FILE.png", help="also draw predicted vs actual gain")
     ap.add_argument("--no-progress", action="store_true",
@@ -553,7 +573,7 @@ def main():
     with Runner(workers=None if args.scheduler or args.jobs < 2 else args.jobs,
                 scheduler=args.scheduler) as run:
         for key, model in models.items():
-            jobs = [(k, s, j, planner, model, args.min_extent) for k, s, j in gs]
+            jobs = [(k, s, j, planner, model, args.min_extent, args.replan) for k, s, j in gs]
             runs[key] = run.map(run_garment, jobs, names=[f"{k} seed {s}" for k, s, _ in gs],
                                 desc=f"garments ({key})", unit="garment",
                                 progress=not args.no_progress, strict=True).results
@@ -636,10 +656,13 @@ def experience_model(args, utility, ops, planner):
 
     if args.refined_model:
         return load_operators(args.refined_model), None
+    from deductive_fold.execute.experience import training_garments
+
     refined, experience, _ = refine_by_experience(
         utility, ops, args.refine_rounds, planner=planner,
+        garments=training_garments(args.training_scale),
         demonstrations=(load_table(), utility.train_videos_),
-        progress=not args.no_progress)
+        progress=not args.no_progress, regimes=args.regimes)
     if args.save_refined:
         refined.save(args.save_refined)
     return refined, experience

@@ -101,8 +101,15 @@ def test_experience_from_an_execution(models, table):
 
 
 def test_training_garments_are_not_the_benchmarks():
+    from deductive_fold.execute.experience import training_garments
+
     seeds = {s for _, s, _ in TRAINING_GARMENTS}
     assert min(seeds) >= 1000 and len(TRAINING_GARMENTS) == 35
+    more = training_garments(2)
+    assert len(more) == 70 and set(TRAINING_GARMENTS) < set(more)
+    assert sum(k == "t-shirt" for k, _, _ in more) == 40 and min(s for _, s, _ in more) >= 1000
+    with pytest.raises(DataError, match="scale"):
+        training_garments(0)
 
 
 def test_operators_refine_cli_learns_from_execution_files(models, table, tmp_path, run_cli):
@@ -127,6 +134,13 @@ def test_operators_refine_cli_learns_from_execution_files(models, table, tmp_pat
     assert data["refined"] and set(data["refined"]) <= set(ops.names)
     back = load_operators(out)
     assert back.training["effects"]["refined"] == data["refined"]
+    assert data["regimes"] is None
+    # --regimes: 4 folds are too few for two parts of 2 from 2 garments each: no split
+    code, text, _ = run_cli("operators", "refine", "--executions", *files, "--operators",
+                            "bundled", "--utility", "bundled", "--min-transitions", "2",
+                            "--min-garments", "2", "--regimes", "-o", str(out), "--json")
+    assert code == 0 and json.loads(text)["regimes"] == {}
+    assert all(op.regime is None for op in load_operators(out))
     code, _, err = run_cli("operators", "refine", "--executions", str(tmp_path / "none.json"),
                            "--operators", "bundled", "-o", str(tmp_path / "x.json"))
     assert code == 2 and "none.json" in err and not (tmp_path / "x.json").exists()

@@ -152,9 +152,9 @@ def write_plan_text(fp, res, path):
     """ENHSP's plan as PDDL plan text (UP's PDDLWriter), checkable with the domain and
     problem beside it by any PDDL plan validator."""
     from unified_planning.io import PDDLWriter
-    from unified_planning.plans import ActionInstance, SequentialPlan
+    from unified_planning.plans import SequentialPlan
 
     from ..artifacts import atomic_write_text
 
-    plan = SequentialPlan([ActionInstance(fp.action_of[n], (fp.garment,)) for n in res.plan])
+    plan = SequentialPlan(fp.action_instances(res.plan))
     return atomic_write_text(path, PDDLWriter(fp.problem).get_plan(plan))

@@ -191,6 +191,14 @@ def register(sub):
                         "%(default)s)")
     q.add_argument("--min-garments", type=integer(2, 10_000), default=4,
                    help="fewest garments those folds come from (default %(default)s)")
+    q.add_argument("--training-scale", type=integer(1, 20), default=1, metavar="K",
+                   help="with --gather: K times the 35 training garments (20 K t-shirts, 3 K "
+                        "of each other kind, seeds 1000 and up; default %(default)s)")
+    q.add_argument("--regimes", action="store_true",
+                   help="also split an operator's effect in two parts of the state (height "
+                        "against a multiple of width), a linear law each, where "
+                        "cross-validation over garments beats one law; each part is its own "
+                        "PDDL action (<operator>__lo, <operator>__hi)")
     q.add_argument("-o", "--out", metavar="FILE", type=output_file,
                    help=f"model file to write (default: {REFINED_FILE}; replaced only when "
                         "named)")
@@ -306,26 +314,29 @@ def cmd_plot(args):
 
 
 def cmd_refine(args):
-    from ..execute.experience import from_executions, refine_by_experience
+    from ..execute.experience import from_executions, refine_by_experience, training_garments
     from ..execute.record import load_execution
     from ..operators.refine import refine_effects
 
     out = output_path(args.out, REFINED_FILE)
     table = load_data(args)
     utility, ops, _ = models_from_args(args, table, labels_from_args(args),
-                                       utility=bool(args.gather))
+                                       utility=bool(args.gather or args.regimes))
     if args.gather:
         refined, _, _ = refine_by_experience(
             utility, ops, args.rounds,
             demonstrations=(table, getattr(utility, "train_videos_", None) or []),
             progress=not getattr(args, "no_progress", False),
-            min_members=args.min_transitions, min_garments=args.min_garments)
+            min_members=args.min_transitions, min_garments=args.min_garments,
+            regimes=args.regimes, garments=training_garments(args.training_scale))
         source = refined.training["effects"]["source"]
     else:
         docs = [load_execution(p).to_dict() for p in args.executions]
         source = f"{len(docs)} execution file(s)"
         refined = refine_effects(ops, from_executions(docs, ops), args.min_transitions,
-                                 args.min_garments, source)
+                                 args.min_garments, source, regimes=args.regimes,
+                                 utility=utility.evaluator(list(ops.fluent_names))
+                                 if args.regimes else None)
     path = refined.save(out)
     eff = refined.training["effects"]
     lines = [f"refined the effects of {', '.join(eff['refined']) or 'no operator'} on "
@@ -335,3 +346,4 @@ def cmd_refine(args):
     lines += [f"  {op.name}: {op.describe_effect()}" for op in refined
               if op.name in eff["refined"]]
     emit(args, "\n".join(lines), {"model": str(path), **eff})
+

@@ -43,7 +43,7 @@ every non-zero constant at or above 1e-4 in size, which the PDDL writer prints a
 
 import math
 import re
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from decimal import ROUND_CEILING, ROUND_FLOOR, ROUND_HALF_EVEN, Decimal
 from fractions import Fraction
 
@@ -161,6 +161,29 @@ def goal_box(model, target, tolerance=GOAL_TOLERANCE, fluents="agreeing"):
                    f"+-{tolerance:g} std of the demonstrations' final states")
 
 
+PART_SEPARATOR = "__"     # the action of a regime part: <operator>__lo, <operator>__hi
+
+
+@dataclass(frozen=True)
+class ExactRegime:
+    """A regime split as the Problem holds it (``operators.model.Regime``): the ``hi`` part
+    applies where ``f_a - threshold * ref >= 0``, ref = ``f_b`` (a ratio, ``over`` b) or the
+    flat extent of a (``over`` None; 1 for a fluent that is not relative), the ``lo`` part
+    elsewhere. ``factor``/``offset``: per part (lo, hi), as ExactOperator's."""
+    fluent: int
+    over: int            # or None
+    threshold: Fraction
+    names: tuple         # ("lo", "hi")
+    factor: tuple        # (lo factors, hi factors)
+    offset: tuple
+
+    def above(self, x, flat=1):
+        """Whether the exact state ``x`` (table units; ``flat`` the flat extent of the
+        fluent, for ``over`` None) lies in the hi part."""
+        ref = x[self.over] if self.over is not None else flat
+        return x[self.fluent] - self.threshold * ref >= 0
+
+
 @dataclass(frozen=True)
 class ExactOperator:
     """An operator's numbers as the Problem holds them, in model coordinates (a relative
@@ -174,25 +197,56 @@ class ExactOperator:
     offset: tuple        # Fractions, model units
     region_lo: tuple     # Fractions or -inf, model units
     region_hi: tuple
+    regime: ExactRegime = None   # with a split: factor/offset are the lo part's
 
     @property
     def changes(self):
-        """Per fluent: whether the action changes it."""
-        return tuple(k != 1 or c != 0 for k, c in zip(self.factor, self.offset))
+        """Per fluent: whether the action (any part of it) changes it."""
+        laws = [(self.factor, self.offset)] if self.regime is None else list(
+            zip(self.regime.factor, self.regime.offset))
+        return tuple(any(k[j] != 1 or c[j] != 0 for k, c in laws)
+                     for j in range(len(self.factor)))
+
+    def parts(self):
+        """[(action suffix or None, factor, offset)]: one per action of the operator."""
+        if self.regime is None:
+            return [(None, self.factor, self.offset)]
+        return list(zip(self.regime.names, self.regime.factor, self.regime.offset))
+
+    def law(self, x, flat):
+        """(factor, offset) at the exact state ``x`` (``flat``: {fluent index: exact flat
+        extent}): the part's whose condition holds there."""
+        if self.regime is None:
+            return self.factor, self.offset
+        r = self.regime
+        k = int(bool(r.above(x, flat.get(r.fluent, 1))))
+        return r.factor[k], r.offset[k]
 
 
 def exact_operator(op, epsilon, digits=4):
     """The ExactOperator of ``op`` with its region widened by ``epsilon``; ModelError when
     it changes no fluent at ``digits`` places."""
     lo, hi = op.region(epsilon)
-    factor, offset, rlo, rhi = [], [], [], []
+    rlo, rhi = [], []
+
+    def law(intercept, slope):
+        return (tuple(exact(1.0 + b, digits) if b else Fraction(1) for b in slope),
+                tuple(exact(a, digits) for a in intercept))
+    factor, offset = law(op.effect_intercept, op.effect_slope)
     for j in range(len(op.fluent_names)):
-        k = exact(1.0 + op.effect_slope[j], digits) if op.effect_slope[j] else Fraction(1)
-        factor.append(k)
-        offset.append(exact(op.effect_intercept[j], digits))
         rlo.append(exact(lo[j], digits, "down") if op.region_mask[j] else -math.inf)
         rhi.append(exact(hi[j], digits, "up") if op.region_mask[j] else math.inf)
-    eo = ExactOperator(op.name, tuple(factor), tuple(offset), tuple(rlo), tuple(rhi))
+    regime = None
+    r = getattr(op, "regime", None)
+    if r is not None:
+        names = list(op.fluent_names)
+        laws = [law(p.intercept, p.slope) for p in r.parts]
+        regime = ExactRegime(names.index(r.fluent), None if r.over is None
+                             else names.index(r.over), exact(r.threshold, digits),
+                             tuple(p.name for p in r.parts), tuple(k for k, _ in laws),
+                             tuple(c for _, c in laws))
+        factor, offset = laws[0]
+    eo = ExactOperator(op.name, factor, offset, tuple(rlo), tuple(rhi), regime)
     if not any(eo.changes):
         raise ModelError(f"operator {op.name!r} changes no fluent at {digits} decimal "
                          "places; it cannot be an action")
@@ -265,27 +319,46 @@ class FoldingProblem:
         """The UP objects of the garment's sleeves (none without sleeve operators)."""
         return list(self.counted.get(SLEEVE_PREDICATE, (None, []))[1])
 
+    def action_key(self, operator_name, state):
+        """The key in ``action_of`` of the action an operator takes at the exact ``state``
+        ({fluent: Fraction}): the operator's name, or ``<name>__<part>`` for the part of a
+        regime split whose condition holds there."""
+        eo = self.effects.get(operator_name)
+        if eo is None or eo.regime is None:
+            return operator_name
+        r = eo.regime
+        names = list(self.fluent_of)
+        x = [state[n] for n in names]
+        part = r.names[int(bool(r.above(x, self.flat.get(names[r.fluent], 1))))]
+        return f"{operator_name}{PART_SEPARATOR}{part}"
+
     def action_instances(self, operator_names):
         """UP ActionInstances of a plan: each sleeve fold takes the first sleeve still out
-        (the sleeves are alike: which one is folded first does not change the fluents)."""
+        (the sleeves are alike: which one is folded first does not change the fluents);
+        an operator split in regimes takes the action of the part its state lies in."""
         from unified_planning.plans import ActionInstance
 
         out, sleeves = [], list(self.sleeves)
-        for n in operator_names:
+        states = self.simulate(operator_names)
+        for n, state in zip(operator_names, states):
+            key = self.action_key(n, state)
+            if key not in self.action_of:
+                raise ModelError(f"no action of operator {n!r} in problem "
+                                 f"{self.problem.name!r}")
             args = (self.garment,)
-            if uses_sleeve(n) and n in self.action_of and len(
-                    self.action_of[n].parameters) == 2:
+            if uses_sleeve(n) and len(self.action_of[key].parameters) == 2:
                 if not sleeves:
                     raise ModelError(f"{n} folds a sleeve, and the garment has none left")
                 args += (sleeves.pop(0),)
-            out.append(ActionInstance(self.action_of[n], args))
+            out.append(ActionInstance(self.action_of[key], args))
         return out
 
     def operator_name(self, action_name):
-        """The operator an action (by its PDDL/UP name) stands for."""
-        for op, a in self.action_of.items():
+        """The operator an action (by its PDDL/UP name) stands for (a regime part's
+        action: its operator)."""
+        for key, a in self.action_of.items():
             if a.name == action_name:
-                return op
+                return key.split(PART_SEPARATOR, 1)[0] if key not in self.effects else key
         raise ModelError(f"no action {action_name!r} in problem {self.problem.name!r}")
 
     def fluent_name(self, up_name):
@@ -299,9 +372,10 @@ class FoldingProblem:
         state = dict(self.initial)
         out = [dict(state)]
         names = list(self.fluent_of)
+        flat = {j: self.flat[n] for j, n in enumerate(names) if n in self.flat}
         for op in operator_names:
-            eo = self.effects[op]
-            state = {n: eo.factor[j] * state[n] + eo.offset[j] * self.flat.get(n, 1)
+            factor, offset = self.effects[op].law([state[n] for n in names], flat)
+            state = {n: factor[j] * state[n] + offset[j] * self.flat.get(n, 1)
                      for j, n in enumerate(names)}
             out.append(dict(state))
         return out
@@ -436,21 +510,32 @@ def build_problem(model, initial, goal, name="cloth_folding", garment="shirt", d
     limits = exact_bounds(model.fluent_names, state_bounds, support, digits)
     counted = _add_resources(problem, res, obj, gtype, taken)
     actions, effects = {}, {}
-    for op in model:     # every operator reserves its PDDL name, in model order
-        action_name = pddl_name(op.name, taken)
-        taken.add(action_name)
-        if op.name in names:
-            effects[op.name] = exact_operator(op, eps, digits)
+    keys = {}
+    for op in model:     # every operator reserves its PDDL name(s), in model order
+        eo = exact_operator(op, eps, digits)
+        keys[op.name] = []
+        for part, factor, offset in eo.parts():
+            key = op.name if part is None else f"{op.name}{PART_SEPARATOR}{part}"
+            action_name = pddl_name(key, taken)
+            taken.add(action_name)
+            keys[op.name].append(key)
+            if op.name not in names:
+                continue
+            effects[op.name] = eo
             sleeve = counted[SLEEVE_PREDICATE][2] if (
                 SLEEVE_PREDICATE in counted and uses_sleeve(op.name)) else None
-            actions[op.name] = _action(op, effects[op.name], action_name, gtype, fluents,
-                                       flat_of, limits, applicability, max_cost, sleeve)
-            _add_floor(actions[op.name], fluents, floor, digits)
-            _use_resources(actions[op.name], op.name, res, counted)
+            actions[key] = _action(op, replace(eo, factor=factor, offset=offset, regime=None),
+                                   action_name, gtype, fluents, flat_of, limits,
+                                   applicability, max_cost, sleeve,
+                                   None if part is None else (eo.regime, part))
+            _add_floor(actions[key], fluents, floor, digits)
+            _use_resources(actions[key], op.name, res, counted)
     for n in names:
-        problem.add_action(actions[n])
+        for key in keys[n]:
+            problem.add_action(actions[key])
     box = _add_goal(problem, goal, fluents, obj, digits)
-    return FoldingProblem(problem, model, obj, fluents, {n: actions[n] for n in names},
+    return FoldingProblem(problem, model, obj, fluents,
+                          {key: actions[key] for n in names for key in keys[n]},
                           initial, box, int(digits), eps, {n: effects[n] for n in names},
                           dict(flats), flat_of, res, counted)
 
@@ -531,16 +616,24 @@ def _scaled(c, n, g, flat_of):
 
 
 def _action(op, eo, action_name, gtype, fluents, flat_of, limits, applicability, max_cost,
-            sleeve_type=None):
-    """The action of an operator: the region (or the cost condition) and the bounds on the
-    state it makes as preconditions, its affine effect as increase/decrease (factor 1) or
-    assign effects."""
-    from unified_planning.shortcuts import GE, LE, Div, InstantaneousAction, Minus, Plus, Times
+            sleeve_type=None, part=None):
+    """The action of an operator (or of one part of its regime split, ``part`` = (the
+    ExactRegime, the part's name)): the region (or the cost condition), the part's
+    condition and the bounds on the state it makes as preconditions, its affine effect as
+    increase/decrease (factor 1) or assign effects."""
+    from unified_planning.shortcuts import GE, LE, LT, Div, InstantaneousAction, Minus, Plus, Times
 
     a = (InstantaneousAction(action_name, g=gtype) if sleeve_type is None
          else InstantaneousAction(action_name, g=gtype, s=sleeve_type))
     g = a.parameter("g")
     names = list(fluents)
+    if part is not None:
+        r, name = part
+        n = names[r.fluent]
+        ref = (Times(r.threshold, fluents[names[r.over]](g)) if r.over is not None
+               else _scaled(r.threshold, n, g, flat_of))
+        test = GE if name == r.names[1] else LT
+        a.add_precondition(test(Minus(fluents[n](g), ref), Fraction(0)))
     if applicability == "region":
         for j, n in enumerate(names):
             if op.region_mask[j]:

@@ -37,8 +37,18 @@ KINDS = ("long-sleeve-shirt", "shorts", "pants", "towel", "skirt")
 TRAINING_SEED = 1000
 # 20 t-shirts (every other one laid and folded with a person's imprecision), 3 of each
 # other kind: the benchmark's mix, on seeds 1000 and up
-TRAINING_GARMENTS = tuple([("t-shirt", TRAINING_SEED + i, i % 2 == 1) for i in range(20)]
-                          + [(k, TRAINING_SEED + i, False) for k in KINDS for i in range(3)])
+def training_garments(scale=1):
+    """The training garments, ``scale`` times the benchmark's mix: 20 * scale t-shirts
+    (every other one jittered) and 3 * scale of each other kind, seeds 1000 and up."""
+    if not (isinstance(scale, (int, np.integer)) and not isinstance(scale, bool)
+            and 1 <= scale <= 20):
+        raise DataError(f"the training garments' scale must be an integer 1 to 20, got "
+                        f"{scale!r}")
+    return tuple([("t-shirt", TRAINING_SEED + i, i % 2 == 1) for i in range(20 * scale)]
+                 + [(k, TRAINING_SEED + i, False) for k in KINDS for i in range(3 * scale)])
+
+
+TRAINING_GARMENTS = training_garments()
 
 
 def gather(utility, operators, garments=TRAINING_GARMENTS, planner=None, demonstrations=None,
@@ -106,14 +116,16 @@ ROUNDS = 2
 
 def refine_by_experience(utility, operators, rounds=ROUNDS, garments=TRAINING_GARMENTS,
                          planner=None, demonstrations=None, progress=False,
-                         min_members=None, min_garments=None, source=None):
+                         min_members=None, min_garments=None, source=None, regimes=False):
     """(refined OperatorModel, the pooled Experience, every round's execution documents):
     ``rounds`` rounds of ``gather`` on ``garments``, the first with ``operators``, each later
     one with the model the round before refined, each refit on the folds of all rounds so
     far (see the module docstring). A garment is one group of the refit's cross-validation
     in every round (``kind:seed``), so no garment is ever both fitted and held out.
     ``min_members``/``min_garments``: as ``operators.refine.refine_effects`` (None: its
-    defaults)."""
+    defaults). ``regimes``: also split effects in regimes where cross-validation over the
+    garments, by the error of the utility's predicted gain, says so
+    (``refine_effects``)."""
     from ..operators.effects import MIN_MEMBERS
     from ..operators.refine import MIN_GARMENTS, refine_effects
 
@@ -132,7 +144,9 @@ def refine_by_experience(utility, operators, rounds=ROUNDS, garments=TRAINING_GA
         how = where if k == 1 else (f"{where}, {k} rounds: the videos' model's folds, then "
                                     "those of each round's refined model, pooled")
         model = refine_effects(operators, pooled, min_members or MIN_MEMBERS,
-                               min_garments or MIN_GARMENTS, how)
+                               min_garments or MIN_GARMENTS, how, regimes=regimes,
+                               utility=utility.evaluator(list(operators.fluent_names))
+                               if regimes else None)
         model.training["effects"]["rounds"] = k
     return model, pooled, executions
 

@@ -79,3 +79,117 @@ def fit_effects(start, delta, groups, fluent_names=None, min_members=MIN_MEMBERS
     return intercept, slope, {"rule": f"linear where {min(n_folds, n_videos)}-fold "
                                       "cross-validation over videos beats the mean change",
                               "linear": chosen}
+
+
+# -- regimes: a linear law per part of the state ------------------------------------------
+# A fold's effect may depend on the state in a way one line does not follow: a fold in half
+# of a tall strip and of a wide sheet change the principal-axis extents differently. A
+# regime split divides an operator's members by one linear condition on the state in the
+# table's units -- ``F_a >= t * F_b`` (a ratio of two fluents, e.g. height >= 0.5 width) or
+# ``F_a >= t * flat_a`` (a threshold in model coordinates) -- and fits ``fit_effects`` on
+# each side. The split is kept only where cross-validation over whole groups (videos,
+# garments) beats the unsplit law, each side has ``min_members`` members from
+# ``min_videos`` groups, and the gain clears ``min_gain`` of the unsplit law's error.
+RATIO_PAIRS = (("height", "width"),)
+QUANTILES = (0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8)
+MIN_GAIN = 0.02
+
+
+def split_values(start_abs, divisor, fluent, over, fluent_names):
+    """Per member the value a condition compares with its threshold: ``F_a / F_b`` for a
+    ratio (``over`` a fluent name), ``F_a / flat_a`` (model coordinates) otherwise."""
+    a = fluent_names.index(fluent)
+    if over is None:
+        return start_abs[:, a] / divisor[:, a]
+    b = fluent_names.index(over)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.where(start_abs[:, b] > 0, start_abs[:, a] / start_abs[:, b], np.inf)
+
+
+def _error(score, idx, start, delta, predicted):
+    if score is None:
+        return float(np.abs(delta[idx] - predicted).sum())
+    return float(np.sum(score(idx, predicted)))
+
+
+def fit_regimes(start_abs, divisor, delta, groups, fluent_names, score=None,
+                candidates=None, min_members=MIN_MEMBERS, min_videos=MIN_VIDEOS,
+                n_folds=N_FOLDS, min_gain=MIN_GAIN):
+    """The regime split of one operator's members, or None where the unsplit law is as
+    good (see above). ``start_abs`` (n, m) table units, ``divisor`` (n, m) into model
+    coordinates, ``delta`` (n, m) model coordinates, ``groups`` (n,). ``score(idx,
+    predicted)``: per member of ``idx`` the error of a predicted change (model coordinates;
+    default: the summed absolute error of the fluents' changes). ``candidates``: (fluent,
+    over) pairs to split on (default ``RATIO_PAIRS`` present in ``fluent_names``).
+
+    Returns {"fluent", "over", "threshold", "parts": [(intercept, slope, selection) for
+    below, above], "cv_error": split, "cv_error_unsplit": unsplit, "members": [n_below,
+    n_above]} or None with the reason in the second element: (split or None, report)."""
+    S_abs = np.atleast_2d(np.asarray(start_abs, float))
+    div = np.atleast_2d(np.asarray(divisor, float))
+    D = np.atleast_2d(np.asarray(delta, float))
+    Z = S_abs / div
+    groups = np.asarray(groups)
+    n = len(D)
+    n_groups = len(np.unique(groups))
+    if candidates is None:
+        candidates = [p for p in RATIO_PAIRS if all(x in fluent_names for x in p)]
+    report = {"candidates": [], "rule": f"regime split where {min(n_folds, n_groups)}-fold "
+                                        "cross-validation over groups beats the unsplit law "
+                                        f"by {min_gain:.0%}"}
+    if n < 2 * min_members or n_groups < min_videos:
+        report["rule"] = f"no split: {n} member(s) in {n_groups} group(s)"
+        return None, report
+    splits = list(GroupKFold(n_splits=min(n_folds, n_groups)).split(D, D, groups))
+
+    def law(rows):
+        a, b, _ = fit_effects(Z[rows], D[rows], groups[rows], fluent_names, min_members,
+                              min_videos, n_folds)
+        return a, b
+
+    def cv(side_of):
+        err = 0.0
+        for fit, out in splits:
+            full = law(fit)
+            pred = full[0] + full[1] * Z[out]
+            if side_of is not None:
+                for side in (False, True):
+                    f_rows, o_mask = fit[side_of[fit] == side], side_of[out] == side
+                    if not o_mask.any():
+                        continue
+                    if (len(f_rows) >= min_members
+                            and len(np.unique(groups[f_rows])) >= min_videos):
+                        a, b = law(f_rows)
+                        pred[o_mask] = a + b * Z[out][o_mask]
+            err += _error(score, out, Z, D, pred)
+        return err / n
+
+    base = cv(None)
+    report["cv_error_unsplit"] = base
+    best = None
+    for fluent, over in candidates:
+        v = split_values(S_abs, div, fluent, over, fluent_names)
+        for t in np.unique(np.round(np.quantile(v[np.isfinite(v)], QUANTILES), 3)):
+            side = v >= t
+            counts = [int((~side).sum()), int(side.sum())]
+            if min(counts) < min_members or min(
+                    len(np.unique(groups[~side])), len(np.unique(groups[side]))) < min_videos:
+                continue
+            e = cv(side)
+            report["candidates"].append({"fluent": fluent, "over": over,
+                                         "threshold": float(t), "cv_error": e,
+                                         "members": counts})
+            if best is None or e < best[0]:
+                best = (e, fluent, over, float(t), side, counts)
+    if best is None or not best[0] < (1 - min_gain) * base:
+        report["kept"] = "unsplit"
+        return None, report
+    e, fluent, over, t, side, counts = best
+    parts = []
+    for s in (False, True):
+        rows = np.flatnonzero(side == s)
+        parts.append(fit_effects(Z[rows], D[rows], groups[rows], fluent_names, min_members,
+                                 min_videos, n_folds))
+    report["kept"] = "split"
+    return {"fluent": fluent, "over": over, "threshold": t, "parts": parts,
+            "cv_error": e, "cv_error_unsplit": base, "members": counts}, report

@@ -42,7 +42,8 @@ from ..errors import DataError, ModelError
 from ..table import MAX_FLUENT_MAGNITUDE
 
 SCHEMA = "deductive-fold/operator-model"
-VERSION = 2     # 2: linear effects (intercept, slope) and relative fluents; 1 still reads
+VERSION = 3     # 3: regime splits of an effect; 2: linear effects (intercept, slope) and
+# relative fluents; 1 and 2 still read
 # per-fluent vectors of the model file's "features" (the clustering's StandardScaler
 # mean_/scale_ and weights of dF and F_start) and "demonstrations"
 FEATURE_VECTORS = ("delta_mean", "delta_scale", "delta_weights", "start_mean", "start_scale",
@@ -139,6 +140,7 @@ class Operator:
     member_labels: list = None    # labels of the members when labels were given (judging only)
     notes: list = field(default_factory=list)   # degenerate cases and their fallbacks
     region_fluents: np.ndarray = None   # bool (m,): the part of W the region bounds (None: W)
+    regime: "Regime" = None       # a split of the effect into two parts of the state, or None
 
     def __post_init__(self):
         m = len(self.example)
@@ -238,12 +240,33 @@ class Operator:
     def spread(self):
         return self.effect_std
 
+    def part(self, state, flat=None):
+        """The regime part (index into ``regime.parts``) each state lies in; None without a
+        regime split."""
+        if self.regime is None:
+            return None
+        x = np.asarray(state, float)
+        side = self.regime.above(x, self.scales.divisor(flat), self.fluent_names)
+        return side.astype(int) if np.ndim(side) else int(side)
+
+    def law(self, state, flat=None):
+        """(intercept, slope) of the effect at ``state``: its regime part's, else the
+        operator's one law (arrays (m,), or (n, m) for n states)."""
+        if self.regime is None:
+            return self.effect_intercept, self.effect_slope
+        k = self.part(state, flat)
+        a = np.array([p.intercept for p in self.regime.parts])
+        b = np.array([p.slope for p in self.regime.parts])
+        return a[k], b[k]
+
     def delta(self, state, flat=None):
         """The predicted change dF at ``state`` (absolute units):
-        (intercept + slope * F) in model coordinates, times the flat extents."""
+        (intercept + slope * F) in model coordinates, times the flat extents; with a regime
+        split, the law of the part the state lies in."""
         div = self.scales.divisor(flat)
         z = self._states(state, flat)
-        return (self.effect_intercept + self.effect_slope * z) * div
+        a, b = self.law(state, flat)
+        return (a + b * z) * div
 
     def apply(self, state, flat=None):
         """The predicted next state: state + dF(state)."""
@@ -262,7 +285,10 @@ class Operator:
                 text += (f" (dF = {self.effect_slope[j]:+.2f} F "
                          f"{self.effect_intercept[j]:+.3g})")
             return text
-        return ", ".join(one(j) for j in order)
+        text = ", ".join(one(j) for j in order)
+        if self.regime is not None:
+            text += f"; its law splits at {self.regime.describe()}"
+        return text
 
     # -- persistence ----------------------------------------------------------------------
     def to_dict(self):
@@ -282,7 +308,8 @@ class Operator:
             "effect": {"mean": self.effect_mean.tolist(), "std": self.effect_std.tolist(),
                        "intercept": self.effect_intercept.tolist(),
                        "slope": self.effect_slope.tolist(),
-                       "selection": self.effect_selection},
+                       "selection": self.effect_selection,
+                       **({} if self.regime is None else {"regime": self.regime.to_dict()})},
             "notes": list(self.notes),
         }
 
@@ -324,6 +351,9 @@ class Operator:
                           effect_slope=vec("effect", "slope"),
                           effect_selection=dict(f.obj(eff.get("selection") or {},
                                                       f"{where}.effect.selection", source)))
+        if "regime" in eff:       # version 3
+            linear["regime"] = Regime.from_dict(eff["regime"], names,
+                                                f"{where}.effect.regime", source)
         op = cls(**linear, name=name, members=members,
                  relevant=mask("relevant_fluents"), agree=mask("agreeing_fluents"),
                  region_fluents=mask("region_fluents") if "region_fluents" in d else None,
@@ -342,6 +372,107 @@ class Operator:
         if np.any(op.start_min > op.start_max):
             f.fail(source, f"{where}.precondition", "start_min exceeds start_max")
         return op
+
+
+@dataclass(frozen=True)
+class RegimePart:
+    """One part of a regime split: its name (the action's suffix), its law dF = intercept +
+    slope * F (model coordinates), the spread of its members' residuals, how many members."""
+    name: str
+    intercept: np.ndarray
+    slope: np.ndarray
+    std: np.ndarray
+    members: int
+    selection: dict = field(default_factory=dict)
+
+    def to_dict(self):
+        return {"name": self.name, "intercept": self.intercept.tolist(),
+                "slope": self.slope.tolist(), "std": self.std.tolist(),
+                "members": int(self.members), "selection": self.selection}
+
+
+REGIME_PARTS = ("lo", "hi")     # below the threshold, at or above it
+THRESHOLD_DIGITS = 4            # a threshold is a 4-place decimal: the PDDL holds it exactly
+
+
+@dataclass(frozen=True)
+class Regime:
+    """A split of an operator's effect by one linear condition on the state in the table's
+    units (``operators.effects.fit_regimes``): ``F_fluent >= threshold * F_over`` (a ratio,
+    e.g. height >= 0.4 width) or, with ``over`` None, ``F_fluent >= threshold * flat`` (in
+    model coordinates: the flat extent for a relative fluent, 1 otherwise). ``parts``: the
+    law below the threshold (``lo``), then at or above it (``hi``). The threshold has
+    ``THRESHOLD_DIGITS`` decimal places, so the PDDL's condition is exactly this one."""
+    fluent: str
+    over: str
+    threshold: float
+    parts: tuple
+    report: dict = field(default_factory=dict)   # how the split was chosen (CV errors)
+
+    def values(self, x, divisor, fluent_names):
+        """What the threshold is compared with, per state: F_a / F_b, or F_a / flat_a."""
+        x = np.asarray(x, float)
+        a = fluent_names.index(self.fluent)
+        if self.over is None:
+            return x[..., a] / np.asarray(divisor, float)[..., a]
+        b = fluent_names.index(self.over)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            return np.where(x[..., b] > 0, x[..., a] / x[..., b], np.inf)
+
+    def above(self, x, divisor, fluent_names):
+        """Whether each state lies in the ``hi`` part (in table units, as the PDDL states
+        it: ``F_a - t F_b >= 0``, ``F_a - t flat_a >= 0``)."""
+        x = np.asarray(x, float)
+        a = fluent_names.index(self.fluent)
+        ref = (np.asarray(divisor, float)[..., a] if self.over is None
+               else x[..., fluent_names.index(self.over)])
+        return x[..., a] - self.threshold * ref >= 0
+
+    def describe(self):
+        over = self.over or "its flat value"
+        return f"{self.fluent} >= {self.threshold:g} {over}"
+
+    def to_dict(self):
+        return {"fluent": self.fluent, "over": self.over, "threshold": float(self.threshold),
+                "parts": [p.to_dict() for p in self.parts], "report": self.report}
+
+    @classmethod
+    def from_dict(cls, d, names, where, source):
+        f = fields
+        m = len(names)
+        f.obj(d, where, source)
+        fluent = f.string(f.get(d, "fluent", where, source), f"{where}.fluent", source)
+        over = f.string(d.get("over"), f"{where}.over", source, optional=True)
+        for key, v in (("fluent", fluent), ("over", over)):
+            if v is not None and v not in names:
+                f.fail(source, f"{where}.{key}", f"unknown fluent {v!r}")
+        t = f.number(f.get(d, "threshold", where, source), f"{where}.threshold", source,
+                     -MAX_FLUENT_MAGNITUDE, MAX_FLUENT_MAGNITUDE)
+        if round(t, THRESHOLD_DIGITS) != t:
+            f.fail(source, f"{where}.threshold", f"must have at most {THRESHOLD_DIGITS} "
+                                                 f"decimal places, got {t!r}")
+        raw = f.array(f.get(d, "parts", where, source), f"{where}.parts", source)
+        if len(raw) != len(REGIME_PARTS):
+            f.fail(source, f"{where}.parts", f"expected {len(REGIME_PARTS)} parts "
+                                             f"({', '.join(REGIME_PARTS)}), got {len(raw)}")
+        parts = []
+        for i, (p, want) in enumerate(zip(raw, REGIME_PARTS)):
+            w = f"{where}.parts[{i}]"
+            f.obj(p, w, source)
+            name = f.string(f.get(p, "name", w, source), f"{w}.name", source)
+            if name != want:
+                f.fail(source, f"{w}.name", f"expected {want!r}, got {name!r}")
+
+            def vec(key, lo=-MAX_FLUENT_MAGNITUDE, p=p, w=w):
+                return f.numbers(f.get(p, key, w, source), f"{w}.{key}", source, m, lo,
+                                 MAX_FLUENT_MAGNITUDE)
+            parts.append(RegimePart(name, vec("intercept"), vec("slope"), vec("std", 0.0),
+                                    f.integer(f.get(p, "members", w, source),
+                                              f"{w}.members", source, 0),
+                                    dict(f.obj(p.get("selection") or {}, f"{w}.selection",
+                                               source))))
+        return cls(fluent, over, t, tuple(parts),
+                   dict(f.obj(d.get("report") or {}, f"{where}.report", source)))
 
 
 class OperatorModel:
@@ -568,5 +699,5 @@ def _training(tr, source):
 
 
 def load_operators(path) -> OperatorModel:
-    doc = read_json(path, SCHEMA, (1, VERSION))
+    doc = read_json(path, SCHEMA, (1, 2, VERSION))
     return OperatorModel.from_dict(doc, source=str(Path(path)))

@@ -24,6 +24,14 @@ garments (kinds, seeds) other than those it is then judged on.
 
     exp = execute.experience.from_executions(executions, operators)   # an Experience
     refined = refine_effects(operators, exp)
+
+``regimes=True`` also lets an operator's effect split in two parts of the state, a law each
+(``effects.fit_regimes``: height against a multiple of width, e.g. a strip folded lengthwise
+against a sheet), where cross-validation over whole garments, by the error of the gain the
+utility predicts, beats the one law (``Operator.regime``; the PDDL makes each part its own
+action, ``domain.problem``). On the faithfulness benchmark's experience the split is kept for
+fold_half_h (and at times another operator); nested cross-validation over garments took
+the gain's r from 0.65 to 0.68-0.70.
 """
 
 from dataclasses import dataclass, replace
@@ -31,8 +39,8 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from ..errors import DataError
-from .effects import MIN_MEMBERS, fit_effects
-from .model import OperatorModel
+from .effects import MIN_MEMBERS, fit_effects, fit_regimes
+from .model import REGIME_PARTS, THRESHOLD_DIGITS, OperatorModel, Regime, RegimePart
 
 MIN_GARMENTS = 4
 
@@ -58,9 +66,15 @@ class Experience:
 
 
 def refine_effects(model, experience, min_members=MIN_MEMBERS, min_garments=MIN_GARMENTS,
-                   source="cloth-world experience"):
+                   source="cloth-world experience", regimes=False, utility=None):
     """A copy of ``model`` whose operators' effects are refitted on ``experience`` (see the
-    module docstring); ``source`` says where the experience comes from."""
+    module docstring); ``source`` says where the experience comes from.
+
+    ``regimes``: also try a regime split of each operator's effect (``effects.fit_regimes``:
+    a linear law on each side of one linear condition, kept where cross-validation over
+    whole garments beats the one law), judged by the error of the predicted utility when
+    ``utility`` (a callable: utility of (n, m) states in table units) is given, else by the
+    fluents' changes."""
     if list(experience.fluent_names) != list(model.fluent_names):
         raise DataError("the experience's fluents are not the operator model's")
     ops = np.asarray(experience.operators)
@@ -83,11 +97,22 @@ def refine_effects(model, experience, min_members=MIN_MEMBERS, min_garments=MIN_
                                                   min_members, min_garments)
         selection = {**selection, "source": source, "transitions": int(len(idx)),
                      "garments": n_g, "std": "of the residuals of the refitted law"}
+        regime = None
+        if regimes:
+            regime = _regime(model, experience, idx, S, D, groups, min_members, min_garments,
+                             utility)
+            selection["regime"] = "split: " + regime.describe() if regime else "none"
         # the spread is what the law leaves unexplained (the closed loop's tolerance of an
         # observation): of the residuals, not of the changes, which the law partly explains
-        residual = D - (intercept + slope * S)
+        a, b = intercept, slope
+        if regime is not None:
+            k = _parts(regime, experience, idx, model)
+            a = np.array([p.intercept for p in regime.parts])[k]
+            b = np.array([p.slope for p in regime.parts])[k]
+        residual = D - (a + b * S)
         operators.append(replace(op, effect_intercept=intercept, effect_slope=slope,
-                                 effect_mean=D.mean(0), effect_std=residual.std(0),
+                                 regime=regime, effect_mean=D.mean(0),
+                                 effect_std=residual.std(0),
                                  effect_selection=selection,
                                  notes=list(op.notes) + [f"effect refitted on {len(idx)} "
                                                          f"transitions of {n_g} garments "
@@ -96,6 +121,8 @@ def refine_effects(model, experience, min_members=MIN_MEMBERS, min_garments=MIN_
     doc = model.to_dict()
     training = dict(model.training)
     training["effects"] = {"source": source, "refined": refined, "kept_from_videos": kept,
+                           "regimes": {op.name: op.regime.describe() for op in operators
+                                       if op.regime is not None} if regimes else None,
                            **experience.summary(), "min_members": int(min_members),
                            "min_garments": int(min_garments)}
     return OperatorModel(units=model.units, scales=model.scales, epsilon=model.epsilon,
@@ -104,3 +131,38 @@ def refine_effects(model, experience, min_members=MIN_MEMBERS, min_garments=MIN_
                          training=training, hyperparameters=model.hyperparameters,
                          notes=list(doc["notes"]) + [f"effects refined on {source}: "
                                                      + (", ".join(refined) or "none")])
+
+
+def _parts(regime, experience, idx, model):
+    """The regime part (0 lo, 1 hi) of each of the transitions ``idx``."""
+    return regime.above(experience.start[idx], experience.divisor[idx],
+                        list(model.fluent_names)).astype(int)
+
+
+def _regime(model, experience, idx, S, D, groups, min_members, min_garments, utility):
+    """The Regime of one operator's transitions ``idx``, or None (``effects.fit_regimes``)."""
+    names = list(model.fluent_names)
+    start, div = experience.start[idx], experience.divisor[idx]
+    score = None
+    if utility is not None:
+        actual = utility(start + D * div)
+
+        def score(rows, predicted):
+            return np.abs(utility(start[rows] + predicted * div[rows]) - actual[rows])
+    split, report = fit_regimes(start, div, D, groups, names, score=score,
+                                min_members=min_members, min_videos=min_garments)
+    if split is None:
+        return None
+    t = round(float(split["threshold"]), THRESHOLD_DIGITS)
+    above = Regime(split["fluent"], split["over"], t, ()).above(start, div, names)
+    parts = []
+    for name, side in zip(REGIME_PARTS, (False, True)):
+        rows = np.flatnonzero(above == side)
+        a, b, sel = fit_effects(S[rows], D[rows], groups[rows], names, min_members,
+                                min_garments)
+        parts.append(RegimePart(name, a, b, (D[rows] - (a + b * S[rows])).std(0),
+                                len(rows), sel))
+    return Regime(split["fluent"], split["over"], t, tuple(parts),
+                  {"cv_error": split["cv_error"], "cv_error_unsplit": split["cv_error_unsplit"],
+                   "criterion": "utility" if utility is not None else "fluent changes",
+                   "candidates": report["candidates"], "rule": report["rule"]})

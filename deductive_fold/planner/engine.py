@@ -288,11 +288,14 @@ class GreedyPlannerEngine(_FluentSpaceEngine):
         return GREEDY_NAME
 
     def _search(self, problem, space, timeout):
-        from ..domain.problem import pddl_name
+        from ..domain.problem import PART_SEPARATOR, pddl_name
         from .baseline import greedy_plan, member_examples
 
         ops = self.operators
         by_action = {pddl_name(n): n for n in ops.names}
+        for op in ops:       # the action of each part of a regime split is its operator's
+            for part in (op.regime.parts if getattr(op, "regime", None) else ()):
+                by_action[pddl_name(f"{op.name}{PART_SEPARATOR}{part.name}")] = op.name
         by_fluent = {pddl_name(n): n for n in ops.fluent_names}
         unknown = [a for a in space.operator_names if a not in by_action]
         if unknown:

@@ -34,6 +34,7 @@ import numpy as np
 from .. import fields
 from ..artifacts import field_error, finite_number, fluent_values, read_json, write_json
 from ..checks import check_integer, check_number
+from ..domain.problem import PART_SEPARATOR
 from ..errors import DataError, ModelError, SchemaError
 from ..operators.model import MAX_EPSILON
 from .errors import NotApplicableError
@@ -500,9 +501,16 @@ def _step_records(space, utility_of, operators, names):
         op = operators.operator(name)
         xb, xa = X[i], X[i + 1]
         rel = op.relevant_fluents
+        # an operator split in regimes acts by the part whose condition holds (its own action)
+        part = None if op.regime is None else op.regime.parts[
+            int(space.above(states[i][None], [space.index(name)])[0])].name
         steps.append({
             "index": i + 1, "operator": name,
-            "action": f"{name}({', '.join(args[i])})",
+            **({} if part is None else {"part": part,
+                                        "regime": f"{part}: {op.regime.describe()}"
+                                                  f" {'holds' if part == 'hi' else 'fails'}"}),
+            "action": f"{name if part is None else name + PART_SEPARATOR + part}"
+                      f"({', '.join(args[i])})",
             "precondition": {
                 "cost": float(op.precondition_cost(xb, flat)),
                 "probability": float(op.precondition_probability(xb, flat)),

@@ -145,6 +145,12 @@ class FluentSpace:
     garment_object: str = "shirt"   # the Problem's objects, for a plan's action instances
     sleeve_objects: list = field(default_factory=list)
     sleeve_operators: list = field(default_factory=list)  # operators taking a sleeve
+    # regime splits (from_operators): per operator None or (a, b, t) -- the hi part's law
+    # (factor_hi, offset_hi) applies where f_a - t * f_b >= 0 (b None: f_a - t >= 0, t
+    # already times the flat extent), factor/offset elsewhere
+    regimes: list = None
+    factor_hi: np.ndarray = None
+    offset_hi: np.ndarray = None
 
     # -- shape ------------------------------------------------------------------------
     @property
@@ -189,8 +195,29 @@ class FluentSpace:
 
     @property
     def changes(self):
-        """(k, m) bool: operator j changes fluent i."""
-        return (self.factor != 1) | (self.offset != 0)
+        """(k, m) bool: operator j changes fluent i (in any part of a regime split)."""
+        out = (self.factor != 1) | (self.offset != 0)
+        if self.regimes is not None:
+            out = out | (self.factor_hi != 1) | (self.offset_hi != 0)
+        return out
+
+    def above(self, X, j_idx):
+        """(N,) bool: whether state X[i] lies in the hi part of operator j_idx[i]'s regime
+        split (False for an operator without one)."""
+        X = np.asarray(X, dtype=object)
+        j_idx = np.asarray(j_idx)
+        out = np.zeros(len(X), bool)
+        if self.regimes is None:
+            return out
+        for j in np.unique(j_idx):
+            r = self.regimes[j]
+            if r is None:
+                continue
+            a, b, t = r
+            rows = np.flatnonzero(j_idx == j)
+            diff = X[rows, a] - (t * X[rows, b] if b is not None else t)
+            out[rows] = (diff >= 0).astype(bool)
+        return out
 
     def index(self, operator_name):
         try:
@@ -233,11 +260,21 @@ class FluentSpace:
     def step(self, x, operator):
         """The exact state operator ``operator`` (index or name) makes from state x."""
         j = operator if isinstance(operator, (int, np.integer)) else self.index(operator)
-        return np.asarray(x, dtype=object) * self.factor[j] + self.offset[j]
+        x = np.asarray(x, dtype=object)
+        if self.regimes is not None and self.above(x[None], [j])[0]:
+            return x * self.factor_hi[j] + self.offset_hi[j]
+        return x * self.factor[j] + self.offset[j]
 
     def children(self, X, b_idx, j_idx):
         """The states operators ``j_idx`` make from states ``X[b_idx]``."""
-        return X[b_idx] * self.factor[j_idx] + self.offset[j_idx]
+        P = X[b_idx]
+        Y = P * self.factor[j_idx] + self.offset[j_idx]
+        if self.regimes is not None:
+            hi = self.above(P, j_idx)
+            if hi.any():
+                j = np.asarray(j_idx)[hi]
+                Y[hi] = P[hi] * self.factor_hi[j] + self.offset_hi[j]
+        return Y
 
     # -- applicability ----------------------------------------------------------------
     def _cost_ok(self, X):
@@ -251,6 +288,13 @@ class FluentSpace:
     def _bounds_ok(self, X):
         """(N, k) whether the state each operator makes stays within its bounds."""
         Y = X[:, None, :] * self.factor[None] + self.offset[None]
+        if self.regimes is not None:
+            for j, r in enumerate(self.regimes):
+                if r is None:
+                    continue
+                hi = self.above(X, np.full(len(X), j))
+                if hi.any():
+                    Y[hi, j] = X[hi] * self.factor_hi[j] + self.offset_hi[j]
         return np.all((Y >= self.bound_lo[None]) & (Y <= self.bound_hi[None]),
                       axis=2).astype(bool)
 
@@ -327,6 +371,10 @@ class FluentSpace:
         idx = [self.index(n) for n in operator_names]
         return replace(self, operator_names=[self.operator_names[i] for i in idx],
                        factor=self.factor[idx], offset=self.offset[idx],
+                       regimes=None if self.regimes is None
+                       else [self.regimes[i] for i in idx],
+                       factor_hi=None if self.factor_hi is None else self.factor_hi[idx],
+                       offset_hi=None if self.offset_hi is None else self.offset_hi[idx],
                        region_lo=self.region_lo[idx], region_hi=self.region_hi[idx],
                        bound_lo=self.bound_lo[idx], bound_hi=self.bound_hi[idx],
                        conditions=None if self.conditions is None
@@ -396,10 +444,20 @@ class FluentSpace:
         BL, BH = _obj((k, w), NO_LO), _obj((k, w), NO_HI)
         b = resolve_bounds(bounds, names, getattr(model, "units", None))
         limits = exact_bounds(names, b, support, digits)
+        KH, CH = _obj((k, w), ONE), _obj((k, w), ZERO)
+        regimes = [None] * k
         for i, op in enumerate(model.operators):
             eo = exact_operator(op, eps, digits)
+            if eo.regime is not None:
+                r = eo.regime
+                regimes[i] = (r.fluent, r.over, r.threshold if r.over is not None
+                              else r.threshold * fl[r.fluent])
+                for j in range(m):
+                    KH[i, j], CH[i, j] = r.factor[1][j], r.offset[1][j] * fl[j]
             for j, n in enumerate(names):
                 K[i, j], C[i, j] = eo.factor[j], eo.offset[j] * fl[j]
+                if eo.regime is None:
+                    KH[i, j], CH[i, j] = K[i, j], C[i, j]
                 if op.region_mask[j]:
                     RL[i, j], RH[i, j] = eo.region_lo[j] * fl[j], eo.region_hi[j] * fl[j]
                 if eo.changes[j] and n in limits:
@@ -408,7 +466,7 @@ class FluentSpace:
                     BH[i, j] = min(hi, hi_rel * fl[j] if math.isfinite(hi_rel) else hi_rel)
             for j, r in enumerate(res, m):
                 if op.name in r.change:
-                    C[i, j] = Fraction(r.change[op.name])
+                    C[i, j] = CH[i, j] = Fraction(r.change[op.name])
                     BL[i, j] = r.lo if math.isinf(r.lo) else Fraction(r.lo)
                     BH[i, j] = r.hi if math.isinf(r.hi) else Fraction(r.hi)
         x0 = np.concatenate([x0, np.array([Fraction(r.initial) for r in res], dtype=object)])
@@ -444,7 +502,9 @@ class FluentSpace:
                                                     for r in res if not r.is_sleeves}},
                     counter_names=[r.name for r in res],
                     sleeve_objects=[] if sleeves is None else list(sleeves.objects),
-                    sleeve_operators=[] if sleeves is None else list(sleeves.change))
+                    sleeve_operators=[] if sleeves is None else list(sleeves.change),
+                    **({} if not any(r is not None for r in regimes) else
+                       dict(regimes=regimes, factor_hi=KH, offset_hi=CH)))
         return space.with_goal(goal) if goal is not None else space
 
     @classmethod

@@ -1,0 +1,213 @@
+"""Regime splits of an operator's effect: the estimator recovers a piecewise-linear law, the
+saved model keeps it, and the PDDL holds exactly what the planner uses (one action per
+part, the part's condition a precondition)."""
+
+import itertools
+import json
+
+import numpy as np
+import pytest
+
+from deductive_fold.errors import SchemaError
+from deductive_fold.operators import load_operators
+from deductive_fold.operators.effects import fit_regimes
+from deductive_fold.operators.model import VERSION, OperatorModel
+from deductive_fold.operators.refine import Experience, refine_effects
+
+NAMES = ["width", "height", "thickness"]
+
+
+def _piecewise(n=240, n_groups=12, seed=0, split=True):
+    """Synthetic transitions: a fold that halves the height of a sheet (height >= 0.5
+    width) and takes a fixed 0.05 off a strip; width and thickness change linearly."""
+    rng = np.random.default_rng(seed)
+    w = rng.uniform(0.3, 1.0, n)
+    h = w * rng.uniform(0.15, 1.2, n)
+    th = rng.uniform(0.005, 0.05, n)
+    start = np.column_stack([w, h, th])
+    sheet = h >= 0.5 * w
+    dh = np.where(sheet, -0.5 * h, -0.05) if split else -0.3 * h
+    delta = np.column_stack([-0.1 * w + 0.02, dh, th]) + rng.normal(0, 0.004, (n, 3))
+    groups = np.repeat(np.arange(n_groups), n // n_groups)
+    return start, delta, groups, sheet
+
+
+def test_the_split_recovers_a_known_piecewise_linear_effect():
+    start, delta, groups, sheet = _piecewise()
+    div = np.ones_like(start)
+    split, report = fit_regimes(start, div, delta, groups, NAMES)
+    assert split is not None and report["kept"] == "split"
+    assert (split["fluent"], split["over"]) == ("height", "width")
+    assert 0.4 <= split["threshold"] <= 0.6
+    lo, hi = split["parts"]
+    assert hi[1][1] == pytest.approx(-0.5, abs=0.05)      # height slope of the sheet part
+    assert lo[1][1] == pytest.approx(0.0, abs=0.1)        # ... the strip's: a constant
+    assert lo[0][1] == pytest.approx(-0.05, abs=0.02)
+    assert split["cv_error"] < 0.5 * split["cv_error_unsplit"]
+
+
+def test_one_law_is_kept_where_the_data_have_one():
+    start, delta, groups, _ = _piecewise(split=False, seed=1)
+    split, report = fit_regimes(start, np.ones_like(start), delta, groups, NAMES)
+    assert split is None and report["kept"] == "unsplit"
+    # too few members for two parts of 8
+    split, report = fit_regimes(start[:12], np.ones((12, 3)), delta[:12], groups[:12], NAMES)
+    assert split is None and report["rule"].startswith("no split")
+
+
+def _experience(model, seed=0):
+    """fold_half_h transitions with a regime, the other operators' none (too few)."""
+    rng = np.random.default_rng(seed)
+    names = list(model.fluent_names)
+    n = 160
+    flat_w, flat_h = rng.uniform(0.5, 0.9, n), rng.uniform(0.5, 0.9, n)
+    base = np.tile(model.operator("fold_half_h").example, (n, 1))
+    w, h = names.index("width"), names.index("height")
+    base[:, w] = flat_w * rng.uniform(0.3, 1.0, n)
+    base[:, h] = base[:, w] * rng.uniform(0.2, 1.3, n)
+    div = np.ones((n, len(names)))
+    div[:, w], div[:, h] = flat_w, flat_h
+    sheet = base[:, h] >= 0.6 * base[:, w]
+    delta = np.zeros_like(base)
+    delta[:, h] = np.where(sheet, -0.5 * base[:, h], -0.02 * flat_h)
+    delta += rng.normal(0, 0.002, delta.shape) * div
+    garments = [f"g{i % 10}" for i in range(n)]
+    return Experience(names, ["fold_half_h"] * n, base, delta, div, garments)
+
+
+@pytest.fixture(scope="module")
+def split_model(operators):
+    return refine_effects(operators, _experience(operators), source="synthetic",
+                          regimes=True)
+
+
+def test_refine_splits_an_operator_where_the_experience_has_two_laws(split_model, operators):
+    op = split_model.operator("fold_half_h")
+    r = op.regime
+    assert r is not None and (r.fluent, r.over) == ("height", "width")
+    assert 0.45 <= r.threshold <= 0.75 and round(r.threshold, 4) == r.threshold
+    assert [p.name for p in r.parts] == ["lo", "hi"]
+    j = split_model.fluent_names.index("height")
+    assert r.parts[1].slope[j] == pytest.approx(-0.5, abs=0.05)
+    assert "split" in op.effect_selection["regime"]
+    # the prediction takes the part the state lies in (height relative to its flat value)
+    flat = {"width": 0.8, "height": 0.7}
+    x = operators.operator("fold_half_h").example * np.r_[1, 0.8, 0.7, np.ones(9)]
+    sheet, strip = x.copy(), x.copy()
+    sheet[1], sheet[2] = 0.5, 0.45
+    strip[1], strip[2] = 0.5, 0.1
+    assert op.part(sheet, flat) == 1 and op.part(strip, flat) == 0
+    assert op.delta(sheet, flat)[j] == pytest.approx(-0.5 * 0.45, abs=0.03)
+    assert op.delta(strip, flat)[j] == pytest.approx(-0.02 * 0.7, abs=0.02)
+    # the other operators had too few transitions: the videos' law, no split
+    assert all(o.regime is None for o in split_model if o.name != "fold_half_h")
+
+
+def test_a_model_with_regimes_round_trips_with_its_schema_version(split_model, tmp_path):
+    path = split_model.save(tmp_path / "ops.json")
+    doc = json.loads(path.read_text())
+    assert doc["version"] == VERSION == 3
+    back = load_operators(path)
+    a, b = split_model.operator("fold_half_h"), back.operator("fold_half_h")
+    assert b.regime.to_dict() == a.regime.to_dict()
+    rng = np.random.default_rng(3)
+    X = a.example * rng.uniform(0.3, 1.2, (50, len(a.example)))
+    X[:, 1] = rng.uniform(0.3, 0.8, 50)
+    X[:, 2] = X[:, 1] * rng.uniform(0.2, 1.3, 50)
+    flat = {"width": 0.7, "height": 0.8}
+    assert np.allclose(b.delta(X, flat), a.delta(X, flat))
+    assert len(set(a.part(X, flat))) == 2
+    assert back.to_dict() == split_model.to_dict()
+
+
+@pytest.mark.parametrize("change, where", [
+    (lambda r: r.update(threshold=0.12345), "effect.regime.threshold"),
+    (lambda r: r["parts"][0].update(name="tall"), "effect.regime.parts[0].name"),
+    (lambda r: r.update(over="wingspan"), "effect.regime.over"),
+    (lambda r: r["parts"][1].update(slope=[0.1]), "effect.regime.parts[1].slope"),
+    (lambda r: r.update(parts=r["parts"][:1]), "effect.regime.parts"),
+])
+def test_a_malformed_regime_is_a_one_line_error(split_model, tmp_path, change, where):
+    path = split_model.save(tmp_path / "ops.json")
+    doc = json.loads(path.read_text())
+    i = split_model.names.index("fold_half_h")
+    change(doc["operators"][i]["effect"]["regime"])
+    path.write_text(json.dumps(doc))
+    with pytest.raises(SchemaError) as exc:
+        load_operators(path)
+    msg = str(exc.value)
+    assert "\n" not in msg and f"operators[{i}].{where}" in msg and str(path) in msg
+
+
+def test_the_planner_and_the_pddl_hold_the_same_regime_parts(split_model, models, table,
+                                                             tmp_path):
+    """One action per part with the part's condition as a precondition: the fluent space
+    of the model and the space read back from its Problem apply and step alike, and a
+    plan that uses both parts validates in UP's simulator state by state."""
+    from unified_planning.shortcuts import SequentialSimulator
+
+    from deductive_fold.domain import goal_box, read_pddl, write_pddl
+    from deductive_fold.domain.pddl import compare
+    from deductive_fold.planner import make_plan
+    from deductive_fold.planner.plan import planning_problem
+    from deductive_fold.planner.space import FluentSpace
+
+    utility, _ = models
+    ops = split_model
+    x0 = table.state("36:0")
+    space = FluentSpace.from_operators(ops, x0)
+    fp = planning_problem(ops, space, goal_box(ops, x0).bounds)
+    names = [a.name for a in fp.problem.actions]
+    assert "fold_half_h__lo" in names and "fold_half_h__hi" in names
+    assert "fold_half_h" not in names and fp.operator_name("fold_half_h__hi") == "fold_half_h"
+    back = FluentSpace.from_problem(fp.problem)
+    rng = np.random.default_rng(0)
+    dx = space.to_exact(rng.integers(-3000, 3000, (400, space.n_fluents)).ravel()
+                        / 10 ** 4).reshape(400, -1)
+    X = space.initial + np.hstack([dx, np.zeros((400, len(space.counter_names)), object)])
+    ok, ok_back = space.applicable(X), back.applicable(X)
+    j = space.index("fold_half_h")
+    lo, hi = back.index("fold_half_h__lo"), back.index("fold_half_h__hi")
+    assert (ok[:, j] == (ok_back[:, lo] | ok_back[:, hi])).all()
+    assert not (ok_back[:, lo] & ok_back[:, hi]).any()
+    above = space.above(X, np.full(len(X), j))
+    assert ok[:, j].any() and above[ok[:, j]].any() and (~above[ok[:, j]]).any()
+    for x, a in zip(X[ok[:, j]], above[ok[:, j]]):
+        assert (space.step(x, j) == back.step(x, hi if a else lo)).all()
+    for name in space.operator_names:
+        if name != "fold_half_h":
+            k = back.index(name)
+            assert (ok[:, space.index(name)] == ok_back[:, k]).all()
+    # a sequence that folds in half as a sheet and then as a strip: UP's simulator of the
+    # Problem, given each step's part action, reaches the space's states exactly
+    seq = next(list(s) for s in itertools.product(space.operator_names, repeat=3)
+               if s.count("fold_half_h") >= 2 and all(space.replay(list(s))[1])
+               and len({int(space.above(x[None], [j])[0]) for x, o in
+                        zip(space.replay(list(s))[0], s) if o == "fold_half_h"}) == 2)
+    states, _ = space.replay(seq)
+    with SequentialSimulator(problem=fp.problem, name="sequential_simulator") as sim:
+        state = sim.get_initial_state()
+        for ai, want in zip(fp.action_instances(seq), states[1:]):
+            assert sim.is_applicable(state, ai)
+            state = sim.apply(state, ai)
+            got = [state.get_value(fp.fluent_of[n](fp.garment)).constant_value()
+                   for n in space.fluent_names]
+            assert got == list(want[:space.n_fluents])
+    # the planner's plans validate there too, and say which part each step took
+    plan = make_plan(utility, ops, x0, "36:0", demonstrations=(table, utility.train_videos_))
+    v = plan.validation
+    assert v["status"] == "VALID" and v["states_match"] and not v["mismatches"]
+    assert all(s["action"].startswith(f"fold_half_h__{s['part']}(") for s in plan.steps
+               if s["operator"] == "fold_half_h")
+    domain, problem = write_pddl(fp.problem, tmp_path / "pddl")
+    text = domain.read_text()
+    assert "(:action fold_half_h__hi" in text and "(:action fold_half_h__lo" in text
+    assert compare(fp.problem, read_pddl(domain, problem)) is None
+
+
+def test_a_model_without_regimes_is_unchanged(operators):
+    assert all(op.regime is None for op in operators)
+    doc = operators.to_dict()
+    assert not any("regime" in o["effect"] for o in doc["operators"])
+    again = OperatorModel.from_dict(doc)
+    assert again.to_dict() == doc
