@@ -532,9 +532,9 @@ def main():
     ap.add_argument("--training-scale", type=int, default=1, metavar="K",
                     help="gather the refined model's experience on K times the 35 training "
                          "garments (default 1)")
-    ap.add_argument("--regimes", action="store_true",
-                    help="the refined model may split an operator's effect in regimes "
-                         "(operators refine --regimes)")
+    ap.add_argument("--no-regimes", dest="regimes", action="store_false",
+                    help="the refined model keeps one law per operator (operators refine "
+                         "--no-regimes); by default it may split an effect in regimes")
     ap.add_argument("--save-refined", metavar="FILE",
                     help="write the experience-refined operator model there")
     ap.add_argument("--min-extent", type=min_extent, default=NARROW_M, metavar="METRES",

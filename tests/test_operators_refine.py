@@ -127,7 +127,7 @@ def test_operators_refine_cli_learns_from_execution_files(models, table, tmp_pat
     out = tmp_path / "refined.json"
     code, text, _ = run_cli("operators", "refine", "--executions", *files, "--operators",
                             "bundled", "--min-transitions", "2", "--min-garments", "2",
-                            "-o", str(out), "--json")
+                            "--no-regimes", "-o", str(out), "--json")
     assert code == 0
     data = json.loads(text)
     assert data["transitions"] == 4 and data["garments"] == 2
@@ -135,10 +135,10 @@ def test_operators_refine_cli_learns_from_execution_files(models, table, tmp_pat
     back = load_operators(out)
     assert back.training["effects"]["refined"] == data["refined"]
     assert data["regimes"] is None
-    # --regimes: 4 folds are too few for two parts of 2 from 2 garments each: no split
+    # regimes (the default): 4 folds are too few for two parts of 2 from 2 garments each
     code, text, _ = run_cli("operators", "refine", "--executions", *files, "--operators",
                             "bundled", "--utility", "bundled", "--min-transitions", "2",
-                            "--min-garments", "2", "--regimes", "-o", str(out), "--json")
+                            "--min-garments", "2", "-o", str(out), "--json")
     assert code == 0 and json.loads(text)["regimes"] == {}
     assert all(op.regime is None for op in load_operators(out))
     code, _, err = run_cli("operators", "refine", "--executions", str(tmp_path / "none.json"),

@@ -194,11 +194,12 @@ def register(sub):
     q.add_argument("--training-scale", type=integer(1, 20), default=1, metavar="K",
                    help="with --gather: K times the 35 training garments (20 K t-shirts, 3 K "
                         "of each other kind, seeds 1000 and up; default %(default)s)")
-    q.add_argument("--regimes", action="store_true",
-                   help="also split an operator's effect in two parts of the state (height "
-                        "against a multiple of width), a linear law each, where "
-                        "cross-validation over garments beats one law; each part is its own "
-                        "PDDL action (<operator>__lo, <operator>__hi)")
+    q.add_argument("--no-regimes", dest="regimes", action="store_false",
+                   help="one law per operator: do not split an operator's effect in two parts "
+                        "of the state (by default it splits, e.g. height against a multiple "
+                        "of width, a linear law each, where cross-validation over garments "
+                        "beats one law; each part is its own PDDL action, <operator>__lo and "
+                        "<operator>__hi)")
     q.add_argument("-o", "--out", metavar="FILE", type=output_file,
                    help=f"model file to write (default: {REFINED_FILE}; replaced only when "
                         "named)")

@@ -116,16 +116,18 @@ ROUNDS = 2
 
 def refine_by_experience(utility, operators, rounds=ROUNDS, garments=TRAINING_GARMENTS,
                          planner=None, demonstrations=None, progress=False,
-                         min_members=None, min_garments=None, source=None, regimes=False):
+                         min_members=None, min_garments=None, source=None, regimes=True):
     """(refined OperatorModel, the pooled Experience, every round's execution documents):
     ``rounds`` rounds of ``gather`` on ``garments``, the first with ``operators``, each later
     one with the model the round before refined, each refit on the folds of all rounds so
     far (see the module docstring). A garment is one group of the refit's cross-validation
     in every round (``kind:seed``), so no garment is ever both fitted and held out.
     ``min_members``/``min_garments``: as ``operators.refine.refine_effects`` (None: its
-    defaults). ``regimes``: also split effects in regimes where cross-validation over the
-    garments, by the error of the utility's predicted gain, says so
-    (``refine_effects``)."""
+    defaults). ``regimes`` (default True): also split effects in regimes where
+    cross-validation over the garments, by the error of the utility's predicted gain, says
+    so (``refine_effects``). On the faithfulness benchmark the split (fold_half_h at height
+    >= 0.31 width) took the closed loop's per-step r from 0.77 to 0.82 and its MAE from 0.40
+    to 0.33 (paired bootstrap over garments: MAE -0.08 [-0.15, -0.02])."""
     from ..operators.effects import MIN_MEMBERS
     from ..operators.refine import MIN_GARMENTS, refine_effects
 
