@@ -150,6 +150,7 @@ def run_garment(job):
                      "layers": ex.totals["final_cloth"]["max_layers"], "narrow": narrow,
                      "narrow_seen": seen_narrow,
                      "min_extent": floor if mode == "closed_floor" else None,
+                     "end_support_limited": bool(ex.end.get("support_limited")),
                      "end": ex.end["reason"]}
     u, layers, made, missed = recipe(kind, seed, jitter)
     out["recipe"] = {"utility_final": u, "layers": layers, "made": made, "rejected": missed}
@@ -383,6 +384,7 @@ def summarise(results, mode):
             "narrow": sum(r[mode]["narrow"] for r in results),
             "narrow_seen": sum(r[mode].get("narrow_seen", 0) for r in results),
             "mean_utility": float(np.mean([r[mode]["utility_final"] for r in results])),
+            "ended_by_limits": sum(bool(r[mode].get("end_support_limited")) for r in results),
             "next_applies": [a for r in results for a in r[mode]["next_applies"]],
             "replan_agrees": [a for r in results for a in r[mode]["replan_agrees"]]}
 
@@ -422,6 +424,9 @@ def floor_table(closed, floored, floor, data_floor):
          f"{floored['median_layers']:.0f} vs {floored['recipe_layers']:.0f}"),
         ("garments that get a plan", "100%", pct(closed["planned"], closed["n"]),
          pct(floored["planned"], floored["n"])),
+        ("runs that end where only the limits on where plans go (support, floor) keep a "
+         "fold from applying", "", pct(closed["ended_by_limits"], closed["n"]),
+         pct(floored["ended_by_limits"], floored["n"])),
     ]
     return format_table(["measure", "target", f"closed loop, the data's floor ({lo} m)",
                          f"closed loop, user floor {floor:g} m"], rows)

@@ -171,3 +171,54 @@ def test_no_fold_starts_below_the_floor(models, table, applicability):
         if applicability == "region":
             back = FluentSpace.from_problem(fp.problem, cost_model=ops)
             assert list(back.applicable(back.initial[None])[0]) == list(expect)
+
+
+def test_a_plan_that_only_the_limits_block_says_so(models, table, split):
+    """Folded to a strip 0.13 m high (a pair of shorts after a half fold each way), no
+    operator applies: every fold left would make the cloth lower than anyone folded it
+    (the data's floor), or, with a user's floor above, start under it. The error says
+    which operators only those limits keep out, and by what; without the support they
+    apply."""
+    from deductive_fold.domain.garment import GarmentFacts
+    from deductive_fold.planner import NotApplicableError
+
+    utility, ops = models
+    x = dict(zip(ops.fluent_names, map(float, ops.as_state(table.state("31:0")))))
+    x.update(width=0.393, height=0.129)
+    kw = dict(demonstrations=(table, split[0]), validate_plan=False,
+              garment=GarmentFacts("shorts", 0, 0.506, 0.392, "test"),
+              occurrences={"fold_half_h": 1, "fold_half_v": 1})
+    with pytest.raises(NotApplicableError, match="only the limits on where plans go keep "
+                       "fold_half_v from applying: it would make height 0.06") as caught:
+        make_plan(utility, ops, x, **kw)
+    limited = {b["operator"]: b["limits"] for b in caught.value.support_limited}
+    assert set(limited) == {"fold_half_v", "fold_half_h"}
+    floor = support_floor(ops)["height"]
+    for limits in limited.values():
+        (w,) = limits
+        assert w["limit"] == "demonstrations" and w["fluent"] == "height"
+        assert w["after"] < w["bound"] == pytest.approx(floor, abs=1e-4)
+    with pytest.raises(NotApplicableError, match="under the user's floor") as caught:
+        make_plan(utility, ops, x, min_extent=0.2, **kw)
+    for b in caught.value.support_limited:
+        assert {w["limit"] for w in b["limits"]} == {"user"}
+        assert {"kind": "start", "fluent": "height", "bound": 0.2}.items() <= \
+            b["limits"][0].items()
+    free = make_plan(utility, ops, x, support_margin=None, **kw)
+    assert free.operators and free.operators[0] in limited
+
+
+def test_an_execution_says_when_only_the_limits_end_it(run_cli, tmp_path):
+    """A towel lies 0.48 m high; asked for no fold on cloth under 0.5 m, the loop has no
+    plan (exit 3), and execution.json's end names the folds only that floor keeps out."""
+    from deductive_fold.errors import EXIT_NO_PLAN
+
+    ex = tmp_path / "execution.json"
+    rc, _, err = run_cli("execute", "--garment", "towel", "--seed", "0", "--no-validate",
+                         "--min-extent", "0.5", "-o", ex)
+    assert rc == EXIT_NO_PLAN and "only the limits on where plans go" in err, err
+    end = json.loads(ex.read_text())["end"]
+    assert end["reason"] == "no plan" and end["support_limited"]
+    for b in end["support_limited"]:
+        assert {w["limit"] for w in b["limits"]} == {"user"}
+        assert any(w["kind"] == "start" and w["bound"] == 0.5 for w in b["limits"])

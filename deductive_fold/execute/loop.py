@@ -48,7 +48,9 @@ the cloth folded is still that garment.
 
 A plan given to ``execute`` is first checked the same way against the state observed before
 the first step. The loop ends when the plan has no steps left (and, closed loop, the last
-observation lay in its region), when no operator applies to the observed state, when the
+observation lay in its region), when no operator applies to the observed state (the end
+then names, in ``support_limited``, the operators that only the limits on where plans go --
+the support, the data's or the user's floor on the extents -- kept from applying), when the
 budget or the number of faults (``max_faults``) is used up.
 """
 
@@ -347,7 +349,7 @@ class _Loop:
                     plan = self.make_plan(x, done, f"{record['operator']} was rejected: "
                                                    f"{record['fault']}", rejected)
                 except (NotApplicableError, NoOperatorsError) as exc:
-                    end = ("no operator", " ".join(str(exc).split()))
+                    end = self.finish("no operator", exc)
                     break
                 k = 0
                 continue
@@ -387,10 +389,10 @@ class _Loop:
                         # nothing: go on with the plan as it was (complete if it is done)
                         record["replanned"] = False
                         continue
-                    end = ("no operator", " ".join(str(exc).split()))
+                    end = self.finish("no operator", exc)
                     break
                 k = 0
-        return initial, {"reason": end[0], "detail": end[1]}
+        return initial, end if isinstance(end, dict) else {"reason": end[0], "detail": end[1]}
 
     def garment_facts(self, cloth, x, plan):
         """The facts every plan of the loop is made for: a given plan's, else the first
@@ -404,7 +406,12 @@ class _Loop:
                                        cloth.garment.kind, "observed flat state")
 
     def finish(self, reason, exc):
-        return {"reason": reason, "detail": " ".join(str(exc).split())}
+        """The loop's end for a planner's error; with the operators that only the limits on
+        where plans go (support, floors) kept from applying, when the planner names them."""
+        out = {"reason": reason, "detail": " ".join(str(exc).split())}
+        if getattr(exc, "support_limited", None):
+            out["support_limited"] = exc.support_limited
+        return out
 
 
 def execute(utility, operators, cloth, plan=None, planner=None, settings=None, actuator=None,

@@ -443,8 +443,11 @@ def _check_totals(tot, n_steps, source):
 
 
 # -- making ----------------------------------------------------------------------------
-def _initial_check(space, operators):
-    """NotApplicableError, saying why, when no operator applies to the initial state."""
+def _initial_check(space, operators, floor=None, floor_source=None, starts=None):
+    """NotApplicableError, saying why, when no operator applies to the initial state; and,
+    when some operator is kept from applying by the limits on where plans go alone (the
+    support, the floor on the extents: ``floor``, ``floor_source``, ``starts`` as
+    make_plan has them), which, and by what (the error's ``support_limited``)."""
     ok = space.applicable(space.initial[None])[0]
     if ok.any():
         return
@@ -465,10 +468,62 @@ def _initial_check(space, operators):
             parts.append(f"{v['fluent']} would leave its bound ({v['after']:.4g})")
         elif v["kind"] == "used up":
             parts.append(f"{v['counter']} is {v['value']}: used up")
-    raise NotApplicableError(
+    limited = _support_blocks(space, floor or {}, floor_source or {}, starts or {})
+    said = ""
+    if limited:
+        first = limited[0]
+        said = (f"; only the limits on where plans go keep {first['operator']} from "
+                f"applying: " + ", ".join(_limit_text(w) for w in first["limits"]))
+    exc = NotApplicableError(
         f"none of the available operators ({', '.join(space.operator_names)}) applies to "
         f"the initial state; the closest, {near} (precondition cost {costs[near]:.2f}), "
-        f"fails because {'; '.join(parts) or 'its precondition does not hold'}")
+        f"fails because {'; '.join(parts) or 'its precondition does not hold'}{said}")
+    exc.support_limited = limited
+    raise exc
+
+
+LIMITS = {"demonstrations": "the narrowest cloth in the demonstrations",
+          "user": "the user's floor (min_extent)",
+          "support": "the demonstrated range (relative to the flat garment)"}
+
+
+def _limit_text(w):
+    what = LIMITS[w["limit"]]
+    if w["kind"] == "start":
+        return f"it would start on {w['fluent']} {w['value']:.3f} m, under {what} " \
+               f"({w['bound']:.3f} m)"
+    side = "under" if w["side"] == "below" else "over"
+    return f"it would make {w['fluent']} {w['after']:.3f} m, {side} {what} ({w['bound']:.3f} m)"
+
+
+def _support_blocks(space, floor, floor_source, starts):
+    """The operators that the support, the data's floor or a user's floor alone keeps from
+    applying at the space's initial state, best first (in the space's order):
+    [{"operator", "limits": [{kind ("after" or "start"), fluent, value or after, bound,
+    side, limit ("demonstrations", "user" or "support")}]}]."""
+    from ..domain.problem import exact
+
+    d = int(round(math.log10(space.scale)))
+    lo_floor = {n: float(exact(v, d, "up")) for n, v in floor.items()}
+    lo_start = {n: float(exact(v, d, "up")) for n, v in starts.items()}
+    out = []
+    for name in space.operator_names:
+        why = space.violations(space.initial, name)
+        limits = []
+        for v in why:
+            n = v.get("fluent")
+            if v["kind"] == "state bound" and (v["side"] == "above" or v["bound"] > 0):
+                src = (floor_source.get(n, "demonstrations")
+                       if v["side"] == "below" and lo_floor.get(n) == v["bound"] else "support")
+                limits.append({"kind": "after", "fluent": n, "after": v["after"],
+                               "bound": v["bound"], "side": v["side"], "limit": src})
+            elif (v["kind"] == "region" and v["side"] == "below" and n in lo_start
+                  and v["lo"] == lo_start[n]):
+                limits.append({"kind": "start", "fluent": n, "value": v["value"],
+                               "bound": v["lo"], "side": "below", "limit": "user"})
+        if why and len(limits) == len(why):
+            out.append({"operator": name, "limits": limits})
+    return out
 
 
 def _check_metres(operators, floor_source):
@@ -670,7 +725,7 @@ def make_plan(utility, operators, initial, initial_label="given fluents", demons
         if not box:
             raise DataError("the goal box constrains no fluent")
         space = space.with_goal(box)
-    _initial_check(space, operators)
+    _initial_check(space, operators, floor, floor_source, starts)
     result = search_plans(space, utility_of, s.mode, s.beam_width, s.max_depth, s.step_cost,
                           s.timeout, min_gain=min_gain)
     demos = []
