@@ -24,7 +24,14 @@ Problem it was checked in.
     python benchmarks/faithfulness.py --effects both --save-refined refined.json
         # also the operator model whose effects are refined on the cloth world's own folds
         # of 35 training garments (seeds 1000+, disjoint from these), side by side: two
-        # rounds (--refine-rounds), the videos-only model's folds, then the refined one's
+        # rounds (--refine-rounds), the videos-only model's folds, then the refined one's;
+        # its effects may split in regimes (--no-regimes: one law per operator), on K times
+        # the training garments with --training-scale K
+
+A closed-loop step's prediction is made from the state the camera saw just before the fold
+(``ExecuteSettings.predict``); the table also gives the plan's own prediction, made at the
+last re-plan. ``--replan every`` re-plans from every observation instead of only when an
+observation leaves the predicted region.
 
 For each model, the error of every predicted gain is split fluent by fluent (the utility
 is a sum of one function per fluent) and operator by operator; and the noise floor -- a few
