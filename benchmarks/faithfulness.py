@@ -496,13 +496,21 @@ def plot_gains(runs, path):
                              sharey=True, squeeze=False)
     for row, (key, results) in zip(axes, runs.items()):
         for ax, mode in zip(row, ("closed", "open")):
-            steps = np.array([s[:3] for r in results for s in r[mode]["steps"]]).reshape(-1, 3)
+            steps = np.array([list(s[:3]) + [s[-1]] for r in results
+                              for s in r[mode]["steps"]], float).reshape(-1, 4)
             s = summarise(results, mode)
-            ax.scatter(steps[:, 0], steps[:, 2], s=14, alpha=0.7, label=f"plan's prediction "
-                       f"(r {s['r']:.2f}, MAE {s['mae']:.2f})")
-            ax.scatter(steps[:, 1], steps[:, 2], s=14, alpha=0.5, marker="x",
-                       label=f"one step from the observed state (r {s['r_one_step']:.2f}, "
-                             f"MAE {s['mae_one_step']:.2f})")
+            # closed loop the step's prediction is the one from the observed state: beside
+            # it the plan's (made at the last re-plan); open loop the plan's, and beside it
+            # the one from the observed state
+            ax.scatter(steps[:, 0], steps[:, 2], s=14, alpha=0.7, label=(
+                "the step's prediction, from the observed state" if mode == "closed" else
+                "the plan's prediction") + f" (r {s['r']:.2f}, MAE {s['mae']:.2f})")
+            other, r_o, mae_o, what = (
+                (3, s["r_plan"], s["mae_plan"], "the plan's, made at the last re-plan")
+                if mode == "closed" else
+                (1, s["r_one_step"], s["mae_one_step"], "one step from the observed state"))
+            ax.scatter(steps[:, other], steps[:, 2], s=14, alpha=0.5, marker="x",
+                       label=f"{what} (r {r_o:.2f}, MAE {mae_o:.2f})")
             lo = float(np.nanmin(steps)) if len(steps) else 0.0
             hi = float(np.nanmax(steps)) if len(steps) else 1.0
             ax.plot([lo, hi], [lo, hi], color="grey", lw=1)
