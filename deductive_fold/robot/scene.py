@@ -260,7 +260,12 @@ class RobotScene:
         """What the given arms touch, as (arm, link, other, other link, distance) rows:
         the table (any penetration), the other arm (closer than ``arm_clearance``), the
         gantry (except the arm's own mount), obstacles, and itself (pairs that do not
-        touch by construction). ``first``: stop at the first one."""
+        touch by construction). ``first``: stop at the first one.
+
+        The arms' clearance is measured with ``getClosestPoints``: the contact points of
+        ``performCollisionDetection`` are only the touching ones (pybullet reports no
+        contact 3 mm apart), so with them alone the clearance held nowhere and a planned
+        path could pass the other arm by a hair, which the tracking error then closed."""
         p, kw = self.p, self._kw
         p.performCollisionDetection(**kw)
         found = []
@@ -272,16 +277,11 @@ class RobotScene:
             for c in p.getContactPoints(bodyA=body, **kw):
                 other, la, lb, dist = c[2], c[3], c[4], c[8]
                 what = names.get(other)
-                if what is None:
-                    continue
+                if what is None or (what.startswith("arm:") and other != body):
+                    continue          # the other arm: by its clearance, below
                 if other == body:
                     if la > lb or (min(la, lb), max(la, lb)) in SELF_EXEMPT or dist >= 0:
                         continue
-                elif what.startswith("arm:"):
-                    if dist >= self.layout.arm_clearance:
-                        continue
-                    if what[4:] in arms and ARMS.index(what[4:]) < ARMS.index(arm):
-                        continue          # listed once, from the first arm
                 elif what == f"beam:{arm}":
                     if la in (-1, 0) or dist >= 0:
                         continue
@@ -290,6 +290,15 @@ class RobotScene:
                 found.append((arm, la, what, lb, float(dist)))
                 if first:
                     return found
+        arm = arms[0] if arms else None
+        if arm is not None:                     # listed once, from the first arm
+            other = ARMS[1 - ARMS.index(arm)]
+            for c in p.getClosestPoints(self.arms[arm], self.arms[other],
+                                        self.layout.arm_clearance, **kw):
+                if c[8] < self.layout.arm_clearance:
+                    found.append((arm, c[3], f"arm:{other}", c[4], float(c[8])))
+                    if first:
+                        return found
         return found
 
     def in_collision(self, arms=ARMS):
