@@ -4,8 +4,12 @@ with the fingers as they are there (the protective stop of a fault-free towel st
 import numpy as np
 import pytest
 
+from deductive_fold.execute import lay_out
+from deductive_fold.robot.execution import Executor
+from deductive_fold.robot.grounding import HOLDING_LEGS, Grounder
 from deductive_fold.robot.ik import IKSolver
-from deductive_fold.robot.scene import ARMS, RobotScene
+from deductive_fold.robot.scene import ARMS, FINGER_CLOSED, FINGER_OPEN, RobotScene
+from deductive_fold.world.primitives import primitive
 
 
 @pytest.fixture(scope="module")
@@ -52,3 +56,35 @@ def test_arms_closer_than_their_clearance_collide_though_they_do_not_touch(scene
     assert _gap(scene) > scene.layout.arm_clearance and not scene.in_collision()
     for arm in ARMS:
         scene.set_joints(arm, scene.layout.park_of(arm))
+
+
+def test_a_two_hand_towel_fold_keeps_the_arms_apart_along_every_leg(scene):
+    # towel seed 102's second fold: its planned lift let the closed fingers of one hand
+    # into the other, a protective stop in a fault-free step
+    cloth, _ = lay_out("towel", 102, jitter=True)
+    cloth = cloth.fold(primitive("fold_half_v_from_left").plan(cloth).folds[0])
+    action = primitive("fold_half_h_from_bottom").plan(cloth)
+    step = Grounder(scene, seed=102).ground(cloth, action)
+    worst = np.inf
+    for move in step.moves:
+        for arm in ARMS:
+            scene.set_rail(arm, move.rails[arm])
+            scene.set_joints(arm, move.start[arm])
+        for leg in move.legs:
+            for arm in leg.arms:
+                scene.set_fingers(arm, FINGER_CLOSED if leg.name in HOLDING_LEGS
+                                  else FINGER_OPEN)
+            w = leg.path.waypoints
+            for a, b in zip(w[:-1], w[1:]):        # 1 cm of joint space apart
+                n = max(1, int(np.ceil(np.linalg.norm(b - a) / 0.01)))
+                for k in range(n + 1):
+                    q = a + (b - a) * k / n
+                    for i, arm in enumerate(leg.arms):
+                        scene.set_joints(arm, q[7 * i:7 * i + 7])
+                    worst = min(worst, _gap(scene))
+    for arm in ARMS:
+        scene.set_fingers(arm, FINGER_OPEN)
+    # between the planner's checks (0.03 rad apart) the gap may shrink a little
+    assert worst > 0.5 * scene.layout.arm_clearance
+    done = Executor(scene, show=False).execute(step, cloth)
+    assert done.completed, [m.stopped for m in done.moves]

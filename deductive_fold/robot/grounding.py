@@ -41,7 +41,7 @@ from .motion import (
     Trajectory,
     time_parameterise,
 )
-from .scene import ARMS, FINGERTIP_M
+from .scene import ARMS, FINGER_CLOSED, FINGER_OPEN, FINGERTIP_M
 
 APPROACH_M = 0.08           # pre-grasp and retreat above the grasp and place points
 PINCH_CLEARANCE_M = 0.001   # the fingertips stop this far above the table to pinch
@@ -55,6 +55,16 @@ RAIL_SPREAD_M = 0.06        # carriage positions tried by IK lie this far apart
 SIDE_BY_SIDE_M = 0.35       # two working carriages closer than this ...
 SIDE_BY_SIDE_COST = 0.5     # ... cost this much more per metre closer
 PHASES = ("pre-grasp", "grasp", "lift", "pre-place", "place", "retreat")
+# The fingers at each pose (relay.py's phases too): a pose where the hand closes or opens
+# must be free both ways, for in the gap between open fingers the other hand may lie,
+# which the closing fingers then sweep.
+FINGERS = {"pre-grasp": (FINGER_OPEN,), "grasp": (FINGER_OPEN, FINGER_CLOSED),
+           "lift": (FINGER_CLOSED,), "pre-place": (FINGER_CLOSED,),
+           "place": (FINGER_CLOSED, FINGER_OPEN), "retreat": (FINGER_OPEN,),
+           "hand-over": (FINGER_CLOSED, FINGER_OPEN), "release": (FINGER_OPEN,),
+           "pre-take": (FINGER_OPEN,), "take": (FINGER_OPEN, FINGER_CLOSED)}
+# ... and along each leg: a hand holds the cloth from its close to its open.
+HOLDING_LEGS = ("lift", "carry", "lower")
 
 
 @dataclass(frozen=True)
@@ -218,6 +228,12 @@ class GroundedStep:
                 "statistics": self.statistics()}
 
 
+def set_fingers(scene, arms, opening):
+    """Pose the fingers of ``arms`` as they will be (collision checks see them)."""
+    for a in arms:
+        scene.set_fingers(a, opening)
+
+
 def _hold(arms, q, seconds):
     """A leg that keeps still for ``seconds`` (the fingers move meanwhile)."""
     w = np.stack([q, q])
@@ -299,32 +315,49 @@ class Grounder:
 
     def _solve_arm(self, arm, targets, down, partner=None, phases=PHASES, yaw=None):
         """IK for the ``phases`` of one arm at its current rail, each seeded by the one
-        before; ``partner`` = (other arm, its joints at each phase) puts the other arm
-        there while solving. ([Pose], all solved)."""
+        before, free of collision with the fingers as they are there (``FINGERS``);
+        ``partner`` = (other arm, its joints at each phase[, its fingers at each phase])
+        puts the other arm there while solving (its fingers, by default, as this arm's:
+        the hands of a two-hand move close and open together). ([Pose], all solved)."""
         scene = self.scene
         poses, q = [], None
         yaw_b = None if yaw is None else scene.layout.base_rotation(arm).T @ np.asarray(yaw)
+        fingers = ()
 
         def valid(qq):
             scene.set_joints(arm, qq)
-            return not scene.in_collision()
+            for own, other in fingers:
+                scene.set_fingers(arm, own)
+                if partner is not None:
+                    scene.set_fingers(partner[0], other)
+                if scene.in_collision():
+                    return False
+            return True
 
-        for k, phase in enumerate(phases):
-            if partner is not None:
-                scene.set_joints(partner[0], partner[1][k])
-            tgt = targets[phase]
-            local = scene.to_base(arm, tgt)
-            res = self.ik.solve(local, down, seed_q=q, valid=valid,
-                                posture=self._posture[arm], yaw=yaw_b)
-            if not res.success and q is not None:
-                # A seeded solve that fails gets the full restarts from the posture.
-                res = self.ik.solve(local, down, valid=valid, posture=self._posture[arm],
-                                    yaw=yaw_b)
-            poses.append(Pose(phase, arm, tgt, res))
-            if not res.success:
-                return poses, False
-            q = res.q
-        return poses, True
+        try:
+            for k, phase in enumerate(phases):
+                if partner is not None:
+                    scene.set_joints(partner[0], partner[1][k])
+                    theirs = partner[2][k] if len(partner) > 2 else None
+                    fingers = [(f, f if theirs is None else g) for f in FINGERS[phase]
+                               for g in (theirs or (f,))]
+                else:
+                    fingers = [(f, None) for f in FINGERS[phase]]
+                tgt = targets[phase]
+                local = scene.to_base(arm, tgt)
+                res = self.ik.solve(local, down, seed_q=q, valid=valid,
+                                    posture=self._posture[arm], yaw=yaw_b)
+                if not res.success and q is not None:
+                    # A seeded solve that fails gets the full restarts from the posture.
+                    res = self.ik.solve(local, down, valid=valid, posture=self._posture[arm],
+                                        yaw=yaw_b)
+                poses.append(Pose(phase, arm, tgt, res))
+                if not res.success:
+                    return poses, False
+                q = res.q
+            return poses, True
+        finally:
+            set_fingers(scene, ARMS, FINGER_OPEN)
 
     def _move(self, cloth, action, index, tasks):
         t0 = time.perf_counter()
@@ -474,11 +507,13 @@ class Grounder:
 
         def ompl(name, q0, q1):
             self._check_time(f"the {name} leg")
+            set_fingers(scene, arms, FINGER_CLOSED if name in HOLDING_LEGS else FINGER_OPEN)
             path = self.planner.plan(arms, q0, q1)
             legs.append(Leg(name, "ompl" if path.stats.planner == "RRTConnect" else "straight",
                             path, time_parameterise(path, corner_deg=CORNER_DEG)))
 
         def cart(name, ph0, ph1):
+            set_fingers(scene, arms, FINGER_CLOSED if name in HOLDING_LEGS else FINGER_OPEN)
             path = self._cartesian(arms, poses, k[ph0], k[ph1], down)
             if path is None:        # not straight: plan it
                 ompl(name, q_of(ph0), q_of(ph1))
@@ -489,15 +524,20 @@ class Grounder:
             path, traj = _hold(arms, q_of(phase), GRIPPER_SECONDS)
             legs.append(Leg(name, "gripper", path, traj, {a: what for a in arms}))
 
-        ompl("transit", q_park, q_of("pre-grasp"))
-        cart("descend", "pre-grasp", "grasp")
-        grip("close", "grasp", "close")
-        cart("lift", "grasp", "lift")
-        ompl("carry", q_of("lift"), q_of("pre-place"))
-        cart("lower", "pre-place", "place")
-        grip("open", "place", "open")
-        cart("retreat", "place", "retreat")
-        ompl("return", q_of("retreat"), q_park)
-        for a in arms:
-            scene.set_joints(a, park[a])
+        try:
+            # the descend's end and the lift's start check the grasp pose with the
+            # fingers open and closed, the lower's end and the retreat's start the place
+            ompl("transit", q_park, q_of("pre-grasp"))
+            cart("descend", "pre-grasp", "grasp")
+            grip("close", "grasp", "close")
+            cart("lift", "grasp", "lift")
+            ompl("carry", q_of("lift"), q_of("pre-place"))
+            cart("lower", "pre-place", "place")
+            grip("open", "place", "open")
+            cart("retreat", "place", "retreat")
+            ompl("return", q_of("retreat"), q_park)
+        finally:
+            set_fingers(scene, arms, FINGER_OPEN)
+            for a in arms:
+                scene.set_joints(a, park[a])
         return legs

@@ -25,9 +25,10 @@ from .grounding import (
     HandTask,
     Leg,
     _hold,
+    set_fingers,
 )
 from .motion import time_parameterise
-from .scene import ARMS
+from .scene import ARMS, FINGER_CLOSED, FINGER_OPEN
 
 RELAY_OFFSET_M = (0.12, 0.10, 0.085)   # B's pinch beside A's, along the edge, in turn
 RELAY_TURNS_DEG = (0.0, 15.0, -15.0, 30.0, -30.0)   # ... off the fold line's direction
@@ -146,7 +147,9 @@ def _try(grounder, action, index, fold, task_a, task_b, ta, tb, arms):
             0.0, SIDE_BY_SIDE_M - abs(yc[0] - ya)))
         for yb, _ in ys[:k]:
             scene.set_rail(b, yb)
-            partner = (a, [at_handover, at_handover, park[a], park[a], park[a]])
+            held = (FINGER_CLOSED,)            # A holds the cloth until B has it
+            partner = (a, [at_handover, at_handover, park[a], park[a], park[a]],
+                       [held, (FINGER_CLOSED, FINGER_OPEN), None, None, None])
             pb, ok = grounder._solve_arm(b, tb, down[b], partner, phases=B_PHASES, yaw=yaw)
             if ok:      # A rises from the hand-over while B holds: A's release pose again
                 ok = _release_beside(grounder, a, b, pa, pb, down[a], yaw)
@@ -171,8 +174,10 @@ def _release_beside(grounder, a, b, pa, pb, down_a, yaw):
     re-solve it there if not. Updates ``pa`` in place; False if no pose is free."""
     scene = grounder.scene
     scene.set_joints(b, pb[1].ik.q)
+    scene.set_fingers(b, FINGER_CLOSED)       # B holds the cloth
     scene.set_joints(a, pa[4].ik.q)
     if not scene.in_collision():
+        scene.set_fingers(b, FINGER_OPEN)
         return True
 
     def valid(q):
@@ -182,6 +187,7 @@ def _release_beside(grounder, a, b, pa, pb, down_a, yaw):
     yaw_b = scene.layout.base_rotation(a).T @ np.asarray(yaw)
     res = grounder.ik.solve(scene.to_base(a, pa[4].target), down_a, seed_q=pa[3].ik.q,
                             valid=valid, posture=grounder._posture[a], yaw=yaw_b)
+    scene.set_fingers(b, FINGER_OPEN)
     if not res.success:
         return False
     pa[4] = type(pa[4])(pa[4].phase, a, pa[4].target, res)
@@ -212,31 +218,39 @@ def _legs(grounder, a, b, pa, pb, down, yaw):
         path, traj = _hold((arm,), q, GRIPPER_SECONDS)
         legs.append(Leg(name, "gripper", path, traj, {arm: what}))
 
+    def fingers(arm, opening):
+        set_fingers(scene, (arm,), opening)
+
     try:
         for arm in ARMS:
             scene.set_joints(arm, park[arm])
         ompl("transit", a, park[a], pa[0].ik.q)
         cart("descend", a, pa, 0, 1)
         grip("close", a, pa[1].ik.q, "close")
+        fingers(a, FINGER_CLOSED)                 # A holds from here to its open
         cart("lift", a, pa, 1, 2)
         ompl("carry", a, pa[2].ik.q, pa[3].ik.q)
         scene.set_joints(a, pa[3].ik.q)           # A holds the cloth up while B comes
         ompl("transit", b, park[b], pb[0].ik.q)
         cart("descend", b, pb, 0, 1)
         grip("close", b, pb[1].ik.q, "close")
-        scene.set_joints(b, pb[1].ik.q)           # B holds while A lets go and leaves
+        fingers(b, FINGER_CLOSED)                 # B holds while A lets go and leaves
+        scene.set_joints(b, pb[1].ik.q)
         grip("open", a, pa[3].ik.q, "open")
+        fingers(a, FINGER_OPEN)
         cart("retreat", a, pa, 3, 4)
         ompl("return", a, pa[4].ik.q, park[a])
         scene.set_joints(a, park[a])
         ompl("carry", b, pb[1].ik.q, pb[2].ik.q)
         cart("lower", b, pb, 2, 3)
         grip("open", b, pb[3].ik.q, "open")
+        fingers(b, FINGER_OPEN)
         cart("retreat", b, pb, 3, 4)
         ompl("return", b, pb[4].ik.q, park[b])
     except GroundingError:
         return None
     finally:
+        set_fingers(scene, ARMS, FINGER_OPEN)
         for arm in ARMS:
             scene.set_joints(arm, park[arm])
     return legs
