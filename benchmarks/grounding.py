@@ -2,7 +2,8 @@
 of issue 12.
 
 ``--only motion``: IK, OMPL legs, a whole step, reach per garment kind, fault detection at
-the FoldAction level, Fluent Dynamics of a t-shirt. ``--only loop``: closed-loop
+the FoldAction level (the closed loop's test under ``--threshold``, default
+``SHORTFALL_THRESHOLD``), Fluent Dynamics of a t-shirt. ``--only loop``: closed-loop
 executions on the robot, every garment kind and the user outlines: predicted against
 actual gain (Fig. 5, ``--plot``), the fault threshold calibrated on fault-free runs and
 its false alarms on runs of other seeds, detection per injected fault kind (by the
@@ -28,6 +29,7 @@ import numpy as np
 from deductive_fold.artifacts import write_json
 from deductive_fold.errors import GroundingError
 from deductive_fold.execute import CameraObserver, ExecuteSettings, execute, lay_out
+from deductive_fold.execute.detection import flagged
 from deductive_fold.execute.figures import agreement, gain_figure, step_gains
 from deductive_fold.execute.robot import RobotActuator
 from deductive_fold.robot.dynamics import fluent_dynamics
@@ -37,16 +39,15 @@ from deductive_fold.robot.faults import (
     SHORTFALL_THRESHOLD,
     FaultInjector,
     calibrate_threshold,
-    flagged,
     fold_trial,
     hands_per_move,
 )
-from deductive_fold.robot.grounding import Grounder
+from deductive_fold.robot.grounding import HOLDING_LEGS, Grounder, set_fingers
 from deductive_fold.robot.ik import IKSolver
 from deductive_fold.robot.motion import MotionPlanner
 from deductive_fold.robot.observe import Observer
 from deductive_fold.robot.reach import reach_study, user_garments
-from deductive_fold.robot.scene import ARMS, RobotScene
+from deductive_fold.robot.scene import ARMS, FINGER_CLOSED, FINGER_OPEN, RobotScene
 from deductive_fold.text import format_table
 from deductive_fold.world.demos import demonstrate, random_demonstrations
 
@@ -110,6 +111,9 @@ def ompl_benchmark(scene, legs, seed):
             for arm in ARMS:
                 scene.set_rail(arm, move.rails[arm])
                 scene.set_joints(arm, move.start[arm])
+            # the fingers as the leg was planned with them: closed while the hands hold
+            set_fingers(scene, leg.arms, FINGER_CLOSED if leg.name in HOLDING_LEGS
+                        else FINGER_OPEN)
             planner = MotionPlanner(scene, seed=seed + k + 1, straight_first=False)
             w = leg.path.waypoints
             try:
@@ -119,6 +123,7 @@ def ompl_benchmark(scene, legs, seed):
                 simp.append(path.stats.simplify_seconds)
             except GroundingError:
                 pass
+            set_fingers(scene, ARMS, FINGER_OPEN)
         out[dim] = {"legs": n, "solved": solved / n if n else float("nan"),
                     "median_plan_s": statistics.median(times) if times else float("nan"),
                     "median_simplify_s": statistics.median(simp) if simp else float("nan"),
@@ -146,10 +151,13 @@ def step_benchmark(scene, steps):
             "median_motion_s": statistics.median(sims)}
 
 
-def fault_benchmark(scene, utility, n_clean, n_fault, seed):
-    """Calibrate the shortfall threshold on fault-free folds, then count false alarms on
-    other fault-free folds and detections per fault kind (FoldAction level: predicted =
-    the ideal fold observed, actual = the executed fold observed)."""
+def fault_benchmark(scene, utility, n_clean, n_fault, seed, threshold=SHORTFALL_THRESHOLD):
+    """Fault detection at the FoldAction level with the closed loop's test and decision
+    (``fold_trial``: the ideal fold and the executed one observed in the same camera
+    frames, per fluent the median over frames, more frames while in doubt; flagged beyond
+    ``threshold``, calibrated on closed-loop runs of other seeds, or when the robot
+    sensed a fault): false alarms on fault-free folds, detections per fault kind, by the
+    utility test, by the robot's own sensing and by either."""
     grounder = Grounder(scene)
     executor = Executor(scene, show=False)
     observer = Observer()
@@ -164,13 +172,11 @@ def fault_benchmark(scene, utility, n_clean, n_fault, seed):
     def trial(i, fault):
         action, cloth = pick[i % len(pick)]
         return fold_trial(grounder, executor, utility, observer, cloth, action, fault,
-                          seed=seed * 1000 + i)
+                          seed=seed * 1000 + i, threshold=threshold)
 
-    calib = [trial(i, None) for i in range(n_clean)]
-    threshold = calibrate_threshold([t.shortfall for t in calib])
-    clean = [trial(n_clean + i, None) for i in range(n_clean)]
+    clean = [trial(i, None) for i in range(n_clean)]
     rows = {"none": clean}
-    start = 2 * n_clean
+    start = n_clean
     for kind in FAULT_KINDS:
         inj = FaultInjector(rate=1.0, kinds=(kind,), seed=seed)
         got, i = [], start
@@ -184,13 +190,21 @@ def fault_benchmark(scene, utility, n_clean, n_fault, seed):
         start = i
     table = {}
     for kind, trials in rows.items():
-        flags = [flagged(t.predicted, t.actual, threshold) for t in trials]
-        table[kind] = {"trials": len(trials), "flagged": float(np.mean(flags)) if flags else 0.0,
-                       "median_shortfall": float(np.median([t.shortfall for t in trials]))
-                       if trials else float("nan"),
+        tested = [t for t in trials if t.test is not None]
+        if kind == "none":      # a fault-free fold the robot did not complete is a real fault
+            stopped = [t for t in tested if not t.completed]
+            tested = [t for t in tested if t.completed]
+        table[kind] = {"trials": len(trials),
+                       **{by: _rate([t.flagged(by=by) for t in tested])
+                          for by in ("utility", "sensed", "either")},
+                       "median_doubt": float(np.median([t.doubt for t in tested]))
+                       if tested else float("nan"),
                        "not_grounded": sum(1 for t in trials if t.error)}
-    pred = np.array([t.predicted for t in calib + clean])
-    act = np.array([t.actual for t in calib + clean])
+        if kind == "none":
+            table[kind]["not_completed"] = [t.to_dict() for t in stopped]
+    done = [t for t in clean if t.test is not None]
+    pred = np.array([t.predicted for t in done])
+    act = np.array([t.actual for t in done])
     return {"threshold": threshold, "by_kind": table,
             "pearson_r": float(np.corrcoef(pred, act)[0, 1]),
             "mae": float(np.mean(np.abs(pred - act)))}
@@ -251,6 +265,13 @@ def _deviation(step):
 def _sensed(step):
     """Did the robot sense a fault of its own hands in this step (no camera needed)?"""
     return (step.get("detection") or {}).get("sensed") is not None
+
+
+def _flagged(step, threshold, sensing=True):
+    """The loop's decision (``detection.flagged``) on a recorded step under ``threshold``:
+    its deviation, and with ``sensing`` what the robot felt."""
+    sensed = (step.get("detection") or {}).get("sensed") if sensing else None
+    return flagged(_deviation(step), threshold, sensed)
 
 
 def _rate(hits):
@@ -366,10 +387,9 @@ def loop_analysis(calib, held, faulty, threshold, t_exec, plot=None):
                     "flagged": bool((st.get("detection") or {}).get("flagged")),
                     "outline_iou_expected": st["actuator"]["outline_iou_expected"]}
                    for ex in held for st in ex.done if not st["actuator"]["completed"]]
-    false_alarms = {"utility": _rate([_deviation(st) > threshold for st in held_steps]),
-                    "sensed": _rate([_sensed(st) for st in held_steps])}
-    false_alarms["either"] = _rate([_deviation(st) > threshold or _sensed(st)
-                                    for st in held_steps])
+    false_alarms = {"utility": _rate([_flagged(st, threshold, False) for st in held_steps]),
+                    "sensed": _rate([_sensed(st) for st in held_steps]),
+                    "either": _rate([_flagged(st, threshold) for st in held_steps])}
     by_kind, clean_in_faulty, replanned_after_flag = {}, [], []
     for fk, runs in faulty.items():
         util, sensed, either, rejected, short, loop_flag = [], [], [], 0, [], []
@@ -383,12 +403,12 @@ def loop_analysis(calib, held, faulty, threshold, t_exec, plot=None):
                     continue
                 if f is None:
                     if st["actuator"]["completed"]:
-                        clean_in_faulty.append(_deviation(st) > threshold)
+                        clean_in_faulty.append(_flagged(st, threshold, False))
                     continue
-                u, sn = _deviation(st) > threshold, _sensed(st)
+                u, sn = _flagged(st, threshold, False), _sensed(st)
                 util.append(u)
                 sensed.append(sn)
-                either.append(u or sn)
+                either.append(_flagged(st, threshold))
                 short.append(_deviation(st))
                 iou = st["actuator"].get("outline_iou_expected")
                 (iou_hit if u or sn else iou_missed).append(iou)
@@ -411,7 +431,7 @@ def loop_analysis(calib, held, faulty, threshold, t_exec, plot=None):
         mine = [ex for ex in clean if ex.garment["kind"] == name]
         per_kind[name] = agreement([g for g in step_gains(mine)])
         per_kind[name]["expected_r"] = agreement(step_gains(mine, "expected"))["pearson_r"]
-        fa = [_deviation(st) > threshold for ex in held if ex.garment["kind"] == name
+        fa = [_flagged(st, threshold, False) for ex in held if ex.garment["kind"] == name
               for st in ex.done if st["actuator"]["completed"]]
         per_kind[name].update(runs=len(mine), no_steps=sum(1 for ex in mine if not ex.done),
                               end=sorted({ex.end["reason"] for ex in mine if not ex.done}),
@@ -566,8 +586,9 @@ def main():
             out["ompl"] = ompl_benchmark(scene, legs, args.seed)
             out["step"] = step_benchmark(scene, steps)
             out["reach"] = reach_study(grounder, n_demos=3 if q else 8, seed=args.seed)
-            out["faults"] = fault_benchmark(scene, utility, 10 if q else 30, 6 if q else 20,
-                                            args.seed)
+            out["faults"] = fault_benchmark(
+                scene, utility, 20 if q else 60, 6 if q else 20, args.seed,
+                SHORTFALL_THRESHOLD if args.threshold is None else args.threshold)
             out["dynamics"] = dynamics_table(scene, utility, args.seed)
         if args.only in ("all", "loop"):
             def pick(v, quick, full):
@@ -604,8 +625,9 @@ def report(out):
         rows += loop_rows(out["loop"])
     print(format_table(["measure", "target", "measured"], rows))
     if "faults" in out:
-        print(f"\nshortfall threshold {out['faults']['threshold']:.3f} at the FoldAction level "
-              "(95% quantile of fault-free folds' predicted minus actual utility gain)")
+        print(f"\nFoldAction level: the closed loop's test (execute/detection.py) under its "
+              f"deviation threshold {out['faults']['threshold']:.3f}, calibrated on "
+              "closed-loop runs of other seeds")
     if "loop" in out:
         lp = out["loop"]
         cal = (f"calibrated on {lp['calibration_steps']} fault-free steps"
@@ -659,7 +681,7 @@ def report(out):
 
 def motion_rows(out):
     ik, ompl, step, reach, faults = (out[k] for k in ("ik", "ompl", "step", "reach", "faults"))
-    o1, o2 = ompl[1], ompl[2]
+    o1, o2 = (ompl.get(k, ompl.get(str(k))) for k in (1, 2))    # str: read back from JSON
     worst = min(reach, key=lambda r: r.share)
     rows = [
         ["IK per solve (median)", "<= 2 ms", f"{ik['median_ms']:.2f} ms (p90 {ik['p90_ms']:.1f})"],
@@ -683,13 +705,23 @@ def motion_rows(out):
          f"r {faults['pearson_r']:.3f}, MAE {faults['mae']:.3f}"],
     ]
     fk = faults["by_kind"]
-    rows.append(["false alarms on fault-free folds (FoldAction level)", "<= 5%",
-                 f"{100 * fk['none']['flagged']:.1f}% of {fk['none']['trials']}"])
+
+    def share(r):
+        return f"{r['hits']}/{r['n']}"
+
+    none = fk["none"]
+    rows.append(["false alarms on fault-free folds (FoldAction level, the loop's test)",
+                 "<= 5%", f"{100 * none['either']['rate']:.1f}%: {share(none['either'])} "
+                          f"(utility {share(none['utility'])}, sensed {share(none['sensed'])})"
+                 + (f"; {len(none['not_completed'])} not completed, apart"
+                    if none.get("not_completed") else "")])
     for kind in FAULT_KINDS:
-        cannot = fk[kind]["not_grounded"]
+        d = fk[kind]
+        cannot = d["not_grounded"]
         rows.append([f"detected (FoldAction level): {kind}", ">= 90%",
-                     f"{100 * fk[kind]['flagged']:.0f}% of {fk[kind]['trials']} "
-                     f"(median shortfall {fk[kind]['median_shortfall']:.2f}"
+                     f"{100 * d['either']['rate']:.0f}%: {share(d['either'])} (utility "
+                     f"{share(d['utility'])}, sensed {share(d['sensed'])}; median "
+                     f"deviation {d['median_doubt']:.2f}"
                      + (f"; {cannot} not groundable" if cannot else "") + ")"])
     return rows
 

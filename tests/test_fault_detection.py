@@ -8,6 +8,7 @@ import pytest
 from deductive_fold.execute.detection import (
     deviation,
     doubt_statistic,
+    flagged,
     looks,
     sequential_test,
     shortfall,
@@ -96,3 +97,18 @@ def test_without_a_threshold_every_look_is_made():
     frame, seen = _counting(e, m)
     t = sequential_test(frame, None, 3, 7)
     assert t["frames"] == 7 and t["doubt"] == pytest.approx(doubt_statistic(e, m, 3, 7))
+
+
+def test_the_decision_is_the_utility_test_or_what_the_actuator_sensed():
+    e, m = _frames(7)
+    m2 = m.copy()
+    m2[:, 1] -= 0.3                        # the fold went wrong: every frame shows it
+    for thr in (0.01, 0.05, 0.2, 0.6):
+        for ee, mm in ((e, m), (e, m2)):
+            t = sequential_test(_counting(ee, mm)[0], thr, 3, 7)
+            # the doubt statistic decides as the last look does, under the threshold
+            # the test looked with
+            assert flagged(t["doubt"], thr) == (t["deviation"] > thr)
+            assert flagged(t["doubt"], thr, "a protective stop")
+    t = sequential_test(_counting(e, m2)[0], 0.05, 3, 7)
+    assert flagged(t["doubt"], 0.05) and not flagged(t["doubt"], 0.6)

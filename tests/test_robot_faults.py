@@ -7,11 +7,11 @@ import shapely
 from deductive_fold.robot.execution import Executor
 from deductive_fold.robot.faults import (
     FAULT_KINDS,
+    SHORTFALL_THRESHOLD,
     FaultInjector,
     StepFault,
     _beyond_edge,
     calibrate_threshold,
-    flagged,
     fold_trial,
     hands_per_move,
 )
@@ -35,23 +35,24 @@ def shirt():
 
 
 def test_a_slip_is_flagged_and_a_fault_free_fold_is_not(rig, shirt):
+    # the loop's test and decision, under the loop's calibrated threshold
     grounder, executor, utility, observer = rig
-    steps = list(zip(shirt.actions, shirt.states))[1:]
-    # calibrate on two fault-free folds ...
-    clean = [fold_trial(grounder, executor, utility, observer, c, a, None, seed=i)
-             for i, (a, c) in enumerate(steps)]
-    assert all(t.completed and t.error is None for t in clean)
-    threshold = calibrate_threshold([t.shortfall for t in clean])
-    # ... then one of them again under other sensor noise is not flagged, and the same
-    # fold with a slip is
-    action, cloth = steps[1]
+    action, cloth = shirt.actions[2], shirt.states[2]
     ok = fold_trial(grounder, executor, utility, observer, cloth, action, None, seed=7)
-    assert not flagged(ok.predicted, ok.actual, threshold)
+    assert ok.completed and ok.error is None and ok.sensed is None
+    assert ok.threshold == SHORTFALL_THRESHOLD and ok.test["frames"] >= 3
+    assert not ok.flagged()
     slip = StepFault("slip", move=0, fraction=0.4)
     bad = fold_trial(grounder, executor, utility, observer, cloth, action, slip, seed=7)
     assert bad.fault == "slip" and bad.completed
-    assert flagged(bad.predicted, bad.actual, threshold)
+    assert bad.flagged(by="utility") and bad.flagged(by="sensed") and bad.flagged()
+    assert bad.test["frames"] == 5               # in doubt: looked at again, still beyond
     assert bad.predicted == pytest.approx(ok.predicted)
+    # a protective stop is felt, whatever the camera sees
+    block = StepFault("blocked path", move=0, fraction=0.5)
+    stop = fold_trial(grounder, executor, utility, observer, cloth, action, block, seed=7)
+    assert not stop.completed and stop.sensed.startswith("protective stop")
+    assert stop.flagged() and stop.flagged(by="sensed")
 
 
 def test_each_fault_changes_what_the_robot_does_to_the_cloth(rig, shirt):
@@ -97,11 +98,11 @@ def test_the_injector_is_seeded_and_keeps_its_rate():
         FaultInjector(kinds=("gremlin",))
 
 
-def test_calibration_takes_the_quantile_of_fault_free_shortfalls():
+def test_calibration_takes_the_quantile_of_fault_free_statistics():
     s = np.linspace(-0.2, 0.3, 101)
     assert calibrate_threshold(s, false_alarm=0.05) == pytest.approx(0.275)
     assert calibrate_threshold([0.0, 0.001], floor=0.02) == 0.02
-    assert np.mean([flagged(x, 0.0, calibrate_threshold(s)) for x in s]) <= 0.05
+    assert np.mean([x > calibrate_threshold(s) for x in s]) <= 0.05
     with pytest.raises(ValueError):
         calibrate_threshold([])
 

@@ -25,6 +25,9 @@ stays beyond in every look. That is flagging when the smallest deviation over th
 is beyond it (``doubt_statistic``), which is what a threshold is calibrated on;
 fault-free steps mostly stop after the first look, so the extra frames are paid for by
 faulty steps.
+
+``flagged`` is the decision, the one the loop and the benchmarks take: the utility test,
+or a fault the actuator sensed itself.
 """
 
 import numpy as np
@@ -74,3 +77,11 @@ def sequential_test(frame, threshold, first, most):
             break
     return {"shortfall": shortfall(ce, cm), "deviation": devs[-1], "doubt": min(devs),
             "frames": len(ce)}
+
+
+def flagged(doubt, threshold, sensed=None):
+    """Is the step a fault? Its ``doubt`` statistic (``sequential_test``'s "doubt", the
+    smallest deviation of the looks made) beyond ``threshold``, or a fault the actuator
+    ``sensed`` itself (a sentence, or None). Under the threshold the test looked with,
+    doubt is beyond it exactly when the last look's deviation is."""
+    return bool(doubt > threshold or sensed is not None)

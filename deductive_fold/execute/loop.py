@@ -63,7 +63,7 @@ from ..domain.problem import uses_sleeve
 from ..world.folding import Cloth, FoldError
 from ..world.garments import Garment, garment_from_spec
 from .actuator import ClothWorldActuator
-from .detection import sequential_test
+from .detection import flagged, sequential_test
 from .mapping import choose_fold, sleeves_left
 from .record import Execution
 from .sensing import CameraObserver
@@ -290,8 +290,8 @@ class _Loop:
                                        "deviation": test["deviation"],
                                        "threshold": float(self.threshold),
                                        "frames": test["frames"], "sensed": result.sensed,
-                                       "flagged": bool(test["deviation"] > self.threshold
-                                                       or result.sensed is not None)}
+                                       "flagged": flagged(test["doubt"], self.threshold,
+                                                          result.sensed)}
         record.update(
             status="done", fault=None, primitive=choice.to_dict(),
             executed=result.action.to_dict(), actuator=result.info,

@@ -16,11 +16,11 @@ only by the modules that need them.
 
 from .artifact import read_grounded_plan, step_record, write_grounded_plan
 from .execution import ExecutedStep, Executor
-from .faults import FAULT_KINDS, FaultInjector, StepFault, calibrate_threshold, flagged
+from .faults import FAULT_KINDS, FaultInjector, StepFault, calibrate_threshold
 from .grounding import GroundedStep, Grounder
 from .scene import ARMS, Layout, RobotScene
 
 __all__ = ["ARMS", "FAULT_KINDS", "ExecutedStep", "Executor", "FaultInjector",
            "GroundedStep", "Grounder", "Layout", "RobotScene", "StepFault",
-           "calibrate_threshold", "flagged", "read_grounded_plan", "step_record",
+           "calibrate_threshold", "read_grounded_plan", "step_record",
            "write_grounded_plan"]

@@ -13,10 +13,12 @@ Five faults, each drawn with a seed:
   touches it, the robot makes a protective stop and lets go.
 * ``hand lost``: one hand of a two-hand move loses its grasp part way through the carry.
 
-Detection compares the utility gain the fold should have made (the ideal fold of the
-primitive, observed) with the gain it made (the executed fold, observed): a step whose
-shortfall exceeds a threshold calibrated on fault-free steps is flagged (``fold_trial``,
-one frame; the closed loop tests its deviation over several, ``execute/detection.py``).
+Detection compares the fold the step should have made (the ideal fold of the primitive,
+observed) with the fold it made (the executed fold, observed with the same camera noise):
+``fold_trial`` takes the closed loop's test and decision (``execute/detection.py``: per
+fluent the median over frames of the utility terms' difference, the magnitudes summed,
+more frames while in doubt; flagged beyond the threshold calibrated on fault-free steps,
+or when the robot sensed a fault itself).
 """
 
 from dataclasses import dataclass, replace
@@ -174,24 +176,21 @@ def hands_per_move(action):
 
 # -- detection -----------------------------------------------------------------------------
 
-def calibrate_threshold(shortfalls, false_alarm=0.05, floor=0.02):
-    """The shortfall (predicted minus actual gain) above which a step is flagged: the
-    ``1 - false_alarm`` quantile of fault-free steps' shortfalls, and at least ``floor``."""
-    s = np.asarray(shortfalls, float)
+def calibrate_threshold(statistics, false_alarm=0.05, floor=0.02):
+    """The test statistic above which a step is flagged: the ``1 - false_alarm``
+    quantile of fault-free steps' statistics (the loop's deviation), and at least
+    ``floor``."""
+    s = np.asarray(statistics, float)
     if s.size == 0 or not np.all(np.isfinite(s)):
-        raise ValueError("calibration needs the finite shortfalls of fault-free steps")
+        raise ValueError("calibration needs the finite statistics of fault-free steps")
     return float(max(floor, np.quantile(s, 1.0 - false_alarm, method="higher")))
-
-
-def flagged(predicted, actual, threshold):
-    """Did the step fall short of its predicted gain by more than ``threshold``?"""
-    return bool(predicted - actual > threshold)
 
 
 @dataclass
 class FoldTrial:
-    """One fold at the FoldAction level: predicted gain and fluents (the ideal fold,
-    observed) and actual ones (the executed fold, observed), and what went wrong."""
+    """One fold at the FoldAction level: the ideal fold of the primitive and the executed
+    one, observed; predicted and actual gain (one frame), the loop's fault test over the
+    frames (``execute/detection.py``: ``test``) and what the robot sensed itself."""
 
     label: str
     fault: str                # fault kind, or "none"
@@ -201,28 +200,63 @@ class FoldTrial:
     error: str = None         # a GroundingError that kept the step from running
     predicted_fluents: np.ndarray = None
     actual_fluents: np.ndarray = None
+    test: dict = None         # sequential_test's result (None: not grounded, not run)
+    sensed: str = None        # the fault the robot felt (a sentence), or None
+    threshold: float = None   # the threshold the test looked with
 
     @property
     def shortfall(self):
         return self.predicted - self.actual
 
+    @property
+    def doubt(self):
+        return None if self.test is None else float(self.test["doubt"])
+
+    def flagged(self, threshold=None, by="either"):
+        """The loop's decision (``detection.flagged``) under ``threshold`` (default: the
+        one the test looked with; a larger one is exact, a smaller one only if every look
+        was made): ``by`` "utility" (the deviation alone), "sensed" (the robot's own
+        sensing alone) or "either" (what the loop does). None if the step did not run."""
+        from ..execute.detection import flagged
+
+        if self.test is None:
+            return None
+        t = self.threshold if threshold is None else threshold
+        if by == "sensed":
+            return self.sensed is not None
+        return flagged(self.test["doubt"], t, self.sensed if by == "either" else None)
+
     def to_dict(self):
         return {"label": self.label, "fault": self.fault, "predicted": round(self.predicted, 5),
                 "actual": round(self.actual, 5), "shortfall": round(self.shortfall, 5),
-                "completed": self.completed, "error": self.error}
+                "completed": self.completed, "error": self.error, "test": self.test,
+                "sensed": self.sensed, "threshold": self.threshold}
 
 
-def fold_trial(grounder, executor, utility, observer, cloth, action, fault=None, seed=0):
-    """Ground and execute ``action`` on ``cloth`` (with ``fault``), observe the result and
-    compare the utility gain with the ideal fold's. A step the faulty robot cannot ground
-    makes no fold (actual gain 0) and records the error."""
+def fold_trial(grounder, executor, utility, observer, cloth, action, fault=None, seed=0,
+               threshold=SHORTFALL_THRESHOLD, frames=None):
+    """Ground and execute ``action`` on ``cloth`` (with ``fault``), observe the ideal and
+    the executed fold and test the step as the loop does (``execute/detection.py``): in
+    ``frames`` = (first, most) camera frames (default: ``ExecuteSettings``'), each frame
+    seeing both clothes with the same noise, more while the deviation is beyond
+    ``threshold`` (None: all), and what the robot sensed. The gains are of the first
+    frame. A step the faulty robot cannot ground makes no fold (actual gain 0), records
+    the error and is not tested."""
+    from ..execute.detection import sequential_test
+    from ..execute.robot import sensed_faults
+    from ..execute.settings import ExecuteSettings
+
+    if frames is None:
+        st = ExecuteSettings()
+        frames = (st.detection_frames, st.detection_frames_max)
     ideal = action.apply(cloth)
     names = utility.fluent_names_
-    s_before, s_ideal, s_actual = (int(v) for v in np.random.SeedSequence(seed).generate_state(3))
-    x0 = observer.vector(cloth, names, seed=s_before)
-    u0 = float(utility.utility(x0))
-    x_ideal = observer.vector(ideal, names, seed=s_ideal)
-    predicted = float(utility.utility(x_ideal)) - u0
+    view = utility.evaluator(names)
+    seeds = [int(v) for v in np.random.SeedSequence(seed).generate_state(1 + frames[1])]
+    x0 = observer.vector(cloth, names, seed=seeds[0])
+    u0 = float(view(x0[None])[0])
+    x_ideal = observer.vector(ideal, names, seed=seeds[1])
+    predicted = float(view(x_ideal[None])[0]) - u0
     kind = fault.kind if fault is not None else "none"
     try:
         grounded = fault.ground(grounder, cloth, action) if fault is not None else \
@@ -230,6 +264,16 @@ def fold_trial(grounder, executor, utility, observer, cloth, action, fault=None,
     except GroundingError as exc:      # nothing moves: the cloth is as it was
         return FoldTrial(action.label, kind, predicted, 0.0, False, str(exc), x_ideal, x0)
     done = executor.execute(grounded, cloth, fault)
-    x1 = observer.vector(done.after, names, seed=s_actual)
-    actual = float(utility.utility(x1)) - u0
-    return FoldTrial(action.label, kind, predicted, actual, done.completed, None, x_ideal, x1)
+    seen = {}
+
+    def frame(j):
+        xe = x_ideal if j == 0 else observer.vector(ideal, names, seed=seeds[1 + j])
+        xm = observer.vector(done.after, names, seed=seeds[1 + j])
+        seen[j] = xm
+        c = view.contributions(np.stack([xe, xm]))
+        return c[0], c[1]
+
+    test = sequential_test(frame, threshold, *frames)
+    actual = float(view(seen[0][None])[0]) - u0
+    return FoldTrial(action.label, kind, predicted, actual, done.completed, None, x_ideal,
+                     seen[0], test, sensed_faults(done), threshold)
