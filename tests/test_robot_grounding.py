@@ -233,3 +233,23 @@ def test_the_grounded_plan_artifact_round_trips_and_its_reader_names_the_fault(
         write_grounded_plan(tmp_path / "nan.json", [dict(s, index=float("nan"))],
                             scene.layout)
     assert not (tmp_path / "nan.json").exists()
+
+
+def test_poses_between_which_a_leg_finds_no_path_give_way_to_other_carriages(robot, shirt):
+    scene, _, _ = robot
+    grounder = Grounder(scene, seed=0)
+    tried, real = [], grounder._legs
+
+    def first_fails(arms, poses, park):
+        tried.append((arms, {a: scene.rail(a) for a in arms}))
+        if len(tried) == 1:
+            raise GroundingError("no collision-free path", "a leg found no path (test)")
+        return real(arms, poses, park)
+
+    grounder._legs = first_fails
+    step = grounder.ground(shirt.states[1], shirt.actions[1])      # a two-hand half fold
+    assert len(tried) == 2
+    # the same arms at other carriage positions, not the other assignment of the arms
+    (arms0, rails0), (arms1, rails1) = tried
+    assert arms1 == arms0 and rails1 != rails0
+    assert step.moves[0].rails[arms1[1]] == rails1[arms1[1]]

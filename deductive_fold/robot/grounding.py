@@ -401,7 +401,8 @@ class Grounder:
     def _try(self, cloth, action, index, fold, tasks, targets, points, arms, rails):
         """Ground the move with this arm assignment; a GroundedMove, or the GroundingError
         that stopped it. The first arm's carriage positions are tried in turn; for each,
-        the second arm's, with the first arm at the same phase of the fold."""
+        the second arm's, with the first arm at the same phase of the fold; poses between
+        which a leg finds no path are given up for the next positions."""
         scene = self.scene
         lay = scene.layout
         idle = [a for a in ARMS if a not in arms]
@@ -414,7 +415,7 @@ class Grounder:
         if second is not None:          # out of the way while the first arm is solved
             scene.set_rail(second, rails[1][0][0])
             scene.set_joints(second, park[second])
-        failed = None
+        failed, no_legs = None, None
         for ya, _ in rails[0][:self.rail_candidates]:
             self._check_time(f"{action.label}, {first} arm IK")
             scene.set_rail(first, ya)
@@ -423,32 +424,38 @@ class Grounder:
             if not ok:
                 failed = failed or (first, pa[-1].phase, tasks[0])
                 continue
-            poses = {first: pa}
-            if second is not None:
+            if second is None:
+                seconds = [None]
+            else:
                 # carriages side by side get in each other's way: try them later
-                ys = sorted(rails[1], key=lambda yc: yc[1] + SIDE_BY_SIDE_COST * max(
-                    0.0, SIDE_BY_SIDE_M - abs(yc[0] - ya)))
-                for yb, _ in ys[:self.rail_candidates]:
+                seconds = [yb for yb, _ in sorted(rails[1], key=lambda yc: yc[1]
+                                                  + SIDE_BY_SIDE_COST * max(
+                                                      0.0, SIDE_BY_SIDE_M - abs(yc[0] - ya)))]
+            for yb in seconds[:self.rail_candidates]:
+                poses = {first: pa}
+                if second is not None:
                     self._check_time(f"{action.label}, {second} arm IK")
                     scene.set_rail(second, yb)
                     pb, ok = self._solve_arm(second, targets[1], down[second],
                                              (first, [p.ik.q for p in pa]))
                     scene.set_joints(first, park[first])
                     scene.set_joints(second, park[second])
-                    if ok:
-                        poses[second] = pb
-                        break
-                    failed = (second, pb[-1].phase, tasks[1])
-                if not ok:
+                    if not ok:
+                        failed = (second, pb[-1].phase, tasks[1])
+                        continue
+                    poses[second] = pb
+                try:
+                    legs = self._legs(arms, poses, park)
+                except GroundingError as exc:
+                    # no path between these poses: other carriage positions give others
+                    no_legs = no_legs or exc
                     continue
-            try:
-                legs = self._legs(arms, poses, park)
-            except GroundingError as exc:
-                return exc
-            start = {a: park[a].copy() for a in ARMS}
-            flat = [p for a in arms for p in poses[a]]
-            return GroundedMove(index, fold, dict(zip(arms, tasks)),
-                                {a: scene.rail(a) for a in ARMS}, start, flat, legs, 0.0)
+                start = {a: park[a].copy() for a in ARMS}
+                flat = [p for a in arms for p in poses[a]]
+                return GroundedMove(index, fold, dict(zip(arms, tasks)),
+                                    {a: scene.rail(a) for a in ARMS}, start, flat, legs, 0.0)
+        if no_legs is not None:
+            return no_legs
         arm, phase, t = failed
         return GroundingError(
             "IK failure", f"{action.label}: the {arm} arm finds no collision-free {phase} "
