@@ -11,6 +11,7 @@ utility deviation, by the robot's own sensing, by either), a t-shirt end to end.
 
     python benchmarks/grounding.py [--quick] [--only motion|loop] [--seed 0] [--plot F.png]
     python benchmarks/grounding.py --only loop --json > run.json; ... --report run.json
+    python benchmarks/grounding.py --only loop --effects both --refined-model refined.json
 
 Timings are wall-clock on this machine (a step also in CPU seconds); when other work
 shares its cores (the load average is printed) wall-clock times are inflated accordingly.
@@ -27,7 +28,7 @@ from types import SimpleNamespace
 import numpy as np
 
 from deductive_fold.artifacts import write_json
-from deductive_fold.errors import GroundingError
+from deductive_fold.errors import DeductiveFoldError, GroundingError
 from deductive_fold.execute import CameraObserver, ExecuteSettings, execute, lay_out
 from deductive_fold.execute.detection import flagged
 from deductive_fold.execute.figures import agreement, gain_figure, step_gains
@@ -527,6 +528,33 @@ def _fmt(v):
     return "-" if v is None or v != v else f"{v:.3f}"
 
 
+def loop_models(args, bundled):
+    """{effects: operator model} the loop plans with, in order (--operators,
+    --effects, --refined-model)."""
+    from deductive_fold.operators import load_operators
+
+    videos = bundled if args.operators == "bundled" else load_operators(args.operators)
+    models = {}
+    if args.effects in ("videos", "both"):
+        models["videos"] = videos
+    if args.effects in ("experience", "both"):
+        models["experience"] = load_operators(args.refined_model)
+    return models
+
+
+def model_rows(out):
+    """Figure 5 of each operator model the loop planned with (--effects both)."""
+    rows = []
+    for key in [k for k in out if k == "loop" or k.startswith("loop_")]:
+        lp = out[key]
+        f5, fa = lp["figure5"], lp["false_alarms"]["either"]
+        rows.append([lp.get("effects", "videos"), f5["plan"]["n"], _fmt(f5["plan"]["pearson_r"]),
+                     _fmt(f5["plan"]["mae"]), _fmt(f5["one-step"]["pearson_r"]),
+                     _fmt(f5["expected"]["pearson_r"]), _fmt(lp["per_plan"]["pearson_r"]),
+                     f"{fa['hits']}/{fa['n']}", lp["plot"] or "-"])
+    return rows
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--quick", action="store_true", help="fewer samples (about a third)")
@@ -554,10 +582,25 @@ def main():
     ap.add_argument("--from-executions", metavar="DIR",
                     help="loop: the figures of the executions a run with --executions DIR "
                          "wrote (the threshold calibrated on them again), running nothing")
+    ap.add_argument("--operators", metavar="FILE|bundled", default="bundled",
+                    help="the operator model the robot plans with (default: the bundled "
+                         "videos-only one)")
+    ap.add_argument("--effects", choices=("videos", "experience", "both"), default="videos",
+                    help="loop: plan with the operators' effects learned from the videos "
+                         "(--operators; default), refined on the cloth world's own folds "
+                         "(--refined-model), or both: the whole loop with the videos' model, "
+                         "then its fault-free runs (the same seeds, calibrated alike) "
+                         "with the refined one, Figure 5 of each")
+    ap.add_argument("--refined-model", metavar="FILE",
+                    help="loop: the operator model with refined effects (`deductive-fold "
+                         "operators refine` writes it), for --effects experience|both")
     ap.add_argument("--json", action="store_true")
     ap.add_argument("--report", metavar="RUN.json",
                     help="print the tables of a run saved with --json, and nothing else")
     args = ap.parse_args()
+    if args.effects != "videos" and not args.refined_model:
+        ap.error(f"--effects {args.effects} needs --refined-model FILE "
+                 "(deductive-fold operators refine writes one)")
     if args.report:
         with open(args.report) as f:
             report(json.load(f))
@@ -572,6 +615,11 @@ def main():
     from deductive_fold.domain.bundled import bundled_models
 
     utility, operators = bundled_models()
+    try:
+        models = loop_models(args, operators)
+    except DeductiveFoldError as exc:
+        sys.exit(f"grounding.py: {exc}")
+    operators = models.get("videos", operators)
     load = os.getloadavg()[0]
     t_all = time.perf_counter()
     out = {"load_average": load, "cores": os.cpu_count()}
@@ -594,12 +642,20 @@ def main():
             def pick(v, quick, full):
                 return v if v is not None else quick if q else full
 
-            out["loop"] = loop_benchmark(
-                scene, utility, operators, pick(args.calib_seeds, 1, 3),
-                pick(args.eval_seeds, 1, 3), pick(args.fault_runs, 2, 8), args.seed,
-                args.plot, progress=lambda *a, **k: print(*a, file=sys.stderr, **k),
-                save=args.executions, threshold=args.threshold)
-            out["end_to_end"] = end_to_end(utility, operators, args.seed)
+            for n, (key, ops) in enumerate(models.items()):
+                # the first model: the whole loop; another: its fault-free runs
+                save = args.executions if n == 0 or not args.executions else \
+                    os.path.join(args.executions, key)
+                plot = args.plot if n == 0 or not args.plot else \
+                    f"{os.path.splitext(args.plot)[0]}_{key}.png"
+                lp = loop_benchmark(
+                    scene, utility, ops, pick(args.calib_seeds, 1, 3),
+                    pick(args.eval_seeds, 1, 3), pick(args.fault_runs, 2, 8) if n == 0 else 0,
+                    args.seed, plot, progress=lambda *a, **k: print(*a, file=sys.stderr, **k),
+                    save=save, threshold=args.threshold)
+                lp["effects"] = key
+                out["loop" if n == 0 else f"loop_{key}"] = lp
+            out["end_to_end"] = end_to_end(utility, next(iter(models.values())), args.seed)
     out["seconds"] = time.perf_counter() - t_all
     if args.json:
         if "reach" in out:
@@ -663,6 +719,13 @@ def report(out):
               f"{_fmt(lp['min_iou_fault_free'])})")
         if lp["plot"]:
             print(f"Figure 5 -> {lp['plot']}")
+        if any(k.startswith("loop_") for k in out):
+            print("\npredicted vs actual gain per step, fault-free runs, per operator model "
+                  "(the same seeds): plan, one step from the observed state, the fold as "
+                  "planned (expected), per execution")
+            print(format_table(["effects", "steps", "r (plan)", "MAE (plan)", "r (one step)",
+                                "r (expected)", "r (per execution)", "false alarms",
+                                "Figure 5"], model_rows(out)))
     if "reach" in out:
         print("\nsteps grounded per garment kind (full IK, collisions, OMPL legs)")
         print(format_table(["kind", "steps", "grounded", "share", "failures"],
