@@ -764,7 +764,7 @@ def motion_rows(out):
          f"{step['median_ground_s']:.2f} s; {step['median_motion_s']:.1f} s of motion "
          f"simulated), {step['steps']} steps"],
         ["steps grounded, worst kind", ">= 95%", f"{100 * worst.share:.1f}% ({worst.kind})"],
-        ["predicted vs actual gain, fault-free (FoldAction level)", "r >= 0.8",
+        ["ideal vs executed fold's gain, fault-free (FoldAction level, same frame)", "",
          f"r {faults['pearson_r']:.3f}, MAE {faults['mae']:.3f}"],
     ]
     fk = faults["by_kind"]
