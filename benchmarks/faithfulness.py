@@ -365,6 +365,24 @@ def pearson(a, b):
     return float(np.corrcoef(a, b)[0, 1])
 
 
+def bootstrap_ci(results, mode, column=0, draws=2000, seed=0):
+    """95% intervals of the per-step r and MAE of ``column`` of each step (0 the step's
+    prediction, 1 the one-step one, 3 the plan's) against the actual gain, resampling whole
+    garments (their steps are not independent): ((r lo, r hi), (MAE lo, MAE hi))."""
+    parts = [np.array([[s[column], s[2]] for s in r[mode]["steps"]], float).reshape(-1, 2)
+             for r in results]
+    rng = np.random.default_rng(seed)
+    rs, maes = [], []
+    for _ in range(draws):
+        S = np.vstack([parts[i] for i in rng.integers(0, len(parts), len(parts))])
+        if len(S) > 1 and S[:, 0].std() > 0 and S[:, 1].std() > 0:
+            rs.append(np.corrcoef(S[:, 0], S[:, 1])[0, 1])
+            maes.append(np.mean(np.abs(S[:, 0] - S[:, 1])))
+    if not rs:
+        return (float("nan"),) * 2, (float("nan"),) * 2
+    return tuple(np.percentile(rs, [2.5, 97.5])), tuple(np.percentile(maes, [2.5, 97.5]))
+
+
 def summarise(results, mode):
     steps = [s for r in results for s in r[mode]["steps"]]
     pred, one, act = (np.array([s[i] for s in steps]) for i in range(3)) if steps else \
@@ -744,6 +762,11 @@ def report(key, results, videos, names, model, demo_narrow=None):
     print(f"\nTargets (issue 10), {key} model; closed loop: {closed['steps']} folds, "
           f"{closed['replans']} re-plans; open loop: {open_['steps']} folds")
     print(targets_table(closed, open_, videos, demo_narrow))
+    (r_lo, r_hi), (m_lo, m_hi) = bootstrap_ci(results, "closed")
+    closed["ci"] = {"r": [r_lo, r_hi], "mae": [m_lo, m_hi]}
+    print(f"Closed loop, 95% intervals over garments (bootstrap, whole garments resampled): "
+          f"per-step r {closed['r']:.2f} [{r_lo:.2f}, {r_hi:.2f}], MAE {closed['mae']:.2f} "
+          f"[{m_lo:.2f}, {m_hi:.2f}]")
     out = {"garments": results, "closed": closed, "open": open_}
     if results and "closed_floor" in results[0]:
         floored = summarise(results, "closed_floor")
