@@ -23,6 +23,7 @@ import os
 import statistics
 import sys
 import time
+from dataclasses import replace
 from types import SimpleNamespace
 
 import numpy as np
@@ -336,6 +337,7 @@ def loop_benchmark(scene, utility, operators, n_calib, n_eval, n_fault_runs, see
 
 
 TIMINGS = "timings.json"
+OWN = "plan's own"
 
 
 def saved_executions(folder):
@@ -426,6 +428,12 @@ def loop_analysis(calib, held, faulty, threshold, t_exec, plot=None):
     clean = calib + held
     clean_iou = [st["actuator"]["outline_iou_expected"] for ex in clean for st in ex.done]
     fig5 = {a: agreement(step_gains(clean, a)) for a in ("plan", "one-step", "expected")}
+    # the step's prediction ("predicted") is made from the state seen just before the fold
+    # (ExecuteSettings.predict="observed"); the plan's own, made at the last (re-)plan:
+    own = [(st.get("plan_prediction") or st["predicted"])["gain"] for ex in clean
+           for st in ex.done]
+    fig5["plan's own"] = agreement([replace(g, predicted=float(p)) for g, p in
+                                    zip(step_gains(clean), own)])
     per_kind = {}
     for k in kinds:
         name = k.split(":", 1)[-1]
@@ -495,9 +503,12 @@ def loop_rows(lp):
         return f"{100 * d['rate']:.1f}% ({d['hits']}/{d['n']})" if d["n"] else "- (0 steps)"
 
     fa = lp["false_alarms"]
-    rows = [["predicted vs actual gain per step, fault-free closed loop (plan)", "r >= 0.8",
-             f"r {_fmt(f5['plan']['pearson_r'])}, MAE {f5['plan']['mae']:.3f}, "
-             f"{f5['plan']['n']} steps"],
+    rows = [["predicted vs actual gain per step, fault-free closed loop (step's prediction)",
+             "r >= 0.8", f"r {_fmt(f5['plan']['pearson_r'])}, MAE {f5['plan']['mae']:.3f}, "
+                         f"{f5['plan']['n']} steps"],
+            ["  ... the plan's own prediction (made at the last plan)", "",
+             f"r {_fmt(f5.get(OWN, f5['plan'])['pearson_r'])}, "
+             f"MAE {f5.get(OWN, f5['plan'])['mae']:.3f}"],
             ["  ... one step from the observed state", "",
              f"r {_fmt(f5['one-step']['pearson_r'])}, MAE {f5['one-step']['mae']:.3f}"],
             ["  ... the fold as the robot planned it (expected)", "",
@@ -548,8 +559,10 @@ def model_rows(out):
     for key in [k for k in out if k == "loop" or k.startswith("loop_")]:
         lp = out[key]
         f5, fa = lp["figure5"], lp["false_alarms"]["either"]
+        own = f5.get(OWN, f5["plan"])
         rows.append([lp.get("effects", "videos"), f5["plan"]["n"], _fmt(f5["plan"]["pearson_r"]),
-                     _fmt(f5["plan"]["mae"]), _fmt(f5["one-step"]["pearson_r"]),
+                     _fmt(f5["plan"]["mae"]), _fmt(own["pearson_r"]), _fmt(own["mae"]),
+                     _fmt(f5["one-step"]["pearson_r"]),
                      _fmt(f5["expected"]["pearson_r"]), _fmt(lp["per_plan"]["pearson_r"]),
                      f"{fa['hits']}/{fa['n']}", lp["plot"] or "-"])
     return rows
@@ -721,9 +734,11 @@ def report(out):
             print(f"Figure 5 -> {lp['plot']}")
         if any(k.startswith("loop_") for k in out):
             print("\npredicted vs actual gain per step, fault-free runs, per operator model "
-                  "(the same seeds): plan, one step from the observed state, the fold as "
-                  "planned (expected), per execution")
-            print(format_table(["effects", "steps", "r (plan)", "MAE (plan)", "r (one step)",
+                  "(the same seeds): the step's prediction (from the state seen before it), "
+                  "the plan's own, one step from the observed state, the fold as planned "
+                  "(expected), per execution")
+            print(format_table(["effects", "steps", "r (step)", "MAE (step)", "r (plan's own)",
+                                "MAE (plan's own)", "r (one step)",
                                 "r (expected)", "r (per execution)", "false alarms",
                                 "Figure 5"], model_rows(out)))
     if "reach" in out:
