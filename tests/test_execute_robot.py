@@ -142,6 +142,8 @@ def test_figure_5_from_executions(clean_run, slip_run, tmp_path):
     assert any(g.flagged and g.fault == "slip" for g in gains)
     expected = step_gains([ex], "expected")
     assert [g.predicted for g in expected] == [s["expected"]["gain"] for s in ex.done]
+    own = step_gains([ex], "plan-own")     # the plan's own prediction, not the step's
+    assert [g.predicted for g in own] == [s["plan_prediction"]["gain"] for s in ex.done]
     st = agreement(expected)
     assert st["n"] == 2 and st["mae"] == pytest.approx(np.mean(
         [abs(s["expected"]["gain"] - s["observed"]["gain"]) for s in ex.done]))

@@ -87,7 +87,9 @@ def register(sub):
     from ..execute.figures import AGAINST
 
     p.add_argument("--against", choices=list(AGAINST), default="plan",
-                   help="the predicted gain: the plan's (default), one step from the observed "
+                   help="the predicted gain: the step's, as recorded before its fold (default; "
+                        "closed loop it is made from the state seen just before), the plan's "
+                        "own (plan-own, made at its last plan), one step from the observed "
                         "state, or what the executed fold should have made (robot runs)")
     p.add_argument("-o", "--out", metavar="FILE", type=output_file,
                    help=f"figure to write (default: {FIGURE5_FILE}; replaced only when named)")

@@ -3,8 +3,11 @@
     gains = step_gains([load_execution(p) for p in paths])
     gain_figure(gains, "figure5.png")
 
-Each made step of each execution gives a point: x the plan's predicted gain (or
-``against="expected"``: the gain its fold should have made, as the robot planned it, or
+Each made step of each execution gives a point: x the step's predicted gain, as the
+execution recorded it before the fold (``predicted``; closed loop, by default, made from
+the state seen just before it, ``made_from`` says so), or ``against="plan-own"``: the
+plan's own prediction, made at its last (re-)plan (``plan_prediction``), or
+``"expected"``: the gain its fold should have made, as the robot planned it, or
 ``"one-step"``: the operator's effect from the observed state), y the actual gain
 (executed, then seen by the camera and measured). One marker per garment kind (a
 garment of a user's outline is named so), the diagonal y = x of a perfect prediction,
@@ -18,7 +21,8 @@ import numpy as np
 
 from ..errors import DataError
 
-AGAINST = {"plan": ("predicted", "the plan's predicted gain"),
+AGAINST = {"plan": ("predicted", "predicted gain of the step (made before the fold)"),
+           "plan-own": ("plan_prediction", "the plan's own predicted gain (at its last plan)"),
            "one-step": ("one_step", "gain predicted one step from the observed state"),
            "expected": ("expected", "gain the executed fold should have made")}
 MARKERS = ("o", "s", "^", "D", "v", "P", "X", "<", ">", "h", "*", "p")
