@@ -426,12 +426,15 @@ def demonstrated_narrow(table, videos):
     return int((starts < NARROW_M).sum()), len(starts), float(starts.min())
 
 
+def pct(k, n):
+    """k of n, with its percentage."""
+    return f"{k}/{n} ({100 * k / n:.0f}%)" if n else "-"
+
+
 def floor_table(closed, floored, floor, data_floor):
     """The closed loop under the data's floor on the extents (the narrowest training key
     frame) and again under a user's ``floor`` (metres): the narrow folds and what the
     stricter floor costs."""
-    def pct(k, n):
-        return f"{k}/{n} ({100 * k / n:.0f}%)" if n else "-"
 
     def narrow(s):
         return (f"{s['narrow']} of {s['steps']} (as the camera saw the cloth: "
@@ -458,8 +461,6 @@ def floor_table(closed, floored, floor, data_floor):
 
 
 def targets_table(closed, open_, videos, demo_narrow=None):
-    def pct(k, n):
-        return f"{k}/{n} ({100 * k / n:.0f}%)" if n else "-"
 
     def gain(s):
         return f"r {s['r']:.2f}, MAE {s['mae']:.2f}"
