@@ -211,3 +211,42 @@ def test_a_model_without_regimes_is_unchanged(operators):
     assert not any("regime" in o["effect"] for o in doc["operators"])
     again = OperatorModel.from_dict(doc)
     assert again.to_dict() == doc
+
+
+def test_how_says_which_law_a_step_follows_and_the_numbers_it_compares(split_model, models,
+                                                                       table):
+    """A step of an operator split in regimes says which part's law it follows (at least /
+    less than the threshold times the other fluent), with the state's numbers; the part
+    is recomputed here from the model's regime on the state before the step."""
+    import re
+
+    from deductive_fold.narrator import how
+    from deductive_fold.planner import make_plan
+
+    utility, _ = models
+    plan = make_plan(utility, split_model, table.state("36:0"), "36:0",
+                     demonstrations=(table, utility.train_videos_))
+    names = list(split_model.fluent_names)
+    text = how(plan).text
+    said = 0
+    for i, step in enumerate(plan.steps, 1):
+        op = split_model.operator(step["operator"])
+        block = text.split(f"Step {i}: ")[1].split(f"Step {i + 1}: ")[0]
+        if op.regime is None:
+            assert "law learned" not in block
+            continue
+        r = op.regime
+        x = plan.state(i)
+        hi = bool(r.above(x, split_model.scales.divisor(plan.flat), names))
+        assert step["part"] == ("hi" if hi else "lo")
+        m = re.search(r"law learned for cloth whose height \(short axis\) is (at least|less "
+                      r"than) (\d\.\d{3}) times its width \(long axis\): here its height "
+                      r"\(short axis\) is (\d\.\d{3}) m and its width \(long axis\) "
+                      r"(\d\.\d{3}) m\.", block)
+        assert m, block
+        assert m.group(1) == ("at least" if hi else "less than")
+        assert float(m.group(2)) == pytest.approx(r.threshold, abs=5e-4)
+        assert float(m.group(3)) == pytest.approx(x[names.index("height")], abs=5e-4)
+        assert float(m.group(4)) == pytest.approx(x[names.index("width")], abs=5e-4)
+        said += 1
+    assert said >= 1

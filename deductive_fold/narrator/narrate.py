@@ -290,7 +290,29 @@ def how(plan, pb=None, n_changes=3):
             out.append(w.sentence("how_effect_flat", step=i, changes=changes,
                                   u1=w.num(s["utility_after"], "utility",
                                            f"steps[{i}].utility_after")))
+        if op.regime is not None and s.get("part"):
+            out.append(_regime_sentence(w, plan, op.regime, s, i))
     return Narration("how", out, {"operators": plan.operators})
+
+
+def _regime_sentence(w, plan, regime, s, i):
+    """Which of an operator's two laws (``Operator.regime``) the step follows, and the
+    state's numbers its condition compares: the part the plan records (``steps[i].part``),
+    which the planner took by the same exact condition."""
+    pb = w.pb
+    f = regime.fluent
+    cmp = pb.word("at_least" if s["part"] == regime.parts[1].name else "less_than")
+    value = w.num(s["fluents_before"][f], "fluent", f"steps[{i}].fluents_before.{f}")
+    threshold = w.num(regime.threshold, "ratio", f"steps[{i}].regime.threshold")
+    if regime.over is not None:
+        o = regime.over
+        ref = w.num(s["fluents_before"][o], "fluent", f"steps[{i}].fluents_before.{o}")
+        return w.sentence("how_regime_ratio", step=i, fluent=pb.fluent_name(f), cmp=cmp,
+                          threshold=threshold, over=pb.fluent_name(o), value=value,
+                          unit=pb.unit(f), ref=ref, unit_over=pb.unit(o))
+    ref = w.num((plan.flat or {}).get(f, 1.0), "fluent", f"flat.{f}")
+    return w.sentence("how_regime_flat", step=i, fluent=pb.fluent_name(f), cmp=cmp,
+                      threshold=threshold, value=value, unit=pb.unit(f), ref=ref)
 
 
 # -- why not ------------------------------------------------------------------------------
