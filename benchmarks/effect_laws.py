@@ -1,0 +1,244 @@
+"""Which law of an operator's effect predicts the cloth world's gains best? Law families
+against each other on the robot's own folds, held out by whole garments.
+
+The experience is the one ``benchmarks/faithfulness.py --effects both`` refines on: the
+closed loop on the training garments (seeds 1000+, ``execute.experience``), two rounds
+(the videos' model's folds, then the refined model's). Each law is fitted per operator on
+the folds of some garments and predicts the change of the fluents of the others' folds
+from the state observed before each; the error is that of the utility gain it predicts
+(5-fold cross-validation over whole garments, the same folds for every law):
+
+- ``mean change``: the mean dF of the operator's folds;
+- ``linear``: dF_j = a + b F_j per fluent (``operators.effects.fit_effects``), the one law;
+- ``linear, regimes`` (the refined model's default): the same with the regime split of
+  ``operators.effects.fit_regimes`` (chosen inside each training fold, by the gain);
+- ``linear, paired axes``: dF_j also linear in its partner fluent (width with height,
+  x with y symmetry; in the fluent's units, so a fold that swaps the long and short axis
+  is a law it can hold), ridge with lambda by inner cross-validation;
+- ``linear, all fluents``: every fluent's change linear in all twelve (scikit-learn's
+  RidgeCV, grouped inner cross-validation);
+- ``linear per garment kind``: ``linear`` fitted on the folds of the garment's own kind
+  where it has 8 from 3 garments, else on all;
+- ``gradient boosting`` / ``random forest`` on the gain itself (scikit-learn, all fluents
+  and the absolute extents): not a PDDL law, a bound on what the fluents determine.
+
+    python benchmarks/effect_laws.py            # 3-6 min (gathering, then the fits)
+    python benchmarks/effect_laws.py --rounds 1 --scale 2
+
+Seeded: the same arguments print the same table.
+"""
+
+import argparse
+import time
+
+import numpy as np
+from sklearn.ensemble import GradientBoostingRegressor, RandomForestRegressor
+from sklearn.linear_model import RidgeCV
+from sklearn.model_selection import GroupKFold
+
+from deductive_fold.datasets import load_table
+from deductive_fold.domain.bundled import bundled_models
+from deductive_fold.execute.experience import refine_by_experience, training_garments
+from deductive_fold.operators.effects import MIN_MEMBERS, fit_effects, fit_regimes
+from deductive_fold.operators.refine import MIN_GARMENTS
+from deductive_fold.text import format_table
+
+PAIRS = (("width", "height"), ("x_symmetry", "y_symmetry"))
+ALPHAS = (0.01, 0.1, 1.0, 10.0, 100.0)
+
+
+class Mean:
+    def fit(self, S, D, div, groups, names):
+        self.d = D.mean(0)
+        return self
+
+    def predict(self, S, div):
+        return np.tile(self.d, (len(S), 1))
+
+
+class Linear:
+    """``fit_effects`` on model coordinates (optionally with ``fit_regimes``)."""
+
+    def __init__(self, regimes=False, utility=None):
+        self.regimes, self.utility = regimes, utility
+
+    def fit(self, S, D, div, groups, names):
+        Z, Dz = S / div, D / div
+        self.law = fit_effects(Z, Dz, groups, names, MIN_MEMBERS, MIN_GARMENTS)[:2]
+        self.split = None
+        if self.regimes:
+            actual = self.utility(S + D)
+
+            def score(rows, predicted):
+                return np.abs(self.utility(S[rows] + predicted * div[rows]) - actual[rows])
+            self.split, _ = fit_regimes(S, div, Dz, groups, names, score=score,
+                                        min_members=MIN_MEMBERS, min_videos=MIN_GARMENTS)
+            self.names = names
+        return self
+
+    def predict(self, S, div):
+        Z = S / div
+        a, b = self.law
+        out = (a + b * Z) * div
+        if self.split is not None:
+            from deductive_fold.operators.effects import split_values
+            v = split_values(S, div, self.split["fluent"], self.split["over"], self.names)
+            for k, side in enumerate((v < self.split["threshold"],
+                                      v >= self.split["threshold"])):
+                a, b, _ = self.split["parts"][k]
+                out[side] = ((a + b * Z) * div)[side]
+        return out
+
+
+class Ridge:
+    """Each fluent's change (model coordinates) linear in some fluents (in its units)."""
+
+    def __init__(self, partners=None):
+        self.partners = partners          # {j: [k, ...]} or None: all fluents
+
+    def _x(self, S, div, j):
+        cols = range(S.shape[1]) if self.partners is None else [j] + self.partners.get(j, [])
+        return np.stack([S[:, k] / div[:, j] for k in cols], 1)
+
+    def fit(self, S, D, div, groups, names):
+        self.models = []
+        n_g = len(set(groups))
+        cv = list(GroupKFold(min(5, n_g)).split(S, S, groups)) if n_g >= 2 else None
+        for j in range(S.shape[1]):
+            X, y = self._x(S, div, j), D[:, j] / div[:, j]
+            mu, sd = X.mean(0), X.std(0)
+            sd[sd == 0] = 1
+            r = RidgeCV(alphas=ALPHAS, cv=cv, scoring="neg_mean_absolute_error")
+            self.models.append((r.fit((X - mu) / sd, y), mu, sd))
+        return self
+
+    def predict(self, S, div):
+        return np.stack([m.predict((self._x(S, div, j) - mu) / sd) * div[:, j]
+                         for j, (m, mu, sd) in enumerate(self.models)], 1)
+
+
+class PerKind:
+    def __init__(self, kinds):
+        self.kinds = kinds
+
+    def fit(self, S, D, div, groups, names):
+        self.pooled = Linear().fit(S, D, div, groups, names)
+        self.by_kind = {}
+        kind = np.array([self.kinds[g] for g in groups])
+        for k in set(kind):
+            m = kind == k
+            if m.sum() >= MIN_MEMBERS and len(set(groups[m])) >= 3:
+                self.by_kind[k] = Linear().fit(S[m], D[m], div[m], groups[m], names)
+        return self
+
+    def predict_kind(self, S, div, kinds):
+        out = self.pooled.predict(S, div)
+        for k, law in self.by_kind.items():
+            m = kinds == k
+            if m.any():
+                out[m] = law.predict(S[m], div[m])
+        return out
+
+
+class OnGain:
+    """A regressor of the gain itself (not of dF): returns gains, not changes."""
+
+    def __init__(self, make):
+        self.make = make
+
+    def fit(self, S, D, div, groups, names, gain):
+        self.r = self.make().fit(self._x(S, div), gain)
+        return self
+
+    @staticmethod
+    def _x(S, div):
+        return np.hstack([S / div, S[:, :3]])
+
+    def predict_gain(self, S, div):
+        return self.r.predict(self._x(S, div))
+
+
+def laws(names, utility, kinds):
+    j = {n: i for i, n in enumerate(names)}
+    partners = {}
+    for a, b in PAIRS:
+        if a in j and b in j:
+            partners[j[a]], partners[j[b]] = [j[b]], [j[a]]
+    return {
+        "mean change": lambda: Mean(),
+        "linear (one law)": lambda: Linear(),
+        "linear, regimes (the refined default)": lambda: Linear(True, utility),
+        "linear, paired axes": lambda: Ridge(partners),
+        "linear, all fluents": lambda: Ridge(None),
+        "linear per garment kind": lambda: PerKind(kinds),
+        "gradient boosting on the gain": lambda: OnGain(lambda: GradientBoostingRegressor(
+            n_estimators=150, max_depth=2, learning_rate=0.05, random_state=0)),
+        "random forest on the gain": lambda: OnGain(lambda: RandomForestRegressor(
+            300, min_samples_leaf=3, random_state=0)),
+    }
+
+
+def cross_validate(exp, utility, n_folds=5):
+    """{law: (predicted gains, actual gains, operators)} over held-out garments."""
+    names = list(exp.fluent_names)
+    S, D, div = exp.start, exp.delta, exp.divisor
+    ops, groups = np.asarray(exp.operators), np.asarray(exp.garments)
+    kinds = {g: g.split(":")[0] for g in set(groups)}
+    kind_of = np.array([kinds[g] for g in groups])
+    actual = utility(S + D) - utility(S)
+    out = {}
+    for name, make in laws(names, utility, kinds).items():
+        pred = np.full(len(S), np.nan)
+        for fit, test in GroupKFold(n_folds).split(S, S, groups):
+            for op in np.unique(ops[test]):
+                tr, te = fit[ops[fit] == op], test[ops[test] == op]
+                law = make()
+                if len(tr) < 2:
+                    continue
+                if isinstance(law, OnGain):
+                    law.fit(S[tr], D[tr], div[tr], groups[tr], names, actual[tr])
+                    pred[te] = law.predict_gain(S[te], div[te])
+                    continue
+                law.fit(S[tr], D[tr], div[tr], groups[tr], names)
+                d = (law.predict_kind(S[te], div[te], kind_of[te]) if isinstance(law, PerKind)
+                     else law.predict(S[te], div[te]))
+                pred[te] = utility(S[te] + d) - utility(S[te])
+        out[name] = (pred, actual, ops)
+    return out
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--rounds", type=int, default=2, help="refinement rounds (default 2)")
+    ap.add_argument("--scale", type=int, default=1,
+                    help="training garments, K times the benchmark's mix (default 1)")
+    ap.add_argument("--folds", type=int, default=5, help="garment folds (default 5)")
+    args = ap.parse_args()
+    t0 = time.perf_counter()
+    utility, operators = bundled_models()
+    names = list(operators.fluent_names)
+    _, exp, _ = refine_by_experience(utility, operators, args.rounds,
+                                     garments=training_garments(args.scale),
+                                     demonstrations=(load_table(), utility.train_videos_))
+    view = utility.evaluator(names)
+    res = cross_validate(exp, view, args.folds)
+    n_g = len(set(exp.garments))
+    print(f"{len(exp)} folds of {n_g} training garments ({args.rounds} round(s)); "
+          f"{args.folds}-fold cross-validation over whole garments; "
+          f"{time.perf_counter() - t0:.0f} s")
+    op_names = sorted(set(exp.operators))
+    rows = []
+    for name, (p, a, ops) in res.items():
+        ok = np.isfinite(p)          # folds of an operator the other garments never made
+        p, a, ops = p[ok], a[ok], ops[ok]
+        per_op = [float(np.mean(np.abs(p - a)[ops == o])) for o in op_names]
+        rows.append((name, float(np.corrcoef(p, a)[0, 1]), float(np.mean(np.abs(p - a))),
+                     float(np.mean(p - a)), *per_op))
+    print("Held-out predicted vs actual utility gain per fold: r, MAE, bias; MAE per "
+          "operator (folds: " + ", ".join(f"{o} {exp.operators.count(o)}" for o in op_names)
+          + ")")
+    print(format_table(["law", "r", "MAE", "bias", *op_names], rows))
+
+
+if __name__ == "__main__":
+    main()
