@@ -183,3 +183,25 @@ def test_the_mismatch_is_in_spreads_of_metres(operators):
     z = [(choice.primitive_change[n] - choice.predicted_change[n]) / spread[names.index(n)]
          for n in choice.predicted_change]
     assert choice.mismatch == pytest.approx(float(np.sqrt(np.mean(np.square(z)))), rel=1e-6)
+
+
+def test_the_axis_is_read_from_the_extents_before_the_side(operators):
+    """A long-sleeve shirt lies 1.1 m across its sleeves, wider than any demonstrated
+    garment: fold_half_h's effect there shortens its long axis (width) most, and the fold
+    made shortens that axis too, although a fold of the other axis fits the symmetries'
+    predicted change (spreads of a few hundredths) better and so the four fluents together."""
+    cloth = laid("long-sleeve-shirt")
+    f = facts("long-sleeve-shirt")
+    x = state_of(cloth, operators)
+    assert fold_family(operators, "fold_half_h", x, f).shortens == "width"
+    choice = choose_fold(operators, "fold_half_h", x, cloth, f)
+    rows = [c for c in choice.candidates if "mismatch" in c]
+    assert {c["shortens"] for c in rows} == {"width", "height"}
+    mine = next(c for c in rows if c["label"] == choice.label)
+    assert mine["shortens"] == "width"
+    assert choice.primitive_change["width"] / x[1] < choice.primitive_change["height"] / x[2]
+    # the nearest on the extents names the axis ...
+    assert min(rows, key=lambda c: c["extent_mismatch"])["shortens"] == "width"
+    # ... where the four principal fluents alone would have folded the other axis
+    other = min(rows, key=lambda c: c["mismatch"])
+    assert other["shortens"] == "height" and other["mismatch"] < mine["mismatch"]

@@ -19,10 +19,17 @@ in the garment's own frame (sleeves, halves and thirds, from a side). Two levels
     of the principal-axis fluents (width, height, x and y symmetry), measured on the folded
     geometry (``world.measure``), is set against the operator's predicted change at
     ``state``, each fluent in units of its spread over the demonstrations' changes
-    (``FluentScales.delta_std``, times the flat extent for a relative fluent). The nearest
-    candidate wins; candidates within ``TIE`` of it are taken in the order of
-    ``world.primitives.ACTION_LABELS`` (left before right, bottom -- the hem, nearest the
-    robot -- before top). No candidate:
+    (``FluentScales.delta_std``, times the flat extent for a relative fluent). Two levels,
+    as the fold is described: first its axis, then its side. The axis is read from the
+    extents alone (width and height): the candidate whose extents come nearest the
+    prediction names the axis, the cloth's extent that candidate shortens the most in
+    proportion, and only the candidates that shorten that axis stay in (the sides of one
+    axis make the same extents; a garment whose extents are far from the demonstrations',
+    a long-sleeve shirt 1.1 m across, must not be folded along its other axis because the
+    symmetries, whose spreads are a few hundredths, fit that one better). Among those the
+    nearest on all four principal fluents wins; candidates within ``TIE`` of it are taken
+    in the order of ``world.primitives.ACTION_LABELS`` (left before right, bottom -- the
+    hem, nearest the robot -- before top). No candidate:
     ``NoFoldPrimitive`` (e.g. a sleeve fold on a skirt, or a third sleeve).
 
 ``flat`` (a GarmentFacts or {fluent: flat value}) is the garment's flat extents, which an
@@ -135,7 +142,8 @@ class FoldChoice:
     predicted_change: dict      # {fluent: change} the operator predicts (principal fluents)
     primitive_change: dict      # {fluent: change} the primitive makes, measured on the cloth
     mismatch: float             # RMS difference of the two, in spreads of each fluent
-    candidates: list = field(default_factory=list)   # [{label, mismatch | rejected}]
+    candidates: list = field(default_factory=list)   # [{label, mismatch, extent_mismatch,
+    #                                                    shortens} or {label, rejected}]
 
     def to_dict(self):
         return {"operator": self.operator, "primitive": self.label,
@@ -150,6 +158,18 @@ class FoldChoice:
 
 def _rounded(d):
     return {k: round(float(v), 6) for k, v in d.items()}
+
+
+def _rms(values):
+    z = np.array(list(values), float)
+    return float(np.sqrt(np.mean(z * z)))
+
+
+def _shortens(made, before):
+    """The principal-axis extent (``AXIS_FLUENTS``) a change ``made`` to the measured fluents
+    ``before`` shortens the most, in proportion (ties: width)."""
+    rel = {n: made[n] / before[n] if before[n] > 0 else 0.0 for n in AXIS_FLUENTS}
+    return min(AXIS_FLUENTS, key=lambda n: (rel[n], AXIS_FLUENTS.index(n)))
 
 
 def _candidate_labels(family):
@@ -184,15 +204,21 @@ def choose_fold(operators, name, state, cloth, flat=None, measure=cloth_fluents)
             rejected.append({"label": label, "rejected": " ".join(str(exc).split())})
             continue
         made = {n: float(after[n] - before[n]) for n in used}
-        z = np.array([(made[n] - predicted[n]) / spread[n] for n in used])
-        scored.append((float(np.sqrt(np.mean(z * z))), order, label, prim, action, made))
+        z = {n: (made[n] - predicted[n]) / spread[n] for n in used}
+        scored.append((_rms(z.values()), order, label, prim, action, made,
+                       _rms(z[n] for n in AXIS_FLUENTS), _shortens(made, before)))
     if not scored:
         why = "; ".join(f"{r['label']}: {r['rejected']}" for r in rejected)
         kind = f"{fam.family} fold" if fam.family else "fold"
         raise NoFoldPrimitive(f"no {kind} of the cloth world can make {name} on this "
                               f"{cloth.garment.kind} ({why})")
-    best = min(s[0] for s in scored)
-    mismatch, _, label, prim, action, made = min(
-        (s for s in scored if s[0] <= best + TIE), key=lambda s: s[1])
-    candidates = [{"label": s[2], "mismatch": round(s[0], 5)} for s in scored] + rejected
+    # the axis first, from the extents; then the side, from all the principal fluents
+    axis = min(scored, key=lambda s: (s[6], s[1]))[7]
+    same_axis = [s for s in scored if s[7] == axis]
+    best = min(s[0] for s in same_axis)
+    mismatch, _, label, prim, action, made, _, _ = min(
+        (s for s in same_axis if s[0] <= best + TIE), key=lambda s: s[1])
+    candidates = [{"label": s[2], "mismatch": round(s[0], 5),
+                   "extent_mismatch": round(s[6], 5), "shortens": s[7]} for s in scored]
+    candidates += rejected
     return FoldChoice(name, label, prim, action, fam, predicted, made, mismatch, candidates)
