@@ -43,6 +43,13 @@ default 0.15 m, the plan option of that name): the narrow folds under it against
 under the data's own floor (the narrowest training key frame, 0.121 m), and what the
 stricter floor costs in utility and against the recipe.
 
+The final utility against the recipe's reads one camera view of each final cloth, and a
+small stack of many layers is seen far less steadily than a flat garment (its symmetries
+and Hu moments jump between frames): beside it the benchmark sets the two final clothes
+against each other on their geometry (``world.measure``, no camera) and as the mean of
+``FINAL_VIEWS`` more camera frames, and gives the std of the perceived final utility
+between frames, the plan's and the recipe's.
+
 After each fold of the open loop, the benchmark also says whether the plan's next operator
 still applies to the observed state (drift) and whether a plan made from that state would
 start with it (re-planning agreement).
@@ -86,9 +93,40 @@ def garments(quick):
     return out
 
 
+FINAL_VIEWS = 5          # more camera frames of each final cloth (how far one view is off)
+FINAL_VIEW_BASE = 1 << 20    # their frame numbers, apart from the loop's and the recipe's
+
+
+class KeepsCloth(ClothWorldActuator):
+    """The cloth world's hands, keeping the cloth of the last fold made (``last``)."""
+
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+        self.last = None
+
+    def act(self, cloth, choice, index=0):
+        result = super().act(cloth, choice, index)
+        self.last = result.cloth
+        return result
+
+
+def final_views(cloth, seed, utility, ops):
+    """A final cloth measured apart from the one camera view the comparison reads: its
+    utility on the cloth's geometry (``world.measure``: no camera) and in ``FINAL_VIEWS``
+    more frames of the same camera (their mean and std)."""
+    from deductive_fold.world.measure import cloth_fluents
+
+    view = utility.evaluator(list(ops.fluent_names))
+    us = [float(view(ops.as_state(CameraObserver(seed=seed).observe(
+        cloth, FINAL_VIEW_BASE + k).fluents)[None])[0]) for k in range(FINAL_VIEWS)]
+    return {"utility_geometry": float(view(ops.as_state(cloth_fluents(cloth))[None])[0]),
+            "utility_views_mean": float(np.mean(us)),
+            "utility_views_std": float(np.std(us, ddof=1))}
+
+
 def recipe(kind, seed, jitter):
     """The fixed recipe made on the garment: (final utility observed, final max layers,
-    folds made, folds rejected)."""
+    folds made, folds rejected, ``final_views`` of its final cloth)."""
     utility, ops = bundled_models()        # the fluents it reads only, whatever the effects
     cloth, _ = lay_out(kind, seed, jitter)
     hands = ClothWorldActuator(jitter=jitter, seed=seed)
@@ -104,7 +142,7 @@ def recipe(kind, seed, jitter):
     seen = CameraObserver(seed=seed).observe(cloth, 99)
     x = ops.as_state(seen.fluents)
     u = float(utility.evaluator(list(ops.fluent_names))(x[None])[0])
-    return u, cloth.max_layers, made, len(labels) - made
+    return u, cloth.max_layers, made, len(labels) - made, final_views(cloth, seed, utility, ops)
 
 
 def run_garment(job):
@@ -121,13 +159,13 @@ def run_garment(job):
     out = {"kind": kind, "seed": seed, "jitter": jitter}
     for mode in ("closed", "open") + (("closed_floor",) if floor is not None else ()):
         cloth, garment = lay_out(kind, seed, jitter)
+        hands = KeepsCloth(jitter=jitter, seed=seed)
         ex = execute(utility, ops, cloth, planner=planner if mode != "closed_floor" else
                      replace(planner, min_extent=floor), demonstrations=demos,
                      garment=garment,
                      settings=ExecuteSettings(closed_loop=mode != "open", validate=False,
                                               replan=replan),
-                     actuator=ClothWorldActuator(jitter=jitter, seed=seed),
-                     observer=CameraObserver(seed=seed))
+                     actuator=hands, observer=CameraObserver(seed=seed))
         first = ex.plans[0] if ex.plans else None
         steps, errors, narrow, seen_narrow = [], [], 0, 0
         extent = min(ex.initial["cloth"]["extent_m"])
@@ -159,8 +197,10 @@ def run_garment(job):
                      "min_extent": floor if mode == "closed_floor" else None,
                      "end_support_limited": bool(ex.end.get("support_limited")),
                      "end": ex.end["reason"]}
-    u, layers, made, missed = recipe(kind, seed, jitter)
-    out["recipe"] = {"utility_final": u, "layers": layers, "made": made, "rejected": missed}
+        out[mode].update(final_views(hands.last or cloth, seed, utility, ops))
+    u, layers, made, missed, views = recipe(kind, seed, jitter)
+    out["recipe"] = {"utility_final": u, "layers": layers, "made": made, "rejected": missed,
+                     **views}
     return out
 
 
@@ -404,6 +444,22 @@ def summarise(results, mode):
             "rejected": sum(r[mode]["rejected"] for r in results),
             "replans": sum(r[mode]["replans"] for r in results),
             "beat_recipe": len(beat),
+            # the same, both final clothes measured apart from the one view: on their
+            # geometry (no camera), and as the mean of FINAL_VIEWS more camera frames
+            "beat_recipe_geometry": sum(
+                r[mode]["utility_geometry"] >= r["recipe"]["utility_geometry"] - 1e-9
+                for r in results if "utility_geometry" in r[mode]),
+            "beat_recipe_views": sum(
+                r[mode]["utility_views_mean"] >= r["recipe"]["utility_views_mean"] - 1e-9
+                for r in results if "utility_views_mean" in r[mode]),
+            "final_view_std": float(np.sqrt(np.mean([r[mode]["utility_views_std"] ** 2
+                                                     for r in results
+                                                     if "utility_views_std" in r[mode]])))
+            if results and "utility_views_std" in results[0][mode] else float("nan"),
+            "recipe_view_std": float(np.sqrt(np.mean([r["recipe"]["utility_views_std"] ** 2
+                                                      for r in results
+                                                      if "utility_views_std" in r["recipe"]])))
+            if results and "utility_views_std" in results[0]["recipe"] else float("nan"),
             "median_layers": float(np.median([r[mode]["layers"] for r in results])),
             "recipe_layers": float(np.median([r["recipe"]["layers"] for r in results])),
             "narrow": sum(r[mode]["narrow"] for r in results),
@@ -484,6 +540,15 @@ def targets_table(closed, open_, videos, demo_narrow=None):
          pct(open_["executed_fully"], open_["planned"])),
         ("final actual utility >= the recipe's", ">= 90%", pct(closed["beat_recipe"], closed["n"]),
          pct(open_["beat_recipe"], open_["n"])),
+        ("  the same, both final clothes on their geometry (no camera)", "",
+         pct(closed["beat_recipe_geometry"], closed["n"]),
+         pct(open_["beat_recipe_geometry"], open_["n"])),
+        (f"  the same, the mean of {FINAL_VIEWS} more camera frames of each", "",
+         pct(closed["beat_recipe_views"], closed["n"]),
+         pct(open_["beat_recipe_views"], open_["n"])),
+        ("  std of the perceived final U between frames: the plan's / the recipe's", "",
+         f"{closed['final_view_std']:.2f} / {closed['recipe_view_std']:.2f}",
+         f"{open_['final_view_std']:.2f} / {open_['recipe_view_std']:.2f}"),
         ("median stack depth (layers) vs the recipe's", "<= 1.25x",
          f"{closed['median_layers']:.0f} vs {closed['recipe_layers']:.0f}",
          f"{open_['median_layers']:.0f} vs {open_['recipe_layers']:.0f}"),
