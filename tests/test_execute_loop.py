@@ -276,3 +276,22 @@ def test_open_loop_steps_are_predicted_by_the_plan_and_closed_loop_ones_can_be(m
 def test_the_loop_settings_reject_an_unknown_replan_mode():
     with pytest.raises(ModelError, match="replan must be one of region, every"):
         ExecuteSettings(replan="sometimes").check()
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_the_camera_sees_a_single_thin_ply_whole(seed):
+    """A 2 mm single ply lies below the 3 mm height threshold of a frame: seen by height
+    alone it came out in patches (0.59 m by 0.35 m for 0.70 by 0.51); the loop's camera
+    segments by colour too and measures its extents to a centimetre."""
+    from shapely.geometry import Polygon
+
+    from deductive_fold.execute.sensing import CameraObserver
+    from deductive_fold.world.garments import Garment
+    from deductive_fold.world.measure import cloth_fluents
+
+    sheet = Garment(kind="sheet", outline=Polygon([(-0.35, -0.25), (0.35, -0.25), (0.35, 0.25),
+                                                   (-0.35, 0.25)]), plies=1, ply_thickness=0.002)
+    cloth, _ = lay_out(sheet, seed, jitter=True)
+    true, seen = cloth_fluents(cloth), CameraObserver(seed=seed).observe(cloth, 0).fluents
+    for name in ("width", "height"):
+        assert seen[name] == pytest.approx(true[name], abs=0.015), name

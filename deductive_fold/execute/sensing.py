@@ -11,8 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..perception.extract import FluentExtractor
-from ..robot.observe import Observer
+from ..robot.observe import Observer, camera_extractor
 from ..world.camera import VirtualCamera
 
 SEED_STREAM = 2     # observations draw from (seed, 2, index); the folds from (seed, 1, .)
@@ -27,10 +26,11 @@ class Seen:
 
 class CameraObserver:
     """Renders a cloth with ``camera`` (default: the Kinect over the table) and measures
-    its fluents with ``extractor`` (default: the 12 fluents of the real data)."""
+    its fluents with ``extractor`` (default: the 12 fluents of the real data, the cloth
+    segmented by height or colour: ``robot.observe.camera_extractor``)."""
 
     def __init__(self, camera=None, extractor=None, seed=0):
-        self.sensor = Observer(camera or VirtualCamera(), extractor or FluentExtractor())
+        self.sensor = Observer(camera or VirtualCamera(), extractor or camera_extractor())
         self.seed = int(seed)
 
     @property
