@@ -282,7 +282,7 @@ def test_the_loop_settings_reject_an_unknown_replan_mode():
 def test_the_camera_sees_a_single_thin_ply_whole(seed):
     """A 2 mm single ply lies below the 3 mm height threshold of a frame: seen by height
     alone it came out in patches (0.59 m by 0.35 m for 0.70 by 0.51); the loop's camera
-    segments by colour too and measures its extents to a centimetre."""
+    segments such a garment by colour too and measures its extents to a centimetre."""
     from shapely.geometry import Polygon
 
     from deductive_fold.execute.sensing import CameraObserver
@@ -295,3 +295,13 @@ def test_the_camera_sees_a_single_thin_ply_whole(seed):
     true, seen = cloth_fluents(cloth), CameraObserver(seed=seed).observe(cloth, 0).fluents
     for name in ("width", "height"):
         assert seen[name] == pytest.approx(true[name], abs=0.015), name
+
+
+def test_the_built_in_kinds_are_seen_by_height_alone():
+    """Colour segmentation is for garments too thin to be seen by height; every built-in
+    kind is measured as the real data was, by height alone."""
+    from deductive_fold.robot.observe import seen_by_height
+    from deductive_fold.world.garments import garment_kinds, make_garment
+
+    assert all(seen_by_height(make_garment(k, seed=s)) for k in garment_kinds()
+               for s in range(3))

@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..robot.observe import Observer, camera_extractor
+from ..robot.observe import Observer
 from ..world.camera import VirtualCamera
 
 SEED_STREAM = 2     # observations draw from (seed, 2, index); the folds from (seed, 1, .)
@@ -27,10 +27,11 @@ class Seen:
 class CameraObserver:
     """Renders a cloth with ``camera`` (default: the Kinect over the table) and measures
     its fluents with ``extractor`` (default: the 12 fluents of the real data, the cloth
-    segmented by height or colour: ``robot.observe.camera_extractor``)."""
+    segmented by height, or by colour too for a garment too thin to be seen by height:
+    ``robot.observe.camera_extractor``)."""
 
     def __init__(self, camera=None, extractor=None, seed=0):
-        self.sensor = Observer(camera or VirtualCamera(), extractor or camera_extractor())
+        self.sensor = Observer(camera or VirtualCamera(), extractor)
         self.seed = int(seed)
 
     @property
@@ -44,7 +45,7 @@ class CameraObserver:
         return Seen(dict(self.sensor.fluents(cloth, seed=seed)))
 
     def to_dict(self):
-        ex = self.sensor.extractor
+        ex = self.sensor.extractor or self.sensor.extractor_for(None)
         return {"camera": self.camera.to_dict(), "seed": self.seed,
                 "depth": "rounded to the recording's depth unit",
                 "extractor": {"fluent_set": ex.fluent_set, "mask_size": ex.mask_size,
