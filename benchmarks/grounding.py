@@ -706,7 +706,7 @@ def report(out):
               f"= {SHORTFALL_THRESHOLD:g}); {lp['executions']} executions, median "
               f"{lp['median_execution_s']:.1f} s each ({lp['median_step_s']:.2f} s a step); "
               f"median final utility {lp['final_utility_clean']:.2f} fault-free, "
-              f"{lp['final_utility_faulty']:.2f} with faults")
+              f"{_fmt(lp['final_utility_faulty'])} with faults")
         print(format_table(["kind", "runs", "runs without a step", "steps",
                             "r (plan vs actual)", "MAE", "r (expected vs actual)",
                             "false alarms (held out)"],
