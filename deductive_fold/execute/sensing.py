@@ -28,7 +28,7 @@ class CameraObserver:
     """Renders a cloth with ``camera`` (default: the Kinect over the table) and measures
     its fluents with ``extractor`` (default: the 12 fluents of the real data, the cloth
     segmented by height, or by colour too for a garment too thin to be seen by height:
-    ``robot.observe.camera_extractor``)."""
+    ``robot.observe.Observer.extractor_for``)."""
 
     def __init__(self, camera=None, extractor=None, seed=0):
         self.sensor = Observer(camera or VirtualCamera(), extractor)

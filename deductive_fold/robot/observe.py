@@ -21,26 +21,17 @@ def seen_by_height(garment):
     return garment.layer_thickness > FRAME_HEIGHT_THRESHOLD + 1e-9
 
 
-def camera_extractor(garment=None):
-    """The extractor the camera over the table measures ``garment`` with: the cloth as what
-    stands above the table (``FluentExtractor()``, as the real data was measured) or, for
-    a garment too thin for that (``seen_by_height``), what stands above it *or* differs
-    from it in colour (``ClothSegmenter(colour=True)``, which sees the apron to 5 mm).
-    Colour is not used on the others: on the built-in kinds (4 mm and more) it measures
-    the flat extents alike but made the closed loop's gains noisier (the faithfulness
-    benchmark's refined model fell from r 0.82 to 0.67)."""
-    if garment is None or seen_by_height(garment):
-        return FluentExtractor()
-    return FluentExtractor(segmenter=ClothSegmenter(colour=True))
-
-
 @dataclass
 class Observer:
     """Fluents of a cloth state as perceived: ``camera.render`` (seeded noise), depth
     rounded to the recording's depth unit as a written frame would be, then
-    ``extractor.measure``; ``extractor`` None (default): ``camera_extractor`` of the
-    cloth's garment (by height, or by colour too for a garment too thin to be seen by
-    height)."""
+    ``extractor.measure``. ``extractor`` None (default): ``extractor_for`` the cloth's
+    garment: the cloth as what stands above the table (``FluentExtractor()``, as the real
+    data was measured) or, for a garment too thin for that (``seen_by_height``), what
+    stands above it *or* differs from it in colour (``ClothSegmenter(colour=True)``, which
+    sees the apron to 5 mm). Colour is not used on the others: on the built-in kinds (4 mm
+    and more) it measures the flat extents alike but made the closed loop's gains noisier
+    (the faithfulness benchmark's refined model fell from r 0.82 to 0.67)."""
 
     camera: VirtualCamera = field(default_factory=VirtualCamera)
     extractor: FluentExtractor = None
