@@ -42,6 +42,7 @@ make the prediction come true; what the fold then does is what the execution mea
 """
 
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 import numpy as np
 
@@ -160,6 +161,18 @@ def _rounded(d):
     return {k: round(float(v), 6) for k, v in d.items()}
 
 
+class _Scored(NamedTuple):
+    """One candidate primitive, scored against the operator's predicted change."""
+    mismatch: float          # RMS over the principal fluents, in spreads
+    order: int               # its place in ACTION_LABELS (ties)
+    label: str
+    primitive: object
+    action: object
+    made: dict               # {fluent: change} measured on the cloth
+    extent_mismatch: float   # RMS over width and height alone
+    shortens: str            # the extent it shortens most, in proportion
+
+
 def _rms(values):
     z = np.array(list(values), float)
     return float(np.sqrt(np.mean(z * z)))
@@ -205,20 +218,20 @@ def choose_fold(operators, name, state, cloth, flat=None, measure=cloth_fluents)
             continue
         made = {n: float(after[n] - before[n]) for n in used}
         z = {n: (made[n] - predicted[n]) / spread[n] for n in used}
-        scored.append((_rms(z.values()), order, label, prim, action, made,
-                       _rms(z[n] for n in AXIS_FLUENTS), _shortens(made, before)))
+        scored.append(_Scored(_rms(z.values()), order, label, prim, action, made,
+                              _rms(z[n] for n in AXIS_FLUENTS), _shortens(made, before)))
     if not scored:
         why = "; ".join(f"{r['label']}: {r['rejected']}" for r in rejected)
         kind = f"{fam.family} fold" if fam.family else "fold"
         raise NoFoldPrimitive(f"no {kind} of the cloth world can make {name} on this "
                               f"{cloth.garment.kind} ({why})")
     # the axis first, from the extents; then the side, from all the principal fluents
-    axis = min(scored, key=lambda s: (s[6], s[1]))[7]
-    same_axis = [s for s in scored if s[7] == axis]
-    best = min(s[0] for s in same_axis)
-    mismatch, _, label, prim, action, made, _, _ = min(
-        (s for s in same_axis if s[0] <= best + TIE), key=lambda s: s[1])
-    candidates = [{"label": s[2], "mismatch": round(s[0], 5),
-                   "extent_mismatch": round(s[6], 5), "shortens": s[7]} for s in scored]
-    candidates += rejected
-    return FoldChoice(name, label, prim, action, fam, predicted, made, mismatch, candidates)
+    axis = min(scored, key=lambda s: (s.extent_mismatch, s.order)).shortens
+    same_axis = [s for s in scored if s.shortens == axis]
+    best = min(s.mismatch for s in same_axis)
+    won = min((s for s in same_axis if s.mismatch <= best + TIE), key=lambda s: s.order)
+    candidates = [{"label": s.label, "mismatch": round(s.mismatch, 5),
+                   "extent_mismatch": round(s.extent_mismatch, 5), "shortens": s.shortens}
+                  for s in scored] + rejected
+    return FoldChoice(name, won.label, won.primitive, won.action, fam, predicted, won.made,
+                      won.mismatch, candidates)
