@@ -45,7 +45,7 @@ class CameraObserver:
         return Seen(dict(self.sensor.fluents(cloth, seed=seed)))
 
     def to_dict(self):
-        ex = self.sensor.extractor or self.sensor.extractor_for(None)
+        ex = self.sensor.extractor_for(None)
         return {"camera": self.camera.to_dict(), "seed": self.seed,
                 "depth": "rounded to the recording's depth unit",
                 "extractor": {"fluent_set": ex.fluent_set, "mask_size": ex.mask_size,
