@@ -9,9 +9,10 @@ from the state observed before each; the error is that of the utility gain it pr
 (5-fold cross-validation over whole garments, the same folds for every law):
 
 - ``mean change``: the mean dF of the operator's folds;
-- ``linear``: dF_j = a + b F_j per fluent (``operators.effects.fit_effects``), the one law;
-- ``linear, regimes`` (the refined model's default): the same with the regime split of
-  ``operators.effects.fit_regimes`` (chosen inside each training fold, by the gain);
+- ``linear``: dF_j = a + b F_j per fluent, the one law, refitted as the refined model is
+  (``operators.refine.refine_effects``) and applied as the planner applies it;
+- ``linear, regimes`` (the refined model's default): the same with its regime split
+  (chosen inside each training fold, by the gain);
 - ``linear, paired axes``: dF_j also linear in its partner fluent (width with height,
   x with y symmetry; in the fluent's units, so a fold that swaps the long and short axis
   is a law it can hold), ridge with lambda by inner cross-validation;
@@ -39,12 +40,13 @@ from sklearn.model_selection import GroupKFold
 from deductive_fold.datasets import load_table
 from deductive_fold.domain.bundled import bundled_models
 from deductive_fold.execute.experience import refine_by_experience, training_garments
-from deductive_fold.operators.effects import MIN_MEMBERS, fit_effects, fit_regimes
-from deductive_fold.operators.refine import MIN_GARMENTS
+from deductive_fold.operators.effects import MIN_MEMBERS
+from deductive_fold.operators.refine import MIN_GARMENTS, Experience, refine_effects
 from deductive_fold.text import format_table
 
 PAIRS = (("width", "height"), ("x_symmetry", "y_symmetry"))
 ALPHAS = (0.01, 0.1, 1.0, 10.0, 100.0)
+PER_KIND_GARMENTS = 3      # a kind's own law where it has MIN_MEMBERS folds of this many garments
 
 
 class Mean:
@@ -57,37 +59,28 @@ class Mean:
 
 
 class Linear:
-    """``fit_effects`` on model coordinates (optionally with ``fit_regimes``)."""
+    """The refined model's own refit (``operators.refine.refine_effects``: one law per
+    fluent, or with ``regimes`` its split too, judged by the gain) on the folds given,
+    applied by ``Operator.delta`` as the planner applies it. An operator with too few
+    folds keeps the videos' effect, as in the refined model."""
 
-    def __init__(self, regimes=False, utility=None):
-        self.regimes, self.utility = regimes, utility
+    def __init__(self, operators, op, regimes=False, utility=None, min_garments=MIN_GARMENTS):
+        self.operators, self.op = operators, op
+        self.regimes, self.utility, self.min_garments = regimes, utility, min_garments
 
     def fit(self, S, D, div, groups, names):
-        Z, Dz = S / div, D / div
-        self.law = fit_effects(Z, Dz, groups, names, MIN_MEMBERS, MIN_GARMENTS)[:2]
-        self.split = None
-        if self.regimes:
-            actual = self.utility(S + D)
-
-            def score(rows, predicted):
-                return np.abs(self.utility(S[rows] + predicted * div[rows]) - actual[rows])
-            self.split, _ = fit_regimes(S, div, Dz, groups, names, score=score,
-                                        min_members=MIN_MEMBERS, min_videos=MIN_GARMENTS)
-            self.names = names
+        exp = Experience(names, [self.op] * len(S), S, D, div, list(groups))
+        self.law = refine_effects(self.operators, exp, MIN_MEMBERS, self.min_garments,
+                                  regimes=self.regimes,
+                                  utility=self.utility if self.regimes else None
+                                  ).operator(self.op)
+        self.relative = [names.index(n) for n in self.operators.scales.relative_fluents]
+        self.names = names
         return self
 
     def predict(self, S, div):
-        Z = S / div
-        a, b = self.law
-        out = (a + b * Z) * div
-        if self.split is not None:
-            from deductive_fold.operators.effects import split_values
-            v = split_values(S, div, self.split["fluent"], self.split["over"], self.names)
-            for k, side in enumerate((v < self.split["threshold"],
-                                      v >= self.split["threshold"])):
-                a, b, _ = self.split["parts"][k]
-                out[side] = ((a + b * Z) * div)[side]
-        return out
+        return np.stack([self.law.delta(x, {self.names[j]: d[j] for j in self.relative})
+                         for x, d in zip(S, div)])
 
 
 class Ridge:
@@ -118,17 +111,17 @@ class Ridge:
 
 
 class PerKind:
-    def __init__(self, kinds):
-        self.kinds = kinds
+    def __init__(self, kinds, linear):
+        self.kinds, self.linear = kinds, linear
 
     def fit(self, S, D, div, groups, names):
-        self.pooled = Linear().fit(S, D, div, groups, names)
+        self.pooled = self.linear().fit(S, D, div, groups, names)
         self.by_kind = {}
         kind = np.array([self.kinds[g] for g in groups])
         for k in set(kind):
             m = kind == k
-            if m.sum() >= MIN_MEMBERS and len(set(groups[m])) >= 3:
-                self.by_kind[k] = Linear().fit(S[m], D[m], div[m], groups[m], names)
+            if m.sum() >= MIN_MEMBERS and len(set(groups[m])) >= PER_KIND_GARMENTS:
+                self.by_kind[k] = self.linear().fit(S[m], D[m], div[m], groups[m], names)
         return self
 
     def predict_kind(self, S, div, kinds):
@@ -158,27 +151,30 @@ class OnGain:
         return self.r.predict(self._x(S, div))
 
 
-def laws(names, utility, kinds):
+def laws(names, utility, kinds, operators):
+    """{law: a factory of the law of one operator (its name)}."""
     j = {n: i for i, n in enumerate(names)}
     partners = {}
     for a, b in PAIRS:
         if a in j and b in j:
             partners[j[a]], partners[j[b]] = [j[b]], [j[a]]
     return {
-        "mean change": lambda: Mean(),
-        "linear (one law)": lambda: Linear(),
-        "linear, regimes (the refined default)": lambda: Linear(True, utility),
-        "linear, paired axes": lambda: Ridge(partners),
-        "linear, all fluents": lambda: Ridge(None),
-        "linear per garment kind": lambda: PerKind(kinds),
-        "gradient boosting on the gain": lambda: OnGain(lambda: GradientBoostingRegressor(
+        "mean change": lambda op: Mean(),
+        "linear (one law)": lambda op: Linear(operators, op),
+        "linear, regimes (the refined default)": lambda op: Linear(operators, op, True,
+                                                                   utility),
+        "linear, paired axes": lambda op: Ridge(partners),
+        "linear, all fluents": lambda op: Ridge(None),
+        "linear per garment kind": lambda op: PerKind(kinds, lambda: Linear(
+            operators, op, min_garments=PER_KIND_GARMENTS)),
+        "gradient boosting on the gain": lambda op: OnGain(lambda: GradientBoostingRegressor(
             n_estimators=150, max_depth=2, learning_rate=0.05, random_state=0)),
-        "random forest on the gain": lambda: OnGain(lambda: RandomForestRegressor(
+        "random forest on the gain": lambda op: OnGain(lambda: RandomForestRegressor(
             300, min_samples_leaf=3, random_state=0)),
     }
 
 
-def cross_validate(exp, utility, n_folds=5):
+def cross_validate(exp, utility, operators, n_folds=5):
     """{law: (predicted gains, actual gains, operators)} over held-out garments."""
     names = list(exp.fluent_names)
     S, D, div = exp.start, exp.delta, exp.divisor
@@ -187,12 +183,12 @@ def cross_validate(exp, utility, n_folds=5):
     kind_of = np.array([kinds[g] for g in groups])
     actual = utility(S + D) - utility(S)
     out = {}
-    for name, make in laws(names, utility, kinds).items():
+    for name, make in laws(names, utility, kinds, operators).items():
         pred = np.full(len(S), np.nan)
         for fit, test in GroupKFold(n_folds).split(S, S, groups):
             for op in np.unique(ops[test]):
                 tr, te = fit[ops[fit] == op], test[ops[test] == op]
-                law = make()
+                law = make(op)
                 if len(tr) < 2:
                     continue
                 if isinstance(law, OnGain):
@@ -221,7 +217,7 @@ def main():
                                      garments=training_garments(args.scale),
                                      demonstrations=(load_table(), utility.train_videos_))
     view = utility.evaluator(names)
-    res = cross_validate(exp, view, args.folds)
+    res = cross_validate(exp, view, operators, args.folds)
     n_g = len(set(exp.garments))
     print(f"{len(exp)} folds of {n_g} training garments ({args.rounds} round(s)); "
           f"{args.folds}-fold cross-validation over whole garments; "
