@@ -9,6 +9,17 @@ nearly square garment. For a top-down view the weights are all about equal.
 Width and height are the extents (max - min) along x and y, as the real data's
 extractor measured them ("after aligning the cloth cloud to its principal axes").
 
+Where the two spreads are nearly equal, the principal axes are not defined by the cloth:
+a folded stack about as wide as it is high has its PCA turned by up to 10 degrees from
+one camera frame to the next, and the extents along a square turned by 10 degrees are 17%
+longer than its sides (its mirror symmetries fall with it). There the sides of the
+cloth's minimum-area bounding rectangle (OpenCV's ``minAreaRect``) decide instead: the
+axes turn from the PCA's towards the rectangle side nearest to them by a weight that rises
+linearly from 0, at a ratio of the smaller spread to the larger of ``ISOTROPY[0]``, to 1
+at ``ISOTROPY[1]`` and above. An elongated cloth keeps its principal axes (its PCA is
+steady, and its rectangle hangs on the few points at its ends); the change is continuous
+in the cloth's shape.
+
 The sign of each axis is fixed so that the cloth's third moment along it is not negative
 (its longer tail points to +x, +y): the same cloth gives the same aligned picture however
 the camera or the PCA happened to orient it. Symmetries and (log-|.|) Hu moments do not
@@ -17,6 +28,7 @@ depend on this choice; the learned mask components and the debug pictures do.
 
 from dataclasses import dataclass
 
+import cv2
 import numpy as np
 
 from ..errors import DataError
@@ -29,7 +41,7 @@ class Alignment:
     normal: np.ndarray        # (3,) table normal (up, towards the camera)
     x: np.ndarray             # (N,) aligned coordinate along the first principal axis, m
     y: np.ndarray             # (N,) along the second
-    variances: np.ndarray     # (2,) spread along x and y (PCA eigenvalues), m^2
+    variances: np.ndarray     # (2,) principal spreads, larger first (PCA eigenvalues), m^2
     spacing: float = None     # typical distance between neighbouring points, m
 
     @property
@@ -46,6 +58,30 @@ class Alignment:
 
 
 AREA_GRID = 64   # cells along the longer side of the grid that equalises point density
+# ratios of the smaller principal spread to the larger between which the axes turn from
+# the PCA's to the minimum-area rectangle's sides (weight 0 below the first, 1 above the
+# second)
+ISOTROPY = (0.6, 0.8)
+
+
+def rectangle_weight(ratio):
+    """How far the axes turn to the bounding rectangle's sides, for a spread ratio."""
+    lo, hi = ISOTROPY
+    return float(np.clip((ratio - lo) / (hi - lo), 0.0, 1.0))
+
+
+def _turned_to_rectangle(vec, u, v, weight):
+    """The PCA axes ``vec`` (columns, in the plane's basis) turned by ``weight`` towards
+    the side of the points' minimum-area rectangle nearest to the first axis."""
+    if weight <= 0.0:
+        return vec
+    _, _, deg = cv2.minAreaRect(np.column_stack([u, v]).astype(np.float32))
+    first = np.arctan2(vec[1, 0], vec[0, 0])
+    # the rectangle's sides lie at deg and deg + 90: the one nearest to the first axis,
+    # as a turn from it in [-45, 45] degrees
+    turn = (np.radians(deg) - first + np.pi / 4) % (np.pi / 2) - np.pi / 4
+    c, s = np.cos(first + weight * turn), np.sin(first + weight * turn)
+    return np.array([[c, -s], [s, c]])
 
 
 def align_to_plane(points, plane, source=None) -> Alignment:
@@ -75,6 +111,7 @@ def align_to_plane(points, plane, source=None) -> Alignment:
     w, vec = w[::-1], vec[:, ::-1].copy()
     if not np.isfinite(w).all() or w[1] <= 1e-12:
         raise DataError("the cloth has no extent on the table (all points on a line)", source)
+    vec = _turned_to_rectangle(vec, u, v, rectangle_weight(w[1] / w[0]))
     x = vec[0, 0] * u + vec[1, 0] * v
     y = vec[0, 1] * u + vec[1, 1] * v
     if wt @ (x * x * x) < 0:
