@@ -222,3 +222,63 @@ def test_cluster_methods_agree_and_results_are_deterministic():
         assert a[k] == pytest.approx(b[k], abs=0.01), k
     again = FluentExtractor(segmenter=ClothSegmenter(cluster="dbscan")).measure(obs).fluents
     assert again == a
+
+
+def _grid_points(inside, step=0.002, half=0.4):
+    g = np.arange(-half, half, step)
+    x, y = np.meshgrid(g, g)
+    x, y = x.ravel(), y.ravel()
+    keep = inside(x, y)
+    return np.column_stack([x[keep], y[keep], np.zeros(keep.sum())])
+
+
+def _turned(points, degrees):
+    t = np.radians(degrees)
+    r = np.array([[np.cos(t), -np.sin(t), 0], [np.sin(t), np.cos(t), 0], [0, 0, 1]])
+    return points @ r.T
+
+
+def test_a_near_square_stack_is_measured_along_its_sides_not_its_tilted_pca():
+    """A 0.20 x 0.19 m stack with a flap sticking out at one corner: its PCA is pulled
+    towards the diagonal, and the extents along it are far longer than the sides. The
+    minimum-area rectangle's sides decide for such a near-isotropic cloth, however it is
+    turned on the table."""
+    from deductive_fold.perception.align import align_to_plane
+    from deductive_fold.perception.segment import Plane
+
+    def stack(x, y):
+        body = (np.abs(x) <= 0.10) & (np.abs(y) <= 0.095)
+        flap = (x > 0.06) & (x <= 0.10) & (y > 0.095) & (y <= 0.115)
+        return body | flap
+
+    pts = _grid_points(stack)
+    plane = Plane(np.array([0.0, 0.0, 1.0]), 0.0)
+    for degrees in (0.0, 7.0, 33.0):
+        a = align_to_plane(_turned(pts, degrees), plane)
+        assert a.variances[1] / a.variances[0] > 0.8
+        assert a.width == pytest.approx(0.20, abs=0.004), degrees
+        assert a.height == pytest.approx(0.21, abs=0.004), degrees
+        # the first axis lies along the cloth's x side, turned with it
+        angle = np.degrees(np.arctan2(a.axes[0][1], a.axes[0][0])) % 180
+        assert min(abs(angle - degrees), 180 - abs(angle - degrees)) < 1.0, (degrees, angle)
+    # the PCA alone is off the sides by far more: the test above cannot pass on it
+    p = pts[:, :2] - pts[:, :2].mean(0)
+    first = np.linalg.eigh(p.T @ p)[1][:, -1]
+    assert min(abs(np.degrees(np.arctan2(first[1], first[0])) % 180 - s) for s in (0, 90, 180)) > 5
+
+
+def test_an_elongated_cloth_keeps_its_principal_axes():
+    """Below the isotropy band the axes are the PCA's exactly, whatever its rectangle."""
+    from deductive_fold.perception.align import ISOTROPY, align_to_plane, rectangle_weight
+    from deductive_fold.perception.segment import Plane
+
+    # a trapezoid (a skirt): its minimum-area rectangle's sides are not its axes of spread
+    pts = _turned(_grid_points(lambda x, y: (np.abs(y) <= 0.12)
+                               & (np.abs(x) <= 0.30 - 0.5 * (y + 0.12))), 20.0)
+    a = align_to_plane(pts, Plane(np.array([0.0, 0.0, 1.0]), 0.0))
+    assert a.variances[1] / a.variances[0] < ISOTROPY[0]
+    p = pts[:, :2] - pts[:, :2].mean(0)
+    first = np.linalg.eigh(p.T @ p)[1][:, -1]
+    assert abs(abs(first @ a.axes[0][:2]) - 1.0) < 1e-6
+    assert rectangle_weight(ISOTROPY[0]) == 0.0 and rectangle_weight(ISOTROPY[1]) == 1.0
+    assert 0.0 < rectangle_weight(sum(ISOTROPY) / 2) < 1.0
