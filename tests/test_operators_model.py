@@ -8,6 +8,7 @@ from deductive_fold.errors import DataError, ModelError, SchemaError
 from deductive_fold.operators import OperatorLearner, load_operators
 from deductive_fold.operators import evaluate as ev
 from deductive_fold.operators.labels import majority, mirror_merged
+from deductive_fold.operators.model import FLAT_CEILING
 
 
 @pytest.fixture(scope="module")
@@ -113,10 +114,28 @@ def test_precondition_cost_probability_and_region(model, table):
     just_out = inside.copy()
     just_out[j] = hi[j] + 1e-9
     assert not op.in_region(just_out, flat=ONE)
-    assert op.in_region(just_out, epsilon=model.epsilon + 0.01, flat=ONE)
-    # the region is the members' box widened by epsilon x range
-    pad = model.epsilon * model.scales.start_range[j]
-    assert lo[j] == pytest.approx(op.start_min[j] - pad)
+    # the region is the members' box widened by epsilon x range ...
+    pad = model.epsilon * model.scales.start_range
+    assert lo[j] == pytest.approx(op.start_min[j] - pad[j])
+    # ... but for an upper bound on a relative extent at the flat size or beyond, which is
+    # lifted to FLAT_CEILING times it (fold_sleeve starts flat: its width and height)
+    top = op.start_max + pad
+    lifted = model.scales.relative & op.region_mask & (top >= 1.0)
+    assert lifted[j] and (hi[lifted] == np.maximum(top[lifted], FLAT_CEILING)).all()
+    assert (hi[op.region_mask & ~lifted] == top[op.region_mask & ~lifted]).all()
+    seen_wider = pg_u.copy()
+    seen_wider[lifted] = 1.05
+    assert op.in_region(seen_wider, flat=ONE)
+    # a bound under the flat size stays, and epsilon widens it
+    other = next(o for o in model.operators
+                 if (o.region_mask & ~(model.scales.relative & (o.start_max + pad >= 1.0))).any())
+    lo2, hi2 = other.region()
+    k = int(np.flatnonzero(other.region_mask & (hi2 < 1.0))[0])
+    out2 = np.where(other.region_mask, (lo2 + hi2) / 2, other.example)
+    assert other.in_region(out2, flat=ONE)
+    out2[k] = hi2[k] + 1e-9
+    assert not other.in_region(out2, flat=ONE)
+    assert other.in_region(out2, epsilon=model.epsilon + 0.01, flat=ONE)
     # vectorised over states
     X = np.stack([pg_u, far])
     assert op.precondition_cost(X, ONE).shape == (2,) and op.in_region(X, flat=ONE).shape == (2,)

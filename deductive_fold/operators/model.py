@@ -49,6 +49,9 @@ VERSION = 3     # 3: regime splits of an effect; 2: linear effects (intercept, s
 FEATURE_VECTORS = ("delta_mean", "delta_scale", "delta_weights", "start_mean", "start_scale",
                    "start_weights")
 DEMONSTRATION_VECTORS = ("final_mean", "final_std", "state_std")
+# where a relative extent's precondition bound reaching the flat size is lifted to (see
+# Operator.region)
+FLAT_CEILING = 1.25
 MAX_EPSILON = 10.0   # widest region widening: 10 ranges either side already admits anything
 # version 2: the training key frames' range in model coordinates (the planner's support)
 # and their smallest values in the table's units (the planner's floor on the extents)
@@ -222,6 +225,11 @@ class Operator:
         pad = eps * self.scales.start_range
         lo = np.where(self.region_mask, self.start_min - pad, -np.inf)
         hi = np.where(self.region_mask, self.start_max + pad, np.inf)
+        # an upper bound on a relative extent at the garment's flat size or beyond is the
+        # flat size: no fold makes a cloth wider than it lies flat, and a folded cloth seen
+        # a few per cent over it (the camera's error, a fold's bulge) is not out of the
+        # region. Such a bound is lifted to FLAT_CEILING times the flat extent.
+        hi = np.where(self.scales.relative & (hi >= 1.0), np.maximum(hi, FLAT_CEILING), hi)
         return lo, hi
 
     def in_region(self, state, epsilon=None, flat=None):

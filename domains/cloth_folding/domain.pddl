@@ -27,11 +27,11 @@
  )
  (:action fold_sleeve
   :parameters ( ?g - garment ?s - sleeve)
-  :precondition (and (<= (* 0.9656 (flat_width ?g)) (width ?g)) (<= (width ?g) (* 1.0344 (flat_width ?g))) (<= (* 0.9267 (flat_height ?g)) (height ?g)) (<= (height ?g) (* 1.0733 (flat_height ?g))) (sleeve_out ?s) (<= (folds_fold_sleeve ?g) 0))
+  :precondition (and (<= (* 0.9656 (flat_width ?g)) (width ?g)) (<= (width ?g) (* 1.25 (flat_width ?g))) (<= (* 0.9267 (flat_height ?g)) (height ?g)) (<= (height ?g) (* 1.25 (flat_height ?g))) (sleeve_out ?s) (<= (folds_fold_sleeve ?g) 0))
   :effect (and (assign (thickness ?g) (+ 0.0136 (* 0.355 (thickness ?g)))) (decrease (width ?g) (* 0.0123 (flat_width ?g))) (decrease (height ?g) (* 0.0857 (flat_height ?g))) (assign (x_symmetry ?g) (+ 0.3572 (* 0.1268 (x_symmetry ?g)))) (assign (y_symmetry ?g) (+ 0.3385 (* 0.1779 (y_symmetry ?g)))) (assign (hu1 ?g) (+ 3.0178 (* 0.0458 (hu1 ?g)))) (assign (hu2 ?g) (+ 8.2537 (* -0.0338 (hu2 ?g)))) (assign (hu3 ?g) (+ 5.8138 (* 0.4748 (hu3 ?g)))) (assign (hu4 ?g) (+ 11.8281 (* 0.0451 (hu4 ?g)))) (assign (hu5 ?g) (+ -24.0582 (* 0.0145 (hu5 ?g)))) (assign (hu6 ?g) (+ -14.8959 (* 0.09 (hu6 ?g)))) (assign (hu7 ?g) (+ -19.8396 (* 0.1694 (hu7 ?g)))) (not (sleeve_out ?s)) (increase (folds_fold_sleeve ?g) 1)))
  (:action fold_sleeve_2
   :parameters ( ?g - garment ?s - sleeve)
-  :precondition (and (<= 0.0114 (thickness ?g)) (<= (thickness ?g) 0.0312) (<= (* 0.8559 (flat_width ?g)) (width ?g)) (<= (width ?g) (* 1.1355 (flat_width ?g))) (<= (* 0.7284 (flat_height ?g)) (height ?g)) (<= (height ?g) (* 1.7276 (flat_height ?g))) (sleeve_out ?s) (<= (folds_fold_sleeve_2 ?g) 0))
+  :precondition (and (<= 0.0114 (thickness ?g)) (<= (thickness ?g) 0.0312) (<= (* 0.8559 (flat_width ?g)) (width ?g)) (<= (width ?g) (* 1.25 (flat_width ?g))) (<= (* 0.7284 (flat_height ?g)) (height ?g)) (<= (height ?g) (* 1.7276 (flat_height ?g))) (sleeve_out ?s) (<= (folds_fold_sleeve_2 ?g) 0))
   :effect (and (assign (thickness ?g) (+ 0.0111 (* 0.5488 (thickness ?g)))) (assign (width ?g) (+ (* 0.5642 (flat_width ?g)) (* 0.3503 (width ?g)))) (assign (height ?g) (+ (* -0.0337 (flat_height ?g)) (* 0.7657 (height ?g)))) (assign (x_symmetry ?g) (+ 0.468 (* 0.0183 (x_symmetry ?g)))) (assign (y_symmetry ?g) (+ 0.4435 (* 0.0617 (y_symmetry ?g)))) (assign (hu1 ?g) (+ 2.6916 (* 0.1546 (hu1 ?g)))) (increase (hu2 ?g) 1.3284) (increase (hu3 ?g) 2.096) (assign (hu4 ?g) (+ 16.4569 (* -0.1741 (hu4 ?g)))) (decrease (hu5 ?g) 3.6729) (assign (hu6 ?g) (+ -26.8458 (* -0.4661 (hu6 ?g)))) (assign (hu7 ?g) (+ -31.5818 (* -0.1516 (hu7 ?g)))) (not (sleeve_out ?s)) (increase (folds_fold_sleeve_2 ?g) 1)))
  (:action fold_half_v
   :parameters ( ?g - garment)
@@ -39,7 +39,7 @@
   :effect (and (assign (thickness ?g) (+ 0.008 (* 0.9801 (thickness ?g)))) (assign (width ?g) (+ (* -0.2608 (flat_width ?g)) (* 1.2768 (width ?g)))) (assign (height ?g) (+ (* -0.0629 (flat_height ?g)) (* 0.6682 (height ?g)))) (assign (x_symmetry ?g) (+ 0.3538 (* 0.2312 (x_symmetry ?g)))) (assign (y_symmetry ?g) (+ 0.1465 (* 0.6525 (y_symmetry ?g)))) (assign (hu1 ?g) (+ 1.5175 (* 0.5227 (hu1 ?g)))) (assign (hu2 ?g) (+ 5.7155 (* 0.3224 (hu2 ?g)))) (assign (hu3 ?g) (+ 9.8105 (* 0.164 (hu3 ?g)))) (assign (hu4 ?g) (+ 7.7786 (* 0.3939 (hu4 ?g)))) (assign (hu5 ?g) (+ -17.1641 (* 0.3267 (hu5 ?g)))) (assign (hu6 ?g) (+ -11.8542 (* 0.3199 (hu6 ?g)))) (assign (hu7 ?g) (+ -17.8603 (* 0.3043 (hu7 ?g)))) (increase (folds_fold_half_v ?g) 1)))
  (:action fold_half_h
   :parameters ( ?g - garment)
-  :precondition (and (<= (* 0.3803 (flat_width ?g)) (width ?g)) (<= (width ?g) (* 1.0284 (flat_width ?g))) (<= (folds_fold_half_h ?g) 2))
+  :precondition (and (<= (* 0.3803 (flat_width ?g)) (width ?g)) (<= (width ?g) (* 1.25 (flat_width ?g))) (<= (folds_fold_half_h ?g) 2))
   :effect (and (increase (thickness ?g) 0.0085) (assign (width ?g) (+ (* -0.1258 (flat_width ?g)) (* 0.7746 (width ?g)))) (assign (height ?g) (+ (* 0.108 (flat_height ?g)) (* 0.6014 (height ?g)))) (assign (x_symmetry ?g) (+ 0.2343 (* 0.4799 (x_symmetry ?g)))) (assign (y_symmetry ?g) (+ 0.1872 (* 0.5556 (y_symmetry ?g)))) (assign (hu1 ?g) (+ 3.814 (* -0.1984 (hu1 ?g)))) (assign (hu2 ?g) (+ 8.9181 (* 0.0242 (hu2 ?g)))) (assign (hu3 ?g) (+ 11.1376 (* 0.0608 (hu3 ?g)))) (assign (hu4 ?g) (+ 10.4718 (* 0.2304 (hu4 ?g)))) (assign (hu5 ?g) (+ -21.0539 (* 0.2081 (hu5 ?g)))) (assign (hu6 ?g) (+ -19.6566 (* -0.0623 (hu6 ?g)))) (assign (hu7 ?g) (+ -22.3965 (* 0.1596 (hu7 ?g)))) (increase (folds_fold_half_h ?g) 1)))
  (:action fold_half_h_2
   :parameters ( ?g - garment)
