@@ -131,7 +131,8 @@ def test_precondition_cost_probability_and_region(model, table):
                  if (o.region_mask & ~(model.scales.relative & (o.start_max + pad >= 1.0))).any())
     lo2, hi2 = other.region()
     k = int(np.flatnonzero(other.region_mask & (hi2 < 1.0))[0])
-    out2 = np.where(other.region_mask, (lo2 + hi2) / 2, other.example)
+    out2 = other.example.copy()
+    out2[other.region_mask] = (lo2[other.region_mask] + hi2[other.region_mask]) / 2
     assert other.in_region(out2, flat=ONE)
     out2[k] = hi2[k] + 1e-9
     assert not other.in_region(out2, flat=ONE)
