@@ -239,8 +239,9 @@ def _turned(points, degrees):
 
 
 def test_a_near_square_stack_is_measured_along_its_sides_not_its_tilted_pca():
-    """A 0.20 x 0.19 m stack with a flap sticking out at one corner: its PCA is pulled
-    towards the diagonal, and the extents along it are far longer than the sides. The
+    """A 0.20 x 0.19 m stack with a 4 x 2 cm flap sticking out at one corner (0.20 x 0.21 m
+    in all): its PCA is pulled towards the diagonal, and the extents along it are far
+    longer than the sides. The
     minimum-area rectangle's sides decide for such a near-isotropic cloth, however it is
     turned on the table."""
     from deductive_fold.perception.align import align_to_plane

@@ -29,7 +29,7 @@ def test_simulated_fluents_fall_in_the_real_ranges(simulated, table):
     rows = {r["fluent"]: r for r in range_comparison(table, sim)}
     # sizes and thickness of the initial and final states: inside the real ranges, the
     # sizes to within a pixel of the camera's mask (5 mm; a 5-shirt sample's narrowest
-    # is 0.4 mm under the data's narrowest)
+    # is 0.3 mm under the data's narrowest)
     for name, tags, slack in (("thickness", ("initial", "final"), 0.0),
                               ("width", ("initial", "final"), 0.005),
                               ("height", ("initial",), 0.005)):

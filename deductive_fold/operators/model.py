@@ -225,10 +225,10 @@ class Operator:
         pad = eps * self.scales.start_range
         lo = np.where(self.region_mask, self.start_min - pad, -np.inf)
         hi = np.where(self.region_mask, self.start_max + pad, np.inf)
-        # an upper bound on a relative extent at the garment's flat size or beyond is the
-        # flat size: no fold makes a cloth wider than it lies flat, and a folded cloth seen
-        # a few per cent over it (the camera's error, a fold's bulge) is not out of the
-        # region. Such a bound is lifted to FLAT_CEILING times the flat extent.
+        # an upper bound on a relative extent that reaches the garment's flat size (1)
+        # means "up to flat": no fold makes a cloth wider than it lies flat, and a folded
+        # cloth seen a few per cent over it (the camera's error, a fold's bulge) is still in
+        # the region, so such a bound is lifted to FLAT_CEILING times the flat extent
         hi = np.where(self.scales.relative & (hi >= 1.0), np.maximum(hi, FLAT_CEILING), hi)
         return lo, hi
 
