@@ -423,6 +423,15 @@ def bootstrap_ci(results, mode, column=0, draws=2000, seed=0):
     return tuple(np.percentile(rs, [2.5, 97.5])), tuple(np.percentile(maes, [2.5, 97.5]))
 
 
+def pooled_view_std(results, key):
+    """The std of the perceived final utility between frames, pooled (RMS) over the
+    garments' ``results[i][key]``; nan without final views."""
+    if not results or "utility_views_std" not in results[0][key]:
+        return float("nan")
+    return float(np.sqrt(np.mean([r[key]["utility_views_std"] ** 2 for r in results
+                                  if "utility_views_std" in r[key]])))
+
+
 def summarise(results, mode):
     steps = [s for r in results for s in r[mode]["steps"]]
     pred, one, act = (np.array([s[i] for s in steps]) for i in range(3)) if steps else \
@@ -452,14 +461,8 @@ def summarise(results, mode):
             "beat_recipe_views": sum(
                 r[mode]["utility_views_mean"] >= r["recipe"]["utility_views_mean"] - 1e-9
                 for r in results if "utility_views_mean" in r[mode]),
-            "final_view_std": float(np.sqrt(np.mean([r[mode]["utility_views_std"] ** 2
-                                                     for r in results
-                                                     if "utility_views_std" in r[mode]])))
-            if results and "utility_views_std" in results[0][mode] else float("nan"),
-            "recipe_view_std": float(np.sqrt(np.mean([r["recipe"]["utility_views_std"] ** 2
-                                                      for r in results
-                                                      if "utility_views_std" in r["recipe"]])))
-            if results and "utility_views_std" in results[0]["recipe"] else float("nan"),
+            "final_view_std": pooled_view_std(results, mode),
+            "recipe_view_std": pooled_view_std(results, "recipe"),
             "median_layers": float(np.median([r[mode]["layers"] for r in results])),
             "recipe_layers": float(np.median([r["recipe"]["layers"] for r in results])),
             "narrow": sum(r[mode]["narrow"] for r in results),
