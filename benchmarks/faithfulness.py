@@ -651,13 +651,17 @@ def main():
     ap.add_argument("--replan", choices=["region", "every"], default=ExecuteSettings().replan,
                     help="when the closed loop plans again: when an observation leaves the "
                          "predicted region, or from every observation (default %(default)s)")
+    ap.add_argument("--any-order", action="store_true",
+                    help="plans need not fold every sleeve first (plan --any-order), the "
+                         "demonstrations' order the planner keeps by default")
     ap.add_argument("--json", metavar="FILE", help="also write every number as JSON")
     ap.add_argument("--plot", metavar="FILE.png", help="also draw predicted vs actual gain")
     ap.add_argument("--no-progress", action="store_true",
                     help="no progress bars (they show on a terminal only, on stderr)")
     args = ap.parse_args()
 
-    planner = PlannerSettings(applicability=args.applicability, max_cost=args.max_cost)
+    planner = PlannerSettings(applicability=args.applicability, max_cost=args.max_cost,
+                              sleeves_first=not args.any_order)
     enhsp = not args.no_enhsp
     if enhsp:
         from deductive_fold.domain.enhsp import PlannerUnavailable, check_enhsp

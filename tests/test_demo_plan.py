@@ -14,9 +14,12 @@ def test_demo_stage(table, split, tmp_path, models):
            "out": tmp_path, "seed": 0, "utility": utility, "operators": operators}
     lines, data = demo_stage(ctx)
     assert lines[0].startswith("PLAN")
-    assert data["beats_demonstration"] + data["support_limited"] + data["shorter_tied"] == 15
-    # videos 37 and 39 fall short under the support's floor on the extents, and say so
-    assert data["beats_demonstration"] >= 13 and all(p["valid"] for p in data["plans"])
+    assert data["beats_demonstration"] + data["support_limited"] + data["order_limited"] + \
+        data["shorter_tied"] == 15
+    # videos 33, 37, 39 and 45 fall short under the support's floor on the width, and say
+    # so: with both sleeves folded first (the demonstrations' order) a sixth fold would
+    # make the cloth narrower than any training key frame
+    assert data["beats_demonstration"] >= 11 and all(p["valid"] for p in data["plans"])
     for p in data["plans"]:
         doc = json.loads(open(p["plan"]).read())
         assert doc["schema"] == "deductive-fold/plan" and doc["validation"]["valid"]

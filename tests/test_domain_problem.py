@@ -1,4 +1,5 @@
 import math
+import re
 from fractions import Fraction
 
 import numpy as np
@@ -56,12 +57,14 @@ def test_problem_structure(model, task, table):
         a = task.action_of[op.name]
         assert task.operator_name(a.name) == op.name
         sleeve = "sleeve" in op.name
-        # the region's bounds, the sleeve it takes, the limit of its uses
+        # the region's bounds, the sleeve it takes (or, for any other fold, that every
+        # sleeve is folded: the demonstrations' order), the limit of its uses
         assert [str(q.type) for q in a.parameters] == ["garment"] + ["sleeve"] * sleeve
-        assert len(a.preconditions) == 2 * int(op.region_mask.sum()) + sleeve + 1
+        assert len(a.preconditions) == 2 * int(op.region_mask.sum()) + 1 + 1
         texts = [str(c) for c in a.preconditions]
         assert f"(folds_{op.name}(g) <= {limits[op.name] - 1})" in texts
         assert ("sleeve_out(s)" in texts) == sleeve
+        assert ("Forall (sleeve s) (not sleeve_out(s))" in texts) == (not sleeve)
         assert any(str(e) == "sleeve_out(s) := false" for e in a.effects) == sleeve
         lo, hi = op.region()
         for j in np.flatnonzero(op.region_mask):
@@ -135,7 +138,7 @@ def test_pddl_round_trip(task, tmp_path):
     text = domain.read_text() + problem.read_text()
     assert "(:action fold_sleeve" in text and "(increase" in text and "(decrease" in text
     assert "(assign (height ?g)" in text and "(flat_width shirt)" in text
-    assert "e-" not in text.replace("garment", "")       # no scientific notation
+    assert not re.search(r"\d[eE][-+]?\d", text)          # no scientific notation
     back = read_pddl(domain, problem)
     assert compare(task.problem, back) is None
     # written again, the same text (UP's reader names the problem after the file's header)
@@ -214,8 +217,8 @@ def test_the_planners_variant_of_the_problem(model, table):
         assert extra == (1 if fp.effects[n].changes[j] else 0)
     cost = build_problem(model, table.state("31:0"), goal, applicability="cost", max_cost=3.0,
                          occurrences=False)
-    # the cost condition, and a sleeve fold's sleeve
-    assert all(len(a.preconditions) == 1 + ("sleeve" in a.name) for a in cost.problem.actions)
+    # the cost condition, and a sleeve fold's sleeve (any other fold's: no sleeve out)
+    assert all(len(a.preconditions) == 2 for a in cost.problem.actions)
     with pytest.raises(ModelError, match="no operator 'fold_nope'"):
         build_problem(model, table.state("31:0"), goal, operators=["fold_nope"])
     with pytest.raises(ModelError, match="max_cost"):

@@ -164,7 +164,10 @@ def test_the_planner_and_the_pddl_hold_the_same_regime_parts(split_model, models
     rng = np.random.default_rng(0)
     dx = space.to_exact(rng.integers(-3000, 3000, (400, space.n_fluents)).ravel()
                         / 10 ** 4).reshape(400, -1)
-    X = space.initial + np.hstack([dx, np.zeros((400, len(space.counter_names)), object)])
+    # the sleeves folded (the other folds wait for them), no operator used yet
+    dc = np.zeros((400, len(space.counter_names)), object)
+    dc[:, space.counter_names.index("sleeve_out")] = -space.initial[space.n_fluents]
+    X = space.initial + np.hstack([dx, dc])
     ok, ok_back = space.applicable(X), back.applicable(X)
     j = space.index("fold_half_h")
     lo, hi = back.index("fold_half_h__lo"), back.index("fold_half_h__hi")
@@ -180,7 +183,7 @@ def test_the_planner_and_the_pddl_hold_the_same_regime_parts(split_model, models
             assert (ok[:, space.index(name)] == ok_back[:, k]).all()
     # a sequence that folds in half as a sheet and then as a strip: UP's simulator of the
     # Problem, given each step's part action, reaches the space's states exactly
-    seq = next(list(s) for s in itertools.product(space.operator_names, repeat=3)
+    seq = next(list(s) for s in itertools.product(space.operator_names, repeat=4)
                if s.count("fold_half_h") >= 2 and all(space.replay(list(s))[1])
                and len({int(space.above(x[None], [j])[0]) for x, o in
                         zip(space.replay(list(s))[0], s) if o == "fold_half_h"}) == 2)

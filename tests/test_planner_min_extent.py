@@ -148,7 +148,8 @@ def test_no_fold_starts_below_the_floor(models, table, applicability):
     x = np.array(ops.as_state(table.state("31:0")), float)
     flat = {n: float(x[names.index(n)]) for n in EXTENTS}
     x[names.index("height")] = 0.2
-    kw = dict(applicability=applicability, max_cost=30.0, flat=flat)
+    # without sleeves: with them out only a sleeve fold could start (the sleeves' order)
+    kw = dict(applicability=applicability, max_cost=30.0, flat=flat, order=False)
     free = FluentSpace.from_operators(ops, x, **kw).applicable(
         FluentSpace.from_operators(ops, x, **kw).initial[None])[0]
     assert free.any()                                   # something applies without a floor
@@ -162,7 +163,7 @@ def test_no_fold_starts_below_the_floor(models, table, applicability):
             assert {"kind": "region", "fluent": "height", "side": "below"}.items() <= \
                 next(v for v in why if v.get("fluent") == "height").items()
         fp = build_problem(ops, x, GoalBox({"width": (0.0, 10.0)}), flat=flat, floor=floor,
-                           applicability=applicability, max_cost=30.0)
+                           applicability=applicability, max_cost=30.0, order=False)
         with SequentialSimulator(problem=fp.problem, name="sequential_simulator") as sim:
             state = sim.get_initial_state()
             up = [sim.is_applicable(state, fp.action_instances([n])[0])

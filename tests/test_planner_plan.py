@@ -40,8 +40,7 @@ def test_every_test_video_plan_beats_its_demonstration(plans, models, table):
         u = plan.totals["utility_final"]
         limited, tied = plan.goal["support_limited"], plan.goal["shorter_tied"]
         tolerance = plan.settings["min_gain_value"] + 1e-9
-        best_reachable = max(c["utility"] for c in plan.goal["ranked"]
-                             if c["source"] == "reachable")
+        best_reachable = plan.goal["best_reachable"]["utility"]
         # at or above the demonstration, or the plan says why not: the support kept it
         # from getting there (video 37: the floor on the height forbids its last fold, 1.01
         # against 1.23 without and 1.08 demonstrated), or a longer plan that does is within
@@ -61,7 +60,11 @@ def test_every_test_video_plan_beats_its_demonstration(plans, models, table):
             free = limited["utility_without_support"] if limited else best_reachable
             assert demo > max(best_reachable, free) + EPS and demo > best_demo, v
             assert plan.goal["reached"] and max(u, free) >= best_demo, v
-            assert max(best_reachable, free) - u <= tolerance, v
+            # and where the support costs more than the tolerance, the plan says so (video
+            # 39 with the sleeves first: 0.75 within it, 1.30 without, the data's floor on
+            # the width keeping out the sixth fold)
+            if free - u > tolerance:
+                assert limited["beyond_tolerance"] is True, v
             beyond.append(v)
         # the recorded utilities are the model's
         assert u == pytest.approx(float(utility.utility(plan.state(len(plan) + 1))),

@@ -61,9 +61,12 @@ def test_dynamic_programming_merges_orders(additive_spaces, view):
 
 def test_a_narrow_beam_misses_and_the_default_does_not(spaces, view):
     """The beam's width matters: 16 (the old default) loses the best 6-step plan on most
-    test videos, the default width finds it on all."""
+    test videos, the default width finds it on all (in the spaces without the sleeves'
+    order, which leaves a narrow beam less to miss)."""
     missed = 0
     for space in spaces.values():
+        space = FluentSpace.from_operators(space.cost_model, space.to_float(space.initial),
+                                           order=False)
         ex = search_plans(space, view, "exhaustive", max_depth=6)
         narrow = search_plans(space, view, "beam", beam_width=16, max_depth=6)
         wide = search_plans(space, view, "beam", max_depth=6)
@@ -169,7 +172,8 @@ WIDE = dict(thickness=0.0322, width=1.0598, height=0.1335, x_symmetry=0.4368,
 def test_a_step_that_gains_little_is_taken_when_the_next_makes_up_for_it(models, mode):
     utility, ops = models
     x = ops.as_state(WIDE)
-    space = FluentSpace.from_operators(ops, x, flat={"width": 1.0661, "height": 0.5197})
+    space = FluentSpace.from_operators(ops, x, flat={"width": 1.0661, "height": 0.5197},
+                                       sleeves=0)       # pants
     view = utility.evaluator(space.fluent_names)
     g = 0.5
     res = search_plans(space, view, mode, max_depth=3, min_gain=g)

@@ -17,7 +17,7 @@ from .common import OUTPUTS, add_json_flag, add_verb, emit, output_path
 from .data_args import add_data_args, add_model_args, load_data, models_from_args
 from .operators import add_label_args, labels_from_args
 from .options import integer, number, output_file, seed
-from .plan import MIN_EXTENT_HELP
+from .plan import ANY_ORDER_HELP, MIN_EXTENT_HELP
 
 EXECUTION_FILE = OUTPUTS / "execution.json"
 
@@ -88,6 +88,9 @@ def register(sub):
     p.add_argument("--min-extent", type=number(0), default=None, metavar="METRES",
                    help=MIN_EXTENT_HELP + "; of every plan made here (default: the plan's, "
                         "else none)")
+    p.add_argument("--any-order", action="store_true",
+                   help=ANY_ORDER_HELP + "; of the plans made here without --plan (a "
+                        "--plan's own setting holds)")
     p.add_argument("--max-cost", type=number(0), default=d.max_cost,
                    help="precondition-cost threshold of --applicability cost (default "
                         "%(default)g)")
@@ -266,7 +269,8 @@ def cmd_execute(args):
         planner = plan.planner_settings()
     else:
         planner = PlannerSettings(applicability=args.applicability, max_cost=args.max_cost,
-                                  allow=args.allow, forbid=args.forbid)
+                                  allow=args.allow, forbid=args.forbid,
+                                  sleeves_first=not args.any_order)
     if args.max_depth is not None:
         planner = replace(planner, max_depth=args.max_depth)
     if args.min_extent is not None:

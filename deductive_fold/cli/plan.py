@@ -28,6 +28,10 @@ MIN_EXTENT_HELP = ("no state of a plan narrower or shorter than this, in metres 
                    "frame, 0.146 m wide, 0.121 m high; plan.json's settings.support_floor "
                    "says whose floor holds, goal.min_extent_limited what it cost)")
 
+ANY_ORDER_HELP = ("let other folds start while a sleeve is out (by default a plan folds "
+                  "every sleeve first, as the training demonstrations do, unless no plan "
+                  "that does so folds every sleeve; plan.json's goal.order_relaxed says when)")
+
 
 def register(sub):
     d = PlannerSettings()      # the planner owns its defaults
@@ -103,6 +107,8 @@ def register(sub):
                         "%(default)s)")
     p.add_argument("--min-extent", type=number(0), default=d.min_extent, metavar="METRES",
                    help=MIN_EXTENT_HELP)
+    p.add_argument("--any-order", action="store_true",
+                   help=ANY_ORDER_HELP)
     p.add_argument("--timeout", type=number(0, lo_open=True), default=d.timeout,
                    help="search time limit, s")
     p.add_argument("--seed", type=seed, default=0,
@@ -147,6 +153,16 @@ def plan_lines(plan, out=None):
                 "reachable plan")
     lines.append(f"final utility {t['utility_final']:.3f} (gain {t['gain']:+.3f}); {goal} "
                  f"({demo})")
+    order = g.get("order_relaxed")
+    if order:
+        lines.append(f"the order of the demonstrations (every sleeve first) is lifted: the "
+                     f"best plan that keeps it ({' '.join(order['plan_with_order']) or 'none'}"
+                     f") leaves {order['sleeves_left']} sleeve(s) out")
+    kept = g.get("order_limited")
+    if kept:
+        lines.append(f"folding every sleeve first, as the demonstrations do, kept the plan from "
+                     f"utility {kept['utility_without_order']:.3f} "
+                     f"({' '.join(kept['plan_without_order'])}; --any-order lifts it)")
     floor = g.get("min_extent_limited")
     if floor:
         lines.append(f"the floor of {s['min_extent']:g} m on width and height (--min-extent) "
@@ -206,7 +222,7 @@ def cmd_plan(args):
         max_depth=args.max_depth, step_cost=args.step_cost, applicability=args.applicability,
         max_cost=args.max_cost, epsilon=args.epsilon, bounds=args.bounds,
         allow=args.allow, forbid=args.forbid, timeout=args.timeout,
-        min_extent=args.min_extent)
+        min_extent=args.min_extent, sleeves_first=not args.any_order)
     plan = make_plan(utility, operators, x0, label, demonstrations=(table, demo_videos),
                      goal=goal, goal_label=goal_label, settings=settings,
                      validate_plan=not args.no_validate, sources=sources, garment=garment)

@@ -41,11 +41,14 @@ def stage(ctx):
                         "demonstrated_length": len(r) - 1, "valid": bool(ok),
                         "goal_reached": bool(plan.goal["reached"]), "operators": plan.operators,
                         "support_limited": plan.goal.get("support_limited") is not None,
+                        "order_limited": plan.goal.get("order_limited") is not None,
                         "shorter_tied": plan.goal.get("shorter_tied") is not None})
     beats = sum(x["plan_utility"] >= x["demonstrated_utility"] - 1e-3 for x in records)
     short = [x for x in records if x["plan_utility"] < x["demonstrated_utility"] - 1e-3]
     limited = sum(x["support_limited"] for x in short)
-    tied = sum(x["shorter_tied"] and not x["support_limited"] for x in short)
+    ordered = sum(x["order_limited"] and not x["support_limited"] for x in short)
+    tied = sum(x["shorter_tied"] and not (x["support_limited"] or x["order_limited"])
+               for x in short)
     first = plans[test[0]]
     why_text, how_text = why(first).text, how(first).text
     atomic_write_text(plans_dir / f"plan_{test[0]}_why.txt", why_text + "\n")
@@ -54,7 +57,8 @@ def stage(ctx):
     lines = [f"PLAN {s['mode']} search (width {s['beam_width']}, at most {s['max_depth']} "
              f"steps) from each test video's initial state -> {plans_dir}",
              f"     plan's utility >= the demonstration's on {beats} of {len(records)} "
-             f"({limited} short of it because the demonstrated support limits the plan, {tied} "
+             f"({limited} short of it because the demonstrated support limits the plan, "
+             f"{ordered} because the demonstrations fold every sleeve first, {tied} "
              f"because a shorter plan within the minimum step gain of a better one wins); every "
              f"plan checked with UP's SequentialPlanValidator and simulator: "
              f"{sum(x['valid'] for x in records)} valid"]
@@ -83,6 +87,6 @@ def stage(ctx):
     if no_sleeve is None:
         lines.append("     no sleeve folds: no test video's initial state admits another fold")
     return lines, {"plans": records, "beats_demonstration": beats, "support_limited": limited,
-                   "shorter_tied": tied,
+                   "order_limited": ordered, "shorter_tied": tied,
                    "no_sleeve_folds": no_sleeve,
                    "why": why_text, "how": how_text}

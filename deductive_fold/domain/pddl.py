@@ -22,12 +22,27 @@ class PDDLRoundTripError(ModelError):
     """The PDDL files do not read back to the problem they were written from."""
 
 
-def _canon(e):
+def _canon(e, bound=None):
     """The text of an expression with the arguments of sums and products sorted (the
-    reader may order ``(+ (* k f) (* c g))`` either way)."""
-    if e.is_fluent_exp() or not e.args:
+    reader may order ``(+ (* k f) (* c g))`` either way) and a quantifier's variables named
+    by their type and place (the reader may rename ``?s`` to ``?s_0``)."""
+    bound = dict(bound or {})
+    if e.is_variable_exp():
+        v = e.variable()
+        return bound.get(v.name, str(e))
+    if e.is_fluent_exp():
+        if not bound:
+            return str(e)
+        return f"{e.fluent().name}({', '.join(_canon(a, bound) for a in e.args)})"
+    if not e.args:
         return str(e)
-    parts = [_canon(a) for a in e.args]
+    if e.is_forall() or e.is_exists():
+        names = []
+        for v in e.variables():
+            bound[v.name] = f"?{v.type}#{len(bound)}"
+            names.append(bound[v.name])
+        return f"{e.node_type.name}[{', '.join(names)}]({_canon(e.args[0], bound)})"
+    parts = [_canon(a, bound) for a in e.args]
     if e.is_plus() or e.is_times():
         parts = sorted(parts)
     return f"{e.node_type.name}({', '.join(parts)})"

@@ -25,7 +25,11 @@ The problem has
     ``right_sleeve``; none for a towel or pants) and a predicate ``(sleeve_out ?s -
     sleeve)``, true at the start; each sleeve operator (group ``sleeve``) takes the sleeve
     it folds, ``(?g - garment ?s - sleeve)``, needs ``(sleeve_out ?s)`` and makes it false.
-    So a plan never folds a sleeve that is not there, nor one already folded;
+    So a plan never folds a sleeve that is not there, nor one already folded. Where the
+    demonstrations fold every sleeve before any other fold (``OperatorModel.sleeves_first``:
+    all 30 training videos do), every other action also needs ``(forall (?s - sleeve)
+    (not (sleeve_out ?s)))``: the sleeves come first (``order=False`` lifts it; the planner
+    does when no plan keeps it, ``planner.plan``);
   - per operator a numeric fluent ``folds_<operator>(?g)`` (a whole number), 0 at the
     start, that each of its actions increases by one and may not take past the most times
     the operator occurs in one training demonstration (``OperatorModel.occurrence_limits``;
@@ -401,6 +405,8 @@ class Resource:
     lo: float = -math.inf
     hi: float = math.inf
     objects: tuple = ()           # the sleeve objects of a sleeve count
+    waits: tuple = ()             # operators that may fold only once the count is 0 (every
+    #                               sleeve folded: the demonstrations' order)
 
     @property
     def is_sleeves(self):
@@ -421,19 +427,23 @@ def garment_sleeves(garment):
     return DEFAULT_SLEEVES if n is None else int(n)
 
 
-def resources(model, operators, garment=None, occurrences=True, sleeves=None):
+def resources(model, operators, garment=None, occurrences=True, sleeves=None, order=True):
     """The Resources of a task with the operators ``operators`` (names) of ``model`` on
     ``garment`` (see the module docstring): the sleeves out (when an operator folds one;
-    ``sleeves``, else the garment's), then one occurrence count per operator
-    (``occurrences``: True, False, or {operator: uses already made}, the counts' start)."""
+    ``sleeves``, else the garment's; with ``order`` and where the demonstrations fold the
+    sleeves first, the other operators wait for every sleeve), then one occurrence count per
+    operator (``occurrences``: True, False, or {operator: uses already made}, the counts'
+    start)."""
     out = []
     sleeve_ops = [n for n in operators if uses_sleeve(n)]
     if sleeve_ops:
         n = garment_sleeves(garment) if sleeves is None else int(sleeves)
         if not 0 <= n <= len(SLEEVE_OBJECTS):
             raise DataError(f"a garment has 0 to {len(SLEEVE_OBJECTS)} sleeves, got {n}")
+        waits = tuple(o for o in operators if not uses_sleeve(o)) if (
+            order and n and model.sleeves_first()["holds"]) else ()
         out.append(Resource(SLEEVE_PREDICATE, n, {o: -1 for o in sleeve_ops}, lo=0,
-                            objects=SLEEVE_OBJECTS[:n]))
+                            objects=SLEEVE_OBJECTS[:n], waits=waits))
     if occurrences:
         used = occurrences if isinstance(occurrences, dict) else {}
         limits = model.occurrence_limits()
@@ -459,7 +469,7 @@ def check_problem_options(digits=4, applicability="region", max_cost=None):
 def build_problem(model, initial, goal, name="cloth_folding", garment="shirt", digits=4,
                   epsilon=None, operators=None, state_bounds=None, applicability="region",
                   max_cost=None, flat=None, support=None, occurrences=True, sleeves=None,
-                  floor=None):
+                  floor=None, order=True):
     """The UP Problem of reaching ``goal`` (a GoalBox) from ``initial`` (a fluent vector or
     {fluent: value}) with the operators of ``model``; see the module docstring.
 
@@ -467,7 +477,8 @@ def build_problem(model, initial, goal, name="cloth_folding", garment="shirt", d
     flat) gives the garment's flat extents, static fluents ``flat_width``, ``flat_height``
     of the Problem that relative regions and effects are multiplied by, and (GarmentFacts)
     its sleeves (default ``DEFAULT_SLEEVES``; ``sleeves`` overrides). ``occurrences``: bound
-    each operator's uses by the data (``resources``).
+    each operator's uses by the data; ``order``: the demonstrations' sleeves first
+    (``resources``).
 
     The planner checks its plans in a variant: ``operators`` (names) makes actions of those
     operators only, in that order; ``state_bounds`` {fluent: (lo, hi)} (table units) and
@@ -497,7 +508,7 @@ def build_problem(model, initial, goal, name="cloth_folding", garment="shirt", d
     taken |= {problem_name, obj.name, "garment"}
     problem = Problem(problem_name)
     problem.add_object(obj)
-    res = resources(model, names, flat, occurrences, sleeves)
+    res = resources(model, names, flat, occurrences, sleeves, order)
     fluents = _add_fluents(problem, model.fluent_names, gtype, taken)
     flat_of = _add_fluents(problem, [f"flat_{n}" for n in flats], gtype, taken)
     flat_of = {n: flat_of[f"flat_{n}"] for n in flats}
@@ -576,11 +587,16 @@ def _add_resources(problem, res, obj, gtype, taken):
 def _use_resources(action, name, res, counted):
     """Add to ``action`` (of operator ``name``) what it uses up: the sleeve it folds (a
     parameter ``?s - sleeve``, ``(sleeve_out ?s)`` before, not after) and its occurrence
-    count (at most the limit after its increase)."""
-    from unified_planning.shortcuts import LE
+    count (at most the limit after its increase); or, for an operator that waits for the
+    sleeves, that none is out."""
+    from unified_planning.shortcuts import LE, Forall, Not, Variable
 
     g = action.parameter("g")
     for r in res:
+        if name in r.waits:
+            f, _, stype = counted[r.name]
+            s = Variable("s", stype)
+            action.add_precondition(Forall(Not(f(s)), s))
         if name not in r.change:
             continue
         f, _, stype = counted[r.name]

@@ -17,6 +17,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..errors import DataError, ModelError
+from ..operators.groups import in_group
 from .phrasebook import packaged_phrasebook
 
 
@@ -249,6 +250,13 @@ def how(plan, pb=None, n_changes=3):
                       u0=w.num(t["utility_initial"], "utility", "totals.utility_initial"),
                       u1=w.num(t["utility_final"], "utility", "totals.utility_final"))]
     cost_mode = plan.settings["applicability"] == "cost"
+    # the first fold that waited for the sleeves (the demonstrations' order), if the plan
+    # kept that order and folded a sleeve before it
+    first_after_sleeves = None
+    if plan.settings.get("sleeves_first_kept"):
+        kinds = [in_group(st["operator"], "sleeve") for st in plan.steps]
+        first_after_sleeves = next((i for i, k in enumerate(kinds, 1)
+                                    if not k and any(kinds[:i - 1])), None)
     for i, s in enumerate(plan.steps, 1):
         op = ops.operator(s["operator"])
         pre = s["precondition"]
@@ -269,6 +277,10 @@ def how(plan, pb=None, n_changes=3):
         else:
             out.append(w.sentence("how_pre_region", step=i, cost=cost, p=prob,
                                   example=pre["example"], fluents=names))
+        if i == first_after_sleeves:
+            order = plan.settings.get("sleeves_first_support") or {}
+            out.append(w.sentence("how_order", step=i, agree=order.get("agree"),
+                                  videos=order.get("videos")))
         delta = {f: s["fluents_after"][f] - s["fluents_before"][f] for f in plan.fluent_names}
         scale = dict(zip(plan.fluent_names, ops.scales.nonzero("delta_std")))
         dp = pb.precision["delta"]
@@ -326,6 +338,8 @@ def _violation_text(w, plan, op, v, i):
         return pb.sentence("violation_condition")
     if v["kind"] == "used up":
         return pb.sentence("violation_used_up", what=v["counter"])
+    if v["kind"] == "order":
+        return pb.sentence("violation_order", n=v["value"])
     n = v["fluent"]
     unit = pb.unit(n)
     if v["kind"] == "state bound":

@@ -52,6 +52,10 @@ DEMONSTRATION_VECTORS = ("final_mean", "final_std", "state_std")
 # where a relative extent's precondition bound reaching the flat size is lifted to (see
 # Operator.region)
 FLAT_CEILING = 1.25
+# the demonstrations' order of sleeve folds is a rule of the domain where this share of
+# them (and at least this many) fold every sleeve before any other fold (sleeves_first)
+SLEEVES_FIRST_SUPPORT = 0.9
+MIN_ORDER_VIDEOS = 3
 MAX_EPSILON = 10.0   # widest region widening: 10 ranges either side already admits anything
 # version 2: the training key frames' range in model coordinates (the planner's support)
 # and their smallest values in the table's units (the planner's floor on the extents)
@@ -590,6 +594,27 @@ class OperatorModel:
         """{operator: the most times it occurs in one training demonstration}: what the
         data support of repeating a fold (``Operator.max_occurrences``)."""
         return {op.name: op.max_occurrences for op in self.operators}
+
+    def sleeves_first(self):
+        """How the training demonstrations order their sleeve folds, from the operators'
+        members ("V:F-V:F"): {"videos": demonstrations with a sleeve fold and another
+        fold, "agree": those in which every sleeve fold starts before every other fold,
+        "holds": whether at least ``SLEEVES_FIRST_SUPPORT`` of them (and ``MIN_ORDER_VIDEOS``
+        or more) agree}. Where it holds, the domain lets a fold other than a sleeve fold
+        start only once every sleeve is folded (``domain.problem.resources``)."""
+        from .groups import in_group
+
+        starts = {}
+        for op in self.operators:
+            sleeve = in_group(op.name, "sleeve")
+            for m in op.members:
+                v, f = str(m).split("-", 1)[0].split(":", 1)
+                starts.setdefault(v, ([], []))[0 if sleeve else 1].append(int(f))
+        both = [(s, o) for s, o in starts.values() if s and o]
+        agree = sum(max(s) < min(o) for s, o in both)
+        return {"videos": len(both), "agree": int(agree),
+                "holds": bool(len(both) >= MIN_ORDER_VIDEOS
+                              and agree >= SLEEVES_FIRST_SUPPORT * len(both))}
 
     # -- persistence ----------------------------------------------------------------------
     def to_dict(self):

@@ -14,6 +14,9 @@ vector.
   search). Its effect at a state is the change of its *nearest example*: of the
   demonstrated transitions the operator was learned from, the one whose start state is
   nearest (precondition-cost distance over the relevant fluents W) contributes its dF.
+  With ``"space"`` the search also counts what a fold uses up, as the space does (the
+  sleeves still out, each operator's uses; a fold other than a sleeve fold waits for
+  every sleeve where the demonstrations fold the sleeves first).
 - The result is the path to the nearest state found; with ``goal_box`` the search stops
   as soon as it reaches the box.
 
@@ -125,9 +128,10 @@ def greedy_plan(space, examples, goal, weights=None, max_expansions=1000, goal_b
         return float(np.sqrt(np.sum(w * z * z)))
 
     x0 = space.to_float(space.initial)
-    nodes = [(x0, -1, -1)]                    # state, parent, operator
+    c0 = np.asarray(space.initial[m:], dtype=float)        # the counters
+    nodes = [(x0, c0, -1, -1)]                # state, counters, parent, operator
     heap = [(dist(x0), 0)]
-    seen = {np.round(x0, 9).tobytes()}
+    seen = {np.round(x0, 9).tobytes() + c0.tobytes()}
     best, best_d = 0, dist(x0)
     expansions = generated = 0
     reached = box_lo is not None and bool(np.all((x0 >= box_lo) & (x0 <= box_hi)))
@@ -135,16 +139,17 @@ def greedy_plan(space, examples, goal, weights=None, max_expansions=1000, goal_b
         if deadline is not None and time.perf_counter() > deadline:
             break
         _, i = heapq.heappop(heap)
-        x = nodes[i][0]
+        x, c = nodes[i][:2]
         expansions += 1
-        for j in np.flatnonzero(_applicable(space, x, applicability)):
+        for j in np.flatnonzero(_applicable(space, x, c, applicability)):
             y = x + examples.nearest_effect(j, x)
-            key = np.round(y, 9).tobytes()
+            cy = c + np.asarray(space.offset[j, m:], dtype=float)
+            key = np.round(y, 9).tobytes() + cy.tobytes()
             if key in seen:
                 continue
             seen.add(key)
             generated += 1
-            nodes.append((y, i, int(j)))
+            nodes.append((y, cy, i, int(j)))
             dy = dist(y)
             heapq.heappush(heap, (dy, len(nodes) - 1))
             if dy < best_d:
@@ -170,14 +175,20 @@ def _box_arrays(space, goal_box):
     return lo, hi
 
 
-def _applicable(space, x, applicability):
-    """(k,) bool: the operators the baseline may apply at float state x."""
+def _applicable(space, x, c, applicability):
+    """(k,) bool: the operators the baseline may apply at float state x with counters c."""
     if applicability == "any":
         return np.ones(space.n_operators, bool)
+    m = space.n_fluents
     if space.applicability == "cost":     # the cost and the state bounds, no region
-        return space.applicable(space.to_exact(x)[None])[0]
+        return space.applicable(space.to_exact(x, counters=list(c))[None])[0]
     ok = np.all((x >= space.to_float(space.lo) - 1e-12) & (x <= space.to_float(space.hi) + 1e-12),
                 axis=1)
+    if len(c):       # the counters: what each fold needs before and leaves after
+        f = lambda a: np.asarray(a[:, m:], dtype=float)     # noqa: E731
+        after = c[None] + f(space.offset)
+        ok &= np.all((c[None] >= f(space.lo)) & (c[None] <= f(space.hi))
+                     & (after >= f(space.bound_lo)) & (after <= f(space.bound_hi)), axis=1)
     if space.conditions:
         ok &= space.applicable(space.to_exact(x)[None])[0]
     return ok
@@ -187,7 +198,7 @@ def _path(nodes, i, operator_names):
     """The operator names from the root to node i, and the states along it."""
     path, states = [], []
     while i >= 0:
-        x, parent, j = nodes[i]
+        x, _, parent, j = nodes[i]
         states.append(x)
         if j >= 0:
             path.append(operator_names[j])

@@ -75,6 +75,9 @@ def _kind():
     kind.set_effects_kind("FLUENTS_IN_NUMERIC_ASSIGNMENTS")
     kind.set_effects_kind("STATIC_FLUENTS_IN_NUMERIC_ASSIGNMENTS")
     kind.set_conditions_kind("EQUALITIES")
+    # (forall (?s - sleeve) (not (sleeve_out ?s))): the sleeves come first
+    kind.set_conditions_kind("NEGATIVE_CONDITIONS")
+    kind.set_conditions_kind("UNIVERSAL_CONDITIONS")
     return kind
 
 

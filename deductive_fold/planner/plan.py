@@ -34,7 +34,7 @@ import numpy as np
 from .. import fields
 from ..artifacts import field_error, finite_number, fluent_values, read_json, write_json
 from ..checks import check_integer, check_number
-from ..domain.problem import PART_SEPARATOR
+from ..domain.problem import PART_SEPARATOR, SLEEVE_PREDICATE
 from ..errors import DataError, ModelError, SchemaError
 from ..operators.model import MAX_EPSILON
 from .errors import NotApplicableError
@@ -82,6 +82,8 @@ class PlannerSettings:
     min_gain: object = "auto"         # least gain of a step (and tie tolerance); "auto": data
     occurrences: object = True        # no operator more often than in any one demonstration
     #                                   (or {operator: uses already made}, when continuing)
+    sleeves_first: bool = True        # the demonstrations' order: every sleeve, then the rest
+    #                                   (lifted for a plan when no plan keeps it)
 
     def check(self):
         if self.mode not in MODES:
@@ -110,6 +112,8 @@ class PlannerSettings:
             check_number(self.support_margin, "support_margin", 0, error=ModelError)
         if self.min_extent is not None:
             check_number(self.min_extent, "min_extent (metres)", 0, error=ModelError)
+        if not isinstance(self.sleeves_first, bool):
+            raise ModelError(f"sleeves_first must be true or false, got {self.sleeves_first!r}")
         if not isinstance(self.occurrences, bool):
             if not (isinstance(self.occurrences, dict) and all(
                     isinstance(k, str) for k in self.occurrences)):
@@ -214,7 +218,11 @@ class Plan:
                                                 self.settings.get("support") or {}),
                                             occurrences=s.occurrences,
                                             sleeves=self.settings.get("sleeves"),
-                                            floor=self.settings.get("start_floor") or None)
+                                            floor=self.settings.get("start_floor") or None,
+                                            # what the plan kept (a plan written before
+                                            # the rule has no such key: it had none)
+                                            order=self.settings.get("sleeves_first_kept",
+                                                                    False))
             self._cache["space"] = sp.restrict(self.operators_allowed)
         return self._cache["space"]
 
@@ -374,7 +382,7 @@ def _check_settings(settings, source):
     except (TypeError, ValueError, ModelError) as exc:
         _fail(source, "settings", f"malformed ({exc})")
     missing = [k for k in PlannerSettings.__dataclass_fields__ if k not in settings
-               and k not in ("support_margin", "min_gain", "min_extent")]
+               and k not in ("support_margin", "min_gain", "min_extent", "sleeves_first")]
     if missing:    # the narrator reads them as written (make_plan writes every one)
         _fail(source, "settings", f"missing {missing}")
     for key in ("state_bounds", "support"):     # what Plan.space() rebuilds the space with
@@ -468,6 +476,9 @@ def _initial_check(space, operators, floor=None, floor_source=None, starts=None)
             parts.append(f"{v['fluent']} would leave its bound ({v['after']:.4g})")
         elif v["kind"] == "used up":
             parts.append(f"{v['counter']} is {v['value']}: used up")
+        elif v["kind"] == "order":
+            parts.append(f"{v['value']} sleeve(s) still out, and the demonstrations fold "
+                         "every sleeve first")
     limited = _support_blocks(space, floor or {}, floor_source or {}, starts or {})
     said = ""
     if limited:
@@ -593,7 +604,8 @@ def planning_problem(operators, space, goal_bounds, name="cloth_folding"):
                          applicability=space.applicability, max_cost=space.max_cost,
                          flat=_flat(space), support=s.get("support") or None,
                          floor=s.get("floor") or None,
-                         occurrences=s.get("occurrences", True), sleeves=s.get("sleeves"))
+                         occurrences=s.get("occurrences", True), sleeves=s.get("sleeves"),
+                         order=s.get("order", True))
 
 
 def validate(fp, operator_names, expected):
@@ -643,22 +655,29 @@ def _check_in_problem(operators, space, names, final, box):
     return validation, pddl
 
 
-def _support_limited(free, utility_of, s, result, min_gain, limit="support"):
-    """Whether a limit (``limit``: "support", the data's; "min_extent", the user's floor)
-    kept the plan from a better score: the best plan in the space ``free`` (the same
-    without that limit), when it beats the plan's best at all, and whether by more than
-    the tolerance (the minimum step gain, within which plans count as equally good); None
-    otherwise (or without the limit)."""
+def _support_limited(free, utility_of, s, result, min_gain, gi, limit="support"):
+    """Whether a limit (``limit``: "support", the data's; "min_extent", the user's floor;
+    "order", the demonstrations' order of the sleeves) kept the plan from a better score:
+    the plan the planner would pick in the space ``free`` (the same without that limit), by
+    the same rule as the plan (``gi``: shortest within the tolerance of the best, not below
+    the best demonstrated score where the best reaches it), when it beats the plan at all,
+    and whether by more than the tolerance (the minimum step gain, within which plans count
+    as equally good); None otherwise (or without the limit)."""
     if free is None:
         return None
     other = search_plans(free, utility_of, s.mode, s.beam_width, s.max_depth, s.step_cost,
                          s.timeout, min_gain=min_gain)
-    mine, theirs = result.score(result.best), other.score(other.best)
+    demo = gi.best_demonstrated
+    o = other.pick(other.in_goal if gi.box is not None else None,
+                   None if demo is None else demo.score)
+    if o is None:
+        return None
+    mine, theirs = result.score(gi.plan_node), other.score(o)
     if theirs <= mine + 1e-9:
         return None
-    return {f"utility_without_{limit}": float(other.utility[other.best]),
-            f"plan_without_{limit}": other.plan(other.best),
-            f"utility_with_{limit}": float(result.utility[result.best]),
+    return {f"utility_without_{limit}": float(other.utility[o]),
+            f"plan_without_{limit}": other.plan(o),
+            f"utility_with_{limit}": float(result.utility[gi.plan_node]),
             "beyond_tolerance": bool(theirs > mine + result.tolerance)}
 
 
@@ -713,10 +732,6 @@ def make_plan(utility, operators, initial, initial_label="given fluents", demons
     given = resolve_bounds(s.bounds, list(operators.fluent_names),
                            getattr(operators, "units", None))
     bounds = with_floor(given, floor)
-    space = FluentSpace.from_operators(operators, x, s.applicability, s.epsilon, s.max_cost,
-                                       bounds, s.digits, flat=garment, support=support,
-                                       occurrences=s.occurrences,
-                                       floor=starts).restrict(allowed)
     min_gain = float(s.min_gain) if s.min_gain != "auto" else (
         min_step_gain(utility_of, *demonstrations) if demonstrations is not None else 0.0)
     box = None
@@ -724,16 +739,44 @@ def make_plan(utility, operators, initial, initial_label="given fluents", demons
         box = dict(goal.bounds if isinstance(goal, GoalBox) else goal)
         if not box:
             raise DataError("the goal box constrains no fluent")
-        space = space.with_goal(box)
-    _initial_check(space, operators, floor, floor_source, starts)
-    result = search_plans(space, utility_of, s.mode, s.beam_width, s.max_depth, s.step_cost,
-                          s.timeout, min_gain=min_gain)
     demos = []
     if demonstrations is not None:
         table, videos = demonstrations
-        demos = demonstrated_candidates(table, videos, utility_of, space.fluent_names,
-                                        s.step_cost)
-    gi = identify_goal(result, space, demos, box)
+        demos = demonstrated_candidates(table, videos, utility_of,
+                                        list(operators.fluent_names), s.step_cost)
+
+    def search(order):
+        sp = FluentSpace.from_operators(operators, x, s.applicability, s.epsilon, s.max_cost,
+                                        bounds, s.digits, flat=garment, support=support,
+                                        occurrences=s.occurrences, floor=starts,
+                                        order=order).restrict(allowed)
+        sp = sp.with_goal(box) if box is not None else sp
+        _initial_check(sp, operators, floor, floor_source, starts)
+        res = search_plans(sp, utility_of, s.mode, s.beam_width, s.max_depth, s.step_cost,
+                           s.timeout, min_gain=min_gain)
+        return sp, res, identify_goal(res, sp, demos, box)
+
+    rule = ("the demonstrations fold every sleeve before any other fold; a plan keeps that "
+            "order unless the best plan that keeps it leaves a sleeve out, when it is lifted")
+    order_relaxed = None
+    try:
+        space, result, gi = search(s.sleeves_first)
+    except NotApplicableError:
+        if not s.sleeves_first:
+            raise
+        space, result, gi = search(False)      # its own error if nothing applies at all
+        if space.settings["sleeves"]:
+            order_relaxed = {"plan_with_order": [], "sleeves_left": space.settings["sleeves"],
+                             "utility_with_order": None, "rule": rule}
+    else:
+        if space.settings["sleeves_first"]:
+            kept = result.plan(gi.plan_node)
+            left = space.counters(space.replay(kept)[0][-1]).get(SLEEVE_PREDICATE, 0)
+            if left:   # the order let no other fold start: a sleeve cannot be folded
+                order_relaxed = {"plan_with_order": kept, "sleeves_left": int(left),
+                                 "utility_with_order": float(result.utility[gi.plan_node]),
+                                 "rule": rule}
+                space, result, gi = search(False)
     node = gi.plan_node
     names = result.plan(node)
     steps, X, U = _step_records(space, utility_of, operators, names)
@@ -746,22 +789,27 @@ def make_plan(utility, operators, initial, initial_label="given fluents", demons
     goal_doc["label"] = goal_label
     user = {n: v for n, v in floor.items() if floor_source[n] == "user"}
 
-    def without(floor, support=None, starts=None):
+    def without(floor, support=None, starts=None, order=None):
         sp = FluentSpace.from_operators(operators, x, s.applicability, s.epsilon, s.max_cost,
                                         with_floor(given, floor), s.digits, flat=garment,
                                         support=support, occurrences=s.occurrences,
-                                        floor=starts).restrict(allowed)
+                                        floor=starts, order=space.settings["order"]
+                                        if order is None else order).restrict(allowed)
         return sp.with_goal(box) if box is not None else sp
 
     # the data's limits lifted (a user's floor kept: the user asked for it); and, with a
     # user's floor, that floor lifted (the data's kept)
     free = without(user, None, starts) if support or data_floor else None
-    goal_doc["support_limited"] = _support_limited(free, utility_of, s, result, min_gain)
+    goal_doc["support_limited"] = _support_limited(free, utility_of, s, result, min_gain, gi)
     goal_doc["min_extent_limited"] = _support_limited(
         without(data_floor, support) if starts else None, utility_of, s, result, min_gain,
-        "min_extent")
+        gi, "min_extent")
+    goal_doc["order_limited"] = _support_limited(
+        without(floor, support, starts, order=False) if space.settings["sleeves_first"]
+        else None, utility_of, s, result, min_gain, gi, "order")
     goal_doc["shorter_tied"] = _shorter_tied(result, node, box is not None)
     goal_doc["max_depth"] = s.max_depth
+    goal_doc["order_relaxed"] = order_relaxed
     u0 = float(U[0])
     settings_doc = s.to_dict()
     settings_doc["epsilon"] = space.settings["epsilon"]
@@ -780,6 +828,8 @@ def make_plan(utility, operators, initial, initial_label="given fluents", demons
     settings_doc["flat"] = space.settings["flat"]
     settings_doc["flat_source"] = space.settings["flat_source"]
     settings_doc["sleeves"] = space.settings["sleeves"]
+    settings_doc["sleeves_first_kept"] = space.settings["sleeves_first"]   # what it kept
+    settings_doc["sleeves_first_support"] = operators.sleeves_first()
     settings_doc["occurrence_limits"] = space.settings["occurrence_limits"]
     settings_doc["min_gain_value"] = min_gain
     settings_doc["min_gain_rule"] = (

@@ -33,9 +33,11 @@ factor * f + offset <= hi``), and the Problem built for validation carries them.
 What a fold uses up (``domain.problem.resources``: the sleeves still out, how often each
 operator was used) is counted in columns after the fluents (``counter_names``): an exact
 state is the m fluents followed by the counters, a sleeve fold takes one from
-``sleeve_out`` and may not take it below 0, an operator's use adds one to its
-``folds_<operator>`` and may not take it past its limit. The Problem states the same with
-sleeve objects, a predicate and integer fluents. ``to_float`` gives the fluents alone, the
+``sleeve_out`` and may not take it below 0 (and, where the demonstrations fold the
+sleeves first, every other operator's region bounds that count at 0), an operator's use
+adds one to its ``folds_<operator>`` and may not take it past its limit. The Problem
+states the same with sleeve objects, a predicate (and ``(forall (?s - sleeve) (not
+(sleeve_out ?s)))``) and integer fluents. ``to_float`` gives the fluents alone, the
 states the utility reads; ``to_exact`` of a fluent vector appends the initial counters.
 
 Two constructors give the same space: ``from_operators`` (fast, from an OperatorModel,
@@ -56,6 +58,7 @@ import numpy as np
 from ..domain.problem import (  # noqa: F401 (APPLICABILITY is re-exported)
     APPLICABILITY,
     COUNT_PREFIX,
+    SLEEVE_PREDICATE,
     check_problem_options,
     exact,
     exact_bounds,
@@ -306,6 +309,10 @@ class FluentSpace:
             ok &= self._cost_ok(X)
             if self.floor_lo is not None:       # the region (which holds it) is not read
                 ok &= np.all(X >= self.floor_lo[None], axis=1)[:, None]
+            m = self.n_fluents                  # but its bounds on the counters are (the
+            C = X[:, None, m:]                  # sleeves first)
+            ok &= np.all((C >= self.lo[None, :, m:]) & (C <= self.hi[None, :, m:]),
+                         axis=2).astype(bool)
             return ok
         ok &= np.all((X[:, None, :] >= self.lo[None]) & (X[:, None, :] <= self.hi[None]),
                      axis=2).astype(bool)
@@ -354,8 +361,10 @@ class FluentSpace:
         y = self.step(x, j)
         m = self.n_fluents
         for i, n in enumerate(self.counter_names, m):
-            if not (self.region_lo[j, i] <= x[i] <= self.region_hi[j, i]
-                    and self.bound_lo[j, i] <= y[i] <= self.bound_hi[j, i]):
+            if n == SLEEVE_PREDICATE and x[i] > self.region_hi[j, i]:   # waits for sleeves
+                out.append({"kind": "order", "counter": n, "value": int(x[i])})
+            elif not (self.region_lo[j, i] <= x[i]
+                      and self.bound_lo[j, i] <= y[i] <= self.bound_hi[j, i]):
                 out.append({"kind": "used up", "counter": n, "value": int(x[i])})
         for i, n in enumerate(self.fluent_names):
             lo, hi = self.bound_lo[j, i], self.bound_hi[j, i]
@@ -418,7 +427,7 @@ class FluentSpace:
     @classmethod
     def from_operators(cls, model, initial, applicability="region", epsilon=None,
                        max_cost=3.0, bounds="physical", digits=4, goal=None, flat=None,
-                       support=None, occurrences=True, sleeves=None, floor=None):
+                       support=None, occurrences=True, sleeves=None, floor=None, order=True):
         """The space of an OperatorModel from ``initial`` (a fluent vector or dict), with the
         numbers ``domain.build_problem`` would put in the Problem: ``floor`` {fluent: lo}
         (table units) the least value of each of those fluents a fold may start at (every
@@ -426,7 +435,8 @@ class FluentSpace:
         facts (a GarmentFacts, or {fluent: value} of its flat extents; default: the initial
         state, two sleeves), ``support`` {fluent: (lo, hi)} model-unit bounds on the states
         operators make, ``occurrences`` the data's limits on each operator's uses, ``sleeves``
-        how many sleeves it has (default: ``flat``'s, else two)."""
+        how many sleeves it has (default: ``flat``'s, else two), ``order`` the
+        demonstrations' sleeves first (``domain.problem.resources``)."""
         check_problem_options(digits, applicability, max_cost)
         eps = model.epsilon if epsilon is None else float(epsilon)
         if not (math.isfinite(eps) and eps >= 0):
@@ -436,7 +446,7 @@ class FluentSpace:
         flats, flat_source = flat_extents(model, flat, x, digits)
         fl = np.array([flats.get(n, ONE) for n in names], dtype=object)
         x0 = np.array([exact(v, digits) for v in x], dtype=object)
-        res = resources(model, list(model.names), flat, occurrences, sleeves)
+        res = resources(model, list(model.names), flat, occurrences, sleeves, order)
         k, m = len(model.operators), len(names)
         w = m + len(res)
         K, C = _obj((k, w), ONE), _obj((k, w), ZERO)
@@ -465,6 +475,8 @@ class FluentSpace:
                     BL[i, j] = max(lo, lo_rel * fl[j] if math.isfinite(lo_rel) else lo_rel)
                     BH[i, j] = min(hi, hi_rel * fl[j] if math.isfinite(hi_rel) else hi_rel)
             for j, r in enumerate(res, m):
+                if op.name in r.waits:
+                    RH[i, j] = ZERO
                 if op.name in r.change:
                     C[i, j] = CH[i, j] = Fraction(r.change[op.name])
                     BL[i, j] = r.lo if math.isinf(r.lo) else Fraction(r.lo)
@@ -498,6 +510,8 @@ class FluentSpace:
                               "digits": int(digits), "occurrences": dict(occurrences)
                               if isinstance(occurrences, dict) else bool(occurrences),
                               "sleeves": None if sleeves is None else sleeves.initial,
+                              "order": bool(order),
+                              "sleeves_first": bool(sleeves is not None and sleeves.waits),
                               "occurrence_limits": {r.name[len("folds_"):]: int(r.hi)
                                                     for r in res if not r.is_sleeves}},
                     counter_names=[r.name for r in res],
@@ -540,6 +554,9 @@ class FluentSpace:
             for atom in (x for c in a.preconditions for x in _conjuncts(c)):
                 if pred is not None and _is_sleeve_atom(atom, pred):
                     RL[i, col[pred.name]] = max(RL[i, col[pred.name]], ONE)
+                    continue
+                if pred is not None and _is_no_sleeve_atom(atom, pred):
+                    RH[i, col[pred.name]] = ZERO
                     continue
                 box = _box_atom(atom, col, static)
                 if box is None:
@@ -601,6 +618,16 @@ def _is_sleeve_atom(atom, pred):
     """Whether ``atom`` is ``(pred ?s)`` of the action's sleeve parameter."""
     return (atom.is_fluent_exp() and atom.fluent() == pred
             and atom.args[0].is_parameter_exp())
+
+
+def _is_no_sleeve_atom(atom, pred):
+    """Whether ``atom`` is ``(forall (?s - sleeve) (not (pred ?s)))``: no sleeve is out."""
+    if not (atom.is_forall() and len(atom.variables()) == 1):
+        return False
+    body = atom.args[0]
+    return (body.is_not() and body.args[0].is_fluent_exp() and body.args[0].fluent() == pred
+            and body.args[0].args[0].is_variable_exp()
+            and body.args[0].args[0].variable() == atom.variables()[0])
 
 
 def _initial_values(problem, ups):

@@ -1,5 +1,5 @@
 (define (domain cloth_folding-domain)
- (:requirements :strips :typing :numeric-fluents)
+ (:requirements :strips :typing :negative-preconditions :numeric-fluents :universal-preconditions)
  (:types garment sleeve)
  (:predicates 
              (sleeve_out ?s - sleeve)
@@ -35,14 +35,17 @@
   :effect (and (assign (thickness ?g) (+ 0.0111 (* 0.5488 (thickness ?g)))) (assign (width ?g) (+ (* 0.5642 (flat_width ?g)) (* 0.3503 (width ?g)))) (assign (height ?g) (+ (* -0.0337 (flat_height ?g)) (* 0.7657 (height ?g)))) (assign (x_symmetry ?g) (+ 0.468 (* 0.0183 (x_symmetry ?g)))) (assign (y_symmetry ?g) (+ 0.4435 (* 0.0617 (y_symmetry ?g)))) (assign (hu1 ?g) (+ 2.6916 (* 0.1546 (hu1 ?g)))) (increase (hu2 ?g) 1.3284) (increase (hu3 ?g) 2.096) (assign (hu4 ?g) (+ 16.4569 (* -0.1741 (hu4 ?g)))) (decrease (hu5 ?g) 3.6729) (assign (hu6 ?g) (+ -26.8458 (* -0.4661 (hu6 ?g)))) (assign (hu7 ?g) (+ -31.5818 (* -0.1516 (hu7 ?g)))) (not (sleeve_out ?s)) (increase (folds_fold_sleeve_2 ?g) 1)))
  (:action fold_half_v
   :parameters ( ?g - garment)
-  :precondition (and (<= (* 0.2729 (flat_height ?g)) (height ?g)) (<= (height ?g) (* 1.2921 (flat_height ?g))) (<= (folds_fold_half_v ?g) 1))
+  :precondition (and (<= (* 0.2729 (flat_height ?g)) (height ?g)) (<= (height ?g) (* 1.2921 (flat_height ?g))) (forall (?s_0 - sleeve)
+ (not (sleeve_out ?s_0))) (<= (folds_fold_half_v ?g) 1))
   :effect (and (assign (thickness ?g) (+ 0.008 (* 0.9801 (thickness ?g)))) (assign (width ?g) (+ (* -0.2608 (flat_width ?g)) (* 1.2768 (width ?g)))) (assign (height ?g) (+ (* -0.0629 (flat_height ?g)) (* 0.6682 (height ?g)))) (assign (x_symmetry ?g) (+ 0.3538 (* 0.2312 (x_symmetry ?g)))) (assign (y_symmetry ?g) (+ 0.1465 (* 0.6525 (y_symmetry ?g)))) (assign (hu1 ?g) (+ 1.5175 (* 0.5227 (hu1 ?g)))) (assign (hu2 ?g) (+ 5.7155 (* 0.3224 (hu2 ?g)))) (assign (hu3 ?g) (+ 9.8105 (* 0.164 (hu3 ?g)))) (assign (hu4 ?g) (+ 7.7786 (* 0.3939 (hu4 ?g)))) (assign (hu5 ?g) (+ -17.1641 (* 0.3267 (hu5 ?g)))) (assign (hu6 ?g) (+ -11.8542 (* 0.3199 (hu6 ?g)))) (assign (hu7 ?g) (+ -17.8603 (* 0.3043 (hu7 ?g)))) (increase (folds_fold_half_v ?g) 1)))
  (:action fold_half_h
   :parameters ( ?g - garment)
-  :precondition (and (<= (* 0.3803 (flat_width ?g)) (width ?g)) (<= (width ?g) (* 1.25 (flat_width ?g))) (<= (folds_fold_half_h ?g) 2))
+  :precondition (and (<= (* 0.3803 (flat_width ?g)) (width ?g)) (<= (width ?g) (* 1.25 (flat_width ?g))) (forall (?s_0 - sleeve)
+ (not (sleeve_out ?s_0))) (<= (folds_fold_half_h ?g) 2))
   :effect (and (increase (thickness ?g) 0.0085) (assign (width ?g) (+ (* -0.1258 (flat_width ?g)) (* 0.7746 (width ?g)))) (assign (height ?g) (+ (* 0.108 (flat_height ?g)) (* 0.6014 (height ?g)))) (assign (x_symmetry ?g) (+ 0.2343 (* 0.4799 (x_symmetry ?g)))) (assign (y_symmetry ?g) (+ 0.1872 (* 0.5556 (y_symmetry ?g)))) (assign (hu1 ?g) (+ 3.814 (* -0.1984 (hu1 ?g)))) (assign (hu2 ?g) (+ 8.9181 (* 0.0242 (hu2 ?g)))) (assign (hu3 ?g) (+ 11.1376 (* 0.0608 (hu3 ?g)))) (assign (hu4 ?g) (+ 10.4718 (* 0.2304 (hu4 ?g)))) (assign (hu5 ?g) (+ -21.0539 (* 0.2081 (hu5 ?g)))) (assign (hu6 ?g) (+ -19.6566 (* -0.0623 (hu6 ?g)))) (assign (hu7 ?g) (+ -22.3965 (* 0.1596 (hu7 ?g)))) (increase (folds_fold_half_h ?g) 1)))
  (:action fold_half_h_2
   :parameters ( ?g - garment)
-  :precondition (and (<= 0.0282 (thickness ?g)) (<= (thickness ?g) 0.0381) (<= (* 0.3866 (flat_width ?g)) (width ?g)) (<= (width ?g) (* 0.5656 (flat_width ?g))) (<= (* 0.1626 (flat_height ?g)) (height ?g)) (<= (height ?g) (* 0.3785 (flat_height ?g))) (<= (folds_fold_half_h_2 ?g) 0))
+  :precondition (and (<= 0.0282 (thickness ?g)) (<= (thickness ?g) 0.0381) (<= (* 0.3866 (flat_width ?g)) (width ?g)) (<= (width ?g) (* 0.5656 (flat_width ?g))) (<= (* 0.1626 (flat_height ?g)) (height ?g)) (<= (height ?g) (* 0.3785 (flat_height ?g))) (forall (?s_0 - sleeve)
+ (not (sleeve_out ?s_0))) (<= (folds_fold_half_h_2 ?g) 0))
   :effect (and (increase (thickness ?g) 0.1099) (decrease (width ?g) (* 0.0719 (flat_width ?g))) (decrease (height ?g) (* 0.0073 (flat_height ?g))) (decrease (x_symmetry ?g) 0.1044) (decrease (y_symmetry ?g) 0.1065) (decrease (hu1 ?g) 0.1108) (decrease (hu2 ?g) 0.4009) (decrease (hu3 ?g) 1.4435) (decrease (hu4 ?g) 2.0036) (increase (hu5 ?g) 3.7232) (increase (hu6 ?g) 1.9256) (increase (hu7 ?g) 4.0065) (increase (folds_fold_half_h_2 ?g) 1)))
 )
