@@ -108,30 +108,68 @@ def test_plans_fold_the_sleeves_first(models, table, split):
         assert cost is None
 
 
-def test_the_order_is_lifted_only_when_no_plan_keeps_it(models, table, split, tmp_path):
+def test_the_order_is_lifted_only_as_far_as_no_plan_keeps_it(models, table, split, tmp_path):
     """Without fold_sleeve, the other sleeve fold may be used once (the data's limit), so a
-    shirt's second sleeve cannot be folded: the plan says the order was lifted, what the
-    best plan keeping it was, and validates (and replays) in the space without it."""
+    shirt's second sleeve cannot be folded: the other folds then wait for one sleeve only
+    (``(exists (?s - sleeve) (not (sleeve_out ?s)))``); the plan says so, with the best plan
+    that kept the whole order, and validates (and replays) in the space it was made in."""
     utility, ops = models
     x = table.state("36:0")
     plan = make_plan(utility, ops, x, "36:0", demonstrations=(table, split[0]),
                      forbid=["fold_sleeve"])
     why = plan.goal["order_relaxed"]
-    assert why is not None and why["sleeves_left"] == 1
+    assert why is not None and why["sleeves_left"] == 1 and why["sleeves_out_allowed"] == 1
     assert why["plan_with_order"] == ["fold_sleeve_2"]
-    # the user's setting stays (a re-plan asks for the order again); the plan did without
-    assert plan.settings["sleeves_first"] is True and plan.settings["sleeves_first_kept"] is False
-    assert any("half" in n for n in plan.operators)
+    # the user's setting stays (a re-plan asks for the order again); the plan kept its part
+    assert plan.settings["sleeves_first"] is True and plan.settings["sleeves_first_kept"] is True
+    assert plan.settings["sleeves_first_out"] == 1
+    assert plan.operators[0] == "fold_sleeve_2" and any("half" in n for n in plan.operators)
     assert plan.validation["valid"] and plan.validation["states_match"]
+    fp = plan.validation_problem()
+    one_folded = "Exists (sleeve s) (not sleeve_out(s))"
+    assert all((one_folded in [str(c) for c in a.preconditions]) == ("sleeve" not in n)
+               for n, a in fp.action_of.items())
+    parsed = FluentSpace.from_problem(fp.problem)
+    j = parsed.n_fluents + parsed.counter_names.index(SLEEVE_PREDICATE)
+    assert parsed.region_hi[parsed.index("fold_half_v"), j] == 1
     again = load_plan(plan.save(tmp_path / "plan.json"))
     assert again.space().replay(again.operators)[1] == [True] * len(again)
-    assert not again.space().settings["sleeves_first"]
+    assert again.space().settings["order_out"] == 1
+    # a half fold before any sleeve is still out of the question
+    sp = again.space()
+    assert not sp.applicable(sp.initial[None])[0, sp.index("fold_half_v")]
+    assert {"kind": "order", "counter": SLEEVE_PREDICATE, "value": 2} in sp.violations(
+        sp.initial, "fold_half_v")
     # a garment with one sleeve has nothing left out after it: the order holds
     one = GarmentFacts.from_state(dict(zip(ops.fluent_names, x)), sleeves=1)
     kept = make_plan(utility, ops, x, "36:0", demonstrations=(table, split[0]),
                      forbid=["fold_sleeve"], garment=one)
     assert kept.goal["order_relaxed"] is None and kept.settings["sleeves_first_kept"] is True
-    assert kept.operators[0] == "fold_sleeve_2"
+    assert kept.settings["sleeves_first_out"] == 0 and kept.operators[0] == "fold_sleeve_2"
+
+
+def test_the_order_is_lifted_when_no_sleeve_can_be_folded(models, table, split):
+    """A cloth already folded in half, said to have both sleeves out: no sleeve fold applies,
+    so under the order nothing could start; the plan lifts the order and says so."""
+    utility, ops = models
+    flat = GarmentFacts.from_state(dict(zip(ops.fluent_names, table.state("36:0"))))
+    space = FluentSpace.from_operators(ops, table.state("36:0"), flat=flat)
+    x = None
+    for f in table.frames[table.rows_of(36)]:
+        y = table.state(f"36:{int(f)}")
+        ok = FluentSpace.from_operators(ops, y, flat=flat, order=False).applicable(
+            FluentSpace.from_operators(ops, y, flat=flat, order=False).initial[None])[0]
+        sleeves = [space.index(n) for n in ops.names if "sleeve" in n]
+        if ok.any() and not ok[sleeves].any():
+            x = y
+            break
+    assert x is not None
+    plan = make_plan(utility, ops, x, "folded", demonstrations=(table, split[0]), garment=flat)
+    why = plan.goal["order_relaxed"]
+    assert why == {"plan_with_order": [], "sleeves_left": 2, "utility_with_order": None,
+                   "sleeves_out_allowed": None, "rule": why["rule"]}
+    assert plan.settings["sleeves_first_kept"] is False and plan.steps
+    assert plan.validation["valid"]
 
 
 def test_the_user_may_lift_it(models, table, split):

@@ -155,9 +155,11 @@ def plan_lines(plan, out=None):
                  f"({demo})")
     order = g.get("order_relaxed")
     if order:
-        lines.append(f"the order of the demonstrations (every sleeve first) is lifted: the "
+        how_far = ("the other folds wait only for the sleeves it folds"
+                   if order.get("sleeves_out_allowed") else "lifted")
+        lines.append(f"the order of the demonstrations (every sleeve first) is relaxed: the "
                      f"best plan that keeps it ({' '.join(order['plan_with_order']) or 'none'}"
-                     f") leaves {order['sleeves_left']} sleeve(s) out")
+                     f") leaves {order['sleeves_left']} sleeve(s) out, so {how_far}")
     kept = g.get("order_limited")
     if kept:
         lines.append(f"folding every sleeve first, as the demonstrations do, kept the plan from "

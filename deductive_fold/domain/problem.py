@@ -29,7 +29,9 @@ The problem has
     demonstrations fold every sleeve before any other fold (``OperatorModel.sleeves_first``:
     all 30 training videos do), every other action also needs ``(forall (?s - sleeve)
     (not (sleeve_out ?s)))``: the sleeves come first (``order=False`` lifts it; the planner
-    does when no plan keeps it, ``planner.plan``);
+    does, as far as needed, when no plan keeps it, ``planner.plan``: with ``order_out=1``
+    another fold may start once one of two sleeves is folded, ``(exists (?s - sleeve) (not
+    (sleeve_out ?s)))``);
   - per operator a numeric fluent ``folds_<operator>(?g)`` (a whole number), 0 at the
     start, that each of its actions increases by one and may not take past the most times
     the operator occurs in one training demonstration (``OperatorModel.occurrence_limits``;
@@ -405,8 +407,8 @@ class Resource:
     lo: float = -math.inf
     hi: float = math.inf
     objects: tuple = ()           # the sleeve objects of a sleeve count
-    waits: tuple = ()             # operators that may fold only once the count is 0 (every
-    #                               sleeve folded: the demonstrations' order)
+    waits: tuple = ()             # operators that may fold only once the count is at most
+    waits_for: int = 0            # this (0: every sleeve folded, the demonstrations' order)
 
     @property
     def is_sleeves(self):
@@ -427,23 +429,29 @@ def garment_sleeves(garment):
     return DEFAULT_SLEEVES if n is None else int(n)
 
 
-def resources(model, operators, garment=None, occurrences=True, sleeves=None, order=True):
+def resources(model, operators, garment=None, occurrences=True, sleeves=None, order=True,
+              order_out=0):
     """The Resources of a task with the operators ``operators`` (names) of ``model`` on
     ``garment`` (see the module docstring): the sleeves out (when an operator folds one;
     ``sleeves``, else the garment's; with ``order`` and where the demonstrations fold the
-    sleeves first, the other operators wait for every sleeve), then one occurrence count per
-    operator (``occurrences``: True, False, or {operator: uses already made}, the counts'
-    start)."""
+    sleeves first, the other operators wait for every sleeve but ``order_out``), then one
+    occurrence count per operator (``occurrences``: True, False, or {operator: uses already
+    made}, the counts' start)."""
     out = []
     sleeve_ops = [n for n in operators if uses_sleeve(n)]
     if sleeve_ops:
         n = garment_sleeves(garment) if sleeves is None else int(sleeves)
         if not 0 <= n <= len(SLEEVE_OBJECTS):
             raise DataError(f"a garment has 0 to {len(SLEEVE_OBJECTS)} sleeves, got {n}")
+        if not (isinstance(order_out, int) and not isinstance(order_out, bool)
+                and 0 <= order_out <= len(SLEEVE_OBJECTS)):
+            raise ModelError(f"order_out must be 0 to {len(SLEEVE_OBJECTS)} sleeves, got "
+                             f"{order_out!r}")
         waits = tuple(o for o in operators if not uses_sleeve(o)) if (
-            order and n and model.sleeves_first()["holds"]) else ()
+            order and order_out < n and model.sleeves_first()["holds"]) else ()
         out.append(Resource(SLEEVE_PREDICATE, n, {o: -1 for o in sleeve_ops}, lo=0,
-                            objects=SLEEVE_OBJECTS[:n], waits=waits))
+                            objects=SLEEVE_OBJECTS[:n], waits=waits,
+                            waits_for=int(order_out) if waits else 0))
     if occurrences:
         used = occurrences if isinstance(occurrences, dict) else {}
         limits = model.occurrence_limits()
@@ -469,7 +477,7 @@ def check_problem_options(digits=4, applicability="region", max_cost=None):
 def build_problem(model, initial, goal, name="cloth_folding", garment="shirt", digits=4,
                   epsilon=None, operators=None, state_bounds=None, applicability="region",
                   max_cost=None, flat=None, support=None, occurrences=True, sleeves=None,
-                  floor=None, order=True):
+                  floor=None, order=True, order_out=0):
     """The UP Problem of reaching ``goal`` (a GoalBox) from ``initial`` (a fluent vector or
     {fluent: value}) with the operators of ``model``; see the module docstring.
 
@@ -477,8 +485,8 @@ def build_problem(model, initial, goal, name="cloth_folding", garment="shirt", d
     flat) gives the garment's flat extents, static fluents ``flat_width``, ``flat_height``
     of the Problem that relative regions and effects are multiplied by, and (GarmentFacts)
     its sleeves (default ``DEFAULT_SLEEVES``; ``sleeves`` overrides). ``occurrences``: bound
-    each operator's uses by the data; ``order``: the demonstrations' sleeves first
-    (``resources``).
+    each operator's uses by the data; ``order``: the demonstrations' sleeves first, all but
+    ``order_out`` of them (``resources``).
 
     The planner checks its plans in a variant: ``operators`` (names) makes actions of those
     operators only, in that order; ``state_bounds`` {fluent: (lo, hi)} (table units) and
@@ -508,7 +516,7 @@ def build_problem(model, initial, goal, name="cloth_folding", garment="shirt", d
     taken |= {problem_name, obj.name, "garment"}
     problem = Problem(problem_name)
     problem.add_object(obj)
-    res = resources(model, names, flat, occurrences, sleeves, order)
+    res = resources(model, names, flat, occurrences, sleeves, order, order_out)
     fluents = _add_fluents(problem, model.fluent_names, gtype, taken)
     flat_of = _add_fluents(problem, [f"flat_{n}" for n in flats], gtype, taken)
     flat_of = {n: flat_of[f"flat_{n}"] for n in flats}
@@ -589,14 +597,20 @@ def _use_resources(action, name, res, counted):
     parameter ``?s - sleeve``, ``(sleeve_out ?s)`` before, not after) and its occurrence
     count (at most the limit after its increase); or, for an operator that waits for the
     sleeves, that none is out."""
-    from unified_planning.shortcuts import LE, Forall, Not, Variable
+    from unified_planning.shortcuts import LE, Exists, Forall, Not, Variable
 
     g = action.parameter("g")
     for r in res:
         if name in r.waits:
-            f, _, stype = counted[r.name]
+            f, objs, stype = counted[r.name]
             s = Variable("s", stype)
-            action.add_precondition(Forall(Not(f(s)), s))
+            if r.waits_for == 0:            # every sleeve folded
+                action.add_precondition(Forall(Not(f(s)), s))
+            elif r.waits_for == len(objs) - 1:      # one of them folded
+                action.add_precondition(Exists(Not(f(s)), s))
+            else:
+                raise ModelError(f"no precondition says 'at most {r.waits_for} of "
+                                 f"{len(objs)} sleeves out'")
         if name not in r.change:
             continue
         f, _, stype = counted[r.name]

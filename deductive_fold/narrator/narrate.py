@@ -279,8 +279,11 @@ def how(plan, pb=None, n_changes=3):
                                   example=pre["example"], fluents=names))
         if i == first_after_sleeves:
             order = plan.settings.get("sleeves_first_support") or {}
-            out.append(w.sentence("how_order", step=i, agree=order.get("agree"),
-                                  videos=order.get("videos")))
+            left = plan.settings.get("sleeves_first_out") or 0
+            n_sleeves = plan.settings.get("sleeves") or 0
+            out.append(w.sentence("how_order" if not left else "how_order_partial", step=i,
+                                  agree=order.get("agree"), videos=order.get("videos"),
+                                  folded=n_sleeves - left, n=n_sleeves))
         delta = {f: s["fluents_after"][f] - s["fluents_before"][f] for f in plan.fluent_names}
         scale = dict(zip(plan.fluent_names, ops.scales.nonzero("delta_std")))
         dp = pb.precision["delta"]

@@ -222,7 +222,8 @@ class Plan:
                                             # what the plan kept (a plan written before
                                             # the rule has no such key: it had none)
                                             order=self.settings.get("sleeves_first_kept",
-                                                                    False))
+                                                                    False),
+                                            order_out=self.settings.get("sleeves_first_out", 0))
             self._cache["space"] = sp.restrict(self.operators_allowed)
         return self._cache["space"]
 
@@ -385,6 +386,9 @@ def _check_settings(settings, source):
                and k not in ("support_margin", "min_gain", "min_extent", "sleeves_first")]
     if missing:    # the narrator reads them as written (make_plan writes every one)
         _fail(source, "settings", f"missing {missing}")
+    out = settings.get("sleeves_first_out", 0)
+    if not (isinstance(out, int) and not isinstance(out, bool) and 0 <= out <= 2):
+        _fail(source, "settings.sleeves_first_out", f"expected 0, 1 or 2 sleeves, got {out!r}")
     for key in ("state_bounds", "support"):     # what Plan.space() rebuilds the space with
         if settings.get(key) is None:
             continue
@@ -605,7 +609,7 @@ def planning_problem(operators, space, goal_bounds, name="cloth_folding"):
                          flat=_flat(space), support=s.get("support") or None,
                          floor=s.get("floor") or None,
                          occurrences=s.get("occurrences", True), sleeves=s.get("sleeves"),
-                         order=s.get("order", True))
+                         order=s.get("order", True), order_out=s.get("order_out", 0))
 
 
 def validate(fp, operator_names, expected):
@@ -745,11 +749,11 @@ def make_plan(utility, operators, initial, initial_label="given fluents", demons
         demos = demonstrated_candidates(table, videos, utility_of,
                                         list(operators.fluent_names), s.step_cost)
 
-    def search(order):
+    def search(order, out=0):
         sp = FluentSpace.from_operators(operators, x, s.applicability, s.epsilon, s.max_cost,
                                         bounds, s.digits, flat=garment, support=support,
                                         occurrences=s.occurrences, floor=starts,
-                                        order=order).restrict(allowed)
+                                        order=order, order_out=out).restrict(allowed)
         sp = sp.with_goal(box) if box is not None else sp
         _initial_check(sp, operators, floor, floor_source, starts)
         res = search_plans(sp, utility_of, s.mode, s.beam_width, s.max_depth, s.step_cost,
@@ -757,7 +761,8 @@ def make_plan(utility, operators, initial, initial_label="given fluents", demons
         return sp, res, identify_goal(res, sp, demos, box)
 
     rule = ("the demonstrations fold every sleeve before any other fold; a plan keeps that "
-            "order unless the best plan that keeps it leaves a sleeve out, when it is lifted")
+            "order unless the best plan that keeps it leaves a sleeve out; then the other "
+            "folds wait only for the sleeves that plan folded (none: the order is lifted)")
     order_relaxed = None
     try:
         space, result, gi = search(s.sleeves_first)
@@ -767,16 +772,20 @@ def make_plan(utility, operators, initial, initial_label="given fluents", demons
         space, result, gi = search(False)      # its own error if nothing applies at all
         if space.settings["sleeves"]:
             order_relaxed = {"plan_with_order": [], "sleeves_left": space.settings["sleeves"],
-                             "utility_with_order": None, "rule": rule}
+                             "utility_with_order": None, "sleeves_out_allowed": None,
+                             "rule": rule}
     else:
         if space.settings["sleeves_first"]:
             kept = result.plan(gi.plan_node)
             left = space.counters(space.replay(kept)[0][-1]).get(SLEEVE_PREDICATE, 0)
             if left:   # the order let no other fold start: a sleeve cannot be folded
+                n = space.settings["sleeves"]
                 order_relaxed = {"plan_with_order": kept, "sleeves_left": int(left),
                                  "utility_with_order": float(result.utility[gi.plan_node]),
+                                 "sleeves_out_allowed": int(left) if left < n else None,
                                  "rule": rule}
-                space, result, gi = search(False)
+                # the others wait for the sleeves it could fold; for none, the order goes
+                space, result, gi = search(True, int(left)) if left < n else search(False)
     node = gi.plan_node
     names = result.plan(node)
     steps, X, U = _step_records(space, utility_of, operators, names)
@@ -794,7 +803,9 @@ def make_plan(utility, operators, initial, initial_label="given fluents", demons
                                         with_floor(given, floor), s.digits, flat=garment,
                                         support=support, occurrences=s.occurrences,
                                         floor=starts, order=space.settings["order"]
-                                        if order is None else order).restrict(allowed)
+                                        if order is None else order,
+                                        order_out=space.settings["order_out"]
+                                        if order is None else 0).restrict(allowed)
         return sp.with_goal(box) if box is not None else sp
 
     # the data's limits lifted (a user's floor kept: the user asked for it); and, with a
@@ -828,7 +839,8 @@ def make_plan(utility, operators, initial, initial_label="given fluents", demons
     settings_doc["flat"] = space.settings["flat"]
     settings_doc["flat_source"] = space.settings["flat_source"]
     settings_doc["sleeves"] = space.settings["sleeves"]
-    settings_doc["sleeves_first_kept"] = space.settings["sleeves_first"]   # what it kept
+    settings_doc["sleeves_first_kept"] = space.settings["sleeves_first"]   # what it kept:
+    settings_doc["sleeves_first_out"] = space.settings["order_out"]   # all sleeves but these
     settings_doc["sleeves_first_support"] = operators.sleeves_first()
     settings_doc["occurrence_limits"] = space.settings["occurrence_limits"]
     settings_doc["min_gain_value"] = min_gain

@@ -427,7 +427,8 @@ class FluentSpace:
     @classmethod
     def from_operators(cls, model, initial, applicability="region", epsilon=None,
                        max_cost=3.0, bounds="physical", digits=4, goal=None, flat=None,
-                       support=None, occurrences=True, sleeves=None, floor=None, order=True):
+                       support=None, occurrences=True, sleeves=None, floor=None, order=True,
+                       order_out=0):
         """The space of an OperatorModel from ``initial`` (a fluent vector or dict), with the
         numbers ``domain.build_problem`` would put in the Problem: ``floor`` {fluent: lo}
         (table units) the least value of each of those fluents a fold may start at (every
@@ -436,7 +437,7 @@ class FluentSpace:
         state, two sleeves), ``support`` {fluent: (lo, hi)} model-unit bounds on the states
         operators make, ``occurrences`` the data's limits on each operator's uses, ``sleeves``
         how many sleeves it has (default: ``flat``'s, else two), ``order`` the
-        demonstrations' sleeves first (``domain.problem.resources``)."""
+        demonstrations' sleeves first, all but ``order_out`` (``domain.problem.resources``)."""
         check_problem_options(digits, applicability, max_cost)
         eps = model.epsilon if epsilon is None else float(epsilon)
         if not (math.isfinite(eps) and eps >= 0):
@@ -446,7 +447,7 @@ class FluentSpace:
         flats, flat_source = flat_extents(model, flat, x, digits)
         fl = np.array([flats.get(n, ONE) for n in names], dtype=object)
         x0 = np.array([exact(v, digits) for v in x], dtype=object)
-        res = resources(model, list(model.names), flat, occurrences, sleeves, order)
+        res = resources(model, list(model.names), flat, occurrences, sleeves, order, order_out)
         k, m = len(model.operators), len(names)
         w = m + len(res)
         K, C = _obj((k, w), ONE), _obj((k, w), ZERO)
@@ -476,7 +477,7 @@ class FluentSpace:
                     BH[i, j] = min(hi, hi_rel * fl[j] if math.isfinite(hi_rel) else hi_rel)
             for j, r in enumerate(res, m):
                 if op.name in r.waits:
-                    RH[i, j] = ZERO
+                    RH[i, j] = Fraction(r.waits_for)
                 if op.name in r.change:
                     C[i, j] = CH[i, j] = Fraction(r.change[op.name])
                     BL[i, j] = r.lo if math.isinf(r.lo) else Fraction(r.lo)
@@ -511,6 +512,7 @@ class FluentSpace:
                               if isinstance(occurrences, dict) else bool(occurrences),
                               "sleeves": None if sleeves is None else sleeves.initial,
                               "order": bool(order),
+                              "order_out": int(order_out),
                               "sleeves_first": bool(sleeves is not None and sleeves.waits),
                               "occurrence_limits": {r.name[len("folds_"):]: int(r.hi)
                                                     for r in res if not r.is_sleeves}},
@@ -557,6 +559,11 @@ class FluentSpace:
                     continue
                 if pred is not None and _is_no_sleeve_atom(atom, pred):
                     RH[i, col[pred.name]] = ZERO
+                    continue
+                if pred is not None and _is_no_sleeve_atom(atom, pred, "exists"):
+                    # one sleeve object not out: at most all of them but one out
+                    n_all = len(list(problem.objects(pred.signature[0].type)))
+                    RH[i, col[pred.name]] = min(RH[i, col[pred.name]], Fraction(n_all - 1))
                     continue
                 box = _box_atom(atom, col, static)
                 if box is None:
@@ -620,9 +627,11 @@ def _is_sleeve_atom(atom, pred):
             and atom.args[0].is_parameter_exp())
 
 
-def _is_no_sleeve_atom(atom, pred):
-    """Whether ``atom`` is ``(forall (?s - sleeve) (not (pred ?s)))``: no sleeve is out."""
-    if not (atom.is_forall() and len(atom.variables()) == 1):
+def _is_no_sleeve_atom(atom, pred, quantifier="forall"):
+    """Whether ``atom`` is ``(forall (?s - sleeve) (not (pred ?s)))``: no sleeve is out (or,
+    ``quantifier="exists"``, ``(exists ...)``: a sleeve is not out)."""
+    if not ((atom.is_forall() if quantifier == "forall" else atom.is_exists())
+            and len(atom.variables()) == 1):
         return False
     body = atom.args[0]
     return (body.is_not() and body.args[0].is_fluent_exp() and body.args[0].fluent() == pred
