@@ -197,3 +197,9 @@ def test_a_plan_file_with_a_bad_order_setting_is_named(models, table, split, tmp
     path.write_text(json.dumps(doc))
     with pytest.raises(SchemaError, match="settings.*sleeves_first must be true or false"):
         load_plan(path)
+    doc["settings"]["sleeves_first"] = True
+    for bad in (5, "1", True, -1):
+        doc["settings"]["sleeves_first_out"] = bad
+        path.write_text(json.dumps(doc))
+        with pytest.raises(SchemaError, match="settings.sleeves_first_out"):
+            load_plan(path)
