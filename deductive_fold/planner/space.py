@@ -37,7 +37,8 @@ state is the m fluents followed by the counters, a sleeve fold takes one from
 sleeves first, every other operator's region bounds that count at 0), an operator's use
 adds one to its ``folds_<operator>`` and may not take it past its limit. The Problem
 states the same with sleeve objects, a predicate (and ``(forall (?s - sleeve) (not
-(sleeve_out ?s)))``) and integer fluents. ``to_float`` gives the fluents alone, the
+(sleeve_out ?s)))``, or ``(exists ...)`` where the order waits for one of two sleeves only:
+a bound 1) and integer fluents. ``to_float`` gives the fluents alone, the
 states the utility reads; ``to_exact`` of a fluent vector appends the initial counters.
 
 Two constructors give the same space: ``from_operators`` (fast, from an OperatorModel,
