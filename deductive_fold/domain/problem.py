@@ -596,13 +596,13 @@ def _use_resources(action, name, res, counted):
     """Add to ``action`` (of operator ``name``) what it uses up: the sleeve it folds (a
     parameter ``?s - sleeve``, ``(sleeve_out ?s)`` before, not after) and its occurrence
     count (at most the limit after its increase); or, for an operator that waits for the
-    sleeves, that none is out."""
+    sleeves, that none is out (or, ``waits_for`` 1 of 2, that one is folded)."""
     from unified_planning.shortcuts import LE, Exists, Forall, Not, Variable
 
     g = action.parameter("g")
     for r in res:
+        f, objs, stype = counted[r.name]
         if name in r.waits:
-            f, objs, stype = counted[r.name]
             s = Variable("s", stype)
             if r.waits_for == 0:            # every sleeve folded
                 action.add_precondition(Forall(Not(f(s)), s))
@@ -613,7 +613,6 @@ def _use_resources(action, name, res, counted):
                                  f"{len(objs)} sleeves out'")
         if name not in r.change:
             continue
-        f, _, stype = counted[r.name]
         if r.is_sleeves:
             s = action.parameter("s")
             action.add_precondition(f(s))
