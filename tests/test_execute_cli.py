@@ -84,3 +84,24 @@ def test_a_plan_carries_its_models(run_cli, tmp_path):
     rc, _, err = run_cli("execute", "--plan", plan, "--utility", "u.json", "-o",
                          tmp_path / "x.json")
     assert rc == 2 and "--plan carries its own models" in err
+
+
+def test_plan_for_a_garment_is_the_execution_first_plan(run_cli, tmp_path):
+    """``plan --garment K --seed S`` and ``execute --garment K --seed S`` plan for the same
+    garment from the same view: the same flat extents (the camera's, not the outline's),
+    the same first plan, the same predicted gains."""
+    plan, out = tmp_path / "plan.json", tmp_path / "ex.json"
+    assert run_cli("plan", "--garment", "long-sleeve-shirt", "--seed", "1", "--no-validate",
+                   "-o", plan)[0] == 0
+    rc, _, err = run_cli("execute", "--garment", "long-sleeve-shirt", "--seed", "1",
+                         "--no-validate", "--max-steps", "1", "-o", out)
+    assert rc == 0, err
+    doc, ex = json.loads(plan.read_text()), load_execution(out)
+    first = ex.plans[0]
+    assert doc["settings"]["garment"]["source"] == "observed flat state"
+    seen = first["initial"]
+    assert doc["settings"]["flat"]["width"] == pytest.approx(seen["width"], abs=1e-4)
+    assert doc["settings"]["flat"]["height"] == pytest.approx(seen["height"], abs=1e-4)
+    ops = [s["operator"] for s in doc["steps"]]
+    assert ops[:1] == first["operators"]
+    assert doc["steps"][0]["gain"] == pytest.approx(first["predicted_gains"][0], abs=1e-6)

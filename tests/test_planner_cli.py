@@ -91,7 +91,7 @@ def test_plan_for_a_named_garment(run_cli, tmp_path, table):
     assert doc["initial"]["label"] == "flat pants (seed 2) as the camera sees it"
     assert doc["validation"]["valid"] and doc["validation"]["states_match"]
     flat = doc["settings"]["flat"]
-    assert flat["width"] >= flat["height"] > 0.3     # the outline's extents, not a fold's
+    assert flat["width"] >= flat["height"] > 0.3     # the flat garment's, not a fold's
     out = tmp_path / "mid.json"
     rc, _, stderr = run_cli("plan", "--from", "31:14", "-o", out)
     assert rc == 0, stderr

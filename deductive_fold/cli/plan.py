@@ -63,8 +63,9 @@ def register(sub):
                         "garments) or a garment outline JSON; its sleeves and flat extents "
                         "are facts the plan keeps (no sleeve folds for pants). Without "
                         "--from/--fluents the plan starts from it lying flat, as the virtual "
-                        "camera sees it (default: a V:F start's video's first key frame is "
-                        "the flat garment, with two sleeves)")
+                        "camera sees it, with the extents seen there (default: a V:F "
+                        "start's video's first key frame is the flat garment, with two "
+                        "sleeves)")
     p.add_argument("--goal", nargs="+", metavar="GOAL",
                    help="an explicit goal: a state V:F (a box around it), or NAME=LO:HI "
                         "bounds and NAME=VALUE targets; default: the highest utility")
@@ -182,7 +183,8 @@ def plan_lines(plan, out=None):
 
 def _start_and_garment(args, table, operators, utility):
     """The Start and the GarmentFacts of the task: ``--garment``'s facts (and, without
-    ``--from``/``--fluents``, its flat state as the camera sees it), else a V:F start's
+    ``--from``/``--fluents``, its flat state as the camera sees it, whose extents are then
+    the flat extents, as in ``execute``), else a V:F start's
     video's first key frame as the flat garment, else None (the start is the flat
     garment)."""
     from ..domain.garment import GarmentFacts
@@ -198,6 +200,10 @@ def _start_and_garment(args, table, operators, utility):
 
     cloth, _ = lay_out(args.garment, args.seed)
     seen = CameraObserver(seed=args.seed).observe(cloth, 0)
+    # the flat extents the plan measures the relative fluents in are the ones the camera
+    # saw, as ``execute`` takes them: the same garment and seed give the same first plan
+    facts = GarmentFacts.from_state(seen.fluents, facts.sleeves, facts.kind,
+                                    "observed flat state")
     return Start(operators.as_state(seen.fluents),
                  f"flat {facts.kind} (seed {args.seed}) as the camera sees it"), facts
 
