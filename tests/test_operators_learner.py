@@ -3,7 +3,7 @@ import pytest
 from sklearn.base import clone
 
 from deductive_fold.datasets import load_segments
-from deductive_fold.errors import ModelError
+from deductive_fold.errors import DataError, ModelError
 from deductive_fold.operators import OperatorLearner, Transitions
 from deductive_fold.operators.learner import decorrelation_weights
 from deductive_fold.operators.relevance import relevance_mask
@@ -116,10 +116,10 @@ def test_decorrelation_counts_a_copied_fluent_once():
 
 
 # -- degenerate clusters ------------------------------------------------------------------
-def _table(rows):
+def _table(rows, names=("a", "b", "c")):
     """rows: list of (video, frame, values)."""
     v, f, x = zip(*rows)
-    return FluentTable(np.array(x, float), v, f, ["a", "b", "c"])
+    return FluentTable(np.array(x, float), v, f, list(names))
 
 
 def test_one_member_cluster_gets_documented_fallback():
@@ -167,7 +167,42 @@ def test_no_transitions_is_a_clear_error():
     ({"criterion": "bic"}, "criterion"), ({"k_min": 1}, "k_min"),
     ({"n_operators": 0}, "n_operators"),
     ({"epsilon": -1}, "epsilon"), ({"start_weight": -0.1}, "start_weight"),
+    ({"cluster_on": "labels"}, "cluster_on"),
 ])
 def test_bad_hyperparameters(table, params, words):
     with pytest.raises(ModelError, match=words):
         OperatorLearner(**params).fit(table, [1, 2, 3])
+
+
+def test_clustering_on_extent_ratios_sets_the_horizontal_thirds_apart(table, split, segments,
+                                                                       tmp_path):
+    """cluster_on="extent_ratios": the clustering sees only what a fold keeps of width,
+    height and area, which puts all 13 horizontal third folds of the training videos in one
+    operator (named by its majority, fold_third_h), where the default joins them to the
+    halves; the model file keeps the features, and assign() reproduces the clustering."""
+    from deductive_fold.operators import load_operators
+    from deductive_fold.operators.labels import mirror_merged
+
+    learner = OperatorLearner(cluster_on="extent_ratios").fit(table, split[0], segments)
+    model = learner.model_
+    labels = np.array([mirror_merged(x) for x in learner.transitions_.labels], dtype=object)
+    assert "fold_third_h" in model.names
+    third = model.names.index("fold_third_h")
+    assert np.all(learner.labels_[labels == "fold_third_h"] == third)
+    default = OperatorLearner().fit(table, split[0], segments)
+    assert not any("third" in n for n in default.model_.names)
+    path = model.save(tmp_path / "ops.json")
+    back = load_operators(path)
+    assert back.features["cluster_on"] == "extent_ratios"
+    trans = learner.transitions_
+    assert np.array_equal(back.assign(trans.start, trans.delta), learner.labels_)
+    assert np.array_equal(default.model_.assign(trans.start, trans.delta), default.labels_)
+
+
+def test_extent_ratios_need_positive_extents():
+    rows = [(1, 0, [1.0, 0.5, 0.3]), (1, 1, [0.6, 0.5, 0.3]), (1, 2, [0.6, 0.0, 0.3]),
+            (2, 0, [1.0, 0.5, 0.3]), (2, 1, [0.5, 0.5, 0.3])]
+    with pytest.raises(DataError, match="height 0 is not > 0"):
+        OperatorLearner(cluster_on="extent_ratios").fit(_table(rows, ["width", "height", "x"]))
+    with pytest.raises(DataError, match="needs the fluents width, height"):
+        OperatorLearner(cluster_on="extent_ratios").fit(_table(rows))

@@ -79,7 +79,9 @@ def test_missing_or_short_feature_and_demonstration_fields(model, tmp_path):
             ("features", "centres", None, "features.centres: missing"),
             ("demonstrations", "final_std", None, "demonstrations.final_std: missing"),
             ("demonstrations", "state_std", [1.0], r"demonstrations.state_std: expected 12"),
-            ("demonstrations", "goal_fluents", ["wingspan"], "goal_fluents.0.: unknown name")):
+            ("demonstrations", "goal_fluents", ["wingspan"], "goal_fluents.0.: unknown name"),
+            ("features", "cluster_on", "labels", "features.cluster_on: must be one of"),
+            ("features", "cluster_on", "extent_ratios", "features.ratio_mean: missing")):
         doc = json.loads(model.save(tmp_path / "ok.json").read_text())
         if value is None:
             del doc[part][key]

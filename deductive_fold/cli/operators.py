@@ -5,6 +5,7 @@ import argparse
 from ..datasets import load_segments
 from ..operators.model import MAX_EPSILON
 from ..operators.params import (
+    CLUSTER_ON,
     CRITERION_NAMES,
     DEFAULTS,
     FLUENT_WEIGHTS,
@@ -102,6 +103,10 @@ def register(sub):
                    help="how k is chosen (default %(default)s)")
     q.add_argument("--method", choices=list(METHODS), default=d["method"],
                    help="clustering method (default %(default)s)")
+    q.add_argument("--cluster-on", choices=list(CLUSTER_ON), default=d["cluster_on"],
+                   help="what the clustering sees: the fluents' changes and start values "
+                        "(default %(default)s), or what a fold keeps of the garment's box "
+                        "(log ratios of width, height and area: extent_ratios)")
     q.add_argument("--start-weight", type=number(0, MAX_START_WEIGHT),
                    default=d["start_weight"],
                    help="weight of F_start next to dF in the features (0: dF only; default "
@@ -229,7 +234,8 @@ def learner_from_args(args):
     from ..operators import OperatorLearner
     return OperatorLearner(n_operators=args.n_operators, k_min=args.k_min, k_max=args.k_max,
                            criterion=args.criterion, method=args.method,
-                           start_weight=args.start_weight, fluent_weights=args.fluent_weights,
+                           cluster_on=args.cluster_on, start_weight=args.start_weight,
+                           fluent_weights=args.fluent_weights,
                            agree_tol=args.agree_tol, change_tol=args.change_tol,
                            epsilon=args.epsilon, coverage=args.coverage, seed=args.seed)
 

@@ -12,6 +12,13 @@ with all fluents, so p perfectly correlated fluents (the seven Hu moments of one
 together) count as much as one fluent instead of outvoting the others.
 ``start_weight`` (0.5) lets where the fold starts count half as much as what it changes.
 
+``cluster_on="extent_ratios"`` clusters on what a fold keeps of the garment's box instead:
+``log(F_end / F_start)`` of width, of height and of their product (the box's area),
+standardised (``extent_log_ratios``). A half fold keeps about 1/2 of the extent it folds, a
+third fold 2/3, a sleeve fold most of both; ``benchmarks/third_folds.py`` measures how far
+this sets the demonstrations' third folds apart (the horizontal ones: all 13 in one
+cluster, with 7 halves) and what the operators it makes do in the cloth world.
+
 Clustering. k-means (or Ward's agglomerative clustering) from scikit-learn. The number of
 operators, unless given (``n_operators``), is the k in [k_min, k_max] with the best
 ``criterion`` (mean silhouette by default; Calinski-Harabasz or Davies-Bouldin on request),
@@ -71,7 +78,14 @@ from ..progress import progress
 from .effects import MIN_MEMBERS, fit_effects
 from .labels import majority, mirror_merged
 from .model import MAX_EPSILON, FluentScales, Operator, OperatorModel
-from .params import FLUENT_WEIGHTS, MAX_OPERATORS, MAX_START_WEIGHT, METHODS, REGION_FLUENTS
+from .params import (
+    CLUSTER_ON,
+    FLUENT_WEIGHTS,
+    MAX_OPERATORS,
+    MAX_START_WEIGHT,
+    METHODS,
+    REGION_FLUENTS,
+)
 from .relevance import agreeing, relevance_mask, spread_scale
 from .transitions import Transitions
 
@@ -83,6 +97,31 @@ CRITERIA = {
 }
 EPSILON_GRID = np.round(np.arange(0.0, 0.5001, 0.025), 3)
 MAX_TRANSITIONS = 10_000  # the clustering is quadratic in them (silhouette, ward)
+EXTENT_FLUENTS = ("width", "height")   # the box whose ratios cluster_on="extent_ratios" reads
+
+
+def extent_log_ratios(start, end, fluent_names, source=None):
+    """(n, 3) ``log(F_end / F_start)`` of width, of height and of their product, for the
+    extent-ratio clustering (``cluster_on="extent_ratios"``); DataError (naming ``source``)
+    if the fluents lack width or height, or an extent is not > 0."""
+    names = list(fluent_names)
+    missing = [n for n in EXTENT_FLUENTS if n not in names]
+    if missing:
+        raise DataError(f"cluster_on='extent_ratios' needs the fluents "
+                        f"{', '.join(EXTENT_FLUENTS)}; missing {', '.join(missing)}", source)
+    start, end = np.atleast_2d(np.asarray(start, float)), np.atleast_2d(np.asarray(end, float))
+    out = []
+    for n in EXTENT_FLUENTS:
+        j = names.index(n)
+        a, b = start[:, j], end[:, j]
+        bad = ~((a > 0) & (b > 0))
+        if bad.any():
+            i = int(np.flatnonzero(bad)[0])
+            v = float(a[i] if not a[i] > 0 else b[i])
+            raise DataError(f"{n} {v:g} is not > 0 (transition {i}); extent ratios need "
+                            "positive extents", source)
+        out.append(np.log(b / a))
+    return np.column_stack(out + [out[0] + out[1]])
 
 
 def decorrelation_weights(z):
@@ -107,6 +146,8 @@ class OperatorLearner(BaseEstimator):
     k_min, k_max : the range of k the criterion searches.
     criterion : "silhouette" (default), "calinski_harabasz" or "davies_bouldin".
     method : "kmeans" (default) or "ward".
+    cluster_on : "changes" (default: dF and F_start of every fluent) or "extent_ratios"
+        (what a fold keeps of width, height and area; see above).
     start_weight : weight of F_start next to dF in the features (0: dF only).
     fluent_weights : "decorrelate" (default) or "equal".
     agree_tol, change_tol : the relevance rule of W (``relevance.py``).
@@ -124,7 +165,8 @@ class OperatorLearner(BaseEstimator):
     """
 
     def __init__(self, n_operators=None, k_min=2, k_max=12, criterion="silhouette",
-                 method="kmeans", start_weight=0.5, fluent_weights="decorrelate",
+                 method="kmeans", cluster_on="changes", start_weight=0.5,
+                 fluent_weights="decorrelate",
                  agree_tol=0.5, change_tol=1.0, epsilon="auto", coverage=0.95,
                  relative_fluents="auto", region_fluents="sizes", linear_effects=True,
                  min_effect_members=MIN_MEMBERS, n_init=20, seed=0):
@@ -133,6 +175,7 @@ class OperatorLearner(BaseEstimator):
         self.k_max = k_max
         self.criterion = criterion
         self.method = method
+        self.cluster_on = cluster_on
         self.start_weight = start_weight
         self.fluent_weights = fluent_weights
         self.agree_tol = agree_tol
@@ -152,6 +195,8 @@ class OperatorLearner(BaseEstimator):
             raise ModelError(f"criterion must be one of {tuple(CRITERIA)}, got {self.criterion!r}")
         if self.method not in METHODS:
             raise ModelError(f"method must be one of {METHODS}, got {self.method!r}")
+        if self.cluster_on not in CLUSTER_ON:
+            raise ModelError(f"cluster_on must be one of {CLUSTER_ON}, got {self.cluster_on!r}")
         if self.fluent_weights not in FLUENT_WEIGHTS:
             raise ModelError(f"fluent_weights must be one of {FLUENT_WEIGHTS}, got "
                              f"{self.fluent_weights!r}")
@@ -202,6 +247,11 @@ class OperatorLearner(BaseEstimator):
         else:
             wd = ws = np.ones(start.shape[1])
         Z = np.hstack([wd * zd, self.start_weight * ws * zs])
+        self.ratio_scaler_ = None
+        if self.cluster_on == "extent_ratios":
+            R = extent_log_ratios(start, trans.end, trans.fluent_names, table.source)
+            self.ratio_scaler_ = StandardScaler().fit(R)
+            Z = self.ratio_scaler_.transform(R)
         self.features_ = Z
         constant = (spread_scale(start) == 0) & (spread_scale(delta) == 0)
         for j in np.flatnonzero(constant):
@@ -322,7 +372,10 @@ class OperatorLearner(BaseEstimator):
                     "delta_scale": self.delta_scaler_.scale_,
                     "delta_weights": wd, "start_mean": self.start_scaler_.mean_,
                     "start_scale": self.start_scaler_.scale_, "start_weights": ws,
-                    "centres": np.array(centres)}
+                    "centres": np.array(centres), "cluster_on": self.cluster_on}
+        if self.ratio_scaler_ is not None:
+            features["ratio_mean"] = self.ratio_scaler_.mean_
+            features["ratio_scale"] = self.ratio_scaler_.scale_
         model_states = self._states_in_model_coordinates(sub, rel)
         demos = {"final_mean": finals.mean(0), "final_std": final_std, "state_std": state_std,
                  "goal_fluents": [n for n, g in zip(names, goal) if g],

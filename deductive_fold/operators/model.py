@@ -40,6 +40,7 @@ from .. import fields
 from ..artifacts import read_json, write_json
 from ..errors import DataError, ModelError
 from ..table import MAX_FLUENT_MAGNITUDE
+from .params import CLUSTER_ON
 
 SCHEMA = "deductive-fold/operator-model"
 VERSION = 3     # 3: regime splits of an effect; 2: linear effects (intercept, slope) and
@@ -48,6 +49,10 @@ VERSION = 3     # 3: regime splits of an effect; 2: linear effects (intercept, s
 # mean_/scale_ and weights of dF and F_start) and "demonstrations"
 FEATURE_VECTORS = ("delta_mean", "delta_scale", "delta_weights", "start_mean", "start_scale",
                    "start_weights")
+# ... and, for a model clustered on the extents' log ratios (cluster_on="extent_ratios";
+# absent: "changes"), their StandardScaler's mean_/scale_ (width, height, area)
+RATIO_VECTORS = ("ratio_mean", "ratio_scale")
+N_RATIOS = 3
 DEMONSTRATION_VECTORS = ("final_mean", "final_std", "state_std")
 # where a relative extent's precondition bound reaching the flat size is lifted to (see
 # Operator.region)
@@ -498,8 +503,9 @@ class OperatorModel:
         self.units = list(units)
         self.epsilon = float(epsilon)
         self.operators = list(operators)
-        self.features = {k: np.asarray(v, float) if k != "start_weight" else float(v)
-                         for k, v in features.items()}
+        self.features = {k: float(v) if k == "start_weight" else str(v) if k == "cluster_on"
+                         else np.asarray(v, float) for k, v in features.items()}
+        self.features.setdefault("cluster_on", "changes")
         self.selection = dict(selection)
         self.demonstrations = {k: (np.asarray(v, float) if k != "goal_fluents" else list(v))
                                for k, v in demonstrations.items()}
@@ -556,9 +562,15 @@ class OperatorModel:
 
     # -- assignment (no labels) -----------------------------------------------------------
     def embed(self, start, delta):
-        """The clustering's feature space: [w_d * z(dF), start_weight * w_s * z(F_start)]."""
+        """The clustering's feature space: [w_d * z(dF), start_weight * w_s * z(F_start)],
+        or, clustered on the extents' log ratios, their z."""
         f = self.features
         start, delta = np.atleast_2d(self.as_state(start)), np.atleast_2d(self.as_state(delta))
+        if f["cluster_on"] == "extent_ratios":
+            from .learner import extent_log_ratios
+
+            R = extent_log_ratios(start, start + delta, self.fluent_names)
+            return (R - f["ratio_mean"]) / f["ratio_scale"]
         zd = f["delta_weights"] * (delta - f["delta_mean"]) / f["delta_scale"]
         zs = f["start_weights"] * (start - f["start_mean"]) / f["start_scale"]
         return np.hstack([zd, f["start_weight"] * zs])
@@ -625,8 +637,9 @@ class OperatorModel:
             "epsilon": self.epsilon,
             "scales": self.scales.to_dict(),
             "operators": [op.to_dict() for op in self.operators],
-            "features": {"start_weight": f["start_weight"],
-                         **{k: f[k].tolist() for k in FEATURE_VECTORS + ("centres",)}},
+            "features": {"start_weight": f["start_weight"], "cluster_on": f["cluster_on"],
+                         **{k: f[k].tolist() for k in FEATURE_VECTORS + ("centres",)
+                            + (RATIO_VECTORS if f["cluster_on"] == "extent_ratios" else ())}},
             "selection": self.selection,
             "demonstrations": {k: (v.tolist() if isinstance(v, np.ndarray) else v)
                                for k, v in self.demonstrations.items()},
@@ -673,8 +686,25 @@ class OperatorModel:
         for key in ("delta_scale", "start_scale"):
             if np.any(features[key] <= 0):
                 f.fail(source, f"features.{key}", "scales must be > 0")
+        on = feat.get("cluster_on", "changes")
+        if on not in CLUSTER_ON:
+            f.fail(source, "features.cluster_on", f"must be one of {CLUSTER_ON}, got {on!r}")
+        features["cluster_on"] = on
+        width = 2 * m
+        if on == "extent_ratios":
+            width = N_RATIOS
+            for key in RATIO_VECTORS:
+                features[key] = f.numbers(f.get(feat, key, "features", source),
+                                          f"features.{key}", source, N_RATIOS,
+                                          -MAX_FLUENT_MAGNITUDE, MAX_FLUENT_MAGNITUDE)
+            if np.any(features["ratio_scale"] <= 0):
+                f.fail(source, "features.ratio_scale", "scales must be > 0")
+            missing = [n for n in ("width", "height") if n not in names]
+            if missing:
+                f.fail(source, "features.cluster_on", "extent_ratios needs the fluents width "
+                       f"and height; the model lacks {', '.join(missing)}")
         features["centres"] = f.matrix(f.get(feat, "centres", "features", source),
-                                       "features.centres", source, (k, 2 * m))
+                                       "features.centres", source, (k, width))
         demo = f.obj(f.get(doc, "demonstrations", "", source), "demonstrations", source)
         demonstrations = {key: f.numbers(f.get(demo, key, "demonstrations", source),
                                          f"demonstrations.{key}", source, m,

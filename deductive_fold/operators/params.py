@@ -7,11 +7,13 @@ CRITERION_NAMES = ("silhouette", "calinski_harabasz", "davies_bouldin")
 METHODS = ("kmeans", "ward")
 FLUENT_WEIGHTS = ("decorrelate", "equal")
 REGION_FLUENTS = ("sizes", "relevant")
+CLUSTER_ON = ("changes", "extent_ratios")
 MAX_OPERATORS = 64        # largest k: more operators than a fold vocabulary has words
 MAX_START_WEIGHT = 100.0  # beyond it dF no longer counts in the features
 
 DEFAULTS = dict(n_operators=None, k_min=2, k_max=12, criterion="silhouette",
-                method="kmeans", start_weight=0.5, fluent_weights="decorrelate",
+                method="kmeans", cluster_on="changes", start_weight=0.5,
+                fluent_weights="decorrelate",
                 agree_tol=0.5, change_tol=1.0, epsilon="auto", coverage=0.95,
                 relative_fluents="auto", region_fluents="sizes", linear_effects=True,
                 min_effect_members=8, n_init=20, seed=0)   # 8: effects.MIN_MEMBERS
