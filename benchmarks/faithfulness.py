@@ -21,6 +21,7 @@ Problem it was checked in.
     python benchmarks/faithfulness.py --applicability cost --json results.json
     python benchmarks/faithfulness.py --quick --plot gains.png   # predicted vs actual gain
 
+    python benchmarks/faithfulness.py --operators ops.json   # another operator model
     python benchmarks/faithfulness.py --effects both --save-refined refined.json
         # also the operator model whose effects are refined on the cloth world's own folds
         # of 35 training garments (seeds 1000+, disjoint from these), side by side: two
@@ -463,8 +464,12 @@ def summarise(results, mode):
                 for r in results if "utility_views_mean" in r[mode]),
             "final_view_std": pooled_view_std(results, mode),
             "recipe_view_std": pooled_view_std(results, "recipe"),
-            "median_layers": float(np.median([r[mode]["layers"] for r in results])),
-            "recipe_layers": float(np.median([r["recipe"]["layers"] for r in results])),
+            # over the garments that got a plan (one left flat is no shallow stack), and
+            # the recipe's over the same garments
+            "median_layers": float(np.median([r[mode]["layers"] for r in planned]))
+            if planned else float("nan"),
+            "recipe_layers": float(np.median([r["recipe"]["layers"] for r in planned]))
+            if planned else float("nan"),
             "narrow": sum(r[mode]["narrow"] for r in results),
             "narrow_seen": sum(r[mode].get("narrow_seen", 0) for r in results),
             "mean_utility": float(np.mean([r[mode]["utility_final"] for r in results])),
@@ -506,7 +511,7 @@ def floor_table(closed, floored, floor, data_floor):
          pct(floored["beat_recipe"], floored["n"])),
         ("mean final actual utility", "", f"{closed['mean_utility']:.3f}",
          f"{floored['mean_utility']:.3f}"),
-        ("median stack depth (layers) vs the recipe's", "<= 1.25x",
+        ("median stack depth (layers) vs the recipe's, garments with a plan", "<= 1.25x",
          f"{closed['median_layers']:.0f} vs {closed['recipe_layers']:.0f}",
          f"{floored['median_layers']:.0f} vs {floored['recipe_layers']:.0f}"),
         ("garments that get a plan", "100%", pct(closed["planned"], closed["n"]),
@@ -552,7 +557,7 @@ def targets_table(closed, open_, videos, demo_narrow=None):
         ("  std of the perceived final U between frames: the plan's / the recipe's", "",
          f"{closed['final_view_std']:.2f} / {closed['recipe_view_std']:.2f}",
          f"{open_['final_view_std']:.2f} / {open_['recipe_view_std']:.2f}"),
-        ("median stack depth (layers) vs the recipe's", "<= 1.25x",
+        ("median stack depth (layers) vs the recipe's, garments with a plan", "<= 1.25x",
          f"{closed['median_layers']:.0f} vs {closed['recipe_layers']:.0f}",
          f"{open_['median_layers']:.0f} vs {open_['recipe_layers']:.0f}"),
         (f"folds on cloth under {NARROW_M} m across", "none",
@@ -633,6 +638,10 @@ def main():
     ap.add_argument("--refined-model", metavar="FILE",
                     help="the experience-refined operator model to use (default: gather the "
                          "experience and refine now, a few minutes)")
+    ap.add_argument("--operators", metavar="FILE",
+                    help="measure this operator model in place of the videos-only default "
+                         "(e.g. one from `operators learn --cluster-on extent_ratios`); the "
+                         "real videos and --effects experience still use the default")
     ap.add_argument("--refine-rounds", type=int, default=2, metavar="N",
                     help="rounds of experience for the refined model (default 2: the "
                          "videos-only model's folds, then the refined model's, pooled)")
@@ -675,6 +684,9 @@ def main():
     models, experience = {}, None
     if args.effects in ("videos", "both"):
         models["videos"] = None
+        if args.operators:
+            from deductive_fold.operators import load_operators
+            models["videos"] = load_operators(args.operators)
     if args.effects in ("experience", "both"):
         models["experience"], experience = experience_model(args, utility, ops, planner)
     gs = garments(args.quick)
@@ -812,10 +824,13 @@ def learnability(experience, results, utility, ops):
 
 def report(key, results, videos, names, model, demo_narrow=None):
     """Print the tables of one operator model's runs; their summary numbers."""
+    effects = None if model is None else model.training.get("effects")
     label = ("videos-only operator model (the default)" if model is None else
+             f"operator model of {model.training.get('source')}, {len(model)} operators "
+             f"({', '.join(model.names)}), clustered on "
+             f"{model.features.get('cluster_on', 'changes')}" if effects is None else
              "operator model with effects refined on cloth-world experience (" +
-             model.training["effects"]["source"] + "; refined: " +
-             ", ".join(model.training["effects"]["refined"]) + ")")
+             effects["source"] + "; refined: " + ", ".join(effects["refined"]) + ")")
     print(f"\n=== {label} ===")
     rows = []
     for r in results:
