@@ -80,6 +80,7 @@ from .labels import majority, mirror_merged
 from .model import MAX_EPSILON, FluentScales, Operator, OperatorModel
 from .params import (
     CLUSTER_ON,
+    EXTENT_FLUENTS,
     FLUENT_WEIGHTS,
     MAX_OPERATORS,
     MAX_START_WEIGHT,
@@ -97,7 +98,6 @@ CRITERIA = {
 }
 EPSILON_GRID = np.round(np.arange(0.0, 0.5001, 0.025), 3)
 MAX_TRANSITIONS = 10_000  # the clustering is quadratic in them (silhouette, ward)
-EXTENT_FLUENTS = ("width", "height")   # the box whose ratios cluster_on="extent_ratios" reads
 
 
 def extent_log_ratios(start, end, fluent_names, source=None):

@@ -40,7 +40,7 @@ from .. import fields
 from ..artifacts import read_json, write_json
 from ..errors import DataError, ModelError
 from ..table import MAX_FLUENT_MAGNITUDE
-from .params import CLUSTER_ON
+from .params import CLUSTER_ON, EXTENT_FLUENTS
 
 SCHEMA = "deductive-fold/operator-model"
 VERSION = 3     # 3: regime splits of an effect; 2: linear effects (intercept, slope) and
@@ -52,7 +52,7 @@ FEATURE_VECTORS = ("delta_mean", "delta_scale", "delta_weights", "start_mean", "
 # ... and, for a model clustered on the extents' log ratios (cluster_on="extent_ratios";
 # absent: "changes"), their StandardScaler's mean_/scale_ (width, height, area)
 RATIO_VECTORS = ("ratio_mean", "ratio_scale")
-N_RATIOS = 3
+N_RATIOS = len(EXTENT_FLUENTS) + 1      # each extent and their product
 DEMONSTRATION_VECTORS = ("final_mean", "final_std", "state_std")
 # where a relative extent's precondition bound reaching the flat size is lifted to (see
 # Operator.region)
@@ -699,10 +699,10 @@ class OperatorModel:
                                           -MAX_FLUENT_MAGNITUDE, MAX_FLUENT_MAGNITUDE)
             if np.any(features["ratio_scale"] <= 0):
                 f.fail(source, "features.ratio_scale", "scales must be > 0")
-            missing = [n for n in ("width", "height") if n not in names]
+            missing = [n for n in EXTENT_FLUENTS if n not in names]
             if missing:
-                f.fail(source, "features.cluster_on", "extent_ratios needs the fluents width "
-                       f"and height; the model lacks {', '.join(missing)}")
+                f.fail(source, "features.cluster_on", "extent_ratios needs the fluents "
+                       f"{', '.join(EXTENT_FLUENTS)}; the model lacks {', '.join(missing)}")
         features["centres"] = f.matrix(f.get(feat, "centres", "features", source),
                                        "features.centres", source, (k, width))
         demo = f.obj(f.get(doc, "demonstrations", "", source), "demonstrations", source)

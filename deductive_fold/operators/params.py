@@ -8,6 +8,7 @@ METHODS = ("kmeans", "ward")
 FLUENT_WEIGHTS = ("decorrelate", "equal")
 REGION_FLUENTS = ("sizes", "relevant")
 CLUSTER_ON = ("changes", "extent_ratios")
+EXTENT_FLUENTS = ("width", "height")   # the box whose log ratios "extent_ratios" clusters on
 MAX_OPERATORS = 64        # largest k: more operators than a fold vocabulary has words
 MAX_START_WEIGHT = 100.0  # beyond it dF no longer counts in the features
 
