@@ -372,11 +372,13 @@ def replan_agreement(utility, ops, ex, planner, demos):
     return out
 
 
-def real_videos(quick, planner, enhsp, progress=False):
-    """Per test video: (video, demonstrated U, plan U, UP valid, ENHSP status)."""
+def real_videos(quick, planner, enhsp, progress=False, operators=None):
+    """Per test video: (video, demonstrated U, plan U, UP valid, ENHSP status), with
+    ``operators`` (default: the bundled videos-only model)."""
     from deductive_fold.planner.plan import planning_problem
 
     utility, ops = bundled_models()
+    ops = operators or ops
     table = load_table()
     _, test = paper_split(table)
     rows = []
@@ -639,9 +641,10 @@ def main():
                     help="the experience-refined operator model to use (default: gather the "
                          "experience and refine now, a few minutes)")
     ap.add_argument("--operators", metavar="FILE",
-                    help="measure this operator model in place of the videos-only default "
-                         "(e.g. one from `operators learn --cluster-on extent_ratios`); the "
-                         "real videos and --effects experience still use the default")
+                    help="measure this operator model in place of the videos-only default, "
+                         "on the garments and the real videos (e.g. one from `operators learn "
+                         "--cluster-on extent_ratios`); --effects experience still refines "
+                         "the default")
     ap.add_argument("--refine-rounds", type=int, default=2, metavar="N",
                     help="rounds of experience for the refined model (default 2: the "
                          "videos-only model's folds, then the refined model's, pooled)")
@@ -701,7 +704,8 @@ def main():
                                 desc=f"garments ({key})", unit="garment",
                                 progress=not args.no_progress, strict=True).results
     t_garments = time.perf_counter() - t0
-    videos = real_videos(args.quick, planner, enhsp, not args.no_progress)
+    videos = real_videos(args.quick, planner, enhsp, not args.no_progress,
+                         models.get("videos"))
     elapsed = time.perf_counter() - t0
 
     n = len(gs)
@@ -711,7 +715,7 @@ def main():
           f"{len(ops)} operators ({', '.join(ops.names)}); {t_garments:.0f} s for the "
           f"garments, {elapsed:.0f} s in all")
     print("\nThe 15 real test videos (or --quick's 3): plan from the first key frame with the "
-          "videos-only model")
+          + (f"operator model {args.operators}" if args.operators else "videos-only model"))
     print(format_table(["video", "demonstrated U", "plan U", "steps", "valid in UP", "ENHSP"],
                        videos, "{:.3f}"))
     out = {"videos": videos, "seconds": elapsed}
