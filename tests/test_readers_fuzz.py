@@ -196,7 +196,7 @@ def json_artifacts(models, table, work):
     from deductive_fold.execute import ExecuteSettings, execute, lay_out
     from deductive_fold.execute.record import load_execution
     from deductive_fold.narrator import how
-    from deductive_fold.operators import load_operators
+    from deductive_fold.operators import OperatorLearner, load_operators
     from deductive_fold.operators.model import VERSION as OPERATORS_VERSION
     from deductive_fold.planner import load_plan, make_plan
     from deductive_fold.robot.artifact import read_grounded_plan, step_record, write_grounded_plan
@@ -255,6 +255,11 @@ def json_artifacts(models, table, work):
         "operators": (load_operators, {"schema": "deductive-fold/operator-model",
                                        "version": OPERATORS_VERSION, **models[1].to_dict()},
                       use_operators),
+        # a model clustered on the extents' log ratios: its own features block
+        "operators_ratios": (load_operators, {
+            "schema": "deductive-fold/operator-model", "version": OPERATORS_VERSION,
+            **OperatorLearner(cluster_on="extent_ratios").fit(
+                table, table.video_ids()[:30]).model_.to_dict()}, use_operators),
         "plan": (load_plan, {"schema": "deductive-fold/plan", "version": 1,
                              **plan.to_dict()}, use_plan),
         "outline": (load_outline, {"schema": OUTLINE_SCHEMA, "version": 1,
@@ -265,8 +270,8 @@ def json_artifacts(models, table, work):
     }
 
 
-@pytest.mark.parametrize("reader", ["utility", "operators", "plan", "outline", "execution",
-                                    "grounded"])
+@pytest.mark.parametrize("reader", ["utility", "operators", "operators_ratios", "plan",
+                                    "outline", "execution", "grounded"])
 def test_json_artifact_reader(json_artifacts, work, reader):
     load, doc, use = json_artifacts[reader]
     path = work / f"{reader}.json"
