@@ -17,7 +17,8 @@ together) count as much as one fluent instead of outvoting the others.
 standardised (``extent_log_ratios``). A half fold keeps about 1/2 of the extent it folds, a
 third fold 2/3, a sleeve fold most of both; ``benchmarks/third_folds.py`` measures how far
 this sets the demonstrations' third folds apart (the horizontal ones: all 13 in one
-cluster, with 7 halves) and what the operators it makes do in the cloth world.
+cluster, with 7 halves), ``benchmarks/faithfulness.py --operators`` what the operators it
+makes do in the cloth world (README, "Why no third fold").
 
 Clustering. k-means (or Ward's agglomerative clustering) from scikit-learn. The number of
 operators, unless given (``n_operators``), is the k in [k_min, k_max] with the best
