@@ -32,7 +32,7 @@ from sklearn.mixture import GaussianMixture
 from deductive_fold.datasets import load_segments, load_table, paper_split
 from deductive_fold.operators import OperatorLearner
 from deductive_fold.operators.labels import mirror_merged
-from deductive_fold.operators.learner import extent_log_ratios
+from deductive_fold.operators.model import extent_log_ratios
 from deductive_fold.text import format_table
 
 THIRDS = ("fold_third_h", "fold_third_v")

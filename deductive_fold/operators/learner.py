@@ -78,10 +78,9 @@ from ..fluents import is_length_unit
 from ..progress import progress
 from .effects import MIN_MEMBERS, fit_effects
 from .labels import majority, mirror_merged
-from .model import MAX_EPSILON, FluentScales, Operator, OperatorModel
+from .model import MAX_EPSILON, FluentScales, Operator, OperatorModel, extent_log_ratios
 from .params import (
     CLUSTER_ON,
-    EXTENT_FLUENTS,
     FLUENT_WEIGHTS,
     MAX_OPERATORS,
     MAX_START_WEIGHT,
@@ -99,30 +98,6 @@ CRITERIA = {
 }
 EPSILON_GRID = np.round(np.arange(0.0, 0.5001, 0.025), 3)
 MAX_TRANSITIONS = 10_000  # the clustering is quadratic in them (silhouette, ward)
-
-
-def extent_log_ratios(start, end, fluent_names, source=None):
-    """(n, 3) ``log(F_end / F_start)`` of width, of height and of their product, for the
-    extent-ratio clustering (``cluster_on="extent_ratios"``); DataError (naming ``source``)
-    if the fluents lack width or height, or an extent is not > 0."""
-    names = list(fluent_names)
-    missing = [n for n in EXTENT_FLUENTS if n not in names]
-    if missing:
-        raise DataError(f"cluster_on='extent_ratios' needs the fluents "
-                        f"{', '.join(EXTENT_FLUENTS)}; missing {', '.join(missing)}", source)
-    start, end = np.atleast_2d(np.asarray(start, float)), np.atleast_2d(np.asarray(end, float))
-    out = []
-    for n in EXTENT_FLUENTS:
-        j = names.index(n)
-        a, b = start[:, j], end[:, j]
-        bad = ~((a > 0) & (b > 0))
-        if bad.any():
-            i = int(np.flatnonzero(bad)[0])
-            v = float(a[i] if not a[i] > 0 else b[i])
-            raise DataError(f"{n} {v:g} is not > 0 (transition {i}); extent ratios need "
-                            "positive extents", source)
-        out.append(np.log(b / a))
-    return np.column_stack(out + [out[0] + out[1]])
 
 
 def decorrelation_weights(z):

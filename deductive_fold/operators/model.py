@@ -67,6 +67,30 @@ MAX_EPSILON = 10.0   # widest region widening: 10 ranges either side already adm
 SUPPORT_VECTORS = ("support_min", "support_max", "extent_min")
 
 
+def extent_log_ratios(start, end, fluent_names, source=None):
+    """(n, 3) ``log(F_end / F_start)`` of width, of height and of their product, for the
+    extent-ratio clustering (``cluster_on="extent_ratios"``); DataError (naming ``source``)
+    if the fluents lack width or height, or an extent is not > 0."""
+    names = list(fluent_names)
+    missing = [n for n in EXTENT_FLUENTS if n not in names]
+    if missing:
+        raise DataError(f"cluster_on='extent_ratios' needs the fluents "
+                        f"{', '.join(EXTENT_FLUENTS)}; missing {', '.join(missing)}", source)
+    start, end = np.atleast_2d(np.asarray(start, float)), np.atleast_2d(np.asarray(end, float))
+    out = []
+    for n in EXTENT_FLUENTS:
+        j = names.index(n)
+        a, b = start[:, j], end[:, j]
+        bad = ~((a > 0) & (b > 0))
+        if bad.any():
+            i = int(np.flatnonzero(bad)[0])
+            v = float(a[i] if not a[i] > 0 else b[i])
+            raise DataError(f"{n} {v:g} is not > 0 (transition {i}); extent ratios need "
+                            "positive extents", source)
+        out.append(np.log(b / a))
+    return np.column_stack(out + [out[0] + out[1]])
+
+
 @dataclass(frozen=True, eq=False)
 class FluentScales:
     """How much each fluent varies over the training transitions; one per OperatorModel,
@@ -567,8 +591,6 @@ class OperatorModel:
         f = self.features
         start, delta = np.atleast_2d(self.as_state(start)), np.atleast_2d(self.as_state(delta))
         if f["cluster_on"] == "extent_ratios":
-            from .learner import extent_log_ratios
-
             R = extent_log_ratios(start, start + delta, self.fluent_names)
             return (R - f["ratio_mean"]) / f["ratio_scale"]
         zd = f["delta_weights"] * (delta - f["delta_mean"]) / f["delta_scale"]
