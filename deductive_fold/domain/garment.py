@@ -10,11 +10,19 @@ garment by these facts:
 - ``flat_width``, ``flat_height``: the extents of the flat, unfolded garment along its
   first and second principal axes (the fluents ``width`` and ``height`` of its flat state,
   so ``flat_width >= flat_height``), metres;
+- ``body_width``, ``body_height``: the extents of its body, what lies on the table once
+  every sleeve is folded in (its flat extents for a garment without sleeves; None where
+  only a flat state is known), metres.
 
 The domain's preconditions and effects on ``width`` and ``height`` are relative to these extents,
-so the same operators fold a small and a large garment. The flat extents of a kind come
-from its outline (``from_garment``); of a measured garment from its flat state
-(``from_state``), which is what the planner uses when the task starts flat.
+so the same operators fold a small and a large garment: a sleeve fold's to the flat
+extents, any other fold's to the body's (through the operator model's body ratio,
+``FluentScales.references``), so that the body folds learned on t-shirts apply to a
+long-sleeve shirt, whose arms make its flat width half as large again, and to a towel.
+The flat extents of a kind come from its outline (``from_garment``; the body's from the
+outline with its sleeves folded in the cloth world); of a measured garment from its flat
+state (``from_state``, with the body of the same garment's outline in proportion,
+``like``), which is what the planner uses when the task starts flat.
 
     facts = GarmentFacts.from_kind("long-sleeve-shirt", seed=3)
     facts = GarmentFacts.from_outline("my_apron.json")
@@ -29,6 +37,21 @@ from ..errors import DataError
 KINDS_WITHOUT_WORLD = ("outline", "unknown")
 # The extents the facts hold, and the fluent each one is the flat value of.
 FLAT_FLUENTS = {"flat_width": "width", "flat_height": "height"}
+BODY_FLUENTS = {"body_width": "width", "body_height": "height"}
+
+
+def body_extents(garment):
+    """(shorter, longer) side of the box of ``garment`` (a cloth-world Garment with
+    sleeves) once both its sleeves are folded in by the cloth world's sleeve fold, along
+    the garment frame, metres."""
+    from ..world.folding import Cloth
+    from ..world.primitives import primitive
+
+    cloth = Cloth.lay_flat(garment)
+    for side in ("left", "right"):
+        cloth = primitive(f"fold_{side}_sleeve").plan(cloth).apply(cloth)
+    u0, v0, u1, v1 = cloth.frame_bounds()
+    return sorted((u1 - u0, v1 - v0))
 
 
 @dataclass(frozen=True)
@@ -38,6 +61,8 @@ class GarmentFacts:
     flat_width: float
     flat_height: float
     source: str = ""
+    body_width: float = None
+    body_height: float = None
 
     def __post_init__(self):
         if not isinstance(self.kind, str) or not self.kind:
@@ -55,6 +80,18 @@ class GarmentFacts:
             raise DataError(f"garment facts: flat_height {self.flat_height:g} exceeds "
                             f"flat_width {self.flat_width:g} (width is the first principal "
                             "axis, the longer one)")
+        body = [getattr(self, key) for key in BODY_FLUENTS]
+        if any(v is not None for v in body):
+            for key in BODY_FLUENTS:
+                v = getattr(self, key)
+                if not (isinstance(v, (int, float)) and not isinstance(v, bool)
+                        and math.isfinite(v) and v > 0):
+                    raise DataError(f"garment facts: {key} must be a length > 0 in metres "
+                                    f"(or both body extents absent), got {v!r}")
+                object.__setattr__(self, key, float(v))
+            if self.body_height > self.body_width:
+                raise DataError(f"garment facts: body_height {self.body_height:g} exceeds "
+                                f"body_width {self.body_width:g} (width is the longer one)")
 
     # -- the flat extents as fluents ----------------------------------------------------
     def flat_value(self, fluent):
@@ -70,17 +107,34 @@ class GarmentFacts:
         """{fluent: flat value} of width and height."""
         return {name: getattr(self, key) for key, name in FLAT_FLUENTS.items()}
 
+    @property
+    def body(self):
+        """{fluent: extent} of width and height once every sleeve is folded; None when the
+        body is not known."""
+        if self.body_width is None:
+            return None
+        return {name: getattr(self, key) for key, name in BODY_FLUENTS.items()}
+
     # -- constructors -----------------------------------------------------------------
     @classmethod
-    def from_state(cls, state, sleeves=2, kind="unknown", source="flat state"):
+    def from_state(cls, state, sleeves=2, kind="unknown", source="flat state", like=None):
         """The facts of a garment whose flat state is ``state`` ({fluent: value}, holding
-        width and height)."""
+        width and height). ``like``: the facts of the same garment from its outline, whose
+        body extents are taken in the proportion of the two flat extents (each axis by its
+        own); without it the body is unknown."""
         missing = [n for n in FLAT_FLUENTS.values() if n not in state]
         if missing:
             raise DataError(f"garment facts: the flat state lacks {', '.join(missing)}")
         w, h = float(state["width"]), float(state["height"])
-        return cls(kind=kind, sleeves=int(sleeves), flat_width=max(w, h), flat_height=min(w, h),
-                   source=source)
+        w, h = max(w, h), min(w, h)
+        body = {}
+        if like is not None and like.body is not None:
+            body = dict(body_width=like.body_width * w / like.flat_width,
+                        body_height=like.body_height * h / like.flat_height)
+            if body["body_height"] > body["body_width"]:
+                body = {}        # the proportions do not carry over: the body stays unknown
+        return cls(kind=kind, sleeves=int(sleeves), flat_width=w, flat_height=h,
+                   source=source, **body)
 
     @classmethod
     def from_garment(cls, garment, source=None):
@@ -90,9 +144,11 @@ class GarmentFacts:
         axes' extents, as perception measures them)."""
         x0, y0, x1, y1 = garment.outline.bounds
         sides = sorted((x1 - x0, y1 - y0))
+        body = body_extents(garment) if garment.has_sleeves else sides
         kind = garment.kind
         return cls(kind=kind, sleeves=2 if garment.has_sleeves else 0,
                    flat_width=sides[1], flat_height=sides[0],
+                   body_width=body[1], body_height=body[0],
                    source=source or f"{kind} outline" + (
                        f" (seed {garment.seed})" if garment.seed is not None else ""))
 
@@ -126,9 +182,10 @@ class GarmentFacts:
     @classmethod
     def from_dict(cls, d, source="<dict>"):
         try:
+            body = {k: None if d.get(k) is None else float(d[k]) for k in BODY_FLUENTS}
             return cls(kind=str(d["kind"]), sleeves=int(d["sleeves"]),
                        flat_width=float(d["flat_width"]), flat_height=float(d["flat_height"]),
-                       source=str(d.get("source", "")))
+                       source=str(d.get("source", "")), **body)
         except (KeyError, TypeError, ValueError) as exc:
             raise DataError(f"{source}: malformed garment facts ({type(exc).__name__}: "
                             f"{exc})") from None
