@@ -812,11 +812,12 @@ def learnability(experience, results, utility, ops):
     g_tr = view(experience.start + experience.delta) - view(experience.start)
     pred, act = [], []
     for r in results:
-        div = ops.scales.divisor(GarmentFacts.from_dict(r["closed"]["garment_facts"]))
+        facts = GarmentFacts.from_dict(r["closed"]["garment_facts"])
         for e in r["closed"]["errors"]:
             m = ex_ops == e["operator"]
             if m.sum() < 8:
                 continue
+            div = ops.operator(e["operator"]).divisor(facts)
             gbm = GradientBoostingRegressor(n_estimators=150, max_depth=2, learning_rate=0.05,
                                             random_state=0).fit(z_tr[m], g_tr[m])
             b, a = np.array(e["observed_before"]), np.array(e["observed_after"])

@@ -69,10 +69,13 @@ def test_a_closed_loop_execution_records_prediction_and_observation(towel_run, m
         assert s["primitive"]["primitive"].startswith("fold_half_")     # a towel: no sleeves
         assert isinstance(s["region"]["inside"], bool)
         # the region's deviation is in spreads of metres: the width's spread (relative to
-        # the flat width in the model) times the flat width
+        # the flat width in the model) times what the fold measures the width in, for a
+        # towel's half fold its body reference (its flat width over the body ratio)
         w = names.index("width")
+        ref = facts.flat["width"] / ops.scales.body_ratio["width"]
+        assert ops.operator(s["operator"]).divisor(facts)[w] == pytest.approx(ref)
         spread = max(0.25 * ops.scales.nonzero("delta_std")[w],
-                     ops.operator(s["operator"]).spread[w]) * facts.flat["width"]
+                     ops.operator(s["operator"]).spread[w]) * ref
         assert s["region"]["deviation"]["width"] == pytest.approx(
             (obs["fluents_after"]["width"] - s["plan_prediction"]["fluents_after"]["width"])
             / spread, abs=1e-3)

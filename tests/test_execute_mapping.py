@@ -142,6 +142,9 @@ class _Proportional:
     def as_state(self, x):
         return self.ops.as_state(x)
 
+    def operator(self, name):
+        return self.ops.operator(name)
+
     def apply(self, x, name, flat=None):
         y = np.array(self.ops.apply(x, name, flat), float)
         if name == "fold_half_v":

@@ -41,6 +41,7 @@ def test_version_1_files_still_read(model, tmp_path, table):
     doc = json.loads(model.save(tmp_path / "v2.json").read_text())
     doc["version"] = 1
     del doc["scales"]["relative_fluents"]
+    del doc["scales"]["body_ratio"]          # of the relative fluents: none in version 1
     for key in ("support_min", "support_max"):
         del doc["demonstrations"][key]
     for op in doc["operators"]:
@@ -230,7 +231,8 @@ def test_operators_share_the_models_scales_and_epsilon(model, tmp_path):
     assert doc["scales"] == {"start_std": sc.start_std.tolist(),
                              "start_range": sc.start_range.tolist(),
                              "delta_std": sc.delta_std.tolist(),
-                             "relative_fluents": ["width", "height"]}
+                             "relative_fluents": ["width", "height"],
+                             "body_ratio": sc.body_ratio}
     back = load_operators(tmp_path / "ops.json")
     assert all(op.scales is back.scales for op in back)
     other = FluentScales(fluent_names=sc.fluent_names, start_std=sc.start_std * 2,

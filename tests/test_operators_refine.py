@@ -95,7 +95,11 @@ def test_experience_from_an_execution(models, table):
     after = np.array([done[0]["observed"]["fluents_after"][n] for n in names])
     assert np.allclose(exp.start[0] + exp.delta[0], after)
     f = ex.initial["garment_facts"]
-    assert exp.divisor[0][names.index("width")] == pytest.approx(f["flat_width"])
+    # a towel's half fold measures it against its body reference: all of it is body
+    assert f["body_width"] == pytest.approx(f["flat_width"])
+    assert exp.divisor[0][names.index("width")] == pytest.approx(
+        f["body_width"] / ops.scales.body_ratio["width"])
+    assert not exp.extra.any()                             # no sleeves, no sleeve extras
     with pytest.raises(DataError, match="garment facts"):
         from_executions([{"steps": ex.to_dict()["steps"]}], ops)
 
@@ -181,3 +185,30 @@ def test_refining_in_rounds_pools_each_rounds_folds_of_the_same_garments(models,
     assert "2 rounds" in eff["source"]
     with pytest.raises(DataError, match="rounds must be an integer >= 1, got 0"):
         refine_by_experience(utility, ops, rounds=0, garments=garments)
+
+
+def test_a_sleeve_folds_extra_is_not_part_of_its_learned_law(operators):
+    """Each step of a long-sleeve shirt's sleeve fold changes the width by the learned law
+    plus the garment's sleeve extra; the law refitted on such steps is the law alone, and
+    the refined model, given the same garment, predicts the whole change again."""
+    from deductive_fold.domain import GarmentFacts
+
+    facts = GarmentFacts.from_kind("long-sleeve-shirt", seed=1)
+    base = synthetic(operators, "fold_sleeve_2")
+    op = operators.operator("fold_sleeve_2")
+    extra = np.tile(op.extra(facts), (len(base), 1))
+    w = list(operators.fluent_names).index("width")
+    assert extra[0, w] < -0.1                      # the arms: a tenth of the flat width
+    exp = Experience(base.fluent_names, base.operators, base.start, base.delta + extra,
+                     base.divisor, base.garments, extra)
+    assert np.allclose(exp.learned_delta, base.delta)
+    new = refine_effects(operators, exp).operator("fold_sleeve_2")
+    plain = refine_effects(operators, base).operator("fold_sleeve_2")
+    assert np.allclose(new.effect_intercept, plain.effect_intercept)
+    assert np.allclose(new.effect_slope, plain.effect_slope)
+    # read as if the extra were the fold's own, the law would take it in
+    blind = Experience(base.fluent_names, base.operators, base.start, base.delta + extra,
+                       base.divisor, base.garments)
+    wrong = refine_effects(operators, blind).operator("fold_sleeve_2")
+    assert wrong.effect_mean[w] == pytest.approx(
+        new.effect_mean[w] + extra[0, w] / base.divisor[0, w])

@@ -253,3 +253,54 @@ def test_how_says_which_law_a_step_follows_and_the_numbers_it_compares(split_mod
         assert float(m.group(4)) == pytest.approx(x[names.index("width")], abs=5e-4)
         said += 1
     assert said >= 1
+
+
+def test_a_split_against_the_flat_extent_reads_the_body_reference(split_model, models):
+    """A regime whose condition is on a relative extent alone (``over`` None) compares it
+    with the extent the fold measures the garment in: for a fold after the sleeves, the
+    body reference of a garment whose body is known. The planner, the PDDL's action parts
+    and the narrator's sentence all take that number."""
+    import re
+    from dataclasses import replace
+
+    from deductive_fold.domain import GarmentFacts
+    from deductive_fold.narrator import how
+    from deductive_fold.operators import OperatorModel
+    from deductive_fold.operators.model import Regime
+    from deductive_fold.planner import make_plan
+
+    utility, _ = models
+    op = split_model.operator("fold_half_h")
+    flat_split = replace(op, regime=Regime("width", None, 0.4, op.regime.parts))
+    ops = [flat_split if o.name == "fold_half_h" else o for o in split_model]
+    model = OperatorModel(units=split_model.units, scales=split_model.scales,
+                          epsilon=split_model.epsilon, operators=ops,
+                          features=split_model.features, selection=split_model.selection,
+                          demonstrations=split_model.demonstrations,
+                          training=split_model.training,
+                          hyperparameters=split_model.hyperparameters)
+    facts = GarmentFacts.from_kind("towel", seed=3)
+    x0 = np.array(model.demonstrations["final_mean"], float)
+    names = list(model.fluent_names)
+    x0[names.index("width")], x0[names.index("height")] = facts.flat_width, facts.flat_height
+    plan = make_plan(utility, model, x0, "a flat towel", garment=facts)
+    assert plan.validation["valid"] and plan.validation["states_match"]
+    ref = plan.flat["body_ref_width"]
+    assert ref == pytest.approx(facts.body_width / model.scales.body_ratio["width"], abs=1e-4)
+    text, said = how(plan).text, 0
+    for i, step in enumerate(plan.steps, 1):
+        if step["operator"] != "fold_half_h":
+            continue
+        x = plan.state(i)
+        hi = x[names.index("width")] >= 0.4 * ref
+        assert step["part"] == ("hi" if hi else "lo")
+        block = text.split(f"Step {i}: ")[1].split(f"Step {i + 1}: ")[0]
+        m = re.search(r"is (at least|less than) 0\.400 times its body's reference width "
+                      r"\(long axis\) \(the flat width \(long axis\) a demonstrated t-shirt "
+                      r"with its body would have\): here its width \(long axis\) is "
+                      r"(\d\.\d{3}) m and that reference (\d\.\d{3}) m\.", block)
+        assert m, block
+        assert m.group(1) == ("at least" if hi else "less than")
+        assert float(m.group(3)) == pytest.approx(ref, abs=5e-4)
+        said += 1
+    assert said >= 1

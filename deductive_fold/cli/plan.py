@@ -203,7 +203,7 @@ def _start_and_garment(args, table, operators, utility):
     # the flat extents the plan measures the relative fluents in are the ones the camera
     # saw, as ``execute`` takes them: the same garment and seed give the same first plan
     facts = GarmentFacts.from_state(seen.fluents, facts.sleeves, facts.kind,
-                                    "observed flat state")
+                                    "observed flat state", like=facts)
     return Start(operators.as_state(seen.fluents),
                  f"flat {facts.kind} (seed {args.seed}) as the camera sees it"), facts
 

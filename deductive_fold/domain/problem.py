@@ -10,7 +10,12 @@ The problem has
 - a type ``garment`` and one object of it (``shirt``);
 - one real-valued fluent ``f(?g - garment)`` per fluent of the table;
 - static fluents ``flat_width(?g)``, ``flat_height(?g)``: the garment's flat extents (from
-  its facts, or its initial state), for the operator model's relative fluents;
+  its facts, or its initial state), for the operator model's relative fluents; and where
+  the garment's body is known (its facts' ``body_width``, ``body_height``) and the model
+  has a body ratio (``FluentScales.references``), ``body_ref_width(?g)``,
+  ``body_ref_height(?g)``: its body reference, which every action but a sleeve fold's is
+  in units of, and ``sleeve_extra_width(?g)``, ``sleeve_extra_height(?g)``: what each
+  sleeve fold changes the extent by besides its learned change (added in its effect);
 - one action per operator, ``(?g - garment)``, whose preconditions are its precondition
   region (``lo <= f(?g) <= hi`` on each relevant fluent, widened by the model's epsilon;
   ``lo * flat_f(?g) <= f(?g)`` for a relative fluent) and the bounds on the state it makes,
@@ -56,6 +61,7 @@ from fractions import Fraction
 import numpy as np
 
 from ..errors import DataError, ModelError
+from ..operators.params import BODY_PREFIX, EXTRA_PREFIX
 
 PDDL_RESERVED = {
     "define", "domain", "requirements", "types", "constants", "predicates", "problem",
@@ -279,9 +285,11 @@ def _bound(v, digits, rounding):
 
 
 def flat_extents(model, flat, initial, digits=4):
-    """{relative fluent: exact flat extent}: from ``flat`` (a GarmentFacts or {fluent:
-    value}), else from ``initial`` (the task starts with the garment flat); and a phrase
-    saying which."""
+    """{relative fluent: exact flat extent, and where the garment's body is known
+    ``body_ref_<fluent>``: exact body reference, ``sleeve_extra_<fluent>``: exact sleeve
+    extra (``FluentScales.references``)}: from ``flat`` (a GarmentFacts or such a dict),
+    else from ``initial`` (the task starts with the garment flat); and a phrase saying
+    which."""
     rel = model.scales.relative_fluents
     if not rel:
         return {}, "no relative fluents"
@@ -289,17 +297,48 @@ def flat_extents(model, flat, initial, digits=4):
         x = dict(zip(model.fluent_names, model.as_state(initial).tolist()))
         values, source = {n: x[n] for n in rel}, "the initial state (the garment taken as flat)"
     else:
-        values = flat.flat if hasattr(flat, "flat") else dict(flat)
+        values = model.scales.references(flat)
         source = getattr(flat, "source", "") or "the given flat extents"
     out = {}
     for n in rel:
-        v = values.get(n)
-        if v is None or not (math.isfinite(v) and v > 0):
-            raise DataError(f"the garment's flat {n} must be a length > 0, got {v!r}")
-        out[n] = exact(v, digits)
-        if out[n] <= 0:
-            raise DataError(f"the garment's flat {n} {v!r} rounds to 0 at {digits} places")
+        for key, what in ((n, "flat"), (BODY_PREFIX + n, "body reference of its"),
+                          (EXTRA_PREFIX + n, "sleeve extra of its")):
+            v = values.get(key)
+            if v is None and key != n:
+                continue
+            extra = key.startswith(EXTRA_PREFIX)          # a change: any sign
+            if v is None or not (math.isfinite(v) and (extra or v > 0)):
+                raise DataError(f"the garment's {what} {n} must be a "
+                                f"{'number' if extra else 'length > 0'}, got {v!r}")
+            out[key] = exact(v, digits)
+            if out[key] <= 0 and not extra:
+                raise DataError(f"the garment's {what} {n} {v!r} rounds to 0 at {digits} "
+                                "places")
     return out, source
+
+
+def reference_of(flats, operator_name):
+    """{relative fluent: key of ``flats``} an operator's regions and effects are measured
+    in: the flat extent for a sleeve fold, the body reference (where ``flats`` holds one)
+    for any other (``FluentScales.references``)."""
+    body = not uses_sleeve(operator_name)
+    return {n: BODY_PREFIX + n if body and BODY_PREFIX + n in flats else n
+            for n in flats if not n.startswith((BODY_PREFIX, EXTRA_PREFIX))}
+
+
+def extra_of(flats, operator_name):
+    """{relative fluent: key of ``flats``} of the sleeve extras a sleeve fold changes the
+    fluent by besides its learned change (``FluentScales.references``); {} for any other
+    fold."""
+    if not uses_sleeve(operator_name):
+        return {}
+    return {k[len(EXTRA_PREFIX):]: k for k in flats if k.startswith(EXTRA_PREFIX)}
+
+
+def static_name(key):
+    """The static fluent of a key of ``flat_extents``: ``flat_<fluent>`` for a flat extent,
+    the key itself for a body reference or a sleeve extra."""
+    return key if key.startswith((BODY_PREFIX, EXTRA_PREFIX)) else f"flat_{key}"
 
 
 @dataclass
@@ -315,8 +354,9 @@ class FoldingProblem:
     digits: int
     epsilon: float
     effects: dict = field(default_factory=dict)   # operator name -> ExactOperator
-    flat: dict = field(default_factory=dict)      # relative fluent -> exact flat extent
-    flat_of: dict = field(default_factory=dict)   # relative fluent -> UP Fluent (static)
+    flat: dict = field(default_factory=dict)      # relative fluent (body_ref_<fluent>,
+    #                             sleeve_extra_<fluent>) -> exact flat extent (the others)
+    flat_of: dict = field(default_factory=dict)   # the same keys -> UP Fluent (static)
     resources: list = field(default_factory=list)  # Resources (sleeves, occurrence counts)
     counted: dict = field(default_factory=dict)   # resource name -> UP Fluent (and objects)
 
@@ -324,6 +364,15 @@ class FoldingProblem:
     def sleeves(self):
         """The UP objects of the garment's sleeves (none without sleeve operators)."""
         return list(self.counted.get(SLEEVE_PREDICATE, (None, []))[1])
+
+    def reference(self, operator_name):
+        """{relative fluent: exact extent} the operator's numbers are in units of (its
+        flat extent, or for a fold other than a sleeve fold its body reference)."""
+        return {n: self.flat[k] for n, k in reference_of(self.flat, operator_name).items()}
+
+    def extra(self, operator_name):
+        """{relative fluent: exact sleeve extra} of a sleeve fold ({} otherwise)."""
+        return {n: self.flat[k] for n, k in extra_of(self.flat, operator_name).items()}
 
     def action_key(self, operator_name, state):
         """The key in ``action_of`` of the action an operator takes at the exact ``state``
@@ -335,7 +384,8 @@ class FoldingProblem:
         r = eo.regime
         names = list(self.fluent_of)
         x = [state[n] for n in names]
-        part = r.names[int(bool(r.above(x, self.flat.get(names[r.fluent], 1))))]
+        ref = self.reference(operator_name)
+        part = r.names[int(bool(r.above(x, ref.get(names[r.fluent], 1))))]
         return f"{operator_name}{PART_SEPARATOR}{part}"
 
     def action_instances(self, operator_names):
@@ -378,10 +428,11 @@ class FoldingProblem:
         state = dict(self.initial)
         out = [dict(state)]
         names = list(self.fluent_of)
-        flat = {j: self.flat[n] for j, n in enumerate(names) if n in self.flat}
         for op in operator_names:
-            factor, offset = self.effects[op].law([state[n] for n in names], flat)
-            state = {n: factor[j] * state[n] + offset[j] * self.flat.get(n, 1)
+            ref, extra = self.reference(op), self.extra(op)
+            factor, offset = self.effects[op].law(
+                [state[n] for n in names], {j: ref[n] for j, n in enumerate(names) if n in ref})
+            state = {n: factor[j] * state[n] + offset[j] * ref.get(n, 1) + extra.get(n, 0)
                      for j, n in enumerate(names)}
             out.append(dict(state))
         return out
@@ -518,8 +569,8 @@ def build_problem(model, initial, goal, name="cloth_folding", garment="shirt", d
     problem.add_object(obj)
     res = resources(model, names, flat, occurrences, sleeves, order, order_out)
     fluents = _add_fluents(problem, model.fluent_names, gtype, taken)
-    flat_of = _add_fluents(problem, [f"flat_{n}" for n in flats], gtype, taken)
-    flat_of = {n: flat_of[f"flat_{n}"] for n in flats}
+    flat_of = _add_fluents(problem, [static_name(n) for n in flats], gtype, taken)
+    flat_of = {n: flat_of[static_name(n)] for n in flats}
     initial = {}
     for n, v in zip(model.fluent_names, x):
         initial[n] = exact(v, digits)
@@ -543,10 +594,12 @@ def build_problem(model, initial, goal, name="cloth_folding", garment="shirt", d
             effects[op.name] = eo
             sleeve = counted[SLEEVE_PREDICATE][2] if (
                 SLEEVE_PREDICATE in counted and uses_sleeve(op.name)) else None
+            refs = {n: flat_of[k] for n, k in reference_of(flats, op.name).items()}
+            extras = {n: flat_of[k] for n, k in extra_of(flats, op.name).items()}
             actions[key] = _action(op, replace(eo, factor=factor, offset=offset, regime=None),
-                                   action_name, gtype, fluents, flat_of, limits,
+                                   action_name, gtype, fluents, refs, limits,
                                    applicability, max_cost, sleeve,
-                                   None if part is None else (eo.regime, part))
+                                   None if part is None else (eo.regime, part), extras)
             _add_floor(actions[key], fluents, floor, digits)
             _use_resources(actions[key], op.name, res, counted)
     for n in names:
@@ -645,11 +698,13 @@ def _scaled(c, n, g, flat_of):
 
 
 def _action(op, eo, action_name, gtype, fluents, flat_of, limits, applicability, max_cost,
-            sleeve_type=None, part=None):
+            sleeve_type=None, part=None, extras=None):
     """The action of an operator (or of one part of its regime split, ``part`` = (the
     ExactRegime, the part's name)): the region (or the cost condition), the part's
     condition and the bounds on the state it makes as preconditions, its affine effect as
-    increase/decrease (factor 1) or assign effects."""
+    increase/decrease (factor 1) or assign effects; ``extras`` {fluent: static fluent}: a
+    sleeve fold's change of that fluent besides the learned one, ``(sleeve_extra_f ?g)``
+    added to it."""
     from unified_planning.shortcuts import GE, LE, LT, Div, InstantaneousAction, Minus, Plus, Times
 
     a = (InstantaneousAction(action_name, g=gtype) if sleeve_type is None
@@ -679,17 +734,20 @@ def _action(op, eo, action_name, gtype, fluents, flat_of, limits, applicability,
             bound = Fraction(float(max_cost)) ** 2
             a.add_precondition(LE(Plus(*terms) if len(terms) > 1 else terms[0], bound))
     for j, n in enumerate(names):
-        if not eo.changes[j]:
+        if not eo.changes[j] and (extras or {}).get(n) is None:
             continue
         k, c = eo.factor[j], eo.offset[j]
         f, off = fluents[n](g), _scaled(c, n, g, flat_of)
+        extra = (extras or {}).get(n)
         value = Plus(f, off) if k == 1 else off if k == 0 else Plus(Times(k, f), off)
+        if extra is not None:                # a sleeve fold's extra, added to its change
+            value = Plus(value, extra(g))
         lo, hi, lo_rel, hi_rel = limits.get(n, (-math.inf, math.inf, -math.inf, math.inf))
         for bound, rel, test in ((lo, False, GE), (hi, False, LE), (lo_rel, True, GE),
                                  (hi_rel, True, LE)):
             if not math.isinf(bound):
                 a.add_precondition(test(value, _scaled(bound, n, g, flat_of) if rel else bound))
-        if k != 1:
+        if k != 1 or extra is not None:
             a.add_effect(f, value)
         elif c > 0:
             a.add_increase_effect(f, off)

@@ -80,13 +80,13 @@ def from_executions(executions, model, skip_flagged=True):
     it, with its garment's flat extents. A step flagged as a fault (``skip_flagged``) is
     left out: it is not what the operator does."""
     names = list(model.fluent_names)
-    ops, start, delta, div, garments = [], [], [], [], []
+    ops, start, delta, div, garments, extra = [], [], [], [], [], []
     for i, ex in enumerate(executions):
         facts = (ex.get("initial") or {}).get("garment_facts")
         if facts is None and model.relative_fluents:
             raise DataError(f"execution {i} has no garment facts; the operators measure "
                             + ", ".join(model.relative_fluents) + " relative to them")
-        d = model.scales.divisor(GarmentFacts.from_dict(facts) if facts else None)
+        facts = GarmentFacts.from_dict(facts) if facts else None
         g = ex.get("garment") or {}
         who = f"{g.get('kind', '?')}:{g.get('seed', '?')}:{i}"
         for s in ex.get("steps", []):
@@ -104,11 +104,13 @@ def from_executions(executions, model, skip_flagged=True):
             ops.append(s["operator"])
             start.append(b)
             delta.append(a - b)
-            div.append(d)
+            op = model.operator(s["operator"])
+            div.append(op.divisor(facts))
+            extra.append(op.extra(facts))
             garments.append(who)
     m = len(names)
     return Experience(names, ops, np.reshape(start, (-1, m)), np.reshape(delta, (-1, m)),
-                      np.reshape(div, (-1, m)), garments)
+                      np.reshape(div, (-1, m)), garments, np.reshape(extra, (-1, m)))
 
 
 ROUNDS = 2
@@ -157,7 +159,7 @@ def _by_garment(exp, docs):
     """``exp`` with each transition's garment named ``kind:seed`` (the same in every
     round) instead of ``from_executions``'s ``kind:seed:index``."""
     return Experience(exp.fluent_names, list(exp.operators), exp.start, exp.delta,
-                      exp.divisor, [g.rsplit(":", 1)[0] for g in exp.garments])
+                      exp.divisor, [g.rsplit(":", 1)[0] for g in exp.garments], exp.extra)
 
 
 def _pool(parts):
@@ -167,4 +169,5 @@ def _pool(parts):
                       np.vstack([p.start.reshape(-1, m) for p in parts]),
                       np.vstack([p.delta.reshape(-1, m) for p in parts]),
                       np.vstack([p.divisor.reshape(-1, m) for p in parts]),
-                      [g for p in parts for g in p.garments])
+                      [g for p in parts for g in p.garments],
+                      np.vstack([p.extra.reshape(-1, m) for p in parts]))

@@ -197,8 +197,10 @@ class _Loop:
             spread = np.maximum(spread, self.operators.operator(name).spread)
         else:
             spread = np.maximum(spread, self.spread)
-        # the spreads are in model coordinates (relative fluents per flat extent); x is not
-        spread = spread * self.operators.scales.divisor(self.facts)
+        # the spreads are in model coordinates (relative fluents per flat extent, or per
+        # body reference for a fold after the sleeves); x is not
+        spread = spread * (self.operators.operator(name).divisor(self.facts) if name
+                           is not None else self.operators.scales.divisor(self.facts))
         z = {n: float((x[j] - pred[j]) / spread[j]) for j, n in enumerate(self.names)
              if n in watched}
         outside = sorted((n for n, v in z.items() if abs(v) > self.settings.tolerance),
@@ -396,14 +398,17 @@ class _Loop:
 
     def garment_facts(self, cloth, x, plan):
         """The facts every plan of the loop is made for: a given plan's, else the first
-        observation's flat extents, with the sleeves still out on the cloth."""
+        observation's flat extents (and the body in proportion, ``GarmentFacts.from_state``),
+        with the sleeves still out on the cloth."""
         if plan is not None and plan.garment_facts() is not None:
             return plan.garment_facts()
+        # the body in the proportions of the garment's outline with its sleeves folded
+        like = GarmentFacts.from_garment(cloth.garment)
         if plan is not None and plan.flat:
             return GarmentFacts.from_state(plan.flat, sleeves_left(cloth), cloth.garment.kind,
-                                           "the plan's flat extents")
+                                           "the plan's flat extents", like=like)
         return GarmentFacts.from_state(self.fluents(x), sleeves_left(cloth),
-                                       cloth.garment.kind, "observed flat state")
+                                       cloth.garment.kind, "observed flat state", like=like)
 
     def finish(self, reason, exc):
         """The loop's end for a planner's error; with the operators that only the limits on

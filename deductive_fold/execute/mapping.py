@@ -199,9 +199,9 @@ def choose_fold(operators, name, state, cloth, flat=None, measure=cloth_fluents)
     fam = fold_family(operators, name, state, flat)
     names = list(operators.fluent_names)
     used = [n for n in PRINCIPAL_FLUENTS if n in names]
-    # the spreads in table units: relative fluents' are per flat extent
+    # the spreads in table units: relative fluents' are per flat extent (body reference)
     spread = dict(zip(names, operators.scales.nonzero("delta_std")
-                      * operators.scales.divisor(flat)))
+                      * operators.operator(name).divisor(flat)))
     before = measure(cloth)
     missing = [n for n in used if n not in before]
     if missing:

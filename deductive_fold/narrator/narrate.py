@@ -18,6 +18,7 @@ import numpy as np
 
 from ..errors import DataError, ModelError
 from ..operators.groups import in_group
+from ..operators.params import BODY_PREFIX
 from .phrasebook import packaged_phrasebook
 
 
@@ -306,15 +307,17 @@ def how(plan, pb=None, n_changes=3):
                                   u1=w.num(s["utility_after"], "utility",
                                            f"steps[{i}].utility_after")))
         if op.regime is not None and s.get("part"):
-            out.append(_regime_sentence(w, plan, op.regime, s, i))
+            out.append(_regime_sentence(w, plan, op, s, i))
     return Narration("how", out, {"operators": plan.operators})
 
 
-def _regime_sentence(w, plan, regime, s, i):
+def _regime_sentence(w, plan, op, s, i):
     """Which of an operator's two laws (``Operator.regime``) the step follows, and the
     state's numbers its condition compares: the part the plan records (``steps[i].part``),
-    which the planner took by the same exact condition."""
+    which the planner took by the same exact condition (against the flat extent, or for a
+    fold after the sleeves the body reference where the plan has one)."""
     pb = w.pb
+    regime = op.regime
     f = regime.fluent
     cmp = pb.word("at_least" if s["part"] == regime.parts[1].name else "less_than")
     value = w.num(s["fluents_before"][f], "fluent", f"steps[{i}].fluents_before.{f}")
@@ -325,9 +328,12 @@ def _regime_sentence(w, plan, regime, s, i):
         return w.sentence("how_regime_ratio", step=i, fluent=pb.fluent_name(f), cmp=cmp,
                           threshold=threshold, over=pb.fluent_name(o), value=value,
                           unit=pb.unit(f), ref=ref, unit_over=pb.unit(o))
-    ref = w.num((plan.flat or {}).get(f, 1.0), "fluent", f"flat.{f}")
-    return w.sentence("how_regime_flat", step=i, fluent=pb.fluent_name(f), cmp=cmp,
-                      threshold=threshold, value=value, unit=pb.unit(f), ref=ref)
+    flat = plan.flat or {}
+    key = BODY_PREFIX + f if not op.folds_sleeve and BODY_PREFIX + f in flat else f
+    ref = w.num(flat.get(key, 1.0), "fluent", f"flat.{key}")
+    return w.sentence("how_regime_flat" if key == f else "how_regime_body", step=i,
+                      fluent=pb.fluent_name(f), cmp=cmp, threshold=threshold, value=value,
+                      unit=pb.unit(f), ref=ref)
 
 
 # -- why not ------------------------------------------------------------------------------

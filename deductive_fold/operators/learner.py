@@ -77,8 +77,18 @@ from ..errors import DataError, ModelError
 from ..fluents import is_length_unit
 from ..progress import progress
 from .effects import MIN_MEMBERS, fit_effects
+from .groups import in_group
 from .labels import majority, mirror_merged
-from .model import MAX_EPSILON, FluentScales, Operator, OperatorModel, extent_log_ratios
+from .model import (
+    FLAT_CEILING,
+    MAX_EPSILON,
+    MIN_BODY_RATIO,
+    MIN_ORDER_VIDEOS,
+    FluentScales,
+    Operator,
+    OperatorModel,
+    extent_log_ratios,
+)
 from .params import (
     CLUSTER_ON,
     FLUENT_WEIGHTS,
@@ -334,6 +344,7 @@ class OperatorLearner(BaseEstimator):
         op_names = self._name_operators(parts, names, scales.delta_std)
         self.notes_ += [f"operator {n}: {note}" for n, part in zip(op_names, parts)
                         for note in part["notes"]]
+        scales = replace(scales, body_ratio=self._body_ratio(trans, op_names))
         epsilon, eps_info = self._epsilon(trans, parts, scales.start_range)
         ops = [Operator(name=n, scales=scales, epsilon=epsilon, **part)
                for n, part in zip(op_names, parts)]
@@ -363,6 +374,25 @@ class OperatorLearner(BaseEstimator):
                              operators=ops, features=features, selection=self.selection_,
                              demonstrations=demos, training=training,
                              hyperparameters=self.get_params(), notes=self.notes_)
+
+    def _body_ratio(self, trans, op_names):
+        """{relative fluent: median over the training videos of its value (model
+        coordinates: per flat extent) at the end of the video's last sleeve fold}: how much
+        of a training garment is body, once its sleeves are folded. None without sleeve
+        operators, or with fewer than ``MIN_ORDER_VIDEOS`` videos that fold a sleeve."""
+        rel = [j for j, n in enumerate(trans.fluent_names) if n in set(self.relative_)]
+        sleeve = np.isin(self.labels_, [i for i, n in enumerate(op_names)
+                                        if in_group(n, "sleeve")])
+        ends = []
+        for v in np.unique(trans.videos[sleeve]):
+            idx = np.flatnonzero(sleeve & (trans.videos == v))
+            ends.append(trans.end[idx[np.argmax(trans.end_frames[idx])]])
+        if not rel or len(ends) < MIN_ORDER_VIDEOS:
+            return None
+        med = np.median(np.array(ends), axis=0)
+        out = {trans.fluent_names[j]: float(med[j]) for j in rel
+               if MIN_BODY_RATIO <= med[j] <= FLAT_CEILING}
+        return out or None
 
     @staticmethod
     def _states_in_model_coordinates(sub, rel):

@@ -22,16 +22,24 @@ fluent in the garment's flat, unfolded state), so the same operator folds a smal
 large garment: its region, example, effect and scales are in those units. Every method
 that takes a state takes it in the table's absolute units with ``flat`` (a GarmentFacts
 or {fluent: flat value}) and divides by it first; a model without relative fluents (all
-version-1 files) needs no ``flat``.
+version-1 files) needs no ``flat``. A fold that is not a sleeve fold divides by the
+garment's body reference instead where its body is known (``FluentScales.references``):
+the flat extents a training t-shirt with the same body would have; and a sleeve fold
+changes an extent by its learned change plus the garment's sleeve extra, so that folding
+the sleeves leads to the garment's own body.
 
 The spreads of the fluents over the training transitions (``FluentScales``: start_std,
 start_range, delta_std, as the JSON names them) and epsilon belong to the model; each of its
-operators is made with a reference to them, nothing is filled in afterwards.
+operators is made with a reference to them, nothing is filled in afterwards. The one
+number the scales hold that the operators' laws decide, the sleeve folds' response to an
+extra change (``FluentScales.sleeve_response``), an OperatorModel derives when it is made;
+where it differs from its scales', its operators are copied onto scales that hold it.
 
 The model saves and loads as JSON (schema ``deductive-fold/operator-model``).
 """
 
-from dataclasses import dataclass, field
+import math
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -40,7 +48,7 @@ from .. import fields
 from ..artifacts import read_json, write_json
 from ..errors import DataError, ModelError
 from ..table import MAX_FLUENT_MAGNITUDE
-from .params import CLUSTER_ON, EXTENT_FLUENTS
+from .params import BODY_PREFIX, CLUSTER_ON, EXTENT_FLUENTS, EXTRA_PREFIX
 
 SCHEMA = "deductive-fold/operator-model"
 VERSION = 3     # 3: regime splits of an effect; 2: linear effects (intercept, slope) and
@@ -57,6 +65,13 @@ DEMONSTRATION_VECTORS = ("final_mean", "final_std", "state_std")
 # where a relative extent's precondition bound reaching the flat size is lifted to (see
 # Operator.region)
 FLAT_CEILING = 1.25
+# the smallest body ratio a model file may hold: sleeves that take more than 90% of an
+# extent leave no body to measure against
+MIN_BODY_RATIO = 0.1
+# the least response of the sleeve folds' extent to an extra change (beta): below it, an
+# extra would have to be huge to move the extent; none is given
+MIN_SLEEVE_RESPONSE = 0.1
+SLEEVES = 2     # the sleeves of a garment that has sleeves (domain.problem.SLEEVE_OBJECTS)
 # the demonstrations' order of sleeve folds is a rule of the domain where this share of
 # them (and at least this many) fold every sleeve before any other fold (sleeves_first)
 SLEEVES_FIRST_SUPPORT = 0.9
@@ -100,6 +115,16 @@ class FluentScales:
     start_range: np.ndarray     # max - min of F_start: the unit of epsilon
     delta_std: np.ndarray       # std of dF: how far an operator moves a fluent, relatively
     relative: np.ndarray = None  # bool (m,): fluent in units of the garment's flat value
+    # {relative fluent: the training garments' extent once every sleeve is folded, per flat
+    # extent} (median over the demonstrations; None: no sleeve operators, or an older file).
+    # It turns a garment's body into the reference of its other folds (``divisor``)
+    body_ratio: dict = None
+    # {relative fluent: (alpha, beta)}: where the model's own sleeve folds, one per sleeve
+    # of a garment with sleeves (two) in the demonstrations' order, take an extent (per flat
+    # extent) from the flat garment when each also changes it by eps: alpha + beta * eps.
+    # Derived from the operators by OperatorModel (not saved); None: alpha = body_ratio,
+    # beta = 2
+    sleeve_response: dict = None
     s: np.ndarray = field(init=False, repr=False)   # start_std, 1 where 0: the cost's divisor
 
     def __post_init__(self):
@@ -117,6 +142,14 @@ class FluentScales:
             v.setflags(write=False)
             object.__setattr__(self, key, v)
         object.__setattr__(self, "s", self.nonzero("start_std"))
+        if self.body_ratio is not None:
+            ratio = {str(n): float(v) for n, v in dict(self.body_ratio).items()}
+            bad = [n for n in ratio if n not in self.relative_fluents]
+            if bad:
+                raise ValueError(f"scales.body_ratio names {bad}, which are not relative fluents")
+            if not all(math.isfinite(v) and v > 0 for v in ratio.values()):
+                raise ValueError(f"scales.body_ratio must hold numbers > 0, got {ratio}")
+            object.__setattr__(self, "body_ratio", ratio or None)
 
     def nonzero(self, key):
         """The scale ``key`` with 1 for a constant fluent (it is never relevant, and a
@@ -128,10 +161,11 @@ class FluentScales:
     def relative_fluents(self):
         return [n for n, r in zip(self.fluent_names, self.relative) if r]
 
-    def divisor(self, flat):
+    def divisor(self, flat, body=False):
         """(m,) what a state is divided by into model coordinates: the garment's flat value
         of each relative fluent (from ``flat``, a GarmentFacts or {fluent: value}), 1
-        elsewhere."""
+        elsewhere. ``body`` (an operator that folds no sleeve): its body reference instead
+        where the garment's body is known (``references``)."""
         d = np.ones(len(self.fluent_names))
         if not self.relative.any():
             return d
@@ -139,19 +173,81 @@ class FluentScales:
             raise ModelError("the operators measure " + ", ".join(self.relative_fluents) +
                              " relative to the garment's flat extents; give the garment's "
                              "facts (its kind, outline or flat state)")
-        values = flat.flat if hasattr(flat, "flat") else dict(flat)
+        values = self.references(flat)
         for j in np.flatnonzero(self.relative):
             n = self.fluent_names[j]
-            v = values.get(n)
+            v = values.get(BODY_PREFIX + n) if body else None
+            if v is None:
+                v = values.get(n)
             if v is None or not (np.isfinite(v) and v > 0):
                 raise DataError(f"the garment's flat {n} must be a length > 0, got {v!r}")
             d[j] = float(v)
         return d
 
+    def references(self, flat):
+        """{fluent: flat extent, ``body_ref_<fluent>``: body reference,
+        ``sleeve_extra_<fluent>``: sleeve extra} of ``flat`` (a GarmentFacts, or such a
+        dict, returned as it is).
+
+        The body reference of an extent is what a training garment's flat extent would be
+        for this garment's body: its extent once every sleeve is folded
+        (``GarmentFacts.body_width``) divided by ``body_ratio``, the training garments'
+        extent then per flat extent. A fold other than a sleeve fold measures the garment
+        against it, so its region and effect, learned on t-shirts after their sleeves,
+        apply to a long-sleeve shirt's body (whose arms make its flat width far larger) and
+        to a towel (which has nothing to fold first) where they apply to a t-shirt's body.
+
+        The sleeve extra of an extent is what each of the garment's sleeve folds takes of
+        it besides the learned change (metres; negative: more), such that the model's
+        sleeve folds, one per sleeve (a garment with sleeves has two, ``SLEEVES``; the
+        facts' ``sleeves`` count those still out, and the extra is the garment's, whichever
+        is folded first) in the demonstrations' order, lead from the flat garment to its
+        body, where the other folds take over, and not to the training t-shirts'
+        proportions (a long-sleeve shirt's sleeves take a third of its flat width, a
+        training t-shirt's a tenth): ``(body / flat - alpha) / beta * flat`` with
+        ``sleeve_response``'s alpha and beta (without one, ``(body - body_ratio * flat) /
+        2``). Without a known body (a garment known by its flat state only) or a body ratio
+        (no sleeve operators), the reference is the flat extent and the extra 0; nor is
+        there an extra once no sleeve is out."""
+        if not hasattr(flat, "flat"):
+            return dict(flat)
+        out = dict(flat.flat)
+        body = getattr(flat, "body", None)
+        sleeves = int(getattr(flat, "sleeves", 0) or 0)
+        if body and self.body_ratio:
+            for n, r in self.body_ratio.items():
+                if n not in body or n not in out:
+                    continue
+                out[BODY_PREFIX + n] = float(body[n]) / r
+                if not sleeves:
+                    continue
+                alpha, beta = (r, float(SLEEVES)) if self.sleeve_response is None else \
+                    self.sleeve_response.get(n, (None, None))
+                if beta is not None and beta >= MIN_SLEEVE_RESPONSE:
+                    out[EXTRA_PREFIX + n] = (float(body[n]) / out[n] - alpha) / beta * out[n]
+        return out
+
+    def extra(self, flat):
+        """(m,) the sleeve extra of each fluent (``references``; metres): 0 where none is
+        known."""
+        e = np.zeros(len(self.fluent_names))
+        if flat is None or not self.relative.any():
+            return e
+        values = self.references(flat)
+        for j in np.flatnonzero(self.relative):
+            v = values.get(EXTRA_PREFIX + self.fluent_names[j])
+            if v is not None:
+                if not np.isfinite(v):
+                    raise DataError(f"the garment's sleeve extra of {self.fluent_names[j]} "
+                                    f"must be a number, got {v!r}")
+                e[j] = float(v)
+        return e
+
     def to_dict(self):
         return {**{k: getattr(self, k).tolist() for k in ("start_std", "start_range",
                                                            "delta_std")},
-                "relative_fluents": self.relative_fluents}
+                "relative_fluents": self.relative_fluents,
+                **({} if self.body_ratio is None else {"body_ratio": dict(self.body_ratio)})}
 
 
 @dataclass(kw_only=True, eq=False)
@@ -203,6 +299,26 @@ class Operator:
     def relative(self):
         return self.scales.relative
 
+    @property
+    def folds_sleeve(self):
+        """Whether it is a sleeve fold (group ``sleeve``, ``operators.groups``)."""
+        from .groups import in_group
+
+        return in_group(self.name, "sleeve")
+
+    def divisor(self, flat):
+        """(m,) what it divides a state by into model coordinates: the garment's flat
+        extents for a sleeve fold, its body reference for any other fold
+        (``FluentScales.references``)."""
+        return self.scales.divisor(flat, body=not self.folds_sleeve)
+
+    def extra(self, flat):
+        """(m,) what it changes besides its learned change (metres): the garment's sleeve
+        extras for a sleeve fold, 0 for any other (``FluentScales.references``)."""
+        if not self.folds_sleeve:
+            return np.zeros(len(self.fluent_names))
+        return self.scales.extra(flat)
+
     # -- what it needs --------------------------------------------------------------------
     @property
     def n_members(self):
@@ -238,7 +354,7 @@ class Operator:
         if x.shape[-1] != len(self.example):
             raise DataError(f"a state has {x.shape[-1]} fluents; operator {self.name!r} "
                             f"expects {len(self.example)}")
-        return x / self.scales.divisor(flat)
+        return x / self.divisor(flat)
 
     def precondition_cost(self, state, flat=None):
         """||W (pg - pg_u) / s||_2: 0 at the example; a scalar per state."""
@@ -287,7 +403,7 @@ class Operator:
         if self.regime is None:
             return None
         x = np.asarray(state, float)
-        side = self.regime.above(x, self.scales.divisor(flat), self.fluent_names)
+        side = self.regime.above(x, self.divisor(flat), self.fluent_names)
         return side.astype(int) if np.ndim(side) else int(side)
 
     def law(self, state, flat=None):
@@ -302,12 +418,13 @@ class Operator:
 
     def delta(self, state, flat=None):
         """The predicted change dF at ``state`` (absolute units):
-        (intercept + slope * F) in model coordinates, times the flat extents; with a regime
-        split, the law of the part the state lies in."""
-        div = self.scales.divisor(flat)
+        (intercept + slope * F) in model coordinates, times the flat extents (the body
+        reference), plus a sleeve fold's extra (``extra``); with a regime split, the law
+        of the part the state lies in."""
+        div = self.divisor(flat)
         z = self._states(state, flat)
         a, b = self.law(state, flat)
-        return (a + b * z) * div
+        return (a + b * z) * div + self.extra(flat)
 
     def apply(self, state, flat=None):
         """The predicted next state: state + dF(state)."""
@@ -540,9 +657,37 @@ class OperatorModel:
             if op.scales is not scales or op.epsilon != self.epsilon:
                 raise ModelError(f"operator {op.name!r} was made with other scales or another "
                                  "epsilon than its model's")
+        response = self._sleeve_response()
+        if response != scales.sleeve_response:      # the scales its operators' laws make
+            self.scales = scales = replace(scales, sleeve_response=response)
+            self.operators = [replace(op, scales=scales) for op in self.operators]
         names = [op.name for op in self.operators]
         if len(set(names)) != len(names):
             raise ModelError(f"operator names are not unique: {names}")
+
+    def _sleeve_response(self):
+        """``FluentScales.sleeve_response`` of the operators: their sleeve folds in model
+        order (the demonstrations'), one per sleeve of a garment with sleeves (the last
+        again where the model has fewer sleeve folds), each law ``dz = a + b z`` (the one law of
+        an operator split in regimes) composed from z = 1 with an extra eps each. None
+        without a body ratio or sleeve folds."""
+        from .groups import in_group
+
+        if not self.scales.body_ratio:
+            return None
+        sleeve = [op for op in self.operators if in_group(op.name, "sleeve")]
+        if not sleeve:
+            return None
+        seq = [sleeve[min(k, len(sleeve) - 1)] for k in range(SLEEVES)]
+        out = {}
+        for n in self.scales.body_ratio:
+            j = self.fluent_names.index(n)
+            alpha, beta = 1.0, 0.0
+            for op in seq:
+                a, b = float(op.effect_intercept[j]), float(op.effect_slope[j])
+                alpha, beta = (1 + b) * alpha + a, (1 + b) * beta + 1
+            out[n] = (alpha, beta)
+        return out
 
     # -- lookup ---------------------------------------------------------------------------
     def __len__(self):
@@ -689,7 +834,15 @@ class OperatorModel:
         sc = f.obj(f.get(doc, "scales", "", source), "scales", source)
         rel = f.strings(sc.get("relative_fluents", []), "scales.relative_fluents", source,
                         allowed=names)
-        scales = FluentScales(fluent_names=names, relative=[n in rel for n in names], **{
+        body = None
+        if sc.get("body_ratio") is not None:       # absent in older files: no body reference
+            b = f.obj(sc["body_ratio"], "scales.body_ratio", source)
+            f.strings(list(b), "scales.body_ratio", source, allowed=rel)
+            body = {n: f.number(v, f"scales.body_ratio.{n}", source, MIN_BODY_RATIO,
+                                 FLAT_CEILING)
+                    for n, v in b.items()}
+        scales = FluentScales(fluent_names=names, relative=[n in rel for n in names],
+                              body_ratio=body or None, **{
             k: f.numbers(f.get(sc, k, "scales", source), f"scales.{k}", source, m, 0,
                          MAX_FLUENT_MAGNITUDE) for k in ("start_std", "start_range", "delta_std")})
         epsilon = f.number(f.get(doc, "epsilon", "", source), "epsilon", source, 0, MAX_EPSILON)

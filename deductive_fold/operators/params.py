@@ -9,6 +9,9 @@ FLUENT_WEIGHTS = ("decorrelate", "equal")
 REGION_FLUENTS = ("sizes", "relevant")
 CLUSTER_ON = ("changes", "extent_ratios")
 EXTENT_FLUENTS = ("width", "height")   # the box whose log ratios "extent_ratios" clusters on
+# the keys of a garment's references beside {fluent: flat extent} (FluentScales.references):
+BODY_PREFIX = "body_ref_"       # body_ref_<fluent>: the body reference of the other folds
+EXTRA_PREFIX = "sleeve_extra_"  # sleeve_extra_<fluent>: what each sleeve fold takes besides
 MAX_OPERATORS = 64        # largest k: more operators than a fold vocabulary has words
 MAX_START_WEIGHT = 100.0  # beyond it dF no longer counts in the features
 

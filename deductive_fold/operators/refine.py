@@ -49,13 +49,27 @@ MIN_GARMENTS = 4
 class Experience:
     """Transitions the robot made: per transition its operator, the state before and the
     change (table units, (n, m)), the divisor into model coordinates (the garment's flat
-    extents of relative fluents, 1 elsewhere, (n, m)) and the garment it was made on."""
+    extents of relative fluents, or body references, 1 elsewhere, (n, m)), the garment it
+    was made on, and the sleeve extra its fold changes besides the learned change
+    (``Operator.extra``, table units; None: 0 everywhere): a change in model coordinates
+    is ``(delta - extra) / divisor``."""
     fluent_names: list
     operators: list
     start: np.ndarray
     delta: np.ndarray
     divisor: np.ndarray
     garments: list
+    extra: np.ndarray = None
+
+    def __post_init__(self):
+        if self.extra is None:
+            self.extra = np.zeros_like(np.asarray(self.divisor, float))
+
+    @property
+    def learned_delta(self):
+        """(n, m) the part of each change an operator's law is to explain (table units):
+        the change less its sleeve extra."""
+        return self.delta - self.extra
 
     def __len__(self):
         return len(self.operators)
@@ -92,7 +106,7 @@ def refine_effects(model, experience, min_members=MIN_MEMBERS, min_garments=MIN_
             operators.append(op)
             continue
         S = experience.start[idx] / experience.divisor[idx]
-        D = experience.delta[idx] / experience.divisor[idx]
+        D = experience.learned_delta[idx] / experience.divisor[idx]
         intercept, slope, selection = fit_effects(S, D, groups, model.fluent_names,
                                                   min_members, min_garments)
         selection = {**selection, "source": source, "transitions": int(len(idx)),
@@ -143,12 +157,14 @@ def _regime(model, experience, idx, S, D, groups, min_members, min_garments, uti
     """The Regime of one operator's transitions ``idx``, or None (``effects.fit_regimes``)."""
     names = list(model.fluent_names)
     start, div = experience.start[idx], experience.divisor[idx]
+    extra = experience.extra[idx]
     score = None
     if utility is not None:
-        actual = utility(start + D * div)
+        actual = utility(start + D * div + extra)
 
         def score(rows, predicted):
-            return np.abs(utility(start[rows] + predicted * div[rows]) - actual[rows])
+            return np.abs(utility(start[rows] + predicted * div[rows] + extra[rows])
+                          - actual[rows])
     split, report = fit_regimes(start, div, D, groups, names, score=score,
                                 min_members=min_members, min_videos=min_garments)
     if split is None:

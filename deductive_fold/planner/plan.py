@@ -230,7 +230,9 @@ class Plan:
     @property
     def flat(self):
         """The garment's flat extents the plan was made with ({relative fluent: value}, the
-        space's rounded numbers), or None when the operator model has no relative fluents."""
+        space's rounded numbers; and ``body_<fluent>``: the body reference, where the
+        garment's body was known), or None when the operator model has no relative
+        fluents."""
         return dict(self.settings.get("flat") or {}) or None
 
     def garment_facts(self):
@@ -565,10 +567,10 @@ def _step_records(space, utility_of, operators, names):
     unames = utility_of.model_fluent_names
     fl = space.fluent_names
     flat = _flat(space)
-    div = operators.scales.divisor(flat)
     steps, args = [], space.arguments(names)
     for i, name in enumerate(names):
         op = operators.operator(name)
+        div = op.divisor(flat)
         xb, xa = X[i], X[i + 1]
         rel = op.relevant_fluents
         # an operator split in regimes acts by the part whose condition holds (its own action)

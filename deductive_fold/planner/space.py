@@ -6,11 +6,14 @@ initial values rounded to ``digits`` decimal places, and then whatever the actio
 them. An operator's effect on fluent j is affine, ``f_j' = factor_j * f_j + offset_j``
 (``factor`` 1 for a change that does not depend on the state), with ``factor`` and the
 relative ``offset`` rounded to ``digits`` places and the offset of a relative fluent (width,
-height) multiplied by the garment's flat extent (itself rounded to ``digits`` places), as
-the PDDL states it. Region bounds are rounded outwards in model coordinates and multiplied
-by the flat extent too. So an operator applies in the search exactly when its action
-applies in the Problem, a plan found here validates there, and UP's simulator reaches the
-same states to the last digit (a test checks it). Equal states reached by different
+height) multiplied by the garment's flat extent (itself rounded to ``digits`` places; for
+a fold other than a sleeve fold its body reference where the garment's body is known,
+``domain.problem.reference_of``; a sleeve fold's offset plus the garment's sleeve extra,
+``domain.problem.extra_of``), as the PDDL states it. Region bounds are rounded
+outwards in model coordinates and multiplied by the same extent. So an operator applies
+in the search exactly when its action applies in the Problem, a plan found here
+validates there, and UP's simulator reaches the same states to the last digit (a test
+checks it). Equal states reached by different
 orders of operators are equal vectors, which is what the dynamic programming of the beam
 search merges on. The denominators grow with the depth of a plan (10^digits per step of a
 state-dependent effect); a plan of ten steps keeps numbers of about 40 digits, which
@@ -64,14 +67,20 @@ from ..domain.problem import (  # noqa: F401 (APPLICABILITY is re-exported)
     exact,
     exact_bounds,
     exact_operator,
+    extra_of,
     flat_extents,
     quantize,
+    reference_of,
     resources,
 )
 from ..errors import DataError, ModelError
 from ..fluents import fluent_spec, is_length_unit
+from ..operators.params import BODY_PREFIX, EXTRA_PREFIX
 from .errors import UnsupportedProblem
 
+# the static fluents a Problem holds (changed by no action): flat extents, body references
+# and sleeve extras (``domain.problem.static_name``)
+STATIC_PREFIXES = ("flat_", BODY_PREFIX, EXTRA_PREFIX)
 NO_LO = -math.inf    # "unconstrained"
 NO_HI = math.inf
 ONE = Fraction(1)
@@ -446,7 +455,6 @@ class FluentSpace:
         names = list(model.fluent_names)
         x = model.as_state(initial)
         flats, flat_source = flat_extents(model, flat, x, digits)
-        fl = np.array([flats.get(n, ONE) for n in names], dtype=object)
         x0 = np.array([exact(v, digits) for v in x], dtype=object)
         res = resources(model, list(model.names), flat, occurrences, sleeves, order, order_out)
         k, m = len(model.operators), len(names)
@@ -460,14 +468,18 @@ class FluentSpace:
         regimes = [None] * k
         for i, op in enumerate(model.operators):
             eo = exact_operator(op, eps, digits)
+            ref = {n: flats[key] for n, key in reference_of(flats, op.name).items()}
+            fl = np.array([ref.get(n, ONE) for n in names], dtype=object)
+            extra = {n: flats[key] for n, key in extra_of(flats, op.name).items()}
+            ex = np.array([extra.get(n, ZERO) for n in names], dtype=object)
             if eo.regime is not None:
                 r = eo.regime
                 regimes[i] = (r.fluent, r.over, r.threshold if r.over is not None
                               else r.threshold * fl[r.fluent])
                 for j in range(m):
-                    KH[i, j], CH[i, j] = r.factor[1][j], r.offset[1][j] * fl[j]
+                    KH[i, j], CH[i, j] = r.factor[1][j], r.offset[1][j] * fl[j] + ex[j]
             for j, n in enumerate(names):
-                K[i, j], C[i, j] = eo.factor[j], eo.offset[j] * fl[j]
+                K[i, j], C[i, j] = eo.factor[j], eo.offset[j] * fl[j] + ex[j]
                 if eo.regime is None:
                     KH[i, j], CH[i, j] = K[i, j], C[i, j]
                 if op.region_mask[j]:
@@ -538,7 +550,7 @@ class FluentSpace:
         init = _initial_values(problem, ups)
         changed = {e.fluent.fluent().name for a in problem.actions for e in a.effects}
         static = {f.name: init[f.name] for f in ups if f.name not in changed
-                  and f.name.startswith("flat_")}
+                  and f.name.startswith(STATIC_PREFIXES)}
         ups = [f for f in ups if f.name not in static]
         counts = [f for f in ups if f.name.startswith(COUNT_PREFIX)]
         ups = [f for f in ups if not f.name.startswith(COUNT_PREFIX)]
