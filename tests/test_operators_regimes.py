@@ -301,6 +301,7 @@ def test_a_split_against_the_flat_extent_reads_the_body_reference(split_model, m
                       r"(\d\.\d{3}) m and that reference (\d\.\d{3}) m\.", block)
         assert m, block
         assert m.group(1) == ("at least" if hi else "less than")
+        assert float(m.group(2)) == pytest.approx(x[names.index("width")], abs=5e-4)
         assert float(m.group(3)) == pytest.approx(ref, abs=5e-4)
         said += 1
     assert said >= 1
