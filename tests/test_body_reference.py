@@ -81,8 +81,8 @@ def test_references_of_a_garment(operators):
         for op in sleeves:
             z = z + op.effect_intercept[j] + op.effect_slope[j] * z + eps
         assert z * facts.flat[n] == pytest.approx(facts.body[n])
-    # the arms: each sleeve fold takes a tenth of the flat width besides the learned change
-    assert ref["sleeve_extra_width"] < -0.1
+    # the arms: each sleeve fold takes a fifth of the flat width besides the learned change
+    assert ref["sleeve_extra_width"] < -0.15 * facts.flat_width
     # without the operators' response, the extra is the body ratio's share per sleeve
     bare = replace(operators.scales, sleeve_response=None).references(facts)
     assert bare["sleeve_extra_width"] == pytest.approx(

@@ -91,12 +91,21 @@ def test_plan_for_a_garment_is_the_execution_first_plan(run_cli, tmp_path):
     garment from the same view: the same flat extents (the camera's, not the outline's),
     the same first plan, the same predicted gains."""
     plan, out = tmp_path / "plan.json", tmp_path / "ex.json"
-    assert run_cli("plan", "--garment", "long-sleeve-shirt", "--seed", "1", "--no-validate",
-                   "-o", plan)[0] == 0
+    rc, said, _ = run_cli("plan", "--garment", "long-sleeve-shirt", "--seed", "1",
+                          "--no-validate", "-o", plan)
+    assert rc == 0
     rc, _, err = run_cli("execute", "--garment", "long-sleeve-shirt", "--seed", "1",
                          "--no-validate", "--max-steps", "1", "-o", out)
     assert rc == 0, err
     doc, ex = json.loads(plan.read_text()), load_execution(out)
+    # both measure the folds after the sleeves against the same body reference, which the
+    # plan's output states with the plan's numbers
+    flat = doc["settings"]["flat"]
+    assert ex.initial["garment_facts"]["body_width"] == pytest.approx(
+        doc["settings"]["garment"]["body_width"], abs=1e-4)
+    assert (f"measure width against {flat['body_ref_width']:.3f} m and height against "
+            f"{flat['body_ref_height']:.3f} m" in said)
+    assert f"each sleeve fold changes width by {flat['sleeve_extra_width']:+.3f} m" in said
     first = ex.plans[0]
     assert doc["settings"]["garment"]["source"] == "observed flat state"
     seen = first["initial"]

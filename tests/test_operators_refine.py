@@ -198,7 +198,7 @@ def test_a_sleeve_folds_extra_is_not_part_of_its_learned_law(operators):
     op = operators.operator("fold_sleeve_2")
     extra = np.tile(op.extra(facts), (len(base), 1))
     w = list(operators.fluent_names).index("width")
-    assert extra[0, w] < -0.1                      # the arms: a tenth of the flat width
+    assert extra[0, w] < -0.1                      # the arms: a fifth of the flat width
     exp = Experience(base.fluent_names, base.operators, base.start, base.delta + extra,
                      base.divisor, base.garments, extra)
     assert np.allclose(exp.learned_delta, base.delta)

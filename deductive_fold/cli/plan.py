@@ -129,6 +129,26 @@ def pddl_dir(plan_path):
     return plan_path.with_name(plan_path.stem + "_pddl")
 
 
+def body_line(flat):
+    """What a plan's garment body changes (``FluentScales.references``), in a line; "" when
+    the plan measures every fold against the flat extents."""
+    from ..operators.params import BODY_PREFIX, EXTRA_PREFIX
+
+    names = [n for n in flat if not n.startswith((BODY_PREFIX, EXTRA_PREFIX))]
+    ref = [n for n in names if BODY_PREFIX + n in flat]
+    if not ref:
+        return ""
+    line = ("the garment's body is known: the folds after the sleeves measure " +
+            " and ".join(f"{n} against {flat[BODY_PREFIX + n]:.3f} m" for n in ref) +
+            " (flat " + " and ".join(f"{flat[n]:.3f} m" for n in ref) + ")")
+    extra = [n for n in names if EXTRA_PREFIX + n in flat]
+    if extra:
+        line += ("; each sleeve fold changes " +
+                 " and ".join(f"{n} by {flat[EXTRA_PREFIX + n]:+.3f} m" for n in extra) +
+                 " besides its learned change, so the sleeves lead to the body")
+    return line
+
+
 def plan_lines(plan, out=None):
     t, g, s = plan.totals, plan.goal, plan.settings
     mode = ("exhaustive search" if s["mode"] == "exhaustive"
@@ -136,6 +156,9 @@ def plan_lines(plan, out=None):
     lines = [f"plan from {plan.initial['label']} (utility {t['utility_initial']:.3f}) with "
              f"{', '.join(plan.operators_allowed)} ({mode}, at most {s['max_depth']} steps, "
              f"{s['applicability']} preconditions): {t['length']} step(s)"]
+    body = body_line(plan.flat or {})
+    if body:
+        lines.append(body)
     if plan.steps:
         rows = [(st["index"], st["operator"], st["precondition"]["cost"],
                  st["precondition"]["probability"], st["utility_before"], st["utility_after"],
