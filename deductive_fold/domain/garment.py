@@ -141,7 +141,8 @@ class GarmentFacts:
         """The facts of a cloth-world ``Garment`` (a kind made by ``make_garment`` or a
         loaded outline): sleeves from its landmarks, extents from its outline's box in the
         garment frame (a garment is laid out along that frame, so these are its principal
-        axes' extents, as perception measures them)."""
+        axes' extents, as perception measures them), the body's from the box left once both
+        sleeves are folded in (``body_extents``; the outline's own without sleeves)."""
         x0, y0, x1, y1 = garment.outline.bounds
         sides = sorted((x1 - x0, y1 - y0))
         body = body_extents(garment) if garment.has_sleeves else sides

@@ -484,7 +484,7 @@ class FluentSpace:
                     KH[i, j], CH[i, j] = K[i, j], C[i, j]
                 if op.region_mask[j]:
                     RL[i, j], RH[i, j] = eo.region_lo[j] * fl[j], eo.region_hi[j] * fl[j]
-                if eo.changes[j] and n in limits:
+                if (eo.changes[j] or n in extra) and n in limits:
                     lo, hi, lo_rel, hi_rel = limits[n]
                     BL[i, j] = max(lo, lo_rel * fl[j] if math.isfinite(lo_rel) else lo_rel)
                     BH[i, j] = min(hi, hi_rel * fl[j] if math.isfinite(hi_rel) else hi_rel)
