@@ -119,3 +119,22 @@ def test_bad_body_facts_say_what(bad, what):
         GarmentFacts(**{**good, **bad})
     with pytest.raises(DataError, match="malformed"):
         GarmentFacts.from_dict({**good, "body_width": "wide", "body_height": 0.3})
+
+
+def test_sleeves_the_cloth_world_cannot_fold_leave_the_body_unknown(monkeypatch, operators):
+    """An outline whose sleeve landmarks no sleeve fold fits still has facts: its flat
+    extents, and no body (its folds are then measured against the flat garment)."""
+    from deductive_fold.world import primitives
+    from deductive_fold.world.folding import FoldError
+
+    class Stuck:
+        def __init__(self, *args, **kwargs):
+            pass
+
+        def plan(self, cloth):
+            raise FoldError("no sleeve fold fits these landmarks")
+
+    monkeypatch.setattr(primitives, "primitive", lambda label, **kw: Stuck())
+    facts = GarmentFacts.from_kind("t-shirt", seed=1)
+    assert facts.sleeves == 2 and facts.body is None
+    assert operators.scales.references(facts) == facts.flat     # no body reference, no extra

@@ -43,13 +43,17 @@ BODY_FLUENTS = {"body_width": "width", "body_height": "height"}
 def body_extents(garment):
     """(shorter, longer) side of the box of ``garment`` (a cloth-world Garment with
     sleeves) once both its sleeves are folded in by the cloth world's sleeve fold, along
-    the garment frame, metres."""
-    from ..world.folding import Cloth
+    the garment frame, metres; None when the cloth world cannot fold them (an outline
+    whose sleeve landmarks no sleeve fold fits): the body is then not known."""
+    from ..world.folding import Cloth, FoldError
     from ..world.primitives import primitive
 
     cloth = Cloth.lay_flat(garment)
-    for side in ("left", "right"):
-        cloth = primitive(f"fold_{side}_sleeve").plan(cloth).apply(cloth)
+    try:
+        for side in ("left", "right"):
+            cloth = primitive(f"fold_{side}_sleeve").plan(cloth).apply(cloth)
+    except FoldError:
+        return None
     u0, v0, u1, v1 = cloth.frame_bounds()
     return sorted((u1 - u0, v1 - v0))
 
@@ -149,7 +153,7 @@ class GarmentFacts:
         kind = garment.kind
         return cls(kind=kind, sleeves=2 if garment.has_sleeves else 0,
                    flat_width=sides[1], flat_height=sides[0],
-                   body_width=body[1], body_height=body[0],
+                   body_width=body and body[1], body_height=body and body[0],
                    source=source or f"{kind} outline" + (
                        f" (seed {garment.seed})" if garment.seed is not None else ""))
 
