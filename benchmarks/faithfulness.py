@@ -34,8 +34,9 @@ A closed-loop step's prediction is made from the state the camera saw just befor
 last re-plan. ``--replan every`` re-plans from every observation instead of only when an
 observation leaves the predicted region.
 
-For each model, the error of every predicted gain is split fluent by fluent (the utility
-is a sum of one function per fluent) and operator by operator; and the noise floor -- a few
+For each model, r, MAE and bias are given per garment kind (closed and open loop), the
+error of every predicted gain is split fluent by fluent (the utility is a sum of one
+function per fluent) and operator by operator; and the noise floor -- a few
 cloth-world states seen again with other camera seeds, a jittered fold made again -- says
 how close any model could come (``--no-noise`` skips it).
 
@@ -399,6 +400,23 @@ def real_videos(quick, planner, enhsp, progress=False, operators=None):
             status = solve(fp, timeout=30.0).status
         rows.append((v, demo_u, plan.totals["utility_final"], len(plan), valid, status))
     return rows
+
+
+def per_kind(results):
+    """{garment kind: {mode: (folds, r, MAE, bias)}} of the steps' predicted against actual
+    gains (the step's prediction), closed and open loop, kinds in the order they ran."""
+    out = {}
+    for kind in dict.fromkeys(r["kind"] for r in results):
+        out[kind] = {}
+        for mode in ("closed", "open"):
+            steps = [s for r in results if r["kind"] == kind for s in r[mode]["steps"]]
+            pred = np.array([s[0] for s in steps], float)
+            act = np.array([s[2] for s in steps], float)
+            err = pred - act
+            out[kind][mode] = (len(steps), pearson(pred, act),
+                               float(np.mean(np.abs(err))) if steps else float("nan"),
+                               float(np.mean(err)) if steps else float("nan"))
+    return out
 
 
 def pearson(a, b):
@@ -860,7 +878,15 @@ def report(key, results, videos, names, model, demo_narrow=None):
     print(f"Closed loop, 95% intervals over garments (bootstrap, whole garments resampled): "
           f"per-step r {closed['r']:.2f} [{r_lo:.2f}, {r_hi:.2f}], MAE {closed['mae']:.2f} "
           f"[{m_lo:.2f}, {m_hi:.2f}]")
-    out = {"garments": results, "closed": closed, "open": open_}
+    print("\nPer garment kind: predicted vs actual gain per step (the step's prediction), "
+          "closed loop and open loop: folds, r, MAE, bias (predicted - actual)")
+    kinds = per_kind(results)
+    print(format_table(["kind", "folds", "r", "MAE", "bias", "open folds", "r", "MAE",
+                        "bias"],
+                       [[k, *(f"{v:.2f}" if isinstance(v, float) else v
+                              for m in ("closed", "open") for v in row[m])]
+                        for k, row in kinds.items()]))
+    out = {"garments": results, "closed": closed, "open": open_, "per_kind": kinds}
     if results and "closed_floor" in results[0]:
         floored = summarise(results, "closed_floor")
         floor = results[0]["closed_floor"]["min_extent"]
