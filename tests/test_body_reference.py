@@ -204,3 +204,20 @@ def test_the_extra_is_the_garments_whichever_sleeve_is_left(operators):
     op = operators.operator(sleeve_names(operators)[-1])
     assert list(op.extra(replace(facts, sleeves=1))) == list(op.extra(facts))
     assert not op.extra(replace(facts, sleeves=0)).any()
+
+
+def test_a_plan_with_a_bad_body_reference_is_a_one_line_error(run_cli, tmp_path):
+    import json
+
+    path = tmp_path / "plan.json"
+    assert run_cli("plan", "--garment", "towel", "--seed", "1", "--no-validate",
+                   "-o", path)[0] == 0
+    doc = json.loads(path.read_text())
+    assert doc["settings"]["flat"]["body_ref_width"] > doc["settings"]["flat"]["width"]
+    doc["settings"]["flat"]["body_ref_width"] = -0.5
+    bad = tmp_path / "bad.json"
+    bad.write_text(json.dumps(doc))
+    rc, _, err = run_cli("how", bad)
+    assert rc == 2
+    assert "body reference of width (body_ref_width) must be a length > 0, got -0.5" in err
+    assert len(err.strip().splitlines()) == 1

@@ -176,11 +176,11 @@ class FluentScales:
         values = self.references(flat)
         for j in np.flatnonzero(self.relative):
             n = self.fluent_names[j]
-            v = values.get(BODY_PREFIX + n) if body else None
-            if v is None:
-                v = values.get(n)
+            key = BODY_PREFIX + n if body and values.get(BODY_PREFIX + n) is not None else n
+            v = values.get(key)
             if v is None or not (np.isfinite(v) and v > 0):
-                raise DataError(f"the garment's flat {n} must be a length > 0, got {v!r}")
+                what = f"flat {n}" if key == n else f"body reference of {n} ({key})"
+                raise DataError(f"the garment's {what} must be a length > 0, got {v!r}")
             d[j] = float(v)
         return d
 
