@@ -221,3 +221,18 @@ def test_a_plan_with_a_bad_body_reference_is_a_one_line_error(run_cli, tmp_path)
     assert rc == 2
     assert "body reference of width (body_ref_width) must be a length > 0, got -0.5" in err
     assert len(err.strip().splitlines()) == 1
+
+
+def test_the_plans_line_on_the_body_says_what_the_plan_holds():
+    from deductive_fold.cli.plan import body_line
+
+    towel = {"width": 0.687, "body_ref_width": 0.758, "height": 0.449,
+             "body_ref_height": 0.673}
+    line = body_line(towel, 0)
+    assert line.startswith("the garment's body is known: its folds measure width against "
+                           "0.758 m and height against 0.673 m")
+    assert "sleeve fold" not in line and "0.687 m and 0.449 m" in line
+    shirt = {**towel, "sleeve_extra_width": -0.254, "sleeve_extra_height": -0.006}
+    assert "the folds after the sleeves" in body_line(shirt, 2)
+    assert "changes width by -0.254 m and height by -0.006 m" in body_line(shirt, 2)
+    assert body_line({"width": 0.7, "height": 0.6}, 2) == ""       # no body known

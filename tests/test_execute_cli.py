@@ -106,6 +106,7 @@ def test_plan_for_a_garment_is_the_execution_first_plan(run_cli, tmp_path):
     assert (f"measure width against {flat['body_ref_width']:.3f} m and height against "
             f"{flat['body_ref_height']:.3f} m" in said)
     assert f"each sleeve fold changes width by {flat['sleeve_extra_width']:+.3f} m" in said
+    assert "the folds after the sleeves measure" in said
     first = ex.plans[0]
     assert doc["settings"]["garment"]["source"] == "observed flat state"
     seen = first["initial"]

@@ -129,18 +129,21 @@ def pddl_dir(plan_path):
     return plan_path.with_name(plan_path.stem + "_pddl")
 
 
-def body_line(flat):
+def body_line(flat, sleeves=None):
     """What a plan's garment body changes (``FluentScales.references``), in a line; "" when
-    the plan measures every fold against the flat extents."""
+    the plan measures every fold against the flat extents. ``sleeves``: how many the
+    garment has out (0: it has no sleeve folds to come)."""
     from ..operators.params import BODY_PREFIX, EXTRA_PREFIX
 
     names = [n for n in flat if not n.startswith((BODY_PREFIX, EXTRA_PREFIX))]
     ref = [n for n in names if BODY_PREFIX + n in flat]
     if not ref:
         return ""
-    line = ("the garment's body is known: the folds after the sleeves measure " +
+    folds = "its folds" if sleeves == 0 else "the folds after the sleeves"
+    line = (f"the garment's body is known: {folds} measure " +
             " and ".join(f"{n} against {flat[BODY_PREFIX + n]:.3f} m" for n in ref) +
-            " (flat " + " and ".join(f"{flat[n]:.3f} m" for n in ref) + ")")
+            ", the flat extents of a demonstrated t-shirt with its body (its own flat extents: " +
+            " and ".join(f"{flat[n]:.3f} m" for n in ref) + ")")
     extra = [n for n in names if EXTRA_PREFIX + n in flat]
     if extra:
         line += ("; each sleeve fold changes " +
@@ -156,7 +159,7 @@ def plan_lines(plan, out=None):
     lines = [f"plan from {plan.initial['label']} (utility {t['utility_initial']:.3f}) with "
              f"{', '.join(plan.operators_allowed)} ({mode}, at most {s['max_depth']} steps, "
              f"{s['applicability']} preconditions): {t['length']} step(s)"]
-    body = body_line(plan.flat or {})
+    body = body_line(plan.flat or {}, s.get("sleeves"))
     if body:
         lines.append(body)
     if plan.steps:
