@@ -16,9 +16,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..domain.problem import reference_of
 from ..errors import DataError, ModelError
 from ..operators.groups import in_group
-from ..operators.params import BODY_PREFIX
 from .phrasebook import packaged_phrasebook
 
 
@@ -329,7 +329,7 @@ def _regime_sentence(w, plan, op, s, i):
                           threshold=threshold, over=pb.fluent_name(o), value=value,
                           unit=pb.unit(f), ref=ref, unit_over=pb.unit(o))
     flat = plan.flat or {}
-    key = BODY_PREFIX + f if not op.folds_sleeve and BODY_PREFIX + f in flat else f
+    key = reference_of(flat, op.name).get(f, f)
     ref = w.num(flat.get(key, 1.0), "fluent", f"flat.{key}")
     return w.sentence("how_regime_flat" if key == f else "how_regime_body", step=i,
                       fluent=pb.fluent_name(f), cmp=cmp, threshold=threshold, value=value,

@@ -48,6 +48,7 @@ from .. import fields
 from ..artifacts import read_json, write_json
 from ..errors import DataError, ModelError
 from ..table import MAX_FLUENT_MAGNITUDE
+from .groups import in_group
 from .params import BODY_PREFIX, CLUSTER_ON, EXTENT_FLUENTS, EXTRA_PREFIX
 
 SCHEMA = "deductive-fold/operator-model"
@@ -302,8 +303,6 @@ class Operator:
     @property
     def folds_sleeve(self):
         """Whether it is a sleeve fold (group ``sleeve``, ``operators.groups``)."""
-        from .groups import in_group
-
         return in_group(self.name, "sleeve")
 
     def divisor(self, flat):
@@ -671,8 +670,6 @@ class OperatorModel:
         again where the model has fewer sleeve folds), each law ``dz = a + b z`` (the one law of
         an operator split in regimes) composed from z = 1 with an extra eps each. None
         without a body ratio or sleeve folds."""
-        from .groups import in_group
-
         if not self.scales.body_ratio:
             return None
         sleeve = [op for op in self.operators if in_group(op.name, "sleeve")]
@@ -781,8 +778,6 @@ class OperatorModel:
         "holds": whether at least ``SLEEVES_FIRST_SUPPORT`` of them (and ``MIN_ORDER_VIDEOS``
         or more) agree}. Where it holds, the domain lets a fold other than a sleeve fold
         start only once every sleeve is folded (``domain.problem.resources``)."""
-        from .groups import in_group
-
         starts = {}
         for op in self.operators:
             sleeve = in_group(op.name, "sleeve")
