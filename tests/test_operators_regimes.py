@@ -55,6 +55,29 @@ def test_one_law_is_kept_where_the_data_have_one():
     assert split is None and report["rule"].startswith("no split")
 
 
+def test_a_split_within_one_standard_error_of_one_law_is_not_kept():
+    """One law holds for every group but one, whose sheets fold three times as much: the
+    best split saves more than MIN_GAIN of the unsplit law's held-out error, all of it in
+    the fold that holds that group, so the saving lies within one standard error of the
+    per-fold differences and one law is kept (the one-standard-error rule)."""
+    from deductive_fold.operators.effects import MIN_GAIN
+
+    rng = np.random.default_rng(3)
+    n, n_groups = 240, 12
+    w = rng.uniform(0.3, 1.0, n)
+    h = w * rng.uniform(0.15, 1.2, n)
+    start = np.column_stack([w, h, rng.uniform(0.005, 0.05, n)])
+    groups = np.repeat(np.arange(n_groups), n // n_groups)
+    dh = np.where((groups == 1) & (h >= 0.5 * w), -0.9 * h, -0.3 * h)
+    delta = np.column_stack([-0.1 * w + 0.02, dh, start[:, 2]]) + rng.normal(0, 0.004, (n, 3))
+    split, report = fit_regimes(start, np.ones_like(start), delta, groups, NAMES)
+    best = min(c["cv_error"] for c in report["candidates"])
+    base = report["cv_error_unsplit"]
+    assert best < (1 - MIN_GAIN) * base          # the margin alone would split
+    assert split is None and report["kept"] == "unsplit (within one standard error)"
+    assert 0 < base - best <= report["standard_error"]
+
+
 def _experience(model, seed=0):
     """fold_half_h transitions with a regime, the other operators' none (too few)."""
     rng = np.random.default_rng(seed)

@@ -89,7 +89,13 @@ def fit_effects(start, delta, groups, fluent_names=None, min_members=MIN_MEMBERS
 # ``F_a >= t * flat_a`` (a threshold in model coordinates) -- and fits ``fit_effects`` on
 # each side. The split is kept only where cross-validation over whole groups (videos,
 # garments) beats the unsplit law, each side has ``min_members`` members from
-# ``min_videos`` groups, and the gain clears ``min_gain`` of the unsplit law's error.
+# ``min_videos`` groups, the gain clears ``min_gain`` of the unsplit law's error, and it
+# clears one standard error of the paired per-fold differences too (the one-standard-error
+# rule of CART): the best of some twenty candidate splits, chosen on the same folds it is
+# judged on, looks better than it is. Without that rule the refit on the faithfulness
+# benchmark's experience split three operators, and held out by whole garments (an outer
+# cross-validation, the split chosen inside each fold) the split laws predicted the gains
+# worse than one law each (r 0.72 against 0.78, MAE 0.274 against 0.251).
 RATIO_PAIRS = (("height", "width"),)
 QUANTILES = (0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8)
 MIN_GAIN = 0.02
@@ -136,7 +142,8 @@ def fit_regimes(start_abs, divisor, delta, groups, fluent_names, score=None,
         candidates = [p for p in RATIO_PAIRS if all(x in fluent_names for x in p)]
     report = {"candidates": [], "rule": f"regime split where {min(n_folds, n_groups)}-fold "
                                         "cross-validation over groups beats the unsplit law "
-                                        f"by {min_gain:.0%}"}
+                                        f"by {min_gain:.0%} and by one standard error of "
+                                        "the per-fold differences"}
     if n < 2 * min_members or n_groups < min_videos:
         report["rule"] = f"no split: {n} member(s) in {n_groups} group(s)"
         return None, report
@@ -148,8 +155,10 @@ def fit_regimes(start_abs, divisor, delta, groups, fluent_names, score=None,
         return a, b
 
     def cv(side_of):
-        err = 0.0
-        for fit, out in splits:
+        """Per fold of ``splits`` the summed held-out error, divided by n (their sum is
+        the mean error)."""
+        err = np.zeros(len(splits))
+        for i, (fit, out) in enumerate(splits):
             full = law(fit)
             pred = full[0] + full[1] * Z[out]
             if side_of is not None:
@@ -161,10 +170,11 @@ def fit_regimes(start_abs, divisor, delta, groups, fluent_names, score=None,
                             and len(np.unique(groups[f_rows])) >= min_videos):
                         a, b = law(f_rows)
                         pred[o_mask] = a + b * Z[out][o_mask]
-            err += _error(score, out, Z, D, pred)
+            err[i] = _error(score, out, Z, D, pred)
         return err / n
 
-    base = cv(None)
+    base_folds = cv(None)
+    base = float(base_folds.sum())
     report["cv_error_unsplit"] = base
     best = None
     for fluent, over in candidates:
@@ -175,16 +185,23 @@ def fit_regimes(start_abs, divisor, delta, groups, fluent_names, score=None,
             if min(counts) < min_members or min(
                     len(np.unique(groups[~side])), len(np.unique(groups[side]))) < min_videos:
                 continue
-            e = cv(side)
+            folds = cv(side)
+            e = float(folds.sum())
             report["candidates"].append({"fluent": fluent, "over": over,
                                          "threshold": float(t), "cv_error": e,
                                          "members": counts})
             if best is None or e < best[0]:
-                best = (e, fluent, over, float(t), side, counts)
+                best = (e, fluent, over, float(t), side, counts, folds)
     if best is None or not best[0] < (1 - min_gain) * base:
         report["kept"] = "unsplit"
         return None, report
-    e, fluent, over, t, side, counts = best
+    diff = base_folds - best[6]            # per fold, what the split saves
+    se = float(diff.std(ddof=1) * np.sqrt(len(diff))) if len(diff) > 1 else 0.0
+    report["standard_error"] = se           # of the summed difference, base - split
+    if not float(diff.sum()) > se:
+        report["kept"] = "unsplit (within one standard error)"
+        return None, report
+    e, fluent, over, t, side, counts, _ = best
     parts = []
     for s in (False, True):
         rows = np.flatnonzero(side == s)
