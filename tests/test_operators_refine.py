@@ -1,12 +1,15 @@
 """Operator effects refined on the robot's own experience (operators/refine.py) and the
 experience read from executions (execute/experience.py)."""
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
 from deductive_fold.errors import DataError
 from deductive_fold.execute.experience import TRAINING_GARMENTS, from_executions
 from deductive_fold.operators import load_operators
+from deductive_fold.operators.model import OperatorModel
 from deductive_fold.operators.refine import Experience, refine_effects
 
 FLAT = {"width": 0.7, "height": 0.6}
@@ -193,7 +196,11 @@ def test_a_sleeve_folds_extra_is_not_part_of_its_learned_law(operators):
     the refined model, given the same garment, predicts the whole change again."""
     from deductive_fold.domain import GarmentFacts
 
-    facts = GarmentFacts.from_kind("long-sleeve-shirt", seed=1)
+    shirt = GarmentFacts.from_kind("long-sleeve-shirt", seed=1)
+    # its body on the synthetic transitions' flat extents, so their divisor is its own
+    facts = replace(shirt, flat_width=FLAT["width"], flat_height=FLAT["height"],
+                    body_width=shirt.body_width * FLAT["width"] / shirt.flat_width,
+                    body_height=shirt.body_height * FLAT["height"] / shirt.flat_height)
     base = synthetic(operators, "fold_sleeve_2")
     op = operators.operator("fold_sleeve_2")
     extra = np.tile(op.extra(facts), (len(base), 1))
@@ -202,10 +209,21 @@ def test_a_sleeve_folds_extra_is_not_part_of_its_learned_law(operators):
     exp = Experience(base.fluent_names, base.operators, base.start, base.delta + extra,
                      base.divisor, base.garments, extra)
     assert np.allclose(exp.learned_delta, base.delta)
-    new = refine_effects(operators, exp).operator("fold_sleeve_2")
+    refined = refine_effects(operators, exp)
+    new = refined.operator("fold_sleeve_2")
     plain = refine_effects(operators, base).operator("fold_sleeve_2")
     assert np.allclose(new.effect_intercept, plain.effect_intercept)
     assert np.allclose(new.effect_slope, plain.effect_slope)
+    # ... and it predicts with the extra the law was fitted against: the videos' model's
+    # response, kept (and saved), not the one its own refitted laws would solve for
+    assert refined.scales.sleeve_response == operators.scales.sleeve_response
+    assert refined.scales.sleeve_response_fixed and not operators.scales.sleeve_response_fixed
+    assert np.allclose(new.extra(facts), extra[0])
+    predicted = np.array([new.delta(x, facts) for x in exp.start])
+    assert np.allclose(predicted[:, w], exp.delta[:, w], atol=0.01)
+    back = OperatorModel.from_dict(refined.to_dict())
+    assert back.scales.sleeve_response == refined.scales.sleeve_response
+    assert np.allclose(back.operator("fold_sleeve_2").extra(facts), extra[0])
     # read as if the extra were the fold's own, the law would take it in
     blind = Experience(base.fluent_names, base.operators, base.start, base.delta + extra,
                        base.divisor, base.garments)

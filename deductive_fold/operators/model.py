@@ -107,6 +107,27 @@ def extent_log_ratios(start, end, fluent_names, source=None):
     return np.column_stack(out + [out[0] + out[1]])
 
 
+def sleeve_response(laws, fluent_names, body_ratio):
+    """``FluentScales.sleeve_response`` of sleeve folds whose laws (intercept, slope), in
+    model order, are ``laws``: one per sleeve of a garment with sleeves (the last again
+    where there are fewer), each ``dz = a + b z`` composed from z = 1 with an extra eps each,
+    z = alpha + beta eps at the end, per fluent of ``body_ratio``. None without a body ratio
+    or sleeve folds."""
+    if not body_ratio or not laws:
+        return None
+    names = list(fluent_names)
+    seq = [laws[min(k, len(laws) - 1)] for k in range(SLEEVES)]
+    out = {}
+    for n in body_ratio:
+        j = names.index(n)
+        alpha, beta = 1.0, 0.0
+        for a, b in seq:
+            a, b = float(a[j]), float(b[j])
+            alpha, beta = (1 + b) * alpha + a, (1 + b) * beta + 1
+        out[n] = (alpha, beta)
+    return out
+
+
 @dataclass(frozen=True, eq=False)
 class FluentScales:
     """How much each fluent varies over the training transitions; one per OperatorModel,
@@ -126,6 +147,11 @@ class FluentScales:
     # Derived from the operators by OperatorModel (not saved); None: alpha = body_ratio,
     # beta = 2
     sleeve_response: dict = None
+    # the response is kept as given (and saved), not derived from the operators' laws: an
+    # experience-refined model's sleeve laws were fitted on the changes less the extras of
+    # the model the experience was seen with, so they predict with those extras
+    # (``operators.refine``)
+    sleeve_response_fixed: bool = False
     s: np.ndarray = field(init=False, repr=False)   # start_std, 1 where 0: the cost's divisor
 
     def __post_init__(self):
@@ -151,6 +177,9 @@ class FluentScales:
             if not all(math.isfinite(v) and v > 0 for v in ratio.values()):
                 raise ValueError(f"scales.body_ratio must hold numbers > 0, got {ratio}")
             object.__setattr__(self, "body_ratio", ratio or None)
+        if self.sleeve_response is not None:
+            object.__setattr__(self, "sleeve_response", {
+                str(n): (float(a), float(b)) for n, (a, b) in dict(self.sleeve_response).items()})
 
     def nonzero(self, key):
         """The scale ``key`` with 1 for a constant fluent (it is never relevant, and a
@@ -248,7 +277,9 @@ class FluentScales:
         return {**{k: getattr(self, k).tolist() for k in ("start_std", "start_range",
                                                            "delta_std")},
                 "relative_fluents": self.relative_fluents,
-                **({} if self.body_ratio is None else {"body_ratio": dict(self.body_ratio)})}
+                **({} if self.body_ratio is None else {"body_ratio": dict(self.body_ratio)}),
+                **({"sleeve_response": {n: list(v) for n, v in self.sleeve_response.items()}}
+                   if self.sleeve_response_fixed and self.sleeve_response else {})}
 
 
 @dataclass(kw_only=True, eq=False)
@@ -656,7 +687,8 @@ class OperatorModel:
             if op.scales is not scales or op.epsilon != self.epsilon:
                 raise ModelError(f"operator {op.name!r} was made with other scales or another "
                                  "epsilon than its model's")
-        response = self._sleeve_response()
+        response = (scales.sleeve_response if scales.sleeve_response_fixed
+                    else self._sleeve_response())
         if response != scales.sleeve_response:      # the scales its operators' laws make
             self.scales = scales = replace(scales, sleeve_response=response)
             self.operators = [replace(op, scales=scales) for op in self.operators]
@@ -670,21 +702,9 @@ class OperatorModel:
         again where the model has fewer sleeve folds), each law ``dz = a + b z`` (the one law of
         an operator split in regimes) composed from z = 1 with an extra eps each. None
         without a body ratio or sleeve folds."""
-        if not self.scales.body_ratio:
-            return None
-        sleeve = [op for op in self.operators if in_group(op.name, "sleeve")]
-        if not sleeve:
-            return None
-        seq = [sleeve[min(k, len(sleeve) - 1)] for k in range(SLEEVES)]
-        out = {}
-        for n in self.scales.body_ratio:
-            j = self.fluent_names.index(n)
-            alpha, beta = 1.0, 0.0
-            for op in seq:
-                a, b = float(op.effect_intercept[j]), float(op.effect_slope[j])
-                alpha, beta = (1 + b) * alpha + a, (1 + b) * beta + 1
-            out[n] = (alpha, beta)
-        return out
+        sleeve = [(op.effect_intercept, op.effect_slope) for op in self.operators
+                  if in_group(op.name, "sleeve")]
+        return sleeve_response(sleeve, self.fluent_names, self.scales.body_ratio)
 
     # -- lookup ---------------------------------------------------------------------------
     def __len__(self):
@@ -836,8 +856,18 @@ class OperatorModel:
             body = {n: f.number(v, f"scales.body_ratio.{n}", source, MIN_BODY_RATIO,
                                  FLAT_CEILING)
                     for n, v in b.items()}
+        response = None
+        if sc.get("sleeve_response") is not None:   # a refined model's, kept as fitted
+            r = f.obj(sc["sleeve_response"], "scales.sleeve_response", source)
+            f.strings(list(r), "scales.sleeve_response", source, allowed=list(body or ()))
+            response = {}
+            for n, v in r.items():
+                ab = f.numbers(v, f"scales.sleeve_response.{n}", source, 2,
+                               -MAX_FLUENT_MAGNITUDE, MAX_FLUENT_MAGNITUDE)
+                response[n] = (float(ab[0]), float(ab[1]))
         scales = FluentScales(fluent_names=names, relative=[n in rel for n in names],
-                              body_ratio=body or None, **{
+                              body_ratio=body or None, sleeve_response=response,
+                              sleeve_response_fixed=response is not None, **{
             k: f.numbers(f.get(sc, k, "scales", source), f"scales.{k}", source, m, 0,
                          MAX_FLUENT_MAGNITUDE) for k in ("start_std", "start_range", "delta_std")})
         epsilon = f.number(f.get(doc, "epsilon", "", source), "epsilon", source, 0, MAX_EPSILON)

@@ -139,7 +139,15 @@ def refine_effects(model, experience, min_members=MIN_MEMBERS, min_garments=MIN_
                                        if op.regime is not None} if regimes else None,
                            **experience.summary(), "min_members": int(min_members),
                            "min_garments": int(min_garments)}
-    return OperatorModel(units=model.units, scales=model.scales, epsilon=model.epsilon,
+    # the sleeve laws were fitted on the changes less the extras ``model``'s response gave
+    # the experience (``Experience.extra``): the refined model predicts with those extras,
+    # not with the ones its own laws would solve for (a t-shirt's height then fell 3.5 cm
+    # short of, or beyond, what the fits say)
+    scales = model.scales
+    if scales.sleeve_response is not None:
+        scales = replace(scales, sleeve_response_fixed=True)
+        operators = [replace(op, scales=scales) for op in operators]
+    return OperatorModel(units=model.units, scales=scales, epsilon=model.epsilon,
                          operators=operators, features=model.features,
                          selection=model.selection, demonstrations=model.demonstrations,
                          training=training, hyperparameters=model.hyperparameters,
