@@ -13,9 +13,13 @@ from the state observed before each; the error is that of the utility gain it pr
   (``operators.refine.refine_effects``) and applied as the planner applies it;
 - ``linear, regimes`` (the refined model's default): the same with its regime split
   (chosen inside each training fold, by the gain);
-- ``linear, paired axes``: dF_j also linear in its partner fluent (width with height,
-  x with y symmetry; in the fluent's units, so a fold that swaps the long and short axis
-  is a law it can hold), ridge with lambda by inner cross-validation;
+- ``linear, paired where it beats the own law``: the refit with ``partners`` (``operators
+  refine --paired``): each fluent of a pair (width with height, x with y symmetry) may read
+  its partner's start value too, in its own units, where cross-validation over the
+  garments beats its own law and the mean change (``effects.fit_effects_paired``); sleeve
+  folds keep their own laws; and the same with its regime splits;
+- ``linear, paired axes (ridge, always)``: dF_j linear in its own and its partner's
+  value, ridge with lambda by inner cross-validation, whatever the held-out error says;
 - ``linear, all fluents``: every fluent's change linear in all twelve (scikit-learn's
   RidgeCV, grouped inner cross-validation);
 - ``linear per garment kind``: ``linear`` fitted on the folds of the garment's own kind
@@ -64,16 +68,18 @@ class Linear:
     applied by ``Operator.delta`` as the planner applies it. An operator with too few
     folds keeps the videos' effect, as in the refined model."""
 
-    def __init__(self, operators, op, regimes=False, utility=None, min_garments=MIN_GARMENTS):
+    def __init__(self, operators, op, regimes=False, utility=None, min_garments=MIN_GARMENTS,
+                 partners=False):
         self.operators, self.op = operators, op
         self.regimes, self.utility, self.min_garments = regimes, utility, min_garments
+        self.partners = partners
 
     def fit(self, S, D, div, groups, names):
         exp = Experience(names, [self.op] * len(S), S, D, div, list(groups))
         self.law = refine_effects(self.operators, exp, MIN_MEMBERS, self.min_garments,
                                   regimes=self.regimes,
-                                  utility=self.utility if self.regimes else None
-                                  ).operator(self.op)
+                                  utility=self.utility if self.regimes else None,
+                                  partners=self.partners).operator(self.op)
         self.relative = [names.index(n) for n in self.operators.scales.relative_fluents]
         self.names = names
         return self
@@ -163,7 +169,11 @@ def laws(names, utility, kinds, operators):
         "linear (one law)": lambda op: Linear(operators, op),
         "linear, regimes (the refined default)": lambda op: Linear(operators, op, True,
                                                                    utility),
-        "linear, paired axes": lambda op: Ridge(partners),
+        "linear, paired where it beats the own law (refine --paired)": lambda op: Linear(
+            operators, op, partners=True),
+        "the same, with regimes": lambda op: Linear(operators, op, True, utility,
+                                                    partners=True),
+        "linear, paired axes (ridge, always)": lambda op: Ridge(partners),
         "linear, all fluents": lambda op: Ridge(None),
         "linear per garment kind": lambda op: PerKind(kinds, lambda: Linear(
             operators, op, min_garments=PER_KIND_GARMENTS)),

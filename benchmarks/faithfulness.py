@@ -672,6 +672,10 @@ def main():
     ap.add_argument("--no-regimes", dest="regimes", action="store_false",
                     help="the refined model keeps one law per operator (operators refine "
                          "--no-regimes); by default it may split an effect in regimes")
+    ap.add_argument("--no-paired", dest="paired", action="store_false",
+                    help="the refined model's laws read each fluent's own start value only "
+                         "(operators refine --no-paired); by default a law may read its "
+                         "partner axis too")
     ap.add_argument("--save-refined", metavar="FILE",
                     help="write the experience-refined operator model there")
     ap.add_argument("--min-extent", type=min_extent, default=NARROW_M, metavar="METRES",
@@ -807,7 +811,7 @@ def experience_model(args, utility, ops, planner):
         utility, ops, args.refine_rounds, planner=planner,
         garments=training_garments(args.training_scale),
         demonstrations=(load_table(), utility.train_videos_),
-        progress=not args.no_progress, regimes=args.regimes)
+        progress=not args.no_progress, regimes=args.regimes, partners=args.paired)
     if args.save_refined:
         refined.save(args.save_refined)
     return refined, experience

@@ -46,3 +46,77 @@ def run_cli(capsys, monkeypatch, tmp_path_factory):
         out, err = capsys.readouterr()
         return rc, out, err
     return run
+
+
+@pytest.fixture(scope="session")
+def half_fold_experience():
+    """``_half_fold_experience``, for module-scoped fixtures."""
+    return _half_fold_experience
+
+
+def _half_fold_experience(model, n, starts, law, seed=0, noise=0.002):
+    """A synthetic ``Experience`` of ``n`` fold_half_h transitions on garments g0-g9 with
+    flat extents drawn in [0.5, 0.9] m: ``starts(rng, flat_w, flat_h)`` gives the start
+    widths and heights, ``law(w, h, flat_w, flat_h)`` the changes of width and height (the
+    other fluents stay), each change with Gaussian ``noise`` in flat extents."""
+    import numpy as np
+
+    from deductive_fold.operators.refine import Experience
+
+    rng = np.random.default_rng(seed)
+    names = list(model.fluent_names)
+    flat_w, flat_h = rng.uniform(0.5, 0.9, n), rng.uniform(0.5, 0.9, n)
+    base = np.tile(model.operator("fold_half_h").example, (n, 1))
+    w, h = names.index("width"), names.index("height")
+    base[:, w], base[:, h] = starts(rng, flat_w, flat_h)
+    div = np.ones((n, len(names)))
+    div[:, w], div[:, h] = flat_w, flat_h
+    delta = np.zeros_like(base)
+    delta[:, w], delta[:, h] = law(base[:, w], base[:, h], flat_w, flat_h)
+    delta += rng.normal(0, noise, delta.shape) * div
+    return Experience(names, ["fold_half_h"] * n, base, delta, div,
+                      [f"g{i % 10}" for i in range(n)])
+
+
+@pytest.fixture(scope="session")
+def up_reaches():
+    """``_up_reaches``, for tests of the Problem the planner's space is made from."""
+    return _up_reaches
+
+
+def _up_reaches(fp, space, seq, states):
+    """Assert that UP's sequential simulator of ``fp``'s Problem applies each action of
+    ``seq`` (operator or part names) and reaches ``states[1:]`` (the space's exact states)
+    to the last digit, in Fractions."""
+    from fractions import Fraction
+
+    from unified_planning.shortcuts import SequentialSimulator
+
+    with SequentialSimulator(problem=fp.problem, name="sequential_simulator") as sim:
+        state = sim.get_initial_state()
+        for ai, want in zip(fp.action_instances(seq), states[1:]):
+            assert sim.is_applicable(state, ai)
+            state = sim.apply(state, ai)
+            got = [state.get_value(fp.fluent_of[n](fp.garment)).constant_value()
+                   for n in space.fluent_names]
+            assert got == list(want[:space.n_fluents])
+            assert all(isinstance(v, Fraction) for v in got)
+
+
+@pytest.fixture(scope="session")
+def states_around():
+    """``_states_around``: exact states near a space's initial state."""
+    return _states_around
+
+
+def _states_around(space, n, seed=0):
+    """(n, w) exact states: the space's initial fluents moved by up to 0.3 each, its
+    sleeves folded (the other folds wait for them), no operator used yet."""
+    import numpy as np
+
+    rng = np.random.default_rng(seed)
+    dx = space.to_exact(rng.integers(-3000, 3000, (n, space.n_fluents)).ravel()
+                        / 10 ** 4).reshape(n, -1)
+    dc = np.zeros((n, len(space.counter_names)), object)
+    dc[:, space.counter_names.index("sleeve_out")] = -space.initial[space.n_fluents]
+    return space.initial + np.hstack([dx, dc])

@@ -148,6 +148,14 @@ def test_operators_refine_cli_learns_from_execution_files(models, table, tmp_pat
                             "--min-garments", "2", "-o", str(out), "--json")
     assert code == 0 and json.loads(text)["regimes"] == {}
     assert all(op.regime is None for op in load_operators(out))
+    paired = json.loads(text)["paired"]                # paired laws by default
+    assert isinstance(paired, list) and set(paired) <= set(ops.names)
+    assert {op.name for op in load_operators(out) if op.effect_partner.any()} == set(paired)
+    code, text, _ = run_cli("operators", "refine", "--executions", *files, "--operators",
+                            "bundled", "--min-transitions", "2", "--min-garments", "2",
+                            "--no-regimes", "--no-paired", "-o", str(out), "--json")
+    assert code == 0 and json.loads(text)["paired"] is None
+    assert not any(op.effect_partner.any() for op in load_operators(out))
     code, _, err = run_cli("operators", "refine", "--executions", str(tmp_path / "none.json"),
                            "--operators", "bundled", "-o", str(tmp_path / "x.json"))
     assert code == 2 and "none.json" in err and not (tmp_path / "x.json").exists()

@@ -12,7 +12,7 @@ from deductive_fold.errors import SchemaError
 from deductive_fold.operators import load_operators
 from deductive_fold.operators.effects import fit_regimes
 from deductive_fold.operators.model import VERSION, OperatorModel
-from deductive_fold.operators.refine import Experience, refine_effects
+from deductive_fold.operators.refine import refine_effects
 
 NAMES = ["width", "height", "thickness"]
 
@@ -78,30 +78,22 @@ def test_a_split_within_one_standard_error_of_one_law_is_not_kept():
     assert 0 < base - best <= report["standard_error"]
 
 
-def _experience(model, seed=0):
-    """fold_half_h transitions with a regime, the other operators' none (too few)."""
-    rng = np.random.default_rng(seed)
-    names = list(model.fluent_names)
-    n = 160
-    flat_w, flat_h = rng.uniform(0.5, 0.9, n), rng.uniform(0.5, 0.9, n)
-    base = np.tile(model.operator("fold_half_h").example, (n, 1))
-    w, h = names.index("width"), names.index("height")
-    base[:, w] = flat_w * rng.uniform(0.3, 1.0, n)
-    base[:, h] = base[:, w] * rng.uniform(0.2, 1.3, n)
-    div = np.ones((n, len(names)))
-    div[:, w], div[:, h] = flat_w, flat_h
-    sheet = base[:, h] >= 0.6 * base[:, w]
-    delta = np.zeros_like(base)
-    delta[:, h] = np.where(sheet, -0.5 * base[:, h], -0.02 * flat_h)
-    delta += rng.normal(0, 0.002, delta.shape) * div
-    garments = [f"g{i % 10}" for i in range(n)]
-    return Experience(names, ["fold_half_h"] * n, base, delta, div, garments)
+def _experience(model, build, seed=0):
+    """fold_half_h transitions with a regime (a sheet, height >= 0.6 width, halves its
+    height; a strip loses 2% of its flat height), the other operators' none (too few)."""
+    def starts(rng, flat_w, flat_h):
+        w = flat_w * rng.uniform(0.3, 1.0, len(flat_w))
+        return w, w * rng.uniform(0.2, 1.3, len(flat_w))
+
+    def law(w, h, flat_w, flat_h):
+        return np.zeros_like(w), np.where(h >= 0.6 * w, -0.5 * h, -0.02 * flat_h)
+    return build(model, 160, starts, law, seed)
 
 
 @pytest.fixture(scope="module")
-def split_model(operators):
-    return refine_effects(operators, _experience(operators), source="synthetic",
-                          regimes=True)
+def split_model(operators, half_fold_experience):
+    return refine_effects(operators, _experience(operators, half_fold_experience),
+                          source="synthetic", regimes=True)
 
 
 def test_refine_splits_an_operator_where_the_experience_has_two_laws(split_model, operators):
@@ -129,7 +121,7 @@ def test_refine_splits_an_operator_where_the_experience_has_two_laws(split_model
 def test_a_model_with_regimes_round_trips_with_its_schema_version(split_model, tmp_path):
     path = split_model.save(tmp_path / "ops.json")
     doc = json.loads(path.read_text())
-    assert doc["version"] == VERSION == 3
+    assert doc["version"] == VERSION == 4
     back = load_operators(path)
     a, b = split_model.operator("fold_half_h"), back.operator("fold_half_h")
     assert b.regime.to_dict() == a.regime.to_dict()
@@ -163,12 +155,11 @@ def test_a_malformed_regime_is_a_one_line_error(split_model, tmp_path, change, w
 
 
 def test_the_planner_and_the_pddl_hold_the_same_regime_parts(split_model, models, table,
-                                                             tmp_path):
+                                                             tmp_path, up_reaches,
+                                                             states_around):
     """One action per part with the part's condition as a precondition: the fluent space
     of the model and the space read back from its Problem apply and step alike, and a
     plan that uses both parts validates in UP's simulator state by state."""
-    from unified_planning.shortcuts import SequentialSimulator
-
     from deductive_fold.domain import goal_box, read_pddl, write_pddl
     from deductive_fold.domain.pddl import compare
     from deductive_fold.planner import make_plan
@@ -184,13 +175,7 @@ def test_the_planner_and_the_pddl_hold_the_same_regime_parts(split_model, models
     assert "fold_half_h__lo" in names and "fold_half_h__hi" in names
     assert "fold_half_h" not in names and fp.operator_name("fold_half_h__hi") == "fold_half_h"
     back = FluentSpace.from_problem(fp.problem)
-    rng = np.random.default_rng(0)
-    dx = space.to_exact(rng.integers(-3000, 3000, (400, space.n_fluents)).ravel()
-                        / 10 ** 4).reshape(400, -1)
-    # the sleeves folded (the other folds wait for them), no operator used yet
-    dc = np.zeros((400, len(space.counter_names)), object)
-    dc[:, space.counter_names.index("sleeve_out")] = -space.initial[space.n_fluents]
-    X = space.initial + np.hstack([dx, dc])
+    X = states_around(space, 400)
     ok, ok_back = space.applicable(X), back.applicable(X)
     j = space.index("fold_half_h")
     lo, hi = back.index("fold_half_h__lo"), back.index("fold_half_h__hi")
@@ -211,14 +196,7 @@ def test_the_planner_and_the_pddl_hold_the_same_regime_parts(split_model, models
                and len({int(space.above(x[None], [j])[0]) for x, o in
                         zip(space.replay(list(s))[0], s) if o == "fold_half_h"}) == 2)
     states, _ = space.replay(seq)
-    with SequentialSimulator(problem=fp.problem, name="sequential_simulator") as sim:
-        state = sim.get_initial_state()
-        for ai, want in zip(fp.action_instances(seq), states[1:]):
-            assert sim.is_applicable(state, ai)
-            state = sim.apply(state, ai)
-            got = [state.get_value(fp.fluent_of[n](fp.garment)).constant_value()
-                   for n in space.fluent_names]
-            assert got == list(want[:space.n_fluents])
+    up_reaches(fp, space, seq, states)
     # the planner's plans validate there too, and say which part each step took
     plan = make_plan(utility, ops, x0, "36:0", demonstrations=(table, utility.train_videos_))
     v = plan.validation

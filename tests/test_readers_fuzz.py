@@ -260,6 +260,10 @@ def json_artifacts(models, table, work):
             "schema": "deductive-fold/operator-model", "version": OPERATORS_VERSION,
             **OperatorLearner(cluster_on="extent_ratios").fit(
                 table, table.video_ids()[:30]).model_.to_dict()}, use_operators),
+        # a model refined on (synthetic) experience: paired laws, a kept sleeve response
+        "operators_refined": (load_operators, {
+            "schema": "deductive-fold/operator-model", "version": OPERATORS_VERSION,
+            **_refined_paired(models[1]).to_dict()}, use_operators),
         "plan": (load_plan, {"schema": "deductive-fold/plan", "version": 1,
                              **plan.to_dict()}, use_plan),
         "outline": (load_outline, {"schema": OUTLINE_SCHEMA, "version": 1,
@@ -270,8 +274,30 @@ def json_artifacts(models, table, work):
     }
 
 
-@pytest.mark.parametrize("reader", ["utility", "operators", "operators_ratios", "plan",
-                                    "outline", "execution", "grounded"])
+def _refined_paired(operators):
+    """The operators refined with paired laws on fold_half_h folds whose width change reads
+    the height (dW = -W + 0.5 H)."""
+    from deductive_fold.operators.refine import Experience, refine_effects
+
+    rng = np.random.default_rng(0)
+    names = list(operators.fluent_names)
+    n = 80
+    w, h = names.index("width"), names.index("height")
+    start = np.tile(operators.operator("fold_half_h").example, (n, 1))
+    start[:, w], start[:, h] = rng.uniform(0.2, 0.7, n), rng.uniform(0.2, 0.7, n)
+    delta = np.zeros_like(start)
+    delta[:, w] = -start[:, w] + 0.5 * start[:, h] + rng.normal(0, 0.002, n)
+    exp = Experience(names, ["fold_half_h"] * n, start, delta, np.ones_like(start),
+                     [f"g{i % 8}" for i in range(n)])
+    refined = refine_effects(operators, exp, partners=True)
+    assert refined.operator("fold_half_h").effect_partner.any()
+    assert refined.scales.sleeve_response_fixed
+    return refined
+
+
+@pytest.mark.parametrize("reader", ["utility", "operators", "operators_ratios",
+                                    "operators_refined", "plan", "outline", "execution",
+                                    "grounded"])
 def test_json_artifact_reader(json_artifacts, work, reader):
     load, doc, use = json_artifacts[reader]
     path = work / f"{reader}.json"

@@ -165,8 +165,9 @@ def register(sub):
 
     q = add_verb(verbs, "refine",
                  "An extension of the paper's model, labelled as such: refit each operator's "
-                 "effect (dF = intercept + slope * F per fluent, ridge with cross-validation "
-                 "over whole garments) on the folds the robot made itself in the cloth world "
+                 "effect (dF = intercept + slope * F per fluent, and + c * F of its partner "
+                 "axis where that predicts better; ridge with cross-validation over whole "
+                 "garments) on the folds the robot made itself in the cloth world "
                  "-- the done steps of execution files, or of the closed loop run now on 35 "
                  "training garments (seeds 1000 and up: not those the benchmarks judge on). "
                  "Operators, members, precondition regions and limits stay the videos'; an "
@@ -205,6 +206,13 @@ def register(sub):
                         "of width, a linear law each, where cross-validation over garments "
                         "beats one law; each part is its own PDDL action, <operator>__lo and "
                         "<operator>__hi)")
+    q.add_argument("--no-paired", dest="paired", action="store_false",
+                   help="each fluent's law reads its own start value only: by default a "
+                        "fold's law of width may read height too (and of height width, of "
+                        "one symmetry the other) where cross-validation over garments beats "
+                        "its own law, as a fold that turns the cloth makes one extent of what "
+                        "the other was; the PDDL effect then reads both (never for the "
+                        "sleeve folds, nor for a law split in regimes)")
     q.add_argument("-o", "--out", metavar="FILE", type=output_file,
                    help=f"model file to write (default: {REFINED_FILE}; replaced only when "
                         "named)")
@@ -335,7 +343,8 @@ def cmd_refine(args):
             demonstrations=(table, getattr(utility, "train_videos_", None) or []),
             progress=not getattr(args, "no_progress", False),
             min_members=args.min_transitions, min_garments=args.min_garments,
-            regimes=args.regimes, garments=training_garments(args.training_scale))
+            regimes=args.regimes, garments=training_garments(args.training_scale),
+            partners=args.paired)
         source = refined.training["effects"]["source"]
     else:
         docs = [load_execution(p).to_dict() for p in args.executions]
@@ -343,7 +352,7 @@ def cmd_refine(args):
         refined = refine_effects(ops, from_executions(docs, ops), args.min_transitions,
                                  args.min_garments, source, regimes=args.regimes,
                                  utility=utility.evaluator(list(ops.fluent_names))
-                                 if args.regimes else None)
+                                 if args.regimes else None, partners=args.paired)
     path = refined.save(out)
     eff = refined.training["effects"]
     lines = [f"refined the effects of {', '.join(eff['refined']) or 'no operator'} on "
@@ -352,5 +361,8 @@ def cmd_refine(args):
         lines.append("kept the videos' effect: " + ", ".join(eff["kept_from_videos"]))
     lines += [f"  {op.name}: {op.describe_effect()}" for op in refined
               if op.name in eff["refined"]]
+    if eff.get("paired") is not None:
+        lines.append("laws that read the partner axis too: "
+                     + (", ".join(eff["paired"]) or "none (no fluent's held-out error fell)"))
     emit(args, "\n".join(lines), {"model": str(path), **eff})
 

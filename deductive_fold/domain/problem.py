@@ -61,7 +61,7 @@ from fractions import Fraction
 import numpy as np
 
 from ..errors import DataError, ModelError
-from ..operators.params import BODY_PREFIX, EXTRA_PREFIX
+from ..operators.params import BODY_PREFIX, EXTRA_PREFIX, partner_index
 
 PDDL_RESERVED = {
     "define", "domain", "requirements", "types", "constants", "predicates", "problem",
@@ -210,13 +210,18 @@ class ExactOperator:
     region_lo: tuple     # Fractions or -inf, model units
     region_hi: tuple
     regime: ExactRegime = None   # with a split: factor/offset are the lo part's
+    # a paired law: f' also + partner_j * f_{partner_of[j]} (table units; partner_of -1 and
+    # partner 0 where the law reads no partner; None: no paired law at all, as a split has)
+    partner: tuple = None
+    partner_of: tuple = None
 
     @property
     def changes(self):
         """Per fluent: whether the action (any part of it) changes it."""
         laws = [(self.factor, self.offset)] if self.regime is None else list(
             zip(self.regime.factor, self.regime.offset))
-        return tuple(any(k[j] != 1 or c[j] != 0 for k, c in laws)
+        cross = self.partner or (0,) * len(self.factor)
+        return tuple(any(k[j] != 1 or c[j] != 0 for k, c in laws) or cross[j] != 0
                      for j in range(len(self.factor)))
 
     def parts(self):
@@ -245,6 +250,11 @@ def exact_operator(op, epsilon, digits=4):
         return (tuple(exact(1.0 + b, digits) if b else Fraction(1) for b in slope),
                 tuple(exact(a, digits) for a in intercept))
     factor, offset = law(op.effect_intercept, op.effect_slope)
+    partner = partner_of = None
+    c = getattr(op, "effect_partner", None)
+    if c is not None and np.any(c):
+        partner = tuple(exact(v, digits) if v else Fraction(0) for v in c)
+        partner_of = tuple(int(k) for k in partner_index(op.fluent_names))
     for j in range(len(op.fluent_names)):
         rlo.append(exact(lo[j], digits, "down") if op.region_mask[j] else -math.inf)
         rhi.append(exact(hi[j], digits, "up") if op.region_mask[j] else math.inf)
@@ -258,7 +268,8 @@ def exact_operator(op, epsilon, digits=4):
                              tuple(p.name for p in r.parts), tuple(k for k, _ in laws),
                              tuple(c for _, c in laws))
         factor, offset = laws[0]
-    eo = ExactOperator(op.name, factor, offset, tuple(rlo), tuple(rhi), regime)
+    eo = ExactOperator(op.name, factor, offset, tuple(rlo), tuple(rhi), regime, partner,
+                       partner_of)
     if not any(eo.changes):
         raise ModelError(f"operator {op.name!r} changes no fluent at {digits} decimal "
                          "places; it cannot be an action")
@@ -430,10 +441,13 @@ class FoldingProblem:
         names = list(self.fluent_of)
         for op in operator_names:
             ref, extra = self.reference(op), self.extra(op)
-            factor, offset = self.effects[op].law(
+            eo = self.effects[op]
+            factor, offset = eo.law(
                 [state[n] for n in names], {j: ref[n] for j, n in enumerate(names) if n in ref})
+            cross = {n: eo.partner[j] * state[names[eo.partner_of[j]]]
+                     for j, n in enumerate(names) if eo.partner and eo.partner[j]}
             state = {n: factor[j] * state[n] + offset[j] * ref.get(n, 1) + extra.get(n, 0)
-                     for j, n in enumerate(names)}
+                     + cross.get(n, 0) for j, n in enumerate(names)}
             out.append(dict(state))
         return out
 
@@ -742,12 +756,15 @@ def _action(op, eo, action_name, gtype, fluents, flat_of, limits, applicability,
         value = Plus(f, off) if k == 1 else off if k == 0 else Plus(Times(k, f), off)
         if extra is not None:                # a sleeve fold's extra, added to its change
             value = Plus(value, extra(g))
+        cross = eo.partner[j] if eo.partner else 0
+        if cross:                            # a paired law: its partner's start value too
+            value = Plus(value, Times(cross, fluents[names[eo.partner_of[j]]](g)))
         lo, hi, lo_rel, hi_rel = limits.get(n, (-math.inf, math.inf, -math.inf, math.inf))
         for bound, rel, test in ((lo, False, GE), (hi, False, LE), (lo_rel, True, GE),
                                  (hi_rel, True, LE)):
             if not math.isinf(bound):
                 a.add_precondition(test(value, _scaled(bound, n, g, flat_of) if rel else bound))
-        if k != 1 or extra is not None:
+        if k != 1 or extra is not None or cross:
             a.add_effect(f, value)
         elif c > 0:
             a.add_increase_effect(f, off)

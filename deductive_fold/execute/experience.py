@@ -118,7 +118,8 @@ ROUNDS = 2
 
 def refine_by_experience(utility, operators, rounds=ROUNDS, garments=TRAINING_GARMENTS,
                          planner=None, demonstrations=None, progress=False,
-                         min_members=None, min_garments=None, source=None, regimes=True):
+                         min_members=None, min_garments=None, source=None, regimes=True,
+                         partners=True):
     """(refined OperatorModel, the pooled Experience, every round's execution documents):
     ``rounds`` rounds of ``gather`` on ``garments``, the first with ``operators``, each later
     one with the model the round before refined, each refit on the folds of all rounds so
@@ -127,9 +128,10 @@ def refine_by_experience(utility, operators, rounds=ROUNDS, garments=TRAINING_GA
     ``min_members``/``min_garments``: as ``operators.refine.refine_effects`` (None: its
     defaults). ``regimes`` (default True): also split effects in regimes where
     cross-validation over the garments, by the error of the utility's predicted gain, says
-    so (``refine_effects``). On the faithfulness benchmark the split (fold_half_h at height
-    >= 0.31 width) took the closed loop's per-step r from 0.77 to 0.82 and its MAE from 0.40
-    to 0.33 (paired bootstrap over garments: MAE -0.08 [-0.15, -0.02])."""
+    so (``refine_effects``); ``partners`` (default True): let a law read its partner axis
+    too where cross-validation over the garments says so (``refine_effects``). The
+    figures of each choice on the faithfulness benchmark are in the README ("Laws of the
+    fluents")."""
     from ..operators.effects import MIN_MEMBERS
     from ..operators.refine import MIN_GARMENTS, refine_effects
 
@@ -149,6 +151,7 @@ def refine_by_experience(utility, operators, rounds=ROUNDS, garments=TRAINING_GA
                                     "those of each round's refined model, pooled")
         model = refine_effects(operators, pooled, min_members or MIN_MEMBERS,
                                min_garments or MIN_GARMENTS, how, regimes=regimes,
+                               partners=partners,
                                utility=utility.evaluator(list(operators.fluent_names))
                                if regimes else None)
         model.training["effects"]["rounds"] = k

@@ -19,6 +19,7 @@ import numpy as np
 from ..domain.problem import reference_of
 from ..errors import DataError, ModelError
 from ..operators.groups import in_group
+from ..operators.params import partner_index
 from .phrasebook import packaged_phrasebook
 
 
@@ -308,7 +309,37 @@ def how(plan, pb=None, n_changes=3):
                                            f"steps[{i}].utility_after")))
         if op.regime is not None and s.get("part"):
             out.append(_regime_sentence(w, plan, op, s, i))
+        paired = _paired_sentence(w, op, s, i)
+        if paired is not None:
+            out.append(paired)
     return Narration("how", out, {"operators": plan.operators})
+
+
+# the least share of the other extent a paired law must read for `how` to tell it (a tenth:
+# less moves the extent by under a tenth of the other's, which its own law dwarfs)
+PAIRED_TOLD = 0.1
+
+
+def _paired_sentence(w, op, s, i):
+    """For an operator whose law of an extent reads the other extent too (a paired law,
+    ``Operator.effect_partner``) by at least ``PAIRED_TOLD`` of it, that law and the other
+    extent the step starts from; None otherwise (a paired law of the symmetries is not
+    told)."""
+    names = list(op.fluent_names)
+    p = partner_index(names)
+    rel = [j for j in range(len(names)) if abs(op.effect_partner[j]) >= PAIRED_TOLD
+           and names[j] in op.scales.relative_fluents]
+    if not rel:
+        return None
+    pb = w.pb
+    j = max(rel, key=lambda k: abs(op.effect_partner[k]))
+    f, o = names[j], names[p[j]]
+    where = f"operators.{op.name}.effect"
+    return w.sentence("how_paired", step=i, fluent=pb.fluent_name(f), partner=pb.fluent_name(o),
+                      slope=w.num(op.effect_slope[j], "ratio", f"{where}.slope.{f}", True),
+                      coef=w.num(op.effect_partner[j], "ratio", f"{where}.partner.{f}", True),
+                      value=w.num(s["fluents_before"][o], "fluent",
+                                  f"steps[{i}].fluents_before.{o}"), unit=pb.unit(o))
 
 
 def _regime_sentence(w, plan, op, s, i):

@@ -16,10 +16,17 @@ linear law is kept when its held-out mean absolute error beats the mean change's
 
 The mean change (slope 0) is kept for a cluster with fewer than ``min_members`` members
 or ``min_videos`` videos, and for a fluent whose start values do not vary.
+
+``fit_regimes`` splits an operator's members in two parts of the state, a law each;
+``fit_effects_paired`` lets a fluent's law read its partner axis too (width with height, x
+with y symmetry), where that predicts better held out. The experience-refined model uses
+both (``refine.py``); the videos' model keeps one law of each fluent's own value.
 """
 
 import numpy as np
 from sklearn.model_selection import GroupKFold
+
+from .params import PARTNER_PAIRS, partner_index  # noqa: F401 (PARTNER_PAIRS: re-exported)
 
 LAMBDAS = (0.0, 0.03, 0.1, 0.3, 1.0, 3.0, 10.0)
 MIN_MEMBERS = 8
@@ -210,3 +217,84 @@ def fit_regimes(start_abs, divisor, delta, groups, fluent_names, score=None,
     report["kept"] = "split"
     return {"fluent": fluent, "over": over, "threshold": t, "parts": parts,
             "cv_error": e, "cv_error_unsplit": base, "members": counts}, report
+
+
+# -- paired axes: a fluent's change linear in its partner's value too ----------------------
+# A fold that turns the cloth's long side into its short one (a fold in half of a sheet
+# whose halves end up taller than wide) moves width by what height was, and the shape of
+# what is left (its symmetries) by the other axis's symmetry: each fluent of a pair
+# (``PARTNER_PAIRS``: width with height, x with y symmetry) may take its partner's start
+# value as a second input, in the fluent's own units (the partner divided by the fluent's
+# divisor, so the law stays affine in the table's units: dF_j = a div_j + b F_j + c F_p).
+# Per fluent, cross-validation over whole groups chooses among the mean change, the law in
+# the fluent's own start value and the law in both, and lam for each.
+def partner_values(start_abs, divisor, fluent_names):
+    """(n, m) each fluent's partner's start value in the fluent's units (divided by the
+    fluent's divisor); NaN where the fluent has no partner."""
+    S = np.atleast_2d(np.asarray(start_abs, float))
+    div = np.atleast_2d(np.asarray(divisor, float))
+    p = np.asarray(partner_index(fluent_names))
+    out = np.full(S.shape, np.nan)
+    has = p >= 0
+    out[:, has] = S[:, p[has]] / div[:, has]
+    return out
+
+
+def ridge_2d(X, d, lam):
+    """(a, (b1, b2)) minimising ||d - a - X b||^2 + lam * n * ||b||^2 (X: (n, 2))."""
+    Xc, dc = X - X.mean(0), d - d.mean()
+    A = Xc.T @ Xc + lam * len(d) * np.eye(2)
+    try:
+        b = np.linalg.solve(A, Xc.T @ dc)
+    except np.linalg.LinAlgError:
+        b = np.linalg.lstsq(A, Xc.T @ dc, rcond=None)[0]
+    return float(d.mean() - X.mean(0) @ b), b
+
+
+def fit_effects_paired(start, delta, partner, groups, fluent_names=None,
+                       min_members=MIN_MEMBERS, min_videos=MIN_VIDEOS, n_folds=N_FOLDS):
+    """(intercept, slope, partner_slope, selection): ``fit_effects``, and for each fluent
+    with a partner (``partner`` (n, m) from ``partner_values``, NaN elsewhere) the law in
+    both start values too, kept where its held-out error beats both the mean change and
+    the own law's. ``partner_slope`` (m,) multiplies the partner's value in the fluent's
+    units (0 where the law does not read it)."""
+    S, D = np.atleast_2d(np.asarray(start, float)), np.atleast_2d(np.asarray(delta, float))
+    P = np.atleast_2d(np.asarray(partner, float))
+    groups = np.asarray(groups)
+    intercept, slope, sel = fit_effects(S, D, groups, fluent_names, min_members, min_videos,
+                                        n_folds)
+    cross = np.zeros(S.shape[1])
+    n_videos = len(np.unique(groups))
+    if len(S) < min_members or n_videos < min_videos:
+        return intercept, slope, cross, sel
+    splits = list(GroupKFold(n_splits=min(n_folds, n_videos)).split(S, D, groups))
+    paired = {}
+    for j in range(S.shape[1]):
+        if not np.all(np.isfinite(P[:, j])):
+            continue
+        X = np.column_stack([S[:, j], P[:, j]])
+        sd = X.std(0)
+        if not np.all(sd > 0) or not D[:, j].std() > 0:
+            continue
+        mu = X.mean(0)
+        Z = (X - mu) / sd
+        name = fluent_names[j] if fluent_names else str(j)
+        own = sel["linear"].get(name, {}).get("cv_mae_linear")
+        e_mean, _ = _cv_errors(S[:, j], D[:, j], groups, splits)
+        best_other = min(e_mean, own) if own is not None else e_mean
+        errs = np.zeros(len(LAMBDAS))
+        for fit, out in splits:
+            for i, lam in enumerate(LAMBDAS):
+                a, b = ridge_2d(Z[fit], D[fit, j], lam)
+                errs[i] += np.abs(D[out, j] - a - Z[out] @ b).sum()
+        errs /= len(D)
+        k = int(np.argmin(errs))
+        if errs[k] < best_other:
+            a, b = ridge_2d(Z, D[:, j], LAMBDAS[k])
+            slope[j], cross[j] = b[0] / sd[0], b[1] / sd[1]
+            intercept[j] = a - b[0] * mu[0] / sd[0] - b[1] * mu[1] / sd[1]
+            paired[name] = {"lambda": LAMBDAS[k], "cv_mae_paired": float(errs[k]),
+                            "cv_mae_best_other": float(best_other)}
+    sel = {**sel, "paired": paired,
+           "rule": sel["rule"] + "; in the partner axis too where that beats both"}
+    return intercept, slope, cross, sel

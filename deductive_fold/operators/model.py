@@ -49,11 +49,11 @@ from ..artifacts import read_json, write_json
 from ..errors import DataError, ModelError
 from ..table import MAX_FLUENT_MAGNITUDE
 from .groups import in_group
-from .params import BODY_PREFIX, CLUSTER_ON, EXTENT_FLUENTS, EXTRA_PREFIX
+from .params import BODY_PREFIX, CLUSTER_ON, EXTENT_FLUENTS, EXTRA_PREFIX, partner_index
 
 SCHEMA = "deductive-fold/operator-model"
-VERSION = 3     # 3: regime splits of an effect; 2: linear effects (intercept, slope) and
-# relative fluents; 1 and 2 still read
+VERSION = 4     # 4: paired laws (an effect's partner slope); 3: regime splits of an effect;
+# 2: linear effects (intercept, slope) and relative fluents; 1 to 3 still read
 # per-fluent vectors of the model file's "features" (the clustering's StandardScaler
 # mean_/scale_ and weights of dF and F_start) and "demonstrations"
 FEATURE_VECTORS = ("delta_mean", "delta_scale", "delta_weights", "start_mean", "start_scale",
@@ -297,6 +297,9 @@ class Operator:
     effect_std: np.ndarray        # std of dF over the members (the spread)
     effect_intercept: np.ndarray = None  # dF = intercept + slope * F_start (model units)
     effect_slope: np.ndarray = None      # 0 where the mean change is kept
+    # ... plus partner * F_partner (table units; operators.effects.PARTNER_PAIRS: width with
+    # height, x with y symmetry), 0 where the law reads only the fluent's own start value
+    effect_partner: np.ndarray = None
     effect_selection: dict = field(default_factory=dict)  # how each fluent's effect was chosen
     cost_scale: float             # tau_u: RMS precondition cost of the members
     scales: FluentScales = field(repr=False)   # the model's (the cost's s, epsilon's unit)
@@ -314,6 +317,12 @@ class Operator:
             self.effect_slope = np.zeros(m)
         self.effect_intercept = np.asarray(self.effect_intercept, float)
         self.effect_slope = np.asarray(self.effect_slope, float)
+        self.effect_partner = (np.zeros(m) if self.effect_partner is None
+                               else np.asarray(self.effect_partner, float))
+        if self.regime is not None and np.any(self.effect_partner):
+            raise ModelError(f"operator {self.name!r}: a regime split's parts read their "
+                             "fluents' own start values only; its law cannot read the "
+                             "partner axis too")
         self.region_fluents = (np.asarray(self.relevant, bool).copy()
                                if self.region_fluents is None
                                else np.asarray(self.region_fluents, bool) & self.relevant)
@@ -449,12 +458,21 @@ class Operator:
     def delta(self, state, flat=None):
         """The predicted change dF at ``state`` (absolute units):
         (intercept + slope * F) in model coordinates, times the flat extents (the body
-        reference), plus a sleeve fold's extra (``extra``); with a regime split, the law
-        of the part the state lies in."""
+        reference), plus partner * F_partner (a paired law, table units), plus a sleeve
+        fold's extra (``extra``); with a regime split, the law of the part the state lies
+        in."""
         div = self.divisor(flat)
         z = self._states(state, flat)
         a, b = self.law(state, flat)
-        return (a + b * z) * div + self.extra(flat)
+        return (a + b * z) * div + self.partner_term(state) + self.extra(flat)
+
+    def partner_term(self, state):
+        """partner * F_partner per fluent (table units; 0 where the law reads no partner)."""
+        if not np.any(self.effect_partner):
+            return np.zeros(np.shape(state))
+        p = np.asarray(partner_index(self.fluent_names))
+        x = np.asarray(state, float)
+        return self.effect_partner * np.where(p >= 0, x[..., np.maximum(p, 0)], 0.0)
 
     def apply(self, state, flat=None):
         """The predicted next state: state + dF(state)."""
@@ -469,8 +487,11 @@ class Operator:
 
         def one(j):
             text = f"{self.fluent_names[j]} {self.effect_mean[j]:+.3g}"
-            if self.effect_slope[j]:
-                text += (f" (dF = {self.effect_slope[j]:+.2f} F "
+            if self.effect_slope[j] or self.effect_partner[j]:
+                p = partner_index(self.fluent_names)[j]
+                cross = (f" {self.effect_partner[j]:+.2f} {self.fluent_names[p]}"
+                         if self.effect_partner[j] else "")
+                text += (f" (dF = {self.effect_slope[j]:+.2f} F{cross} "
                          f"{self.effect_intercept[j]:+.3g})")
             return text
         text = ", ".join(one(j) for j in order)
@@ -496,6 +517,8 @@ class Operator:
             "effect": {"mean": self.effect_mean.tolist(), "std": self.effect_std.tolist(),
                        "intercept": self.effect_intercept.tolist(),
                        "slope": self.effect_slope.tolist(),
+                       **({"partner": self.effect_partner.tolist()}
+                          if np.any(self.effect_partner) else {}),
                        "selection": self.effect_selection,
                        **({} if self.regime is None else {"regime": self.regime.to_dict()})},
             "notes": list(self.notes),
@@ -537,6 +560,8 @@ class Operator:
         if "slope" in eff:        # version 2; version 1 has the mean effect only
             linear = dict(effect_intercept=vec("effect", "intercept"),
                           effect_slope=vec("effect", "slope"),
+                          effect_partner=vec("effect", "partner") if "partner" in eff
+                          else None,           # version 4
                           effect_selection=dict(f.obj(eff.get("selection") or {},
                                                       f"{where}.effect.selection", source)))
         if "regime" in eff:       # version 3
@@ -962,5 +987,5 @@ def _training(tr, source):
 
 
 def load_operators(path) -> OperatorModel:
-    doc = read_json(path, SCHEMA, (1, 2, VERSION))
+    doc = read_json(path, SCHEMA, (1, 2, 3, VERSION))
     return OperatorModel.from_dict(doc, source=str(Path(path)))

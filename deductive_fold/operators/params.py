@@ -12,6 +12,20 @@ EXTENT_FLUENTS = ("width", "height")   # the box whose log ratios "extent_ratios
 # the keys of a garment's references beside {fluent: flat extent} (FluentScales.references):
 BODY_PREFIX = "body_ref_"       # body_ref_<fluent>: the body reference of the other folds
 EXTRA_PREFIX = "sleeve_extra_"  # sleeve_extra_<fluent>: what each sleeve fold takes besides
+# a paired law's fluents (operators.effects): each may read its partner's start value too
+PARTNER_PAIRS = (("width", "height"), ("x_symmetry", "y_symmetry"))
+
+
+def partner_index(fluent_names):
+    """Index of each fluent's partner (``PARTNER_PAIRS``), -1 where it has none (a list)."""
+    names = list(fluent_names)
+    out = [-1] * len(names)
+    for a, b in PARTNER_PAIRS:
+        if a in names and b in names:
+            out[names.index(a)], out[names.index(b)] = names.index(b), names.index(a)
+    return out
+
+
 MAX_OPERATORS = 64        # largest k: more operators than a fold vocabulary has words
 MAX_START_WEIGHT = 100.0  # beyond it dF no longer counts in the features
 

@@ -29,9 +29,26 @@ garments (kinds, seeds) other than those it is then judged on.
 (``effects.fit_regimes``: height against a multiple of width, e.g. a strip folded lengthwise
 against a sheet), where cross-validation over whole garments, by the error of the gain the
 utility predicts, beats the one law (``Operator.regime``; the PDDL makes each part its own
-action, ``domain.problem``). On the faithfulness benchmark's experience the split is kept for
-fold_half_h (and at times another operator); nested cross-validation over garments took
-the gain's r from 0.65 to 0.68-0.70.
+action, ``domain.problem``), by one standard error of its per-fold differences too. On the
+faithfulness benchmark's experience the split is kept for fold_half_h (and at times
+another operator); held out by whole garments (``benchmarks/effect_laws.py``, the split
+chosen inside each fold) the split laws predict the gains no better than one law (r 0.77
+against 0.78), and without the one-standard-error rule worse (0.72).
+
+``partners=True`` (the default of ``refine_by_experience`` and ``operators refine``;
+``--no-paired`` turns it off) lets a fluent's law read its partner axis too
+(``effects.fit_effects_paired``: width with height, x with y symmetry), where
+cross-validation over the garments beats its own law. Held out by whole garments it
+predicted the gains best of every law family (r 0.86, MAE 0.21 against one law's 0.78,
+0.26; gradient boosting on the gain 0.83, 0.24), and in the faithfulness benchmark's
+closed loop it took the per-step r from 0.75 to 0.82, the MAE from 0.28 to 0.24.
+
+A sleeve fold's change in the experience is its law plus the garment's sleeve extra
+(``Experience.extra``), which the model the experience was seen with solved from its own
+sleeve laws; the law is refitted on the change less that extra, and the refined model
+predicts with the same extras: it keeps that model's ``FluentScales.sleeve_response``
+(``sleeve_response_fixed``, saved in its file) instead of solving them anew from the
+refitted laws (which over-predicted both sleeve folds, fold_sleeve_2 by 0.27 of gain a fold).
 """
 
 from dataclasses import dataclass, replace
@@ -39,7 +56,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from ..errors import DataError
-from .effects import MIN_MEMBERS, fit_effects, fit_regimes
+from .effects import MIN_MEMBERS, fit_effects, fit_effects_paired, fit_regimes, partner_values
 from .model import REGIME_PARTS, THRESHOLD_DIGITS, OperatorModel, Regime, RegimePart
 
 MIN_GARMENTS = 4
@@ -80,7 +97,8 @@ class Experience:
 
 
 def refine_effects(model, experience, min_members=MIN_MEMBERS, min_garments=MIN_GARMENTS,
-                   source="cloth-world experience", regimes=False, utility=None):
+                   source="cloth-world experience", regimes=False, utility=None,
+                   partners=False):
     """A copy of ``model`` whose operators' effects are refitted on ``experience`` (see the
     module docstring); ``source`` says where the experience comes from.
 
@@ -88,7 +106,13 @@ def refine_effects(model, experience, min_members=MIN_MEMBERS, min_garments=MIN_
     a linear law on each side of one linear condition, kept where cross-validation over
     whole garments beats the one law), judged by the error of the predicted utility when
     ``utility`` (a callable: utility of (n, m) states in table units) is given, else by the
-    fluents' changes."""
+    fluents' changes.
+
+    ``partners``: each fluent of a pair (width and height, x and y symmetry) may read its
+    partner's start value too (``effects.fit_effects_paired``), where cross-validation over
+    the garments says so; not a sleeve fold's (its laws compose to the garment's body,
+    ``FluentScales.sleeve_response``, one fluent at a time), nor an operator whose effect
+    splits in regimes (each part reads its fluents' own values)."""
     if list(experience.fluent_names) != list(model.fluent_names):
         raise DataError("the experience's fluents are not the operator model's")
     ops = np.asarray(experience.operators)
@@ -109,6 +133,12 @@ def refine_effects(model, experience, min_members=MIN_MEMBERS, min_garments=MIN_
         D = experience.learned_delta[idx] / experience.divisor[idx]
         intercept, slope, selection = fit_effects(S, D, groups, model.fluent_names,
                                                   min_members, min_garments)
+        cross = None
+        if partners and not op.folds_sleeve:
+            P = partner_values(experience.start[idx], experience.divisor[idx],
+                               model.fluent_names)
+            intercept, slope, cross, selection = fit_effects_paired(
+                S, D, P, groups, model.fluent_names, min_members, min_garments)
         selection = {**selection, "source": source, "transitions": int(len(idx)),
                      "garments": n_g, "std": "of the residuals of the refitted law"}
         regime = None
@@ -116,6 +146,12 @@ def refine_effects(model, experience, min_members=MIN_MEMBERS, min_garments=MIN_
             regime = _regime(model, experience, idx, S, D, groups, min_members, min_garments,
                              utility)
             selection["regime"] = "split: " + regime.describe() if regime else "none"
+        if regime is not None and cross is not None and np.any(cross):
+            # the split reads own values only: its operator's one law does too
+            intercept, slope, selection = fit_effects(S, D, groups, model.fluent_names,
+                                                      min_members, min_garments)
+            selection["regime"] = "split: " + regime.describe()
+            cross = None
         # the spread is what the law leaves unexplained (the closed loop's tolerance of an
         # observation): of the residuals, not of the changes, which the law partly explains
         a, b = intercept, slope
@@ -124,7 +160,10 @@ def refine_effects(model, experience, min_members=MIN_MEMBERS, min_garments=MIN_
             a = np.array([p.intercept for p in regime.parts])[k]
             b = np.array([p.slope for p in regime.parts])[k]
         residual = D - (a + b * S)
+        if cross is not None:
+            residual = residual - cross * np.nan_to_num(P)
         operators.append(replace(op, effect_intercept=intercept, effect_slope=slope,
+                                 effect_partner=cross,
                                  regime=regime, effect_mean=D.mean(0),
                                  effect_std=residual.std(0),
                                  effect_selection=selection,
@@ -137,6 +176,9 @@ def refine_effects(model, experience, min_members=MIN_MEMBERS, min_garments=MIN_
     training["effects"] = {"source": source, "refined": refined, "kept_from_videos": kept,
                            "regimes": {op.name: op.regime.describe() for op in operators
                                        if op.regime is not None} if regimes else None,
+                           "paired": sorted(op.name for op in operators
+                                            if np.any(op.effect_partner)) if partners
+                           else None,
                            **experience.summary(), "min_members": int(min_members),
                            "min_garments": int(min_garments)}
     # the sleeve laws were fitted on the changes less the extras ``model``'s response gave
