@@ -11,13 +11,14 @@ from the state observed before each; the error is that of the utility gain it pr
 - ``mean change``: the mean dF of the operator's folds;
 - ``linear``: dF_j = a + b F_j per fluent, the one law, refitted as the refined model is
   (``operators.refine.refine_effects``) and applied as the planner applies it;
-- ``linear, regimes`` (the refined model's default): the same with its regime split
-  (chosen inside each training fold, by the gain);
+- ``linear, regimes``: the same with its regime split (chosen inside each training fold,
+  by the gain);
 - ``linear, paired where it beats the own law``: the refit with ``partners`` (``operators
-  refine --paired``): each fluent of a pair (width with height, x with y symmetry) may read
-  its partner's start value too, in its own units, where cross-validation over the
+  refine``'s default): each fluent of a pair (width with height, x with y symmetry) may
+  read its partner's start value too, in its own units, where cross-validation over the
   garments beats its own law and the mean change (``effects.fit_effects_paired``); sleeve
-  folds keep their own laws; and the same with its regime splits;
+  folds keep their own laws; and the same with its regime splits (the refined model's
+  default);
 - ``linear, paired axes (ridge, always)``: dF_j linear in its own and its partner's
   value, ridge with lambda by inner cross-validation, whatever the held-out error says;
 - ``linear, all fluents``: every fluent's change linear in all twelve (scikit-learn's
@@ -167,12 +168,11 @@ def laws(names, utility, kinds, operators):
     return {
         "mean change": lambda op: Mean(),
         "linear (one law)": lambda op: Linear(operators, op),
-        "linear, regimes (the refined default)": lambda op: Linear(operators, op, True,
-                                                                   utility),
-        "linear, paired where it beats the own law (refine --paired)": lambda op: Linear(
+        "linear, regimes": lambda op: Linear(operators, op, True, utility),
+        "linear, paired where it beats the own law": lambda op: Linear(
             operators, op, partners=True),
-        "the same, with regimes": lambda op: Linear(operators, op, True, utility,
-                                                    partners=True),
+        "the same, with regimes (the refined model's default)": lambda op: Linear(
+            operators, op, True, utility, partners=True),
         "linear, paired axes (ridge, always)": lambda op: Ridge(partners),
         "linear, all fluents": lambda op: Ridge(None),
         "linear per garment kind": lambda op: PerKind(kinds, lambda: Linear(

@@ -21,7 +21,9 @@ The problem has
   ``lo * flat_f(?g) <= f(?g)`` for a relative fluent) and the bounds on the state it makes,
   and whose effects are affine: ``(increase f c)`` for a change that does not depend on the
   state, ``(assign f (+ (* k f) c))`` for one that does (``k`` = 1 + the learned slope; ``c``
-  times ``flat_f(?g)`` for a relative fluent);
+  times ``flat_f(?g)`` for a relative fluent), and for a paired law (an experience-refined
+  model's, ``operators.refine``) ``(assign f (+ (* k f) (* c_p p) c))``, which reads the
+  fluent's partner ``p`` too (width with height, x with y symmetry);
 - the initial state (a fluent vector, e.g. ``table.state("V:F")``) and a goal box
   (``lo <= f(shirt) <= hi`` on some fluents);
 - what a fold uses up, which the fluents cannot see (``resources``):

@@ -4,10 +4,12 @@ A state is a vector of exact rationals (``fractions.Fraction``, numpy object arr
 numbers of the unified-planning Problem the domain builds (``domain.build_problem``): the
 initial values rounded to ``digits`` decimal places, and then whatever the actions make of
 them. An operator's effect on fluent j is affine, ``f_j' = factor_j * f_j + offset_j``
-(``factor`` 1 for a change that does not depend on the state), with ``factor`` and the
-relative ``offset`` rounded to ``digits`` places and the offset of a relative fluent (width,
-height) multiplied by the garment's flat extent (itself rounded to ``digits`` places; for
-a fold other than a sleeve fold its body reference where the garment's body is known,
+(``factor`` 1 for a change that does not depend on the state; a paired law adds
+``partner_j * f_p``, its partner fluent's value: ``partner``, ``partner_of``), with
+``factor`` and the relative ``offset`` rounded to ``digits`` places and the offset of a
+relative fluent (width, height) multiplied by the garment's flat extent (itself rounded
+to ``digits`` places; for a fold other than a sleeve fold its body reference where the
+garment's body is known,
 ``domain.problem.reference_of``; a sleeve fold's offset plus the garment's sleeve extra,
 ``domain.problem.extra_of``), as the PDDL states it. Region bounds are rounded
 outwards in model coordinates and multiplied by the same extent. So an operator applies
@@ -48,9 +50,10 @@ Two constructors give the same space: ``from_operators`` (fast, from an Operator
 used by the planners) and ``from_problem`` (from any unified-planning Problem of this form:
 one garment object, real fluents, actions with the garment as parameter whose
 preconditions are conjunctions of linear comparisons and whose effects are affine in the
-fluent they change, static fluents (changed by no action, e.g. the flat extents) read as
-their initial values; integer fluents and the sleeve predicate as counters, a second
-parameter of type sleeve as the sleeve folded; used by the UP engines).
+fluent they change and at most one other (a paired law's partner), static fluents
+(changed by no action, e.g. the flat extents) read as their initial values; integer
+fluents and the sleeve predicate as counters, a second parameter of type sleeve as the
+sleeve folded; used by the UP engines).
 """
 
 import math
