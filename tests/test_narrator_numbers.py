@@ -22,7 +22,8 @@ NUMBER = re.compile(r"[-+]?\d+\.\d+")
 
 
 @pytest.fixture(scope="module")
-def plans(models, table, split):
+def plans(models, table, split, half_fold_experience):
+    from deductive_fold.operators.refine import refine_effects
     from deductive_fold.utility import UtilityModel
 
     utility, ops = models
@@ -41,7 +42,15 @@ def plans(models, table, split):
     larger = UtilityModel.from_dict(doc)
     mk = lambda u, ref, **kw: make_plan(u, ops, table.state(ref), ref,  # noqa: E731
                                         demonstrations=(table, train), **kw)
+    # operators whose fold_half_h reads the height in its law of width (a paired law)
+    paired = refine_effects(ops, half_fold_experience(
+        ops, 120, lambda rng, fw, fh: (fw * rng.uniform(0.3, 1.0, len(fw)),
+                                       fh * rng.uniform(0.3, 1.0, len(fh))),
+        lambda w, h, fw, fh: (-w + 0.5 * h, -0.3 * h)), partners=True)
+    assert paired.operator("fold_half_h").effect_partner.any()
     return {"default": mk(utility, "31:0"), "no sleeves": mk(utility, "36:0", forbid=["sleeve"]),
+            "paired": make_plan(utility, paired, table.state("36:0"), "36:0",
+                                demonstrations=(table, train)),
             "unreached": mk(utility, "34:0", max_depth=1),
             "cost": mk(utility, "31:0", applicability="cost", max_cost=3.0),
             "lowering": mk(longer, "31:0", goal={"width": (0.0, 0.3), "height": (0.0, 0.2)}),
@@ -84,6 +93,11 @@ def _expected(ref, plan, table, ctx):
             return b[j]
         if kind == "fluents_after":
             return a[j]
+    m = re.fullmatch(r"operators\.(\w+)\.effect\.(slope|partner)\.(\w+)", ref)
+    if m:         # a law's coefficient, as the operator model holds it
+        op = ops.operator(m.group(1))
+        law = op.effect_slope if m.group(2) == "slope" else op.effect_partner
+        return float(law[names.index(m.group(3))])
     if ref == "totals.utility_initial":
         return U(state(1, "before")) if plan.steps else U(plan.state(1))
     if ref == "totals.utility_final":
@@ -137,7 +151,7 @@ def _expected(ref, plan, table, ctx):
 
 def _check(narration, plan, table, ctx=None):
     pb_precision = {"utility": 2, "gain": 2, "contribution": 2, "fluent": 3, "delta": 3,
-                    "bound": 3, "cost": 2, "probability": 2}
+                    "bound": 3, "cost": 2, "probability": 2, "ratio": 3}
     checked = 0
     for s in narration.sentences:
         printed = NUMBER.findall(s.text)
@@ -169,6 +183,7 @@ def test_how_numbers_are_the_models(plans, table):
         n = how(plan)
         assert _check(n, plan, table) >= 5 * len(plan), name
     assert "within the threshold 3.00" in how(plans["cost"]).text
+    assert "reads the height (short axis) too" in how(plans["paired"]).text
 
 
 def test_why_not_numbers_are_the_models(plans, table):

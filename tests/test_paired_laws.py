@@ -211,3 +211,25 @@ def test_how_says_which_steps_read_the_other_extent(paired_model, operators, mod
     videos = make_plan(utility, operators, table.state("36:0"), "36:0",
                        demonstrations=(table, utility.train_videos_))
     assert "reads the" not in how(videos).text
+
+
+def test_an_operator_split_in_regimes_keeps_its_own_law(operators, half_fold_experience):
+    """Asked for both, an operator whose effect splits in regimes keeps the laws of each
+    fluent's own value (the parts and the one law), and its record says where they came
+    from."""
+    def starts(rng, flat_w, flat_h):
+        w = flat_w * rng.uniform(0.3, 1.0, len(flat_w))
+        return w, w * rng.uniform(0.2, 1.3, len(flat_w))
+
+    def law(w, h, flat_w, flat_h):        # a sheet halves its height, a strip barely moves
+        return -w + 0.5 * h, np.where(h >= 0.6 * w, -0.5 * h, -0.02 * flat_h)
+    exp = half_fold_experience(operators, 160, starts, law)
+    op = refine_effects(operators, exp, source="synthetic", regimes=True,
+                        partners=True).operator("fold_half_h")
+    assert op.regime is not None and not op.effect_partner.any()
+    assert op.effect_selection["source"] == "synthetic"
+    assert op.effect_selection["regime"].startswith("split: height >=")
+    # without the split, the width law reads the height
+    alone = refine_effects(operators, exp, partners=True).operator("fold_half_h")
+    assert alone.regime is None and alone.effect_partner[operators.fluent_names.index(
+        "width")] == pytest.approx(0.5, abs=0.1)

@@ -38,9 +38,11 @@ against 0.78), and without the one-standard-error rule worse (0.72).
 ``partners=True`` (the default of ``refine_by_experience`` and ``operators refine``;
 ``--no-paired`` turns it off) lets a fluent's law read its partner axis too
 (``effects.fit_effects_paired``: width with height, x with y symmetry), where
-cross-validation over the garments beats its own law. Held out by whole garments it
-predicted the gains best of every law family (r 0.86, MAE 0.21 against one law's 0.78,
-0.26; gradient boosting on the gain 0.83, 0.24), and in the faithfulness benchmark's
+cross-validation over the garments beats its own law. Held out by whole garments, on the
+experience of the model before it, it predicted the gains best of every law family (r
+0.86, MAE 0.21 against one law's 0.78, 0.26; gradient boosting on the gain 0.83, 0.24),
+on the experience gathered with it second to a ridge on all twelve fluents (0.77, 0.24
+against 0.81, 0.23; ``benchmarks/effect_laws.py``); in the faithfulness benchmark's
 closed loop it took the per-step r from 0.75 to 0.82, the MAE from 0.28 to 0.24.
 
 A sleeve fold's change in the experience is its law plus the garment's sleeve extra
@@ -131,27 +133,25 @@ def refine_effects(model, experience, min_members=MIN_MEMBERS, min_garments=MIN_
             continue
         S = experience.start[idx] / experience.divisor[idx]
         D = experience.learned_delta[idx] / experience.divisor[idx]
-        intercept, slope, selection = fit_effects(S, D, groups, model.fluent_names,
-                                                  min_members, min_garments)
+        own = fit_effects(S, D, groups, model.fluent_names, min_members, min_garments)
+        intercept, slope, selection = own
         cross = None
         if partners and not op.folds_sleeve:
             P = partner_values(experience.start[idx], experience.divisor[idx],
                                model.fluent_names)
             intercept, slope, cross, selection = fit_effects_paired(
                 S, D, P, groups, model.fluent_names, min_members, min_garments)
-        selection = {**selection, "source": source, "transitions": int(len(idx)),
-                     "garments": n_g, "std": "of the residuals of the refitted law"}
         regime = None
         if regimes:
             regime = _regime(model, experience, idx, S, D, groups, min_members, min_garments,
                              utility)
+        if regime is not None and cross is not None:
+            # the split's parts read their own values only: its one law does too
+            (intercept, slope, selection), cross = own, None
+        selection = {**selection, "source": source, "transitions": int(len(idx)),
+                     "garments": n_g, "std": "of the residuals of the refitted law"}
+        if regimes:
             selection["regime"] = "split: " + regime.describe() if regime else "none"
-        if regime is not None and cross is not None and np.any(cross):
-            # the split reads own values only: its operator's one law does too
-            intercept, slope, selection = fit_effects(S, D, groups, model.fluent_names,
-                                                      min_members, min_garments)
-            selection["regime"] = "split: " + regime.describe()
-            cross = None
         # the spread is what the law leaves unexplained (the closed loop's tolerance of an
         # observation): of the residuals, not of the changes, which the law partly explains
         a, b = intercept, slope
