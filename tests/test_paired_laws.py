@@ -233,3 +233,29 @@ def test_an_operator_split_in_regimes_keeps_its_own_law(operators, half_fold_exp
     alone = refine_effects(operators, exp, partners=True).operator("fold_half_h")
     assert alone.regime is None and alone.effect_partner[operators.fluent_names.index(
         "width")] == pytest.approx(0.5, abs=0.1)
+
+
+def test_the_videos_learner_fits_paired_laws_when_asked(table, split, models, run_cli,
+                                                       tmp_path):
+    """OperatorLearner(paired_effects=True) (``operators learn --paired``): a body fold's
+    law of an extent may read the other where held-out videos say so, no sleeve fold's;
+    the default learner reads none; its plans validate in UP."""
+    from deductive_fold.datasets import load_segments
+    from deductive_fold.operators import OperatorLearner
+    from deductive_fold.planner import make_plan
+
+    segments = load_segments()
+    default = OperatorLearner().fit(table, split[0], segments).model_
+    assert not any(op.effect_partner.any() for op in default)
+    paired = OperatorLearner(paired_effects=True).fit(table, split[0], segments).model_
+    assert paired.names == default.names
+    read = {op.name for op in paired if op.effect_partner.any()}
+    assert read and not any(op.folds_sleeve for op in paired if op.name in read)
+    utility, _ = models
+    plan = make_plan(utility, paired, table.state("36:0"), "36:0",
+                     demonstrations=(table, utility.train_videos_))
+    assert plan.validation["status"] == "VALID" and plan.validation["states_match"]
+    out = tmp_path / "ops.json"
+    code, _, _ = run_cli("operators", "learn", "--paired", "-o", str(out), "--no-progress")
+    assert code == 0
+    assert {op.name for op in load_operators(out) if op.effect_partner.any()} == read

@@ -111,6 +111,12 @@ def register(sub):
                    default=d["start_weight"],
                    help="weight of F_start next to dF in the features (0: dF only; default "
                         "%(default)g)")
+    q.add_argument("--paired", dest="paired_effects", action="store_true",
+                   default=d["paired_effects"],
+                   help="let a fold's law of width read height too (and of height width, of "
+                        "one symmetry the other) where that predicts held-out videos better "
+                        "than its own law; not the sleeve folds (default: each fluent's own "
+                        "value only)")
     q.add_argument("--fluent-weights", choices=list(FLUENT_WEIGHTS), default=d["fluent_weights"],
                    help="weights of the fluents in the features (default %(default)s)")
     q.add_argument("--agree-tol", type=number(0), default=d["agree_tol"],
@@ -245,7 +251,8 @@ def learner_from_args(args):
                            cluster_on=args.cluster_on, start_weight=args.start_weight,
                            fluent_weights=args.fluent_weights,
                            agree_tol=args.agree_tol, change_tol=args.change_tol,
-                           epsilon=args.epsilon, coverage=args.coverage, seed=args.seed)
+                           epsilon=args.epsilon, coverage=args.coverage, seed=args.seed,
+                           paired_effects=args.paired_effects)
 
 
 def cmd_learn(args):

@@ -76,7 +76,7 @@ from ..checks import check_integer, check_number, check_seed
 from ..errors import DataError, ModelError
 from ..fluents import is_length_unit
 from ..progress import progress
-from .effects import MIN_MEMBERS, fit_effects
+from .effects import MIN_MEMBERS, fit_effects, fit_effects_paired, partner_values
 from .groups import in_group
 from .labels import majority, mirror_merged
 from .model import (
@@ -96,6 +96,7 @@ from .params import (
     MAX_START_WEIGHT,
     METHODS,
     REGION_FLUENTS,
+    partner_index,
 )
 from .relevance import agreeing, relevance_mask, spread_scale
 from .transitions import Transitions
@@ -146,6 +147,10 @@ class OperatorLearner(BaseEstimator):
         frame of each video) in the regions and effects; "auto": width and height, where
         the table has them; () for absolute units.
     linear_effects : fit state-dependent effects (``effects.py``); False keeps the mean.
+    paired_effects : let each fluent of a pair (width with height, x with y symmetry) read
+        its partner's start value too where cross-validation over whole videos beats its
+        own law (``effects.fit_effects_paired``); never a sleeve fold's (its laws compose
+        to the garment's body). Off by default: see the README, "Laws of the fluents".
     min_effect_members : fewest members (and videos/2) for a state-dependent effect.
     n_init, seed : k-means restarts and seed.
     """
@@ -155,7 +160,7 @@ class OperatorLearner(BaseEstimator):
                  fluent_weights="decorrelate",
                  agree_tol=0.5, change_tol=1.0, epsilon="auto", coverage=0.95,
                  relative_fluents="auto", region_fluents="sizes", linear_effects=True,
-                 min_effect_members=MIN_MEMBERS, n_init=20, seed=0):
+                 paired_effects=False, min_effect_members=MIN_MEMBERS, n_init=20, seed=0):
         self.n_operators = n_operators
         self.k_min = k_min
         self.k_max = k_max
@@ -171,6 +176,7 @@ class OperatorLearner(BaseEstimator):
         self.relative_fluents = relative_fluents
         self.region_fluents = region_fluents
         self.linear_effects = linear_effects
+        self.paired_effects = paired_effects
         self.min_effect_members = min_effect_members
         self.n_init = n_init
         self.seed = seed
@@ -342,10 +348,23 @@ class OperatorLearner(BaseEstimator):
                                       labelled, sizes) for i in range(len(order))]
         centres = [Z[self.labels_ == i].mean(0) for i in range(len(order))]
         op_names = self._name_operators(parts, names, scales.delta_std)
+        divisor = np.where(rel, measured.start / np.where(rel, trans.start, 1.0), 1.0)
+        if self.linear_effects and self.paired_effects:
+            for i, (n, part) in enumerate(zip(op_names, parts)):
+                idx = np.flatnonzero(self.labels_ == i)
+                if in_group(n, "sleeve") or len(idx) < 2:
+                    continue
+                a, b, c, sel = fit_effects_paired(
+                    trans.start[idx], trans.delta[idx],
+                    partner_values(measured.start[idx], divisor[idx], names),
+                    trans.videos[idx], names, self.min_effect_members,
+                    max(2, self.min_effect_members // 2))
+                part.update(effect_intercept=a, effect_slope=b, effect_partner=c,
+                            effect_selection=sel)
         self.notes_ += [f"operator {n}: {note}" for n, part in zip(op_names, parts)
                         for note in part["notes"]]
         scales = replace(scales, body_ratio=self._body_ratio(trans, op_names))
-        epsilon, eps_info = self._epsilon(trans, parts, scales.start_range)
+        epsilon, eps_info = self._epsilon(trans, parts, scales.start_range, divisor)
         ops = [Operator(name=n, scales=scales, epsilon=epsilon, **part)
                for n, part in zip(op_names, parts)]
         train_videos = [int(v) for v in dict.fromkeys(trans.videos.tolist())]
@@ -465,7 +484,7 @@ class OperatorLearner(BaseEstimator):
             out.append(name if seen[name] == 1 else f"{name}_{seen[name]}")
         return out
 
-    def _epsilon(self, trans, parts, start_range):
+    def _epsilon(self, trans, parts, start_range, divisor=None):
         if self.epsilon != "auto":
             return float(self.epsilon), {"mode": "fixed", "value": float(self.epsilon)}
         scale = np.where(start_range > 0, start_range, 1.0)
@@ -494,13 +513,19 @@ class OperatorLearner(BaseEstimator):
         # (b) each training video replayed as a plan: its operators' mean effects chained
         #     from its initial state; the predicted state must satisfy each precondition
         replay = []
+        partner = np.array(partner_index(trans.fluent_names))
         for v in videos:
             idx = np.flatnonzero(trans.videos == v)
             x = trans.start[idx[0]].copy()
+            div = np.ones(len(x)) if divisor is None else divisor[idx[0]]
             for j in idx:
                 part = parts[self.labels_[j]]
                 replay.append(float(need(x, part, part["start_min"], part["start_max"])))
-                x = x + part["effect_intercept"] + part["effect_slope"] * x
+                c = part.get("effect_partner")
+                cross = 0.0 if c is None or not np.any(c) else np.where(
+                    partner >= 0, c * x[np.maximum(partner, 0)]
+                    * div[np.maximum(partner, 0)] / div, 0.0)   # a paired law's partner
+                x = x + part["effect_intercept"] + part["effect_slope"] * x + cross
         held, replay = np.array(held), np.array(replay)
         info = {"mode": "auto", "coverage_target": float(self.coverage), "folds": n_folds,
                 "grid": EPSILON_GRID.tolist(), "n_held_out": int(len(held)),

@@ -34,4 +34,5 @@ DEFAULTS = dict(n_operators=None, k_min=2, k_max=12, criterion="silhouette",
                 fluent_weights="decorrelate",
                 agree_tol=0.5, change_tol=1.0, epsilon="auto", coverage=0.95,
                 relative_fluents="auto", region_fluents="sizes", linear_effects=True,
-                min_effect_members=8, n_init=20, seed=0)   # 8: effects.MIN_MEMBERS
+                paired_effects=False, min_effect_members=8, n_init=20,
+                seed=0)   # 8: effects.MIN_MEMBERS
