@@ -265,11 +265,11 @@ class OperatorLearner(BaseEstimator):
 
     def _model_coordinates(self, table, trans):
         """The transitions with each relative fluent divided by its video's flat value
-        (first key frame), and the relative mask."""
+        (first key frame), the relative mask, and the (n, m) divisors (1 elsewhere)."""
         names = list(trans.fluent_names)
         rel = np.array([n in set(self.relative_) for n in names])
         if not rel.any():
-            return trans, rel
+            return trans, rel, np.ones(trans.start.shape)
         sub = table.select_fluents(names)
         div = np.ones((len(trans), len(names)))
         for v in np.unique(trans.videos):
@@ -279,7 +279,7 @@ class OperatorLearner(BaseEstimator):
                 raise ModelError(f"video {int(v)}: the flat value of {bad} is not > 0; cannot "
                                  "measure it relative to the flat garment")
             div[trans.videos == v] = np.where(rel, first, 1.0)
-        return replace(trans, start=trans.start / div, end=trans.end / div), rel
+        return replace(trans, start=trans.start / div, end=trans.end / div), rel, div
 
     def _cluster_k(self, Z, k):
         if self.method == "ward":
@@ -334,7 +334,7 @@ class OperatorLearner(BaseEstimator):
         return sorted(ids, key=lambda c: (pos[labels == c].mean(), -np.sum(labels == c), c))
 
     def _build_model(self, table, measured, Z, wd, ws, labelled):
-        trans, rel = self._model_coordinates(table, measured)
+        trans, rel, divisor = self._model_coordinates(table, measured)
         start, delta = trans.start, trans.delta
         names = list(trans.fluent_names)
         scales = FluentScales(fluent_names=names, start_std=spread_scale(start),
@@ -348,7 +348,6 @@ class OperatorLearner(BaseEstimator):
                                       labelled, sizes) for i in range(len(order))]
         centres = [Z[self.labels_ == i].mean(0) for i in range(len(order))]
         op_names = self._name_operators(parts, names, scales.delta_std)
-        divisor = np.where(rel, measured.start / np.where(rel, trans.start, 1.0), 1.0)
         if self.linear_effects and self.paired_effects:
             for i, (n, part) in enumerate(zip(op_names, parts)):
                 idx = np.flatnonzero(self.labels_ == i)
