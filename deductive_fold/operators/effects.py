@@ -26,7 +26,7 @@ both (``refine.py``); the videos' model keeps one law of each fluent's own value
 import numpy as np
 from sklearn.model_selection import GroupKFold
 
-from .params import PARTNER_PAIRS, partner_index  # noqa: F401 (PARTNER_PAIRS: re-exported)
+from .params import partner_index
 
 LAMBDAS = (0.0, 0.03, 0.1, 0.3, 1.0, 3.0, 10.0)
 MIN_MEMBERS = 8
@@ -223,7 +223,7 @@ def fit_regimes(start_abs, divisor, delta, groups, fluent_names, score=None,
 # A fold that turns the cloth's long side into its short one (a fold in half of a sheet
 # whose halves end up taller than wide) moves width by what height was, and the shape of
 # what is left (its symmetries) by the other axis's symmetry: each fluent of a pair
-# (``PARTNER_PAIRS``: width with height, x with y symmetry) may take its partner's start
+# (``params.PARTNER_PAIRS``: width with height, x with y symmetry) may take its partner's start
 # value as a second input, in the fluent's own units (the partner divided by the fluent's
 # divisor, so the law stays affine in the table's units: dF_j = a div_j + b F_j + c F_p).
 # Per fluent, cross-validation over whole groups chooses among the mean change, the law in

@@ -297,7 +297,7 @@ class Operator:
     effect_std: np.ndarray        # std of dF over the members (the spread)
     effect_intercept: np.ndarray = None  # dF = intercept + slope * F_start (model units)
     effect_slope: np.ndarray = None      # 0 where the mean change is kept
-    # ... plus partner * F_partner (table units; operators.effects.PARTNER_PAIRS: width with
+    # ... plus partner * F_partner (table units; operators.params.PARTNER_PAIRS: width with
     # height, x with y symmetry), 0 where the law reads only the fluent's own start value
     effect_partner: np.ndarray = None
     effect_selection: dict = field(default_factory=dict)  # how each fluent's effect was chosen

@@ -499,8 +499,7 @@ class FluentSpace:
                     KH[i, j], CH[i, j] = r.factor[1][j], r.offset[1][j] * fl[j] + ex[j]
             if eo.partner is not None:
                 paired = True
-                for j in range(m):
-                    Q[i, j] = eo.partner[j]
+                Q[i, :m] = eo.partner
             for j, n in enumerate(names):
                 K[i, j], C[i, j] = eo.factor[j], eo.offset[j] * fl[j] + ex[j]
                 if eo.regime is None:
