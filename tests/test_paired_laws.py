@@ -213,26 +213,41 @@ def test_how_says_which_steps_read_the_other_extent(paired_model, operators, mod
     assert "reads the" not in how(videos).text
 
 
-def test_an_operator_split_in_regimes_keeps_its_own_law(operators, half_fold_experience):
-    """Asked for both, an operator whose effect splits in regimes keeps the laws of each
-    fluent's own value (the parts and the one law), and its record says where they came
-    from."""
+def test_an_operator_takes_the_split_or_the_paired_law_whichever_predicts_better(
+        operators, half_fold_experience):
+    """Asked for both, an operator whose effect could split in regimes or read its partner
+    axis takes the one with the lower held-out error (the same folds, the same error), and
+    its record says both errors; split, it keeps the laws of each fluent's own value (the
+    parts and the one law), with the record of where they came from."""
     def starts(rng, flat_w, flat_h):
         w = flat_w * rng.uniform(0.3, 1.0, len(flat_w))
         return w, w * rng.uniform(0.2, 1.3, len(flat_w))
 
-    def law(w, h, flat_w, flat_h):        # a sheet halves its height, a strip barely moves
-        return -w + 0.5 * h, np.where(h >= 0.6 * w, -0.5 * h, -0.02 * flat_h)
-    exp = half_fold_experience(operators, 160, starts, law)
-    op = refine_effects(operators, exp, source="synthetic", regimes=True,
-                        partners=True).operator("fold_half_h")
-    assert op.regime is not None and not op.effect_partner.any()
-    assert op.effect_selection["source"] == "synthetic"
-    assert op.effect_selection["regime"].startswith("split: height >=")
-    # without the split, the width law reads the height
-    alone = refine_effects(operators, exp, partners=True).operator("fold_half_h")
-    assert alone.regime is None and alone.effect_partner[operators.fluent_names.index(
-        "width")] == pytest.approx(0.5, abs=0.1)
+    def refined(width_reads_height):
+        def law(w, h, flat_w, flat_h):   # a sheet halves its height, a strip barely moves
+            return -0.5 * w + width_reads_height * h, np.where(h >= 0.6 * w, -0.5 * h,
+                                                               -0.02 * flat_h)
+        exp = half_fold_experience(operators, 160, starts, law)
+        return refine_effects(operators, exp, source="synthetic", regimes=True,
+                              partners=True).operator("fold_half_h")
+
+    w = operators.fluent_names.index("width")
+    # the width follows the height strongly: the paired law (whose height law reads the
+    # width too) predicts better than the split, which cannot read the height for the width
+    paired = refined(0.5)
+    contest = paired.effect_selection["split_or_paired"]
+    assert contest["kept"] == "paired" and contest["cv_error_paired"] < contest[
+        "cv_error_split"]
+    assert paired.regime is None and paired.effect_partner[w] == pytest.approx(0.5, abs=0.1)
+    assert paired.effect_selection["regime"] == "none"
+    # barely: the split's height laws win, and the split reads no partner
+    split = refined(0.05)
+    contest = split.effect_selection["split_or_paired"]
+    assert contest["kept"] == "split" and contest["cv_error_split"] < contest[
+        "cv_error_paired"]
+    assert split.regime is not None and not split.effect_partner.any()
+    assert split.effect_selection["source"] == "synthetic"
+    assert split.effect_selection["regime"].startswith("split: height >=")
 
 
 def test_the_videos_learner_fits_paired_laws_when_asked(table, split, models, run_cli,

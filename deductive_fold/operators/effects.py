@@ -20,7 +20,11 @@ or ``min_videos`` videos, and for a fluent whose start values do not vary.
 ``fit_regimes`` splits an operator's members in two parts of the state, a law each;
 ``fit_effects_paired`` lets a fluent's law read its partner axis too (width with height, x
 with y symmetry), where that predicts better held out. The experience-refined model uses
-both (``refine.py``); the videos' model keeps one law of each fluent's own value.
+both (``refine.py``), one of them per operator: where an operator could take either,
+``cv_error_paired`` scores the paired law on the folds and by the error the split was
+judged on, and the split is kept only where it beats the paired law as it must beat the
+one law (``split_beats``: by ``MIN_GAIN`` and one standard error). The videos' model keeps
+one law of each fluent's own value.
 """
 
 import numpy as np
@@ -199,16 +203,16 @@ def fit_regimes(start_abs, divisor, delta, groups, fluent_names, score=None,
                                          "members": counts})
             if best is None or e < best[0]:
                 best = (e, fluent, over, float(t), side, counts, folds)
-    if best is None or not best[0] < (1 - min_gain) * base:
+    if best is None:
         report["kept"] = "unsplit"
         return None, report
-    diff = base_folds - best[6]            # per fold, what the split saves
-    se = float(diff.std(ddof=1) * np.sqrt(len(diff))) if len(diff) > 1 else 0.0
-    report["standard_error"] = se           # of the summed difference, base - split
-    if not float(diff.sum()) > se:
-        report["kept"] = "unsplit (within one standard error)"
+    beats, why, se = split_beats(base_folds, best[6], min_gain)
+    if se is not None:
+        report["standard_error"] = se       # of the summed difference, base - split
+    if not beats:
+        report["kept"] = "unsplit" + (f" ({why})" if why else "")
         return None, report
-    e, fluent, over, t, side, counts, _ = best
+    e, fluent, over, t, side, counts, folds = best
     parts = []
     for s in (False, True):
         rows = np.flatnonzero(side == s)
@@ -216,7 +220,23 @@ def fit_regimes(start_abs, divisor, delta, groups, fluent_names, score=None,
                                  min_videos, n_folds))
     report["kept"] = "split"
     return {"fluent": fluent, "over": over, "threshold": t, "parts": parts,
-            "cv_error": e, "cv_error_unsplit": base, "members": counts}, report
+            "cv_error": e, "cv_error_unsplit": base, "cv_folds": folds.tolist(),
+            "members": counts}, report
+
+
+def split_beats(other_folds, split_folds, min_gain=MIN_GAIN):
+    """Whether a split whose held-out error per fold is ``split_folds`` beats a law without
+    it (``other_folds``, the same folds): by ``min_gain`` of its error and by one standard
+    error of the per-fold differences. (beats, why not or None, the standard error or None
+    where the margin already fails)."""
+    other, split = np.asarray(other_folds, float), np.asarray(split_folds, float)
+    if not split.sum() < (1 - min_gain) * other.sum():
+        return False, None, None
+    diff = other - split                   # per fold, what the split saves
+    se = float(diff.std(ddof=1) * np.sqrt(len(diff))) if len(diff) > 1 else 0.0
+    if not float(diff.sum()) > se:
+        return False, "within one standard error", se
+    return True, None, se
 
 
 # -- paired axes: a fluent's change linear in its partner's value too ----------------------
@@ -298,3 +318,27 @@ def fit_effects_paired(start, delta, partner, groups, fluent_names=None,
     sel = {**sel, "paired": paired,
            "rule": sel["rule"] + "; in the partner axis too where that beats both"}
     return intercept, slope, cross, sel
+
+
+def cv_error_paired(start_abs, divisor, delta, groups, fluent_names, score=None,
+                    min_members=MIN_MEMBERS, min_videos=MIN_VIDEOS, n_folds=N_FOLDS):
+    """The held-out error of ``fit_effects_paired`` per fold, on the folds and by the
+    ``score`` that ``fit_regimes`` judges a split by (same arguments; the law, its lambdas
+    and which fluents read their partner are chosen again inside each fold), each fold's
+    summed error divided by the members: comparable fold by fold with a split's
+    ``cv_folds``, and their sum with its ``cv_error`` (``split_beats``)."""
+    S_abs = np.atleast_2d(np.asarray(start_abs, float))
+    div = np.atleast_2d(np.asarray(divisor, float))
+    D = np.atleast_2d(np.asarray(delta, float))
+    Z = S_abs / div
+    P = partner_values(S_abs, div, fluent_names)
+    groups = np.asarray(groups)
+    n_groups = len(np.unique(groups))
+    splits = list(GroupKFold(n_splits=min(n_folds, n_groups)).split(D, D, groups))
+    err = np.zeros(len(splits))
+    for i, (fit, out) in enumerate(splits):
+        a, b, c, _ = fit_effects_paired(Z[fit], D[fit], P[fit], groups[fit], fluent_names,
+                                        min_members, min_videos, n_folds)
+        pred = a + b * Z[out] + c * np.nan_to_num(P[out])
+        err[i] = _error(score, out, Z, D, pred)
+    return err / len(D)

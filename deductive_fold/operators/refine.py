@@ -38,7 +38,16 @@ against 0.78), and without the one-standard-error rule worse (0.72).
 ``partners=True`` (the default of ``refine_by_experience`` and ``operators refine``;
 ``--no-paired`` turns it off) lets a fluent's law read its partner axis too
 (``effects.fit_effects_paired``: width with height, x with y symmetry), where
-cross-validation over the garments beats its own law. Held out by whole garments, on the
+cross-validation over the garments beats its own law. An operator takes a split or paired
+laws, not both (a part of a split reads its fluents' own values): where it could take
+either, the paired law is cross-validated on the split's folds and by the split's error
+(``effects.cv_error_paired``), and the split is kept only where it beats the paired law
+as it must beat the one law, by 2% and one standard error of the per-fold differences
+(``effects.split_beats``); the operator's ``effect_selection["split_or_paired"]`` records
+both errors. (Until 25 December a kept
+split always won: on twice the training garments it took ``fold_half_h`` from the paired
+law, whose held-out error of the gain was 0.237 against the split's 0.284, and the closed
+loop's per-step r from 0.74 to 0.70.) Held out by whole garments, on the
 experience of the model before it, it predicted the gains best of every law family (r
 0.86, MAE 0.21 against one law's 0.78, 0.26; gradient boosting on the gain 0.83, 0.24),
 on the experience gathered with it second to a ridge on all twelve fluents (0.77, 0.24
@@ -58,7 +67,15 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from ..errors import DataError
-from .effects import MIN_MEMBERS, fit_effects, fit_effects_paired, fit_regimes, partner_values
+from .effects import (
+    MIN_MEMBERS,
+    cv_error_paired,
+    fit_effects,
+    fit_effects_paired,
+    fit_regimes,
+    partner_values,
+    split_beats,
+)
 from .model import REGIME_PARTS, THRESHOLD_DIGITS, OperatorModel, Regime, RegimePart
 
 MIN_GARMENTS = 4
@@ -113,8 +130,9 @@ def refine_effects(model, experience, min_members=MIN_MEMBERS, min_garments=MIN_
     ``partners``: each fluent of a pair (width and height, x and y symmetry) may read its
     partner's start value too (``effects.fit_effects_paired``), where cross-validation over
     the garments says so; not a sleeve fold's (its laws compose to the garment's body,
-    ``FluentScales.sleeve_response``, one fluent at a time), nor an operator whose effect
-    splits in regimes (each part reads its fluents' own values)."""
+    ``FluentScales.sleeve_response``, one fluent at a time). Where an operator could take
+    a split or paired laws, the split must beat the paired law held out (the module
+    docstring)."""
     if list(experience.fluent_names) != list(model.fluent_names):
         raise DataError("the experience's fluents are not the operator model's")
     ops = np.asarray(experience.operators)
@@ -141,10 +159,22 @@ def refine_effects(model, experience, min_members=MIN_MEMBERS, min_garments=MIN_
                                model.fluent_names)
             intercept, slope, cross, selection = fit_effects_paired(
                 S, D, P, groups, model.fluent_names, min_members, min_garments)
-        regime = None
+        regime, contest = None, None
         if regimes:
-            regime = _regime(model, experience, idx, S, D, groups, min_members, min_garments,
-                             utility)
+            regime, score = _regime(model, experience, idx, S, D, groups, min_members,
+                                    min_garments, utility)
+        if regime is not None and cross is not None and np.any(cross):
+            # a split or the paired law, whichever predicts better held out: the same
+            # folds, the same error (that of the gain where the utility is given)
+            paired_folds = cv_error_paired(experience.start[idx], experience.divisor[idx], D,
+                                           groups, model.fluent_names, score, min_members,
+                                           min_garments)
+            beats, why, se = split_beats(paired_folds, regime.report["cv_folds"])
+            contest = {"cv_error_split": float(regime.report["cv_error"]),
+                       "cv_error_paired": float(paired_folds.sum()), "standard_error": se,
+                       "kept": "split" if beats else "paired" + (f" ({why})" if why else "")}
+            if not beats:
+                regime = None
         if regime is not None and cross is not None:
             # the split's parts read their own values only: its one law does too
             (intercept, slope, selection), cross = own, None
@@ -152,6 +182,8 @@ def refine_effects(model, experience, min_members=MIN_MEMBERS, min_garments=MIN_
                      "garments": n_g, "std": "of the residuals of the refitted law"}
         if regimes:
             selection["regime"] = "split: " + regime.describe() if regime else "none"
+        if contest is not None:
+            selection["split_or_paired"] = contest
         # the spread is what the law leaves unexplained (the closed loop's tolerance of an
         # observation): of the residuals, not of the changes, which the law partly explains
         a, b = intercept, slope
@@ -204,7 +236,8 @@ def _parts(regime, experience, idx, model):
 
 
 def _regime(model, experience, idx, S, D, groups, min_members, min_garments, utility):
-    """The Regime of one operator's transitions ``idx``, or None (``effects.fit_regimes``)."""
+    """(the Regime of one operator's transitions ``idx`` or None, ``effects.fit_regimes``;
+    the score it was judged by, None: the fluents' changes)."""
     names = list(model.fluent_names)
     start, div = experience.start[idx], experience.divisor[idx]
     extra = experience.extra[idx]
@@ -218,7 +251,7 @@ def _regime(model, experience, idx, S, D, groups, min_members, min_garments, uti
     split, report = fit_regimes(start, div, D, groups, names, score=score,
                                 min_members=min_members, min_videos=min_garments)
     if split is None:
-        return None
+        return None, score
     t = round(float(split["threshold"]), THRESHOLD_DIGITS)
     above = Regime(split["fluent"], split["over"], t, ()).above(start, div, names)
     parts = []
@@ -230,5 +263,6 @@ def _regime(model, experience, idx, S, D, groups, min_members, min_garments, uti
                                 len(rows), sel))
     return Regime(split["fluent"], split["over"], t, tuple(parts),
                   {"cv_error": split["cv_error"], "cv_error_unsplit": split["cv_error_unsplit"],
+                   "cv_folds": split["cv_folds"],
                    "criterion": "utility" if utility is not None else "fluent changes",
-                   "candidates": report["candidates"], "rule": report["rule"]})
+                   "candidates": report["candidates"], "rule": report["rule"]}), score
