@@ -29,11 +29,10 @@ garments (kinds, seeds) other than those it is then judged on.
 (``effects.fit_regimes``: height against a multiple of width, e.g. a strip folded lengthwise
 against a sheet), where cross-validation over whole garments, by the error of the gain the
 utility predicts, beats the one law (``Operator.regime``; the PDDL makes each part its own
-action, ``domain.problem``), by one standard error of its per-fold differences too. On the
-faithfulness benchmark's experience the split is kept for fold_half_h (and at times
-another operator); held out by whole garments (``benchmarks/effect_laws.py``, the split
-chosen inside each fold) the split laws predict the gains no better than one law (r 0.77
-against 0.78), and without the one-standard-error rule worse (0.72).
+action, ``domain.problem``), by one standard error of its per-fold differences too. Held
+out by whole garments (``benchmarks/effect_laws.py``, the split chosen inside each fold)
+the split laws predict the gains no better than one law (the README's table of law
+families has the figures).
 
 ``partners=True`` (the default of ``refine_by_experience`` and ``operators refine``;
 ``--no-paired`` turns it off) lets a fluent's law read its partner axis too
