@@ -213,12 +213,13 @@ def test_how_says_which_steps_read_the_other_extent(paired_model, operators, mod
     assert "reads the" not in how(videos).text
 
 
-def test_an_operator_takes_the_split_or_the_paired_law_whichever_predicts_better(
+def test_an_operator_keeps_a_split_only_where_it_beats_the_paired_law(
         operators, half_fold_experience):
     """Asked for both, an operator whose effect could split in regimes or read its partner
-    axis takes the one with the lower held-out error (the same folds, the same error), and
-    its record says both errors; split, it keeps the laws of each fluent's own value (the
-    parts and the one law), with the record of where they came from."""
+    axis keeps the split only where it beats the paired law held out (the same folds, the
+    same error, ``effects.split_beats``), and its record says both errors; split, it keeps
+    the laws of each fluent's own value (the parts and the one law), with the record of
+    where they came from."""
     def starts(rng, flat_w, flat_h):
         w = flat_w * rng.uniform(0.3, 1.0, len(flat_w))
         return w, w * rng.uniform(0.2, 1.3, len(flat_w))

@@ -43,15 +43,15 @@ either, the paired law is cross-validated on the split's folds and by the split'
 (``effects.cv_error_paired``), and the split is kept only where it beats the paired law
 as it must beat the one law, by 2% and one standard error of the per-fold differences
 (``effects.split_beats``); the operator's ``effect_selection["split_or_paired"]`` records
-both errors. (Until 25 December a kept
-split always won: on twice the training garments it took ``fold_half_h`` from the paired
-law, whose held-out error of the gain was 0.237 against the split's 0.284, and the closed
-loop's per-step r from 0.74 to 0.70.) Held out by whole garments, on the
-experience of the model before it, it predicted the gains best of every law family (r
-0.86, MAE 0.21 against one law's 0.78, 0.26; gradient boosting on the gain 0.83, 0.24),
-on the experience gathered with it second to a ridge on all twelve fluents (0.77, 0.24
-against 0.81, 0.23; ``benchmarks/effect_laws.py``); in the faithfulness benchmark's
-closed loop it took the per-step r from 0.75 to 0.82, the MAE from 0.28 to 0.24.
+both errors. (Until 25 December a kept split always won: on twice the training garments it
+took ``fold_half_h`` from the paired law, whose held-out error of the gain was 0.237
+against the split's 0.284, and the closed loop's per-step r from 0.74 to 0.70.) Held out
+by whole garments, on the experience of the model before it, the paired law predicted the
+gains best of every law family (r 0.86, MAE 0.21 against one law's 0.78, 0.26; gradient
+boosting on the gain 0.83, 0.24), on the experience gathered with it second to a ridge on
+all twelve fluents (0.77, 0.24 against 0.81, 0.23; ``benchmarks/effect_laws.py``); in the
+faithfulness benchmark's closed loop it took the per-step r from 0.75 to 0.82 (0.79 under
+today's rule for splits), the MAE from 0.28 to 0.24.
 
 A sleeve fold's change in the experience is its law plus the garment's sleeve extra
 (``Experience.extra``), which the model the experience was seen with solved from its own
@@ -163,8 +163,9 @@ def refine_effects(model, experience, min_members=MIN_MEMBERS, min_garments=MIN_
             regime, score = _regime(model, experience, idx, S, D, groups, min_members,
                                     min_garments, utility)
         if regime is not None and cross is not None and np.any(cross):
-            # a split or the paired law, whichever predicts better held out: the same
-            # folds, the same error (that of the gain where the utility is given)
+            # a split or the paired law: the split only where it beats the paired law
+            # held out as it beat the one law, on the same folds, by the same error (that
+            # of the gain where the utility is given)
             paired_folds = cv_error_paired(experience.start[idx], experience.divisor[idx], D,
                                            groups, model.fluent_names, score, min_members,
                                            min_garments)
