@@ -17,6 +17,7 @@ from deductive_fold.operators.effects import (
 )
 from deductive_fold.operators.model import VERSION
 from deductive_fold.operators.refine import refine_effects
+from deductive_fold.operators.report import law_choice_lines
 
 NAMES = ["width", "height", "thickness"]
 
@@ -229,8 +230,15 @@ def test_an_operator_keeps_a_split_only_where_it_beats_the_paired_law(
             return -0.5 * w + width_reads_height * h, np.where(h >= 0.6 * w, -0.5 * h,
                                                                -0.02 * flat_h)
         exp = half_fold_experience(operators, 160, starts, law)
-        return refine_effects(operators, exp, source="synthetic", regimes=True,
-                              partners=True).operator("fold_half_h")
+        model = refine_effects(operators, exp, source="synthetic", regimes=True,
+                               partners=True)
+        # what `operators refine` prints of the choice: the kept law and its errors
+        c = model.operator("fold_half_h").effect_selection["split_or_paired"]
+        line, = [x for x in law_choice_lines(model) if "fold_half_h:" in x]
+        assert line.startswith("  fold_half_h: the " + (
+            "split" if c["kept"] == "split" else "paired law"))
+        assert f"split {c['cv_error_split']:.3f}, paired {c['cv_error_paired']:.3f}" in line
+        return model.operator("fold_half_h")
 
     w = operators.fluent_names.index("width")
     # the width follows the height strongly: the paired law (whose height law reads the

@@ -13,7 +13,7 @@ from ..operators.params import (
     MAX_START_WEIGHT,
     METHODS,
 )
-from ..operators.report import evaluation_lines, model_lines
+from ..operators.report import evaluation_lines, law_choice_lines, model_lines
 from ..text import format_table
 from .common import (
     OPERATORS_FILE,
@@ -373,5 +373,8 @@ def cmd_refine(args):
     if eff.get("paired") is not None:
         lines.append("laws that read the partner axis too: "
                      + (", ".join(eff["paired"]) or "none (no fluent's held-out error fell)"))
+    choices = law_choice_lines(refined)
+    if choices:
+        lines += ["a split in regimes or the paired law:"] + choices
     emit(args, "\n".join(lines), {"model": str(path), **eff})
 

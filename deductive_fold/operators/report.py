@@ -66,3 +66,20 @@ def evaluation_lines(res):
                              ["relative", *[res["effect_error_relative"][n] for n in names]]],
                             "{:.4f}"))
     return out
+
+
+def law_choice_lines(model):
+    """Per refined operator that could take a split in regimes or paired laws
+    (``refine.refine_effects``): which it took and the held-out errors it was chosen by."""
+    out = []
+    for op in model:
+        c = (op.effect_selection or {}).get("split_or_paired")
+        if not c:
+            continue
+        kept = "the split" if c["kept"] == "split" else "the paired law"
+        why = ("" if c["kept"] in ("split", "paired") else
+               f", {c['kept'].split('(', 1)[1].rstrip(')')}")
+        out.append(f"  {op.name}: {kept} (held-out error split {c['cv_error_split']:.3f}, "
+                   f"paired {c['cv_error_paired']:.3f}{why}; a split must beat the paired "
+                   "law by 2% and one standard error)")
+    return out
