@@ -22,6 +22,9 @@ Problem it was checked in.
     python benchmarks/faithfulness.py --quick --plot gains.png   # predicted vs actual gain
 
     python benchmarks/faithfulness.py --operators ops.json   # another operator model
+    python benchmarks/faithfulness.py --effects experience --refined-model R.json --first-seed 100
+        # the same models judged on 35 other garments (seeds 100 and up): how far a figure
+        # moves with the garments it is measured on
     python benchmarks/faithfulness.py --effects both --save-refined refined.json
         # also the operator model whose effects are refined on the cloth world's own folds
         # of 35 training garments (seeds 1000+, disjoint from these), side by side: two
@@ -88,10 +91,14 @@ RECIPE = ("fold_sleeves", "fold_half_v_from_left", "fold_third_h_from_bottom",
 NARROW_M = 0.15          # a fold on cloth narrower than this is a fold people do not make
 
 
-def garments(quick):
+def garments(quick, first_seed=0):
+    """The judged garments: 20 t-shirts (odd seeds jittered) and 3 of each other kind, seeds
+    from ``first_seed`` (``--quick``: 4 and 1)."""
     n_shirts, n_other = (4, 1) if quick else (20, 3)
-    out = [("t-shirt", seed, seed % 2 == 1) for seed in range(n_shirts)]
-    out += [(kind, seed, False) for kind in OTHER_KINDS for seed in range(n_other)]
+    out = [("t-shirt", seed, seed % 2 == 1)
+           for seed in range(first_seed, first_seed + n_shirts)]
+    out += [(kind, seed, False) for kind in OTHER_KINDS
+            for seed in range(first_seed, first_seed + n_other)]
     return out
 
 
@@ -640,6 +647,9 @@ def main():
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--quick", action="store_true",
                     help="4 t-shirts, 1 garment of each other kind, 3 real videos")
+    ap.add_argument("--first-seed", type=int, default=0, metavar="N",
+                    help="judge the garments of seeds N and up (default 0; another N judges "
+                         "the same models on other garments, none of them a training one)")
     ap.add_argument("--applicability", choices=["region", "cost"], default="region",
                     help="operator applicability of every plan (default region)")
     ap.add_argument("--max-cost", type=float, default=PlannerSettings().max_cost,
@@ -693,6 +703,16 @@ def main():
     ap.add_argument("--no-progress", action="store_true",
                     help="no progress bars (they show on a terminal only, on stderr)")
     args = ap.parse_args()
+    from deductive_fold.execute.experience import training_garments
+
+    if args.first_seed < 0:
+        ap.error(f"--first-seed must be 0 or more, got {args.first_seed}")
+    trained = {(k, s) for k, s, _ in training_garments(args.training_scale)}
+    shared = [f"{k} {s}" for k, s, _ in garments(args.quick, args.first_seed)
+              if (k, s) in trained]
+    if shared:
+        ap.error(f"--first-seed {args.first_seed} judges training garments "
+                 f"({', '.join(shared[:3])}{' ...' if len(shared) > 3 else ''})")
 
     planner = PlannerSettings(applicability=args.applicability, max_cost=args.max_cost,
                               sleeves_first=not args.any_order)
@@ -714,7 +734,7 @@ def main():
             models["videos"] = load_operators(args.operators)
     if args.effects in ("experience", "both"):
         models["experience"], experience = experience_model(args, utility, ops, planner)
-    gs = garments(args.quick)
+    gs = garments(args.quick, args.first_seed)
     runs = {}
     # the garments are units of deductive_fold.parallel: a local Dask cluster of --jobs
     # workers, a running one (--scheduler), or this process (--jobs 1)
