@@ -17,9 +17,9 @@ from the state observed before each; the error is that of the utility gain it pr
   refine``'s default): each fluent of a pair (width with height, x with y symmetry) may
   read its partner's start value too, in its own units, where cross-validation over the
   garments beats its own law and the mean change (``effects.fit_effects_paired``); sleeve
-  folds keep their own laws; and ``paired, or split where that beats it``: the same with
-  its regime splits, an operator that could take either keeping the split only where it
-  beats the paired law held out (``effects.split_beats``; the refined model's default);
+  folds keep their own laws; and ``split, or paired where that beats it``: the same with
+  its regime splits, the paired law replacing a split only where it beats it held out
+  (``effects.beats_held_out``; the refined model's default);
 - ``linear, paired axes (ridge, always)``: dF_j linear in its own and its partner's
   value, ridge with lambda by inner cross-validation, whatever the held-out error says;
 - ``linear, all fluents``: every fluent's change linear in all twelve (scikit-learn's
@@ -172,7 +172,7 @@ def laws(names, utility, kinds, operators):
         "linear, regimes": lambda op: Linear(operators, op, True, utility),
         "linear, paired where it beats the own law": lambda op: Linear(
             operators, op, partners=True),
-        "paired, or split where that beats it (the refined model's default)": lambda op: Linear(
+        "split, or paired where that beats it (the refined model's default)": lambda op: Linear(
             operators, op, True, utility, partners=True),
         "linear, paired axes (ridge, always)": lambda op: Ridge(partners),
         "linear, all fluents": lambda op: Ridge(None),

@@ -10,7 +10,7 @@ import pytest
 
 from deductive_fold.errors import SchemaError
 from deductive_fold.operators import load_operators
-from deductive_fold.operators.effects import fit_regimes, split_beats
+from deductive_fold.operators.effects import beats_held_out, fit_regimes
 from deductive_fold.operators.model import VERSION, OperatorModel
 from deductive_fold.operators.refine import refine_effects
 
@@ -309,14 +309,14 @@ def test_a_split_against_the_flat_extent_reads_the_body_reference(split_model, m
 
 
 def test_a_split_must_beat_the_law_without_it_by_a_margin_and_a_standard_error():
-    """``split_beats``, the one rule a split meets against the one law and against the
-    paired law: 2% of that law's held-out error, and one standard error of the per-fold
-    differences."""
+    """``beats_held_out``, the one rule a split meets against the one law and the paired
+    law against a split: 2% of that law's held-out error, and one standard error of the
+    per-fold differences."""
     law = np.array([0.10, 0.10, 0.10, 0.10, 0.10])
-    assert split_beats(law, law * 0.99) == (False, None, None)       # under the margin
+    assert beats_held_out(law, law * 0.99) == (False, None, None)       # under the margin
     noisy = law - np.array([0.09, -0.07, 0.08, -0.06, 0.01])        # 10% better, all chance
-    beats, why, se = split_beats(law, noisy)
+    beats, why, se = beats_held_out(law, noisy)
     assert not beats and why == "within one standard error" and se > (law - noisy).sum()
     steady = law * 0.9 + np.array([0.001, -0.001, 0.0, 0.001, -0.001])
-    beats, why, se = split_beats(law, steady)
+    beats, why, se = beats_held_out(law, steady)
     assert beats and why is None and 0 < se < (law - steady).sum()

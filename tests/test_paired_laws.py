@@ -214,13 +214,13 @@ def test_how_says_which_steps_read_the_other_extent(paired_model, operators, mod
     assert "reads the" not in how(videos).text
 
 
-def test_an_operator_keeps_a_split_only_where_it_beats_the_paired_law(
-        operators, half_fold_experience):
+def test_the_paired_law_replaces_a_split_only_where_it_beats_it(operators,
+                                                                  half_fold_experience):
     """Asked for both, an operator whose effect could split in regimes or read its partner
-    axis keeps the split only where it beats the paired law held out (the same folds, the
-    same error, ``effects.split_beats``), and its record says both errors; split, it keeps
-    the laws of each fluent's own value (the parts and the one law), with the record of
-    where they came from."""
+    axis takes the paired law only where it beats the split held out (the same folds, the
+    same error, ``effects.beats_held_out``), and its record says both errors; split, it
+    keeps the laws of each fluent's own value (the parts and the one law), with the record
+    of where they came from."""
     def starts(rng, flat_w, flat_h):
         w = flat_w * rng.uniform(0.3, 1.0, len(flat_w))
         return w, w * rng.uniform(0.2, 1.3, len(flat_w))
@@ -236,7 +236,7 @@ def test_an_operator_keeps_a_split_only_where_it_beats_the_paired_law(
         c = model.operator("fold_half_h").effect_selection["split_or_paired"]
         line, = [x for x in law_choice_lines(model) if "fold_half_h:" in x]
         assert line.startswith("  fold_half_h: the " + (
-            "split" if c["kept"] == "split" else "paired law"))
+            "paired law" if c["kept"] == "paired" else "split"))
         assert f"split {c['cv_error_split']:.3f}, paired {c['cv_error_paired']:.3f}" in line
         return model.operator("fold_half_h")
 

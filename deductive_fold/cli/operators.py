@@ -210,8 +210,8 @@ def register(sub):
                    help="one law per operator: do not split an operator's effect in two parts "
                         "of the state (by default it splits, e.g. height against a multiple "
                         "of width, a linear law each, where cross-validation over garments "
-                        "beats one law, and the paired law where the operator could take "
-                        "one; each part is its own PDDL action, <operator>__lo and "
+                        "beats one law and the paired law does not beat it; each part is "
+                        "its own PDDL action, <operator>__lo and "
                         "<operator>__hi)")
     q.add_argument("--no-paired", dest="paired", action="store_false",
                    help="each fluent's law reads its own start value only: by default a "
@@ -219,8 +219,8 @@ def register(sub):
                         "one symmetry the other) where cross-validation over garments beats "
                         "its own law, as a fold that turns the cloth makes one extent of what "
                         "the other was; the PDDL effect then reads both (never for the "
-                        "sleeve folds, nor for an operator whose split in regimes beats its "
-                        "paired law held out)")
+                        "sleeve folds, nor for an operator whose split in regimes it does "
+                        "not beat held out)")
     q.add_argument("-o", "--out", metavar="FILE", type=output_file,
                    help=f"model file to write (default: {REFINED_FILE}; replaced only when "
                         "named)")

@@ -22,9 +22,9 @@ or ``min_videos`` videos, and for a fluent whose start values do not vary.
 with y symmetry), where that predicts better held out. The experience-refined model uses
 both (``refine.py``), one of them per operator: where an operator could take either,
 ``cv_error_paired`` scores the paired law on the folds and by the error the split was
-judged on, and the split is kept only where it beats the paired law as it must beat the
-one law (``split_beats``: by ``MIN_GAIN`` and one standard error). The videos' model keeps
-one law of each fluent's own value.
+judged on, and the paired law replaces the split only where it beats it as the split beat
+the one law (``beats_held_out``: by ``MIN_GAIN`` and one standard error). The videos' model
+keeps one law of each fluent's own value.
 """
 
 import numpy as np
@@ -206,7 +206,7 @@ def fit_regimes(start_abs, divisor, delta, groups, fluent_names, score=None,
     if best is None:
         report["kept"] = "unsplit"
         return None, report
-    beats, why, se = split_beats(base_folds, best[6], min_gain)
+    beats, why, se = beats_held_out(base_folds, best[6], min_gain)
     if se is not None:
         report["standard_error"] = se       # of the summed difference, base - split
     if not beats:
@@ -224,15 +224,16 @@ def fit_regimes(start_abs, divisor, delta, groups, fluent_names, score=None,
             "members": counts}, report
 
 
-def split_beats(other_folds, split_folds, min_gain=MIN_GAIN):
-    """Whether a split whose held-out error per fold is ``split_folds`` beats a law without
-    it (``other_folds``, the same folds): by ``min_gain`` of its error and by one standard
-    error of the per-fold differences. (beats, why not or None, the standard error or None
+def beats_held_out(kept_folds, candidate_folds, min_gain=MIN_GAIN):
+    """Whether a candidate law whose held-out error per fold is ``candidate_folds`` beats
+    the law it would replace (``kept_folds``, the same folds): by ``min_gain`` of its error
+    and by one standard error of the per-fold differences; a split against the one law,
+    the paired law against a split. (beats, why not or None, the standard error or None
     where the margin already fails)."""
-    other, split = np.asarray(other_folds, float), np.asarray(split_folds, float)
+    other, split = np.asarray(kept_folds, float), np.asarray(candidate_folds, float)
     if not split.sum() < (1 - min_gain) * other.sum():
         return False, None, None
-    diff = other - split                   # per fold, what the split saves
+    diff = other - split                   # per fold, what the candidate saves
     se = float(diff.std(ddof=1) * np.sqrt(len(diff))) if len(diff) > 1 else 0.0
     if not float(diff.sum()) > se:
         return False, "within one standard error", se
@@ -326,7 +327,7 @@ def cv_error_paired(start_abs, divisor, delta, groups, fluent_names, score=None,
     ``score`` that ``fit_regimes`` judges a split by (same arguments; the law, its lambdas
     and which fluents read their partner are chosen again inside each fold), each fold's
     summed error divided by the members: comparable fold by fold with a split's
-    ``cv_folds``, and their sum with its ``cv_error`` (``split_beats``)."""
+    ``cv_folds``, and their sum with its ``cv_error`` (``beats_held_out``)."""
     S_abs = np.atleast_2d(np.asarray(start_abs, float))
     div = np.atleast_2d(np.asarray(divisor, float))
     D = np.atleast_2d(np.asarray(delta, float))

@@ -40,18 +40,20 @@ families has the figures).
 cross-validation over the garments beats its own law. An operator takes a split or paired
 laws, not both (a part of a split reads its fluents' own values): where it could take
 either, the paired law is cross-validated on the split's folds and by the split's error
-(``effects.cv_error_paired``), and the split is kept only where it beats the paired law
-as it must beat the one law, by 2% and one standard error of the per-fold differences
-(``effects.split_beats``); the operator's ``effect_selection["split_or_paired"]`` records
-both errors. (Until 25 December a kept split always won: on twice the training garments it
-took ``fold_half_h`` from the paired law, whose held-out error of the gain was 0.237
-against the split's 0.284, and the closed loop's per-step r from 0.74 to 0.70.) Held out
+(``effects.cv_error_paired``), and the paired law replaces the split only where it beats
+it as the split beat the one law, by 2% and one standard error of the per-fold
+differences (``effects.beats_held_out``); on a tie the split stays. The operator's
+``effect_selection["split_or_paired"]`` records both errors. (Until 25 December a kept
+split always won: on twice the training garments it took ``fold_half_h`` from the paired
+law, whose held-out error of the gain was 0.237 against the split's 0.284, and the closed
+loop's per-step r from 0.74 to 0.70. Giving a tie to the paired law instead cost 0.03-0.04
+of r on the benchmark's garments and on 35 others: README, "Laws of the fluents".) Held out
 by whole garments, on the experience of the model before it, the paired law predicted the
 gains best of every law family (r 0.86, MAE 0.21 against one law's 0.78, 0.26; gradient
 boosting on the gain 0.83, 0.24), on the experience gathered with it second to a ridge on
 all twelve fluents (0.77, 0.24 against 0.81, 0.23; ``benchmarks/effect_laws.py``); in the
-faithfulness benchmark's closed loop it took the per-step r from 0.75 to 0.82 (0.79 under
-today's rule for splits), the MAE from 0.28 to 0.24.
+faithfulness benchmark's closed loop it took the per-step r from 0.75 to 0.82, the MAE
+from 0.28 to 0.24.
 
 A sleeve fold's change in the experience is its law plus the garment's sleeve extra
 (``Experience.extra``), which the model the experience was seen with solved from its own
@@ -73,7 +75,7 @@ from .effects import (
     fit_effects_paired,
     fit_regimes,
     partner_values,
-    split_beats,
+    beats_held_out,
 )
 from .model import REGIME_PARTS, THRESHOLD_DIGITS, OperatorModel, Regime, RegimePart
 
@@ -130,8 +132,8 @@ def refine_effects(model, experience, min_members=MIN_MEMBERS, min_garments=MIN_
     partner's start value too (``effects.fit_effects_paired``), where cross-validation over
     the garments says so; not a sleeve fold's (its laws compose to the garment's body,
     ``FluentScales.sleeve_response``, one fluent at a time). Where an operator could take
-    a split or paired laws, the split must beat the paired law held out (the module
-    docstring)."""
+    a split or paired laws, the paired law replaces the split only where it beats it held
+    out (the module docstring)."""
     if list(experience.fluent_names) != list(model.fluent_names):
         raise DataError("the experience's fluents are not the operator model's")
     ops = np.asarray(experience.operators)
@@ -163,17 +165,17 @@ def refine_effects(model, experience, min_members=MIN_MEMBERS, min_garments=MIN_
             regime, score = _regime(model, experience, idx, S, D, groups, min_members,
                                     min_garments, utility)
         if regime is not None and cross is not None and np.any(cross):
-            # a split or the paired law: the split only where it beats the paired law
-            # held out as it beat the one law, on the same folds, by the same error (that
-            # of the gain where the utility is given)
+            # a split or the paired law: the paired law replaces the split only where it
+            # beats it held out as the split beat the one law, on the same folds, by the
+            # same error (that of the gain where the utility is given); a tie keeps the split
             paired_folds = cv_error_paired(experience.start[idx], experience.divisor[idx], D,
                                            groups, model.fluent_names, score, min_members,
                                            min_garments)
-            beats, why, se = split_beats(paired_folds, regime.report["cv_folds"])
+            replaced, why, se = beats_held_out(regime.report["cv_folds"], paired_folds)
             contest = {"cv_error_split": float(regime.report["cv_error"]),
                        "cv_error_paired": float(paired_folds.sum()), "standard_error": se,
-                       "kept": "split" if beats else "paired" + (f" ({why})" if why else "")}
-            if not beats:
+                       "kept": "paired" if replaced else "split" + (f" ({why})" if why else "")}
+            if replaced:
                 regime = None
         if regime is not None and cross is not None:
             # the split's parts read their own values only: its one law does too
