@@ -70,12 +70,12 @@ import numpy as np
 from ..errors import DataError
 from .effects import (
     MIN_MEMBERS,
+    beats_held_out,
     cv_error_paired,
     fit_effects,
     fit_effects_paired,
     fit_regimes,
     partner_values,
-    beats_held_out,
 )
 from .model import REGIME_PARTS, THRESHOLD_DIGITS, OperatorModel, Regime, RegimePart
 
