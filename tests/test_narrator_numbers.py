@@ -49,6 +49,8 @@ def plans(models, table, split, half_fold_experience):
         lambda w, h, fw, fh: (-w + 0.5 * h, -0.3 * h)), partners=True)
     assert paired.operator("fold_half_h").effect_partner.any()
     return {"default": mk(utility, "31:0"), "no sleeves": mk(utility, "36:0", forbid=["sleeve"]),
+            # the shortest plan within the tolerance of the highest reachable utility
+            "shorter": mk(utility, "31:0", forbid=["sleeve"], applicability="cost", max_cost=5.0),
             "paired": make_plan(utility, paired, table.state("36:0"), "36:0",
                                 demonstrations=(table, train)),
             "unreached": mk(utility, "34:0", max_depth=1),
@@ -108,6 +110,14 @@ def _expected(ref, plan, table, ctx):
         return U(table.state(plan.goal["best_demonstrated"]["ref"]))
     if ref == "settings.max_cost":
         return plan.settings["max_cost"]
+    if ref == "search.min_gain":     # the tie tolerance: from the demonstrations' steps
+        from deductive_fold.planner.support import min_step_gain
+        return min_step_gain(utility.evaluator(names), table, utility.train_videos_)
+    m = re.fullmatch(r"goal\.ranked\[(\d+)\]\.utility", ref)
+    if m:         # a reachable candidate: its plan replayed in the Problem's numbers
+        states, ok = space.replay(plan.goal["ranked"][int(m.group(1))]["plan"])
+        assert all(ok)
+        return U(space.to_float(states[-1]))
     m = re.fullmatch(r"goal\.box\.(\w+)\.(lo|hi)", ref)
     if m:
         return plan.goal["box"][m.group(1)][0 if m.group(2) == "lo" else 1]
@@ -205,9 +215,41 @@ def test_narration_says_the_issue_example(plans):
     assert re.search(r"Folding in half end to end raises utility by \d\.\d\d \(from "
                      r"-?\d\.\d\d to -?\d\.\d\d\), mostly because the cloth becomes shorter "
                      r"\(\+\d\.\d\d\)", text)
-    assert "at or above every demonstrated final state" in text
     unreached = why(plans["unreached"]).text
     assert "cannot be reached" in unreached and "best reachable plan" in unreached
+
+
+def test_the_goal_sentences_say_where_the_plan_ends(plans):
+    """A reached goal is within the tolerance of the best demonstrated state, not always
+    at or above it, and the plan may be the shortest within the tolerance of the highest
+    reachable utility: the narration says which, and the claims hold on the numbers."""
+    from deductive_fold.planner.goals import standing
+
+    seen = set()
+    for name, plan in plans.items():
+        g = plan.goal
+        if g["kind"] != "max-utility" or not g["reached"]:
+            continue
+        text, tol = why(plan).text, plan.search["min_gain"]
+        st, score = standing(g), g["target"]["score"]
+        bd = g["best_demonstrated"]["score"]
+        if st["above_demonstrated"]:
+            assert score >= bd - 1e-9 and "at or above every demonstrated" in text, name
+            assert "counts as reaching it" not in text, name
+            seen.add("above")
+        else:
+            assert bd - tol <= score < bd, name
+            assert "counts as reaching it" in text, name
+            assert "at or above every demonstrated" not in text, name
+            seen.add("within the tolerance")
+        if st["highest"]:
+            assert "That is the highest utility reachable" in text, name
+        else:
+            assert st["top"]["score"] - tol <= score < st["top"]["score"], name
+            assert st["top"]["steps"] > g["target"]["steps"], name
+            assert "That is the shortest plan" in text, name
+            seen.add("shorter")
+    assert {"above", "within the tolerance", "shorter"} <= seen, seen
 
 
 def test_each_step_names_the_fold_its_effect_makes_there(plans):

@@ -172,3 +172,24 @@ def test_bad_input_is_one_line_and_writes_nothing(run_cli, tmp_path, argv, words
     assert lines[1:] in ([], ["hint: deductive-fold plan --help"]), stderr
     assert words in lines[0]
     assert not out.exists() and not (tmp_path / "out").exists()
+
+
+def test_the_plan_summary_says_where_a_reached_goal_stands():
+    """'goal reached' says when the plan is only within the tolerance of the best
+    demonstrated state, or the shortest plan within it of the highest reachable one."""
+    from deductive_fold.cli.plan import reached_phrase
+
+    def goal(score, demo, ranked):
+        return {"target": {"score": score}, "best_demonstrated": {"score": demo},
+                "ranked": [{"source": s, "score": v, "utility": v, "steps": n}
+                           for s, v, n in ranked]}
+
+    top = goal(1.0, 0.9, [("reachable", 1.0, 5), ("demonstrated", 0.9, 6)])
+    assert reached_phrase(top, 0.5) == "goal reached: the highest utility reachable"
+    tied = goal(0.7, 0.9, [("reachable", 0.7, 5), ("demonstrated", 0.9, 6)])
+    assert reached_phrase(tied, 0.5).endswith(
+        "below the best demonstrated final state by less than the tolerance (0.500)")
+    short = goal(1.0, 0.9, [("reachable", 1.0, 4), ("reachable", 1.2, 5)])
+    text = reached_phrase(short, 0.5)
+    assert "the shortest plan within the tolerance (0.500)" in text
+    assert "(1.200 in 5 steps)" in text and "below the best demonstrated" not in text

@@ -12,6 +12,7 @@ from ..domain.problem import GOAL_TOLERANCE
 from ..errors import CheckFailed, TimeLimitError
 from ..operators.groups import GROUPS
 from ..operators.model import MAX_EPSILON
+from ..planner.goals import standing
 from ..planner.plan import PlannerSettings
 from ..planner.search import MAX_SEARCH_DEPTH
 from ..planner.space import APPLICABILITY
@@ -152,6 +153,22 @@ def body_line(flat, sleeves=None):
     return line
 
 
+def reached_phrase(goal, tolerance):
+    """'goal reached: ...' of a reached max-utility goal, saying where the plan's end
+    stands (``planner.goals.standing``): the highest utility reachable or the shortest plan
+    within the tolerance of it, at or above the best demonstrated state or within the
+    tolerance of it."""
+    st = standing(goal)
+    out = ("goal reached: the highest utility reachable" if st["highest"] else
+           f"goal reached: the shortest plan within the tolerance ({tolerance:.3f}) of the "
+           f"highest utility reachable ({st['top']['utility']:.3f} in {st['top']['steps']} "
+           "steps)")
+    if not st["above_demonstrated"]:
+        out += (f", below the best demonstrated final state by less than the tolerance "
+                f"({tolerance:.3f})")
+    return out
+
+
 def plan_lines(plan, out=None):
     t, g, s = plan.totals, plan.goal, plan.settings
     mode = ("exhaustive search" if s["mode"] == "exhaustive"
@@ -175,7 +192,7 @@ def plan_lines(plan, out=None):
         goal = ("the goal box is reached" if g["reached"]
                 else "the goal box CANNOT be reached; this is the best reachable plan")
     else:
-        goal = ("goal reached: the highest utility reachable" if g["reached"] else
+        goal = (reached_phrase(g, plan.search.get("min_gain") or 0.0) if g["reached"] else
                 "the best demonstrated final state cannot be reached; this is the best "
                 "reachable plan")
     lines.append(f"final utility {t['utility_final']:.3f} (gain {t['gain']:+.3f}); {goal} "

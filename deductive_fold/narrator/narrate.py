@@ -107,7 +107,15 @@ def _check_step(plan, step):
 
 
 # -- why ----------------------------------------------------------------------------------
-def _goal_sentence(w, plan):
+def _goal_sentences(w, plan):
+    """What the plan's end is worth against the other candidates (``plan.goal``). A
+    max-utility goal is reached when the plan comes within the search's tolerance
+    (``search.min_gain``) of the best demonstrated final state, so the sentences say
+    whether it is at or above that state or only within the tolerance of it; and whether
+    it is the highest utility reachable or the shortest plan within the tolerance of it
+    (``planner.goals.identify_goal``)."""
+    from ..planner.goals import standing
+
     pb, g = w.pb, plan.goal
     ops, depth = _operators_phrase(pb, plan), plan.settings["max_depth"]
     bd = g.get("best_demonstrated")
@@ -117,14 +125,39 @@ def _goal_sentence(w, plan):
                              hi=w.num(hi, "bound", f"goal.box.{n}.hi"), unit=pb.unit(n))
                  for n, (lo, hi) in g["box"].items()]
         key = "goal_box_reached" if g["reached"] else "goal_box_unreached"
-        return w.sentence(key, box=pb.join(parts), operators=ops, depth=depth)
-    if g["reached"]:
+        return [w.sentence(key, box=pb.join(parts), operators=ops, depth=depth)]
+    if not g["reached"]:
+        return [w.sentence("goal_unreached", operators=ops, depth=depth, ref=bd["ref"],
+                           ud=w.num(bd["utility"], "utility",
+                                    "goal.best_demonstrated.utility"))]
+    tol = float(plan.search.get("min_gain") or 0.0)
+    st = standing(g)
+    highest, above, top, k_top = (st["highest"], st["above_demonstrated"], st["top"],
+                                  st["top_index"])
+    if highest and above:
         if bd is None:
-            return w.sentence("goal_reached_nodemo", operators=ops, depth=depth)
-        return w.sentence("goal_reached", operators=ops, depth=depth, ref=bd["ref"],
-                          ud=w.num(bd["utility"], "utility", "goal.best_demonstrated.utility"))
-    return w.sentence("goal_unreached", operators=ops, depth=depth, ref=bd["ref"],
-                      ud=w.num(bd["utility"], "utility", "goal.best_demonstrated.utility"))
+            return [w.sentence("goal_reached_nodemo", operators=ops, depth=depth)]
+        return [w.sentence("goal_reached", operators=ops, depth=depth, ref=bd["ref"],
+                           ud=w.num(bd["utility"], "utility", "goal.best_demonstrated.utility"))]
+    if highest:
+        out = [w.sentence("goal_reached_nodemo", operators=ops, depth=depth)]
+    else:
+        out = [w.sentence("goal_shorter", operators=ops, depth=depth,
+                          tol=w.num(tol, "gain", "search.min_gain"),
+                          ub=w.num(top["utility"], "utility", f"goal.ranked[{k_top}].utility"),
+                          k=top["steps"], steps=_steps_word(pb, top["steps"]))]
+    if bd is None:
+        return out
+    if above:
+        out.append(w.sentence("goal_demo_above", ref=bd["ref"],
+                              ud=w.num(bd["utility"], "utility",
+                                       "goal.best_demonstrated.utility")))
+    else:
+        out.append(w.sentence("goal_demo_tied", ref=bd["ref"],
+                              ud=w.num(bd["utility"], "utility",
+                                       "goal.best_demonstrated.utility"),
+                              tol=w.num(tol, "gain", "search.min_gain")))
+    return out
 
 
 def _reason(w, plan, i, names):
@@ -229,7 +262,7 @@ def why(plan, step=None, pb=None):
         first = w.sentence("summary_empty", operators=_operators_phrase(pb, plan),
                            depth=plan.settings["max_depth"],
                            u0=w.num(t["utility_initial"], "utility", "totals.utility_initial"))
-    out = [first, _goal_sentence(w, plan)]
+    out = [first, *_goal_sentences(w, plan)]
     for i in range(1, n + 1):
         out += _step_why(w, plan, i)
     return Narration("why", out, {"operators": plan.operators})

@@ -144,3 +144,20 @@ def identify_goal(result, space, demonstrated=(), box=None):
     plan_node = mine.node if reached else best_reachable.node
     return GoalIdentification(ranked, target, plan_node, best_reachable, best_demo, reached,
                               box, len(reach), len(demos))
+
+
+def standing(goal):
+    """Where a plan's end stands, from its goal document (``GoalIdentification.to_dict``):
+    {"highest": it is the highest reachable score (not the shortest plan within the
+    tolerance of it), "above_demonstrated": it is at or above the best demonstrated score
+    (not only within the tolerance of it; True without demonstrations), "top": the
+    highest reachable candidate of ``ranked`` and "top_index" its index there (None when
+    ranked holds none)}. Meaningful for a reached max-utility goal."""
+    target, bd = goal.get("target") or {}, goal.get("best_demonstrated")
+    reach = [(k, c) for k, c in enumerate(goal.get("ranked") or [])
+             if c.get("source") == "reachable"]
+    k_top, top = max(reach, key=lambda kc: kc[1]["score"], default=(None, None))
+    score = target.get("score", -np.inf)
+    return {"highest": top is None or score >= top["score"] - TIE,
+            "above_demonstrated": bd is None or score >= bd["score"] - TIE,
+            "top": top, "top_index": k_top}

@@ -7,6 +7,7 @@ actual gains, the robot's pictures of a run without them) is listed, not drawn."
 import html
 
 from ..narrator import how, why
+from ..planner.goals import standing
 from . import charts, pictures
 
 
@@ -38,8 +39,14 @@ def _goal_text(plan):
     g = plan.goal
     if g["kind"] == "box":
         return "the goal box is reached" if g["reached"] else "the goal box CANNOT be reached"
-    return ("the highest utility reachable" if g["reached"] else
-            "below the best demonstrated final state, which cannot be reached")
+    if not g["reached"]:
+        return "below the best demonstrated final state, which cannot be reached"
+    st = standing(g)
+    out = ("the highest utility reachable" if st["highest"] else
+           "the shortest plan within the planner's tolerance of the highest utility "
+           "reachable")
+    return out + ("" if st["above_demonstrated"] else
+                  ", within that tolerance below the best demonstrated final state")
 
 
 def summary(plan, title):
