@@ -22,6 +22,9 @@ from the state observed before each; the error is that of the utility gain it pr
   (``effects.beats_held_out``; the refined model's default);
 - ``linear, paired axes (ridge, always)``: dF_j linear in its own and its partner's
   value, ridge with lambda by inner cross-validation, whatever the held-out error says;
+- ``linear, paired axes, split where a half fold swaps them``: the same ridge on each side
+  of ``height >= width / 2`` (a fixed threshold: there a fold in half across the width
+  leaves the cloth longer than its half-width, and the new width is the old height);
 - ``linear, all fluents``: every fluent's change linear in all twelve (scikit-learn's
   RidgeCV, grouped inner cross-validation);
 - ``linear per garment kind``: ``linear`` fitted on the folds of the garment's own kind
@@ -118,6 +121,38 @@ class Ridge:
                          for j, (m, mu, sd) in enumerate(self.models)], 1)
 
 
+class SwapSplit:
+    """A law of ``make`` on each side of ``height >= width / 2``: where a fold in half across
+    the width leaves the cloth longer than its half-width, the axes swap (the new width is
+    the old height), elsewhere they do not. A fixed threshold, not searched; a side with
+    fewer than MIN_MEMBERS folds of PER_KIND_GARMENTS garments keeps the unsplit law."""
+
+    def __init__(self, make, names):
+        self.make = make
+        self.w, self.h = names.index("width"), names.index("height")
+
+    def _hi(self, S):
+        return S[:, self.h] >= 0.5 * S[:, self.w]
+
+    def fit(self, S, D, div, groups, names):
+        self.whole = self.make().fit(S, D, div, groups, names)
+        self.parts = {}
+        for side in (True, False):
+            m = self._hi(S) == side
+            if m.sum() >= MIN_MEMBERS and len(set(groups[m])) >= PER_KIND_GARMENTS:
+                self.parts[side] = self.make().fit(S[m], D[m], div[m], groups[m], names)
+        return self
+
+    def predict(self, S, div):
+        out = self.whole.predict(S, div)
+        hi = self._hi(S)
+        for side, law in self.parts.items():
+            m = hi == side
+            if m.any():
+                out[m] = law.predict(S[m], div[m])
+        return out
+
+
 class PerKind:
     def __init__(self, kinds, linear):
         self.kinds, self.linear = kinds, linear
@@ -175,6 +210,8 @@ def laws(names, utility, kinds, operators):
         "split, or paired where that beats it (the refined model's default)": lambda op: Linear(
             operators, op, True, utility, partners=True),
         "linear, paired axes (ridge, always)": lambda op: Ridge(partners),
+        "linear, paired axes, split where a half fold swaps them": lambda op: SwapSplit(
+            lambda: Ridge(partners), names),
         "linear, all fluents": lambda op: Ridge(None),
         "linear per garment kind": lambda op: PerKind(kinds, lambda: Linear(
             operators, op, min_garments=PER_KIND_GARMENTS)),
@@ -245,6 +282,16 @@ def main():
           "operator (folds: " + ", ".join(f"{o} {exp.operators.count(o)}" for o in op_names)
           + ")")
     print(format_table(["law", "r", "MAE", "bias", *op_names], rows))
+    kinds = np.array([g.split(":")[0] for g in exp.garments])
+    kind_names = sorted(set(kinds))
+    rows = []
+    for name, (p, a, _) in res.items():
+        ok = np.isfinite(p)
+        rows.append((name, *(float(np.mean(np.abs(p - a)[ok & (kinds == k)]))
+                             for k in kind_names)))
+    print("\nThe same held-out MAE per garment kind (folds: "
+          + ", ".join(f"{k} {int((kinds == k).sum())}" for k in kind_names) + ")")
+    print(format_table(["law", *kind_names], rows))
 
 
 if __name__ == "__main__":

@@ -770,11 +770,15 @@ def main():
         first = next(iter(runs))
         bound = learnability(experience, runs[first], utility, ops)
         out["learnability"] = bound
-        print(f"\nWhat the fluents determine: gradient boosting on all {ops.n_fluents} "
+        gbm, lin = bound["gbm"], bound["linear_all"]
+        print(f"\nModels of the whole state: gradient boosting on all {ops.n_fluents} "
               f"fluents, one regressor per operator, fitted on the {len(experience)} folds of "
-              f"the training garments to their actual gains, predicts the {bound['folds']} "
+              f"the training garments to their actual gains, predicts the {gbm['folds']} "
               f"closed-loop folds of the {first} run from the state observed before each "
-              f"with r {bound['r']:.2f}, MAE {bound['mae']:.2f}.")
+              f"with r {gbm['r']:.2f}, MAE {gbm['mae']:.2f}; a law of each fluent's change "
+              f"linear in all {ops.n_fluents} (ridge per fluent, table units, the same folds; "
+              f"the candidate PDDL law the refined model lacks) with r {lin['r']:.2f}, MAE "
+              f"{lin['mae']:.2f}.")
     if not args.no_noise:
         results = next(iter(runs.values()))
         noise = noise_floor()
@@ -838,35 +842,66 @@ def experience_model(args, utility, ops, planner):
 
 
 def learnability(experience, results, utility, ops):
-    """How well could any model of the fluent state predict these gains? A flexible
-    regressor -- scikit-learn's gradient boosting on all the fluents (model coordinates),
-    one per operator -- fitted on the experience's folds (the training garments) to their
-    actual gains, then asked for the gain of every closed-loop fold of ``results`` from the
-    state observed before it. Not a model option: a bound on what the fluents determine."""
+    """How well could a model of the whole fluent state predict these gains? Two regressors,
+    one per operator, fitted on the experience's folds (the training garments) and asked
+    for the gain of every closed-loop fold of ``results`` from the state observed before
+    it: scikit-learn's gradient boosting on all the fluents (model coordinates) fitted to
+    the actual gains, a flexible regressor of the gain itself; and the candidate PDDL law
+    the refined model does not have, each fluent's change linear in all the fluents, in
+    the table's units (``RidgeCV`` per fluent, alpha by cross-validation over whole
+    garments; in model coordinates it predicts these gains less well). Neither is a model
+    option. {"gbm": {folds, r, mae}, "linear_all": {...}}."""
     from sklearn.ensemble import GradientBoostingRegressor
+    from sklearn.linear_model import RidgeCV
+    from sklearn.model_selection import GroupKFold
 
     from deductive_fold.domain.garment import GarmentFacts
 
     names = list(ops.fluent_names)
     view = utility.evaluator(names)
     ex_ops = np.asarray(experience.operators)
+    groups = np.asarray(experience.garments)
     z_tr = experience.start / experience.divisor
     g_tr = view(experience.start + experience.delta) - view(experience.start)
-    pred, act = [], []
+    fitted = {}
+
+    def fit(op):
+        m = ex_ops == op
+        if m.sum() < 8:
+            return None
+        gbm = GradientBoostingRegressor(n_estimators=150, max_depth=2, learning_rate=0.05,
+                                        random_state=0).fit(z_tr[m], g_tr[m])
+        x = experience.start[m]
+        mu, sd = x.mean(0), x.std(0)
+        sd[sd == 0] = 1.0
+        n_g = len(set(groups[m]))
+        cv = list(GroupKFold(min(5, n_g)).split(x, groups=groups[m])) if n_g >= 2 else None
+        ridges = [RidgeCV(alphas=(0.01, 0.1, 1.0, 10.0, 100.0), cv=cv,
+                          scoring="neg_mean_absolute_error").fit((x - mu) / sd, d)
+                  for d in experience.delta[m].T]
+        return gbm, ridges, mu, sd
+
+    pred = {"gbm": [], "linear_all": []}
+    act = []
     for r in results:
         facts = GarmentFacts.from_dict(r["closed"]["garment_facts"])
         for e in r["closed"]["errors"]:
-            m = ex_ops == e["operator"]
-            if m.sum() < 8:
+            if e["operator"] not in fitted:
+                fitted[e["operator"]] = fit(e["operator"])
+            if fitted[e["operator"]] is None:
                 continue
+            gbm, ridges, mu, sd = fitted[e["operator"]]
             div = ops.operator(e["operator"]).divisor(facts)
-            gbm = GradientBoostingRegressor(n_estimators=150, max_depth=2, learning_rate=0.05,
-                                            random_state=0).fit(z_tr[m], g_tr[m])
             b, a = np.array(e["observed_before"]), np.array(e["observed_after"])
-            pred.append(float(gbm.predict((b / div)[None])[0]))
-            act.append(float(view(a[None])[0] - view(b[None])[0]))
-    return {"folds": len(act), "r": pearson(pred, act),
-            "mae": float(np.mean(np.abs(np.subtract(pred, act)))) if act else float("nan")}
+            z = (b / div)[None]
+            before = view(b[None])[0]
+            pred["gbm"].append(float(gbm.predict(z)[0]))
+            after = b + np.array([rg.predict(((b - mu) / sd)[None])[0] for rg in ridges])
+            pred["linear_all"].append(float(view(after[None])[0] - before))
+            act.append(float(view(a[None])[0] - before))
+    return {k: {"folds": len(act), "r": pearson(p, act),
+                "mae": float(np.mean(np.abs(np.subtract(p, act)))) if act else float("nan")}
+            for k, p in pred.items()}
 
 
 def report(key, results, videos, names, model, demo_narrow=None):
