@@ -166,6 +166,10 @@ def test_empty_and_impossible_operator_sets(models, table):
         make_plan(utility, ops, table.state("31:0"), forbid=["sleeve", "half"])
     with pytest.raises(NotApplicableError, match="none of the available operators"):
         make_plan(utility, ops, table.state("31:0"), allow=["fold_half_h_2"])
+    # the message names the state it is about (an execution's: observed after step N)
+    with pytest.raises(NotApplicableError, match=r"the initial state \(observed after step 4\);"):
+        make_plan(utility, ops, table.state("31:0"), "observed after step 4",
+                  allow=["fold_half_h_2"])
 
 
 def test_explicit_goal_box(models, table, split):

@@ -457,11 +457,12 @@ def _check_totals(tot, n_steps, source):
 
 
 # -- making ----------------------------------------------------------------------------
-def _initial_check(space, operators, floor=None, floor_source=None, starts=None):
+def _initial_check(space, operators, floor=None, floor_source=None, starts=None, label=None):
     """NotApplicableError, saying why, when no operator applies to the initial state; and,
     when some operator is kept from applying by the limits on where plans go alone (the
     support, the floor on the extents: ``floor``, ``floor_source``, ``starts`` as
-    make_plan has them), which, and by what (the error's ``support_limited``)."""
+    make_plan has them), which, and by what (the error's ``support_limited``). ``label``: the
+    initial state's name (``make_plan``'s ``initial_label``), said in the message."""
     ok = space.applicable(space.initial[None])[0]
     if ok.any():
         return
@@ -491,9 +492,10 @@ def _initial_check(space, operators, floor=None, floor_source=None, starts=None)
         first = limited[0]
         said = (f"; only the limits on where plans go keep {first['operator']} from "
                 f"applying: " + ", ".join(_limit_text(w) for w in first["limits"]))
+    named = f" ({label})" if label else ""
     exc = NotApplicableError(
         f"none of the available operators ({', '.join(space.operator_names)}) applies to "
-        f"the initial state; the closest, {near} (precondition cost {costs[near]:.2f}), "
+        f"the initial state{named}; the closest, {near} (precondition cost {costs[near]:.2f}), "
         f"fails because {'; '.join(parts) or 'its precondition does not hold'}{said}")
     exc.support_limited = limited
     raise exc
@@ -757,7 +759,7 @@ def make_plan(utility, operators, initial, initial_label="given fluents", demons
                                         occurrences=s.occurrences, floor=starts,
                                         order=order, order_out=out).restrict(allowed)
         sp = sp.with_goal(box) if box is not None else sp
-        _initial_check(sp, operators, floor, floor_source, starts)
+        _initial_check(sp, operators, floor, floor_source, starts, initial_label)
         res = search_plans(sp, utility_of, s.mode, s.beam_width, s.max_depth, s.step_cost,
                            s.timeout, min_gain=min_gain)
         return sp, res, identify_goal(res, sp, demos, box)
