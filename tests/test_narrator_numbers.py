@@ -309,3 +309,30 @@ def test_why_not_weighs_alternatives_inside_the_plans_goal_box(models, table, sp
             width = space.to_float(y[None])[0, j]
             assert width >= 0.5 - 1e-9, (i, alt, n.data["replan"])
     assert cases > 0   # some alternative was applicable and weighed
+
+
+def test_why_not_says_when_the_tie_rule_not_the_beam_kept_a_better_plan(models, table, split):
+    """A continuation better by less than the planner's tolerance and longer than the plan
+    lost to the rule that the shorter plan wins, not to the beam: why-not says so, and the
+    numbers bear it out (from 31:0 under the cost preconditions, step 4's fold_half_v)."""
+    utility, ops = models
+    plan = make_plan(utility, ops, table.state("31:0"), "31:0", applicability="cost",
+                     max_cost=5.0, demonstrations=(table, split[0]))
+    tol = plan.search["min_gain"]
+    seen = 0
+    for i in range(1, len(plan) + 1):
+        for alt in plan.operators_allowed:
+            if alt == plan.steps[i - 1]["operator"]:
+                continue
+            n = why_not(plan, i, alt)
+            if n.data.get("verdict") not in ("tied", "better"):
+                continue
+            u, k = n.data["replan_utility"], i + len(n.data["replan"])
+            if n.data["verdict"] == "tied":
+                seen += 1
+                assert plan.totals["utility_final"] < u <= plan.totals["utility_final"] + tol
+                assert k > len(plan) and "the shorter plan wins" in n.text
+                assert "beam search cut it off" not in n.text
+            else:
+                assert u > plan.totals["utility_final"] + tol or k <= len(plan)
+    assert seen > 0

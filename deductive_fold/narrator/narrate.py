@@ -301,17 +301,24 @@ def how(plan, pb=None, n_changes=3):
         cost = w.num(pre["cost"], "cost", f"steps[{i}].precondition.cost")
         prob = w.num(pre["probability"], "probability", f"steps[{i}].precondition.probability")
         names = pb.join(pb.fluent_name(f) for f in rel)
+        # the region bounds only its part of W (Operator.region_mask, by default the sizes):
+        # those are the fluents that lie within the ranges; the cost reads all of W
+        boxed = [f for f, b in zip(ops.fluent_names, op.region_mask) if b]
         if cost_mode:
             out.append(w.sentence("how_pre_cost", step=i, cost=cost, example=pre["example"],
                                   fluents=names, p=prob,
                                   max_cost=w.num(plan.settings["max_cost"], "cost",
                                                  "settings.max_cost")))
-        elif len(rel) == len(plan.fluent_names):
+        elif len(boxed) == len(plan.fluent_names):
             out.append(w.sentence("how_pre_region_all", step=i, cost=cost, p=prob,
                                   example=pre["example"], fluents=pb.word("every_fluent")))
         else:
-            out.append(w.sentence("how_pre_region", step=i, cost=cost, p=prob,
-                                  example=pre["example"], fluents=names))
+            out.append(w.sentence("how_pre_region" if len(boxed) > 1 else "how_pre_region_one",
+                                  step=i, cost=cost, p=prob, example=pre["example"],
+                                  fluents=pb.join(pb.fluent_name(f) for f in boxed),
+                                  relevant=pb.word("every_fluent")
+                                  if len(rel) == len(plan.fluent_names)
+                                  else pb.sentence("its_fluents", fluents=names)))
         if i == first_after_sleeves:
             order = plan.settings.get("sleeves_first_support") or {}
             left = plan.settings.get("sleeves_first_out") or 0
@@ -523,12 +530,19 @@ def _why_not_applicable(w, plan, step, x, instead, head, data):
                           u_best=w.num(u_best, "utility", "alternative.replan_utility"),
                           u_plan=w.num(plan.totals["utility_final"], "utility",
                                        "totals.utility_final")))
+    tol = float(plan.search.get("min_gain") or 0.0)
+    n_alt = step + len(res.plan(best))
     if score_alt < score_plan - TIE:
         out.append(w.sentence("whynot_worse", step=step, chosen=chosen))
         verdict = "worse"
     elif score_alt <= score_plan + TIE:
         out.append(w.sentence("whynot_equal", step=step))
         verdict = "equal"
+    elif score_alt <= score_plan + tol and n_alt > len(plan.steps):
+        # the planner's rule, not the beam: within its tolerance the shorter plan wins
+        out.append(w.sentence("whynot_tied", step=step, tol=w.num(tol, "gain", "search.min_gain"),
+                              k=n_alt, n=len(plan.steps)))
+        verdict = "tied"
     else:
         out.append(w.sentence("whynot_better", step=step))
         verdict = "better"
