@@ -196,8 +196,12 @@ def _execution(ex, step, pb):
             out.append(w.sentence("what_rejected", step=i, i=i, operator=s["operator"],
                                   fault=s["fault"]))
             continue
-        key = None
-        if opmodel is not None:
+        # the fold the mapping chose and made (its family and the axis it shortens), as the
+        # grounded plan's steps say it; else the operator's effect at the observed state
+        prim = s.get("primitive") or {}
+        key = (f"{prim['operator_family']}:{prim['shortens']}"
+               if prim.get("operator_family") and prim.get("shortens") else None)
+        if key is None and opmodel is not None:
             try:
                 names = list(ex.fluent_names)
                 x = [s["observed"]["fluents_before"][n] for n in names]
