@@ -54,6 +54,8 @@ def plans(models, table, split, half_fold_experience):
             "paired": make_plan(utility, paired, table.state("36:0"), "36:0",
                                 demonstrations=(table, train)),
             "unreached": mk(utility, "34:0", max_depth=1),
+            # kept from the best demonstrated state by the support and the sleeves' order
+            "limited": mk(utility, "40:0"),
             "cost": mk(utility, "31:0", applicability="cost", max_cost=3.0),
             "lowering": mk(longer, "31:0", goal={"width": (0.0, 0.3), "height": (0.0, 0.2)}),
             "empty": mk(larger, "31:0")}
@@ -113,6 +115,11 @@ def _expected(ref, plan, table, ctx):
     if ref == "search.min_gain":     # the tie tolerance: from the demonstrations' steps
         from deductive_fold.planner.support import min_step_gain
         return min_step_gain(utility.evaluator(names), table, utility.train_videos_)
+    m = re.fullmatch(r"goal\.(support|order)_limited\.utility_without_(support|order)", ref)
+    if m:         # the plan without that limit, replayed in the Problem's numbers
+        held = plan.goal[f"{m.group(1)}_limited"]
+        states, _ = space.replay(held[f"plan_without_{m.group(2)}"])
+        return U(space.to_float(states[-1]))
     m = re.fullmatch(r"goal\.ranked\[(\d+)\]\.utility", ref)
     if m:         # a reachable candidate: its plan replayed in the Problem's numbers
         states, ok = space.replay(plan.goal["ranked"][int(m.group(1))]["plan"])
@@ -215,8 +222,12 @@ def test_narration_says_the_issue_example(plans):
     assert re.search(r"Folding in half end to end raises utility by \d\.\d\d \(from "
                      r"-?\d\.\d\d to -?\d\.\d\d\), mostly because the cloth becomes shorter "
                      r"\(\+\d\.\d\d\)", text)
+    limited = why(plans["limited"]).text
+    assert "by a plan that keeps to the limits below" in limited
+    assert "The limits on where plans go" in limited and "without that order" in limited
     unreached = why(plans["unreached"]).text
-    assert "cannot be reached" in unreached and "best reachable plan" in unreached
+    assert "cannot be reached" in unreached
+    assert "best reachable plan" in unreached or "the best plan that does" in unreached
 
 
 def test_the_goal_sentences_say_where_the_plan_ends(plans):

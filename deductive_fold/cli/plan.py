@@ -209,6 +209,12 @@ def plan_lines(plan, out=None):
         lines.append(f"folding every sleeve first, as the demonstrations do, kept the plan from "
                      f"utility {kept['utility_without_order']:.3f} "
                      f"({' '.join(kept['plan_without_order'])}; --any-order lifts it)")
+    held = g.get("support_limited")
+    if held and held.get("beyond_tolerance"):
+        lines.append(f"the limits on where plans go (the demonstrated range and the narrowest "
+                     f"cloth people folded) kept the plan from utility "
+                     f"{held['utility_without_support']:.3f} "
+                     f"({' '.join(held['plan_without_support'])})")
     floor = g.get("min_extent_limited")
     if floor:
         lines.append(f"the floor of {s['min_extent']:g} m on width and height (--min-extent) "

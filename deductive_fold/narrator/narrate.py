@@ -106,6 +106,11 @@ def _check_step(plan, step):
                         + ("" if n else " (it is empty)"))
 
 
+# A fluent's change earned nothing when its part of the utility moved by less than this: its
+# piecewise-linear function is flat there (it is clamped beyond the demonstrated range).
+FLAT_CONTRIBUTION = 1e-9
+
+
 # -- why ----------------------------------------------------------------------------------
 def _goal_sentences(w, plan):
     """What the plan's end is worth against the other candidates (``plan.goal``). A
@@ -127,18 +132,22 @@ def _goal_sentences(w, plan):
         key = "goal_box_reached" if g["reached"] else "goal_box_unreached"
         return [w.sentence(key, box=pb.join(parts), operators=ops, depth=depth)]
     if not g["reached"]:
-        return [w.sentence("goal_unreached", operators=ops, depth=depth, ref=bd["ref"],
+        limits = _limit_sentences(w, g)
+        return [w.sentence("goal_unreached_limited" if limits else "goal_unreached",
+                           operators=ops, depth=depth, ref=bd["ref"],
                            ud=w.num(bd["utility"], "utility",
-                                    "goal.best_demonstrated.utility"))]
+                                    "goal.best_demonstrated.utility")), *limits]
     tol = float(plan.search.get("min_gain") or 0.0)
     st = standing(g)
     highest, above, top, k_top = (st["highest"], st["above_demonstrated"], st["top"],
                                   st["top_index"])
     if highest and above:
         if bd is None:
-            return [w.sentence("goal_reached_nodemo", operators=ops, depth=depth)]
+            return [w.sentence("goal_reached_nodemo", operators=ops, depth=depth),
+                    *_limit_sentences(w, g)]
         return [w.sentence("goal_reached", operators=ops, depth=depth, ref=bd["ref"],
-                           ud=w.num(bd["utility"], "utility", "goal.best_demonstrated.utility"))]
+                           ud=w.num(bd["utility"], "utility", "goal.best_demonstrated.utility")),
+                *_limit_sentences(w, g)]
     if highest:
         out = [w.sentence("goal_reached_nodemo", operators=ops, depth=depth)]
     else:
@@ -147,7 +156,7 @@ def _goal_sentences(w, plan):
                           ub=w.num(top["utility"], "utility", f"goal.ranked[{k_top}].utility"),
                           k=top["steps"], steps=_steps_word(pb, top["steps"]))]
     if bd is None:
-        return out
+        return out + _limit_sentences(w, g)
     if above:
         out.append(w.sentence("goal_demo_above", ref=bd["ref"],
                               ud=w.num(bd["utility"], "utility",
@@ -157,6 +166,20 @@ def _goal_sentences(w, plan):
                               ud=w.num(bd["utility"], "utility",
                                        "goal.best_demonstrated.utility"),
                               tol=w.num(tol, "gain", "search.min_gain")))
+    return out + _limit_sentences(w, g)
+
+
+def _limit_sentences(w, g):
+    """What kept the plan from a better one by more than the tolerance: the limits on where
+    plans go (``goal.support_limited``) and the demonstrations' order
+    (``goal.order_limited``), each with the utility the plan reaches without it."""
+    out = []
+    for key, sentence, u in (("support_limited", "goal_support_limited",
+                              "utility_without_support"),
+                             ("order_limited", "goal_order_limited", "utility_without_order")):
+        held = g.get(key)
+        if held and held.get("beyond_tolerance"):
+            out.append(w.sentence(sentence, u=w.num(held[u], "utility", f"goal.{key}.{u}")))
     return out
 
 
@@ -206,12 +229,13 @@ def _step_why(w, plan, i, detail=False):
                                   u1=w.num(s["utility_after"], "utility",
                                            f"steps[{i}].utility_after")))
         out.append(_payoff(w, plan, i))
-    # fluents the utility depends on that changed but earned nothing (a flat lambda)
+    # fluents the utility depends on that changed but earned nothing: its function is flat
+    # there (beyond the demonstrated range); a change that earned little is not said so
     util = plan.utility_model()
     dp = pb.precision["delta"]
     flat = [n for n in util.selected_
             if abs(s["fluents_after"][n] - s["fluents_before"][n]) >= 0.5 * 10 ** -dp
-            and abs(contrib.get(n, 0.0)) < half]
+            and abs(contrib.get(n, 0.0)) < FLAT_CONTRIBUTION]
     if flat:
         out.append(w.sentence("saturated_one" if len(flat) == 1 else "saturated_many", step=i,
                               fluents=pb.join(pb.fluent_name(n) for n in flat)))
