@@ -164,3 +164,13 @@ def test_an_execution_report_sets_predicted_against_actual_gain(run_cli, tmp_pat
     page = (tmp_path / "robot.html").read_text()
     assert f'alt="step {done[0]["index"]}: move 1: grasp" src="data:image/png;base64,' in page
     assert f"{done[0]['operator']} → {done[0]['executed']['label']}" in page
+
+
+def test_a_report_to_a_folder_writes_nothing(run_cli, report, tmp_path):
+    """-o naming a folder is refused before the PDDL beside the page is written."""
+    d, _, _, _ = report
+    folder = tmp_path / "adir"
+    folder.mkdir()
+    rc, _, err = run_cli("report", d / "plan.json", "-o", folder)
+    assert rc == 2 and "is a directory; give a file name" in err
+    assert not (tmp_path / "adir_pddl").exists() and not any(folder.iterdir())

@@ -3,9 +3,8 @@ request to anywhere; the PDDL the plan validates in written beside it."""
 
 import html
 import json
-from pathlib import Path
 
-from ..artifacts import atomic_write_text, read_text
+from ..artifacts import atomic_write_text, check_output_dir, check_output_file, read_text
 from ..errors import SchemaError
 from . import sections
 
@@ -76,9 +75,9 @@ def render(title, parts):
 def write_report(artifact, out, garment="t-shirt", seed=0, progress=False):
     """Write the report of ``artifact`` (a plan.json or execution.json) to ``out`` and
     the PDDL it validates in to ``<out stem>_pddl/``; returns what was written."""
-    out = Path(out)
+    out = check_output_file(out)          # before anything is written (the PDDL first)
     kind, obj = read_artifact(artifact)
-    pddl_dir = out.with_name(out.stem + "_pddl")
+    pddl_dir = check_output_dir(out.with_name(out.stem + "_pddl"))
     if kind == "plan":
         title, parts, info = sections.plan_sections(obj, garment, seed, pddl_dir, out.parent)
     else:
