@@ -51,6 +51,13 @@ def parse_fluent_vector(tokens, names, what="fluent vector"):
     must be a finite number; a DataError starting with ``what`` says what is wrong."""
     tokens = [str(t) for t in tokens]
     names = list(names)
+
+    def number(name, t):
+        try:
+            return float(t)
+        except ValueError:
+            raise DataError(f"{what}: {name}={t!r} is not a number") from None
+
     if tokens and all("=" in t for t in tokens):
         given = {}
         for t in tokens:
@@ -58,6 +65,9 @@ def parse_fluent_vector(tokens, names, what="fluent vector"):
             if k not in names:
                 raise DataError(f"{what}: unknown fluent {k!r} (the model has "
                                 f"{', '.join(names)})")
+            if k in given:
+                raise DataError(f"{what}: {k} is given twice ({k}={given[k]} and {t})")
+            number(k, v)
             given[k] = v
         missing = [n for n in names if n not in given]
         if missing:
@@ -66,10 +76,7 @@ def parse_fluent_vector(tokens, names, what="fluent vector"):
     if len(tokens) != len(names):
         raise DataError(f"{what}: {len(tokens)} values given, the model has {len(names)} "
                         f"fluents ({', '.join(names)})")
-    try:
-        x = np.array([float(t) for t in tokens])
-    except ValueError as exc:
-        raise DataError(f"{what}: {exc}") from None
+    x = np.array([number(n, t) for n, t in zip(names, tokens)])
     bad = [f"{n}={t}" for n, t, v in zip(names, tokens, x) if not np.isfinite(v)]
     if bad:
         raise DataError(f"{what}: non-finite value {', '.join(bad)}")

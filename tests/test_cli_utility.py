@@ -58,7 +58,7 @@ def test_utility_of_fluent_vector(model_file, run_cli, table):
 @pytest.mark.parametrize("args, words", [
     (["--fluents", "1", "2"], "2 values given"),
     (["--fluents", *(["nan"] * 12)], "non-finite"),
-    (["--fluents", *(["0.1"] * 11), "abc"], "could not convert"),
+    (["--fluents", *(["0.1"] * 11), "abc"], "hu7='abc' is not a number"),
     (["99:0"], "no state 99:0"),
     (["not-a-state"], "not a state reference"),
     ([], "exactly one"),

@@ -73,7 +73,10 @@ def test_fluent_vectors_and_state_refs():
                           (["a=1", "b=2"], "^x: missing values for c"),
                           (["a=1", "b=2", "d=4"], "^x: unknown fluent 'd'"),
                           (["1", "nan", "2"], "^x: non-finite value b=nan"),
-                          (["1", "two", "3"], "^x: could not convert")]:
+                          (["1", "two", "3"], "^x: b='two' is not a number"),
+                          # a bad value is named even when others are missing
+                          (["a=abc"], "^x: a='abc' is not a number"),
+                          (["a=1", "a=2", "b=2", "c=3"], "^x: a is given twice")]:
         with pytest.raises(DataError, match=words):
             parse_fluent_vector(tokens, names, "x")
     assert parse_state_ref(" 3:12 ") == (3, 12)
