@@ -401,13 +401,20 @@ def _depth(doc):
     return deepest
 
 
+def json_error(exc):
+    """The words of a JSONDecodeError with its column (its line goes in the message's
+    place): "Unterminated string starting at column 5", "Expecting value (column 1)"."""
+    return (f"{exc.msg} column {exc.colno}" if exc.msg.endswith(" at")
+            else f"{exc.msg} (column {exc.colno})")
+
+
 def parse_json(text, path, error=SchemaError):
     """JSON text -> object; ``error`` naming ``path`` if it is not JSON, holds NaN or an
     infinite (or overflowing) number, or nests deeper than MAX_JSON_DEPTH."""
     try:
         doc = json.loads(text, parse_float=_finite_float, parse_constant=_constant)
     except json.JSONDecodeError as exc:
-        raise error(f"not valid JSON ({exc.msg})", path, exc.lineno) from None
+        raise error(f"not valid JSON: {json_error(exc)}", path, exc.lineno) from None
     except _NonFinite as exc:
         raise error(f"non-finite number {exc} (JSON numbers must be finite)", path) from None
     except RecursionError:

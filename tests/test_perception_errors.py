@@ -99,6 +99,8 @@ def test_no_cloth_in_an_empty_depth_frame(run_cli, tmp_path):
 @pytest.mark.parametrize("name, content, says", [
     ("garbage.pcd", b"this is not a point cloud\n", "unreadable point cloud"),
     ("garbage.ply", b"ply\nformat nonsense\n", "unreadable point cloud"),
+    ("empty.ply", b"", "unreadable point cloud: the file is empty"),
+    ("notply.ply", b"hello\n1 2 3\n", "a PLY file starts with the line 'ply'"),
     ("frame_000000_depth.png", b"\x89PNG but not really", "unreadable image"),
     ("notes.txt", b"hello", "unknown input type"),
 ])

@@ -32,8 +32,13 @@ def check_cloud_file(path, data=None):
     if len(data) > MAX_CLOUD_BYTES:
         raise DataError(f"cloud file is larger than the limit of {MAX_CLOUD_BYTES // 2 ** 20} "
                         "MiB", path)
+    if not data.strip():
+        raise DataError("unreadable point cloud: the file is empty", path)
     if data[:3] == b"ply":
         return _check_ply(path, data)
+    if str(path).lower().endswith(".ply"):
+        raise DataError("unreadable point cloud: a PLY file starts with the line 'ply', this "
+                        f"one with {data.splitlines()[0][:20].decode('latin-1')!r}", path)
     return _check_pcd(path, data)
 
 

@@ -4,7 +4,13 @@ request to anywhere; the PDDL the plan validates in written beside it."""
 import html
 import json
 
-from ..artifacts import atomic_write_text, check_output_dir, check_output_file, read_text
+from ..artifacts import (
+    atomic_write_text,
+    check_output_dir,
+    check_output_file,
+    json_error,
+    read_text,
+)
 from ..errors import SchemaError
 from . import sections
 
@@ -51,7 +57,7 @@ def read_artifact(path):
     try:
         doc = json.loads(text)
     except json.JSONDecodeError as exc:
-        raise SchemaError(f"not valid JSON ({exc.msg})", path, exc.lineno) from None
+        raise SchemaError(f"not valid JSON: {json_error(exc)}", path, exc.lineno) from None
     kind = _kind(doc, path)
     if kind == "plan":
         from ..planner.plan import load_plan
