@@ -347,3 +347,15 @@ def test_why_not_says_when_the_tie_rule_not_the_beam_kept_a_better_plan(models, 
             else:
                 assert u > plan.totals["utility_final"] + tol or k <= len(plan)
     assert seen > 0
+
+
+def test_a_timed_out_plan_is_said_to_be_the_best_found_so_far(models, table, split):
+    """A search stopped by its time limit proves nothing about what cannot be reached."""
+    utility, ops = models
+    plan = make_plan(utility, ops, table.state("31:0"), "31:0", timeout=1e-4,
+                     demonstrations=(table, split[0]))
+    assert plan.search["timed_out"]
+    text = why(plan).text
+    assert "stopped at its time limit" in text and "a better plan may exist" in text
+    assert "cannot be reached" not in text and "no sequence" not in text
+    assert _check(why(plan), plan, table) > 0

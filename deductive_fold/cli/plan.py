@@ -192,7 +192,9 @@ def plan_lines(plan, out=None):
         goal = ("the goal box is reached" if g["reached"]
                 else "the goal box CANNOT be reached; this is the best reachable plan")
     else:
-        goal = (reached_phrase(g, plan.search.get("min_gain") or 0.0) if g["reached"] else
+        goal = ("the search stopped at its time limit; this is the best plan it found so "
+                "far" if plan.search.get("timed_out") else
+                reached_phrase(g, plan.search.get("min_gain") or 0.0) if g["reached"] else
                 "the best demonstrated final state cannot be reached; this is the best "
                 "reachable plan")
     lines.append(f"final utility {t['utility_final']:.3f} (gain {t['gain']:+.3f}); {goal} "
@@ -200,10 +202,13 @@ def plan_lines(plan, out=None):
     order = g.get("order_relaxed")
     if order:
         how_far = ("the other folds wait only for the sleeves it folds"
-                   if order.get("sleeves_out_allowed") else "lifted")
-        lines.append(f"the order of the demonstrations (every sleeve first) is relaxed: the "
-                     f"best plan that keeps it ({' '.join(order['plan_with_order']) or 'none'}"
-                     f") leaves {order['sleeves_left']} sleeve(s) out, so {how_far}")
+                   if order.get("sleeves_out_allowed") else "it is lifted")
+        kept_plan = " ".join(order["plan_with_order"])
+        lines.append(f"the order of the demonstrations (every sleeve first) is relaxed: "
+                     + (f"the best plan that keeps it ({kept_plan}) leaves "
+                        f"{order['sleeves_left']} sleeve(s) out" if kept_plan else
+                        f"the best plan that keeps it is empty ({order['sleeves_left']} "
+                        "sleeve(s) out)") + f", so {how_far}")
     kept = g.get("order_limited")
     if kept:
         lines.append(f"folding every sleeve first, as the demonstrations do, kept the plan from "

@@ -131,6 +131,8 @@ def _goal_sentences(w, plan):
                  for n, (lo, hi) in g["box"].items()]
         key = "goal_box_reached" if g["reached"] else "goal_box_unreached"
         return [w.sentence(key, box=pb.join(parts), operators=ops, depth=depth)]
+    if plan.search.get("timed_out"):
+        return [w.sentence("goal_timed_out", operators=ops, depth=depth)]
     if not g["reached"]:
         limits = _limit_sentences(w, g)
         return [w.sentence("goal_unreached_limited" if limits else "goal_unreached",
@@ -283,7 +285,8 @@ def why(plan, step=None, pb=None):
                            gain=w.num(t["gain"], "gain", "totals.gain", signed=True),
                            n=n, steps=_steps_word(pb, n))
     else:
-        first = w.sentence("summary_empty", operators=_operators_phrase(pb, plan),
+        first = w.sentence("summary_empty_timed_out" if plan.search.get("timed_out")
+                           else "summary_empty", operators=_operators_phrase(pb, plan),
                            depth=plan.settings["max_depth"],
                            u0=w.num(t["utility_initial"], "utility", "totals.utility_initial"))
     out = [first, *_goal_sentences(w, plan)]
