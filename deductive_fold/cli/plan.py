@@ -204,7 +204,7 @@ def plan_lines(plan, out=None):
         how_far = ("the other folds wait only for the sleeves it folds"
                    if order.get("sleeves_out_allowed") else "it is lifted")
         kept_plan = " ".join(order["plan_with_order"])
-        lines.append(f"the order of the demonstrations (every sleeve first) is relaxed: "
+        lines.append("the order of the demonstrations (every sleeve first) is relaxed: "
                      + (f"the best plan that keeps it ({kept_plan}) leaves "
                         f"{order['sleeves_left']} sleeve(s) out" if kept_plan else
                         f"the best plan that keeps it is empty ({order['sleeves_left']} "
