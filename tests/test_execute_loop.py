@@ -164,6 +164,22 @@ def test_a_replan_never_folds_a_sleeve_already_folded_nor_exceeds_the_limits(mod
     assert not any("sleeve" in f["fault"] for f in ex.faults)
 
 
+def test_a_both_sleeves_fold_leaves_no_sleeve_out_for_the_next_plan(models, table):
+    """A flat long-sleeve shirt's fold_sleeve_2 predicts a change the size of both sleeves',
+    and the mapping makes it as the both-sleeves fold (seed 1): the plans after it count
+    no sleeve as out, so none folds a sleeve the world has already folded in."""
+    utility, ops = models
+    cloth, garment = lay_out("long-sleeve-shirt", seed=1)
+    ex = execute(utility, ops, cloth, demonstrations=(table, utility.train_videos_),
+                 garment=garment, settings=ExecuteSettings(validate=False, tolerance=1e-9))
+    first = ex.steps[0]
+    assert first["status"] == "done" and first["primitive"]["primitive"] == "fold_sleeves"
+    later = [p for p in ex.plans if p["at_step"] >= 1]
+    assert later and all(p["sleeves"] == 0 for p in later), [p["sleeves"] for p in ex.plans]
+    assert not any(op.startswith("fold_sleeve") for p in later for op in p["operators"])
+    assert not ex.faults
+
+
 def test_no_plan_is_an_end_not_a_crash(models, table):
     # a towel has no sleeves, and only the sleeve folds are allowed: nothing applies
     from deductive_fold.planner.plan import PlannerSettings

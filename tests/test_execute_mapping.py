@@ -63,9 +63,8 @@ def test_on_a_t_shirt_each_operator_maps_to_its_kind(operators):
         choice = choose_fold(operators, name, x, flat, shirt)
         assert family_of_label(choice.label) == operator_family(name), (name, choice.label)
         assert choice.action.label == choice.label
-        # every primitive of its kind but the both-sleeves fold (an action folds one)
         assert {c["label"] for c in choice.candidates} == set(FAMILY_LABELS[
-            operator_family(name)]) - {"fold_sleeves"}
+            operator_family(name)])
     # a sleeve operator folds a sleeve that is out; once both are in there is none
     one = laid("t-shirt", "fold_left_sleeve")
     assert choose_fold(operators, "fold_sleeve", state_of(one, operators), one,

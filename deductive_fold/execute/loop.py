@@ -64,7 +64,7 @@ from ..world.folding import Cloth, FoldError
 from ..world.garments import Garment, garment_from_spec
 from .actuator import ClothWorldActuator
 from .detection import flagged, sequential_test
-from .mapping import choose_fold, sleeves_left
+from .mapping import BOTH_SLEEVES, choose_fold, sleeves_left
 from .record import Execution
 from .sensing import CameraObserver
 from .settings import MAX_DETECTION_FRAMES, ExecuteSettings
@@ -160,9 +160,13 @@ class _Loop:
         return plan
 
     def sleeves_out(self):
-        """The garment's sleeves less the sleeve folds made (what the loop itself did: the
-        cloth world's sleeve landmarks are no guide once a half fold has moved them)."""
-        made = sum(s["status"] == "done" and uses_sleeve(s["operator"]) for s in self.steps)
+        """The garment's sleeves less the sleeves folded (what the loop itself did: the
+        cloth world's sleeve landmarks are no guide once a half fold has moved them): one
+        per sleeve fold made, two where the mapping made it as the both-sleeves fold (a
+        flat long-sleeve shirt's fold_sleeve_2 is, its predicted change the size of both
+        sleeves'), so no later plan counts a sleeve as out that the world folded in."""
+        made = sum((2 if (s.get("primitive") or {}).get("primitive") == BOTH_SLEEVES else 1)
+                   for s in self.steps if s["status"] == "done" and uses_sleeve(s["operator"]))
         return max(self.facts.sleeves - made, 0)
 
     def add_plan(self, plan, at_step, reason):

@@ -14,8 +14,7 @@ in the garment's own frame (sleeves, halves and thirds, from a side). Two levels
 
 ``choose_fold(operators, name, state, cloth, flat)`` -- the concrete primitive on a cloth. Every
     primitive of the operator's kind (all kinds for an ungrouped operator) is tried on the
-    cloth: a one-sleeve primitive only where that sleeve is still out (the primitive says so;
-    never the both-sleeves fold, as an action folds one sleeve),
+    cloth: a sleeve primitive only where that sleeve is still out (the primitive says so),
     an edge fold along either garment axis from either side. Each candidate's real change
     of the principal-axis fluents (width, height, x and y symmetry), measured on the folded
     geometry (``world.measure``), is set against the operator's predicted change at
@@ -57,8 +56,9 @@ from ..world.primitives import ACTION_LABELS, primitive
 PRINCIPAL_FLUENTS = ("width", "height", "x_symmetry", "y_symmetry")
 AXIS_FLUENTS = ("width", "height")      # long-axis and short-axis extent
 TIE = 0.05                              # mismatch (in spreads) within which candidates tie
+BOTH_SLEEVES = "fold_sleeves"          # the one primitive that folds two sleeves
 FAMILY_LABELS = {
-    "sleeve": ("fold_left_sleeve", "fold_right_sleeve", "fold_sleeves"),
+    "sleeve": ("fold_left_sleeve", "fold_right_sleeve", BOTH_SLEEVES),
     "half": tuple(a for a in ACTION_LABELS if a.startswith("fold_half_")),
     "third": tuple(a for a in ACTION_LABELS if a.startswith("fold_third_")),
 }
@@ -186,17 +186,10 @@ def _shortens(made, before):
     return min(AXIS_FLUENTS, key=lambda n: (rel[n], AXIS_FLUENTS.index(n)))
 
 
-# Each sleeve action of the domain folds one sleeve (it takes one sleeve object,
-# ``domain.problem.resources``), as each demonstrated sleeve fold does: an operator is never
-# made as the cloth world's both-sleeves fold, which would fold a sleeve the plan still
-# counts as out (a long-sleeve shirt's fold_sleeve_2 was, on seed 1).
-BOTH_SLEEVES = "fold_sleeves"
-
-
 def _candidate_labels(family):
-    labels = ([a for f in FAMILY_LABELS for a in FAMILY_LABELS[f]] if family is None
-              else list(FAMILY_LABELS[family]))
-    return [a for a in labels if a != BOTH_SLEEVES]
+    if family is None:
+        return [a for f in FAMILY_LABELS for a in FAMILY_LABELS[f]]
+    return list(FAMILY_LABELS[family])
 
 
 def choose_fold(operators, name, state, cloth, flat=None, measure=cloth_fluents):
