@@ -21,10 +21,10 @@ import numpy as np
 
 from ..errors import DataError
 
-AGAINST = {"plan": ("predicted", "predicted gain of the step (made before the fold)"),
-           "plan-own": ("plan_prediction", "the plan's own predicted gain (at its last plan)"),
-           "one-step": ("one_step", "gain predicted one step from the observed state"),
-           "expected": ("expected", "gain the executed fold should have made")}
+AGAINST = {"plan": ("predicted", "the step's prediction, made before the fold"),
+           "plan-own": ("plan_prediction", "the plan's own prediction, at its last plan"),
+           "one-step": ("one_step", "predicted one step from the observed state"),
+           "expected": ("expected", "what the executed fold should have made")}
 MARKERS = ("o", "s", "^", "D", "v", "P", "X", "<", ">", "h", "*", "p")
 
 

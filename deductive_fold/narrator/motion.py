@@ -179,7 +179,8 @@ def _execution(ex, step, pb):
             u1=w.num(t["utility_final"], "utility", "totals.utility_final"),
             gp=w.num(t["predicted_gain"], "gain", "totals.predicted_gain", signed=True),
             ga=w.num(t["actual_gain"], "gain", "totals.actual_gain", signed=True),
-            flagged=t.get("flagged", 0), replans=t["replans"]))
+            flagged=t.get("flagged", 0), replans=t["replans"],
+            replan_word=pb.word("replan" if t["replans"] == 1 else "replans")))
     operators = ex.models.get("operators")
     opmodel = None
     if operators is not None:
@@ -247,7 +248,8 @@ def _execution(ex, step, pb):
                     dev, "gain", f"{where}.detection.deviation"), net=w.num(
                     det["shortfall"], "gain", f"{where}.detection.shortfall", signed=True)))
             elif det["shortfall"] > 0:
-                out.append(w.sentence("what_flagged", step=i, thr=thr, short=w.num(
+                out.append(w.sentence("what_flagged", step=i, thr=thr,
+                                      frames=det.get("frames", 1), short=w.num(
                     det["shortfall"], "gain", f"{where}.detection.shortfall")))
             else:
                 out.append(w.sentence("what_flagged_over", step=i, thr=thr, over=w.num(

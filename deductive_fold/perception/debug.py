@@ -50,10 +50,13 @@ def plot_cloth(state, path):
         im = ax.scatter(u, v, s=2, c=seg.heights[::step], cmap="viridis", linewidths=0)
         ax.set_aspect("equal")
         ax.set_xlabel("on the table plane (m)")
-    fig.colorbar(im, ax=ax, label="height above the table (m)")
+    # about as tall as the plot (a cloth seen on the plane is wide and short)
+    fig.colorbar(im, ax=ax, label="height above the table (m)", fraction=0.046, pad=0.04,
+                 shrink=0.7)
     mode = seg.info.get("mode", "")
-    ax.set_title(f"cloth: {len(seg.points)} points, {mode} ({seg.info.get('reason', '')}), "
-                 f"thickness {state.fluents['thickness'] * 1000:.1f} mm", fontsize=8)
+    ax.set_title(f"cloth: {len(seg.points)} points, {mode}, thickness "
+                 f"{state.fluents['thickness'] * 1000:.1f} mm\n"
+                 f"({seg.info.get('reason', '')})", fontsize=9)
     return _save(fig, path)
 
 

@@ -45,7 +45,7 @@ def utility_chart(plan):
 
 
 def contributions_chart(plan):
-    """Per step, each fluent's share of the utility gain, stacked (gains above zero,
+    """Per step, the utility each fluent's part gains, stacked (gains above zero,
     losses below), the step's net gain marked."""
     names = sorted({n for s in plan.steps for n, v in s["contributions"].items() if v != 0})
     fig, ax = plt.subplots(figsize=(6.4, 3.2))
@@ -62,7 +62,7 @@ def contributions_chart(plan):
     ax.axhline(0, color="0.3", lw=0.8)
     ax.set_xticks(x, [f"{i}. {op}" for i, op in zip(x, plan.operators)], rotation=25,
                   ha="right", fontsize=8)
-    ax.set_ylabel("share of the utility gain", fontsize=9)
+    ax.set_ylabel("utility gained (its fluent's part)", fontsize=9)
     ax.set_title("what each fluent contributes to each step's gain", fontsize=10)
     ax.legend(fontsize=7, ncol=1 if len(names) < 8 else 2, loc="upper left",
               bbox_to_anchor=(1.01, 1.0), frameon=False)     # beside the bars, never on them

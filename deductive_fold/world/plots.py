@@ -62,7 +62,7 @@ def draw_cloth(ax, cloth, action=None, title=None, max_layers=None, limits=None)
     ax.set_ylabel("y (m)", fontsize=7)
     s = cloth.summary()
     ax.set_title((title + "\n" if title else "") +
-                 f"{s['extent_m'][0]:.2f} x {s['extent_m'][1]:.2f} m, up to "
+                 f"{s['extent_m'][0]:.2f} x {s['extent_m'][1]:.2f} m\nup to "
                  f"{s['max_layers']} layers, {1000 * s['max_height_m']:.0f} mm", fontsize=8)
 
 
@@ -81,14 +81,16 @@ def plot_demonstration(demo, directory):
         draw_cloth(axes[1], after, None, f"after {i}", top, limits)
         two = "two hands" if action.two_hands else "one hand"
         fig.suptitle(f"{demo.garment.kind}: fold {i} of {len(demo.actions)} ({two})",
-                     fontsize=9)
+                     fontsize=9, y=1.04)      # above the panels' three-line titles
         paths.append(_save(fig, directory / f"fold_{i:02d}_{action.label}.png"))
     n = len(demo.states)
-    fig, axes = plt.subplots(1, n, figsize=(2.6 * n, 2.8), squeeze=False)
+    fig, axes = plt.subplots(1, n, figsize=(2.6 * n, 3.4), squeeze=False)
     for i, (ax, st) in enumerate(zip(axes[0], demo.states)):
         label = "initial" if i == 0 else demo.actions[i - 1].label.replace("fold_", "")
         draw_cloth(ax, st, demo.actions[i] if i < len(demo.actions) else None, label, top,
                    limits)
+        if i:
+            ax.set_ylabel("")      # the panels share the table's frame: one label is enough
     paths.append(_save(fig, directory / "overview.png"))
     return paths
 
