@@ -66,3 +66,18 @@ def test_errors_are_one_line(run_cli, plan_file, tmp_path, argv, words):
     lines = err.strip().splitlines()
     assert len(lines) == 1 and ": error: " in lines[0] and words in lines[0], err
     assert out == ""
+
+
+def test_why_not_says_what_is_used_up_in_words(run_cli, plan_file, tmp_path):
+    """A sleeve fold on a garment without sleeves, and a fold made as often as people make
+    it, are said in words, not by the Problem's counter names (sleeve_out, folds_...)."""
+    pants = tmp_path / "pants.json"
+    rc, _, err = run_cli("plan", "--garment", "pants", "--seed", 2, "-o", pants)
+    assert rc == 0, err
+    rc, out, _ = run_cli("why-not", pants, "--step", 1, "--instead", "fold_sleeve")
+    assert rc == 0 and "the garment has no sleeve to fold" in out, out
+    assert "sleeve_out" not in out
+    rc, out, _ = run_cli("why-not", plan_file, "--step", 3, "--instead", "fold_sleeve")
+    assert rc == 0 and "every sleeve is folded already" in out, out
+    assert "as often as people make it in one demonstration (once at most)" in out, out
+    assert "folds_fold_sleeve" not in out

@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..domain.problem import reference_of
+from ..domain.problem import COUNT_PREFIX, reference_of
 from ..errors import DataError, ModelError
 from ..operators.groups import in_group
 from ..operators.params import partner_index
@@ -444,7 +444,16 @@ def _violation_text(w, plan, op, v, i):
     if v["kind"] == "condition":
         return pb.sentence("violation_condition")
     if v["kind"] == "used up":
-        return pb.sentence("violation_used_up", what=v["counter"])
+        c = v["counter"]
+        if c.startswith(COUNT_PREFIX):        # folds_<operator>: its limit of uses
+            op = c[len(COUNT_PREFIX):]
+            n = plan.settings.get("occurrence_limits", {}).get(op)
+            return pb.sentence("violation_uses", operator=op,
+                               limit=pb.word("once") if n == 1 else pb.word("twice") if n == 2
+                               else f"{n} {pb.word('times')}")
+        if plan.settings.get("sleeves") == 0:
+            return pb.sentence("violation_no_sleeves")
+        return pb.sentence("violation_sleeves_folded")
     if v["kind"] == "order":
         return pb.sentence("violation_order", n=v["value"])
     n = v["fluent"]
@@ -507,7 +516,9 @@ def _why_not_inapplicable(w, plan, step, x, instead, head, data, max_reasons):
     reasons = pb.word("clause_separator").join(
         _violation_text(w, plan, ops.operator(instead), v, step) for v in viol[:max_reasons])
     if len(viol) > max_reasons:
-        reasons = pb.sentence("whynot_more", reasons=reasons, k=len(viol) - max_reasons)
+        more = len(viol) - max_reasons
+        reasons = pb.sentence("whynot_more" if more > 1 else "whynot_more_one",
+                              reasons=reasons, k=more)
     s = w.sentence("whynot_inapplicable", step=step, reasons=reasons, **head)
     return Narration("why-not", [s], {**data, "outcome": "not applicable",
                                       "violations": viol})
