@@ -146,7 +146,7 @@ def test_a_garment_without_sleeves_has_none_to_fold(models, table, split):
     utility, ops = models
     x = table.state("36:0")
     bare = GarmentFacts.from_state(dict(zip(ops.fluent_names, x)), sleeves=0, kind="towel")
-    with pytest.raises(NotApplicableError, match="sleeve_out"):
+    with pytest.raises(NotApplicableError, match="no sleeve is left to fold"):
         make_plan(utility, ops, x, "36:0", allow=["sleeve"], garment=bare)
     plan = make_plan(utility, ops, x, "36:0", demonstrations=(table, split[0]), garment=bare)
     assert plan.steps and not any("sleeve" in op for op in plan.operators)
