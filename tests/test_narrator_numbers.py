@@ -293,6 +293,14 @@ def test_each_step_names_the_fold_its_effect_makes_there(plans):
                                           "height": "becomes shorter"}[axis], line
 
 
+def _alternatives(plan):
+    """(step, operator, why_not) for every other operator the plan allows, step by step."""
+    for i in range(1, len(plan) + 1):
+        for alt in plan.operators_allowed:
+            if alt != plan.steps[i - 1]["operator"]:
+                yield i, alt, why_not(plan, i, alt)
+
+
 def test_why_not_weighs_alternatives_inside_the_plans_goal_box(models, table, split):
     # the box keeps the cloth wide, against the utility (which rewards narrowing): a
     # continuation that leaves the box must not count as a better plan
@@ -303,22 +311,18 @@ def test_why_not_weighs_alternatives_inside_the_plans_goal_box(models, table, sp
     space = plan.space()
     j = space.fluent_names.index("width")
     cases = 0
-    for i in range(1, len(plan) + 1):
-        for alt in plan.operators_allowed:
-            if alt == plan.steps[i - 1]["operator"]:
-                continue
-            n = why_not(plan, i, alt)
-            if n.data.get("verdict") is None:
-                continue
-            cases += 1
-            if n.data["replan"] is None:
-                assert "ends in the goal box" in n.text and n.data["verdict"] == "worse"
-                continue
-            y = space.step(plan.exact_state(i), alt)
-            for op in n.data["replan"]:
-                y = space.step(y, op)
-            width = space.to_float(y[None])[0, j]
-            assert width >= 0.5 - 1e-9, (i, alt, n.data["replan"])
+    for i, alt, n in _alternatives(plan):
+        if n.data.get("verdict") is None:
+            continue
+        cases += 1
+        if n.data["replan"] is None:
+            assert "ends in the goal box" in n.text and n.data["verdict"] == "worse"
+            continue
+        y = space.step(plan.exact_state(i), alt)
+        for op in n.data["replan"]:
+            y = space.step(y, op)
+        width = space.to_float(y[None])[0, j]
+        assert width >= 0.5 - 1e-9, (i, alt, n.data["replan"])
     assert cases > 0   # some alternative was applicable and weighed
 
 
@@ -331,21 +335,17 @@ def test_why_not_says_when_the_tie_rule_not_the_beam_kept_a_better_plan(models, 
                      max_cost=5.0, demonstrations=(table, split[0]))
     tol = plan.search["min_gain"]
     seen = 0
-    for i in range(1, len(plan) + 1):
-        for alt in plan.operators_allowed:
-            if alt == plan.steps[i - 1]["operator"]:
-                continue
-            n = why_not(plan, i, alt)
-            if n.data.get("verdict") not in ("tied", "better"):
-                continue
-            u, k = n.data["replan_utility"], i + len(n.data["replan"])
-            if n.data["verdict"] == "tied":
-                seen += 1
-                assert plan.totals["utility_final"] < u <= plan.totals["utility_final"] + tol
-                assert k > len(plan) and "the shorter plan wins" in n.text
-                assert "beam search cut it off" not in n.text
-            else:
-                assert u > plan.totals["utility_final"] + tol or k <= len(plan)
+    for i, alt, n in _alternatives(plan):
+        if n.data.get("verdict") not in ("tied", "better"):
+            continue
+        u, k = n.data["replan_utility"], i + len(n.data["replan"])
+        if n.data["verdict"] == "tied":
+            seen += 1
+            assert plan.totals["utility_final"] < u <= plan.totals["utility_final"] + tol
+            assert k > len(plan) and "the shorter plan wins" in n.text
+            assert "beam search cut it off" not in n.text
+        else:
+            assert u > plan.totals["utility_final"] + tol or k <= len(plan)
     assert seen > 0
 
 
