@@ -335,7 +335,7 @@ def test_why_not_says_when_the_tie_rule_not_the_beam_kept_a_better_plan(models, 
                      max_cost=5.0, demonstrations=(table, split[0]))
     tol = plan.search["min_gain"]
     seen = 0
-    for i, alt, n in _alternatives(plan):
+    for i, _alt, n in _alternatives(plan):
         if n.data.get("verdict") not in ("tied", "better"):
             continue
         u, k = n.data["replan_utility"], i + len(n.data["replan"])
