@@ -69,7 +69,15 @@ def test_help_describes_the_verb_and_each_option(name, run_cli, capsys):
     assert len(examples) == 2, f"{name}: no examples in --help (common.add_verb)"
     shown = [x.strip() for x in examples[1].split("\n\n")[0].splitlines()]
     assert shown and all(x.startswith(f"deductive-fold {name}") for x in shown), shown
-    assert "exit codes: 0 done, 2 usage or input error, 3 no plan exists" in _flat(out)
+    # the codes this verb can return, and no other (common.VERB_CODES)
+    from deductive_fold.cli.common import VERB_CODES
+    from deductive_fold.errors import EXIT_CODES
+
+    codes = _flat(out).split("exit codes: ", 1)[1]
+    assert codes.startswith("0 done, 2 usage or input error"), name
+    for c in (3, 4, 5):
+        said = f", {c} {EXIT_CODES[c].split(':')[0].split(' (')[0]}" in codes
+        assert said == (c in VERB_CODES.get(name, ())), (name, c, codes)
 
 
 def test_one_meaning_per_flag_name():

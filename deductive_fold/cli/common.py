@@ -78,12 +78,21 @@ class HelpFormatter(argparse.HelpFormatter):
         return "\n\n".join(out)
 
 
+# The exit codes a verb can return besides 0 and 2 (errors.EXIT_CODES): 3 where it plans or
+# grounds (no plan, no motion), 4 where a time limit can run out, 5 where some inputs of a
+# batch can fail while the rest are written.
+VERB_CODES = {"plan": (3, 4), "domain": (3, 4), "execute": (3,), "ground": (3, 4),
+              "what": (3, 4), "extract": (5,), "simulate": (5,)}
+
+
 def add_verb(sub, name, description, examples, short=None):
     """A verb's parser: its one-line help (from VERBS unless ``short``), its description,
-    and an epilog of examples (each a command line, a comment after two spaces and #)."""
+    and an epilog of examples (each a command line, a comment after two spaces and #) and
+    of the exit codes it can return (``VERB_CODES``)."""
     lines = "\n".join(f"  {e}" for e in examples)
+    mine = (0, 2, *VERB_CODES.get(name, ()))
     codes = ", ".join(f"{c} {w.split(':')[0].split(' (')[0]}" for c, w in EXIT_CODES.items()
-                      if c in (0, 2, 3, 4))
+                      if c in mine)
     return sub.add_parser(name, help=short or SHORT_HELP[name], description=description,
                           epilog=f"examples:\n{lines}\n\nexit codes: {codes} "
                                  "(`deductive-fold --help` lists them all)",
