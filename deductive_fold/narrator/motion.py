@@ -76,11 +76,21 @@ def _moves_of_grounded_step(s, where):
     return out
 
 
+# Two hands carry an edge together when the shorter travel is at least this share of the
+# longer; below it one carries and the other holds the cloth near the fold line.
+TOGETHER = 0.5
+
+
 def _move_sentences(w, i, moves):
     pb, out = w.pb, []
     for m in moves:
         if len(m["hands"]) == 2 and not m["handover"]:
-            out.append(w.sentence("what_together", step=i))
+            a, b = sorted(m["hands"], key=lambda h: h["travel"])
+            if a["travel"] >= TOGETHER * b["travel"]:
+                out.append(w.sentence("what_together", step=i))
+            else:            # one hand carries, the other stays near the fold line
+                out.append(w.sentence("what_anchor", step=i, mover=pb.word(f"arm_{b['arm']}"),
+                                      holder=pb.word(f"arm_{a['arm']}")))
         for h in m["hands"]:
             arm = h["arm"]
             if m["handover"] and arm == m["handover"]["to"]:
