@@ -59,7 +59,7 @@ from dataclasses import asdict, replace
 import numpy as np
 
 from ..domain.garment import GarmentFacts
-from ..domain.problem import uses_sleeve
+from ..domain.problem import SLEEVE_PREDICATE, uses_sleeve
 from ..world.folding import Cloth, FoldError
 from ..world.garments import Garment, garment_from_spec
 from .actuator import ClothWorldActuator
@@ -211,8 +211,15 @@ class _Loop:
                          key=lambda n: -abs(z[n]))
         applies = None
         if nxt is not None:
+            # at x with what the folds so far used up: the plan's counters after its first
+            # k steps (not its initial ones: after the sleeve folds no sleeve is out, and the
+            # body folds that wait for them apply), the sleeves as the world folded them
             sp = plan.space()
-            applies = bool(sp.applicable(sp.to_exact(x)[None])[0, sp.index(nxt)])
+            counters = np.array(plan.exact_state(k + 1), dtype=object)[sp.n_fluents:]
+            if SLEEVE_PREDICATE in sp.counter_names:
+                counters[sp.counter_names.index(SLEEVE_PREDICATE)] = self.sleeves_out()
+            state = sp.to_exact(x, counters=list(counters))
+            applies = bool(sp.applicable(state[None])[0, sp.index(nxt)])
         inside = not outside and applies is not False
         why = []
         if outside:
