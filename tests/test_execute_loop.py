@@ -324,3 +324,24 @@ def test_the_built_in_kinds_are_seen_by_height_alone():
 
     assert all(seen_by_height(make_garment(k, seed=s)) for k in garment_kinds()
                for s in range(3))
+
+
+def test_the_next_operator_is_judged_with_what_the_folds_used_up(models, table):
+    """Whether the plan's next operator applies is asked with the counters after the steps
+    made (no sleeve out after both sleeve folds), so a body fold that waits for the sleeves
+    is not said not to apply, and a re-plan never starts with an operator the loop had
+    just said does not apply (t-shirt seed 3: step 2 folds the second sleeve)."""
+    utility, ops = models
+    for seed in (1, 3):
+        cloth, garment = lay_out("t-shirt", seed=seed)
+        ex = execute(utility, ops, cloth, demonstrations=(table, utility.train_videos_),
+                     garment=garment, settings=ExecuteSettings(validate=False))
+        done = [s for s in ex.steps if s["status"] == "done"]
+        for s in done:
+            r = s["region"]
+            if r["next_applies"] is False and s.get("replanned"):
+                after = next(p for p in ex.plans if p["at_step"] == s["index"])
+                assert after["operators"][:1] != [r["next_operator"]], (seed, s["index"])
+        if seed == 3:
+            second = done[1]
+            assert second["operator"] == "fold_sleeve_2" and second["region"]["next_applies"]
