@@ -340,7 +340,8 @@ def how(plan, pb=None, n_changes=3):
             out.append(w.sentence("how_pre_region_all", step=i, cost=cost, p=prob,
                                   example=pre["example"], fluents=pb.word("every_fluent")))
         else:
-            out.append(w.sentence("how_pre_region" if len(boxed) > 1 else "how_pre_region_one",
+            out.append(w.sentence("how_pre_region" if len(boxed) > 1 else "how_pre_region_one"
+                                  if boxed else "how_pre_unbounded",
                                   step=i, cost=cost, p=prob, example=pre["example"],
                                   fluents=pb.join(pb.fluent_name(f) for f in boxed),
                                   relevant=pb.word("every_fluent")
