@@ -46,7 +46,8 @@ def _goal_text(plan):
            "the shortest plan within the planner's tolerance of the highest utility "
            "reachable")
     return out + ("" if st["above_demonstrated"] else
-                  ", within that tolerance below the best demonstrated final state")
+                  ", below the best demonstrated final state by less than the planner's "
+                  "tolerance")
 
 
 def summary(plan, title):
