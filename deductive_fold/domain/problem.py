@@ -482,6 +482,12 @@ class Resource:
         return self.name == SLEEVE_PREDICATE
 
 
+def counted_operator(counter):
+    """The operator whose uses a counter counts (``folds_<operator>``), None for another
+    counter (the sleeves still out)."""
+    return counter[len(COUNT_PREFIX):] if counter.startswith(COUNT_PREFIX) else None
+
+
 def uses_sleeve(operator_name):
     """Whether the operator folds a sleeve (its group is ``sleeve``)."""
     from ..operators.groups import in_group

@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..domain.problem import COUNT_PREFIX, reference_of
+from ..domain.problem import counted_operator, reference_of
 from ..errors import DataError, ModelError
 from ..operators.groups import in_group
 from ..operators.params import partner_index
@@ -143,31 +143,22 @@ def _goal_sentences(w, plan):
     st = standing(g)
     highest, above, top, k_top = (st["highest"], st["above_demonstrated"], st["top"],
                                   st["top_index"])
+    # a number is recorded with the next sentence made, so each is written where it is said
+    ud = lambda: w.num(bd["utility"], "utility", "goal.best_demonstrated.utility")  # noqa: E731
     if highest and above:
-        if bd is None:
-            return [w.sentence("goal_reached_nodemo", operators=ops, depth=depth),
-                    *_limit_sentences(w, g)]
-        return [w.sentence("goal_reached", operators=ops, depth=depth, ref=bd["ref"],
-                           ud=w.num(bd["utility"], "utility", "goal.best_demonstrated.utility")),
-                *_limit_sentences(w, g)]
-    if highest:
-        out = [w.sentence("goal_reached_nodemo", operators=ops, depth=depth)]
+        out = [w.sentence("goal_reached", operators=ops, depth=depth, ref=bd["ref"], ud=ud())
+               if bd else w.sentence("goal_reached_nodemo", operators=ops, depth=depth)]
     else:
-        out = [w.sentence("goal_shorter", operators=ops, depth=depth,
+        out = [w.sentence("goal_reached_nodemo", operators=ops, depth=depth) if highest else
+               w.sentence("goal_shorter", operators=ops, depth=depth,
                           tol=w.num(tol, "gain", "search.min_gain"),
                           ub=w.num(top["utility"], "utility", f"goal.ranked[{k_top}].utility"),
                           k=top["steps"], steps=_steps_word(pb, top["steps"]))]
-    if bd is None:
-        return out + _limit_sentences(w, g)
-    if above:
-        out.append(w.sentence("goal_demo_above", ref=bd["ref"],
-                              ud=w.num(bd["utility"], "utility",
-                                       "goal.best_demonstrated.utility")))
-    else:
-        out.append(w.sentence("goal_demo_tied", ref=bd["ref"],
-                              ud=w.num(bd["utility"], "utility",
-                                       "goal.best_demonstrated.utility"),
-                              tol=w.num(tol, "gain", "search.min_gain")))
+        if bd and above:
+            out.append(w.sentence("goal_demo_above", ref=bd["ref"], ud=ud()))
+        elif bd:
+            out.append(w.sentence("goal_demo_tied", ref=bd["ref"], ud=ud(),
+                                  tol=w.num(tol, "gain", "search.min_gain")))
     return out + _limit_sentences(w, g)
 
 
@@ -445,9 +436,8 @@ def _violation_text(w, plan, op, v, i):
     if v["kind"] == "condition":
         return pb.sentence("violation_condition")
     if v["kind"] == "used up":
-        c = v["counter"]
-        if c.startswith(COUNT_PREFIX):        # folds_<operator>: its limit of uses
-            op = c[len(COUNT_PREFIX):]
+        op = counted_operator(v["counter"])
+        if op:                                # folds_<operator>: its limit of uses
             n = plan.settings.get("occurrence_limits", {}).get(op)
             return pb.sentence("violation_uses", operator=op,
                                limit=pb.word("once") if n == 1 else pb.word("twice") if n == 2

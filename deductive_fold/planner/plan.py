@@ -34,7 +34,7 @@ import numpy as np
 from .. import fields
 from ..artifacts import field_error, finite_number, fluent_values, read_json, write_json
 from ..checks import check_integer, check_number
-from ..domain.problem import COUNT_PREFIX, PART_SEPARATOR, SLEEVE_PREDICATE
+from ..domain.problem import PART_SEPARATOR, SLEEVE_PREDICATE, counted_operator
 from ..errors import DataError, ModelError, SchemaError
 from ..operators.model import MAX_EPSILON
 from .errors import NotApplicableError
@@ -482,11 +482,10 @@ def _initial_check(space, operators, floor=None, floor_source=None, starts=None,
         elif v["kind"] == "state bound":
             parts.append(f"{v['fluent']} would leave its bound ({v['after']:.4g})")
         elif v["kind"] == "used up":
-            c = v["counter"]
+            c, op = v["counter"], counted_operator(v["counter"])
             parts.append("no sleeve is left to fold" if c == SLEEVE_PREDICATE else
-                         f"{c[len(COUNT_PREFIX):]} has been made {v['value']} time(s), as "
-                         "often as people make it in one demonstration"
-                         if c.startswith(COUNT_PREFIX) else f"{c} is {v['value']}: used up")
+                         f"{op} has been made {v['value']} time(s), as often as people make "
+                         "it in one demonstration" if op else f"{c} is {v['value']}: used up")
         elif v["kind"] == "order":
             parts.append(f"{v['value']} sleeve(s) still out, and the demonstrations fold "
                          "every sleeve first")
