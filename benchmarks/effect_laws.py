@@ -19,7 +19,10 @@ from the state observed before each; the error is that of the utility gain it pr
   garments beats its own law and the mean change (``effects.fit_effects_paired``); sleeve
   folds keep their own laws; and ``split, or paired where that beats it``: the same with
   its regime splits, the paired law replacing a split only where it beats it held out
-  (``effects.beats_held_out``; the refined model's default);
+  (``effects.beats_held_out``); ``split, or in every fluent where that beats it``: the
+  same with ``dense`` (``operators refine``'s default): a fluent's law may read every
+  fluent's start value where that beats the law it has, and takes the paired law's place
+  against a split (the refined model's default);
 - ``linear, paired axes (ridge, always)``: dF_j linear in its own and its partner's
   value, ridge with lambda by inner cross-validation, whatever the held-out error says;
 - ``linear, paired axes, split where a half fold swaps them``: the same ridge on each side
@@ -74,17 +77,18 @@ class Linear:
     folds keeps the videos' effect, as in the refined model."""
 
     def __init__(self, operators, op, regimes=False, utility=None, min_garments=MIN_GARMENTS,
-                 partners=False):
+                 partners=False, dense=False):
         self.operators, self.op = operators, op
         self.regimes, self.utility, self.min_garments = regimes, utility, min_garments
-        self.partners = partners
+        self.partners, self.dense = partners, dense
 
     def fit(self, S, D, div, groups, names):
         exp = Experience(names, [self.op] * len(S), S, D, div, list(groups))
         self.law = refine_effects(self.operators, exp, MIN_MEMBERS, self.min_garments,
                                   regimes=self.regimes,
                                   utility=self.utility if self.regimes else None,
-                                  partners=self.partners).operator(self.op)
+                                  partners=self.partners,
+                                  dense=self.dense).operator(self.op)
         self.relative = [names.index(n) for n in self.operators.scales.relative_fluents]
         self.names = names
         return self
@@ -207,8 +211,10 @@ def laws(names, utility, kinds, operators):
         "linear, regimes": lambda op: Linear(operators, op, True, utility),
         "linear, paired where it beats the own law": lambda op: Linear(
             operators, op, partners=True),
-        "split, or paired where that beats it (the refined model's default)": lambda op: Linear(
+        "split, or paired where that beats it": lambda op: Linear(
             operators, op, True, utility, partners=True),
+        "split, or in every fluent where that beats it (the refined model's default)":
+            lambda op: Linear(operators, op, True, utility, partners=True, dense=True),
         "linear, paired axes (ridge, always)": lambda op: Ridge(partners),
         "linear, paired axes, split where a half fold swaps them": lambda op: SwapSplit(
             lambda: Ridge(partners), names),

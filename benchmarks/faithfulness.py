@@ -600,7 +600,9 @@ def targets_table(closed, open_, videos, demo_narrow=None):
         ("  ... or finds nothing applicable", "", "-",
          pct(sum(a is None for a in open_["replan_agrees"]), len(open_["replan_agrees"]))),
         (f"the {n} real test videos: plan >= demonstrated U / valid in UP / ENHSP solves",
-         "all", f"{ge}/{n}, {valid}/{n}, {solved}/{n}", "(same plans)"),
+         "all", f"{ge}/{n}, {valid}/{n}, " + (
+             "not run" if all(r[5] == "skipped" for r in videos) else f"{solved}/{n}"),
+         "(same plans)"),
     ]
     return format_table(["measure", "target", "closed loop", "open loop"], rows)
 
@@ -686,6 +688,10 @@ def main():
                     help="the refined model's laws read each fluent's own start value only "
                          "(operators refine --no-paired); by default a law may read its "
                          "partner axis too")
+    ap.add_argument("--no-all-fluents", dest="all_fluents", action="store_false",
+                    help="the refined model's laws read at most a fluent's own and its "
+                         "partner's start value (operators refine --no-all-fluents); by "
+                         "default they may read every fluent's where that beats held out")
     ap.add_argument("--save-refined", metavar="FILE",
                     help="write the experience-refined operator model there")
     ap.add_argument("--min-extent", type=min_extent, default=NARROW_M, metavar="METRES",
@@ -835,7 +841,8 @@ def experience_model(args, utility, ops, planner):
         utility, ops, args.refine_rounds, planner=planner,
         garments=training_garments(args.training_scale),
         demonstrations=(load_table(), utility.train_videos_),
-        progress=not args.no_progress, regimes=args.regimes, partners=args.paired)
+        progress=not args.no_progress, regimes=args.regimes, partners=args.paired,
+        dense=args.all_fluents)
     if args.save_refined:
         refined.save(args.save_refined)
     return refined, experience

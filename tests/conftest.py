@@ -79,6 +79,39 @@ def _half_fold_experience(model, n, starts, law, seed=0, noise=0.002):
 
 
 @pytest.fixture(scope="session")
+def coupled_fold_experience():
+    """``_coupled_fold_experience``, for module-scoped fixtures."""
+    return _coupled_fold_experience
+
+
+def _coupled_fold_experience(model, n=160, seed=0, reads=0.4):
+    """fold_half_h transitions on garments g0-g9 whose width change reads the model's
+    third fluent q besides the width: dW = -0.6 W + reads * F_q (table units); height loses
+    30%; q varies over the transitions and does not change."""
+    import numpy as np
+
+    from deductive_fold.operators.refine import Experience
+
+    rng = np.random.default_rng(seed)
+    names = list(model.fluent_names)
+    w, h = names.index("width"), names.index("height")
+    q = next(j for j, n in enumerate(names) if n not in ("width", "height"))
+    flat_w, flat_h = rng.uniform(0.5, 0.9, n), rng.uniform(0.5, 0.9, n)
+    base = np.tile(model.operator("fold_half_h").example, (n, 1))
+    base[:, w] = flat_w * rng.uniform(0.3, 1.0, n)
+    base[:, h] = flat_h * rng.uniform(0.3, 1.0, n)
+    base[:, q] = base[:, q] * rng.uniform(0.5, 1.5, n)
+    div = np.ones((n, len(names)))
+    div[:, w], div[:, h] = flat_w, flat_h
+    delta = np.zeros_like(base)
+    delta[:, w] = -0.6 * base[:, w] + reads * base[:, q]
+    delta[:, h] = -0.3 * base[:, h]
+    delta += rng.normal(0, 0.002, delta.shape) * div
+    return Experience(names, ["fold_half_h"] * n, base, delta, div,
+                      [f"g{i % 10}" for i in range(n)]), q
+
+
+@pytest.fixture(scope="session")
 def up_reaches():
     """``_up_reaches``, for tests of the Problem the planner's space is made from."""
     return _up_reaches

@@ -22,7 +22,7 @@ NUMBER = re.compile(r"[-+]?\d+\.\d+")
 
 
 @pytest.fixture(scope="module")
-def plans(models, table, split, half_fold_experience):
+def plans(models, table, split, half_fold_experience, coupled_fold_experience):
     from deductive_fold.operators.refine import refine_effects
     from deductive_fold.utility import UtilityModel
 
@@ -48,11 +48,16 @@ def plans(models, table, split, half_fold_experience):
                                        fh * rng.uniform(0.3, 1.0, len(fh))),
         lambda w, h, fw, fh: (-w + 0.5 * h, -0.3 * h)), partners=True)
     assert paired.operator("fold_half_h").effect_partner.any()
+    # operators whose fold_half_h reads a third fluent in its law of width (every fluent)
+    coupled = refine_effects(ops, coupled_fold_experience(ops)[0], partners=True, dense=True)
+    assert coupled.operator("fold_half_h").effect_coupling.any()
     return {"default": mk(utility, "31:0"), "no sleeves": mk(utility, "36:0", forbid=["sleeve"]),
             # the shortest plan within the tolerance of the highest reachable utility
             "shorter": mk(utility, "31:0", forbid=["sleeve"], applicability="cost", max_cost=5.0),
             "paired": make_plan(utility, paired, table.state("36:0"), "36:0",
                                 demonstrations=(table, train)),
+            "all fluents": make_plan(utility, coupled, table.state("36:0"), "36:0",
+                                     demonstrations=(table, train)),
             "unreached": mk(utility, "34:0", max_depth=1),
             # kept from the best demonstrated state by the support and the sleeves' order
             "limited": mk(utility, "40:0"),
@@ -97,6 +102,10 @@ def _expected(ref, plan, table, ctx):
             return b[j]
         if kind == "fluents_after":
             return a[j]
+    m = re.fullmatch(r"operators\.(\w+)\.effect\.coupling\.(\w+)\.(\w+)", ref)
+    if m:         # a law in every fluent: its coefficient of another fluent
+        op = ops.operator(m.group(1))
+        return float(op.effect_coupling[names.index(m.group(2)), names.index(m.group(3))])
     m = re.fullmatch(r"operators\.(\w+)\.effect\.(slope|partner)\.(\w+)", ref)
     if m:         # a law's coefficient, as the operator model holds it
         op = ops.operator(m.group(1))
@@ -201,6 +210,7 @@ def test_how_numbers_are_the_models(plans, table):
         assert _check(n, plan, table) >= 5 * len(plan), name
     assert "within the threshold 3.00" in how(plans["cost"]).text
     assert "reads the height (short axis) too" in how(plans["paired"]).text
+    assert "other fluent" in how(plans["all fluents"]).text
 
 
 def test_why_not_numbers_are_the_models(plans, table):

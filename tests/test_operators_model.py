@@ -24,7 +24,7 @@ def model(learner):
 def test_save_load_round_trip(model, tmp_path, table):
     path = model.save(tmp_path / "ops.json")
     doc = json.loads(path.read_text())
-    assert doc["schema"] == "deductive-fold/operator-model" and doc["version"] == 4
+    assert doc["schema"] == "deductive-fold/operator-model" and doc["version"] == 5
     back = load_operators(path)
     assert back.to_dict() == model.to_dict()
     x = table.state("40:0")

@@ -121,7 +121,7 @@ def test_refine_splits_an_operator_where_the_experience_has_two_laws(split_model
 def test_a_model_with_regimes_round_trips_with_its_schema_version(split_model, tmp_path):
     path = split_model.save(tmp_path / "ops.json")
     doc = json.loads(path.read_text())
-    assert doc["version"] == VERSION == 4
+    assert doc["version"] == VERSION == 5
     back = load_operators(path)
     a, b = split_model.operator("fold_half_h"), back.operator("fold_half_h")
     assert b.regime.to_dict() == a.regime.to_dict()

@@ -107,7 +107,7 @@ def test_the_model_file_keeps_the_partner_and_older_files_read_without(paired_mo
                                                                        operators, tmp_path):
     path = paired_model.save(tmp_path / "ops.json")
     doc = json.loads(path.read_text())
-    assert doc["version"] == VERSION == 4
+    assert doc["version"] == VERSION == 5
     back = load_operators(path)
     assert back.to_dict() == paired_model.to_dict()
     i = paired_model.names.index("fold_half_h")
@@ -153,13 +153,13 @@ def test_the_space_the_problem_and_ups_simulator_hold_the_same_paired_effect(
     ops = paired_model
     x0 = table.state("36:0")
     space = FluentSpace.from_operators(ops, x0)
-    assert space.partner is not None
+    assert space.cross is not None
     fp = planning_problem(ops, space, goal_box(ops, x0).bounds)
     back = FluentSpace.from_problem(fp.problem)
     i, k = space.index("fold_half_h"), back.index("fold_half_h")
-    w = space.fluent_names.index("width")
-    assert space.partner[i, w] != 0 and back.partner[k, w] == space.partner[i, w]
-    assert back.partner_of[w] == space.partner_of[w] == space.fluent_names.index("height")
+    w, h = space.fluent_names.index("width"), space.fluent_names.index("height")
+    reads = {(j, q): c for j, q, c in space.cross[i]}
+    assert reads[w, h] != 0 and dict(((j, q), c) for j, q, c in back.cross[k]) == reads
     X = states_around(space, 300)
     ok, ok_back = space.applicable(X), back.applicable(X)
     assert ok[:, i].any()

@@ -172,8 +172,9 @@ def register(sub):
     q = add_verb(verbs, "refine",
                  "An extension of the paper's model, labelled as such: refit each operator's "
                  "effect (dF = intercept + slope * F per fluent, and + c * F of its partner "
-                 "axis where that predicts better; ridge with cross-validation over whole "
-                 "garments) on the folds the robot made itself in the cloth world "
+                 "axis, or + c_k * F_k of every fluent k, where that predicts better; ridge "
+                 "with cross-validation over whole garments) on the folds the robot made "
+                 "itself in the cloth world "
                  "-- the done steps of execution files, or of the closed loop run now on 35 "
                  "training garments (seeds 1000 and up: not those the benchmarks judge on). "
                  "Operators, members, precondition regions and limits stay the videos'; an "
@@ -221,6 +222,12 @@ def register(sub):
                         "the other was; the PDDL effect then reads both (never for the "
                         "sleeve folds, nor for an operator whose split in regimes it does "
                         "not beat held out)")
+    q.add_argument("--no-all-fluents", dest="all_fluents", action="store_false",
+                   help="a fluent's law reads at most its own and its partner's start "
+                        "value: by default it may read every fluent's (a PDDL assignment "
+                        "affine in all of them) where, with whole garments held out, that "
+                        "predicts better than the law it has otherwise (never for the "
+                        "sleeve folds; it takes the paired law's place against a split)")
     q.add_argument("-o", "--out", metavar="FILE", type=output_file,
                    help=f"model file to write (default: {REFINED_FILE}; replaced only when "
                         "named)")
@@ -353,7 +360,7 @@ def cmd_refine(args):
             progress=not getattr(args, "no_progress", False),
             min_members=args.min_transitions, min_garments=args.min_garments,
             regimes=args.regimes, garments=training_garments(args.training_scale),
-            partners=args.paired)
+            partners=args.paired, dense=args.all_fluents)
         source = refined.training["effects"]["source"]
     else:
         docs = [load_execution(p).to_dict() for p in args.executions]
@@ -361,7 +368,8 @@ def cmd_refine(args):
         refined = refine_effects(ops, from_executions(docs, ops), args.min_transitions,
                                  args.min_garments, source, regimes=args.regimes,
                                  utility=utility.evaluator(list(ops.fluent_names))
-                                 if args.regimes else None, partners=args.paired)
+                                 if args.regimes else None, partners=args.paired,
+                                 dense=args.all_fluents)
     path = refined.save(out)
     eff = refined.training["effects"]
     lines = [f"refined the effects of {', '.join(eff['refined']) or 'no operator'} on "
@@ -373,6 +381,10 @@ def cmd_refine(args):
     if eff.get("paired") is not None:
         lines.append("laws that read the partner axis too: "
                      + (", ".join(eff["paired"]) or "none (no fluent's held-out error fell)"))
+    if eff.get("all_fluents") is not None:
+        lines.append("laws that read every fluent: "
+                     + (", ".join(eff["all_fluents"]) or "none (no fluent's held-out error "
+                                                         "fell)"))
     choices = law_choice_lines(refined)
     if choices:
         lines += ["a split in regimes or the paired law:"] + choices

@@ -23,7 +23,9 @@ The problem has
   state, ``(assign f (+ (* k f) c))`` for one that does (``k`` = 1 + the learned slope; ``c``
   times ``flat_f(?g)`` for a relative fluent), and for a paired law (an experience-refined
   model's, ``operators.refine``) ``(assign f (+ (* k f) (* c_p p) c))``, which reads the
-  fluent's partner ``p`` too (width with height, x with y symmetry);
+  fluent's partner ``p`` too (width with height, x with y symmetry), and for a law in
+  every fluent (``operators refine``'s default) a term ``(* c_q q)`` for each other
+  fluent ``q`` it reads;
 - the initial state (a fluent vector, e.g. ``table.state("V:F")``) and a goal box
   (``lo <= f(shirt) <= hi`` on some fluents);
 - what a fold uses up, which the fluents cannot see (``resources``):
@@ -63,7 +65,7 @@ from fractions import Fraction
 import numpy as np
 
 from ..errors import DataError, ModelError
-from ..operators.params import BODY_PREFIX, EXTRA_PREFIX, partner_index
+from ..operators.params import BODY_PREFIX, EXTRA_PREFIX
 
 PDDL_RESERVED = {
     "define", "domain", "requirements", "types", "constants", "predicates", "problem",
@@ -212,19 +214,23 @@ class ExactOperator:
     region_lo: tuple     # Fractions or -inf, model units
     region_hi: tuple
     regime: ExactRegime = None   # with a split: factor/offset are the lo part's
-    # a paired law: f' also + partner_j * f_{partner_of[j]} (table units; partner_of -1 and
-    # partner 0 where the law reads no partner; None: no paired law at all, as a split has)
-    partner: tuple = None
-    partner_of: tuple = None
+    # the other fluents a law reads (a paired law's partner, a law in every fluent's):
+    # f_j' also + c * f_k for each (j, k, c) (table units, c a Fraction; () where none, as
+    # a split has)
+    cross: tuple = ()
 
     @property
     def changes(self):
         """Per fluent: whether the action (any part of it) changes it."""
         laws = [(self.factor, self.offset)] if self.regime is None else list(
             zip(self.regime.factor, self.regime.offset))
-        cross = self.partner or (0,) * len(self.factor)
-        return tuple(any(k[j] != 1 or c[j] != 0 for k, c in laws) or cross[j] != 0
+        reads = {j for j, _, c in self.cross if c != 0}
+        return tuple(any(k[j] != 1 or c[j] != 0 for k, c in laws) or j in reads
                      for j in range(len(self.factor)))
+
+    def cross_of(self, j):
+        """[(k, c)]: the other fluents fluent j's new value reads, and their coefficients."""
+        return [(k, c) for i, k, c in self.cross if i == j]
 
     def parts(self):
         """[(action suffix or None, factor, offset)]: one per action of the operator."""
@@ -252,11 +258,8 @@ def exact_operator(op, epsilon, digits=4):
         return (tuple(exact(1.0 + b, digits) if b else Fraction(1) for b in slope),
                 tuple(exact(a, digits) for a in intercept))
     factor, offset = law(op.effect_intercept, op.effect_slope)
-    partner = partner_of = None
-    c = getattr(op, "effect_partner", None)
-    if c is not None and np.any(c):
-        partner = tuple(exact(v, digits) if v else Fraction(0) for v in c)
-        partner_of = tuple(int(k) for k in partner_index(op.fluent_names))
+    cross = tuple((j, k, exact(c, digits)) for j, k, c in op.cross_terms()
+                  if exact(c, digits) != 0) if hasattr(op, "cross_terms") else ()
     for j in range(len(op.fluent_names)):
         rlo.append(exact(lo[j], digits, "down") if op.region_mask[j] else -math.inf)
         rhi.append(exact(hi[j], digits, "up") if op.region_mask[j] else math.inf)
@@ -270,8 +273,7 @@ def exact_operator(op, epsilon, digits=4):
                              tuple(p.name for p in r.parts), tuple(k for k, _ in laws),
                              tuple(c for _, c in laws))
         factor, offset = laws[0]
-    eo = ExactOperator(op.name, factor, offset, tuple(rlo), tuple(rhi), regime, partner,
-                       partner_of)
+    eo = ExactOperator(op.name, factor, offset, tuple(rlo), tuple(rhi), regime, cross)
     if not any(eo.changes):
         raise ModelError(f"operator {op.name!r} changes no fluent at {digits} decimal "
                          "places; it cannot be an action")
@@ -446,8 +448,8 @@ class FoldingProblem:
             eo = self.effects[op]
             factor, offset = eo.law(
                 [state[n] for n in names], {j: ref[n] for j, n in enumerate(names) if n in ref})
-            cross = {n: eo.partner[j] * state[names[eo.partner_of[j]]]
-                     for j, n in enumerate(names) if eo.partner and eo.partner[j]}
+            cross = {n: sum(c * state[names[k]] for k, c in eo.cross_of(j))
+                     for j, n in enumerate(names)}
             state = {n: factor[j] * state[n] + offset[j] * ref.get(n, 1) + extra.get(n, 0)
                      + cross.get(n, 0) for j, n in enumerate(names)}
             out.append(dict(state))
@@ -764,9 +766,9 @@ def _action(op, eo, action_name, gtype, fluents, flat_of, limits, applicability,
         value = Plus(f, off) if k == 1 else off if k == 0 else Plus(Times(k, f), off)
         if extra is not None:                # a sleeve fold's extra, added to its change
             value = Plus(value, extra(g))
-        cross = eo.partner[j] if eo.partner else 0
-        if cross:                            # a paired law: its partner's start value too
-            value = Plus(value, Times(cross, fluents[names[eo.partner_of[j]]](g)))
+        cross = eo.cross_of(j)
+        for q, coef in cross:                # a paired law's partner, a law in every fluent
+            value = Plus(value, Times(coef, fluents[names[q]](g)))
         lo, hi, lo_rel, hi_rel = limits.get(n, (-math.inf, math.inf, -math.inf, math.inf))
         for bound, rel, test in ((lo, False, GE), (hi, False, LE), (lo_rel, True, GE),
                                  (hi_rel, True, LE)):

@@ -24,7 +24,6 @@ import math
 from typing import NamedTuple
 
 from ..errors import DataError
-from ..operators.params import partner_index
 from ..table import parse_fluent_vector, parse_state_ref
 from .problem import GOAL_TOLERANCE, GoalBox, goal_box, state_of_video
 
@@ -51,10 +50,8 @@ def model_fluents(operators, utility=None):
         slope = getattr(op, "effect_slope", None)
         if slope is not None:
             used |= {n for n, b in zip(names, slope) if b}
-        partner = getattr(op, "effect_partner", None)
-        if partner is not None:             # a paired law reads the partner's value
-            p = partner_index(names)
-            used |= {names[p[j]] for j, c in enumerate(partner) if c}
+        if hasattr(op, "cross_terms"):      # a paired law reads the partner's value, a
+            used |= {names[k] for _, k, _ in op.cross_terms()}   # law in all fluents others
     return [n for n in names if n in used]
 
 

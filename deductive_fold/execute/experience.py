@@ -119,7 +119,7 @@ ROUNDS = 2
 def refine_by_experience(utility, operators, rounds=ROUNDS, garments=TRAINING_GARMENTS,
                          planner=None, demonstrations=None, progress=False,
                          min_members=None, min_garments=None, source=None, regimes=True,
-                         partners=True):
+                         partners=True, dense=True):
     """(refined OperatorModel, the pooled Experience, every round's execution documents):
     ``rounds`` rounds of ``gather`` on ``garments``, the first with ``operators``, each later
     one with the model the round before refined, each refit on the folds of all rounds so
@@ -129,7 +129,8 @@ def refine_by_experience(utility, operators, rounds=ROUNDS, garments=TRAINING_GA
     defaults). ``regimes`` (default True): also split effects in regimes where
     cross-validation over the garments, by the error of the utility's predicted gain, says
     so (``refine_effects``); ``partners`` (default True): let a law read its partner axis
-    too where cross-validation over the garments says so (``refine_effects``). The
+    too where cross-validation over the garments says so (``refine_effects``); ``dense``
+    (default True): let a law read every fluent's start value where that beats. The
     figures of each choice on the faithfulness benchmark are in the README ("Laws of the
     fluents")."""
     from ..operators.effects import MIN_MEMBERS
@@ -151,7 +152,7 @@ def refine_by_experience(utility, operators, rounds=ROUNDS, garments=TRAINING_GA
                                     "those of each round's refined model, pooled")
         model = refine_effects(operators, pooled, min_members or MIN_MEMBERS,
                                min_garments or MIN_GARMENTS, how, regimes=regimes,
-                               partners=partners,
+                               partners=partners, dense=dense,
                                utility=utility.evaluator(list(operators.fluent_names))
                                if regimes else None)
         model.training["effects"]["rounds"] = k

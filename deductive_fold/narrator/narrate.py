@@ -371,6 +371,9 @@ def how(plan, pb=None, n_changes=3):
         paired = _paired_sentence(w, op, s, i)
         if paired is not None:
             out.append(paired)
+        dense = _all_fluents_sentence(w, op, s, i)
+        if dense is not None:
+            out.append(dense)
     return Narration("how", out, {"operators": plan.operators})
 
 
@@ -399,6 +402,36 @@ def _paired_sentence(w, op, s, i):
                       coef=w.num(op.effect_partner[j], "ratio", f"{where}.partner.{f}", True),
                       value=w.num(s["fluents_before"][o], "fluent",
                                   f"steps[{i}].fluents_before.{o}"), unit=pb.unit(o))
+
+
+def _all_fluents_sentence(w, op, s, i):
+    """For an operator whose law of an extent reads other fluents than its partner (a law
+    in every fluent, ``Operator.effect_coupling``), that law's own slope, how many fluents
+    it reads and the one whose term is the largest at the step's start (coefficient times
+    the value the step starts from); None otherwise. Of the extents whose terms sum to the
+    most here, one."""
+    names = list(op.fluent_names)
+    before = s["fluents_before"]
+    rel = [j for j in range(len(names)) if np.any(op.effect_coupling[j])
+           and names[j] in op.scales.relative_fluents]
+    if not rel:
+        return None
+
+    def terms(j):
+        return sorted(((abs(c * before[names[k]]), k, c) for k, c in
+                       enumerate(op.effect_coupling[j]) if c), reverse=True)
+    j = max(rel, key=lambda r: sum(t[0] for t in terms(r)))
+    _, k, c = terms(j)[0]
+    pb = w.pb
+    f, o = names[j], names[k]
+    where = f"operators.{op.name}.effect"
+    return w.sentence("how_all_fluents", step=i, fluent=pb.fluent_name(f),
+                      others="one other fluent" if len(terms(j)) == 1
+                      else f"{len(terms(j))} other fluents", other=pb.fluent_name(o),
+                      slope=w.num(op.effect_slope[j], "ratio", f"{where}.slope.{f}", True),
+                      coef=w.num(c, "ratio", f"{where}.coupling.{f}.{o}", True),
+                      value=w.num(before[o], "fluent", f"steps[{i}].fluents_before.{o}"),
+                      unit=pb.unit(o))
 
 
 def _regime_sentence(w, plan, op, s, i):

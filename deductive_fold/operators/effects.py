@@ -23,8 +23,10 @@ with y symmetry), where that predicts better held out. The experience-refined mo
 both (``refine.py``), one of them per operator: where an operator could take either,
 ``cv_error_paired`` scores the paired law on the folds and by the error the split was
 judged on, and the paired law replaces the split only where it beats it as the split beat
-the one law (``beats_held_out``: by ``MIN_GAIN`` and one standard error). The videos' model
-keeps one law of each fluent's own value.
+the one law (``beats_held_out``: by ``MIN_GAIN`` and one standard error).
+``fit_effects_dense`` lets a fluent's law read every fluent's start value, where that beats
+the law it has (``operators refine``'s default; ``--no-all-fluents``: not). The videos'
+model keeps one law of each fluent's own value.
 """
 
 import numpy as np
@@ -322,12 +324,14 @@ def fit_effects_paired(start, delta, partner, groups, fluent_names=None,
 
 
 def cv_error_paired(start_abs, divisor, delta, groups, fluent_names, score=None,
-                    min_members=MIN_MEMBERS, min_videos=MIN_VIDEOS, n_folds=N_FOLDS):
+                    min_members=MIN_MEMBERS, min_videos=MIN_VIDEOS, n_folds=N_FOLDS,
+                    dense=False):
     """The held-out error of ``fit_effects_paired`` per fold, on the folds and by the
     ``score`` that ``fit_regimes`` judges a split by (same arguments; the law, its lambdas
     and which fluents read their partner are chosen again inside each fold), each fold's
     summed error divided by the members: comparable fold by fold with a split's
-    ``cv_folds``, and their sum with its ``cv_error`` (``beats_held_out``)."""
+    ``cv_folds``, and their sum with its ``cv_error`` (``beats_held_out``). ``dense``: the
+    law of ``fit_effects_dense`` on top (every fluent's start value where that beats)."""
     S_abs = np.atleast_2d(np.asarray(start_abs, float))
     div = np.atleast_2d(np.asarray(divisor, float))
     D = np.atleast_2d(np.asarray(delta, float))
@@ -338,8 +342,113 @@ def cv_error_paired(start_abs, divisor, delta, groups, fluent_names, score=None,
     splits = list(GroupKFold(n_splits=min(n_folds, n_groups)).split(D, D, groups))
     err = np.zeros(len(splits))
     for i, (fit, out) in enumerate(splits):
-        a, b, c, _ = fit_effects_paired(Z[fit], D[fit], P[fit], groups[fit], fluent_names,
-                                        min_members, min_videos, n_folds)
+        base = fit_effects_paired(Z[fit], D[fit], P[fit], groups[fit], fluent_names,
+                                  min_members, min_videos, n_folds)
+        a, b, c, _ = base
         pred = a + b * Z[out] + c * np.nan_to_num(P[out])
+        if dense:
+            a, b, c, C, _ = fit_effects_dense(S_abs[fit], div[fit], D[fit], groups[fit],
+                                              fluent_names, base, min_members, min_videos,
+                                              n_folds)
+            pred = (a + b * Z[out] + c * np.nan_to_num(P[out])
+                    + coupling_term(C, S_abs[out], div[out]))
         err[i] = _error(score, out, Z, D, pred)
     return err / len(D)
+
+
+# -- all fluents: a fluent's change linear in every fluent's start value -------------------
+# The richest law that is still a PDDL numeric assignment: dF_j = a div_j + sum_k c_jk F_k
+# (table units), every start value as an input in the fluent's own units (divided by the
+# fluent's divisor, as the partner is). Held out by whole garments it predicted the gains
+# of the cloth world's folds best of the laws of the fluents (README, "Laws of the
+# fluents"). Per fluent it is kept where cross-validation over whole groups beats the
+# law the fluent has (the mean change, its own law or the paired one), lam chosen inside.
+def coupling_inputs(start_abs, divisor, j):
+    """(n, m) every fluent's start value in fluent j's units (divided by its divisor)."""
+    S = np.atleast_2d(np.asarray(start_abs, float))
+    div = np.atleast_2d(np.asarray(divisor, float))
+    return S / div[:, j:j + 1]
+
+
+def ridge_nd(Z, d, lam):
+    """(a, b) minimising ||d - a - Z b||^2 + lam * n * ||b||^2 (Z: (n, p), standardised)."""
+    Zc, dc = Z - Z.mean(0), d - d.mean()
+    A = Zc.T @ Zc + lam * len(d) * np.eye(Z.shape[1])
+    try:
+        b = np.linalg.solve(A, Zc.T @ dc)
+    except np.linalg.LinAlgError:
+        b = np.linalg.lstsq(A, Zc.T @ dc, rcond=None)[0]
+    return float(d.mean() - Z.mean(0) @ b), b
+
+
+def fit_effects_dense(start_abs, divisor, delta, groups, fluent_names=None, base=None,
+                      min_members=MIN_MEMBERS, min_videos=MIN_VIDEOS, n_folds=N_FOLDS):
+    """(intercept, slope, partner_slope, coupling, selection): the law of each fluent in
+    every fluent's start value, kept where its held-out error beats the law ``base`` (the
+    (intercept, slope, partner_slope, selection) of ``fit_effects_paired`` or of
+    ``fit_effects`` with partner_slope None; default: ``fit_effects_paired``'s) gives the
+    fluent. ``start_abs`` (n, m) table units, ``divisor`` (n, m), ``delta`` (n, m) model
+    coordinates. ``coupling`` (m, m) multiplies F_k in fluent j's change (table units; its
+    diagonal 0, a fluent's own value is read by ``slope``); where a fluent takes this law
+    its partner slope is 0."""
+    S_abs = np.atleast_2d(np.asarray(start_abs, float))
+    div = np.atleast_2d(np.asarray(divisor, float))
+    D = np.atleast_2d(np.asarray(delta, float))
+    groups = np.asarray(groups)
+    n, m = D.shape
+    if base is None:
+        base = fit_effects_paired(S_abs / div, D, partner_values(S_abs, div, fluent_names),
+                                  groups, fluent_names, min_members, min_videos, n_folds)
+    intercept, slope, cross, sel = base
+    intercept, slope = np.array(intercept, float), np.array(slope, float)
+    cross = np.zeros(m) if cross is None else np.array(cross, float)
+    coupling = np.zeros((m, m))
+    n_videos = len(np.unique(groups))
+    if n < min_members or n_videos < min_videos:
+        return intercept, slope, cross, coupling, sel
+    splits = list(GroupKFold(n_splits=min(n_folds, n_videos)).split(D, D, groups))
+    dense = {}
+    for j in range(m):
+        if not D[:, j].std() > 0:
+            continue
+        X = coupling_inputs(S_abs, div, j)
+        sd = X.std(0)
+        cols = np.flatnonzero(sd > 0)
+        if len(cols) < 2:
+            continue
+        mu = X[:, cols].mean(0)
+        Z = (X[:, cols] - mu) / sd[cols]
+        name = fluent_names[j] if fluent_names else str(j)
+        e_mean, _ = _cv_errors(S_abs[:, j] / div[:, j], D[:, j], groups, splits)
+        others = [e_mean, sel.get("linear", {}).get(name, {}).get("cv_mae_linear"),
+                  sel.get("paired", {}).get(name, {}).get("cv_mae_paired")]
+        best_other = min(e for e in others if e is not None)
+        errs = np.zeros(len(LAMBDAS))
+        for fit, out in splits:
+            for i, lam in enumerate(LAMBDAS):
+                a, b = ridge_nd(Z[fit], D[fit, j], lam)
+                errs[i] += np.abs(D[out, j] - a - Z[out] @ b).sum()
+        errs /= n
+        k = int(np.argmin(errs))
+        if errs[k] < best_other:
+            a, b = ridge_nd(Z, D[:, j], LAMBDAS[k])
+            c = np.zeros(m)
+            c[cols] = b / sd[cols]
+            intercept[j] = a - float(c[cols] @ mu)
+            slope[j], cross[j] = c[j], 0.0
+            c[j] = 0.0
+            coupling[j] = c
+            dense[name] = {"lambda": LAMBDAS[k], "cv_mae_all_fluents": float(errs[k]),
+                           "cv_mae_best_other": float(best_other)}
+    sel = {**sel, "all_fluents": dense,
+           "rule": sel.get("rule", "") + "; in every fluent where that beats the fluent's "
+                                         "law"}
+    return intercept, slope, cross, coupling, sel
+
+
+def coupling_term(coupling, start_abs, divisor=None):
+    """(n, m) sum_k coupling_jk F_k per fluent (table units), divided by ``divisor`` when
+    given (model coordinates)."""
+    S = np.atleast_2d(np.asarray(start_abs, float))
+    out = S @ np.asarray(coupling, float).T
+    return out if divisor is None else out / np.atleast_2d(np.asarray(divisor, float))

@@ -52,7 +52,8 @@ from .groups import in_group
 from .params import BODY_PREFIX, CLUSTER_ON, EXTENT_FLUENTS, EXTRA_PREFIX, partner_index
 
 SCHEMA = "deductive-fold/operator-model"
-VERSION = 4     # 4: paired laws (an effect's partner slope); 3: regime splits of an effect;
+VERSION = 5     # 5: laws in every fluent (an effect's coupling); 4: paired laws (an
+# effect's partner slope); 3: regime splits of an effect;
 # 2: linear effects (intercept, slope) and relative fluents; 1 to 3 still read
 # per-fluent vectors of the model file's "features" (the clustering's StandardScaler
 # mean_/scale_ and weights of dF and F_start) and "demonstrations"
@@ -300,6 +301,9 @@ class Operator:
     # ... plus partner * F_partner (table units; operators.params.PARTNER_PAIRS: width with
     # height, x with y symmetry), 0 where the law reads only the fluent's own start value
     effect_partner: np.ndarray = None
+    # ... plus sum_k coupling[j, k] * F_k (table units, (m, m), diagonal 0: a law in every
+    # fluent's start value, operators.effects.fit_effects_dense), 0 where the law does not
+    effect_coupling: np.ndarray = None
     effect_selection: dict = field(default_factory=dict)  # how each fluent's effect was chosen
     cost_scale: float             # tau_u: RMS precondition cost of the members
     scales: FluentScales = field(repr=False)   # the model's (the cost's s, epsilon's unit)
@@ -319,10 +323,19 @@ class Operator:
         self.effect_slope = np.asarray(self.effect_slope, float)
         self.effect_partner = (np.zeros(m) if self.effect_partner is None
                                else np.asarray(self.effect_partner, float))
-        if self.regime is not None and np.any(self.effect_partner):
+        self.effect_coupling = (np.zeros((m, m)) if self.effect_coupling is None
+                                else np.asarray(self.effect_coupling, float))
+        if self.effect_coupling.shape != (m, m):
+            raise ModelError(f"operator {self.name!r}: its coupling is "
+                             f"{self.effect_coupling.shape}, not ({m}, {m})")
+        if np.any(np.diag(self.effect_coupling)):
+            raise ModelError(f"operator {self.name!r}: its coupling reads a fluent's own "
+                             "value (its slope does)")
+        if self.regime is not None and (np.any(self.effect_partner)
+                                        or np.any(self.effect_coupling)):
             raise ModelError(f"operator {self.name!r}: a regime split's parts read their "
                              "fluents' own start values only; its law cannot read the "
-                             "partner axis too")
+                             "partner axis or other fluents too")
         self.region_fluents = (np.asarray(self.relevant, bool).copy()
                                if self.region_fluents is None
                                else np.asarray(self.region_fluents, bool) & self.relevant)
@@ -458,13 +471,15 @@ class Operator:
     def delta(self, state, flat=None):
         """The predicted change dF at ``state`` (absolute units):
         (intercept + slope * F) in model coordinates, times the flat extents (the body
-        reference), plus partner * F_partner (a paired law, table units), plus a sleeve
+        reference), plus partner * F_partner (a paired law, table units), plus coupling
+        times every fluent (a law in all fluents, table units), plus a sleeve
         fold's extra (``extra``); with a regime split, the law of the part the state lies
         in."""
         div = self.divisor(flat)
         z = self._states(state, flat)
         a, b = self.law(state, flat)
-        return (a + b * z) * div + self.partner_term(state) + self.extra(flat)
+        return ((a + b * z) * div + self.partner_term(state) + self.coupling_term(state)
+                + self.extra(flat))
 
     def partner_term(self, state):
         """partner * F_partner per fluent (table units; 0 where the law reads no partner)."""
@@ -473,6 +488,28 @@ class Operator:
         p = np.asarray(partner_index(self.fluent_names))
         x = np.asarray(state, float)
         return self.effect_partner * np.where(p >= 0, x[..., np.maximum(p, 0)], 0.0)
+
+    def coupling_term(self, state):
+        """sum_k coupling[j, k] * F_k per fluent (table units; 0 where the law reads no
+        other fluent)."""
+        if not np.any(self.effect_coupling):
+            return np.zeros(np.shape(state))
+        return np.asarray(state, float) @ self.effect_coupling.T
+
+    @property
+    def reads_others(self):
+        """(m,) bool: fluents whose law reads another fluent's start value (its partner's,
+        or every fluent's)."""
+        return (self.effect_partner != 0) | np.any(self.effect_coupling != 0, axis=1)
+
+    def cross_terms(self):
+        """[(j, k, coefficient)]: every other fluent k whose start value fluent j's change
+        reads (table units), of a paired law or a law in all fluents."""
+        p = partner_index(self.fluent_names)
+        out = [(j, p[j], float(c)) for j, c in enumerate(self.effect_partner) if c]
+        out += [(j, k, float(self.effect_coupling[j, k]))
+                for j, k in zip(*np.nonzero(self.effect_coupling))]
+        return sorted(out)
 
     def apply(self, state, flat=None):
         """The predicted next state: state + dF(state)."""
@@ -487,10 +524,12 @@ class Operator:
 
         def one(j):
             text = f"{self.fluent_names[j]} {self.effect_mean[j]:+.3g}"
-            if self.effect_slope[j] or self.effect_partner[j]:
-                p = partner_index(self.fluent_names)[j]
-                cross = (f" {self.effect_partner[j]:+.2f} {self.fluent_names[p]}"
-                         if self.effect_partner[j] else "")
+            if self.effect_slope[j] or self.reads_others[j]:
+                terms = sorted(((c, k) for i, k, c in self.cross_terms() if i == j),
+                               key=lambda t: -abs(t[0]))
+                shown = [(c, k) for c, k in terms[:2] if abs(c) >= 0.005]   # as printed
+                cross = "".join(f" {c:+.2f} {self.fluent_names[k]}" for c, k in shown)
+                cross += " ..." if len(terms) > len(shown) else ""
                 text += (f" (dF = {self.effect_slope[j]:+.2f} F{cross} "
                          f"{self.effect_intercept[j]:+.3g})")
             return text
@@ -519,6 +558,8 @@ class Operator:
                        "slope": self.effect_slope.tolist(),
                        **({"partner": self.effect_partner.tolist()}
                           if np.any(self.effect_partner) else {}),
+                       **({"coupling": self.effect_coupling.tolist()}
+                          if np.any(self.effect_coupling) else {}),
                        "selection": self.effect_selection,
                        **({} if self.regime is None else {"regime": self.regime.to_dict()})},
             "notes": list(self.notes),
@@ -544,6 +585,19 @@ class Operator:
             return f.numbers(f.get(f.obj(f.get(d, part, where, source), w, source), key, w,
                                    source), f"{w}.{key}", source, m, lo, MAX_FLUENT_MAGNITUDE)
 
+        def matrix(part, key):
+            w = f"{where}.{part}.{key}"
+            rows = f.array(f.get(f.obj(f.get(d, part, where, source), f"{where}.{part}",
+                                       source), key, f"{where}.{part}", source), w, source)
+            if len(rows) != m:
+                f.fail(source, w, f"{len(rows)} rows for {m} fluents")
+            out = np.array([f.numbers(r, f"{w}[{i}]", source, m, -MAX_FLUENT_MAGNITUDE,
+                                      MAX_FLUENT_MAGNITUDE) for i, r in enumerate(rows)])
+            if np.any(np.diag(out)):
+                f.fail(source, w, "reads a fluent's own value on its diagonal (its slope "
+                                  "does)")
+            return out
+
         ex = f.obj(f.get(d, "example", where, source), f"{where}.example", source)
         pre = f.obj(f.get(d, "precondition", where, source), f"{where}.precondition", source)
         labels = d.get("member_labels")
@@ -562,24 +616,29 @@ class Operator:
                           effect_slope=vec("effect", "slope"),
                           effect_partner=vec("effect", "partner") if "partner" in eff
                           else None,           # version 4
+                          effect_coupling=matrix("effect", "coupling") if "coupling" in eff
+                          else None,           # version 5
                           effect_selection=dict(f.obj(eff.get("selection") or {},
                                                       f"{where}.effect.selection", source)))
         if "regime" in eff:       # version 3
             linear["regime"] = Regime.from_dict(eff["regime"], names,
                                                 f"{where}.effect.regime", source)
-        op = cls(**linear, name=name, members=members,
-                 relevant=mask("relevant_fluents"), agree=mask("agreeing_fluents"),
-                 region_fluents=mask("region_fluents") if "region_fluents" in d else None,
-                 change=mask("changing_fluents"), example=vec("example", "start"),
-                 example_ref=f.string(f.get(ex, "transition", f"{where}.example", source),
-                                      f"{where}.example.transition", source),
-                 start_min=vec("precondition", "start_min"),
-                 start_max=vec("precondition", "start_max"),
-                 effect_mean=vec("effect", "mean"), effect_std=vec("effect", "std", 0.0),
-                 cost_scale=f.number(f.get(pre, "cost_scale", f"{where}.precondition", source),
-                                     f"{where}.precondition.cost_scale", source),
-                 scales=scales, epsilon=float(epsilon), member_labels=labels,
-                 notes=f.strings(d.get("notes", []), f"{where}.notes", source))
+        try:
+            op = cls(**linear, name=name, members=members,
+                     relevant=mask("relevant_fluents"), agree=mask("agreeing_fluents"),
+                     region_fluents=mask("region_fluents") if "region_fluents" in d else None,
+                     change=mask("changing_fluents"), example=vec("example", "start"),
+                     example_ref=f.string(f.get(ex, "transition", f"{where}.example", source),
+                                          f"{where}.example.transition", source),
+                     start_min=vec("precondition", "start_min"),
+                     start_max=vec("precondition", "start_max"),
+                     effect_mean=vec("effect", "mean"), effect_std=vec("effect", "std", 0.0),
+                     cost_scale=f.number(f.get(pre, "cost_scale", f"{where}.precondition", source),
+                                         f"{where}.precondition.cost_scale", source),
+                     scales=scales, epsilon=float(epsilon), member_labels=labels,
+                     notes=f.strings(d.get("notes", []), f"{where}.notes", source))
+        except ModelError as exc:
+            f.fail(source, f"{where}.effect", str(exc))
         if not op.cost_scale > 0:
             f.fail(source, f"{where}.precondition.cost_scale", "must be > 0")
         if np.any(op.start_min > op.start_max):
@@ -987,5 +1046,5 @@ def _training(tr, source):
 
 
 def load_operators(path) -> OperatorModel:
-    doc = read_json(path, SCHEMA, (1, 2, 3, VERSION))
+    doc = read_json(path, SCHEMA, (1, 2, 3, 4, VERSION))
     return OperatorModel.from_dict(doc, source=str(Path(path)))

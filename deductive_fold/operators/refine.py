@@ -71,8 +71,10 @@ from ..errors import DataError
 from .effects import (
     MIN_MEMBERS,
     beats_held_out,
+    coupling_term,
     cv_error_paired,
     fit_effects,
+    fit_effects_dense,
     fit_effects_paired,
     fit_regimes,
     partner_values,
@@ -118,7 +120,7 @@ class Experience:
 
 def refine_effects(model, experience, min_members=MIN_MEMBERS, min_garments=MIN_GARMENTS,
                    source="cloth-world experience", regimes=False, utility=None,
-                   partners=False):
+                   partners=False, dense=False):
     """A copy of ``model`` whose operators' effects are refitted on ``experience`` (see the
     module docstring); ``source`` says where the experience comes from.
 
@@ -133,7 +135,12 @@ def refine_effects(model, experience, min_members=MIN_MEMBERS, min_garments=MIN_
     the garments says so; not a sleeve fold's (its laws compose to the garment's body,
     ``FluentScales.sleeve_response``, one fluent at a time). Where an operator could take
     a split or paired laws, the paired law replaces the split only where it beats it held
-    out (the module docstring)."""
+    out (the module docstring).
+
+    ``dense``: a fluent's law may read every fluent's start value
+    (``effects.fit_effects_dense``), where cross-validation over the garments says it
+    beats the law the fluent has; not a sleeve fold's. It takes the paired law's place in
+    the contest with a split."""
     if list(experience.fluent_names) != list(model.fluent_names):
         raise DataError("the experience's fluents are not the operator model's")
     ops = np.asarray(experience.operators)
@@ -154,32 +161,39 @@ def refine_effects(model, experience, min_members=MIN_MEMBERS, min_garments=MIN_
         D = experience.learned_delta[idx] / experience.divisor[idx]
         own = fit_effects(S, D, groups, model.fluent_names, min_members, min_garments)
         intercept, slope, selection = own
-        cross = None
+        cross = coupling = None
+        P = partner_values(experience.start[idx], experience.divisor[idx], model.fluent_names)
         if partners and not op.folds_sleeve:
-            P = partner_values(experience.start[idx], experience.divisor[idx],
-                               model.fluent_names)
             intercept, slope, cross, selection = fit_effects_paired(
                 S, D, P, groups, model.fluent_names, min_members, min_garments)
+        if dense and not op.folds_sleeve:
+            intercept, slope, cross, coupling, selection = fit_effects_dense(
+                experience.start[idx], experience.divisor[idx], D, groups,
+                model.fluent_names, (intercept, slope, cross, selection), min_members,
+                min_garments)
+        reads = (cross is not None and np.any(cross)) or (coupling is not None
+                                                           and np.any(coupling))
         regime, contest = None, None
         if regimes:
             regime, score = _regime(model, experience, idx, S, D, groups, min_members,
                                     min_garments, utility)
-        if regime is not None and cross is not None and np.any(cross):
+        if regime is not None and reads:
             # a split or the paired law: the paired law replaces the split only where it
             # beats it held out as the split beat the one law, on the same folds, by the
             # same error (that of the gain where the utility is given); a tie keeps the split
             paired_folds = cv_error_paired(experience.start[idx], experience.divisor[idx], D,
                                            groups, model.fluent_names, score, min_members,
-                                           min_garments)
+                                           min_garments, dense=dense)
             replaced, why, se = beats_held_out(regime.report["cv_folds"], paired_folds)
             contest = {"cv_error_split": float(regime.report["cv_error"]),
                        "cv_error_paired": float(paired_folds.sum()), "standard_error": se,
-                       "kept": "paired" if replaced else "split" + (f" ({why})" if why else "")}
+                       "kept": "paired" if replaced else "split" + (f" ({why})" if why else ""),
+                       "candidate": "all fluents" if dense else "paired"}
             if replaced:
                 regime = None
-        if regime is not None and cross is not None:
+        if regime is not None and (cross is not None or coupling is not None):
             # the split's parts read their own values only: its one law does too
-            (intercept, slope, selection), cross = own, None
+            (intercept, slope, selection), cross, coupling = own, None, None
         selection = {**selection, "source": source, "transitions": int(len(idx)),
                      "garments": n_g, "std": "of the residuals of the refitted law"}
         if regimes:
@@ -196,8 +210,11 @@ def refine_effects(model, experience, min_members=MIN_MEMBERS, min_garments=MIN_
         residual = D - (a + b * S)
         if cross is not None:
             residual = residual - cross * np.nan_to_num(P)
+        if coupling is not None:
+            residual = residual - coupling_term(coupling, experience.start[idx],
+                                                experience.divisor[idx])
         operators.append(replace(op, effect_intercept=intercept, effect_slope=slope,
-                                 effect_partner=cross,
+                                 effect_partner=cross, effect_coupling=coupling,
                                  regime=regime, effect_mean=D.mean(0),
                                  effect_std=residual.std(0),
                                  effect_selection=selection,
@@ -212,6 +229,9 @@ def refine_effects(model, experience, min_members=MIN_MEMBERS, min_garments=MIN_
                                        if op.regime is not None} if regimes else None,
                            "paired": sorted(op.name for op in operators
                                             if np.any(op.effect_partner)) if partners
+                           else None,
+                           "all_fluents": sorted(op.name for op in operators
+                                                 if np.any(op.effect_coupling)) if dense
                            else None,
                            **experience.summary(), "min_members": int(min_members),
                            "min_garments": int(min_garments)}

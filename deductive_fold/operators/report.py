@@ -76,10 +76,13 @@ def law_choice_lines(model):
         c = (op.effect_selection or {}).get("split_or_paired")
         if not c:
             continue
-        kept = "the paired law" if c["kept"] == "paired" else "the split"
+        law = ("the law in every fluent" if c.get("candidate") == "all fluents"
+               else "the paired law")
+        kept = law if c["kept"] == "paired" else "the split"
         why = ("" if c["kept"] in ("split", "paired") else
                f", {c['kept'].split('(', 1)[1].rstrip(')')}")
         out.append(f"  {op.name}: {kept} (held-out error split {c['cv_error_split']:.3f}, "
-                   f"paired {c['cv_error_paired']:.3f}{why}; the paired law replaces a split "
-                   "only by 2% and one standard error)")
+                   f"{'every fluent' if c.get('candidate') == 'all fluents' else 'paired'} "
+                   f"{c['cv_error_paired']:.3f}{why}; {law} replaces a "
+                   "split only by 2% and one standard error)")
     return out

@@ -5,7 +5,8 @@ numbers of the unified-planning Problem the domain builds (``domain.build_proble
 initial values rounded to ``digits`` decimal places, and then whatever the actions make of
 them. An operator's effect on fluent j is affine, ``f_j' = factor_j * f_j + offset_j``
 (``factor`` 1 for a change that does not depend on the state; a paired law adds
-``partner_j * f_p``, its partner fluent's value: ``partner``, ``partner_of``), with
+``c * f_p``, its partner fluent's value, and a law in every fluent ``c_k * f_k`` for each
+other fluent it reads: ``cross``), with
 ``factor`` and the relative ``offset`` rounded to ``digits`` places and the offset of a
 relative fluent (width, height) multiplied by the garment's flat extent (itself rounded
 to ``digits`` places; for a fold other than a sleeve fold its body reference where the
@@ -50,7 +51,7 @@ Two constructors give the same space: ``from_operators`` (fast, from an Operator
 used by the planners) and ``from_problem`` (from any unified-planning Problem of this form:
 one garment object, real fluents, actions with the garment as parameter whose
 preconditions are conjunctions of linear comparisons and whose effects are affine in the
-fluent they change and at most one other (a paired law's partner), static fluents
+fluents (a paired law reads its partner, a law in every fluent all of them), static fluents
 (changed by no action, e.g. the flat extents) read as their initial values; integer
 fluents and the sleeve predicate as counters, a second parameter of type sleeve as the
 sleeve folded; used by the UP engines).
@@ -78,7 +79,7 @@ from ..domain.problem import (  # noqa: F401 (APPLICABILITY is re-exported)
 )
 from ..errors import DataError, ModelError
 from ..fluents import fluent_spec, is_length_unit
-from ..operators.params import BODY_PREFIX, EXTRA_PREFIX, partner_index
+from ..operators.params import BODY_PREFIX, EXTRA_PREFIX
 from .errors import UnsupportedProblem
 
 # the static fluents a Problem holds (changed by no action): flat extents, body references
@@ -167,11 +168,9 @@ class FluentSpace:
     regimes: list = None
     factor_hi: np.ndarray = None
     offset_hi: np.ndarray = None
-    # paired laws: f_i' also + partner[j, i] * f_{partner_of[i]} (exact; None: no operator
-    # reads a partner); partner_of (w,) the column each column's partner is (itself where
-    # none, its coefficient then 0)
-    partner: np.ndarray = None
-    partner_of: np.ndarray = None
+    # laws that read other fluents (a paired law's partner, a law in every fluent): per
+    # operator a tuple of (i, k, c), f_i' also + c * f_k (exact; None: no operator's does)
+    cross: list = None
 
     # -- shape ------------------------------------------------------------------------
     @property
@@ -218,8 +217,11 @@ class FluentSpace:
     def changes(self):
         """(k, m) bool: operator j changes fluent i (in any part of a regime split)."""
         out = (self.factor != 1) | (self.offset != 0)
-        if self.partner is not None:
-            out = out | (self.partner != 0)
+        if self.cross is not None:
+            out = out.copy()
+            for j, terms in enumerate(self.cross):
+                for i, _, c in terms:
+                    out[j, i] |= c != 0
         if self.regimes is not None:
             out = out | (self.factor_hi != 1) | (self.offset_hi != 0)
         return out
@@ -287,16 +289,22 @@ class FluentSpace:
         if self.regimes is not None and self.above(x[None], [j])[0]:
             return x * self.factor_hi[j] + self.offset_hi[j]
         y = x * self.factor[j] + self.offset[j]
-        if self.partner is not None:
-            y = y + x[self.partner_of] * self.partner[j]
+        if self.cross is not None:
+            for i, k, c in self.cross[j]:
+                y[i] = y[i] + c * x[k]
         return y
 
     def children(self, X, b_idx, j_idx):
         """The states operators ``j_idx`` make from states ``X[b_idx]``."""
         P = X[b_idx]
         Y = P * self.factor[j_idx] + self.offset[j_idx]
-        if self.partner is not None:
-            Y = Y + P[:, self.partner_of] * self.partner[j_idx]
+        if self.cross is not None:
+            j_idx = np.asarray(j_idx)
+            for j in np.unique(j_idx):
+                if self.cross[j]:
+                    rows = np.flatnonzero(j_idx == j)
+                    for i, k, c in self.cross[j]:
+                        Y[rows, i] = Y[rows, i] + c * P[rows, k]
         if self.regimes is not None:
             hi = self.above(P, j_idx)
             if hi.any():
@@ -316,8 +324,10 @@ class FluentSpace:
     def _bounds_ok(self, X):
         """(N, k) whether the state each operator makes stays within its bounds."""
         Y = X[:, None, :] * self.factor[None] + self.offset[None]
-        if self.partner is not None:
-            Y = Y + X[:, None, self.partner_of] * self.partner[None]
+        if self.cross is not None:
+            for j, terms in enumerate(self.cross):
+                for i, k, c in terms:
+                    Y[:, j, i] = Y[:, j, i] + c * X[:, k]
         if self.regimes is not None:
             for j, r in enumerate(self.regimes):
                 if r is None:
@@ -407,7 +417,7 @@ class FluentSpace:
         idx = [self.index(n) for n in operator_names]
         return replace(self, operator_names=[self.operator_names[i] for i in idx],
                        factor=self.factor[idx], offset=self.offset[idx],
-                       partner=None if self.partner is None else self.partner[idx],
+                       cross=None if self.cross is None else [self.cross[i] for i in idx],
                        regimes=None if self.regimes is None
                        else [self.regimes[i] for i in idx],
                        factor_hi=None if self.factor_hi is None else self.factor_hi[idx],
@@ -483,7 +493,7 @@ class FluentSpace:
         b = resolve_bounds(bounds, names, getattr(model, "units", None))
         limits = exact_bounds(names, b, support, digits)
         KH, CH = _obj((k, w), ONE), _obj((k, w), ZERO)
-        Q, paired = _obj((k, w), ZERO), False
+        cross = [()] * k
         regimes = [None] * k
         for i, op in enumerate(model.operators):
             eo = exact_operator(op, eps, digits)
@@ -497,9 +507,7 @@ class FluentSpace:
                               else r.threshold * fl[r.fluent])
                 for j in range(m):
                     KH[i, j], CH[i, j] = r.factor[1][j], r.offset[1][j] * fl[j] + ex[j]
-            if eo.partner is not None:
-                paired = True
-                Q[i, :m] = eo.partner
+            cross[i] = tuple(eo.cross)
             for j, n in enumerate(names):
                 K[i, j], C[i, j] = eo.factor[j], eo.offset[j] * fl[j] + ex[j]
                 if eo.regime is None:
@@ -531,8 +539,7 @@ class FluentSpace:
         sleeves = next((r for r in res if r.is_sleeves), None)
         space = cls(fluent_names=names, operator_names=list(model.names), scale=10 ** digits,
                     initial=x0, factor=K, offset=C, region_lo=RL, region_hi=RH, bound_lo=BL,
-                    partner=Q if paired else None,
-                    partner_of=_partner_columns(partner_index(names), w) if paired else None,
+                    cross=cross if any(cross) else None,
                     bound_hi=BH, applicability=applicability, floor_lo=floor_lo,
                     max_cost=float(max_cost) if applicability == "cost" else None,
                     cost_model=model, flat=flats,
@@ -586,15 +593,9 @@ class FluentSpace:
         RL, RH = _obj((k, w), NO_LO), _obj((k, w), NO_HI)
         conditions = [[] for _ in range(k)]
         takes = []
-        Q, partner_of = _obj((k, w), ZERO), np.arange(w)
+        cross = [()] * k
         for i, a in enumerate(problem.actions):
-            K[i], C[i], cross = _action_effects(a, col, static, pred)
-            for j, (p, v) in cross.items():      # a paired law: f_j' reads f_p too
-                if partner_of[j] not in (j, p):
-                    raise UnsupportedProblem(f"action {a.name!r}: {columns[j]} reads "
-                                             f"{columns[p]}, another action "
-                                             f"{columns[partner_of[j]]}")
-                partner_of[j], Q[i, j] = p, v
+            K[i], C[i], cross[i] = _action_effects(a, col, static, pred)
             if len(a.parameters) == 2:
                 takes.append(a.name)
             for atom in (x for c in a.preconditions for x in _conjuncts(c)):
@@ -623,8 +624,7 @@ class FluentSpace:
         return cls(fluent_names=[mapping.get(f.name, f.name) for f in ups],
                    operator_names=[a.name for a in problem.actions],
                    scale=_grid(problem, init), initial=x0, factor=K, offset=C,
-                   partner=Q if np.any(Q != 0) else None,
-                   partner_of=partner_of if np.any(Q != 0) else None,
+                   cross=cross if any(cross) else None,
                    region_lo=RL, region_hi=RH, bound_lo=_obj((k, w), NO_LO),
                    bound_hi=_obj((k, w), NO_HI), cost_model=cost_model,
                    conditions=conditions if any(conditions) else None,
@@ -633,16 +633,6 @@ class FluentSpace:
                    sleeve_objects=[o.name for o in sleeves], sleeve_operators=takes,
                    settings={"applicability": "problem", "object": obj.name,
                              "static": {n: float(v) for n, v in static.items()}})
-
-
-def _partner_columns(partner_of, width):
-    """(width,) int: each column's partner column (``partner_of``, -1: none), itself where
-    it has none (its coefficient is 0 there) and for the counters after the fluents."""
-    out = np.arange(width)
-    for j, p in enumerate(partner_of):
-        if p >= 0:
-            out[j] = p
-    return out
 
 
 def _garment_and_fluents(problem):
@@ -754,10 +744,10 @@ def _affine(e, col, static):
 
 
 def _action_effects(action, col, static, pred=None):
-    """(factor, offset, {fluent column: (partner column, coefficient)}) of an action: each
-    effect must be unconditional and affine in the fluent it changes and at most one other
-    (a paired law's partner); a second parameter is a sleeve the action folds (it needs
-    ``(pred ?s)`` and makes it false: one sleeve fewer out)."""
+    """(factor, offset, ((fluent column, other column, coefficient), ...)) of an action:
+    each effect must be unconditional and affine in the fluents (a paired law reads its
+    partner, a law in every fluent the others); a second parameter is a sleeve the action
+    folds (it needs ``(pred ?s)`` and makes it false: one sleeve fewer out)."""
     n_par = len(action.parameters)
     sleeve = n_par == 2 and pred is not None and action.parameters[1].type == \
         pred.signature[0].type
@@ -765,7 +755,7 @@ def _action_effects(action, col, static, pred=None):
         raise UnsupportedProblem(f"action {action.name!r} has {n_par} parameters; expected "
                                  "the garment (and a sleeve)")
     K, C = _obj(len(col), ONE), _obj(len(col), ZERO)
-    cross = {}
+    cross = []
     if sleeve:
         needs = [x for c in action.preconditions for x in _conjuncts(c)
                  if _is_sleeve_atom(x, pred)]
@@ -793,17 +783,12 @@ def _action_effects(action, col, static, pred=None):
                                          "constant")
             C[j] += const if e.is_increase() else -const
         elif e.is_assignment():
-            others = sorted(set(coef) - {j})
-            if len(others) > 1:
-                raise UnsupportedProblem(f"action {action.name!r}: effect {e} depends on "
-                                         "more than one other fluent")
             K[j], C[j] = coef.get(j, ZERO), const
-            if others:
-                cross[j] = (others[0], coef[others[0]])
+            cross += [(j, q, coef[q]) for q in sorted(set(coef) - {j})]
         else:
             raise UnsupportedProblem(f"action {action.name!r}: effect {e} is not an "
                                      "increase, decrease or assignment")
-    return K, C, cross
+    return K, C, tuple(cross)
 
 
 def _goal_box(problem, col, static, m):
