@@ -112,6 +112,27 @@ def _coupled_fold_experience(model, n=160, seed=0, reads=0.4):
 
 
 @pytest.fixture(scope="session")
+def spaces_agree():
+    """``_spaces_agree``: a space from the operators and one read back from its Problem."""
+    return _spaces_agree
+
+
+def _spaces_agree(space, back, operator, X, n=20):
+    """Assert that ``space`` and ``back`` (``FluentSpace.from_problem`` of its Problem) find
+    the same operators applicable at the states ``X`` and that ``operator`` applies at some
+    and makes the same exact state from the first ``n`` of them; return those states."""
+    i, k = space.index(operator), back.index(operator)
+    ok, ok_back = space.applicable(X), back.applicable(X)
+    assert ok[:, i].any()
+    for name in space.operator_names:
+        assert (ok[:, space.index(name)] == ok_back[:, back.index(name)]).all()
+    some = X[ok[:, i]][:n]
+    for x in some:
+        assert (space.step(x, i) == back.step(x, k)).all()
+    return some
+
+
+@pytest.fixture(scope="session")
 def up_reaches():
     """``_up_reaches``, for tests of the Problem the planner's space is made from."""
     return _up_reaches

@@ -107,7 +107,7 @@ def test_the_model_file_keeps_the_coupling_and_refuses_a_malformed_one(dense_mod
 
 
 def test_the_space_the_problem_and_ups_simulator_hold_the_same_law(
-        dense_model, models, table, tmp_path, up_reaches, states_around):
+        dense_model, models, table, tmp_path, up_reaches, states_around, spaces_agree):
     """The Problem's action assigns width := k width + c_q q + offset; from_problem reads
     every term back; both spaces apply and step alike; UP's simulator reaches the space's
     states exactly; a plan validates; the PDDL round-trips; `plan --fluents` asks for q."""
@@ -129,13 +129,7 @@ def test_the_space_the_problem_and_ups_simulator_hold_the_same_law(
     reads = {(j, p): c for j, p, c in space.cross[i]}
     assert reads[w, q] != 0
     assert {(j, p): c for j, p, c in back.cross[k]} == reads
-    X = states_around(space, 300)
-    ok, ok_back = space.applicable(X), back.applicable(X)
-    assert ok[:, i].any()
-    for name in space.operator_names:
-        assert (ok[:, space.index(name)] == ok_back[:, back.index(name)]).all()
-    for x in X[ok[:, i]][:20]:
-        assert (space.step(x, i) == back.step(x, k)).all()
+    for x in spaces_agree(space, back, "fold_half_h", states_around(space, 300)):
         y = space.children(x[None], np.array([0]), np.array([i]))[0]
         assert (y == space.step(x, i)).all()
     seq = ["fold_sleeve", "fold_sleeve_2", "fold_half_h"]
@@ -149,30 +143,3 @@ def test_the_space_the_problem_and_ups_simulator_hold_the_same_law(
     assert f"({ops.fluent_names[q]} ?g)" in action
     assert compare(fp.problem, read_pddl(domain, problem)) is None
     assert ops.fluent_names[q] in model_fluents(ops)
-
-
-def test_operators_refine_all_fluents_cli(models, table, tmp_path, run_cli):
-    """`operators refine` records which operators read every fluent and says so;
-    `--no-all-fluents` fits none."""
-    from deductive_fold.execute import ExecuteSettings, execute, lay_out
-
-    utility, ops = models
-    files = []
-    for seed in (1001, 1002):
-        cloth, garment = lay_out("towel", seed=seed)
-        ex = execute(utility, ops, cloth, demonstrations=(table, utility.train_videos_),
-                     garment=garment, settings=ExecuteSettings(validate=False, max_steps=2))
-        files.append(str(ex.save(tmp_path / f"ex{seed}.json")))
-    out = tmp_path / "refined.json"
-    code, text, _ = run_cli("operators", "refine", "--executions", *files, "--operators",
-                            "bundled", "--min-transitions", "2", "--min-garments", "2",
-                            "--no-regimes", "-o", str(out))
-    assert code == 0 and "laws that read every fluent: " in text
-    said = text.split("laws that read every fluent: ", 1)[1].split("\n", 1)[0]
-    read = sorted(op.name for op in load_operators(out) if op.effect_coupling.any())
-    assert said == (", ".join(read) or "none (no fluent's held-out error fell)")
-    code, text, _ = run_cli("operators", "refine", "--executions", *files, "--operators",
-                            "bundled", "--min-transitions", "2", "--min-garments", "2",
-                            "--no-regimes", "--no-all-fluents", "-o", str(out), "--json")
-    assert code == 0 and json.loads(text)["all_fluents"] is None
-    assert not any(op.effect_coupling.any() for op in load_operators(out))

@@ -156,6 +156,19 @@ def test_operators_refine_cli_learns_from_execution_files(models, table, tmp_pat
                             "--no-regimes", "--no-paired", "-o", str(out), "--json")
     assert code == 0 and json.loads(text)["paired"] is None
     assert not any(op.effect_partner.any() for op in load_operators(out))
+    # laws in every fluent by default: the file holds those the run names, and says so
+    code, text, _ = run_cli("operators", "refine", "--executions", *files, "--operators",
+                            "bundled", "--min-transitions", "2", "--min-garments", "2",
+                            "--no-regimes", "-o", str(out))
+    assert code == 0 and "laws that read every fluent: " in text
+    said = text.split("laws that read every fluent: ", 1)[1].split("\n", 1)[0]
+    read = sorted(op.name for op in load_operators(out) if op.effect_coupling.any())
+    assert said == (", ".join(read) or "none (no fluent's held-out error fell)")
+    code, text, _ = run_cli("operators", "refine", "--executions", *files, "--operators",
+                            "bundled", "--min-transitions", "2", "--min-garments", "2",
+                            "--no-regimes", "--no-all-fluents", "-o", str(out), "--json")
+    assert code == 0 and json.loads(text)["all_fluents"] is None
+    assert not any(op.effect_coupling.any() for op in load_operators(out))
     code, _, err = run_cli("operators", "refine", "--executions", str(tmp_path / "none.json"),
                            "--operators", "bundled", "-o", str(tmp_path / "x.json"))
     assert code == 2 and "none.json" in err and not (tmp_path / "x.json").exists()

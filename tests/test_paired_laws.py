@@ -139,7 +139,7 @@ def test_a_split_operator_reads_no_partner(paired_model):
 
 
 def test_the_space_the_problem_and_ups_simulator_hold_the_same_paired_effect(
-        paired_model, models, table, tmp_path, up_reaches, states_around):
+        paired_model, models, table, tmp_path, up_reaches, states_around, spaces_agree):
     """The Problem's action assigns width := k width + c height + offset; from_problem
     reads the partner back; both spaces apply and step alike; UP's simulator reaches the
     space's states exactly; a plan validates; the PDDL round-trips."""
@@ -160,13 +160,7 @@ def test_the_space_the_problem_and_ups_simulator_hold_the_same_paired_effect(
     w, h = space.fluent_names.index("width"), space.fluent_names.index("height")
     reads = {(j, q): c for j, q, c in space.cross[i]}
     assert reads[w, h] != 0 and dict(((j, q), c) for j, q, c in back.cross[k]) == reads
-    X = states_around(space, 300)
-    ok, ok_back = space.applicable(X), back.applicable(X)
-    assert ok[:, i].any()
-    for name in space.operator_names:
-        assert (ok[:, space.index(name)] == ok_back[:, back.index(name)]).all()
-    for x in X[ok[:, i]][:20]:
-        assert (space.step(x, i) == back.step(x, k)).all()
+    spaces_agree(space, back, "fold_half_h", states_around(space, 300))
     seq = ["fold_sleeve", "fold_sleeve_2", "fold_half_h"]
     states, applies = space.replay(seq)
     assert all(applies)
