@@ -191,7 +191,7 @@ def test_decisions_reader(table, work):
 
 # -- JSON artifacts: utility and operator models, plan, outline, execution, grounded plan --
 @pytest.fixture(scope="module")
-def json_artifacts(models, table, work):
+def json_artifacts(models, table, work, coupled_fold_experience):
     """Per reader: (loader, a valid document, a use of what it read)."""
     from deductive_fold.execute import ExecuteSettings, execute, lay_out
     from deductive_fold.execute.record import load_execution
@@ -264,6 +264,10 @@ def json_artifacts(models, table, work):
         "operators_refined": (load_operators, {
             "schema": "deductive-fold/operator-model", "version": OPERATORS_VERSION,
             **_refined_paired(models[1]).to_dict()}, use_operators),
+        # ... with a law in every fluent: an effect's coupling matrix
+        "operators_coupled": (load_operators, {
+            "schema": "deductive-fold/operator-model", "version": OPERATORS_VERSION,
+            **_refined_coupled(models[1], coupled_fold_experience).to_dict()}, use_operators),
         "plan": (load_plan, {"schema": "deductive-fold/plan", "version": 1,
                              **plan.to_dict()}, use_plan),
         "outline": (load_outline, {"schema": OUTLINE_SCHEMA, "version": 1,
@@ -295,9 +299,20 @@ def _refined_paired(operators):
     return refined
 
 
+def _refined_coupled(operators, coupled_fold_experience):
+    """The operators refined with a law in every fluent on fold_half_h folds whose width
+    change reads a third fluent (the ``coupled_fold_experience`` fixture)."""
+    from deductive_fold.operators.refine import refine_effects
+
+    refined = refine_effects(operators, coupled_fold_experience(operators)[0],
+                             partners=True, dense=True)
+    assert refined.operator("fold_half_h").effect_coupling.any()
+    return refined
+
+
 @pytest.mark.parametrize("reader", ["utility", "operators", "operators_ratios",
-                                    "operators_refined", "plan", "outline", "execution",
-                                    "grounded"])
+                                    "operators_refined", "operators_coupled", "plan",
+                                    "outline", "execution", "grounded"])
 def test_json_artifact_reader(json_artifacts, work, reader):
     load, doc, use = json_artifacts[reader]
     path = work / f"{reader}.json"
