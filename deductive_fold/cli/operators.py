@@ -387,6 +387,6 @@ def cmd_refine(args):
                                                          "fell)"))
     choices = law_choice_lines(refined)
     if choices:
-        lines += ["a split in regimes or the paired law:"] + choices
+        lines += ["a split in regimes, or a law that reads other fluents:"] + choices
     emit(args, "\n".join(lines), {"model": str(path), **eff})
 
