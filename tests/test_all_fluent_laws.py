@@ -143,3 +143,32 @@ def test_the_space_the_problem_and_ups_simulator_hold_the_same_law(
     assert f"({ops.fluent_names[q]} ?g)" in action
     assert compare(fp.problem, read_pddl(domain, problem)) is None
     assert ops.fluent_names[q] in model_fluents(ops)
+
+
+def test_a_split_meets_the_law_in_every_fluent_on_the_same_footing(operators,
+                                                                   half_fold_experience):
+    """Where an operator could take a split or laws in every fluent, the contest records
+    the candidate law and both held-out errors; without paired laws (`--no-paired`) the
+    candidate is the law in every fluent on top of each fluent's own law, and it is fitted
+    so too (no partner slope anywhere)."""
+    def starts(rng, flat_w, flat_h):
+        w = flat_w * rng.uniform(0.3, 1.0, len(flat_w))
+        return w, w * rng.uniform(0.2, 1.3, len(flat_w))
+
+    def law(w, h, flat_w, flat_h):     # a sheet halves its height, a strip barely moves
+        return -0.5 * w + 0.5 * h, np.where(h >= 0.6 * w, -0.5 * h, -0.02 * flat_h)
+    exp = half_fold_experience(operators, 160, starts, law)
+    for partners in (True, False):
+        model = refine_effects(operators, exp, source="synthetic", regimes=True,
+                               partners=partners, dense=True)
+        op = model.operator("fold_half_h")
+        contest = op.effect_selection["split_or_paired"]
+        assert contest["candidate"] == "all fluents"
+        # the width follows the height strongly: the law that reads it beats the split
+        assert contest["kept"] == "paired" and op.regime is None
+        assert contest["cv_error_paired"] < contest["cv_error_split"]
+        assert op.effect_coupling.any()
+        if not partners:
+            assert not op.effect_partner.any()
+        assert (op.regime is None) or not (op.effect_partner.any()
+                                           or op.effect_coupling.any())

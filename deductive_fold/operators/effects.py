@@ -325,13 +325,14 @@ def fit_effects_paired(start, delta, partner, groups, fluent_names=None,
 
 def cv_error_paired(start_abs, divisor, delta, groups, fluent_names, score=None,
                     min_members=MIN_MEMBERS, min_videos=MIN_VIDEOS, n_folds=N_FOLDS,
-                    dense=False):
+                    dense=False, paired=True):
     """The held-out error of ``fit_effects_paired`` per fold, on the folds and by the
     ``score`` that ``fit_regimes`` judges a split by (same arguments; the law, its lambdas
     and which fluents read their partner are chosen again inside each fold), each fold's
     summed error divided by the members: comparable fold by fold with a split's
     ``cv_folds``, and their sum with its ``cv_error`` (``beats_held_out``). ``dense``: the
-    law of ``fit_effects_dense`` on top (every fluent's start value where that beats)."""
+    law of ``fit_effects_dense`` on top (every fluent's start value where that beats);
+    ``paired=False``: on top of ``fit_effects`` (each fluent's own law) instead."""
     S_abs = np.atleast_2d(np.asarray(start_abs, float))
     div = np.atleast_2d(np.asarray(divisor, float))
     D = np.atleast_2d(np.asarray(delta, float))
@@ -342,8 +343,13 @@ def cv_error_paired(start_abs, divisor, delta, groups, fluent_names, score=None,
     splits = list(GroupKFold(n_splits=min(n_folds, n_groups)).split(D, D, groups))
     err = np.zeros(len(splits))
     for i, (fit, out) in enumerate(splits):
-        base = fit_effects_paired(Z[fit], D[fit], P[fit], groups[fit], fluent_names,
-                                  min_members, min_videos, n_folds)
+        if paired:
+            base = fit_effects_paired(Z[fit], D[fit], P[fit], groups[fit], fluent_names,
+                                      min_members, min_videos, n_folds)
+        else:
+            a, b, sel = fit_effects(Z[fit], D[fit], groups[fit], fluent_names, min_members,
+                                    min_videos, n_folds)
+            base = (a, b, np.zeros(D.shape[1]), sel)
         a, b, c, _ = base
         pred = a + b * Z[out] + c * np.nan_to_num(P[out])
         if dense:

@@ -55,6 +55,14 @@ all twelve fluents (0.77, 0.24 against 0.81, 0.23; ``benchmarks/effect_laws.py``
 faithfulness benchmark's closed loop it took the per-step r from 0.75 to 0.82, the MAE
 from 0.28 to 0.24.
 
+``dense=True`` (the default of ``refine_by_experience`` and ``operators refine`` since the
+fifth stop of 25 December; ``--no-all-fluents`` turns it off) lets a fluent's law read
+every fluent's start value (``effects.fit_effects_dense``), where cross-validation over
+the garments beats the law the fluent has; not a sleeve fold's. It takes the paired law's
+place in the contest with a split. On the faithfulness benchmark it took the closed
+loop's per-step r from 0.77 to 0.86 and the MAE from 0.25 to 0.22 (README, "Laws in every
+fluent").
+
 A sleeve fold's change in the experience is its law plus the garment's sleeve extra
 (``Experience.extra``), which the model the experience was seen with solved from its own
 sleeve laws; the law is refitted on the change less that extra, and the refined model
@@ -183,7 +191,7 @@ def refine_effects(model, experience, min_members=MIN_MEMBERS, min_garments=MIN_
             # same error (that of the gain where the utility is given); a tie keeps the split
             paired_folds = cv_error_paired(experience.start[idx], experience.divisor[idx], D,
                                            groups, model.fluent_names, score, min_members,
-                                           min_garments, dense=dense)
+                                           min_garments, dense=dense, paired=partners)
             replaced, why, se = beats_held_out(regime.report["cv_folds"], paired_folds)
             contest = {"cv_error_split": float(regime.report["cv_error"]),
                        "cv_error_paired": float(paired_folds.sum()), "standard_error": se,
