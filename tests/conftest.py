@@ -133,6 +133,32 @@ def _spaces_agree(space, back, operator, X, n=20):
 
 
 @pytest.fixture(scope="session")
+def problem_round_trips(up_reaches):
+    """``_problem_round_trips``: a Problem's plan and PDDL checked against its space."""
+    return lambda *a: _problem_round_trips(up_reaches, *a)
+
+
+def _problem_round_trips(up_reaches, fp, space, utility, ops, table, x0, ref, directory):
+    """Assert that the sleeves and a fold in half apply in ``space`` and UP's simulator of
+    ``fp`` reaches the same states, that a plan of ``ops`` from ``x0`` (named ``ref``)
+    validates with matching states, and that the PDDL written to ``directory`` reads back
+    as the same Problem; return the domain file's text."""
+    from deductive_fold.domain import read_pddl, write_pddl
+    from deductive_fold.domain.pddl import compare
+    from deductive_fold.planner import make_plan
+
+    seq = ["fold_sleeve", "fold_sleeve_2", "fold_half_h"]
+    states, applies = space.replay(seq)
+    assert all(applies)
+    up_reaches(fp, space, seq, states)
+    plan = make_plan(utility, ops, x0, ref, demonstrations=(table, utility.train_videos_))
+    assert plan.validation["status"] == "VALID" and plan.validation["states_match"]
+    domain, problem = write_pddl(fp.problem, directory)
+    assert compare(fp.problem, read_pddl(domain, problem)) is None
+    return domain.read_text()
+
+
+@pytest.fixture(scope="session")
 def up_reaches():
     """``_up_reaches``, for tests of the Problem the planner's space is made from."""
     return _up_reaches

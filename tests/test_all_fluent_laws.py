@@ -107,14 +107,13 @@ def test_the_model_file_keeps_the_coupling_and_refuses_a_malformed_one(dense_mod
 
 
 def test_the_space_the_problem_and_ups_simulator_hold_the_same_law(
-        dense_model, models, table, tmp_path, up_reaches, states_around, spaces_agree):
+        dense_model, models, table, tmp_path, problem_round_trips, states_around,
+        spaces_agree):
     """The Problem's action assigns width := k width + c_q q + offset; from_problem reads
     every term back; both spaces apply and step alike; UP's simulator reaches the space's
     states exactly; a plan validates; the PDDL round-trips; `plan --fluents` asks for q."""
-    from deductive_fold.domain import goal_box, read_pddl, write_pddl
-    from deductive_fold.domain.pddl import compare
+    from deductive_fold.domain import goal_box
     from deductive_fold.domain.task import model_fluents
-    from deductive_fold.planner import make_plan
     from deductive_fold.planner.plan import planning_problem
     from deductive_fold.planner.space import FluentSpace
 
@@ -132,16 +131,8 @@ def test_the_space_the_problem_and_ups_simulator_hold_the_same_law(
     for x in spaces_agree(space, back, "fold_half_h", states_around(space, 300)):
         y = space.children(x[None], np.array([0]), np.array([i]))[0]
         assert (y == space.step(x, i)).all()
-    seq = ["fold_sleeve", "fold_sleeve_2", "fold_half_h"]
-    states, applies = space.replay(seq)
-    assert all(applies)
-    up_reaches(fp, space, seq, states)
-    plan = make_plan(utility, ops, x0, "36:0", demonstrations=(table, utility.train_videos_))
-    assert plan.validation["status"] == "VALID" and plan.validation["states_match"]
-    domain, problem = write_pddl(fp.problem, tmp_path / "pddl")
-    action = domain.read_text().split("fold_half_h", 1)[1]
-    assert f"({ops.fluent_names[q]} ?g)" in action
-    assert compare(fp.problem, read_pddl(domain, problem)) is None
+    domain = problem_round_trips(fp, space, utility, ops, table, x0, "36:0", tmp_path / "pddl")
+    assert f"({ops.fluent_names[q]} ?g)" in domain.split("fold_half_h", 1)[1]
     assert ops.fluent_names[q] in model_fluents(ops)
 
 

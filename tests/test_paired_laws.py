@@ -139,13 +139,12 @@ def test_a_split_operator_reads_no_partner(paired_model):
 
 
 def test_the_space_the_problem_and_ups_simulator_hold_the_same_paired_effect(
-        paired_model, models, table, tmp_path, up_reaches, states_around, spaces_agree):
+        paired_model, models, table, tmp_path, problem_round_trips, states_around,
+        spaces_agree):
     """The Problem's action assigns width := k width + c height + offset; from_problem
     reads the partner back; both spaces apply and step alike; UP's simulator reaches the
     space's states exactly; a plan validates; the PDDL round-trips."""
-    from deductive_fold.domain import goal_box, read_pddl, write_pddl
-    from deductive_fold.domain.pddl import compare
-    from deductive_fold.planner import make_plan
+    from deductive_fold.domain import goal_box
     from deductive_fold.planner.plan import planning_problem
     from deductive_fold.planner.space import FluentSpace
 
@@ -161,15 +160,8 @@ def test_the_space_the_problem_and_ups_simulator_hold_the_same_paired_effect(
     reads = {(j, q): c for j, q, c in space.cross[i]}
     assert reads[w, h] != 0 and dict(((j, q), c) for j, q, c in back.cross[k]) == reads
     spaces_agree(space, back, "fold_half_h", states_around(space, 300))
-    seq = ["fold_sleeve", "fold_sleeve_2", "fold_half_h"]
-    states, applies = space.replay(seq)
-    assert all(applies)
-    up_reaches(fp, space, seq, states)
-    plan = make_plan(utility, ops, x0, "36:0", demonstrations=(table, utility.train_videos_))
-    assert plan.validation["status"] == "VALID" and plan.validation["states_match"]
-    domain, problem = write_pddl(fp.problem, tmp_path / "pddl")
-    assert "height" in domain.read_text()
-    assert compare(fp.problem, read_pddl(domain, problem)) is None
+    domain = problem_round_trips(fp, space, utility, ops, table, x0, "36:0", tmp_path / "pddl")
+    assert "height" in domain
 
 
 def test_how_says_which_steps_read_the_other_extent(paired_model, operators, models, table):

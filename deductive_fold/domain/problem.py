@@ -258,8 +258,9 @@ def exact_operator(op, epsilon, digits=4):
         return (tuple(exact(1.0 + b, digits) if b else Fraction(1) for b in slope),
                 tuple(exact(a, digits) for a in intercept))
     factor, offset = law(op.effect_intercept, op.effect_slope)
-    cross = tuple((j, k, exact(c, digits)) for j, k, c in op.cross_terms()
-                  if exact(c, digits) != 0) if hasattr(op, "cross_terms") else ()
+    terms = op.cross_terms() if hasattr(op, "cross_terms") else []
+    cross = tuple((j, k, v) for j, k, v in ((j, k, exact(c, digits)) for j, k, c in terms)
+                  if v != 0)
     for j in range(len(op.fluent_names)):
         rlo.append(exact(lo[j], digits, "down") if op.region_mask[j] else -math.inf)
         rhi.append(exact(hi[j], digits, "up") if op.region_mask[j] else math.inf)
