@@ -66,7 +66,7 @@ def test_no_plan_exits_with_its_own_code(run_cli, models, tmp_path):
     (["--garment", "towel", "--tolerance", "0"],
      "argument --tolerance: value must be a finite number > 0, got 0"),
     (["--garment", "towel", "--max-steps", "-1"],
-     "argument --max-steps: value must be an integer in [0, 100], got -1"),
+     "argument --max-steps: value must be an integer in [1, 100], got -1"),
 ])
 def test_bad_input_is_one_line_and_exit_2(run_cli, tmp_path, argv, message):
     rc, _, err = run_cli("execute", *argv, "-o", tmp_path / "x.json")

@@ -260,7 +260,10 @@ def test_too_many_transitions_for_the_operators(tmp_path):
     (["simulate", "--garment", "towel", "--folds", "fold_half_h_from_top", "--still-frames",
       "100000", "--out-dir", "{tmp}/r"], "--still-frames: value must be an integer in [1, 2000]"),
     (["operators", "learn", "--k-max", "100000"], "--k-max: value must be an integer in"),
-    (["plan", "--max-depth", "1000000"], "--max-depth: value must be an integer in [0, 100]"),
+    (["plan", "--max-depth", "1000000"], "--max-depth: value must be an integer in [1, 100]"),
+    (["plan", "--max-depth", "0"], "--max-depth: value must be an integer in [1, 100], got 0"),
+    (["execute", "--garment", "towel", "--max-steps", "0"],
+     "--max-steps: value must be an integer in [1, 100], got 0"),
     (["plan", "--beam-width", "0"], "--beam-width: value must be an integer >= 1, got 0"),
 ])
 def test_limits_are_usage_errors(run_cli, tmp_path, argv, words):

@@ -75,12 +75,12 @@ def register(sub):
     p.add_argument("--tolerance", type=number(0, lo_open=True), default=e.tolerance,
                    help="half-width of the predicted region, in spreads of the operator's "
                         "effects (default %(default)g)")
-    p.add_argument("--max-steps", type=integer(0, MAX_SEARCH_DEPTH), default=None,
+    p.add_argument("--max-steps", type=integer(1, MAX_SEARCH_DEPTH), default=None,
                    help="folds made at most (default: --max-depth)")
     add_model_args(p)
     add_data_args(p)
     add_label_args(p)
-    p.add_argument("--max-depth", type=integer(0, MAX_SEARCH_DEPTH), default=None,
+    p.add_argument("--max-depth", type=integer(1, MAX_SEARCH_DEPTH), default=None,
                    help=f"longest plan searched, in steps (default: the plan's, else "
                         f"{d.max_depth})")
     p.add_argument("--applicability", choices=list(APPLICABILITY), default=d.applicability,

@@ -86,7 +86,7 @@ def register(sub):
     add_label_args(p)
     p.add_argument("--beam-width", type=integer(1), default=d.beam_width,
                    help="beam width (default %(default)s)")
-    p.add_argument("--max-depth", type=integer(0, MAX_SEARCH_DEPTH), default=d.max_depth,
+    p.add_argument("--max-depth", type=integer(1, MAX_SEARCH_DEPTH), default=d.max_depth,
                    help=f"longest plan searched, in steps, at most {MAX_SEARCH_DEPTH} "
                         "(default %(default)s)")
     p.add_argument("--exhaustive", action="store_true",
