@@ -41,7 +41,10 @@ For each model, r, MAE and bias are given per garment kind (closed and open loop
 error of every predicted gain is split fluent by fluent (the utility is a sum of one
 function per fluent) and operator by operator; and the noise floor -- a few
 cloth-world states seen again with other camera seeds, a jittered fold made again -- says
-how close any model could come (``--no-noise`` skips it).
+how close any model could come (``--no-noise`` skips it). The closed loop's steps are also
+given by the fold's place in its run (first, second, ...), each with the camera's part of
+its error measured on the states the run reached: ``STEP_VIEWS`` more views of the cloth
+after every fold.
 
 The closed loop runs once more with a user's floor on the extents (``--min-extent``,
 default 0.15 m, the plan option of that name): the narrow folds under it against those
@@ -107,16 +110,36 @@ FINAL_VIEW_BASE = 1 << 20    # their frame numbers, apart from the loop's and th
 
 
 class KeepsCloth(ClothWorldActuator):
-    """The cloth world's hands, keeping the cloth of the last fold made (``last``)."""
+    """The cloth world's hands, keeping the cloth of every fold made (``made``, in order;
+    ``last`` the last one's)."""
 
     def __init__(self, *args, **kwargs):
         super().__init__(*args, **kwargs)
-        self.last = None
+        self.made = []
+
+    @property
+    def last(self):
+        return self.made[-1] if self.made else None
 
     def act(self, cloth, choice, index=0):
         result = super().act(cloth, choice, index)
-        self.last = result.cloth
+        self.made.append(result.cloth)
         return result
+
+
+STEP_VIEWS = 2           # more camera frames of the cloth after each closed-loop fold
+STEP_VIEW_BASE = 1 << 21     # their frame numbers, apart from the loop's and the final ones
+
+
+def step_views(made, seed, utility, ops):
+    """The perceived utility of each cloth in ``made`` in ``STEP_VIEWS`` more frames of the
+    loop's camera, each drawn as the loop draws an observation (its own wrinkles and
+    sensor noise): how far one view of the state after a fold is off, fold by fold."""
+    view = utility.evaluator(list(ops.fluent_names))
+    cam = CameraObserver(seed=seed)
+    return [[float(view(ops.as_state(cam.observe(c, STEP_VIEW_BASE + STEP_VIEWS * k + j)
+                                     .fluents)[None])[0]) for j in range(STEP_VIEWS)]
+            for k, c in enumerate(made)]
 
 
 def final_views(cloth, seed, utility, ops):
@@ -190,6 +213,12 @@ def run_garment(job):
                           s.get("plan_prediction", s["predicted"])["gain"]))
             errors.append(gain_error(utility, s, ops.fluent_names))
         agree = replan_agreement(utility, ops, ex, planner, demos) if mode == "open" else []
+        views = []
+        if mode == "closed":
+            if len(hands.made) != len(steps):
+                raise RuntimeError(f"{kind} seed {seed}: {len(hands.made)} folds made for "
+                                   f"{len(steps)} steps done")
+            views = step_views(hands.made, seed, utility, ops)
         out[mode] = {"planned": bool(first and first["operators"]),
                      "garment_facts": ex.initial["garment_facts"],
                      "next_applies": [s["region"]["next_applies"] for s in ex.steps
@@ -197,7 +226,8 @@ def run_garment(job):
                                       and s["region"]["next_applies"] is not None],
                      "replan_agrees": agree,
                      "first_plan": first["operators"] if first else [],
-                     "steps": steps, "errors": errors, "done": ex.totals["done"],
+                     "steps": steps, "step_views": views, "errors": errors,
+                     "done": ex.totals["done"],
                      "rejected": ex.totals["rejected"], "replans": ex.totals["replans"],
                      "utility_initial": ex.totals["utility_initial"],
                      "utility_final": ex.totals["utility_final"],
@@ -424,6 +454,37 @@ def per_kind(results):
                                float(np.mean(np.abs(err))) if steps else float("nan"),
                                float(np.mean(err)) if steps else float("nan"))
     return out
+
+
+FOLD_NUMBERS = 5         # folds 1..5 each in a row of their own, the later ones together
+
+
+def by_fold_number(results, mode="closed"):
+    """Rows (fold, folds, r, MAE, bias, view std, camera floor) of the steps' predicted
+    against actual gains by the fold's place in its run (the first fold of a garment, the
+    second, ...; the last row all of them). ``view std``: the std of the perceived utility
+    of the state after the fold between two more views of it (``step_views``; the RMS of
+    |u1 - u2| / sqrt 2); ``camera floor``: the MAE against one view of a model that knew
+    the expected view of that state exactly, mean |u1 - u2| / sqrt 2 (E|u - E u| for a
+    normal noise), the part of the error no prediction from the state can remove."""
+    groups = {}
+    for r in results:
+        views = r[mode].get("step_views") or [None] * len(r[mode]["steps"])
+        for k, (s, v) in enumerate(zip(r[mode]["steps"], views)):
+            key = min(k + 1, FOLD_NUMBERS + 1)
+            groups.setdefault(key, []).append((s[0], s[2], v))
+    rows = []
+    for key, items in [*sorted(groups.items()),
+                       ("all", [x for g in groups.values() for x in g])]:
+        pred = np.array([p for p, _, _ in items], float)
+        act = np.array([a for _, a, _ in items], float)
+        d = np.array([abs(v[0] - v[1]) for _, _, v in items if v], float)
+        label = key if key == "all" or key <= FOLD_NUMBERS else f"{FOLD_NUMBERS + 1}+"
+        rows.append((str(label), len(items), pearson(pred, act),
+                     float(np.mean(np.abs(pred - act))), float(np.mean(pred - act)),
+                     float(np.sqrt(np.mean(d ** 2) / 2)) if len(d) else float("nan"),
+                     float(np.mean(d) / np.sqrt(2)) if len(d) else float("nan")))
+    return rows
 
 
 def pearson(a, b):
@@ -952,7 +1013,15 @@ def report(key, results, videos, names, model, demo_narrow=None):
                        [[k, *(f"{v:.2f}" if isinstance(v, float) else v
                               for m in ("closed", "open") for v in row[m])]
                         for k, row in kinds.items()]))
-    out = {"garments": results, "closed": closed, "open": open_, "per_kind": kinds}
+    folds = by_fold_number(results)
+    print("\nBy the fold's place in its run, closed loop: folds, r, MAE, bias of the step's "
+          "prediction; the std of the perceived U of the state after the fold between two "
+          "more camera views, and the MAE against one view of a model that knew each such "
+          "state's expected view exactly (the camera's part of the error)")
+    print(format_table(["fold", "folds", "r", "MAE", "bias", "view std", "camera floor"],
+                       folds, "{:.2f}"))
+    out = {"garments": results, "closed": closed, "open": open_, "per_kind": kinds,
+           "by_fold": folds}
     if results and "closed_floor" in results[0]:
         floored = summarise(results, "closed_floor")
         floor = results[0]["closed_floor"]["min_extent"]
