@@ -131,15 +131,20 @@ STEP_VIEWS = 2           # more camera frames of the cloth after each closed-loo
 STEP_VIEW_BASE = 1 << 21     # their frame numbers, apart from the loop's and the final ones
 
 
+def seen_utility(view, ops, camera, cloth, frame):
+    """The utility (``view``, a utility evaluator) of ``cloth`` as ``camera`` (a
+    CameraObserver) sees it in frame number ``frame``."""
+    return float(view(ops.as_state(camera.observe(cloth, frame).fluents)[None])[0])
+
+
 def step_views(made, seed, utility, ops):
     """The perceived utility of each cloth in ``made`` in ``STEP_VIEWS`` more frames of the
     loop's camera, each drawn as the loop draws an observation (its own wrinkles and
     sensor noise): how far one view of the state after a fold is off, fold by fold."""
     view = utility.evaluator(list(ops.fluent_names))
     cam = CameraObserver(seed=seed)
-    return [[float(view(ops.as_state(cam.observe(c, STEP_VIEW_BASE + STEP_VIEWS * k + j)
-                                     .fluents)[None])[0]) for j in range(STEP_VIEWS)]
-            for k, c in enumerate(made)]
+    return [[seen_utility(view, ops, cam, c, STEP_VIEW_BASE + STEP_VIEWS * k + j)
+             for j in range(STEP_VIEWS)] for k, c in enumerate(made)]
 
 
 def final_views(cloth, seed, utility, ops):
@@ -149,8 +154,8 @@ def final_views(cloth, seed, utility, ops):
     from deductive_fold.world.measure import cloth_fluents
 
     view = utility.evaluator(list(ops.fluent_names))
-    us = [float(view(ops.as_state(CameraObserver(seed=seed).observe(
-        cloth, FINAL_VIEW_BASE + k).fluents)[None])[0]) for k in range(FINAL_VIEWS)]
+    cam = CameraObserver(seed=seed)
+    us = [seen_utility(view, ops, cam, cloth, FINAL_VIEW_BASE + k) for k in range(FINAL_VIEWS)]
     return {"utility_geometry": float(view(ops.as_state(cloth_fluents(cloth))[None])[0]),
             "utility_views_mean": float(np.mean(us)),
             "utility_views_std": float(np.std(us, ddof=1))}
